@@ -1,0 +1,15 @@
+# cellfield::analysis — reads Frames through cellfield::io; never includes a
+# solver header.
+add_library(cellfield_analysis
+  src/geometry.cpp
+  src/topology.cpp
+  src/statistics.cpp
+  src/bond_order.cpp
+  src/tracks.cpp
+  src/cell_analysis.cpp
+)
+add_library(cellfield::analysis ALIAS cellfield_analysis)
+target_include_directories(cellfield_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cellfield_analysis
+  PUBLIC cellfield::io
+  PRIVATE CGAL::CGAL GSL::gsl Eigen3::Eigen OpenMP::OpenMP_CXX)

@@ -1,0 +1,53 @@
+#pragma once
+// The cell analysis of `cellfield analyze cells`: geometry, neighbours,
+// vertices, coordination statistics, k-Gamma, psi6, tracks and MSD for every
+// frame of a FrameSource, returned as tables with stable column names (see
+// docs/analysis.md for every column and key).
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cellfield/analysis/geometry.hpp"
+#include "cellfield/analysis/statistics.hpp"
+#include "cellfield/analysis/topology.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/table.hpp"
+
+namespace cellfield::analysis {
+
+struct CellAnalysisOptions {
+  TopologyOptions topology;          // max_gap, merge_length, min_contact
+  bool include_border = false;       // count border / wall cells in the statistics
+  KGammaVariable kgamma = KGammaVariable::ar;
+  int contour_frame = 0;             // frame whose contours go to the contours table (-1: none)
+};
+
+// One frame, analysed on its own.
+struct FrameAnalysis {
+  std::vector<CellShape> shapes;     // frame order
+  Topology topology;
+  std::vector<double> psi6;          // |psi6| per cell
+  std::vector<char> vertex_on_border;  // per vertex: within reach of the image border
+};
+
+// Border margin (length) used for the on_border flag: one pixel plus max_gap,
+// so that a cell separated from the image edge by an admissible gap is flagged.
+double border_margin(const io::Grid& grid, const TopologyOptions& resolved);
+
+FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts);
+
+struct CellAnalysisResult {
+  io::Table cells;      // frame,time,label,track,x,y,area,perimeter,aspect_ratio,orientation,
+                        // S11,S12,q,on_border,psi6,vx,vy,kgamma_x
+  io::Table vertices;   // frame,x,y,degree,on_border
+  io::Table msd;        // lag,time,msd,n
+  io::Table contours;   // frame,label,loop,x,y (one frame, for figures)
+  nlohmann::json summary;
+};
+
+inline constexpr const char* kCellAnalysisSchema = "cellfield.analyze.cells/1";
+
+CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalysisOptions& opts);
+
+}  // namespace cellfield::analysis

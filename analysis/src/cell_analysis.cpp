@@ -1,0 +1,173 @@
+#include "cellfield/analysis/cell_analysis.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "cellfield/analysis/bond_order.hpp"
+#include "cellfield/analysis/tracks.hpp"
+#include "cellfield/io/error.hpp"
+
+namespace cellfield::analysis {
+
+double border_margin(const io::Grid& grid, const TopologyOptions& resolved) {
+  return grid.h + resolved.max_gap;
+}
+
+FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts) {
+  FrameAnalysis fa;
+  const TopologyOptions topo = opts.topology.resolved(frame.grid.h);
+  fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));
+  fa.topology = frame_topology(frame, fa.shapes, topo);
+  std::vector<Vec2> centres;
+  centres.reserve(fa.shapes.size());
+  for (const auto& s : fa.shapes) centres.push_back(s.geometry.com);
+  fa.psi6 = bond_order_psi6(centres, fa.topology.neighbours, frame.grid);
+  // A vertex near the image edge may miss a cell outside the field of view.
+  const double reach = topo.max_gap + topo.merge_length;
+  for (const auto& v : fa.topology.vertices) {
+    const io::Grid& g = frame.grid;
+    const bool near = !g.periodic && (v.position[0] < reach || v.position[1] < reach ||
+                                      v.position[0] > g.lx() - g.h - reach ||
+                                      v.position[1] > g.ly() - g.h - reach);
+    fa.vertex_on_border.push_back(near ? 1 : 0);
+  }
+  return fa;
+}
+
+namespace {
+
+struct Row {
+  int frame;
+  double time;
+  int label, track;
+  CellGeometry geo;
+  int q;
+  double psi6;
+  Vec2 v;
+};
+
+}  // namespace
+
+CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalysisOptions& opts) {
+  CellAnalysisResult res;
+  res.vertices = io::Table({"frame", "x", "y", "degree", "on_border"});
+  res.msd = io::Table({"lag", "time", "msd", "n"});
+  res.contours = io::Table({"frame", "label", "loop", "x", "y"});
+  const int n_frames = source.n_frames();
+  if (n_frames <= 0) throw InputError(fmt::format("{}: no frames", source.description()));
+
+  CellTracker tracker(source.is_simulation());
+  std::vector<Row> rows;
+  long n_vertices = 0, n_rosettes = 0, n_vertices_all = 0;
+  TopologyOptions resolved;
+  for (int k = 0; k < n_frames; ++k) {
+    const io::Frame frame = source.read(k);
+    if (frame.cells.empty())
+      throw InputError(fmt::format("'{}' frame {}: no cells", frame.source, k));
+    const FrameAnalysis fa = analyze_frame(frame, opts);
+    resolved = fa.topology.options;
+    const CellTracker::Step step = tracker.add(frame, fa.shapes);
+    for (std::size_t i = 0; i < fa.shapes.size(); ++i)
+      rows.push_back({k, frame.time, frame.cells[i].label, step.track[i], fa.shapes[i].geometry,
+                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i]});
+    for (std::size_t v = 0; v < fa.topology.vertices.size(); ++v) {
+      const Vertex& vx = fa.topology.vertices[v];
+      res.vertices.add_row({std::int64_t(k), vx.position[0], vx.position[1],
+                            std::int64_t(vx.degree()), std::int64_t(fa.vertex_on_border[v])});
+      ++n_vertices_all;
+      if (fa.vertex_on_border[v] && !opts.include_border) continue;
+      ++n_vertices;
+      if (vx.degree() >= 4) ++n_rosettes;
+    }
+    if (k == opts.contour_frame)
+      for (std::size_t i = 0; i < fa.shapes.size(); ++i)
+        for (std::size_t l = 0; l < fa.shapes[i].contours.size(); ++l)
+          for (const Vec2& p : fa.shapes[i].contours[l])
+            res.contours.add_row({std::int64_t(k), std::int64_t(frame.cells[i].label),
+                                  std::int64_t(l), p[0], p[1]});
+  }
+
+  // Pooled statistics over all frames.
+  std::vector<int> q_used;
+  std::vector<double> ar_used, psi_used;
+  std::vector<std::size_t> used_rows;
+  long n_border = 0;
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    if (rows[r].geo.on_border) ++n_border;
+    if (rows[r].geo.on_border && !opts.include_border) continue;
+    used_rows.push_back(r);
+    q_used.push_back(rows[r].q);
+    ar_used.push_back(rows[r].geo.aspect_ratio);
+    psi_used.push_back(rows[r].psi6);
+  }
+  const std::vector<double> x_used = k_gamma_variable(ar_used, opts.kgamma);
+  std::vector<double> x_row(rows.size(), io::kNaN);
+  for (std::size_t u = 0; u < used_rows.size(); ++u) x_row[used_rows[u]] = x_used[u];
+
+  res.cells = io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter",
+                         "aspect_ratio", "orientation", "S11", "S12", "q", "on_border", "psi6",
+                         "vx", "vy", "kgamma_x"});
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const Row& w = rows[r];
+    res.cells.add_row({std::int64_t(w.frame), w.time, std::int64_t(w.label), std::int64_t(w.track),
+                       w.geo.com[0], w.geo.com[1], w.geo.area, w.geo.perimeter,
+                       w.geo.aspect_ratio, w.geo.orientation, w.geo.shape[0], w.geo.shape[1],
+                       std::int64_t(w.q), std::int64_t(w.geo.on_border ? 1 : 0), w.psi6,
+                       w.v[0], w.v[1], x_row[r]});
+  }
+  for (const auto& m : tracker.msd())
+    res.msd.add_row({std::int64_t(m.lag), m.time, m.msd, std::int64_t(m.n)});
+
+  nlohmann::json& s = res.summary;
+  s["schema"] = kCellAnalysisSchema;
+  s["input"] = source.description();
+  s["is_simulation"] = source.is_simulation();
+  s["n_frames"] = n_frames;
+  s["n_cells"] = rows.size();
+  s["n_cells_used"] = used_rows.size();
+  s["n_border_cells"] = n_border;
+  s["include_border"] = opts.include_border;
+  s["max_gap"] = resolved.max_gap;
+  s["merge_length"] = resolved.merge_length;
+  s["min_contact"] = resolved.min_contact;
+  s["solid_threshold"] = kSolidThreshold;
+  s["n_vertices"] = n_vertices;
+  s["n_vertices_all"] = n_vertices_all;
+  s["n_rosettes"] = n_rosettes;
+  s["rosette_ratio"] = n_vertices > 0 ? nlohmann::json(double(n_rosettes) / double(n_vertices))
+                                      : nlohmann::json();
+  s["k_gamma_variable"] = to_string(opts.kgamma);
+  s["P_q"] = nlohmann::json::object();
+  s["q_counts"] = nlohmann::json::object();
+  if (!q_used.empty()) {
+    const CoordinationStats cs = coordination_stats(q_used);
+    for (const auto& [q, p] : cs.P_q) s["P_q"][std::to_string(q)] = p;
+    for (const auto& [q, c] : cs.counts) s["q_counts"][std::to_string(q)] = c;
+    s["mean_q"] = cs.mean_q;
+    s["mu"] = cs.mu;
+    s["phase"] = cs.solid ? "solid" : "liquid";
+    double ar = 0, psi = 0;
+    for (double a : ar_used) ar += a;
+    for (double p : psi_used) psi += p;
+    s["mean_aspect_ratio"] = ar / double(ar_used.size());
+    s["mean_psi6"] = psi / double(psi_used.size());
+  } else {
+    for (const char* key : {"mean_q", "mu", "phase", "mean_aspect_ratio", "mean_psi6"}) s[key] = nullptr;
+    s["note"] = "every cell touches the border; rerun with --include-border";
+  }
+  s["k_gamma"] = nullptr;
+  s["k_gamma_ci"] = nullptr;
+  s["k_gamma_n"] = 0;
+  try {
+    const KGammaFit fit = fit_k_gamma(x_used);
+    s["k_gamma"] = fit.k;
+    s["k_gamma_ci"] = {fit.ci_low, fit.ci_high};
+    s["k_gamma_n"] = fit.n;
+  } catch (const Error& e) {
+    s["k_gamma_note"] = e.what();
+  }
+  return res;
+}
+
+}  // namespace cellfield::analysis

@@ -1,0 +1,217 @@
+#include "cellfield/analysis/topology.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <unordered_map>
+
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+namespace cellfield::analysis {
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;  // index into the sample list
+using Tds = CGAL::Triangulation_data_structure_2<Vb>;
+using Delaunay = CGAL::Delaunay_triangulation_2<K, Tds>;
+using Point = K::Point_2;
+
+struct DisjointSets {
+  std::vector<int> parent;
+  explicit DisjointSets(int n) : parent(std::size_t(n)) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root: deterministic
+  }
+};
+
+}  // namespace
+
+TopologyOptions TopologyOptions::resolved(double h) const {
+  TopologyOptions o = *this;
+  if (std::isnan(o.max_gap)) o.max_gap = 2 * h;
+  if (std::isnan(o.merge_length)) o.merge_length = std::max(1.5 * h, 0.5 * o.max_gap + 0.5 * h);
+  if (std::isnan(o.min_contact)) o.min_contact = 1.5 * h;
+  return o;
+}
+
+Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes,
+                        const TopologyOptions& options) {
+  const io::Grid& g = frame.grid;
+  const double h = g.h;
+  Topology topo;
+  topo.options = options.resolved(h);
+  const TopologyOptions& o = topo.options;
+  const int n_cells = int(shapes.size());
+  topo.neighbours.resize(std::size_t(n_cells));
+
+  // Samples of touching cells sit 2 x 0.25 pixel apart across a gap; another
+  // half pixel of tolerance admits the diagonal pairs along a membrane.
+  const double d_max = o.max_gap + 1.0 * h;
+  const double d_max2 = d_max * d_max;
+
+  // Sample list: originals first, then periodic images within a halo.
+  std::vector<std::pair<Point, int>> pts;
+  std::vector<int> cell_of;
+  for (int c = 0; c < n_cells; ++c)
+    for (const Vec2& s : shapes[std::size_t(c)].samples) {
+      pts.emplace_back(Point(s[0], s[1]), int(cell_of.size()));
+      cell_of.push_back(c);
+    }
+  const int n_orig = int(cell_of.size());
+  if (n_orig < 3) return topo;
+  if (g.periodic) {
+    // CGAL 5.5's periodic triangulation needs a square box; simulation boxes can
+    // be rectangular, so the periodic images within a halo are added instead.
+    // The halo is much wider than any edge or cluster we look at, so the
+    // triangulation inside the box equals the periodic one where it matters.
+    const double halo = std::min({2 * d_max + o.merge_length + 4 * h, 0.5 * g.lx(), 0.5 * g.ly()});
+    const double lx = g.lx(), ly = g.ly();
+    for (int i = 0; i < n_orig; ++i) {
+      const double x = pts[std::size_t(i)].first.x(), y = pts[std::size_t(i)].first.y();
+      const int sx = x < halo ? 1 : (x > lx - halo ? -1 : 0);
+      const int sy = y < halo ? 1 : (y > ly - halo ? -1 : 0);
+      auto add = [&](int ix, int iy) {
+        pts.emplace_back(Point(x + ix * lx, y + iy * ly), int(cell_of.size()));
+        cell_of.push_back(cell_of[std::size_t(i)]);
+      };
+      if (sx) add(sx, 0);
+      if (sy) add(0, sy);
+      if (sx && sy) add(sx, sy);
+    }
+  }
+  auto in_box = [&](double x, double y) {
+    return !g.periodic || (x >= 0 && x < g.lx() && y >= 0 && y < g.ly());
+  };
+
+  Delaunay dt;
+  dt.insert(pts.begin(), pts.end());
+
+  // Membrane length per bridged pair, from the Voronoi edges dual to bridging edges.
+  std::map<std::pair<int, int>, double> contact;
+  for (auto e = dt.finite_edges_begin(); e != dt.finite_edges_end(); ++e) {
+    const auto f = e->first;
+    const int i = e->second;
+    const auto v1 = f->vertex(Delaunay::cw(i)), v2 = f->vertex(Delaunay::ccw(i));
+    const int c1 = cell_of[std::size_t(v1->info())], c2 = cell_of[std::size_t(v2->info())];
+    if (c1 == c2) continue;
+    const Point& p1 = v1->point();
+    const Point& p2 = v2->point();
+    if (CGAL::squared_distance(p1, p2) > d_max2) continue;
+    if (!in_box(0.5 * (p1.x() + p2.x()), 0.5 * (p1.y() + p2.y()))) continue;  // one image per edge
+    const auto g2 = f->neighbor(i);
+    double len = 0;
+    if (!dt.is_infinite(f) && !dt.is_infinite(g2))
+      len = std::sqrt(CGAL::squared_distance(dt.circumcenter(f), dt.circumcenter(g2)));
+    contact[{std::min(c1, c2), std::max(c1, c2)}] += len;
+  }
+  for (const auto& [pair, len] : contact) {
+    topo.contacts.push_back({pair.first, pair.second, len});
+    if (len >= o.min_contact) {
+      topo.neighbours[std::size_t(pair.first)].push_back(pair.second);
+      topo.neighbours[std::size_t(pair.second)].push_back(pair.first);
+    }
+  }
+  for (auto& nb : topo.neighbours) std::sort(nb.begin(), nb.end());
+
+  // Junction triangles -> vertex candidates.
+  struct Candidate {
+    Vec2 p;
+    int cells[3];
+  };
+  std::vector<Candidate> cand;
+  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
+    int c[3];
+    Point p[3];
+    for (int k = 0; k < 3; ++k) {
+      c[k] = cell_of[std::size_t(f->vertex(k)->info())];
+      p[k] = f->vertex(k)->point();
+    }
+    if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
+    int bridges = 0;
+    for (int k = 0; k < 3; ++k)
+      if (CGAL::squared_distance(p[k], p[(k + 1) % 3]) <= d_max2) ++bridges;
+    if (bridges < 2) continue;
+    const double x = (p[0].x() + p[1].x() + p[2].x()) / 3, y = (p[0].y() + p[1].y() + p[2].y()) / 3;
+    if (!in_box(x, y)) continue;
+    cand.push_back({{x, y}, {c[0], c[1], c[2]}});
+  }
+
+  // Single-linkage clustering on a bucket grid of side merge_length.
+  const int nc = int(cand.size());
+  DisjointSets ds(nc);
+  const double bs = o.merge_length;
+  const double ml2 = o.merge_length * o.merge_length;
+  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))), nby = std::max(1L, long(std::floor(g.ly() / bs)));
+  auto bucket_of = [&](const Vec2& p, long* bx, long* by) {
+    *bx = long(std::floor(p[0] / bs));
+    *by = long(std::floor(p[1] / bs));
+    if (g.periodic) {
+      *bx = ((*bx % nbx) + nbx) % nbx;
+      *by = ((*by % nby) + nby) % nby;
+    }
+  };
+  std::unordered_map<long long, std::vector<int>> buckets;
+  auto key = [](long bx, long by) { return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL); };
+  for (int i = 0; i < nc; ++i) {
+    long bx, by;
+    bucket_of(cand[std::size_t(i)].p, &bx, &by);
+    buckets[key(bx, by)].push_back(i);
+  }
+  for (int i = 0; i < nc; ++i) {
+    long bx, by;
+    bucket_of(cand[std::size_t(i)].p, &bx, &by);
+    for (long dy = -1; dy <= 1; ++dy)
+      for (long dx = -1; dx <= 1; ++dx) {
+        long qx = bx + dx, qy = by + dy;
+        if (g.periodic) {
+          qx = ((qx % nbx) + nbx) % nbx;
+          qy = ((qy % nby) + nby) % nby;
+        }
+        const auto it = buckets.find(key(qx, qy));
+        if (it == buckets.end()) continue;
+        for (int j : it->second) {
+          if (j <= i) continue;
+          const Vec2 d = displacement(cand[std::size_t(i)].p, cand[std::size_t(j)].p, g);
+          if (d[0] * d[0] + d[1] * d[1] <= ml2) ds.unite(i, j);
+        }
+      }
+  }
+  std::map<int, std::vector<int>> clusters;  // root -> members, ordered by root
+  for (int i = 0; i < nc; ++i) clusters[ds.find(i)].push_back(i);
+  for (const auto& [root, members] : clusters) {
+    Vertex v;
+    const Vec2 ref = cand[std::size_t(root)].p;
+    Vec2 sum{0, 0};
+    for (int m : members) {
+      const Vec2 d = displacement(ref, cand[std::size_t(m)].p, g);
+      sum[0] += d[0];
+      sum[1] += d[1];
+      v.cells.insert(v.cells.end(), cand[std::size_t(m)].cells, cand[std::size_t(m)].cells + 3);
+    }
+    v.position = {ref[0] + sum[0] / members.size(), ref[1] + sum[1] / members.size()};
+    if (g.periodic) {
+      v.position[0] -= g.lx() * std::floor(v.position[0] / g.lx());
+      v.position[1] -= g.ly() * std::floor(v.position[1] / g.ly());
+    }
+    std::sort(v.cells.begin(), v.cells.end());
+    v.cells.erase(std::unique(v.cells.begin(), v.cells.end()), v.cells.end());
+    topo.vertices.push_back(std::move(v));
+  }
+  std::sort(topo.vertices.begin(), topo.vertices.end(), [](const Vertex& a, const Vertex& b) {
+    return a.position[1] != b.position[1] ? a.position[1] < b.position[1]
+                                          : a.position[0] < b.position[0];
+  });
+  return topo;
+}
+
+}  // namespace cellfield::analysis

@@ -1,0 +1,143 @@
+// `cellfield analyze cells`: per-cell shapes, neighbours, vertices, rosettes,
+// coordination and shape statistics of a trajectory or of segmented images.
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/table.hpp"
+
+#ifndef CELLFIELD_SCRIPTS_DIR
+#define CELLFIELD_SCRIPTS_DIR ""
+#endif
+
+namespace cellfield::apps {
+
+namespace {
+
+struct AnalyzeCellsOptions {
+  std::string input;
+  std::string out;
+  double pixel_size = 1.0;
+  double frame_interval = 1.0;
+  double max_gap = io::kNaN;
+  double merge_length = io::kNaN;
+  double min_contact = io::kNaN;
+  std::string kgamma = "ar";
+  bool include_border = false;
+  bool skeleton = false;
+  bool no_figures = false;
+};
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Figures are a convenience: a missing python3 or matplotlib is a warning.
+void make_figures(const std::string& out) {
+  const char* env = std::getenv("CELLFIELD_PLOT_SCRIPT");
+  const std::string script =
+      env && *env ? env : std::string(CELLFIELD_SCRIPTS_DIR) + "/cellfield_plot.py";
+  if (!std::filesystem::exists(script)) {
+    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures\n", script);
+    return;
+  }
+  const char* py = std::getenv("CELLFIELD_PYTHON");
+  const std::string cmd = fmt::format("{} {} cells {}", py && *py ? py : "python3",
+                                      shell_quote(script), shell_quote(out));
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0)
+    std::cerr << fmt::format(
+        "cellfield: warning: figures not made (`{}` failed; is python3 with matplotlib "
+        "installed?); the tables are complete\n",
+        cmd);
+}
+
+void run(const AnalyzeCellsOptions& o) {
+  io::ImageOptions img;
+  img.pixel_size = o.pixel_size;
+  img.frame_interval = o.frame_interval;
+  img.skeleton = o.skeleton;
+  const auto source = io::open_frame_source(o.input, img);
+
+  analysis::CellAnalysisOptions opts;
+  opts.topology.max_gap = o.max_gap;
+  opts.topology.merge_length = o.merge_length;
+  opts.topology.min_contact = o.min_contact;
+  opts.include_border = o.include_border;
+  opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
+
+  const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
+
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec || !std::filesystem::is_directory(o.out))
+    throw Error(fmt::format("cannot create output folder '{}'", o.out), ExitCode::runtime);
+  const std::filesystem::path dir(o.out);
+  io::write_csv(res.cells, (dir / "cells.csv").string());
+  io::write_csv(res.vertices, (dir / "vertices.csv").string());
+  io::write_csv(res.msd, (dir / "msd.csv").string());
+  io::write_csv(res.contours, (dir / "contours.csv").string());
+  io::write_json(res.summary, (dir / "summary.json").string());
+
+  const auto& s = res.summary;
+  std::cout << fmt::format("{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
+                           source->description(), s["n_frames"].dump(), s["n_cells"].dump(),
+                           s["n_cells_used"].dump(), s["mean_q"].dump(), s["mu"].dump(),
+                           s["n_vertices"].dump(), s["n_rosettes"].dump());
+  if (!o.no_figures) make_figures(o.out);
+}
+
+}  // namespace
+
+void register_analyze_cells(CLI::App& analyze) {
+  auto o = std::make_shared<AnalyzeCellsOptions>();
+  CLI::App* cmd = analyze.add_subcommand(
+      "cells", "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
+               "or of label images (see docs/analysis.md)");
+  cmd->add_option("INPUT", o->input,
+                  "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
+                  "file.h5:/dataset, or a folder of numbered images")
+      ->required();
+  cmd->add_option("--out", o->out, "output folder (created if needed)")->required();
+  cmd->add_option("--pixel-size", o->pixel_size, "image input: length units per pixel")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--frame-interval", o->frame_interval, "image input: time units per frame")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-gap", o->max_gap,
+                  "widest gap between two cells that still counts as a shared membrane, length "
+                  "units (default: 2 pixels / grid spacings)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--merge-length", o->merge_length,
+                  "junctions closer than this are one vertex, length units (default: "
+                  "max(1.5, (max_gap/h + 1)/2) grid spacings)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--min-contact", o->min_contact,
+                  "shortest membrane that makes two cells neighbours, length units (default: "
+                  "1.5 grid spacings; shorter contacts are corner contacts)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--kgamma-variable", o->kgamma,
+                  "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
+      ->check(CLI::IsMember({"ar", "atia"}))
+      ->capture_default_str();
+  cmd->add_flag("--include-border", o->include_border,
+                "count cells touching the image border or a wall in the statistics");
+  cmd->add_flag("--skeleton", o->skeleton,
+                "image input is a membrane skeleton (non-zero membranes on zero cells); "
+                "otherwise binary skeletons are auto-detected");
+  cmd->add_flag("--no-figures", o->no_figures, "write tables only");
+  cmd->callback([o]() { run(*o); });
+}
+
+}  // namespace cellfield::apps

@@ -1,0 +1,51 @@
+#pragma once
+// Generic tables with stable column names, written as CSV, and JSON documents.
+// Every writer goes through write_file_atomic: the content is written to a
+// temporary file next to the target and renamed over it, so a reader (or a
+// crashed run) never sees a half-written file under the final name.
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace cellfield::io {
+
+// One cell of a table: integers print exactly, doubles round-trip (shortest
+// representation), NaN prints as "nan", strings are quoted when needed.
+using TableValue = std::variant<std::int64_t, double, std::string>;
+
+class Table {
+ public:
+  Table() = default;
+  explicit Table(std::vector<std::string> columns);
+
+  const std::vector<std::string>& columns() const { return columns_; }
+  std::size_t n_rows() const { return rows_.size(); }
+  const std::vector<TableValue>& row(std::size_t i) const { return rows_[i]; }
+  // Index of a column by name; throws cellfield::Error when absent.
+  std::size_t column(const std::string& name) const;
+
+  // Throws cellfield::Error when the row length differs from the column count.
+  void add_row(std::vector<TableValue> values);
+
+  // Convenience accessors for tests and downstream code.
+  double number(std::size_t row, const std::string& col) const;
+
+ private:
+  std::vector<std::string> columns_;
+  std::vector<std::vector<TableValue>> rows_;
+};
+
+std::string to_csv(const Table& table);
+void write_csv(const Table& table, const std::string& path);
+
+// NaN and infinities are written as null (JSON has no NaN).
+void write_json(const nlohmann::json& doc, const std::string& path, int indent = 2);
+
+// Writes `contents` to `path` via a temporary file and rename; throws
+// cellfield::Error naming the path on failure.
+void write_file_atomic(const std::string& path, const std::string& contents);
+
+}  // namespace cellfield::io

@@ -1,0 +1,598 @@
+// Pixel readers and writers for label images: TIFF, PNG, HDF5 datasets and
+// folders of numbered images. Every frame is decoded into uint32 labels; any
+// value that is not a non-negative integer below 2^32 is refused, because a
+// label image carrying fractional values is an intensity image by mistake.
+#include <algorithm>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <csetjmp>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <regex>
+
+#include <fmt/format.h>
+#include <hdf5.h>
+#include <png.h>
+#include <tiffio.h>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/label_image.hpp"
+
+namespace cellfield::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---------------------------------------------------------------- common ----
+
+enum class Container { tiff, png, hdf5 };
+
+struct Entry {
+  Container kind;
+  std::string file;     // file on disk
+  std::string dataset;  // HDF5 only
+  int index = 0;        // TIFF page or HDF5 slice (-1: the dataset is 2-D)
+};
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+bool has_ext(const fs::path& p, std::initializer_list<const char*> exts) {
+  const std::string e = lower(p.extension().string());
+  for (const char* x : exts)
+    if (e == x) return true;
+  return false;
+}
+
+// Checks that a decoded value is a usable label and converts it.
+inline std::uint32_t to_label(double v, const std::string& where) {
+  if (!(v >= 0.0) || v > double(std::numeric_limits<std::uint32_t>::max()) || v != std::floor(v))
+    throw InputError(fmt::format(
+        "{}: pixel value {} is not a label (labels are non-negative integers; "
+        "is this an intensity image rather than a segmentation?)",
+        where, v));
+  return std::uint32_t(v);
+}
+
+// ------------------------------------------------------------------ TIFF ----
+
+thread_local std::string tiff_last_error;
+
+void tiff_error_handler(const char* module, const char* fmt_str, va_list ap) {
+  char buf[512];
+  std::vsnprintf(buf, sizeof buf, fmt_str, ap);
+  tiff_last_error = module ? std::string(module) + ": " + buf : std::string(buf);
+}
+
+struct TiffHandle {
+  TIFF* tif = nullptr;
+  explicit TiffHandle(const std::string& path, const char* mode = "r") {
+    TIFFSetErrorHandler(tiff_error_handler);
+    TIFFSetWarningHandler(nullptr);  // unknown tags from microscopes are common and harmless
+    tiff_last_error.clear();
+    tif = TIFFOpen(path.c_str(), mode);
+    if (!tif)
+      throw InputError(fmt::format("cannot read TIFF '{}'{}", path,
+                                   tiff_last_error.empty() ? "" : ": " + tiff_last_error));
+  }
+  ~TiffHandle() {
+    if (tif) TIFFClose(tif);
+  }
+};
+
+struct TiffPage {
+  std::uint32_t w = 0, h = 0;
+  std::uint16_t bits = 0, format = SAMPLEFORMAT_UINT, spp = 1;
+};
+
+TiffPage tiff_page_info(TIFF* tif, const std::string& where) {
+  TiffPage p;
+  TIFFGetField(tif, TIFFTAG_IMAGEWIDTH, &p.w);
+  TIFFGetField(tif, TIFFTAG_IMAGELENGTH, &p.h);
+  TIFFGetFieldDefaulted(tif, TIFFTAG_BITSPERSAMPLE, &p.bits);
+  TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLEFORMAT, &p.format);
+  TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLESPERPIXEL, &p.spp);
+  if (p.w == 0 || p.h == 0) throw InputError(fmt::format("{}: empty image", where));
+  if (p.spp != 1)
+    throw InputError(fmt::format(
+        "{}: {} samples per pixel (colour or multi-channel, i.e. 3-D data where a 2-D label "
+        "image is expected)",
+        where, p.spp));
+  const bool ok_int = (p.format == SAMPLEFORMAT_UINT || p.format == SAMPLEFORMAT_INT) &&
+                      (p.bits == 1 || p.bits == 8 || p.bits == 16 || p.bits == 32 || p.bits == 64);
+  const bool ok_float = p.format == SAMPLEFORMAT_IEEEFP && (p.bits == 32 || p.bits == 64);
+  if (!ok_int && !ok_float)
+    throw InputError(fmt::format("{}: unsupported TIFF pixel type ({} bits, sample format {})",
+                                 where, p.bits, p.format));
+  if (TIFFIsTiled(tif))
+    throw InputError(fmt::format("{}: tiled TIFF is not supported; save it with strips", where));
+  return p;
+}
+
+// Decodes one scanline of `p`'s type into labels.
+void decode_row(const unsigned char* buf, const TiffPage& p, std::uint32_t* out,
+                const std::string& where) {
+  const std::uint32_t w = p.w;
+  if (p.bits == 1) {
+    for (std::uint32_t x = 0; x < w; ++x) out[x] = (buf[x >> 3] >> (7 - (x & 7))) & 1u;
+    return;
+  }
+  auto run = [&](auto tag) {
+    using T = decltype(tag);
+    for (std::uint32_t x = 0; x < w; ++x) {
+      T v;
+      std::memcpy(&v, buf + std::size_t(x) * sizeof(T), sizeof(T));
+      if constexpr (std::is_same_v<T, std::uint8_t> || std::is_same_v<T, std::uint16_t> ||
+                    std::is_same_v<T, std::uint32_t>) {
+        out[x] = v;
+      } else {
+        out[x] = to_label(double(v), where);
+      }
+    }
+  };
+  if (p.format == SAMPLEFORMAT_IEEEFP) {
+    if (p.bits == 32) run(float{});
+    else run(double{});
+  } else if (p.format == SAMPLEFORMAT_UINT) {
+    if (p.bits == 8) run(std::uint8_t{});
+    else if (p.bits == 16) run(std::uint16_t{});
+    else if (p.bits == 32) run(std::uint32_t{});
+    else run(std::uint64_t{});
+  } else {
+    if (p.bits == 8) run(std::int8_t{});
+    else if (p.bits == 16) run(std::int16_t{});
+    else if (p.bits == 32) run(std::int32_t{});
+    else run(std::int64_t{});
+  }
+}
+
+int tiff_count_pages(const std::string& path) {
+  TiffHandle t(path);
+  int n = 0;
+  do {
+    ++n;
+  } while (TIFFReadDirectory(t.tif));
+  return n;
+}
+
+LabelImage tiff_read_page(const std::string& path, int page, int n_pages) {
+  const std::string where =
+      n_pages > 1 ? fmt::format("'{}' page {}", path, page) : fmt::format("'{}'", path);
+  TiffHandle t(path);
+  if (!TIFFSetDirectory(t.tif, tdir_t(page)))
+    throw InputError(fmt::format("{}: cannot select page", where));
+  const TiffPage p = tiff_page_info(t.tif, where);
+  LabelImage img;
+  img.nx = int(p.w);
+  img.ny = int(p.h);
+  img.labels.resize(std::size_t(p.w) * p.h);
+  std::vector<unsigned char> buf(std::size_t(TIFFScanlineSize(t.tif)));
+  for (std::uint32_t y = 0; y < p.h; ++y) {
+    if (TIFFReadScanline(t.tif, buf.data(), y, 0) < 0)
+      throw InputError(fmt::format("{}: corrupt data in row {}{}", where, y,
+                                   tiff_last_error.empty() ? "" : ": " + tiff_last_error));
+    decode_row(buf.data(), p, img.labels.data() + std::size_t(y) * p.w, where);
+  }
+  return img;
+}
+
+// ------------------------------------------------------------------- PNG ----
+
+struct PngError {
+  std::jmp_buf jmp;
+  char msg[256] = {0};
+};
+
+void png_error_fn(png_structp png, png_const_charp msg) {
+  auto* e = static_cast<PngError*>(png_get_error_ptr(png));
+  std::snprintf(e->msg, sizeof e->msg, "%s", msg);
+  std::longjmp(e->jmp, 1);
+}
+void png_warning_fn(png_structp, png_const_charp) {}
+
+// Reads header (and pixels when `pixels` is non-null). Only plain C state lives
+// between setjmp and longjmp.
+void png_read(const std::string& path, int* w, int* h, std::vector<std::uint32_t>* pixels) {
+  FILE* fp = std::fopen(path.c_str(), "rb");
+  if (!fp) throw InputError(fmt::format("cannot open PNG '{}'", path));
+  unsigned char sig[8];
+  if (std::fread(sig, 1, 8, fp) != 8 || png_sig_cmp(sig, 0, 8)) {
+    std::fclose(fp);
+    throw InputError(fmt::format("'{}' is not a PNG file", path));
+  }
+  PngError err;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  // volatile: modified between setjmp and a possible longjmp.
+  unsigned char* volatile data = nullptr;
+  png_bytep* volatile rows = nullptr;
+  std::string problem;
+  if (setjmp(err.jmp)) {
+    problem = err.msg;
+  } else {
+    png_init_io(png, fp);
+    png_set_sig_bytes(png, 8);
+    png_read_info(png, info);
+    const int ct = png_get_color_type(png, info);
+    const int bd = png_get_bit_depth(png, info);
+    *w = int(png_get_image_width(png, info));
+    *h = int(png_get_image_height(png, info));
+    if (ct != PNG_COLOR_TYPE_GRAY && ct != PNG_COLOR_TYPE_PALETTE) {
+      problem = "colour PNG; a label image must be grey (8 or 16 bit) or palette-indexed";
+    } else if (pixels) {
+      if (bd < 8) png_set_packing(png);  // one byte per pixel, values unscaled
+      png_read_update_info(png, info);
+      const std::size_t rb = png_get_rowbytes(png, info);
+      data = static_cast<unsigned char*>(std::malloc(rb * std::size_t(*h)));
+      rows = static_cast<png_bytep*>(std::malloc(sizeof(png_bytep) * std::size_t(*h)));
+      for (int y = 0; y < *h; ++y) rows[y] = data + rb * std::size_t(y);
+      png_read_image(png, rows);
+      pixels->resize(std::size_t(*w) * std::size_t(*h));
+      for (int y = 0; y < *h; ++y)
+        for (int x = 0; x < *w; ++x)
+          (*pixels)[std::size_t(y) * *w + x] =
+              bd == 16 ? (std::uint32_t(rows[y][2 * x]) << 8) | rows[y][2 * x + 1] : rows[y][x];
+    }
+  }
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::free(data);
+  std::free(rows);
+  std::fclose(fp);
+  if (!problem.empty()) throw InputError(fmt::format("cannot read PNG '{}': {}", path, problem));
+}
+
+// ------------------------------------------------------------------ HDF5 ----
+
+// Silences the HDF5 error stack while in scope (we report our own message).
+struct H5Quiet {
+  H5E_auto2_t func = nullptr;
+  void* data = nullptr;
+  H5Quiet() {
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~H5Quiet() { H5Eset_auto2(H5E_DEFAULT, func, data); }
+};
+
+struct H5Dataset {
+  hid_t file = -1, dset = -1, space = -1;
+  std::vector<hsize_t> dims;
+  bool is_float = false;
+  H5Dataset(const std::string& path, const std::string& name) {
+    H5Quiet quiet;
+    file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file < 0) throw InputError(fmt::format("cannot open HDF5 file '{}'", path));
+    dset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    if (dset < 0) {
+      close();
+      throw InputError(fmt::format("HDF5 file '{}' has no dataset '{}'", path, name));
+    }
+    space = H5Dget_space(dset);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    dims.resize(std::size_t(std::max(rank, 0)));
+    H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    const hid_t type = H5Dget_type(dset);
+    const H5T_class_t cls = H5Tget_class(type);
+    H5Tclose(type);
+    if (cls != H5T_INTEGER && cls != H5T_FLOAT) {
+      close();
+      throw InputError(fmt::format("'{}:{}': dataset is not numeric", path, name));
+    }
+    is_float = cls == H5T_FLOAT;
+    if (rank != 2 && rank != 3) {
+      close();
+      throw InputError(fmt::format(
+          "'{}:{}': dataset has {} dimensions; expected 2 (one image) or 3 (time, row, column)",
+          path, name, rank));
+    }
+  }
+  void close() {
+    if (space >= 0) H5Sclose(space);
+    if (dset >= 0) H5Dclose(dset);
+    if (file >= 0) H5Fclose(file);
+    space = dset = file = -1;
+  }
+  ~H5Dataset() { close(); }
+};
+
+LabelImage hdf5_read_slice(const Entry& e) {
+  H5Dataset d(e.file, e.dataset);
+  H5Quiet quiet;
+  const bool stack = d.dims.size() == 3;
+  const hsize_t ny = d.dims[stack ? 1 : 0], nx = d.dims[stack ? 2 : 1];
+  std::vector<hsize_t> start(d.dims.size(), 0), count = d.dims;
+  if (stack) {
+    start[0] = hsize_t(e.index);
+    count[0] = 1;
+  }
+  H5Sselect_hyperslab(d.space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  const hsize_t mdims[2] = {ny, nx};
+  const hid_t mem = H5Screate_simple(2, mdims, nullptr);
+  const std::string where = stack ? fmt::format("'{}:{}' frame {}", e.file, e.dataset, e.index)
+                                  : fmt::format("'{}:{}'", e.file, e.dataset);
+  LabelImage img;
+  img.nx = int(nx);
+  img.ny = int(ny);
+  img.labels.resize(std::size_t(nx * ny));
+  herr_t st;
+  if (d.is_float) {
+    std::vector<double> buf(img.labels.size());
+    st = H5Dread(d.dset, H5T_NATIVE_DOUBLE, mem, d.space, H5P_DEFAULT, buf.data());
+    if (st >= 0)
+      for (std::size_t i = 0; i < buf.size(); ++i) img.labels[i] = to_label(buf[i], where);
+  } else {
+    std::vector<std::int64_t> buf(img.labels.size());
+    st = H5Dread(d.dset, H5T_NATIVE_INT64, mem, d.space, H5P_DEFAULT, buf.data());
+    if (st >= 0)
+      for (std::size_t i = 0; i < buf.size(); ++i) img.labels[i] = to_label(double(buf[i]), where);
+  }
+  H5Sclose(mem);
+  if (st < 0) throw InputError(fmt::format("{}: cannot read dataset", where));
+  return img;
+}
+
+// Splits "file.h5:/path" when the part before the last ':' is an existing file.
+bool split_hdf5(const std::string& input, std::string* file, std::string* dataset) {
+  const auto pos = input.rfind(':');
+  if (pos == std::string::npos || pos == 0) return false;
+  const std::string f = input.substr(0, pos);
+  std::error_code ec;
+  if (!fs::is_regular_file(f, ec)) return false;
+  *file = f;
+  *dataset = input.substr(pos + 1);
+  if (dataset->empty()) *dataset = "/";
+  return true;
+}
+
+// --------------------------------------------------------------- folders ----
+
+// Natural order of numbered files: by the last run of digits, then by name.
+std::vector<fs::path> numbered_images(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& de : fs::directory_iterator(dir))
+    if (de.is_regular_file() && has_ext(de.path(), {".tif", ".tiff", ".png"}))
+      files.push_back(de.path());
+  static const std::regex digits("([0-9]+)[^0-9]*$");
+  auto number = [](const fs::path& p) -> long long {
+    std::smatch m;
+    const std::string s = p.filename().string();
+    if (std::regex_search(s, m, digits)) return std::stoll(m[1].str());
+    return -1;
+  };
+  std::sort(files.begin(), files.end(), [&](const fs::path& a, const fs::path& b) {
+    const long long na = number(a), nb = number(b);
+    if (na != nb) return na < nb;
+    return a.filename() < b.filename();
+  });
+  return files;
+}
+
+void image_size(const Entry& e, int* w, int* h) {
+  if (e.kind == Container::png) {
+    png_read(e.file, w, h, nullptr);
+  } else {
+    TiffHandle t(e.file);
+    const TiffPage p = tiff_page_info(t.tif, fmt::format("'{}'", e.file));
+    *w = int(p.w);
+    *h = int(p.h);
+  }
+}
+
+}  // namespace
+
+// ------------------------------------------------------------ LabelStack ----
+
+struct LabelStack::Impl {
+  std::vector<Entry> entries;
+  int tiff_pages = 1;  // pages of a single TIFF stack (for messages)
+};
+
+LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>()) {
+  std::error_code ec;
+  std::string h5file, h5set;
+  auto& entries = impl_->entries;
+  auto size_check = [&](int w, int h, const std::string& where) {
+    if (info_.nx == 0) {
+      info_.nx = w;
+      info_.ny = h;
+    } else if (w != info_.nx || h != info_.ny) {
+      throw InputError(fmt::format(
+          "frames of different sizes in '{}': {} is {}x{}, the first frame is {}x{}", input,
+          where, w, h, info_.nx, info_.ny));
+    }
+  };
+  if (fs::is_directory(input, ec)) {
+    info_.kind = "folder";
+    for (const fs::path& p : numbered_images(input)) {
+      Entry e{has_ext(p, {".png"}) ? Container::png : Container::tiff, p.string(), "", 0};
+      if (e.kind == Container::tiff && tiff_count_pages(e.file) > 1)
+        throw InputError(fmt::format(
+            "'{}' in folder '{}' is a multi-page TIFF (3-D data where a 2-D image is expected)",
+            e.file, input));
+      int w = 0, h = 0;
+      image_size(e, &w, &h);
+      size_check(w, h, fmt::format("'{}'", e.file));
+      entries.push_back(e);
+    }
+    if (entries.empty())
+      throw InputError(fmt::format("folder '{}' holds no .tif/.tiff/.png images", input));
+  } else if (split_hdf5(input, &h5file, &h5set)) {
+    info_.kind = "HDF5";
+    H5Dataset d(h5file, h5set);
+    const bool stack = d.dims.size() == 3;
+    info_.ny = int(d.dims[stack ? 1 : 0]);
+    info_.nx = int(d.dims[stack ? 2 : 1]);
+    const int n = stack ? int(d.dims[0]) : 1;
+    for (int k = 0; k < n; ++k) entries.push_back({Container::hdf5, h5file, h5set, stack ? k : -1});
+    if (entries.empty()) throw InputError(fmt::format("'{}': dataset holds no frame", input));
+  } else if (fs::is_regular_file(input, ec)) {
+    const fs::path p(input);
+    if (has_ext(p, {".png"})) {
+      info_.kind = "PNG";
+      Entry e{Container::png, input, "", 0};
+      png_read(input, &info_.nx, &info_.ny, nullptr);
+      entries.push_back(e);
+    } else if (has_ext(p, {".tif", ".tiff"})) {
+      info_.kind = "TIFF";
+      const int n = tiff_count_pages(input);
+      impl_->tiff_pages = n;
+      TiffHandle t(input);
+      for (int k = 0; k < n; ++k) {
+        TIFFSetDirectory(t.tif, tdir_t(k));
+        const TiffPage pg = tiff_page_info(t.tif, fmt::format("'{}' page {}", input, k));
+        size_check(int(pg.w), int(pg.h), fmt::format("page {}", k));
+        entries.push_back({Container::tiff, input, "", k});
+      }
+    } else if (has_ext(p, {".h5", ".hdf5", ".he5"})) {
+      throw InputError(fmt::format(
+          "'{}' is an HDF5 file but not a cellfield trajectory; name the label dataset as "
+          "'{}:/path/to/dataset'",
+          input, input));
+    } else {
+      throw InputError(fmt::format(
+          "'{}': unknown image type (expected .tif, .tiff, .png, file.h5:/dataset or a folder)",
+          input));
+    }
+  } else {
+    throw InputError(fmt::format("input '{}' does not exist", input));
+  }
+  info_.n_frames = int(entries.size());
+}
+
+LabelStack::~LabelStack() = default;
+
+LabelImage LabelStack::read(int k) const {
+  if (k < 0 || k >= info_.n_frames)
+    throw InputError(fmt::format("frame {} out of range (0..{})", k, info_.n_frames - 1));
+  const Entry& e = impl_->entries[std::size_t(k)];
+  LabelImage img;
+  switch (e.kind) {
+    case Container::tiff:
+      img = tiff_read_page(e.file, e.index, info_.kind == "TIFF" ? impl_->tiff_pages : 1);
+      break;
+    case Container::png:
+      png_read(e.file, &img.nx, &img.ny, &img.labels);
+      break;
+    case Container::hdf5:
+      img = hdf5_read_slice(e);
+      break;
+  }
+  if (img.nx != info_.nx || img.ny != info_.ny)
+    throw InputError(fmt::format("frame {} of '{}' changed size while reading", k, e.file));
+  return img;
+}
+
+std::vector<LabelImage> read_label_stack(const std::string& input) {
+  LabelStack s(input);
+  std::vector<LabelImage> out;
+  for (int k = 0; k < s.info().n_frames; ++k) out.push_back(s.read(k));
+  return out;
+}
+
+LabelImage read_label_image(const std::string& input) {
+  LabelStack s(input);
+  if (s.info().n_frames != 1)
+    throw InputError(fmt::format(
+        "'{}' holds {} frames (3-D data) where a single 2-D image is expected", input,
+        s.info().n_frames));
+  return s.read(0);
+}
+
+// --------------------------------------------------------------- writers ----
+
+void write_tiff_stack(const std::string& path, int nx, int ny,
+                      const std::vector<std::vector<double>>& frames, TiffSample sample) {
+  TIFFSetErrorHandler(tiff_error_handler);
+  TIFF* tif = TIFFOpen(path.c_str(), "w");
+  if (!tif) throw Error(fmt::format("cannot write TIFF '{}'", path), ExitCode::runtime);
+  const int bits = sample == TiffSample::u8 ? 8 : sample == TiffSample::u16 ? 16
+                   : sample == TiffSample::f64 ? 64 : 32;
+  const int format = (sample == TiffSample::f32 || sample == TiffSample::f64) ? SAMPLEFORMAT_IEEEFP
+                                                                              : SAMPLEFORMAT_UINT;
+  std::vector<unsigned char> row(std::size_t(nx) * std::size_t(bits / 8));
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, std::uint32_t(nx));
+    TIFFSetField(tif, TIFFTAG_IMAGELENGTH, std::uint32_t(ny));
+    TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, bits);
+    TIFFSetField(tif, TIFFTAG_SAMPLEFORMAT, format);
+    TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, 1);
+    TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(tif, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, std::uint32_t(ny));
+    if (frames.size() > 1) {
+      TIFFSetField(tif, TIFFTAG_SUBFILETYPE, FILETYPE_PAGE);
+      TIFFSetField(tif, TIFFTAG_PAGENUMBER, std::uint16_t(k), std::uint16_t(frames.size()));
+    }
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        const double v = frames[k][std::size_t(y) * nx + x];
+        unsigned char* p = row.data() + std::size_t(x) * (bits / 8);
+        switch (sample) {
+          case TiffSample::u8: { std::uint8_t t = std::uint8_t(v); std::memcpy(p, &t, 1); break; }
+          case TiffSample::u16: { std::uint16_t t = std::uint16_t(v); std::memcpy(p, &t, 2); break; }
+          case TiffSample::u32: { std::uint32_t t = std::uint32_t(v); std::memcpy(p, &t, 4); break; }
+          case TiffSample::f32: { float t = float(v); std::memcpy(p, &t, 4); break; }
+          case TiffSample::f64: std::memcpy(p, &v, 8); break;
+        }
+      }
+      if (TIFFWriteScanline(tif, row.data(), std::uint32_t(y), 0) < 0) {
+        TIFFClose(tif);
+        throw Error(fmt::format("writing TIFF '{}' failed", path), ExitCode::runtime);
+      }
+    }
+    TIFFWriteDirectory(tif);
+  }
+  TIFFClose(tif);
+}
+
+void write_label_tiff(const std::string& path, const std::vector<LabelImage>& frames) {
+  if (frames.empty()) throw Error("write_label_tiff: no frames", ExitCode::internal);
+  std::vector<std::vector<double>> data;
+  for (const auto& f : frames) data.emplace_back(f.labels.begin(), f.labels.end());
+  write_tiff_stack(path, frames[0].nx, frames[0].ny, data, TiffSample::u32);
+}
+
+void write_label_png(const std::string& path, const LabelImage& image, int bit_depth) {
+  FILE* fp = std::fopen(path.c_str(), "wb");
+  if (!fp) throw Error(fmt::format("cannot write PNG '{}'", path), ExitCode::runtime);
+  PngError err;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  png_infop info = png_create_info_struct(png);
+  const std::size_t bpp = bit_depth == 16 ? 2 : 1;
+  unsigned char* row = static_cast<unsigned char*>(std::malloc(bpp * std::size_t(image.nx)));
+  bool failed = false;
+  if (setjmp(err.jmp)) {
+    failed = true;
+  } else {
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, png_uint_32(image.nx), png_uint_32(image.ny), bit_depth,
+                 PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < image.ny; ++y) {
+      for (int x = 0; x < image.nx; ++x) {
+        const std::uint32_t v = image.at(x, y);
+        if (bpp == 2) {
+          row[2 * x] = (v >> 8) & 0xff;
+          row[2 * x + 1] = v & 0xff;
+        } else {
+          row[x] = v & 0xff;
+        }
+      }
+      png_write_row(png, row);
+    }
+    png_write_end(png, nullptr);
+  }
+  png_destroy_write_struct(&png, &info);
+  std::free(row);
+  std::fclose(fp);
+  if (failed) throw Error(fmt::format("writing PNG '{}' failed: {}", path, err.msg), ExitCode::runtime);
+}
+
+}  // namespace cellfield::io
