@@ -5,6 +5,9 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
+
+#include <sys/wait.h>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -51,15 +54,31 @@ void make_figures(const std::string& out) {
     std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures\n", script);
     return;
   }
-  const char* py = std::getenv("CELLFIELD_PYTHON");
-  const std::string cmd = fmt::format("{} {} cells {}", py && *py ? py : "python3",
-                                      shell_quote(script), shell_quote(out));
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0)
-    std::cerr << fmt::format(
-        "cellfield: warning: figures not made (`{}` failed; is python3 with matplotlib "
-        "installed?); the tables are complete\n",
-        cmd);
+  // The first python3 on PATH may lack matplotlib (virtualenvs, pyenv); the
+  // Debian interpreter is the fallback. The script exits 3 when imports fail.
+  std::vector<std::string> pythons;
+  if (const char* py = std::getenv("CELLFIELD_PYTHON"); py && *py) pythons.emplace_back(py);
+  pythons.emplace_back("python3");
+  pythons.emplace_back("/usr/bin/python3");
+  std::string tried;
+  for (const std::string& py : pythons) {
+    const std::string cmd =
+        fmt::format("{} {} cells {}", shell_quote(py), shell_quote(script), shell_quote(out));
+    const int status = std::system(cmd.c_str());
+    if (status != -1 && WIFEXITED(status)) {
+      const int rc = WEXITSTATUS(status);
+      if (rc == 0) return;
+      if (rc != 3 && rc != 127) {  // the script ran and failed: no point in another python
+        tried = cmd;
+        break;
+      }
+    }
+    tried += (tried.empty() ? "" : ", ") + py;
+  }
+  std::cerr << fmt::format(
+      "cellfield: warning: figures not made (tried {}; is python3 with matplotlib "
+      "installed?); the tables are complete\n",
+      tried);
 }
 
 void run(const AnalyzeCellsOptions& o) {
@@ -94,6 +113,7 @@ void run(const AnalyzeCellsOptions& o) {
                            source->description(), s["n_frames"].dump(), s["n_cells"].dump(),
                            s["n_cells_used"].dump(), s["mean_q"].dump(), s["mu"].dump(),
                            s["n_vertices"].dump(), s["n_rosettes"].dump());
+  std::cout.flush();
   if (!o.no_figures) make_figures(o.out);
 }
 

@@ -1,0 +1,46 @@
+// The whole pipeline of `cellfield analyze cells` from files on disk.
+#include <gtest/gtest.h>
+
+#include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/label_image.hpp"
+#include "synthetic.hpp"
+#include "temp_dir.hpp"
+
+using namespace cellfield;
+
+TEST(AnalyzeCells, SquareGridStackSummary) {
+  synth::TempDir tmp;
+  const io::LabelImage img = synth::square_grid(6, 5, 12, 2);
+  io::write_label_tiff(tmp.file("grid.tif"), {img, img});
+  io::ImageOptions io_opts;
+  io_opts.pixel_size = 0.25;
+  const auto src = io::open_frame_source(tmp.file("grid.tif"), io_opts);
+  analysis::CellAnalysisOptions opts;
+  const auto res = analysis::analyze_cells(*src, opts);
+  const auto& s = res.summary;
+  EXPECT_EQ(s["n_frames"], 2);
+  EXPECT_EQ(s["n_cells"], 60);
+  EXPECT_EQ(s["n_cells_used"], 2 * 4 * 3);  // interior cells only
+  EXPECT_EQ(s["mean_q"], 4.0);
+  EXPECT_EQ(s["P_q"]["4"], 1.0);
+  EXPECT_EQ(s["mu"], 4.0);
+  EXPECT_EQ(s["phase"], "liquid");
+  EXPECT_EQ(s["n_vertices"], 2 * 5 * 4);
+  EXPECT_EQ(s["n_rosettes"], s["n_vertices"]);
+  EXPECT_EQ(s["rosette_ratio"], 1.0);
+  EXPECT_EQ(s["mean_aspect_ratio"], 1.0);
+  // Identical aspect ratios: no shape variability to fit; reported, not fatal.
+  EXPECT_TRUE(s["k_gamma"].is_null());
+  EXPECT_TRUE(s.contains("k_gamma_ci"));
+  // Columns named by the issue, in physical units.
+  for (const char* c : {"frame", "label", "x", "y", "area", "perimeter", "aspect_ratio",
+                        "orientation", "q", "on_border", "psi6"})
+    EXPECT_NO_THROW(res.cells.column(c)) << c;
+  EXPECT_EQ(res.vertices.columns()[0], "frame");
+  EXPECT_DOUBLE_EQ(res.cells.number(0, "area"), 144 * 0.0625);
+  EXPECT_DOUBLE_EQ(res.cells.number(0, "x"), 5.5 * 0.25);
+  // Label movie without kept identities: cells are tracked by overlap.
+  EXPECT_EQ(res.cells.number(0, "track"), res.cells.number(30, "track"));
+  EXPECT_DOUBLE_EQ(res.cells.number(30, "vx"), 0.0);
+}

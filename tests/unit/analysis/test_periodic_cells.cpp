@@ -1,0 +1,110 @@
+// A simulation-like frame in a periodic (rectangular) box: smooth tanh phase
+// fields, cells straddling the boundary, neighbours across it.
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include "cellfield/analysis/cell_analysis.hpp"
+#include "synthetic.hpp"
+
+using namespace cellfield;
+
+namespace {
+
+constexpr int kNx = 120, kNy = 104, kCols = 10, kRows = 10;
+
+// The six nearest sites under the minimum image: the Voronoi neighbours of a
+// (nearly) hexagonal lattice.
+std::set<int> lattice_neighbours(const std::vector<std::array<double, 2>>& s, int i, double h) {
+  std::vector<std::pair<double, int>> d;
+  for (int j = 0; j < int(s.size()); ++j) {
+    if (j == i) continue;
+    double dx = s[j][0] - s[i][0], dy = s[j][1] - s[i][1];
+    dx -= kNx * std::round(dx / kNx);
+    dy -= kNy * std::round(dy / kNy);
+    d.emplace_back(std::hypot(dx, dy), j);
+  }
+  std::sort(d.begin(), d.end());
+  std::set<int> out;
+  for (int k = 0; k < 6; ++k) out.insert(d[std::size_t(k)].second);
+  return out;
+}
+
+}  // namespace
+
+class PeriodicFrame : public ::testing::TestWithParam<double> {};
+
+TEST_P(PeriodicFrame, NeighboursAcrossThePeriodicBoundary) {
+  const double gap = GetParam();  // in grid points, between the phi = 0 lines
+  const double h = 0.5;
+  // Offsets put whole rows and columns of cells across x = 0 and y = 0.
+  const auto sites = synth::periodic_hex_sites(kCols, kRows, kNx, kNy, 5.5, 3.3);
+  const io::Frame f = synth::periodic_voronoi_frame(kNx, kNy, sites, h, 1.0, 12, gap);
+  analysis::CellAnalysisOptions opts;
+  opts.topology.max_gap = 2.0 * h;  // 2 grid spacings
+  const auto fa = analysis::analyze_frame(f, opts);
+  int straddling = 0, across = 0;
+  for (int i = 0; i < int(f.cells.size()); ++i) {
+    const auto& p = f.cells[std::size_t(i)].patch;
+    straddling += p.ox < 0 || p.oy < 0 || p.ox + p.w > kNx || p.oy + p.h > kNy;
+    const std::set<int> want = lattice_neighbours(sites, i, h);
+    const auto& got = fa.topology.neighbours[std::size_t(i)];
+    EXPECT_EQ(std::set<int>(got.begin(), got.end()), want) << "cell " << i;
+    for (int j : got)
+      across += std::abs(sites[std::size_t(j)][0] - sites[std::size_t(i)][0]) > kNx / 2.0 ||
+                std::abs(sites[std::size_t(j)][1] - sites[std::size_t(i)][1]) > kNy / 2.0;
+    EXPECT_FALSE(fa.shapes[std::size_t(i)].geometry.on_border);
+    // Periodic-aware centre of mass: the site, wrapped, in length units.
+    analysis::Vec2 site{sites[std::size_t(i)][0] * h, sites[std::size_t(i)][1] * h};
+    const analysis::Vec2 d = analysis::displacement(site, fa.shapes[std::size_t(i)].geometry.com, f.grid);
+    EXPECT_LT(std::hypot(d[0], d[1]), 0.1 * h) << "cell " << i;
+    EXPECT_GE(fa.shapes[std::size_t(i)].geometry.com[0], 0);
+    EXPECT_LT(fa.shapes[std::size_t(i)].geometry.com[0], f.grid.lx());
+  }
+  EXPECT_GE(straddling, 10);
+  EXPECT_GE(across, 40);  // neighbour pairs whose sites lie on opposite sides
+  // Every junction of the lattice is a three-fold vertex: 2 per cell.
+  EXPECT_EQ(fa.topology.vertices.size(), 2 * f.cells.size());
+  for (const auto& v : fa.topology.vertices) EXPECT_EQ(v.degree(), 3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Gaps, PeriodicFrame, ::testing::Values(0.0, 1.5));
+
+TEST(PeriodicFrame, AreasSumToTheBoxWithoutGaps) {
+  const auto sites = synth::periodic_hex_sites(kCols, kRows, kNx, kNy, 5.5, 3.3);
+  const io::Frame f = synth::periodic_voronoi_frame(kNx, kNy, sites, 1.0, 1.0, 12, 0.0);
+  const auto fa = analysis::analyze_frame(f, {});
+  double total = 0;
+  for (const auto& s : fa.shapes) total += s.geometry.area;
+  // phit = (1 + tanh)/2 of two neighbours sums to one across a shared straight
+  // interface (tanh is odd), so the areas tile the box up to the junctions,
+  // where three diffuse interfaces overlap (phit = 1/2 each at the vertex).
+  // That excess is O(eps^2) per vertex: a few percent here (eps = 1 point).
+  EXPECT_NEAR(total, double(kNx) * kNy, 0.03 * kNx * kNy);
+  EXPECT_GT(total, double(kNx) * kNy);
+  for (const auto& s : fa.shapes) EXPECT_NEAR(s.geometry.area, total / 100, 0.01 * total / 100);
+}
+
+TEST(PeriodicFrame, ResultsDoNotDependOnTheThreadCount) {
+  const auto sites = synth::periodic_hex_sites(kCols, kRows, kNx, kNy, 5.5, 3.3);
+  const io::Frame f = synth::periodic_voronoi_frame(kNx, kNy, sites, 1.0, 1.0, 12, 0.7);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto one = analysis::analyze_frame(f, {});
+  omp_set_num_threads(2);
+  const auto two = analysis::analyze_frame(f, {});
+  omp_set_num_threads(saved);
+  ASSERT_EQ(one.shapes.size(), two.shapes.size());
+  for (std::size_t i = 0; i < one.shapes.size(); ++i) {
+    EXPECT_EQ(one.shapes[i].geometry.area, two.shapes[i].geometry.area);
+    EXPECT_EQ(one.shapes[i].geometry.com, two.shapes[i].geometry.com);
+    EXPECT_EQ(one.topology.neighbours[i], two.topology.neighbours[i]);
+    EXPECT_EQ(one.psi6[i], two.psi6[i]);
+  }
+  ASSERT_EQ(one.topology.vertices.size(), two.topology.vertices.size());
+  for (std::size_t v = 0; v < one.topology.vertices.size(); ++v)
+    EXPECT_EQ(one.topology.vertices[v].position, two.topology.vertices[v].position);
+}
