@@ -55,30 +55,25 @@ void make_figures(const std::string& out) {
     return;
   }
   // The first python3 on PATH may lack matplotlib (virtualenvs, pyenv); the
-  // Debian interpreter is the fallback. The script exits 3 when imports fail.
+  // Debian interpreter is the fallback. Probe quietly, then run loudly.
   std::vector<std::string> pythons;
   if (const char* py = std::getenv("CELLFIELD_PYTHON"); py && *py) pythons.emplace_back(py);
   pythons.emplace_back("python3");
   pythons.emplace_back("/usr/bin/python3");
-  std::string tried;
   for (const std::string& py : pythons) {
+    const std::string probe =
+        fmt::format("{} -c 'import matplotlib, numpy' >/dev/null 2>&1", shell_quote(py));
+    const int ps = std::system(probe.c_str());
+    if (ps == -1 || !WIFEXITED(ps) || WEXITSTATUS(ps) != 0) continue;
     const std::string cmd =
         fmt::format("{} {} cells {}", shell_quote(py), shell_quote(script), shell_quote(out));
     const int status = std::system(cmd.c_str());
-    if (status != -1 && WIFEXITED(status)) {
-      const int rc = WEXITSTATUS(status);
-      if (rc == 0) return;
-      if (rc != 3 && rc != 127) {  // the script ran and failed: no point in another python
-        tried = cmd;
-        break;
-      }
-    }
-    tried += (tried.empty() ? "" : ", ") + py;
+    if (status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+    std::cerr << fmt::format("cellfield: warning: `{}` failed; the tables are complete\n", cmd);
+    return;
   }
-  std::cerr << fmt::format(
-      "cellfield: warning: figures not made (tried {}; is python3 with matplotlib "
-      "installed?); the tables are complete\n",
-      tried);
+  std::cerr << "cellfield: warning: no python3 with matplotlib and numpy found (set "
+               "CELLFIELD_PYTHON); figures not made, the tables are complete\n";
 }
 
 void run(const AnalyzeCellsOptions& o) {

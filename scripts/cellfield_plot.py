@@ -79,12 +79,14 @@ def plot_pq(d, args):
         qs = sorted(pq)
         ax.bar(qs, [pq[q] for q in qs], color="tab:blue", width=0.8, label="cells")
         ax.set_xticks(qs)
+        ax.set_ylim(0, 1.3 * max(pq.values()))  # room for the legend
     ax.set_xlabel("coordination number q (neighbours)")
     ax.set_ylabel("P(q)")
     mu, mean_q = s.get("mu"), s.get("mean_q")
     sub = "" if mu is None else f"  mean q = {mean_q:.3f}, mu = {mu:.3g} ({s.get('phase')})"
     ax.set_title("Coordination number distribution\n" + sub, fontsize=9)
-    ax.legend(title=f"n = {s.get('n_cells_used')} cells, {s.get('n_frames')} frame(s)", fontsize=8)
+    ax.legend(title=f"n = {s.get('n_cells_used')} cells, {s.get('n_frames')} frame(s)", fontsize=7,
+              title_fontsize=7, loc="upper right")
     save(fig, d, "pq.png")
 
 

@@ -207,7 +207,8 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
     geo.moment = {cxx, cxy, cyy};
     Eigen::Matrix2d M;
     M << cxx, cxy, cxy, cyy;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(M);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
+    es.computeDirect(M);  // closed form for 2 x 2
     const double lmin = std::max(es.eigenvalues()(0), 1e-300), lmax = es.eigenvalues()(1);
     geo.aspect_ratio = std::sqrt(lmax / lmin);
     const Eigen::Vector2d e = es.eigenvectors().col(1);

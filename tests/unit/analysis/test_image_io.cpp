@@ -168,8 +168,9 @@ TEST(ImageIo, LabelImageBecomesIndicatorPatches) {
         inside += v > 0;
         // The margin ring is outside.
         if (a < io::kLabelPatchMargin || b < io::kLabelPatchMargin ||
-            a >= c.patch.w - io::kLabelPatchMargin || b >= c.patch.h - io::kLabelPatchMargin)
+            a >= c.patch.w - io::kLabelPatchMargin || b >= c.patch.h - io::kLabelPatchMargin) {
           EXPECT_LT(v, 0);
+        }
       }
     EXPECT_EQ(inside, std::count(img.labels.begin(), img.labels.end(), std::uint32_t(c.label)));
   }
