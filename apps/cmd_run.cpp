@@ -1,0 +1,57 @@
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <CLI/CLI.hpp>
+#include <memory>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/config.hpp"
+#include "cellfield/solver/run.hpp"
+#include "subcommands.hpp"
+
+namespace cellfield::apps {
+
+namespace {
+struct RunArgs {
+  std::string config;
+  std::string out = "run";
+  std::vector<std::string> set;
+  bool resume = false;
+  bool help_params = false;
+  bool quiet = false;
+  int threads = 0;
+  long stop_after = -1;
+};
+}  // namespace
+
+void register_run(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  auto* cmd = app.add_subcommand("run", "run a simulation from a TOML config");
+  cmd->add_option("config", args->config, "TOML configuration file (omit for defaults)");
+  cmd->add_option("-o,--out", args->out, "output folder (trajectory.h5, checkpoint.h5, config.toml)");
+  cmd->add_option("--set", args->set, "override a parameter: key=value (repeatable)");
+  cmd->add_flag("--resume", args->resume, "continue from OUT/checkpoint.h5");
+  cmd->add_flag("--help-params", args->help_params, "list every parameter with default, range, unit");
+  cmd->add_flag("-q,--quiet", args->quiet, "no progress lines");
+  cmd->add_option("-j,--threads", args->threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--stop-after-steps", args->stop_after, "stop after this many steps (checkpoint written)");
+  cmd->callback([args] {
+    const auto reg = solver::solver_parameters();
+    if (args->help_params) {
+      fmt::print("{}", reg.help());
+      return;
+    }
+    if (args->threads > 0) omp_set_num_threads(args->threads);
+    const auto params = io::load_params(reg, args->config, args->set);
+    solver::RunOptions opts;
+    opts.out_dir = args->out;
+    opts.resume = args->resume;
+    opts.progress = !args->quiet;
+    opts.stop_after_steps = args->stop_after;
+    const auto s = solver::run_simulation(params, opts);
+    fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time,
+               s.frames, s.trajectory, s.wall_seconds);
+  });
+}
+
+}  // namespace cellfield::apps

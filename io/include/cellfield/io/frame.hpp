@@ -1,0 +1,52 @@
+#pragma once
+// Frame / CellRecord: what one time point of a monolayer is, whoever made it.
+//
+// A simulation frame and a segmented microscopy image enter the analysis as the
+// same thing: a grid, and for each cell a level-set patch `phi` on that grid
+// (phi > 0 inside, phi < 0 outside, the membrane at phi = 0). The solver writes
+// its smooth phase fields; a label image becomes, per label, a +1/-1 indicator on
+// the label's bounding box plus a margin.
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cellfield/io/grid.hpp"
+
+namespace cellfield::io {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct CellRecord {
+  int label = 0;             // cell index (simulation) or image label
+  PatchPlacement patch;      // where `phi` sits on the grid (unwrapped origin)
+  std::vector<float> phi;    // patch.h rows of patch.w values: phi[b * patch.w + a]
+
+  // Optional per-cell data (NaN where the producer does not know it).
+  std::array<double, 2> com{kNaN, kNaN};        // unwrapped centre of mass, length units
+  std::array<double, 2> velocity{kNaN, kNaN};   // centre-of-mass velocity, length/time
+  std::array<double, 2> polarity{kNaN, kNaN};   // active direction (model dependent)
+  double orientation = kNaN;                    // radians, model dependent (random: theta)
+
+  // Further fields on the same patch (e.g. "Px", "Py" or "q1", "q2").
+  std::map<std::string, std::vector<float>> fields;
+
+  float at(int a, int b) const { return phi[std::size_t(b) * patch.w + a]; }
+};
+
+struct Frame {
+  Grid grid;
+  double time = 0.0;
+  long step = 0;
+  int index = 0;                 // frame number in its source
+  std::string source;            // file name (for error messages)
+  std::vector<CellRecord> cells;
+  std::map<std::string, double> energy;   // energy of each term (simulations)
+  // Optional mask of the domain: 1 where cells may live, 0 for walls / outside a
+  // confinement (empty = everywhere allowed). Row-major nx * ny.
+  std::vector<unsigned char> allowed;
+};
+
+}  // namespace cellfield::io

@@ -1,0 +1,37 @@
+#pragma once
+// One entry point for every kind of input the analysis accepts: a cellfield
+// HDF5 trajectory, or segmented microscopy data (label images, stacks, folders,
+// HDF5 datasets). Each yields Frames; the analysis never asks which kind.
+#include <memory>
+#include <string>
+
+#include "cellfield/io/frame.hpp"
+
+namespace cellfield::io {
+
+// Physical units for image input (simulations carry their own).
+struct ImageOptions {
+  double pixel_size = 1.0;      // length units per pixel
+  double frame_interval = 1.0;  // time units per frame
+  bool skeleton = false;        // input is a membrane skeleton, not labels (auto-detected when false)
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual int n_frames() const = 0;
+  virtual Frame read(int k) const = 0;        // throws InputError naming the file and frame
+  virtual bool is_simulation() const = 0;     // identities are kept across frames
+  virtual std::string description() const = 0;
+};
+
+// A cellfield trajectory (implemented in trajectory.cpp).
+std::unique_ptr<FrameSource> open_trajectory_source(const std::string& path);
+
+// Any supported input: dispatches on the file (cellfield trajectory or image).
+std::unique_ptr<FrameSource> open_frame_source(const std::string& input, const ImageOptions& opts = {});
+
+// True when `path` is an HDF5 file written by cellfield's trajectory writer.
+bool is_cellfield_trajectory(const std::string& path);
+
+}  // namespace cellfield::io

@@ -1,0 +1,197 @@
+#include "hdf5_util.hpp"
+
+#include <fmt/format.h>
+
+#include <cstring>
+#include <numeric>
+
+#include "cellfield/io/error.hpp"
+
+namespace cellfield::io::h5 {
+
+void Handle::reset() {
+  if (id_ < 0) return;
+  switch (H5Iget_type(id_)) {
+    case H5I_FILE: H5Fclose(id_); break;
+    case H5I_GROUP: H5Gclose(id_); break;
+    case H5I_DATASET: H5Dclose(id_); break;
+    case H5I_DATASPACE: H5Sclose(id_); break;
+    case H5I_DATATYPE: H5Tclose(id_); break;
+    case H5I_ATTR: H5Aclose(id_); break;
+    case H5I_GENPROP_LST: H5Pclose(id_); break;
+    default: break;
+  }
+  id_ = H5I_INVALID_HID;
+}
+
+QuietErrors::QuietErrors() {
+  H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
+QuietErrors::~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+
+hid_t check(hid_t id, const std::string& what) {
+  if (id < 0) throw InputError(what);
+  return id;
+}
+void check_status(herr_t st, const std::string& what) {
+  if (st < 0) throw InputError(what);
+}
+
+bool has_attr(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
+
+namespace {
+void replace_attr(hid_t obj, const std::string& name) {
+  if (has_attr(obj, name)) H5Adelete(obj, name.c_str());
+}
+}  // namespace
+
+void write_attr(hid_t obj, const std::string& name, const std::string& value) {
+  replace_attr(obj, name);
+  Handle type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type, value.size() + 1);
+  H5Tset_strpad(type, H5T_STR_NULLTERM);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  Handle space(H5Screate(H5S_SCALAR));
+  Handle attr(check(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name));
+  check_status(H5Awrite(attr, type, value.c_str()), "cannot write attribute " + name);
+}
+
+void write_attr(hid_t obj, const std::string& name, double value) {
+  replace_attr(obj, name);
+  Handle space(H5Screate(H5S_SCALAR));
+  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name));
+  check_status(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "cannot write attribute " + name);
+}
+
+void write_attr(hid_t obj, const std::string& name, long value) {
+  replace_attr(obj, name);
+  Handle space(H5Screate(H5S_SCALAR));
+  const long long v = value;
+  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name));
+  check_status(H5Awrite(attr, H5T_NATIVE_LLONG, &v), "cannot write attribute " + name);
+}
+
+std::string read_attr_string(hid_t obj, const std::string& name, const std::string& file) {
+  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  Handle ftype(H5Aget_type(attr));
+  if (H5Tget_class(ftype) != H5T_STRING) throw InputError(fmt::format("{}: attribute '{}' is not a string", file, name));
+  if (H5Tis_variable_str(ftype) > 0) {
+    Handle mtype(H5Tcopy(H5T_C_S1));
+    H5Tset_size(mtype, H5T_VARIABLE);
+    H5Tset_cset(mtype, H5Tget_cset(ftype));
+    char* s = nullptr;
+    check_status(H5Aread(attr, mtype, &s), file + ": cannot read attribute " + name);
+    std::string out = s ? s : "";
+    H5free_memory(s);
+    return out;
+  }
+  const std::size_t n = H5Tget_size(ftype);
+  std::string buf(n + 1, '\0');
+  check_status(H5Aread(attr, ftype, buf.data()), file + ": cannot read attribute " + name);
+  buf.resize(std::strlen(buf.c_str()));
+  return buf;
+}
+
+double read_attr_double(hid_t obj, const std::string& name, const std::string& file) {
+  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  double v = 0;
+  check_status(H5Aread(attr, H5T_NATIVE_DOUBLE, &v), file + ": cannot read attribute " + name);
+  return v;
+}
+
+long read_attr_long(hid_t obj, const std::string& name, const std::string& file) {
+  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  long long v = 0;
+  check_status(H5Aread(attr, H5T_NATIVE_LLONG, &v), file + ": cannot read attribute " + name);
+  return long(v);
+}
+
+bool has_link(hid_t loc, const std::string& path) {
+  // Check each component so that a missing intermediate group is not an error.
+  std::size_t pos = 0;
+  while (true) {
+    pos = path.find('/', pos + 1);
+    const std::string part = path.substr(0, pos);
+    if (H5Lexists(loc, part.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (pos == std::string::npos) return true;
+  }
+}
+
+std::vector<hsize_t> dims(hid_t dset) {
+  Handle space(H5Dget_space(dset));
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> d(rank > 0 ? rank : 0);
+  if (rank > 0) H5Sget_simple_extent_dims(space, d.data(), nullptr);
+  return d;
+}
+
+Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::vector<hsize_t> item_dims,
+                         std::vector<hsize_t> chunk_item_dims, int deflate_level) {
+  std::vector<hsize_t> cur{0}, max{H5S_UNLIMITED}, chunk{1};
+  for (auto d : item_dims) {
+    cur.push_back(d);
+    max.push_back(d);
+  }
+  for (auto d : chunk_item_dims) chunk.push_back(d);
+  Handle space(H5Screate_simple(int(cur.size()), cur.data(), max.data()));
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_chunk(dcpl, int(chunk.size()), chunk.data());
+  if (deflate_level > 0) {
+    H5Pset_shuffle(dcpl);
+    H5Pset_deflate(dcpl, unsigned(deflate_level));
+  }
+  return Handle(check(H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                      "cannot create dataset " + name));
+}
+
+void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data) {
+  auto d = dims(dset);
+  if (d[0] < index + 1) {
+    d[0] = index + 1;
+    check_status(H5Dset_extent(dset, d.data()), "cannot extend dataset");
+  }
+  Handle fspace(H5Dget_space(dset));
+  std::vector<hsize_t> start(d.size(), 0), count = d;
+  start[0] = index;
+  count[0] = 1;
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  Handle mspace(H5Screate_simple(int(count.size()), count.data(), nullptr));
+  check_status(H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data), "cannot write dataset");
+}
+
+void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what) {
+  auto d = dims(dset);
+  if (d.empty() || index >= d[0]) throw InputError(what + ": frame out of range");
+  Handle fspace(H5Dget_space(dset));
+  std::vector<hsize_t> start(d.size(), 0), count = d;
+  start[0] = index;
+  count[0] = 1;
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  Handle mspace(H5Screate_simple(int(count.size()), count.data(), nullptr));
+  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), what + ": cannot read (truncated or damaged file?)");
+}
+
+void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
+                   const std::vector<hsize_t>& shape, const void* data) {
+  Handle space(H5Screate_simple(int(shape.size()), shape.data(), nullptr));
+  Handle dset(check(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                    "cannot create dataset " + name));
+  check_status(H5Dwrite(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "cannot write dataset " + name);
+}
+
+void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t n_expected, void* data,
+                  const std::string& file) {
+  if (!has_link(loc, name)) throw InputError(fmt::format("{}: missing dataset '{}'", file, name));
+  Handle dset(check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), file + ": cannot open " + name));
+  auto d = dims(dset);
+  const std::size_t n = std::accumulate(d.begin(), d.end(), std::size_t(1), std::multiplies<>());
+  if (n != n_expected)
+    throw InputError(fmt::format("{}: dataset '{}' has {} values, expected {}", file, name, n, n_expected));
+  check_status(H5Dread(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), file + ": cannot read " + name);
+}
+
+}  // namespace cellfield::io::h5

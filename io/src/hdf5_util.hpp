@@ -1,0 +1,79 @@
+#pragma once
+// Small RAII layer over the HDF5 C API, private to cellfield::io.
+#include <hdf5.h>
+
+#include <string>
+#include <vector>
+
+namespace cellfield::io::h5 {
+
+// Owns one HDF5 identifier and closes it with the matching H5*close.
+class Handle {
+ public:
+  Handle() = default;
+  explicit Handle(hid_t id) : id_(id) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& o) noexcept : id_(o.id_) { o.id_ = H5I_INVALID_HID; }
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = o.id_;
+      o.id_ = H5I_INVALID_HID;
+    }
+    return *this;
+  }
+  ~Handle() { reset(); }
+  hid_t get() const { return id_; }
+  operator hid_t() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  void reset();
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+};
+
+// Silences HDF5's own error stack printing for the lifetime of the object;
+// cellfield reports its own messages.
+class QuietErrors {
+ public:
+  QuietErrors();
+  ~QuietErrors();
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+// Throws cellfield::InputError(`what`) when id < 0.
+hid_t check(hid_t id, const std::string& what);
+void check_status(herr_t st, const std::string& what);
+
+bool has_attr(hid_t obj, const std::string& name);
+void write_attr(hid_t obj, const std::string& name, const std::string& value);
+void write_attr(hid_t obj, const std::string& name, double value);
+void write_attr(hid_t obj, const std::string& name, long value);
+std::string read_attr_string(hid_t obj, const std::string& name, const std::string& file);
+double read_attr_double(hid_t obj, const std::string& name, const std::string& file);
+long read_attr_long(hid_t obj, const std::string& name, const std::string& file);
+
+bool has_link(hid_t loc, const std::string& path);
+// Dimensions of a dataset.
+std::vector<hsize_t> dims(hid_t dset);
+
+// Creates a chunked dataset extendible along its first dimension (initial size
+// 0), with shuffle + deflate when level > 0.
+Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::vector<hsize_t> item_dims,
+                         std::vector<hsize_t> chunk_item_dims, int deflate_level);
+// Grows dimension 0 to `index + 1` and writes `data` (one item) at `index`.
+void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data);
+// Reads item `index` (along dim 0) into `data`, which must hold one item.
+void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what);
+
+// Whole-dataset helpers (checkpoints).
+void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
+                   const std::vector<hsize_t>& shape, const void* data);
+void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t n_expected, void* data,
+                  const std::string& file);
+
+}  // namespace cellfield::io::h5

@@ -1,0 +1,277 @@
+#include "cellfield/io/params.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <toml.hpp>
+
+#include "cellfield/io/error.hpp"
+
+namespace cellfield::io {
+
+namespace {
+
+const char* type_name(ParamType t) {
+  switch (t) {
+    case ParamType::Bool: return "bool";
+    case ParamType::Int: return "integer";
+    case ParamType::Real: return "real";
+    case ParamType::String: return "string";
+  }
+  return "?";
+}
+
+// Flattens nested TOML tables into dotted keys.
+void flatten(const toml::value& v, const std::string& prefix, std::vector<std::pair<std::string, toml::value>>& out) {
+  if (v.is_table()) {
+    for (const auto& [k, sub] : v.as_table()) {
+      flatten(sub, prefix.empty() ? k : prefix + "." + k, out);
+    }
+  } else {
+    out.emplace_back(prefix, v);
+  }
+}
+
+std::string edit_hint(const ParamRegistry& reg, const std::string& key) {
+  // Suggest a declared key with the same last component or the same table.
+  const auto dot = key.rfind('.');
+  const std::string last = dot == std::string::npos ? key : key.substr(dot + 1);
+  std::string lower_last = last;
+  std::transform(lower_last.begin(), lower_last.end(), lower_last.begin(), ::tolower);
+  for (const auto& s : reg.specs()) {
+    const auto d = s.key.rfind('.');
+    std::string l = d == std::string::npos ? s.key : s.key.substr(d + 1);
+    std::transform(l.begin(), l.end(), l.begin(), ::tolower);
+    if (l == lower_last) return fmt::format(" (did you mean '{}'?)", s.key);
+  }
+  return " (see `cellfield run --help-params`)";
+}
+
+ParamValue convert(const ParamSpec& spec, const toml::value& v, const std::string& where) {
+  auto wrong = [&](const char* got) -> Error {
+    return Error(fmt::format("{}: key '{}' must be a {} ({}), got {}", where, spec.key, type_name(spec.type),
+                             spec.doc, got));
+  };
+  const char* got = v.is_boolean()    ? "a bool"
+                    : v.is_integer()  ? "an integer"
+                    : v.is_floating() ? "a real"
+                    : v.is_string()   ? "a string"
+                    : v.is_array()    ? "an array"
+                                      : "another type";
+  switch (spec.type) {
+    case ParamType::Bool:
+      if (!v.is_boolean()) throw wrong(got);
+      return v.as_boolean();
+    case ParamType::Int:
+      if (!v.is_integer()) throw wrong(got);
+      return long(v.as_integer());
+    case ParamType::Real:
+      if (v.is_integer()) return double(v.as_integer());
+      if (!v.is_floating()) throw wrong(got);
+      return double(v.as_floating());
+    case ParamType::String:
+      if (!v.is_string()) throw wrong(got);
+      return std::string(v.as_string().str);
+  }
+  throw wrong(got);
+}
+
+void check_range(const ParamSpec& spec, const ParamValue& val, const std::string& where) {
+  if (spec.type == ParamType::Int || spec.type == ParamType::Real) {
+    const double x = spec.type == ParamType::Int ? double(std::get<long>(val)) : std::get<double>(val);
+    if (!std::isfinite(x)) throw Error(fmt::format("{}: key '{}' is not a finite number", where, spec.key));
+    if (x < spec.min || x > spec.max) {
+      throw Error(fmt::format("{}: key '{}' = {} is out of range [{}, {}] ({}{})", where, spec.key, format_value(val),
+                              spec.min, spec.max, spec.doc, spec.unit.empty() ? "" : ", unit " + spec.unit));
+    }
+  }
+  if (spec.type == ParamType::String && !spec.choices.empty()) {
+    const auto& s = std::get<std::string>(val);
+    if (std::find(spec.choices.begin(), spec.choices.end(), s) == spec.choices.end()) {
+      std::string list;
+      for (const auto& c : spec.choices) list += (list.empty() ? "" : ", ") + c;
+      throw Error(fmt::format("{}: key '{}' = \"{}\" is not one of: {}", where, spec.key, s, list));
+    }
+  }
+}
+
+toml::value parse_override_value(const std::string& text) {
+  try {
+    std::istringstream is("v = " + text);
+    const auto doc = toml::parse(is, "--set");
+    return toml::find(doc, "v");
+  } catch (const std::exception&) {
+    return toml::value(text);  // a bare word: a string
+  }
+}
+
+}  // namespace
+
+std::string format_value(const ParamValue& v) {
+  return std::visit(
+      [](const auto& x) -> std::string {
+        using T = std::decay_t<decltype(x)>;
+        if constexpr (std::is_same_v<T, bool>) {
+          return x ? "true" : "false";
+        } else if constexpr (std::is_same_v<T, long>) {
+          return std::to_string(x);
+        } else if constexpr (std::is_same_v<T, double>) {
+          std::string s = fmt::format("{}", x);  // shortest round-trip form
+          if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+          return s;
+        } else {
+          std::string out = "\"";
+          for (char c : x) {
+            if (c == '"' || c == '\\') out += '\\';
+            out += c;
+          }
+          return out + "\"";
+        }
+      },
+      v);
+}
+
+ParamRegistry& ParamRegistry::real(const std::string& key, double def, double min, double max,
+                                   const std::string& unit, const std::string& doc) {
+  add({key, ParamType::Real, def, min, max, {}, unit, doc});
+  return *this;
+}
+ParamRegistry& ParamRegistry::integer(const std::string& key, long def, long min, long max,
+                                      const std::string& unit, const std::string& doc) {
+  add({key, ParamType::Int, def, double(min), double(max), {}, unit, doc});
+  return *this;
+}
+ParamRegistry& ParamRegistry::flag(const std::string& key, bool def, const std::string& doc) {
+  add({key, ParamType::Bool, def, 0, 1, {}, "", doc});
+  return *this;
+}
+ParamRegistry& ParamRegistry::text(const std::string& key, const std::string& def,
+                                   std::vector<std::string> choices, const std::string& doc) {
+  add({key, ParamType::String, def, 0, 0, std::move(choices), "", doc});
+  return *this;
+}
+
+void ParamRegistry::add(ParamSpec spec) {
+  if (find(spec.key)) throw Error("internal: parameter '" + spec.key + "' declared twice", ExitCode::internal);
+  specs_.push_back(std::move(spec));
+}
+
+const ParamSpec* ParamRegistry::find(const std::string& key) const {
+  for (const auto& s : specs_)
+    if (s.key == key) return &s;
+  return nullptr;
+}
+
+std::string ParamRegistry::help() const {
+  std::vector<const ParamSpec*> sorted;
+  for (const auto& s : specs_) sorted.push_back(&s);
+  std::sort(sorted.begin(), sorted.end(), [](auto* a, auto* b) { return a->key < b->key; });
+  std::string out;
+  for (const auto* s : sorted) {
+    std::string range;
+    if (s->type == ParamType::Int || s->type == ParamType::Real) {
+      range = fmt::format("[{}, {}]", s->min, s->max);
+    } else if (!s->choices.empty()) {
+      for (const auto& c : s->choices) range += (range.empty() ? "{" : "|") + c;
+      range += "}";
+    }
+    out += fmt::format("{:<28} {:<8} default {:<12} {:<22} {:<10} {}\n", s->key, type_name(s->type),
+                       format_value(s->def), range, s->unit.empty() ? "" : "[" + s->unit + "]", s->doc);
+  }
+  return out;
+}
+
+Params::Params(const ParamRegistry& reg, std::map<std::string, ParamValue> values, std::string source)
+    : values_(std::move(values)), source_(std::move(source)) {}
+
+const ParamValue& Params::get(const std::string& key) const {
+  auto it = values_.find(key);
+  if (it == values_.end()) throw Error("internal: parameter '" + key + "' was never declared", ExitCode::internal);
+  return it->second;
+}
+double Params::real(const std::string& key) const { return std::get<double>(get(key)); }
+long Params::integer(const std::string& key) const { return std::get<long>(get(key)); }
+bool Params::flag(const std::string& key) const { return std::get<bool>(get(key)); }
+const std::string& Params::text(const std::string& key) const { return std::get<std::string>(get(key)); }
+
+void Params::fail(const std::string& key, const std::string& what) const {
+  throw Error(fmt::format("{}: key '{}': {}", source_.empty() ? "parameters" : source_, key, what));
+}
+
+std::string Params::to_toml() const {
+  // Group by table (everything before the last dot).
+  std::map<std::string, std::vector<std::pair<std::string, const ParamValue*>>> tables;
+  for (const auto& [k, v] : values_) {
+    const auto dot = k.rfind('.');
+    tables[dot == std::string::npos ? "" : k.substr(0, dot)].emplace_back(
+        dot == std::string::npos ? k : k.substr(dot + 1), &v);
+  }
+  std::string out = "# cellfield resolved parameters\n";
+  for (const auto& [table, entries] : tables) {
+    if (!table.empty()) out += "\n[" + table + "]\n";
+    for (const auto& [k, v] : entries) out += k + " = " + format_value(*v) + "\n";
+  }
+  return out;
+}
+
+Params parse_params(const ParamRegistry& reg, const std::string& toml_text, const std::string& source,
+                    const std::vector<std::string>& overrides) {
+  std::map<std::string, ParamValue> values;
+  for (const auto& s : reg.specs()) values[s.key] = s.def;
+
+  std::vector<std::pair<std::string, toml::value>> entries;
+  if (!toml_text.empty()) {
+    toml::value doc;
+    try {
+      std::istringstream is(toml_text);
+      doc = toml::parse(is, source);
+    } catch (const toml::syntax_error& e) {
+      throw Error(fmt::format("{}: malformed TOML: {}", source, e.what()));
+    } catch (const std::exception& e) {
+      throw Error(fmt::format("{}: cannot parse TOML: {}", source, e.what()));
+    }
+    flatten(doc, "", entries);
+  }
+  std::vector<std::pair<std::string, std::string>> where;  // key -> origin for messages
+  for (auto& e : entries) where.emplace_back(e.first, source);
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw Error(fmt::format("--set '{}': expected key=value", o));
+    std::string key = o.substr(0, eq);
+    key.erase(key.find_last_not_of(" \t") + 1);
+    std::string val = o.substr(eq + 1);
+    val.erase(0, val.find_first_not_of(" \t"));
+    entries.emplace_back(key, parse_override_value(val));
+    where.emplace_back(key, "--set " + key);
+  }
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const auto& [key, v] = entries[i];
+    const auto& origin = where[i].second;
+    const ParamSpec* spec = reg.find(key);
+    if (!spec) throw Error(fmt::format("{}: unknown key '{}'{}", origin, key, edit_hint(reg, key)));
+    ParamValue val = convert(*spec, v, origin);
+    check_range(*spec, val, origin);
+    values[key] = std::move(val);
+  }
+  return Params(reg, std::move(values), source);
+}
+
+Params load_params(const ParamRegistry& reg, const std::string& path, const std::vector<std::string>& overrides) {
+  std::string text;
+  std::string source = path.empty() ? "defaults" : path;
+  if (!path.empty()) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(fmt::format("{}: cannot open config file", path));
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+    if (text.empty()) text = "\n";
+  }
+  return parse_params(reg, text, source, overrides);
+}
+
+}  // namespace cellfield::io

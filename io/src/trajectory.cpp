@@ -1,0 +1,431 @@
+#include "cellfield/io/trajectory.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "cellfield/io/error.hpp"
+#include "hdf5_util.hpp"
+
+namespace cellfield::io {
+
+using h5::Handle;
+
+namespace {
+
+herr_t collect_names(hid_t, const char* name, const H5L_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+
+Handle make_fapl_latest() {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  return fapl;
+}
+
+void write_params(hid_t file, const Params& params) {
+  Handle g(h5::check(H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create /parameters"));
+  h5::write_attr(g, "toml", params.to_toml());
+  for (const auto& [k, v] : params.values()) {
+    std::visit(
+        [&](const auto& x) {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, bool>) {
+            h5::write_attr(g, k, long(x));
+          } else {
+            h5::write_attr(g, k, x);
+          }
+        },
+        v);
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+struct TrajectoryWriter::Impl {
+  std::string path;
+  TrajectoryLayout layout;
+  Handle file;
+  Handle time, step, offset, phi, com, velocity, polarity, orientation;
+  std::vector<Handle> energy, fields;
+  int frames = 0;
+  std::vector<float> patch_buf;
+};
+
+TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayout& layout, const Params& params)
+    : impl_(std::make_unique<Impl>()) {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  m.path = path;
+  m.layout = layout;
+  Handle fapl = make_fapl_latest();
+  m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl));
+  if (!m.file.valid()) throw Error(fmt::format("{}: cannot create trajectory file", path), ExitCode::runtime);
+  h5::write_attr(m.file, "format", std::string(kTrajectoryFormatName));
+  h5::write_attr(m.file, "format_version", long(kTrajectoryFormatVersion));
+  h5::write_attr(m.file, "producer", std::string("cellfield"));
+  write_params(m.file, params);
+
+  Handle grid(H5Gcreate2(m.file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  h5::write_attr(grid, "nx", long(layout.grid.nx));
+  h5::write_attr(grid, "ny", long(layout.grid.ny));
+  h5::write_attr(grid, "h", layout.grid.h);
+  h5::write_attr(grid, "lx", layout.grid.lx());
+  h5::write_attr(grid, "ly", layout.grid.ly());
+  h5::write_attr(grid, "periodic", long(layout.grid.periodic));
+  if (!layout.allowed.empty()) {
+    h5::write_dataset(grid, "allowed", H5T_NATIVE_UCHAR, H5T_STD_U8LE,
+                      {hsize_t(layout.grid.ny), hsize_t(layout.grid.nx)}, layout.allowed.data());
+  }
+  Handle cells(H5Gcreate2(m.file, "cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  h5::write_attr(cells, "n_cells", long(layout.n_cells));
+  h5::write_attr(cells, "patch_size", long(layout.patch_size));
+  h5::write_attr(cells, "model", layout.model);
+  std::string names;
+  for (const auto& f : layout.cell_fields) names += (names.empty() ? "" : ",") + f;
+  h5::write_attr(cells, "fields", names);
+
+  Handle frames(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const hsize_t n = layout.n_cells, L = layout.patch_size;
+  const int z = layout.compression;
+  m.time = h5::create_extendible(frames, "time", H5T_IEEE_F64LE, {}, {}, 0);
+  m.step = h5::create_extendible(frames, "step", H5T_STD_I64LE, {}, {}, 0);
+  m.offset = h5::create_extendible(frames, "offset", H5T_STD_I32LE, {n, 2}, {n, 2}, 0);
+  m.phi = h5::create_extendible(frames, "phi", H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z);
+  m.com = h5::create_extendible(frames, "com", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
+  m.velocity = h5::create_extendible(frames, "velocity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
+  m.polarity = h5::create_extendible(frames, "polarity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
+  m.orientation = h5::create_extendible(frames, "orientation", H5T_IEEE_F64LE, {n}, {n}, 0);
+  Handle eg(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  for (const auto& e : layout.energy_terms) m.energy.push_back(h5::create_extendible(eg, e, H5T_IEEE_F64LE, {}, {}, 0));
+  if (!layout.cell_fields.empty()) {
+    Handle fg(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    for (const auto& f : layout.cell_fields)
+      m.fields.push_back(h5::create_extendible(fg, f, H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z));
+  }
+  // From here on only appends: readers may look at the file while it grows, and
+  // a killed writer leaves every flushed frame readable.
+  h5::check_status(H5Fstart_swmr_write(m.file), path + ": cannot start SWMR writing");
+}
+
+TrajectoryWriter::~TrajectoryWriter() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void TrajectoryWriter::close() {
+  if (impl_ && impl_->file.valid()) {
+    H5Fflush(impl_->file, H5F_SCOPE_GLOBAL);
+    impl_->energy.clear();
+    impl_->fields.clear();
+    impl_->time.reset();
+    impl_->step.reset();
+    impl_->offset.reset();
+    impl_->phi.reset();
+    impl_->com.reset();
+    impl_->velocity.reset();
+    impl_->polarity.reset();
+    impl_->orientation.reset();
+    impl_->file.reset();
+  }
+}
+
+int TrajectoryWriter::n_frames() const { return impl_->frames; }
+
+void TrajectoryWriter::append(const Frame& f) {
+  auto& m = *impl_;
+  const auto& lay = m.layout;
+  const int n = lay.n_cells, L = lay.patch_size;
+  if (int(f.cells.size()) != n)
+    throw Error(fmt::format("internal: frame has {} cells, trajectory {}", f.cells.size(), n), ExitCode::internal);
+  const hsize_t k = m.frames;
+  std::vector<int> off(2 * n);
+  std::vector<double> com(2 * n), vel(2 * n), pol(2 * n), ori(n);
+  m.patch_buf.resize(std::size_t(n) * L * L);
+  for (int i = 0; i < n; ++i) {
+    const auto& c = f.cells[i];
+    if (c.patch.w != L || c.patch.h != L || int(c.phi.size()) != L * L)
+      throw Error(fmt::format("internal: cell {} patch is not {}x{}", i, L, L), ExitCode::internal);
+    off[2 * i] = c.patch.ox;
+    off[2 * i + 1] = c.patch.oy;
+    for (int d = 0; d < 2; ++d) {
+      com[2 * i + d] = c.com[d];
+      vel[2 * i + d] = c.velocity[d];
+      pol[2 * i + d] = c.polarity[d];
+    }
+    ori[i] = c.orientation;
+    std::copy(c.phi.begin(), c.phi.end(), m.patch_buf.begin() + std::size_t(i) * L * L);
+  }
+  h5::write_item(m.offset, k, H5T_NATIVE_INT, off.data());
+  h5::write_item(m.phi, k, H5T_NATIVE_FLOAT, m.patch_buf.data());
+  h5::write_item(m.com, k, H5T_NATIVE_DOUBLE, com.data());
+  h5::write_item(m.velocity, k, H5T_NATIVE_DOUBLE, vel.data());
+  h5::write_item(m.polarity, k, H5T_NATIVE_DOUBLE, pol.data());
+  h5::write_item(m.orientation, k, H5T_NATIVE_DOUBLE, ori.data());
+  for (std::size_t e = 0; e < lay.energy_terms.size(); ++e) {
+    auto it = f.energy.find(lay.energy_terms[e]);
+    const double v = it == f.energy.end() ? kNaN : it->second;
+    h5::write_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v);
+  }
+  for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
+    for (int i = 0; i < n; ++i) {
+      auto it = f.cells[i].fields.find(lay.cell_fields[q]);
+      if (it == f.cells[i].fields.end() || int(it->second.size()) != L * L)
+        throw Error(fmt::format("internal: cell {} lacks field {}", i, lay.cell_fields[q]), ExitCode::internal);
+      std::copy(it->second.begin(), it->second.end(), m.patch_buf.begin() + std::size_t(i) * L * L);
+    }
+    h5::write_item(m.fields[q], k, H5T_NATIVE_FLOAT, m.patch_buf.data());
+  }
+  // Data first, flushed; then the time axis that marks the frame complete.
+  h5::check_status(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.path + ": flush failed");
+  const long long st = f.step;
+  h5::write_item(m.step, k, H5T_NATIVE_LLONG, &st);
+  h5::write_item(m.time, k, H5T_NATIVE_DOUBLE, &f.time);
+  h5::check_status(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.path + ": flush failed");
+  ++m.frames;
+}
+
+// ---------------------------------------------------------------------------
+struct TrajectoryReader::Impl {
+  std::string path;
+  Handle file;
+  TrajectoryLayout layout;
+  std::string toml;
+  int version = 0;
+  int frames = 0;
+  Handle time, step, offset, phi, com, velocity, polarity, orientation;
+  std::vector<Handle> energy, fields;
+};
+
+namespace {
+Handle open_ro(const std::string& path) {
+  // SWMR read also opens a file whose writer was killed (its status flags still set).
+  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+  if (!f.valid()) f = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  return f;
+}
+Handle open_dset(hid_t loc, const std::string& name, const std::string& path) {
+  if (!h5::has_link(loc, name)) throw InputError(fmt::format("{}: not a complete cellfield trajectory (missing {})", path, name));
+  return Handle(h5::check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), path + ": cannot open " + name));
+}
+}  // namespace
+
+bool is_cellfield_trajectory(const std::string& path) {
+  h5::QuietErrors quiet;
+  if (!std::filesystem::is_regular_file(path)) return false;
+  if (H5Fis_hdf5(path.c_str()) <= 0) return false;
+  Handle f = open_ro(path);
+  if (!f.valid() || !h5::has_attr(f, "format")) return false;
+  try {
+    return h5::read_attr_string(f, "format", path) == kTrajectoryFormatName;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  m.path = path;
+  if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: no such file", path));
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(fmt::format("{}: not an HDF5 file (or truncated)", path));
+  m.file = open_ro(path);
+  if (!m.file.valid()) throw InputError(fmt::format("{}: cannot open HDF5 file (damaged or truncated?)", path));
+  if (!h5::has_attr(m.file, "format") || h5::read_attr_string(m.file, "format", path) != kTrajectoryFormatName)
+    throw InputError(fmt::format("{}: HDF5 file is not a cellfield trajectory (no format = \"{}\")", path, kTrajectoryFormatName));
+  m.version = int(h5::read_attr_long(m.file, "format_version", path));
+  if (m.version > kTrajectoryFormatVersion)
+    throw InputError(fmt::format("{}: trajectory format version {} is newer than this cellfield supports ({}); upgrade cellfield",
+                                 path, m.version, kTrajectoryFormatVersion));
+  if (m.version < 1) throw InputError(fmt::format("{}: invalid trajectory format version {}", path, m.version));
+  Handle params(h5::check(H5Gopen2(m.file, "parameters", H5P_DEFAULT), path + ": missing /parameters"));
+  m.toml = h5::read_attr_string(params, "toml", path);
+  Handle grid(h5::check(H5Gopen2(m.file, "grid", H5P_DEFAULT), path + ": missing /grid"));
+  auto& lay = m.layout;
+  lay.grid.nx = int(h5::read_attr_long(grid, "nx", path));
+  lay.grid.ny = int(h5::read_attr_long(grid, "ny", path));
+  lay.grid.h = h5::read_attr_double(grid, "h", path);
+  lay.grid.periodic = h5::read_attr_long(grid, "periodic", path) != 0;
+  if (lay.grid.nx <= 0 || lay.grid.ny <= 0 || !(lay.grid.h > 0))
+    throw InputError(fmt::format("{}: invalid grid {}x{} h={}", path, lay.grid.nx, lay.grid.ny, lay.grid.h));
+  if (h5::has_link(grid, "allowed")) {
+    lay.allowed.resize(lay.grid.size());
+    h5::read_dataset(grid, "allowed", H5T_NATIVE_UCHAR, lay.allowed.size(), lay.allowed.data(), path);
+  }
+  Handle cells(h5::check(H5Gopen2(m.file, "cells", H5P_DEFAULT), path + ": missing /cells"));
+  lay.n_cells = int(h5::read_attr_long(cells, "n_cells", path));
+  lay.patch_size = int(h5::read_attr_long(cells, "patch_size", path));
+  lay.model = h5::read_attr_string(cells, "model", path);
+  const std::string names = h5::read_attr_string(cells, "fields", path);
+  for (std::size_t p = 0; p < names.size();) {
+    auto q = names.find(',', p);
+    if (q == std::string::npos) q = names.size();
+    if (q > p) lay.cell_fields.push_back(names.substr(p, q - p));
+    p = q + 1;
+  }
+  Handle frames(h5::check(H5Gopen2(m.file, "frames", H5P_DEFAULT), path + ": missing /frames"));
+  m.time = open_dset(frames, "time", path);
+  m.step = open_dset(frames, "step", path);
+  m.offset = open_dset(frames, "offset", path);
+  m.phi = open_dset(frames, "phi", path);
+  m.com = open_dset(frames, "com", path);
+  m.velocity = open_dset(frames, "velocity", path);
+  m.polarity = open_dset(frames, "polarity", path);
+  m.orientation = open_dset(frames, "orientation", path);
+  const auto pd = h5::dims(m.phi);
+  if (pd.size() != 4 || int(pd[1]) != lay.n_cells || int(pd[2]) != lay.patch_size || int(pd[3]) != lay.patch_size)
+    throw InputError(fmt::format("{}: /frames/phi has an unexpected shape", path));
+  // Every energy dataset present is an energy term.
+  if (h5::has_link(frames, "energy")) {
+    Handle eg(H5Gopen2(frames, "energy", H5P_DEFAULT));
+    std::vector<std::string> names;
+    H5Literate(eg, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
+    for (const auto& name : names) {
+      lay.energy_terms.push_back(name);
+      m.energy.push_back(open_dset(eg, name, path));
+    }
+  }
+  for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path));
+  // A frame is complete once its time is written (the writer writes time last).
+  m.frames = int(h5::dims(m.time)[0]);
+  for (const Handle* d : {&m.step, &m.offset, &m.phi, &m.com}) {
+    m.frames = std::min<int>(m.frames, int(h5::dims(*d)[0]));
+  }
+}
+
+TrajectoryReader::~TrajectoryReader() = default;
+int TrajectoryReader::n_frames() const { return impl_->frames; }
+const TrajectoryLayout& TrajectoryReader::layout() const { return impl_->layout; }
+const std::string& TrajectoryReader::params_toml() const { return impl_->toml; }
+int TrajectoryReader::format_version() const { return impl_->version; }
+std::string TrajectoryReader::description() const {
+  return fmt::format("{} (cellfield trajectory v{}, {} frames, {} cells)", impl_->path, impl_->version, impl_->frames,
+                     impl_->layout.n_cells);
+}
+
+Frame TrajectoryReader::read(int k) const {
+  h5::QuietErrors quiet;
+  const auto& m = *impl_;
+  const auto& lay = m.layout;
+  if (k < 0 || k >= m.frames)
+    throw InputError(fmt::format("{}: frame {} out of range (the file has {} complete frames)", m.path, k, m.frames));
+  const std::string what = fmt::format("{}: frame {}", m.path, k);
+  const int n = lay.n_cells, L = lay.patch_size;
+  Frame f;
+  f.grid = lay.grid;
+  f.index = k;
+  f.source = m.path;
+  f.allowed = lay.allowed;
+  long long st = 0;
+  h5::read_item(m.time, k, H5T_NATIVE_DOUBLE, &f.time, what);
+  h5::read_item(m.step, k, H5T_NATIVE_LLONG, &st, what);
+  f.step = long(st);
+  std::vector<int> off(2 * n);
+  std::vector<double> com(2 * n), vel(2 * n), pol(2 * n), ori(n);
+  std::vector<float> phi(std::size_t(n) * L * L);
+  h5::read_item(m.offset, k, H5T_NATIVE_INT, off.data(), what);
+  h5::read_item(m.phi, k, H5T_NATIVE_FLOAT, phi.data(), what);
+  h5::read_item(m.com, k, H5T_NATIVE_DOUBLE, com.data(), what);
+  h5::read_item(m.velocity, k, H5T_NATIVE_DOUBLE, vel.data(), what);
+  h5::read_item(m.polarity, k, H5T_NATIVE_DOUBLE, pol.data(), what);
+  h5::read_item(m.orientation, k, H5T_NATIVE_DOUBLE, ori.data(), what);
+  f.cells.resize(n);
+  for (int i = 0; i < n; ++i) {
+    auto& c = f.cells[i];
+    c.label = i;
+    c.patch = {off[2 * i], off[2 * i + 1], L, L};
+    c.phi.assign(phi.begin() + std::size_t(i) * L * L, phi.begin() + std::size_t(i + 1) * L * L);
+    c.com = {com[2 * i], com[2 * i + 1]};
+    c.velocity = {vel[2 * i], vel[2 * i + 1]};
+    c.polarity = {pol[2 * i], pol[2 * i + 1]};
+    c.orientation = ori[i];
+  }
+  for (std::size_t e = 0; e < lay.energy_terms.size(); ++e) {
+    double v = kNaN;
+    if (h5::dims(m.energy[e])[0] > hsize_t(k)) h5::read_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v, what);
+    f.energy[lay.energy_terms[e]] = v;
+  }
+  for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
+    h5::read_item(m.fields[q], k, H5T_NATIVE_FLOAT, phi.data(), what);
+    for (int i = 0; i < n; ++i)
+      f.cells[i].fields[lay.cell_fields[q]].assign(phi.begin() + std::size_t(i) * L * L,
+                                                   phi.begin() + std::size_t(i + 1) * L * L);
+  }
+  return f;
+}
+
+std::unique_ptr<FrameSource> open_trajectory_source(const std::string& path) {
+  return std::make_unique<TrajectoryReader>(path);
+}
+
+// ---------------------------------------------------------------------------
+void write_checkpoint(const std::string& path, const Checkpoint& cp) {
+  h5::QuietErrors quiet;
+  const std::string tmp = path + ".tmp";
+  {
+    Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    if (!f.valid()) throw Error(fmt::format("{}: cannot create checkpoint", tmp), ExitCode::runtime);
+    h5::write_attr(f, "format", std::string("cellfield-checkpoint"));
+    h5::write_attr(f, "format_version", long(kTrajectoryFormatVersion));
+    h5::write_attr(f, "step", cp.step);
+    h5::write_attr(f, "time", cp.time);
+    h5::write_attr(f, "n_frames", cp.n_frames);
+    h5::write_attr(f, "toml", cp.params_toml);
+    Handle gr(H5Gcreate2(f, "reals", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    for (const auto& [k, v] : cp.reals)
+      h5::write_dataset(gr, k, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {hsize_t(v.size())}, v.data());
+    Handle gi(H5Gcreate2(f, "ints", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    for (const auto& [k, v] : cp.ints)
+      h5::write_dataset(gi, k, H5T_NATIVE_LLONG, H5T_STD_I64LE, {hsize_t(v.size())}, v.data());
+    h5::check_status(H5Fflush(f, H5F_SCOPE_GLOBAL), tmp + ": flush failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw Error(fmt::format("{}: cannot rename checkpoint into place: {}", path, ec.message()), ExitCode::runtime);
+}
+
+Checkpoint read_checkpoint(const std::string& path) {
+  h5::QuietErrors quiet;
+  if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: no checkpoint file", path));
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(fmt::format("{}: not an HDF5 file (or truncated)", path));
+  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!f.valid()) throw InputError(fmt::format("{}: cannot open checkpoint", path));
+  if (!h5::has_attr(f, "format") || h5::read_attr_string(f, "format", path) != "cellfield-checkpoint")
+    throw InputError(fmt::format("{}: not a cellfield checkpoint", path));
+  const long version = h5::read_attr_long(f, "format_version", path);
+  if (version > kTrajectoryFormatVersion)
+    throw InputError(fmt::format("{}: checkpoint format version {} is newer than supported ({})", path, version,
+                                 kTrajectoryFormatVersion));
+  Checkpoint cp;
+  cp.step = h5::read_attr_long(f, "step", path);
+  cp.time = h5::read_attr_double(f, "time", path);
+  cp.n_frames = h5::read_attr_long(f, "n_frames", path);
+  cp.params_toml = h5::read_attr_string(f, "toml", path);
+  for (const char* group : {"reals", "ints"}) {
+    Handle g(h5::check(H5Gopen2(f, group, H5P_DEFAULT), path + ": missing group " + group));
+    std::vector<std::string> names;
+    H5Literate(g, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
+    for (const auto& name : names) {
+      Handle d(h5::check(H5Dopen2(g, name.c_str(), H5P_DEFAULT), path + ": cannot open " + name));
+      const auto dd = h5::dims(d);
+      const std::size_t n = dd.empty() ? 1 : dd[0];
+      if (std::string(group) == "reals") {
+        auto& v = cp.reals[name];
+        v.resize(n);
+        h5::read_dataset(g, name, H5T_NATIVE_DOUBLE, n, v.data(), path);
+      } else {
+        auto& v = cp.ints[name];
+        v.resize(n);
+        h5::read_dataset(g, name, H5T_NATIVE_LLONG, n, v.data(), path);
+      }
+    }
+  }
+  return cp;
+}
+
+}  // namespace cellfield::io

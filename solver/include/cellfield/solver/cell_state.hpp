@@ -1,0 +1,30 @@
+#pragma once
+// Per-cell state (what a checkpoint stores) and per-cell work arrays (what one
+// step computes and the energy terms read).
+#include <array>
+#include <vector>
+
+#include "cellfield/solver/cell_patch.hpp"
+
+namespace cellfield::solver {
+
+struct CellState {
+  CellPatch patch;                    // placement + phi
+  std::vector<Field> fields;          // model fields on the patch (e.g. Px, Py)
+  double theta = 0.0;                 // direction angle (random model)
+  std::array<double, 2> com{0, 0};    // unwrapped centre of mass
+  std::array<double, 2> velocity{0, 0};  // centre-of-mass velocity over the last step
+  std::array<double, 2> polarity{0, 0};  // the model's v_i at the last step (before v0)
+};
+
+// Arrays recomputed every step; `own_*` are this cell's contributions to the
+// sum fields, `others_*` the sums over all other cells on this patch.
+struct CellWork {
+  Field w, dw, B, dB;          // w(phi), w'(phi), B(phi), B'(phi)
+  Field others_w, others_B;    // sum_{j != i} w(phi_j), sum_{j != i} B(phi_j)
+  Field vx, vy;                // advection velocity field (models with varying v)
+  bool uniform_velocity = true;
+  std::array<double, 2> v{0, 0};  // uniform advection velocity v_i (multiplied by v0)
+};
+
+}  // namespace cellfield::solver

@@ -1,0 +1,42 @@
+#pragma once
+// The solver's parameters: declared once here (name, default, range, unit,
+// doc), then read into a typed SimConfig with the cross-key checks.
+#include <string>
+
+#include "cellfield/io/grid.hpp"
+#include "cellfield/io/params.hpp"
+
+namespace cellfield::solver {
+
+enum class InteractionForm { Full, Local };
+enum class InitMethod { Lattice, Random, File };
+
+// Every parameter the solver, its terms and its models understand.
+io::ParamRegistry solver_parameters();
+
+struct SimConfig {
+  io::Grid grid;
+  int patch = 128;          // patch side in grid points
+  double tau = 0.001;       // time step
+  double stab = 1000.0;     // stabilisation S of the semi-implicit step
+  double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
+  InteractionForm interaction = InteractionForm::Full;
+  std::string model = "random";
+  long seed = 1;
+  double t_end = 10.0;
+  long n_steps = 0, frame_every = 1, checkpoint_every = 0;
+  int compression = 4;
+  // Initial condition.
+  int n_cells = 1;
+  double packing = 0.9;
+  InitMethod init = InitMethod::Lattice;
+  std::string init_file;
+  double jitter = 0.1;
+  double relax_time = 0.0;
+  double radius = 0.0;      // derived from packing unless set
+
+  // Builds and validates (cross-key checks name the offending keys).
+  static SimConfig from(const io::Params& p);
+};
+
+}  // namespace cellfield::solver

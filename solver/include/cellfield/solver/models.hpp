@@ -1,0 +1,54 @@
+#pragma once
+// Activity models: the definition of each cell's velocity v_i and the
+// evolution of whatever state the model keeps. Registered by name.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cellfield/io/params.hpp"
+#include "cellfield/solver/cell_state.hpp"
+#include "cellfield/solver/config.hpp"
+#include "cellfield/solver/terms.hpp"
+
+namespace cellfield::solver {
+
+struct ModelContext {
+  const io::Grid& grid;
+  double tau;
+  long step;           // index of the step being taken (the RNG counter)
+  std::uint64_t seed;
+};
+
+class ActivityModel {
+ public:
+  virtual ~ActivityModel() = default;
+  virtual std::string name() const = 0;
+  // Names of the per-cell patch fields the model keeps (stored in CellState::fields).
+  virtual std::vector<std::string> field_names() const { return {}; }
+  // Sets the model's initial state of cell i.
+  virtual void init_cell(int i, CellState& cell, const ModelContext& ctx) const = 0;
+  // Fills work.v (uniform) or work.vx/vy (field) with v_i, before v0.
+  virtual void velocity(int i, const CellView& c, CellWork& work) const = 0;
+  // Adds the model's contribution to mu_i (default: none).
+  virtual void add_mu(const CellView& c, Field& mu) const {}
+  // Name under which the model's own energy is reported ("" = it has none).
+  virtual std::string energy_name() const { return ""; }
+  // Energy of the model's own terms for this cell (default: none).
+  virtual double energy(const CellView& c) const { return 0.0; }
+  // Advances the model's state of cell i by one step.
+  virtual void advance(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const = 0;
+};
+
+struct ModelEntry {
+  std::string name;
+  std::string doc;
+  std::function<void(io::ParamRegistry&)> declare;   // the model's own parameters
+  std::function<std::unique_ptr<ActivityModel>(const io::Params&, const SimConfig&)> make;
+};
+
+// Every registered model (the one place that lists them).
+const std::vector<ModelEntry>& model_registry();
+std::unique_ptr<ActivityModel> make_model(const io::Params& p, const SimConfig& cfg);
+
+}  // namespace cellfield::solver

@@ -1,0 +1,42 @@
+#pragma once
+// The semi-implicit step on one L x L patch, solved with FFTW (docs/numerics.md):
+//
+//   (1 + tau (S + c) K + tau kappa K^2) phi^{n+1} = phi* + tau Lap(N(phi*) - S phi*)
+//
+// K is the symbol of -Lap for the 5-point Laplacian, so the scheme is a finite-
+// difference scheme solved exactly in Fourier space. Plans are created once;
+// each thread executes them on its own buffers.
+#include <fftw3.h>
+
+#include <vector>
+
+#include "cellfield/solver/cell_patch.hpp"
+
+namespace cellfield::solver {
+
+class PatchSolver {
+ public:
+  // stab: S; linear: c of the implicit c * phi part of mu; kappa: of -kappa Lap phi.
+  PatchSolver(int L, double h, double tau, double stab, double linear, double kappa, int n_threads);
+  ~PatchSolver();
+  PatchSolver(const PatchSolver&) = delete;
+  PatchSolver& operator=(const PatchSolver&) = delete;
+
+  // Replaces `rhs` by the solution of the implicit system (thread `t`'s buffers).
+  void solve(Field& rhs, int t) const;
+  // Forward and backward transforms only (for the benchmark's FFT-only figure).
+  void transforms_only(Field& data, int t) const;
+  int size() const { return L_; }
+
+ private:
+  int L_;
+  std::vector<double> denom_;    // 1 / ((1 + tau (S + c) K + tau kappa K^2) L^2), half spectrum
+  fftw_plan fwd_ = nullptr, bwd_ = nullptr;
+  struct Buffers {
+    double* real = nullptr;
+    fftw_complex* spec = nullptr;
+  };
+  std::vector<Buffers> buf_;
+};
+
+}  // namespace cellfield::solver

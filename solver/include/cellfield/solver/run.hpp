@@ -1,0 +1,27 @@
+#pragma once
+// Running a simulation to its end: trajectory output, checkpoints, resume,
+// progress reporting.
+#include <string>
+
+#include "cellfield/io/params.hpp"
+
+namespace cellfield::solver {
+
+struct RunOptions {
+  std::string out_dir;        // trajectory.h5, checkpoint.h5, config.toml
+  bool resume = false;        // continue from out_dir/checkpoint.h5
+  bool progress = true;       // progress lines on stderr
+  long stop_after_steps = -1; // stop early (tests): checkpoint then return
+};
+
+struct RunSummary {
+  long steps = 0;
+  double time = 0.0;
+  int frames = 0;
+  double wall_seconds = 0.0;
+  std::string trajectory;
+};
+
+RunSummary run_simulation(const io::Params& params, const RunOptions& opts);
+
+}  // namespace cellfield::solver

@@ -1,0 +1,44 @@
+#pragma once
+// Energy terms. Each adds its part of the chemical potential mu_i = dF/dphi_i
+// (per unit area) on a cell's patch and reports its share of the energy. A term
+// with a linear fourth-order part (Cahn-Hilliard) reports its coefficient so
+// that the stepper treats -kappa Laplace(phi) implicitly.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cellfield/solver/cell_state.hpp"
+#include "cellfield/solver/config.hpp"
+
+namespace cellfield::solver {
+
+struct CellView {
+  const CellState& cell;
+  const CellWork& work;
+  const io::Grid& grid;
+};
+
+class EnergyTerm {
+ public:
+  virtual ~EnergyTerm() = default;
+  virtual std::string name() const = 0;
+  // Adds the explicitly treated part of mu_i.
+  virtual void add_explicit_mu(const CellView& c, Field& mu) const = 0;
+  // kappa of an implicit -kappa * Laplace(phi) part of mu_i (0: none).
+  virtual double implicit_kappa() const { return 0.0; }
+  // c of an implicit linear part c * phi of mu_i (0: none).
+  virtual double implicit_linear() const { return 0.0; }
+  // This cell's share of the term's energy (the total is the sum over cells).
+  virtual double energy(const CellView& c) const = 0;
+};
+
+using TermList = std::vector<std::unique_ptr<EnergyTerm>>;
+
+// The energy terms a configuration asks for (Cahn-Hilliard and interaction
+// always; further terms such as a confinement when configured).
+TermList make_terms(const SimConfig& cfg);
+
+// Discrete 5-point Laplacian on a periodic L x L patch (spacing h).
+void laplacian(const Field& f, int L, double h, Field& out);
+
+}  // namespace cellfield::solver

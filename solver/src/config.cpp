@@ -1,0 +1,130 @@
+#include "cellfield/solver/config.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/models.hpp"
+
+namespace cellfield::solver {
+
+io::ParamRegistry solver_parameters() {
+  io::ParamRegistry r;
+  const double inf = std::numeric_limits<double>::infinity();
+  r.integer("run.seed", 1, 0, 4294967295L, "1", "seed of every random stream (initial condition, noise)")
+      .real("run.t_end", 100.0, 0.0, 1e9, "time", "simulated time to run to")
+      .real("domain.lx", 100.0, 1e-3, 1e6, "length", "box width")
+      .real("domain.ly", 100.0, 1e-3, 1e6, "length", "box height")
+      .text("domain.boundary", "periodic", {"periodic"}, "boundary condition of the box")
+      .real("numerics.h", 0.15, 1e-4, 10.0, "length", "grid spacing (default = eps: the interface spans ~4 points)")
+      .real("numerics.tau", 0.001, 1e-7, 10.0, "time", "time step")
+      .integer("numerics.patch_size", 128, 8, 4096, "points", "side of each cell's square patch")
+      .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
+            "S of the stabilised semi-implicit step (>= stiffness of the explicit terms)")
+      .text("numerics.interaction", "full", {"full", "local"},
+            "full: exact variation of F_INT (both terms); local: drop the w'(phi_i) sum B term")
+      .real("physics.eps", 0.15, 1e-4, 100.0, "length", "interface width parameter epsilon")
+      .real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)")
+      .real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
+      .real("physics.v0", 0.0, 0.0, 1e6, "length/time", "activity: scale of the self-propulsion velocity")
+      .integer("init.n_cells", 100, 1, 1000000, "1", "number of cells")
+      .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")
+      .real("init.radius", 0.0, 0.0, 1e6, "length", "initial disc radius (0 = from init.packing)")
+      .text("init.method", "lattice", {"lattice", "random", "file"},
+            "lattice: jittered triangular-like lattice; random: random sequential placement; file: CSV x,y[,r]")
+      .text("init.file", "", {}, "CSV with columns x,y and optionally r (init.method = file)")
+      .real("init.jitter", 0.1, 0.0, 0.5, "1", "lattice jitter as a fraction of the lattice spacing")
+      .real("init.relax_time", 2.0, 0.0, 1e6, "time", "passive relaxation (v0 = 0) before t = 0")
+      .real("output.dt", 1.0, 0.0, 1e9, "time", "interval between trajectory frames")
+      .real("output.checkpoint_dt", 50.0, 0.0, 1e9, "time", "interval between checkpoints (0 = only at the end)")
+      .integer("output.compression", 4, 0, 9, "1", "deflate level of the phase-field patches (0 = none)")
+      .text("model.name", "random", {}, "activity model (see docs/models.md)");
+  (void)inf;
+  for (const auto& m : model_registry()) m.declare(r);
+  return r;
+}
+
+namespace {
+long steps_for(const io::Params& p, const std::string& key, double tau) {
+  const double t = p.real(key);
+  const double n = t / tau;
+  const long k = std::lround(n);
+  if (std::abs(n - k) > 1e-6 * std::max(1.0, n))
+    p.fail(key, fmt::format("{} is not a whole number of time steps (numerics.tau = {})", t, tau));
+  return k;
+}
+}  // namespace
+
+SimConfig SimConfig::from(const io::Params& p) {
+  SimConfig c;
+  c.eps = p.real("physics.eps");
+  c.Ca = p.real("physics.Ca");
+  c.In = p.real("physics.In");
+  c.v0 = p.real("physics.v0");
+  c.tau = p.real("numerics.tau");
+  c.stab = p.real("numerics.stabilization");
+  c.patch = int(p.integer("numerics.patch_size"));
+  c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
+  c.model = p.text("model.name");
+  bool known = false;
+  std::string names;
+  for (const auto& m : model_registry()) {
+    known = known || m.name == c.model;
+    names += (names.empty() ? "" : ", ") + m.name;
+  }
+  if (!known) p.fail("model.name", fmt::format("unknown model \"{}\" (known: {})", c.model, names));
+  c.seed = p.integer("run.seed");
+  c.t_end = p.real("run.t_end");
+  c.compression = int(p.integer("output.compression"));
+
+  // numerics.h is the largest spacing allowed: the grid takes the smallest
+  // number of points along x with spacing <= numerics.h, and the box height must
+  // then be a whole number of those spacings (docs/numerics.md).
+  const double lx = p.real("domain.lx");
+  const double h = lx / std::ceil(lx / p.real("numerics.h") - 1e-9);
+  auto cells_along = [&](const std::string& key) {
+    const double L = p.real(key);
+    const long n = std::lround(L / h);
+    if (n < 4 || std::abs(n * h - L) > 1e-9 * L)
+      p.fail(key, fmt::format("{} is not a whole number of grid spacings (h = {} from numerics.h and domain.lx)",
+                              L, h));
+    return int(n);
+  };
+  c.grid.nx = cells_along("domain.lx");
+  c.grid.ny = cells_along("domain.ly");
+  c.grid.h = h;
+  c.grid.periodic = true;
+  if (c.patch > c.grid.nx || c.patch > c.grid.ny)
+    p.fail("numerics.patch_size", fmt::format("{} points exceed the grid ({} x {})", c.patch, c.grid.nx, c.grid.ny));
+  if (c.patch % 2 != 0) p.fail("numerics.patch_size", "must be even");
+
+  c.n_steps = steps_for(p, "run.t_end", c.tau);
+  c.frame_every = p.real("output.dt") > 0 ? steps_for(p, "output.dt", c.tau) : 0;
+  if (p.real("output.dt") > 0 && c.frame_every < 1) p.fail("output.dt", "shorter than one time step");
+  c.checkpoint_every = p.real("output.checkpoint_dt") > 0 ? steps_for(p, "output.checkpoint_dt", c.tau) : 0;
+
+  c.n_cells = int(p.integer("init.n_cells"));
+  c.packing = p.real("init.packing");
+  const std::string m = p.text("init.method");
+  c.init = m == "lattice" ? InitMethod::Lattice : m == "random" ? InitMethod::Random : InitMethod::File;
+  c.init_file = p.text("init.file");
+  if (c.init == InitMethod::File && c.init_file.empty()) p.fail("init.file", "required when init.method = \"file\"");
+  c.jitter = p.real("init.jitter");
+  c.relax_time = p.real("init.relax_time");
+  c.radius = p.real("init.radius");
+  if (c.radius <= 0) c.radius = std::sqrt(c.packing * c.grid.lx() * c.grid.ly() / (c.n_cells * M_PI));
+  // A patch must hold a cell with room to deform: at least two interface widths
+  // of margin on each side of the initial disc.
+  const double margin = 2.0 * 4.0 * std::sqrt(2.0) * c.eps;
+  if (c.init != InitMethod::File && c.patch * h < 2 * c.radius + margin)
+    p.fail("numerics.patch_size",
+           fmt::format("a patch of {} points ({} length units) is too small for cells of radius {:.3g}: "
+                       "need at least {:.3g} length units",
+                       c.patch, c.patch * h, c.radius, 2 * c.radius + margin));
+  if (h > c.eps * 1.0000001)
+    p.fail("numerics.h", fmt::format("{} exceeds physics.eps = {}: the diffuse interface would not be resolved", h, c.eps));
+  return c;
+}
+
+}  // namespace cellfield::solver

@@ -1,0 +1,161 @@
+#include "cellfield/solver/initial_conditions.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/rng.hpp"
+
+namespace cellfield::solver {
+
+namespace {
+
+double periodic_dist2(double dx, double dy, double lx, double ly) {
+  dx -= lx * std::round(dx / lx);
+  dy -= ly * std::round(dy / ly);
+  return dx * dx + dy * dy;
+}
+
+std::vector<Disc> lattice(const SimConfig& c) {
+  // Rows of cells, every other row shifted by half a spacing (a triangular
+  // lattice when the box aspect allows it), with a uniform jitter.
+  const double lx = c.grid.lx(), ly = c.grid.ly();
+  const int n = c.n_cells;
+  // Pick rows x columns = n with the spacing ratio closest to the triangular
+  // lattice's (dx / dy = 2 / sqrt 3), preferring an even number of rows so the
+  // shifted rows match across the periodic boundary.
+  int nrow = 1, ncol = n;
+  double best = 1e300;
+  for (int rr = 1; rr <= n; ++rr) {
+    const int cc = (n + rr - 1) / rr;
+    const double ratio = (lx / cc) / (ly / rr);
+    const double score = std::abs(std::log(ratio * std::sqrt(3.0) / 2.0)) + (rr % 2 ? 0.05 : 0.0) +
+                         (rr * cc != n ? 0.3 : 0.0);
+    if (score < best) {
+      best = score;
+      nrow = rr;
+      ncol = cc;
+    }
+  }
+  const double dx = lx / ncol, dy = ly / nrow;
+  std::vector<Disc> out;
+  std::uint64_t counter = 0;
+  for (int r = 0; r < nrow && int(out.size()) < n; ++r) {
+    for (int q = 0; q < ncol && int(out.size()) < n; ++q) {
+      const double jx = (uniform01(hash3(c.seed, 1001, counter++)) - 0.5) * 2 * c.jitter * dx;
+      const double jy = (uniform01(hash3(c.seed, 1001, counter++)) - 0.5) * 2 * c.jitter * dy;
+      const double x = (q + 0.5 + 0.5 * (r % 2)) * dx + jx;
+      const double y = (r + 0.5) * dy + jy;
+      out.push_back({std::fmod(x + lx, lx), std::fmod(y + ly, ly), c.radius});
+    }
+  }
+  // Overlap check: discs may touch, but centres closer than one radius mean the
+  // requested packing does not fit this many cells.
+  const double spacing = std::min(dx, dy);
+  if (spacing < c.radius * 1.2)
+    throw Error(fmt::format("init.n_cells = {} discs of radius {:.3g} do not fit a {:.3g} x {:.3g} box "
+                            "(lattice spacing {:.3g}); lower init.packing or init.n_cells",
+                            n, c.radius, lx, ly, spacing));
+  return out;
+}
+
+std::vector<Disc> random_placement(const SimConfig& c) {
+  const double lx = c.grid.lx(), ly = c.grid.ly();
+  const double dmin = 2.0 * c.radius * 0.85;  // discs may overlap by 15 % of a diameter
+  std::vector<Disc> out;
+  std::uint64_t counter = 0;
+  const long max_tries = 20000L * c.n_cells;
+  for (long t = 0; t < max_tries && int(out.size()) < c.n_cells; ++t) {
+    const double x = uniform01(hash3(c.seed, 2002, counter++)) * lx;
+    const double y = uniform01(hash3(c.seed, 2002, counter++)) * ly;
+    bool ok = true;
+    for (const auto& d : out) ok = ok && periodic_dist2(x - d.x, y - d.y, lx, ly) >= dmin * dmin;
+    if (ok) out.push_back({x, y, c.radius});
+  }
+  if (int(out.size()) < c.n_cells)
+    throw Error(fmt::format("init.method = \"random\": placed only {} of {} cells of radius {:.3g}; "
+                            "lower init.packing or use init.method = \"lattice\"",
+                            out.size(), c.n_cells, c.radius));
+  return out;
+}
+
+std::vector<Disc> from_file(const SimConfig& c) {
+  std::ifstream in(c.init_file);
+  if (!in) throw Error(fmt::format("{}: cannot open (init.file)", c.init_file));
+  std::string line;
+  std::vector<Disc> out;
+  int ix = -1, iy = -1, ir = -1, lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    std::string tok;
+    while (std::getline(ss, tok, ',')) {
+      tok.erase(0, tok.find_first_not_of(" \t\r"));
+      tok.erase(tok.find_last_not_of(" \t\r") + 1);
+      cols.push_back(tok);
+    }
+    if (ix < 0) {
+      for (int k = 0; k < int(cols.size()); ++k) {
+        if (cols[k] == "x") ix = k;
+        if (cols[k] == "y") iy = k;
+        if (cols[k] == "r") ir = k;
+      }
+      if (ix < 0 || iy < 0) throw Error(fmt::format("{}: header must name columns x and y", c.init_file));
+      continue;
+    }
+    auto num = [&](int k) {
+      if (k >= int(cols.size())) throw Error(fmt::format("{}:{}: missing column", c.init_file, lineno));
+      try {
+        std::size_t pos = 0;
+        const double v = std::stod(cols[k], &pos);
+        if (pos != cols[k].size() || !std::isfinite(v)) throw std::invalid_argument("nan");
+        return v;
+      } catch (const std::exception&) {
+        throw Error(fmt::format("{}:{}: '{}' is not a finite number", c.init_file, lineno, cols[k]));
+      }
+    };
+    const double r = ir >= 0 ? num(ir) : c.radius;
+    if (r <= 0) throw Error(fmt::format("{}:{}: radius must be positive", c.init_file, lineno));
+    out.push_back({num(ix), num(iy), r});
+  }
+  if (int(out.size()) != c.n_cells)
+    throw Error(fmt::format("{}: holds {} cells but init.n_cells = {}", c.init_file, out.size(), c.n_cells));
+  const double margin = 2.0 * 4.0 * std::sqrt(2.0) * c.eps;
+  for (const auto& d : out)
+    if (2 * d.r + margin > c.patch * c.grid.h)
+      throw Error(fmt::format("{}: radius {:.3g} does not fit numerics.patch_size = {}", c.init_file, d.r, c.patch));
+  return out;
+}
+
+}  // namespace
+
+std::vector<Disc> initial_discs(const SimConfig& cfg) {
+  switch (cfg.init) {
+    case InitMethod::Lattice: return lattice(cfg);
+    case InitMethod::Random: return random_placement(cfg);
+    case InitMethod::File: return from_file(cfg);
+  }
+  return {};
+}
+
+CellState make_disc_cell(const Disc& d, const SimConfig& cfg) {
+  const int L = cfg.patch;
+  const double h = cfg.grid.h;
+  const int ox = int(std::lround(d.x / h)) - L / 2, oy = int(std::lround(d.y / h)) - L / 2;
+  CellState s;
+  s.patch = CellPatch(L, ox, oy);
+  const double k = 1.0 / (std::sqrt(2.0) * cfg.eps);
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a) {
+      const double rx = (ox + a) * h - d.x, ry = (oy + b) * h - d.y;
+      s.patch.phi[b * L + a] = std::tanh((d.r - std::sqrt(rx * rx + ry * ry)) * k);
+    }
+  return s;
+}
+
+}  // namespace cellfield::solver

@@ -1,0 +1,57 @@
+#include "cellfield/solver/models.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/rng.hpp"
+
+namespace cellfield::solver {
+
+namespace {
+
+// Random model: v_i = (cos theta_i, sin theta_i), uniform over the cell, with
+// d theta_i = sqrt(2 D_r) dW_i (Euler-Maruyama, one counter-based stream per cell).
+class RandomModel final : public ActivityModel {
+ public:
+  explicit RandomModel(const io::Params& p) : dr_(p.real("random.D_r")) {}
+  std::string name() const override { return "random"; }
+  void init_cell(int i, CellState& cell, const ModelContext& ctx) const override {
+    // Initial direction: uniform on [0, 2 pi), its own stream (counter -1).
+    cell.theta = 2.0 * M_PI * uniform01(hash3(ctx.seed, std::uint64_t(i), ~0ull));
+  }
+  void velocity(int, const CellView& c, CellWork& work) const override {
+    work.uniform_velocity = true;
+    work.v = {std::cos(c.cell.theta), std::sin(c.cell.theta)};
+  }
+  void advance(int i, CellState& cell, const CellView&, const ModelContext& ctx) const override {
+    cell.theta += std::sqrt(2.0 * dr_ * ctx.tau) * normal(ctx.seed, std::uint64_t(i), std::uint64_t(ctx.step));
+  }
+
+ private:
+  double dr_;
+};
+
+}  // namespace
+
+const std::vector<ModelEntry>& model_registry() {
+  static const std::vector<ModelEntry> registry = {
+      {"random", "constant-speed self-propulsion with rotational diffusion (Loewe et al. 2020)",
+       [](io::ParamRegistry& r) {
+         r.real("random.D_r", 0.1, 0.0, 1e6, "1/time", "rotational diffusion coefficient of the direction theta");
+       },
+       [](const io::Params& p, const SimConfig&) -> std::unique_ptr<ActivityModel> {
+         return std::make_unique<RandomModel>(p);
+       }},
+  };
+  return registry;
+}
+
+std::unique_ptr<ActivityModel> make_model(const io::Params& p, const SimConfig& cfg) {
+  for (const auto& m : model_registry())
+    if (m.name == cfg.model) return m.make(p, cfg);
+  throw Error(fmt::format("{}: unknown model \"{}\"", p.source(), cfg.model));
+}
+
+}  // namespace cellfield::solver

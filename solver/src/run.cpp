@@ -1,0 +1,117 @@
+#include "cellfield/solver/run.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/trajectory.hpp"
+#include "cellfield/solver/simulation.hpp"
+
+namespace cellfield::solver {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void write_text_atomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw Error(fmt::format("{}: cannot write", tmp.string()), ExitCode::runtime);
+    out << text;
+    if (!out) throw Error(fmt::format("{}: write failed", tmp.string()), ExitCode::runtime);
+  }
+  fs::rename(tmp, path);
+}
+
+// Parameters of a resumed run must be those of the checkpoint, except the run
+// length, which may be extended.
+void check_resumable(const io::Params& now, const std::string& saved_toml, const std::string& cp_path) {
+  const auto reg = solver_parameters();
+  const io::Params saved = io::parse_params(reg, saved_toml, cp_path);
+  for (const auto& [k, v] : now.values()) {
+    if (k == "run.t_end") continue;
+    auto it = saved.values().find(k);
+    if (it == saved.values().end() || !(it->second == v))
+      throw Error(fmt::format("--resume: parameter '{}' = {} differs from the checkpoint's {} ({})", k,
+                              io::format_value(v),
+                              it == saved.values().end() ? "(absent)" : io::format_value(it->second), cp_path));
+  }
+}
+
+}  // namespace
+
+RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (opts.out_dir.empty()) throw Error("run: an output folder is required (--out DIR)");
+  const fs::path dir(opts.out_dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(fmt::format("{}: cannot create output folder: {}", dir.string(), ec.message()), ExitCode::runtime);
+  const fs::path traj = dir / "trajectory.h5", ckpt = dir / "checkpoint.h5";
+
+  Simulation sim(params);
+  const auto& cfg = sim.config();
+  std::unique_ptr<io::TrajectoryWriter> writer;
+  if (opts.resume) {
+    const io::Checkpoint cp = io::read_checkpoint(ckpt.string());
+    check_resumable(params, cp.params_toml, ckpt.string());
+    sim.restore(cp);
+    // Rebuild the trajectory from the frames the checkpoint vouches for, so
+    // frames written after it (by the interrupted run) are dropped.
+    const fs::path tmp = dir / "trajectory.h5.resume";
+    {
+      io::TrajectoryReader old(traj.string());
+      if (old.n_frames() < cp.n_frames)
+        throw InputError(fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(),
+                                     cp.n_frames));
+      writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
+      for (int k = 0; k < cp.n_frames; ++k) writer->append(old.read(k));
+    }
+    fs::rename(tmp, traj);
+  } else {
+    write_text_atomic(dir / "config.toml", params.to_toml());
+    sim.relax(cfg.relax_time);
+    writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);
+  }
+
+  auto write_frame_if_due = [&] {
+    if (cfg.frame_every <= 0) return;
+    const long s = sim.step_index();
+    if (s % cfg.frame_every == 0 && writer->n_frames() == s / cfg.frame_every) writer->append(sim.frame());
+  };
+  auto t_last = std::chrono::steady_clock::now();
+  const long start_step = sim.step_index();
+  const long end_step = opts.stop_after_steps >= 0 ? std::min(cfg.n_steps, start_step + opts.stop_after_steps)
+                                                   : cfg.n_steps;
+  while (true) {
+    write_frame_if_due();
+    const long s = sim.step_index();
+    if (s > start_step && cfg.checkpoint_every > 0 && s % cfg.checkpoint_every == 0)
+      io::write_checkpoint(ckpt.string(), sim.checkpoint(writer->n_frames()));
+    if (s >= end_step) break;
+    sim.step();
+    const auto now = std::chrono::steady_clock::now();
+    if (opts.progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || sim.step_index() == end_step)) {
+      const double el = std::chrono::duration<double>(now - t0).count();
+      const double rate = (sim.step_index() - start_step) / std::max(el, 1e-9);
+      fmt::print(stderr, "step {:>8}/{}  t = {:<10.4g} {:8.1f} steps/s  ETA {:.0f} s\n", sim.step_index(),
+                 cfg.n_steps, sim.time(), rate, (end_step - sim.step_index()) / std::max(rate, 1e-9));
+      t_last = now;
+    }
+  }
+  io::write_checkpoint(ckpt.string(), sim.checkpoint(writer->n_frames()));
+  RunSummary out;
+  out.steps = sim.step_index();
+  out.time = sim.time();
+  out.frames = writer->n_frames();
+  out.trajectory = traj.string();
+  writer->close();
+  out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace cellfield::solver

@@ -1,0 +1,436 @@
+#include "cellfield/solver/simulation.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <cmath>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/initial_conditions.hpp"
+
+namespace cellfield::solver {
+
+namespace {
+constexpr double kClamp = 1.0 - 1e-12;  // |phi| bound before artanh
+}
+
+Simulation::Simulation(const io::Params& params) : params_(params), cfg_(SimConfig::from(params)) {
+  for (const auto& d : initial_discs(cfg_)) cells_.push_back(make_disc_cell(d, cfg_));
+  init_common();
+}
+
+Simulation::Simulation(const io::Params& params, std::vector<CellState> cells)
+    : params_(params), cfg_(SimConfig::from(params)), cells_(std::move(cells)) {
+  cfg_.n_cells = int(cells_.size());
+  init_common();
+}
+
+void Simulation::init_common() {
+  terms_ = make_terms(cfg_);
+  model_ = make_model(params_, cfg_);
+  double kappa = 0.0, linear = 0.0;
+  for (const auto& t : terms_) {
+    kappa += t->implicit_kappa();
+    linear += t->implicit_linear();
+  }
+  n_threads_ = std::max(1, omp_get_max_threads());
+  const int L = cfg_.patch;
+  solver_ = std::make_unique<PatchSolver>(L, cfg_.grid.h, cfg_.tau, cfg_.stab, linear, kappa, n_threads_);
+  sums_ = SumFields(cfg_.grid, 2);
+  work_.resize(cells_.size());
+  for (auto& w : work_) {
+    for (Field* f : {&w.w, &w.dw, &w.B, &w.dB, &w.others_w, &w.others_B}) f->setZero(L * L);
+  }
+  scratch_.resize(n_threads_);
+  for (auto& s : scratch_)
+    for (Field* f : {&s.mu, &s.g, &s.lap, &s.rhs, &s.tmp}) f->setZero(L * L);
+  const auto names = model_->field_names();
+  ModelContext ctx{cfg_.grid, cfg_.tau, step_, std::uint64_t(cfg_.seed)};
+  for (int i = 0; i < n_cells(); ++i) {
+    auto& c = cells_[i];
+    if (c.patch.size() != L) throw Error(fmt::format("internal: cell {} patch is not {}", i, L), ExitCode::internal);
+    if (c.fields.size() != names.size()) {
+      c.fields.assign(names.size(), Field::Zero(L * L));
+      model_->init_cell(i, c, ctx);
+    }
+    measure_com(i, c.com);
+  }
+  sums_current_ = false;
+}
+
+std::vector<std::string> Simulation::energy_names() const {
+  std::vector<std::string> n;
+  for (const auto& t : terms_) n.push_back(t->name());
+  if (!model_->energy_name().empty()) n.push_back(model_->energy_name());
+  return n;
+}
+
+void Simulation::own_contributions(int i) {
+  auto& w = work_[i];
+  const Field& p = cells_[i].patch.phi;
+  Field& pc = scratch_[omp_get_thread_num()].tmp;
+  pc = p.max(-kClamp).min(kClamp);
+  // a = 2 artanh(p); w = exp(-2 artanh^2) = exp(-a^2/2); w' = -4 artanh/(1-p^2) w.
+  w.dw = ((1.0 + pc) / (1.0 - pc)).log();
+  w.w = (-0.5 * w.dw.square()).exp();
+  w.dw = -2.0 * w.dw / (1.0 - pc.square()) * w.w;
+  const double cB = 3.0 / (cfg_.eps * std::sqrt(2.0));
+  w.B = (0.25 * cB) * (p.square() - 1.0).square();
+  w.dB = cB * (p.cube() - p);
+}
+
+void Simulation::gather_others(int i) {
+  auto& w = work_[i];
+  const auto& pl = cells_[i].patch.placement();
+  sums_.gather(0, pl, w.others_w.data());
+  sums_.gather(1, pl, w.others_B.data());
+  w.others_w -= w.w;
+  w.others_B -= w.B;
+}
+
+void Simulation::ensure_sums() {
+  if (sums_current_) return;
+  const int n = n_cells();
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) own_contributions(i);
+  std::vector<io::PatchPlacement> pl(n);
+  std::vector<std::vector<const double*>> contrib(2, std::vector<const double*>(n));
+  for (int i = 0; i < n; ++i) {
+    pl[i] = cells_[i].patch.placement();
+    contrib[0][i] = work_[i].w.data();
+    contrib[1][i] = work_[i].B.data();
+  }
+  sums_.assemble(pl, contrib);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) gather_others(i);
+  sums_current_ = true;
+}
+
+void Simulation::measure_com(int i, std::array<double, 2>& com) const {
+  // Weight max(phi, 0): the cell's interior, free of the far-field offset.
+  const auto& c = cells_[i];
+  const int L = c.patch.size();
+  double sw = 0, sx = 0, sy = 0;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a) {
+      const double v = c.patch.phi[b * L + a];
+      if (v > 0) {
+        sw += v;
+        sx += v * a;
+        sy += v * b;
+      }
+    }
+  if (sw <= 0) {
+    com = {io::kNaN, io::kNaN};
+    return;
+  }
+  com = {(c.patch.placement().ox + sx / sw) * cfg_.grid.h, (c.patch.placement().oy + sy / sw) * cfg_.grid.h};
+}
+
+void Simulation::advect_cell(int i) {
+  // Lie splitting, first part: phi* = phi^n - tau v0 v_i . grad phi^n, explicit.
+  // The relaxation step then starts from phi* with its energy evaluated at phi*,
+  // so the stabilisation damps the relaxation only and neither lags nor slows
+  // the advection (docs/numerics.md).
+  auto& cell = cells_[i];
+  auto& work = work_[i];
+  auto& s = scratch_[omp_get_thread_num()];
+  const int L = cfg_.patch;
+  const double h = cfg_.grid.h, tau = cfg_.tau;
+  const CellView view{cell, work, cfg_.grid};
+  Field& phi = cell.patch.phi;
+  model_->velocity(i, view, work);
+  cell.polarity = work.v;
+  const double v0 = cfg_.v0;
+  if (v0 == 0.0) return;
+  s.rhs = phi;
+  {
+
+      // Fourth-order central differences: at h = eps the interface spans ~4
+      // points, where second-order differences would slow the advection by
+      // ~15 % (docs/numerics.md).
+      const double c = tau * v0 / (12.0 * h);
+      auto row = [&](int b) { return phi.data() + io::wrap_index(b, L) * L; };
+      for (int b = 0; b < L; ++b) {
+        const double *r = row(b), *u1 = row(b + 1), *u2 = row(b + 2), *d1 = row(b - 1), *d2 = row(b - 2);
+        double* o = s.rhs.data() + b * L;
+        auto dx = [&](int a) {
+          auto at = [&](int k) { return r[k < 0 ? k + L : (k >= L ? k - L : k)]; };
+          return 8.0 * (at(a + 1) - at(a - 1)) - (at(a + 2) - at(a - 2));
+        };
+        if (work.uniform_velocity) {
+          const double vx = work.v[0] * c, vy = work.v[1] * c;
+          for (int a = 0; a < 2; ++a) o[a] -= vx * dx(a) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+          for (int a = 2; a < L - 2; ++a)
+            o[a] -= vx * (8.0 * (r[a + 1] - r[a - 1]) - (r[a + 2] - r[a - 2])) +
+                    vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+          for (int a = L - 2; a < L; ++a) o[a] -= vx * dx(a) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+        } else {
+          const double* fx = work.vx.data() + b * L;
+          const double* fy = work.vy.data() + b * L;
+          for (int a = 0; a < L; ++a) o[a] -= c * (fx[a] * dx(a) + fy[a] * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a])));
+        }
+      }
+    }
+  
+  phi.swap(s.rhs);
+}
+
+void Simulation::update_cell(int i, bool passive, std::string& failure) {
+  auto& cell = cells_[i];
+  auto& work = work_[i];
+  auto& s = scratch_[omp_get_thread_num()];
+  const int L = cfg_.patch;
+  const double h = cfg_.grid.h, tau = cfg_.tau;
+  const CellView view{cell, work, cfg_.grid};
+  Field& phi = cell.patch.phi;
+
+  s.mu.setZero();
+  for (const auto& t : terms_) t->add_explicit_mu(view, s.mu);
+  model_->add_mu(view, s.mu);
+  // rhs = phi + tau Lap(N(phi) - S phi): stabilised semi-implicit relaxation.
+  s.g = s.mu - cfg_.stab * phi;
+  laplacian(s.g, L, h, s.lap);
+  s.rhs = phi + tau * s.lap;
+  solver_->solve(s.rhs, omp_get_thread_num());
+
+  // Blow-up check before the state changes.
+  const double amax = s.rhs.abs().maxCoeff();
+  if (!std::isfinite(amax) || amax > 2.0) {
+    failure = fmt::format("blow-up at step {} (t = {:.6g}) in cell {}: max |phi| = {:.3g}; "
+                          "lower numerics.tau or raise numerics.stabilization",
+                          step_, time(), i, amax);
+    return;
+  }
+  if (!passive) {
+    ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed)};
+    model_->advance(i, cell, view, ctx);
+  }
+  phi.swap(s.rhs);
+
+  // The cell must stay clear of its patch edge, or the patch is too small.
+  double edge = -1.0;
+  for (int k = 0; k < L; ++k)
+    edge = std::max({edge, phi[k], phi[(L - 1) * L + k], phi[k * L], phi[k * L + L - 1]});
+  if (edge > 0.0) {
+    failure = fmt::format("cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
+                          "increase numerics.patch_size",
+                          i, L, L, step_, time());
+    return;
+  }
+  const auto old = cell.com;
+  measure_com(i, cell.com);
+  if (!std::isfinite(cell.com[0])) {
+    failure = fmt::format("cell {} vanished (no phi > 0 left) at step {}", i, step_);
+    return;
+  }
+  cell.velocity = {(cell.com[0] - old[0]) / tau, (cell.com[1] - old[1]) / tau};
+  recentre(i);
+}
+
+void Simulation::recentre(int i) {
+  auto& c = cells_[i];
+  const int L = c.patch.size();
+  const double h = cfg_.grid.h;
+  const int dx = int(std::lround(c.com[0] / h - c.patch.placement().ox - L / 2));
+  const int dy = int(std::lround(c.com[1] / h - c.patch.placement().oy - L / 2));
+  if (dx == 0 && dy == 0) return;
+  std::vector<Field*> f;
+  for (auto& x : c.fields) f.push_back(&x);
+  c.patch.shift(dx, dy, f, scratch_[omp_get_thread_num()].tmp);
+}
+
+void Simulation::step() {
+  const int n = n_cells();
+  if (cfg_.v0 != 0.0 || !model_->field_names().empty()) {
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; ++i) advect_cell(i);
+    sums_current_ = false;
+  }
+  ensure_sums();
+  std::vector<std::string> fail(n);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) update_cell(i, false, fail[i]);
+  sums_current_ = false;
+  for (const auto& f : fail)
+    if (!f.empty()) throw RuntimeFailure(f);
+  ++step_;
+}
+
+void Simulation::relax(double duration) {
+  const long steps = std::lround(duration / cfg_.tau);
+  const int n = n_cells();
+  for (long k = 0; k < steps; ++k) {
+    ensure_sums();
+    std::vector<std::string> fail(n);
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; ++i) update_cell(i, true, fail[i]);
+    sums_current_ = false;
+    for (const auto& f : fail)
+      if (!f.empty()) throw RuntimeFailure("during init.relax_time: " + f);
+  }
+  for (auto& c : cells_) c.velocity = {0, 0};
+}
+
+void Simulation::fft_only_pass() {
+  const int n = n_cells();
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    auto& s = scratch_[omp_get_thread_num()];
+    s.rhs = cells_[i].patch.phi;
+    solver_->transforms_only(s.rhs, omp_get_thread_num());
+  }
+}
+
+std::map<std::string, double> Simulation::energies() {
+  ensure_sums();
+  const int n = n_cells();
+  const auto names = energy_names();
+  const int nt = int(terms_.size());
+  std::vector<double> e(std::size_t(n) * names.size(), 0.0);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    const CellView v{cells_[i], work_[i], cfg_.grid};
+    for (int k = 0; k < nt; ++k) e[std::size_t(i) * names.size() + k] = terms_[k]->energy(v);
+    if (int(names.size()) > nt) e[std::size_t(i) * names.size() + nt] = model_->energy(v);
+  }
+  std::map<std::string, double> out;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    double sum = 0;  // fixed order: cell index
+    for (int i = 0; i < n; ++i) sum += e[std::size_t(i) * names.size() + k];
+    out[names[k]] = sum;
+  }
+  return out;
+}
+
+double Simulation::total_energy() {
+  const auto e = energies();
+  double s = 0;
+  for (const auto& name : energy_names()) s += e.at(name);
+  return s;
+}
+
+Field Simulation::chemical_potential(int k, const std::string& term) {
+  ensure_sums();
+  const auto& cell = cells_[k];
+  const CellView v{cell, work_[k], cfg_.grid};
+  const int L = cfg_.patch;
+  Field mu = Field::Zero(L * L);
+  double kappa = 0, linear = 0;
+  for (const auto& t : terms_) {
+    if (!term.empty() && t->name() != term) continue;
+    t->add_explicit_mu(v, mu);
+    kappa += t->implicit_kappa();
+    linear += t->implicit_linear();
+  }
+  if (term.empty() || term == model_->energy_name()) model_->add_mu(v, mu);
+  Field lap;
+  laplacian(cell.patch.phi, L, cfg_.grid.h, lap);
+  mu += linear * cell.patch.phi - kappa * lap;
+  return mu;
+}
+
+io::TrajectoryLayout Simulation::layout() const {
+  io::TrajectoryLayout l;
+  l.grid = cfg_.grid;
+  l.n_cells = n_cells();
+  l.patch_size = cfg_.patch;
+  l.model = model_->name();
+  l.energy_terms = energy_names();
+  l.cell_fields = model_->field_names();
+  l.compression = cfg_.compression;
+  return l;
+}
+
+io::Frame Simulation::frame() {
+  io::Frame f;
+  f.grid = cfg_.grid;
+  f.time = time();
+  f.step = step_;
+  f.energy = energies();
+  const auto names = model_->field_names();
+  f.cells.resize(cells_.size());
+  for (int i = 0; i < n_cells(); ++i) {
+    const auto& c = cells_[i];
+    auto& r = f.cells[i];
+    r.label = i;
+    r.patch = c.patch.placement();
+    r.phi.assign(c.patch.phi.data(), c.patch.phi.data() + c.patch.phi.size());
+    r.com = c.com;
+    r.velocity = c.velocity;
+    r.polarity = c.polarity;
+    r.orientation = c.theta;
+    for (std::size_t q = 0; q < names.size(); ++q)
+      r.fields[names[q]].assign(c.fields[q].data(), c.fields[q].data() + c.fields[q].size());
+  }
+  return f;
+}
+
+io::Checkpoint Simulation::checkpoint(long n_frames) const {
+  io::Checkpoint cp;
+  cp.step = step_;
+  cp.time = time();
+  cp.n_frames = n_frames;
+  cp.params_toml = params_.to_toml();
+  const int n = n_cells(), LL = cfg_.patch * cfg_.patch;
+  auto& phi = cp.reals["phi"];
+  phi.resize(std::size_t(n) * LL);
+  auto& theta = cp.reals["theta"];
+  auto& com = cp.reals["com"];
+  auto& vel = cp.reals["velocity"];
+  auto& pol = cp.reals["polarity"];
+  auto& off = cp.ints["offset"];
+  const auto names = model_->field_names();
+  for (const auto& nm : names) cp.reals["field_" + nm].resize(std::size_t(n) * LL);
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cells_[i];
+    std::copy(c.patch.phi.data(), c.patch.phi.data() + LL, phi.begin() + std::size_t(i) * LL);
+    theta.push_back(c.theta);
+    for (int d = 0; d < 2; ++d) {
+      com.push_back(c.com[d]);
+      vel.push_back(c.velocity[d]);
+      pol.push_back(c.polarity[d]);
+    }
+    off.push_back(c.patch.placement().ox);
+    off.push_back(c.patch.placement().oy);
+    for (std::size_t q = 0; q < names.size(); ++q)
+      std::copy(c.fields[q].data(), c.fields[q].data() + LL, cp.reals["field_" + names[q]].begin() + std::size_t(i) * LL);
+  }
+  return cp;
+}
+
+void Simulation::restore(const io::Checkpoint& cp) {
+  const int n = n_cells(), LL = cfg_.patch * cfg_.patch;
+  auto need = [&](const std::string& key, std::size_t size) -> const std::vector<double>& {
+    auto it = cp.reals.find(key);
+    if (it == cp.reals.end() || it->second.size() != size)
+      throw InputError(fmt::format("checkpoint: '{}' missing or of the wrong size (different configuration?)", key));
+    return it->second;
+  };
+  const auto& phi = need("phi", std::size_t(n) * LL);
+  const auto& theta = need("theta", n);
+  const auto& com = need("com", 2 * n);
+  const auto& vel = need("velocity", 2 * n);
+  const auto& pol = need("polarity", 2 * n);
+  auto oit = cp.ints.find("offset");
+  if (oit == cp.ints.end() || oit->second.size() != std::size_t(2 * n))
+    throw InputError("checkpoint: 'offset' missing or of the wrong size");
+  const auto names = model_->field_names();
+  for (int i = 0; i < n; ++i) {
+    auto& c = cells_[i];
+    std::copy(phi.begin() + std::size_t(i) * LL, phi.begin() + std::size_t(i + 1) * LL, c.patch.phi.data());
+    c.patch.set_origin(int(oit->second[2 * i]), int(oit->second[2 * i + 1]));
+    c.theta = theta[i];
+    c.com = {com[2 * i], com[2 * i + 1]};
+    c.velocity = {vel[2 * i], vel[2 * i + 1]};
+    c.polarity = {pol[2 * i], pol[2 * i + 1]};
+    for (std::size_t q = 0; q < names.size(); ++q) {
+      const auto& f = need("field_" + names[q], std::size_t(n) * LL);
+      std::copy(f.begin() + std::size_t(i) * LL, f.begin() + std::size_t(i + 1) * LL, c.fields[q].data());
+    }
+  }
+  step_ = cp.step;
+  sums_current_ = false;
+}
+
+}  // namespace cellfield::solver

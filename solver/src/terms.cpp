@@ -1,0 +1,95 @@
+#include "cellfield/solver/terms.hpp"
+
+#include <cmath>
+
+namespace cellfield::solver {
+
+void laplacian(const Field& f, int L, double h, Field& out) {
+  out.resize(L * L);
+  const double ih2 = 1.0 / (h * h);
+  const double* p = f.data();
+  double* o = out.data();
+  for (int b = 0; b < L; ++b) {
+    const double* r = p + b * L;
+    const double* up = p + ((b + 1) % L) * L;
+    const double* dn = p + ((b + L - 1) % L) * L;
+    double* orow = o + b * L;
+    orow[0] = (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]) * ih2;
+    for (int a = 1; a < L - 1; ++a) orow[a] = (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]) * ih2;
+    orow[L - 1] = (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]) * ih2;
+  }
+}
+
+namespace {
+
+// F_CH = (1/Ca) sum_cells int eps/2 |grad phi|^2 + W(phi)/eps, W = (phi^2-1)^2/4.
+// Discretised with forward differences on the periodic patch, whose exact
+// variation is -eps * (5-point Laplacian) + W'/eps. The stepper treats the
+// Laplacian part and the linear part 2 phi/(eps Ca) of W'/(eps Ca) implicitly;
+// the explicit rest (phi^3 - 3 phi)/(eps Ca) is concave on |phi| <= 1 (a convex-
+// concave splitting of the double well), so it needs no stabilisation.
+class CahnHilliard final : public EnergyTerm {
+ public:
+  explicit CahnHilliard(const SimConfig& c) : eps_(c.eps), ca_(c.Ca) {}
+  std::string name() const override { return "cahn_hilliard"; }
+  double implicit_kappa() const override { return eps_ / ca_; }
+  double implicit_linear() const override { return 2.0 / (eps_ * ca_); }
+  void add_explicit_mu(const CellView& c, Field& mu) const override {
+    const Field& p = c.cell.patch.phi;
+    mu += (p * p * p - 3.0 * p) * (1.0 / (eps_ * ca_));
+  }
+  double energy(const CellView& c) const override {
+    const Field& p = c.cell.patch.phi;
+    const int L = c.cell.patch.size();
+    const double h = c.grid.h;
+    double grad = 0.0;
+    for (int b = 0; b < L; ++b) {
+      const int bp = (b + 1) % L;
+      for (int a = 0; a < L; ++a) {
+        const double v = p[b * L + a];
+        const double dx = p[b * L + (a + 1) % L] - v, dy = p[bp * L + a] - v;
+        grad += dx * dx + dy * dy;
+      }
+    }
+    const double well = ((p * p - 1.0).square()).sum() / 4.0;
+    return (1.0 / ca_) * (0.5 * eps_ * grad + h * h * well / eps_);
+  }
+
+ private:
+  double eps_, ca_;
+};
+
+// F_INT = (1/In) sum_i int B(phi_i) sum_{j != i} w(phi_j).
+// mu_k gets (1/In) (B'(phi_k) sum_{j!=k} w_j + w'(phi_k) sum_{j!=k} B_j); the
+// "local" form keeps only the first part (then not a gradient flow).
+class Interaction final : public EnergyTerm {
+ public:
+  explicit Interaction(const SimConfig& c) : in_(c.In), full_(c.interaction == InteractionForm::Full) {}
+  std::string name() const override { return "interaction"; }
+  void add_explicit_mu(const CellView& c, Field& mu) const override {
+    const auto& w = c.work;
+    if (full_) {
+      mu += (w.dB * w.others_w + w.dw * w.others_B) * (1.0 / in_);
+    } else {
+      mu += w.dB * w.others_w * (1.0 / in_);
+    }
+  }
+  double energy(const CellView& c) const override {
+    return (1.0 / in_) * c.grid.h * c.grid.h * (c.work.B * c.work.others_w).sum();
+  }
+
+ private:
+  double in_;
+  bool full_;
+};
+
+}  // namespace
+
+TermList make_terms(const SimConfig& cfg) {
+  TermList t;
+  t.push_back(std::make_unique<CahnHilliard>(cfg));
+  t.push_back(std::make_unique<Interaction>(cfg));
+  return t;
+}
+
+}  // namespace cellfield::solver

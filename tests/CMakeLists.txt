@@ -1,0 +1,29 @@
+include(GoogleTest)
+
+# cellfield_add_test(NAME src...): one GoogleTest executable, each test case
+# registered with ctest.
+function(cellfield_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE cellfield::io GTest::gtest_main cellfield_options)
+  if(TARGET cellfield_analysis)
+    target_link_libraries(${name} PRIVATE cellfield::analysis)
+  endif()
+  target_compile_definitions(${name} PRIVATE
+    CELLFIELD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CELLFIELD_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    CELLFIELD_EXE="$<TARGET_FILE:cellfield>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+cellfield_add_test(test_io unit/core/test_params.cpp unit/core/test_trajectory.cpp)
+cellfield_add_test(test_solver
+  unit/core/test_derivatives.cpp
+  unit/core/test_dynamics.cpp
+  unit/core/test_determinism.cpp)
+target_link_libraries(test_solver PRIVATE cellfield::solver)
+cellfield_add_test(test_cli e2e/test_cli.cpp)
+add_dependencies(test_cli cellfield)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/analysis.cmake OPTIONAL)
+target_include_directories(test_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(test_io PRIVATE ${HDF5_C_LIBRARIES})

@@ -1,0 +1,76 @@
+// Each energy term's discrete chemical potential against the central finite
+// difference of the discrete energy, on random fields.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "sim_helpers.hpp"
+
+using namespace cellfield;
+
+namespace {
+
+// Three overlapping cells, one straddling the periodic boundary, with random
+// values in (-0.95, 0.95) on top of their discs.
+solver::Simulation random_state(const std::string& interaction) {
+  auto p = test::small_params({"init.n_cells=3", "numerics.interaction=\"" + interaction + "\""});
+  auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
+  std::mt19937_64 gen(42);
+  std::uniform_real_distribution<double> u(-0.95, 0.95);
+  for (auto& c : cells)
+    for (int k = 0; k < c.patch.phi.size(); ++k) c.patch.phi[k] = 0.5 * c.patch.phi[k] + 0.45 * u(gen);
+  return solver::Simulation(p, std::move(cells));
+}
+
+void check_term(const std::string& interaction, const std::string& term) {
+  auto sim = random_state(interaction);
+  const double h2 = sim.config().grid.h * sim.config().grid.h;
+  const int L = sim.config().patch;
+  const double delta = 1e-5;
+  double worst = 0.0;
+  std::mt19937 pick(7);
+  for (int k = 0; k < sim.n_cells(); ++k) {
+    const solver::Field mu = sim.chemical_potential(k, term);
+    for (int trial = 0; trial < 12; ++trial) {
+      // Sample sites in the cell's interior region where all terms are active.
+      const int a = L / 2 - 12 + int(pick() % 24), b = L / 2 - 12 + int(pick() % 24);
+      const int idx = b * L + a;
+      const double orig = sim.cells()[k].patch.phi[idx];
+      sim.cells_mut()[k].patch.phi[idx] = orig + delta;
+      const double ep = sim.energies().at(term);
+      sim.cells_mut()[k].patch.phi[idx] = orig - delta;
+      const double em = sim.energies().at(term);
+      sim.cells_mut()[k].patch.phi[idx] = orig;
+      const double fd = (ep - em) / (2 * delta) / h2;
+      const double rel = std::abs(fd - mu[idx]) / std::max(std::abs(mu[idx]), 1e-3);
+      worst = std::max(worst, rel);
+    }
+  }
+  EXPECT_LT(worst, 1e-6) << term << " (" << interaction << ")";
+}
+
+}  // namespace
+
+TEST(Derivatives, CahnHilliardMatchesFiniteDifference) { check_term("full", "cahn_hilliard"); }
+TEST(Derivatives, InteractionFullMatchesFiniteDifference) { check_term("full", "interaction"); }
+
+TEST(Derivatives, LocalInteractionIsNotTheVariation) {
+  // The local form drops w'(phi_k) sum B: its mu must differ from the FD of F_INT.
+  auto full = random_state("full");
+  auto local = random_state("local");
+  const solver::Field a = full.chemical_potential(0, "interaction");
+  const solver::Field b = local.chemical_potential(0, "interaction");
+  EXPECT_GT((a - b).abs().maxCoeff(), 1e-3);
+}
+
+TEST(Derivatives, LaplacianOfQuadraticIsExact) {
+  // 5-point Laplacian of a periodic cosine equals its discrete symbol times it.
+  const int L = 32;
+  const double h = 0.2;
+  solver::Field f(L * L), lap;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a) f[b * L + a] = std::cos(2 * M_PI * 3 * a / L) * std::cos(2 * M_PI * 2 * b / L);
+  solver::laplacian(f, L, h, lap);
+  const double sym = -4.0 / (h * h) * (std::pow(std::sin(M_PI * 3 / L), 2) + std::pow(std::sin(M_PI * 2 / L), 2));
+  EXPECT_LT((lap - sym * f).abs().maxCoeff(), 1e-10);
+}

@@ -1,0 +1,128 @@
+// Properties of the dynamics: energy decrease without activity, conservation of
+// each cell's integral of phi, the relaxed interface profile, repulsion.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim_helpers.hpp"
+
+using namespace cellfield;
+
+TEST(Dynamics, EnergyNeverIncreasesWithoutActivity) {
+  // Gradient flow (v0 = 0, full variation): the discrete energy must not grow
+  // in a time step (tolerance 1e-12 |F| for round-off). A patch re-centring is
+  // not a time step: it wraps far-field values of phi_i to the other side of
+  // its patch, which moves the tiny B(phi_i) w(phi_j) overlap of the far field;
+  // its effect is bounded separately (1e-5 |F|, docs/numerics.md).
+  auto p = test::small_params({"init.n_cells=3", "physics.v0=0", "numerics.tau=0.001"});
+  solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
+  double e = sim.total_energy();
+  const double e0 = e;
+  int increases = 0, recentrings = 0;
+  double worst = 0, worst_recentre = 0;
+  for (int s = 0; s < 2000; ++s) {
+    std::vector<io::PatchPlacement> before;
+    for (const auto& c : sim.cells()) before.push_back(c.patch.placement());
+    sim.step();
+    bool moved = false;
+    for (int i = 0; i < sim.n_cells(); ++i)
+      moved = moved || before[i].ox != sim.cells()[i].patch.placement().ox ||
+              before[i].oy != sim.cells()[i].patch.placement().oy;
+    const double en = sim.total_energy();
+    if (moved) {
+      ++recentrings;
+      worst_recentre = std::max(worst_recentre, (en - e) / std::abs(e));
+    } else if (en > e + 1e-12 * std::abs(e)) {
+      ++increases;
+      worst = std::max(worst, en - e);
+    }
+    e = en;
+  }
+  EXPECT_EQ(increases, 0) << "largest increase " << worst;
+  EXPECT_LT(worst_recentre, 1e-5) << "over " << recentrings << " re-centrings";
+  EXPECT_LT(e, e0);  // and it did relax
+}
+
+TEST(Dynamics, IntegralOfPhiConservedRandomModel) {
+  auto p = test::small_params({"init.n_cells=3", "physics.v0=2.4", "numerics.tau=0.02", "random.D_r=0.1"});
+  solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
+  std::vector<double> m0;
+  for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
+  std::array<double, 2> c0 = sim.cells()[0].com;
+  for (int s = 0; s < 2000; ++s) sim.step();
+  for (int i = 0; i < sim.n_cells(); ++i) {
+    const double m = test::patch_sum(sim.cells()[i]);
+    EXPECT_LT(std::abs(m - m0[i]) / std::abs(m0[i]), 1e-10) << "cell " << i;
+  }
+  // The cells moved (so the conservation is not trivial), crossing patch re-centrings.
+  const auto c1 = sim.cells()[0].com;
+  EXPECT_GT(std::hypot(c1[0] - c0[0], c1[1] - c0[1]), 2.0);
+}
+
+TEST(Dynamics, RelaxedSingleCellHasTanhProfile) {
+  // Start from a profile twice too wide; after relaxation the distance between
+  // the phi = -1/2 and phi = +1/2 crossings must be 2 sqrt(2) eps artanh(1/2).
+  auto p = test::small_params({"init.n_cells=1", "init.radius=3", "physics.v0=0", "numerics.tau=0.01"});
+  const auto cfg = solver::SimConfig::from(p);
+  solver::CellState c = solver::make_disc_cell({6.0, 6.0, 3.0}, cfg);
+  const int L = cfg.patch;
+  const double h = cfg.grid.h;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a) {
+      const double rx = (c.patch.placement().ox + a) * h - 6.0, ry = (c.patch.placement().oy + b) * h - 6.0;
+      c.patch.phi[b * L + a] = std::tanh((3.0 - std::hypot(rx, ry)) / (2 * std::sqrt(2.0) * cfg.eps));
+    }
+  solver::Simulation sim(p, {c});
+  for (int s = 0; s < 1000; ++s) sim.step();
+  // Along the patch row through the centre, find the crossings right of it.
+  const auto& cell = sim.cells()[0];
+  const int b = int(std::lround(cell.com[1] / h)) - cell.patch.placement().oy;
+  const int a0 = int(std::lround(cell.com[0] / h)) - cell.patch.placement().ox;
+  auto crossing = [&](double level) {
+    for (int a = a0; a < L - 1; ++a) {
+      const double f0 = cell.patch.phi[b * L + a], f1 = cell.patch.phi[b * L + a + 1];
+      if (f0 >= level && f1 < level) return (a + (f0 - level) / (f0 - f1)) * h;
+    }
+    return std::nan("");
+  };
+  const double width = crossing(-0.5) - crossing(0.5);
+  const double expected = 2 * std::sqrt(2.0) * cfg.eps * std::atanh(0.5);
+  EXPECT_NEAR(width / expected, 1.0, 0.05) << "width " << width << " expected " << expected;
+}
+
+TEST(Dynamics, PressedCellsRepelAndOverlapStaysBounded) {
+  // Two cells driven into each other (random model, D_r = 0, facing directions).
+  // v0 tau = 0.002 (within the accuracy rule of docs/numerics.md).
+  auto p = test::small_params({"init.n_cells=2", "init.radius=2.8", "physics.v0=2.0", "random.D_r=0",
+                               "numerics.tau=0.001", "domain.lx=24", "domain.ly=12"});
+  solver::Simulation sim(p, test::discs(p, {{9.0, 6.0, 2.8}, {15.0, 6.0, 2.8}}));
+  sim.cells_mut()[0].theta = 0.0;
+  sim.cells_mut()[1].theta = M_PI;
+  const int L = sim.config().patch;
+  const double h = sim.config().grid.h;
+  auto overlap = [&] {
+    // int phit_0 phit_1 over the grid (patches overlap at the same global points).
+    const auto& c0 = sim.cells()[0];
+    const auto& c1 = sim.cells()[1];
+    double s = 0;
+    const int dx = c1.patch.placement().ox - c0.patch.placement().ox;
+    const int dy = c1.patch.placement().oy - c0.patch.placement().oy;
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a) {
+        const int a1 = a - dx, b1 = b - dy;
+        if (a1 < 0 || a1 >= L || b1 < 0 || b1 >= L) continue;
+        s += 0.25 * (1 + c0.patch.phi[b * L + a]) * (1 + c1.patch.phi[b1 * L + a1]);
+      }
+    return s * h * h;
+  };
+  double max_overlap = 0;
+  for (int s = 0; s < 1500; ++s) {
+    sim.step();
+    max_overlap = std::max(max_overlap, overlap());
+  }
+  const double area = M_PI * 2.8 * 2.8;
+  const double d = std::abs(sim.cells()[1].com[0] - sim.cells()[0].com[0]);
+  // Free discs would have passed through each other (relative travel 2 * 2 * 1.5 = 6 > 2 R).
+  EXPECT_GT(d, 2.8) << "centres closer than one radius: the cells did not repel";
+  EXPECT_LT(max_overlap, 0.1 * area) << "overlap exceeded 10 % of a cell's area";
+}
