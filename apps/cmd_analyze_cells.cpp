@@ -100,6 +100,7 @@ void run(const AnalyzeCellsOptions& o) {
   io::write_csv(res.cells, (dir / "cells.csv").string());
   io::write_csv(res.vertices, (dir / "vertices.csv").string());
   io::write_csv(res.msd, (dir / "msd.csv").string());
+  io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
 

@@ -9,6 +9,11 @@ cellfield_add_test(test_periodic_cells ${_cf_ana}/test_periodic_cells.cpp)
 cellfield_add_test(test_cell_statistics ${_cf_ana}/test_cell_statistics.cpp)
 cellfield_add_test(test_cell_tracks ${_cf_ana}/test_cell_tracks.cpp)
 cellfield_add_test(test_analyze_cells ${_cf_ana}/test_analyze_cells.cpp)
+# Needs the trajectory writer of cellfield::io (not built by every harness).
+if(EXISTS ${PROJECT_SOURCE_DIR}/io/src/trajectory.cpp)
+  cellfield_add_test(test_analyze_trajectory ${_cf_ana}/test_analyze_trajectory.cpp)
+  target_include_directories(test_analyze_trajectory PRIVATE ${_cf_ana})
+endif()
 
 # Tests that need the real EpiTools image skip themselves when it is absent.
 target_compile_definitions(test_epitools PRIVATE

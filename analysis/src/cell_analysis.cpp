@@ -1,6 +1,7 @@
 #include "cellfield/analysis/cell_analysis.hpp"
 
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -88,6 +89,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
                                   std::int64_t(l), p[0], p[1]});
   }
 
+  nlohmann::json& s = res.summary;
   // Pooled statistics over all frames.
   std::vector<int> q_used;
   std::vector<double> ar_used, psi_used;
@@ -116,10 +118,38 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
                        std::int64_t(w.q), std::int64_t(w.geo.on_border ? 1 : 0), w.psi6,
                        w.v[0], w.v[1], x_row[r]});
   }
+  // Per track: the time average of psi6 and of the speed.
+  struct TrackSum {
+    int label = 0, first = 0, last = 0, n = 0, n_speed = 0;
+    double psi6 = 0, speed = 0;
+    bool border = false;
+  };
+  std::map<int, TrackSum> ts;
+  for (const Row& w : rows) {
+    auto [it, fresh] = ts.try_emplace(w.track);
+    TrackSum& t = it->second;
+    if (fresh) t.label = w.label, t.first = w.frame;
+    t.last = w.frame;
+    ++t.n;
+    t.psi6 += w.psi6;
+    t.border = t.border || w.geo.on_border;
+    if (std::isfinite(w.v[0])) {
+      t.speed += std::hypot(w.v[0], w.v[1]);
+      ++t.n_speed;
+    }
+  }
+  res.tracks = io::Table({"track", "label", "first_frame", "last_frame", "n_frames", "mean_psi6",
+                          "mean_speed", "on_border"});
+  for (const auto& [id, t] : ts)
+    res.tracks.add_row({std::int64_t(id), std::int64_t(t.label), std::int64_t(t.first),
+                        std::int64_t(t.last), std::int64_t(t.n), t.psi6 / t.n,
+                        t.n_speed ? t.speed / t.n_speed : io::kNaN,
+                        std::int64_t(t.border ? 1 : 0)});
+  s["n_tracks"] = ts.size();
+
   for (const auto& m : tracker.msd())
     res.msd.add_row({std::int64_t(m.lag), m.time, m.msd, std::int64_t(m.n)});
 
-  nlohmann::json& s = res.summary;
   s["schema"] = kCellAnalysisSchema;
   s["input"] = source.description();
   s["is_simulation"] = source.is_simulation();

@@ -43,4 +43,23 @@ TEST(AnalyzeCells, SquareGridStackSummary) {
   // Label movie without kept identities: cells are tracked by overlap.
   EXPECT_EQ(res.cells.number(0, "track"), res.cells.number(30, "track"));
   EXPECT_DOUBLE_EQ(res.cells.number(30, "vx"), 0.0);
+  ASSERT_EQ(res.tracks.n_rows(), 30u);
+  EXPECT_EQ(res.tracks.number(0, "n_frames"), 2);
+  EXPECT_EQ(res.summary["n_tracks"], 30);
+}
+
+TEST(AnalyzeCells, CellsTouchingAWallAreFlagged) {
+  // A square grid inside a mask that forbids the left 20 pixel columns: the
+  // cells of the first column (x = 20..31) touch that wall.
+  const io::LabelImage img = synth::square_grid(6, 5, 12, 0, 20);
+  io::Frame f = io::frame_from_labels(img, {}, 0, "walled");
+  f.allowed.assign(std::size_t(img.nx) * img.ny, 1);
+  for (int y = 0; y < img.ny; ++y)
+    for (int x = 0; x < 20; ++x) f.allowed[std::size_t(y) * img.nx + x] = 0;
+  const auto fa = analysis::analyze_frame(f, {});
+  for (std::size_t i = 0; i < f.cells.size(); ++i) {
+    const int col = (f.cells[i].label - 1) % 6;
+    // The image border is 20 pixels away everywhere except the wall side.
+    EXPECT_EQ(fa.shapes[i].geometry.on_border, col == 0) << "cell " << f.cells[i].label;
+  }
 }

@@ -42,6 +42,7 @@ struct CellAnalysisResult {
                         // S11,S12,q,on_border,psi6,vx,vy,kgamma_x
   io::Table vertices;   // frame,x,y,degree,on_border
   io::Table msd;        // lag,time,msd,n
+  io::Table tracks;     // track,label,first_frame,last_frame,n_frames,mean_psi6,mean_speed,on_border
   io::Table contours;   // frame,label,loop,x,y (one frame, for figures)
   nlohmann::json summary;
 };
