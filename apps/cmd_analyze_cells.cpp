@@ -1,16 +1,15 @@
 // `cellfield analyze cells`: per-cell shapes, neighbours, vertices, rosettes,
 // coordination and shape statistics of a trajectory or of segmented images.
+#include <fmt/format.h>
+#include <sys/wait.h>
+
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <sys/wait.h>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/io/error.hpp"
@@ -51,7 +50,8 @@ void make_figures(const std::string& out) {
   const std::string script =
       env && *env ? env : std::string(CELLFIELD_SCRIPTS_DIR) + "/cellfield_plot.py";
   if (!std::filesystem::exists(script)) {
-    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures\n", script);
+    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures\n",
+                             script);
     return;
   }
   // The first python3 on PATH may lack matplotlib (virtualenvs, pyenv); the
@@ -105,10 +105,10 @@ void run(const AnalyzeCellsOptions& o) {
   io::write_json(res.summary, (dir / "summary.json").string());
 
   const auto& s = res.summary;
-  std::cout << fmt::format("{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
-                           source->description(), s["n_frames"].dump(), s["n_cells"].dump(),
-                           s["n_cells_used"].dump(), s["mean_q"].dump(), s["mu"].dump(),
-                           s["n_vertices"].dump(), s["n_rosettes"].dump());
+  std::cout << fmt::format(
+      "{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
+      source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
+      s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
   std::cout.flush();
   if (!o.no_figures) make_figures(o.out);
 }
@@ -118,8 +118,9 @@ void run(const AnalyzeCellsOptions& o) {
 void register_analyze_cells(CLI::App& analyze) {
   auto o = std::make_shared<AnalyzeCellsOptions>();
   CLI::App* cmd = analyze.add_subcommand(
-      "cells", "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
-               "or of label images (see docs/analysis.md)");
+      "cells",
+      "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
+      "or of label images (see docs/analysis.md)");
   cmd->add_option("INPUT", o->input,
                   "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
                   "file.h5:/dataset, or a folder of numbered images")

@@ -2,12 +2,12 @@
 // vertices, psi6) on the EpiTools image and on a constructed 100-cell periodic
 // simulation frame, with 1 and 2 OpenMP threads. Reading and decoding the
 // input is outside the timed loop.
+#include <omp.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-
-#include <omp.h>
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/io/label_image.hpp"
@@ -33,12 +33,29 @@ double frames_per_second(const io::Frame& f, double seconds, std::size_t* vertic
   return double(n) / elapsed;
 }
 
+// Milliseconds per frame of the two stages, to see where the time goes.
+void stage_split(const io::Frame& f, double* geo_ms, double* topo_ms) {
+  using clock = std::chrono::steady_clock;
+  const int n = 20;
+  const analysis::TopologyOptions topo = analysis::TopologyOptions{}.resolved(f.grid.h);
+  std::vector<analysis::CellShape> shapes;
+  auto t0 = clock::now();
+  for (int i = 0; i < n; ++i)
+    shapes = analysis::frame_shapes(f, analysis::border_margin(f.grid, topo));
+  auto t1 = clock::now();
+  for (int i = 0; i < n; ++i) analysis::frame_topology(f, shapes, topo);
+  auto t2 = clock::now();
+  *geo_ms = std::chrono::duration<double, std::milli>(t1 - t0).count() / n;
+  *topo_ms = std::chrono::duration<double, std::milli>(t2 - t1).count() / n;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 2.0;
   std::vector<std::pair<std::string, io::Frame>> cases;
-  const std::string epi = std::string(CELLFIELD_SHARED_DATA) + "/epitools/test_image-projected-segmented.tif";
+  const std::string epi =
+      std::string(CELLFIELD_SHARED_DATA) + "/epitools/test_image-projected-segmented.tif";
   if (std::filesystem::exists(epi)) {
     cases.emplace_back("EpiTools image (206x199 px, 94 cells)",
                        io::frame_from_labels(io::read_label_image(epi), {}, 0, epi));
@@ -49,13 +66,16 @@ int main(int argc, char** argv) {
   const auto sites = synth::periodic_hex_sites(10, 10, 200, 174, 4.5, 2.5);
   cases.emplace_back("periodic simulation frame (200x174, 100 cells)",
                      synth::periodic_voronoi_frame(200, 174, sites, 1.0, 1.5, 20));
-  std::printf("%-50s %8s %12s %9s\n", "case", "threads", "frames/s", "vertices");
+  std::printf("%-50s %8s %12s %9s %12s %12s\n", "case", "threads", "frames/s", "vertices",
+              "geometry_ms", "topology_ms");
   for (const auto& [name, frame] : cases)
     for (int threads : {1, 2}) {
       omp_set_num_threads(threads);
       std::size_t nv = 0;
       const double fps = frames_per_second(frame, seconds, &nv);
-      std::printf("%-50s %8d %12.1f %9zu\n", name.c_str(), threads, fps, nv);
+      double g = 0, t = 0;
+      stage_split(frame, &g, &t);
+      std::printf("%-50s %8d %12.1f %9zu %12.2f %12.2f\n", name.c_str(), threads, fps, nv, g, t);
     }
   return 0;
 }

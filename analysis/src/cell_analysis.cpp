@@ -1,9 +1,9 @@
 #include "cellfield/analysis/cell_analysis.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "cellfield/analysis/bond_order.hpp"
 #include "cellfield/analysis/tracks.hpp"
@@ -85,8 +85,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       for (std::size_t i = 0; i < fa.shapes.size(); ++i)
         for (std::size_t l = 0; l < fa.shapes[i].contours.size(); ++l)
           for (const Vec2& p : fa.shapes[i].contours[l])
-            res.contours.add_row({std::int64_t(k), std::int64_t(frame.cells[i].label),
-                                  std::int64_t(l), p[0], p[1]});
+            res.contours.add_row(
+                {std::int64_t(k), std::int64_t(frame.cells[i].label), std::int64_t(l), p[0], p[1]});
   }
 
   nlohmann::json& s = res.summary;
@@ -107,16 +107,15 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<double> x_row(rows.size(), io::kNaN);
   for (std::size_t u = 0; u < used_rows.size(); ++u) x_row[used_rows[u]] = x_used[u];
 
-  res.cells = io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter",
-                         "aspect_ratio", "orientation", "S11", "S12", "q", "on_border", "psi6",
-                         "vx", "vy", "kgamma_x"});
+  res.cells =
+      io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter", "aspect_ratio",
+                 "orientation", "S11", "S12", "q", "on_border", "psi6", "vx", "vy", "kgamma_x"});
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const Row& w = rows[r];
     res.cells.add_row({std::int64_t(w.frame), w.time, std::int64_t(w.label), std::int64_t(w.track),
-                       w.geo.com[0], w.geo.com[1], w.geo.area, w.geo.perimeter,
-                       w.geo.aspect_ratio, w.geo.orientation, w.geo.shape[0], w.geo.shape[1],
-                       std::int64_t(w.q), std::int64_t(w.geo.on_border ? 1 : 0), w.psi6,
-                       w.v[0], w.v[1], x_row[r]});
+                       w.geo.com[0], w.geo.com[1], w.geo.area, w.geo.perimeter, w.geo.aspect_ratio,
+                       w.geo.orientation, w.geo.shape[0], w.geo.shape[1], std::int64_t(w.q),
+                       std::int64_t(w.geo.on_border ? 1 : 0), w.psi6, w.v[0], w.v[1], x_row[r]});
   }
   // Per track: the time average of psi6 and of the speed.
   struct TrackSum {
@@ -165,8 +164,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["n_vertices"] = n_vertices;
   s["n_vertices_all"] = n_vertices_all;
   s["n_rosettes"] = n_rosettes;
-  s["rosette_ratio"] = n_vertices > 0 ? nlohmann::json(double(n_rosettes) / double(n_vertices))
-                                      : nlohmann::json();
+  s["rosette_ratio"] =
+      n_vertices > 0 ? nlohmann::json(double(n_rosettes) / double(n_vertices)) : nlohmann::json();
   s["k_gamma_variable"] = to_string(opts.kgamma);
   s["P_q"] = nlohmann::json::object();
   s["q_counts"] = nlohmann::json::object();
@@ -183,7 +182,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     s["mean_aspect_ratio"] = ar / double(ar_used.size());
     s["mean_psi6"] = psi / double(psi_used.size());
   } else {
-    for (const char* key : {"mean_q", "mu", "phase", "mean_aspect_ratio", "mean_psi6"}) s[key] = nullptr;
+    for (const char* key : {"mean_q", "mu", "phase", "mean_aspect_ratio", "mean_psi6"})
+      s[key] = nullptr;
     s["note"] = "every cell touches the border; rerun with --include-border";
   }
   s["k_gamma"] = nullptr;

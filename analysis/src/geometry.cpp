@@ -1,9 +1,8 @@
 #include "cellfield/analysis/geometry.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 namespace cellfield::analysis {
 
@@ -28,8 +27,8 @@ struct EdgeIndex {
 
 // The crossing on the edge from grid point p (value vp) to q (value vq).
 struct Crossing {
-  double a, b;        // patch coordinates of the phi = 0 point
-  double ia, ib;      // the inside end point
+  double a, b;    // patch coordinates of the phi = 0 point
+  double ia, ib;  // the inside end point
 };
 
 Crossing crossing(int pa, int pb, float vp, int qa, int qb, float vq) {
@@ -81,8 +80,10 @@ MarchResult march(const io::CellRecord& cell) {
         const int k1 = (k + 1) % 4;
         if (in[k] == in[k1]) continue;
         point(eid[k], ca[k], cb[k], ca[k1], cb[k1]);
-        if (!in[k]) entry[ne++] = k;
-        else exit_[nx++] = k;
+        if (!in[k])
+          entry[ne++] = k;
+        else
+          exit_[nx++] = k;
       }
       if (ne == 1) {
         r.segments.emplace_back(eid[entry[0]], eid[exit_[0]]);
@@ -160,8 +161,10 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
       }
       // Shape tensor from central differences (one-sided at the patch edge,
       // where phi is already at its outside value).
-      const double fx = (a > 0 && a + 1 < w) ? (cell.at(a + 1, b) - cell.at(a - 1, b)) / (2 * h) : 0;
-      const double fy = (b > 0 && b + 1 < ph) ? (cell.at(a, b + 1) - cell.at(a, b - 1)) / (2 * h) : 0;
+      const double fx =
+          (a > 0 && a + 1 < w) ? (cell.at(a + 1, b) - cell.at(a - 1, b)) / (2 * h) : 0;
+      const double fy =
+          (b > 0 && b + 1 < ph) ? (cell.at(a, b + 1) - cell.at(a, b - 1)) / (2 * h) : 0;
       s11 += 0.5 * (fy * fy - fx * fx);
       s12 += -fx * fy;
       if (phi > 0 && !border) {

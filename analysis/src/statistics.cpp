@@ -1,13 +1,13 @@
 #include "cellfield/analysis/statistics.hpp"
 
-#include <cmath>
-#include <limits>
-
 #include <fmt/format.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 #include <gsl/gsl_sf_gamma.h>
 #include <gsl/gsl_sf_psi.h>
+
+#include <cmath>
+#include <limits>
 
 #include "cellfield/io/error.hpp"
 
@@ -69,7 +69,9 @@ namespace {
 struct Profile {
   double n, mean_log;
   // Per-sample log-likelihood at shape k for mean-one data: only <ln x> and <x> = 1 enter.
-  double ll(double k) const { return n * (k * std::log(k) - gsl_sf_lngamma(k) + (k - 1) * mean_log - k); }
+  double ll(double k) const {
+    return n * (k * std::log(k) - gsl_sf_lngamma(k) + (k - 1) * mean_log - k);
+  }
 };
 
 double brent(double (*f)(double, void*), void* params, double lo, double hi) {

@@ -1,14 +1,14 @@
 #include "cellfield/analysis/topology.hpp"
 
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numeric>
 #include <unordered_map>
-
-#include <CGAL/Delaunay_triangulation_2.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 namespace cellfield::analysis {
 
@@ -22,7 +22,9 @@ using Point = K::Point_2;
 
 struct DisjointSets {
   std::vector<int> parent;
-  explicit DisjointSets(int n) : parent(std::size_t(n)) { std::iota(parent.begin(), parent.end(), 0); }
+  explicit DisjointSets(int n) : parent(std::size_t(n)) {
+    std::iota(parent.begin(), parent.end(), 0);
+  }
   int find(int i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
@@ -30,7 +32,8 @@ struct DisjointSets {
   void unite(int a, int b) {
     a = find(a);
     b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root: deterministic
+    if (a != b)
+      parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root: deterministic
   }
 };
 
@@ -151,7 +154,8 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   DisjointSets ds(nc);
   const double bs = o.merge_length;
   const double ml2 = o.merge_length * o.merge_length;
-  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))), nby = std::max(1L, long(std::floor(g.ly() / bs)));
+  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))),
+             nby = std::max(1L, long(std::floor(g.ly() / bs)));
   auto bucket_of = [&](const Vec2& p, long* bx, long* by) {
     *bx = long(std::floor(p[0] / bs));
     *by = long(std::floor(p[1] / bs));
@@ -161,7 +165,9 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     }
   };
   std::unordered_map<long long, std::vector<int>> buckets;
-  auto key = [](long bx, long by) { return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL); };
+  auto key = [](long bx, long by) {
+    return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL);
+  };
   for (int i = 0; i < nc; ++i) {
     long bx, by;
     bucket_of(cand[std::size_t(i)].p, &bx, &by);

@@ -2,21 +2,21 @@
 // folders of numbered images. Every frame is decoded into uint32 labels; any
 // value that is not a non-negative integer below 2^32 is refused, because a
 // label image carrying fractional values is an intensity image by mistake.
-#include <algorithm>
-#include <cstdarg>
-#include <cstdio>
-#include <cstdlib>
-#include <cmath>
-#include <csetjmp>
-#include <cstring>
-#include <filesystem>
-#include <limits>
-#include <regex>
-
 #include <fmt/format.h>
 #include <hdf5.h>
 #include <png.h>
 #include <tiffio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csetjmp>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <regex>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/label_image.hpp"
@@ -53,10 +53,10 @@ bool has_ext(const fs::path& p, std::initializer_list<const char*> exts) {
 // Checks that a decoded value is a usable label and converts it.
 inline std::uint32_t to_label(double v, const std::string& where) {
   if (!(v >= 0.0) || v > double(std::numeric_limits<std::uint32_t>::max()) || v != std::floor(v))
-    throw InputError(fmt::format(
-        "{}: pixel value {} is not a label (labels are non-negative integers; "
-        "is this an intensity image rather than a segmentation?)",
-        where, v));
+    throw InputError(
+        fmt::format("{}: pixel value {} is not a label (labels are non-negative integers; "
+                    "is this an intensity image rather than a segmentation?)",
+                    where, v));
   return std::uint32_t(v);
 }
 
@@ -137,18 +137,28 @@ void decode_row(const unsigned char* buf, const TiffPage& p, std::uint32_t* out,
     }
   };
   if (p.format == SAMPLEFORMAT_IEEEFP) {
-    if (p.bits == 32) run(float{});
-    else run(double{});
+    if (p.bits == 32)
+      run(float{});
+    else
+      run(double{});
   } else if (p.format == SAMPLEFORMAT_UINT) {
-    if (p.bits == 8) run(std::uint8_t{});
-    else if (p.bits == 16) run(std::uint16_t{});
-    else if (p.bits == 32) run(std::uint32_t{});
-    else run(std::uint64_t{});
+    if (p.bits == 8)
+      run(std::uint8_t{});
+    else if (p.bits == 16)
+      run(std::uint16_t{});
+    else if (p.bits == 32)
+      run(std::uint32_t{});
+    else
+      run(std::uint64_t{});
   } else {
-    if (p.bits == 8) run(std::int8_t{});
-    else if (p.bits == 16) run(std::int16_t{});
-    else if (p.bits == 32) run(std::int32_t{});
-    else run(std::int64_t{});
+    if (p.bits == 8)
+      run(std::int8_t{});
+    else if (p.bits == 16)
+      run(std::int16_t{});
+    else if (p.bits == 32)
+      run(std::int32_t{});
+    else
+      run(std::int64_t{});
   }
 }
 
@@ -207,7 +217,8 @@ void png_read(const std::string& path, int* w, int* h, std::vector<std::uint32_t
     throw InputError(fmt::format("'{}' is not a PNG file", path));
   }
   PngError err;
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  png_structp png =
+      png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   // volatile: modified between setjmp and a possible longjmp.
   unsigned char* volatile data = nullptr;
@@ -402,9 +413,9 @@ LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>(
       info_.nx = w;
       info_.ny = h;
     } else if (w != info_.nx || h != info_.ny) {
-      throw InputError(fmt::format(
-          "frames of different sizes in '{}': {} is {}x{}, the first frame is {}x{}", input,
-          where, w, h, info_.nx, info_.ny));
+      throw InputError(
+          fmt::format("frames of different sizes in '{}': {} is {}x{}, the first frame is {}x{}",
+                      input, where, w, h, info_.nx, info_.ny));
     }
   };
   if (fs::is_directory(input, ec)) {
@@ -498,9 +509,9 @@ std::vector<LabelImage> read_label_stack(const std::string& input) {
 LabelImage read_label_image(const std::string& input) {
   LabelStack s(input);
   if (s.info().n_frames != 1)
-    throw InputError(fmt::format(
-        "'{}' holds {} frames (3-D data) where a single 2-D image is expected", input,
-        s.info().n_frames));
+    throw InputError(
+        fmt::format("'{}' holds {} frames (3-D data) where a single 2-D image is expected", input,
+                    s.info().n_frames));
   return s.read(0);
 }
 
@@ -511,8 +522,10 @@ void write_tiff_stack(const std::string& path, int nx, int ny,
   TIFFSetErrorHandler(tiff_error_handler);
   TIFF* tif = TIFFOpen(path.c_str(), "w");
   if (!tif) throw Error(fmt::format("cannot write TIFF '{}'", path), ExitCode::runtime);
-  const int bits = sample == TiffSample::u8 ? 8 : sample == TiffSample::u16 ? 16
-                   : sample == TiffSample::f64 ? 64 : 32;
+  const int bits = sample == TiffSample::u8    ? 8
+                   : sample == TiffSample::u16 ? 16
+                   : sample == TiffSample::f64 ? 64
+                                               : 32;
   const int format = (sample == TiffSample::f32 || sample == TiffSample::f64) ? SAMPLEFORMAT_IEEEFP
                                                                               : SAMPLEFORMAT_UINT;
   std::vector<unsigned char> row(std::size_t(nx) * std::size_t(bits / 8));
@@ -534,11 +547,29 @@ void write_tiff_stack(const std::string& path, int nx, int ny,
         const double v = frames[k][std::size_t(y) * nx + x];
         unsigned char* p = row.data() + std::size_t(x) * (bits / 8);
         switch (sample) {
-          case TiffSample::u8: { std::uint8_t t = std::uint8_t(v); std::memcpy(p, &t, 1); break; }
-          case TiffSample::u16: { std::uint16_t t = std::uint16_t(v); std::memcpy(p, &t, 2); break; }
-          case TiffSample::u32: { std::uint32_t t = std::uint32_t(v); std::memcpy(p, &t, 4); break; }
-          case TiffSample::f32: { float t = float(v); std::memcpy(p, &t, 4); break; }
-          case TiffSample::f64: std::memcpy(p, &v, 8); break;
+          case TiffSample::u8: {
+            std::uint8_t t = std::uint8_t(v);
+            std::memcpy(p, &t, 1);
+            break;
+          }
+          case TiffSample::u16: {
+            std::uint16_t t = std::uint16_t(v);
+            std::memcpy(p, &t, 2);
+            break;
+          }
+          case TiffSample::u32: {
+            std::uint32_t t = std::uint32_t(v);
+            std::memcpy(p, &t, 4);
+            break;
+          }
+          case TiffSample::f32: {
+            float t = float(v);
+            std::memcpy(p, &t, 4);
+            break;
+          }
+          case TiffSample::f64:
+            std::memcpy(p, &v, 8);
+            break;
         }
       }
       if (TIFFWriteScanline(tif, row.data(), std::uint32_t(y), 0) < 0) {
@@ -562,7 +593,8 @@ void write_label_png(const std::string& path, const LabelImage& image, int bit_d
   FILE* fp = std::fopen(path.c_str(), "wb");
   if (!fp) throw Error(fmt::format("cannot write PNG '{}'", path), ExitCode::runtime);
   PngError err;
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  png_structp png =
+      png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
   png_infop info = png_create_info_struct(png);
   const std::size_t bpp = bit_depth == 16 ? 2 : 1;
   unsigned char* row = static_cast<unsigned char*>(std::malloc(bpp * std::size_t(image.nx)));
@@ -592,7 +624,8 @@ void write_label_png(const std::string& path, const LabelImage& image, int bit_d
   png_destroy_write_struct(&png, &info);
   std::free(row);
   std::fclose(fp);
-  if (failed) throw Error(fmt::format("writing PNG '{}' failed: {}", path, err.msg), ExitCode::runtime);
+  if (failed)
+    throw Error(fmt::format("writing PNG '{}' failed: {}", path, err.msg), ExitCode::runtime);
 }
 
 }  // namespace cellfield::io

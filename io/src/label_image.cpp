@@ -1,10 +1,10 @@
 // Label images and skeletons -> Frames.
 #include "cellfield/io/label_image.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "cellfield/io/error.hpp"
 

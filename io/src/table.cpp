@@ -1,13 +1,13 @@
 #include "cellfield/io/table.hpp"
 
+#include <fmt/format.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <system_error>
-
-#include <fmt/format.h>
-#include <unistd.h>
 
 #include "cellfield/io/error.hpp"
 
@@ -23,9 +23,9 @@ std::size_t Table::column(const std::string& name) const {
 
 void Table::add_row(std::vector<TableValue> values) {
   if (values.size() != columns_.size())
-    throw Error(fmt::format("table row has {} values for {} columns", values.size(),
-                            columns_.size()),
-                ExitCode::internal);
+    throw Error(
+        fmt::format("table row has {} values for {} columns", values.size(), columns_.size()),
+        ExitCode::internal);
   rows_.push_back(std::move(values));
 }
 
@@ -75,7 +75,9 @@ std::string to_csv(const Table& table) {
   return out;
 }
 
-void write_csv(const Table& table, const std::string& path) { write_file_atomic(path, to_csv(table)); }
+void write_csv(const Table& table, const std::string& path) {
+  write_file_atomic(path, to_csv(table));
+}
 
 void write_json(const nlohmann::json& doc, const std::string& path, int indent) {
   // nlohmann already serialises non-finite numbers as null.

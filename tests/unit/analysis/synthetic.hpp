@@ -43,7 +43,8 @@ inline std::vector<std::array<double, 2>> periodic_hex_sites(int ncols, int nrow
 // Voronoi label image of `sites` (label = site index + 1). Pixels closer than
 // gap/2 to the bisector of their two nearest sites become 0, leaving a gap of
 // `gap` pixels between cells.
-inline io::LabelImage voronoi_labels(int nx, int ny, const std::vector<std::array<double, 2>>& sites,
+inline io::LabelImage voronoi_labels(int nx, int ny,
+                                     const std::vector<std::array<double, 2>>& sites,
                                      double gap = 0) {
   io::LabelImage img;
   img.nx = nx;
@@ -91,8 +92,9 @@ inline io::LabelImage square_grid(int n, int m, int side, int gap, int offset = 
 // phi = tanh((r_cell - dist to its Voronoi boundary ...)): here simply
 // phi = tanh(d / eps) with d the signed distance to the bisector of the nearest
 // other site (positive inside), on a patch around each site (unwrapped origin).
-inline io::Frame periodic_voronoi_frame(int nx, int ny, const std::vector<std::array<double, 2>>& sites,
-                                        double h, double eps, int patch_half, double gap = 0) {
+inline io::Frame periodic_voronoi_frame(int nx, int ny,
+                                        const std::vector<std::array<double, 2>>& sites, double h,
+                                        double eps, int patch_half, double gap = 0) {
   io::Frame f;
   f.grid = {nx, ny, h, true};
   f.source = "constructed periodic frame";
@@ -109,7 +111,8 @@ inline io::Frame periodic_voronoi_frame(int nx, int ny, const std::vector<std::a
         // Signed distance to the Voronoi boundary of site i (min over other sites,
         // periodic images included).
         double dmin = std::numeric_limits<double>::max();
-        const double di2 = (x - sites[i][0]) * (x - sites[i][0]) + (y - sites[i][1]) * (y - sites[i][1]);
+        const double di2 =
+            (x - sites[i][0]) * (x - sites[i][0]) + (y - sites[i][1]) * (y - sites[i][1]);
         for (int j = 0; j < int(sites.size()); ++j)
           for (int ix = -1; ix <= 1; ++ix)
             for (int iy = -1; iy <= 1; ++iy) {

@@ -1,10 +1,10 @@
 #pragma once
 // A fresh temporary folder per test, removed afterwards.
+#include <unistd.h>
+
 #include <atomic>
 #include <filesystem>
 #include <string>
-
-#include <unistd.h>
 
 namespace cellfield::synth {
 

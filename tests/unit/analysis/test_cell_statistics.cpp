@@ -1,10 +1,10 @@
 // Coordination statistics and the k-Gamma maximum-likelihood fit.
-#include <cmath>
-
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <gsl/gsl_sf_psi.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "cellfield/analysis/statistics.hpp"
 #include "cellfield/io/error.hpp"

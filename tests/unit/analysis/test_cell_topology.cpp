@@ -1,9 +1,9 @@
 // Neighbours, vertices and rosettes on constructed label images whose answers
 // follow from their construction.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <map>
-
-#include <gtest/gtest.h>
 
 #include "cellfield/analysis/bond_order.hpp"
 #include "cellfield/analysis/cell_analysis.hpp"
@@ -109,10 +109,10 @@ TEST(CellTopology, OnePixelContactIsNotAMembrane) {
       for (int x = x0; x <= x1; ++x) img.labels[std::size_t(y) * 30 + x] = l;
   };
   fill(5, 5, 10, 10, 1);
-  fill(11, 10, 16, 15, 2);   // edge contact (10,10)|(11,10): one pixel
-  fill(5, 11, 6, 16, 3);     // below cell 1, shares x = 5..6: two pixels
+  fill(11, 10, 16, 15, 2);  // edge contact (10,10)|(11,10): one pixel
+  fill(5, 11, 6, 16, 3);    // below cell 1, shares x = 5..6: two pixels
   fill(20, 20, 23, 23, 4);
-  fill(24, 24, 27, 27, 5);   // corner contact of 4 and 5
+  fill(24, 24, 27, 27, 5);  // corner contact of 4 and 5
   const Result r = analyse(img, 0.0);
   auto nb = [&](int la, int lb) {
     for (std::size_t i = 0; i < r.frame.cells.size(); ++i)
@@ -132,7 +132,8 @@ TEST(BondOrder, PerfectHexagonalLatticeGivesOne) {
   const double a = 1.7;
   std::vector<analysis::Vec2> pos;
   for (int r = 0; r < 7; ++r)
-    for (int c = 0; c < 7; ++c) pos.push_back({c * a + (r % 2) * a / 2, r * a * std::sqrt(3.0) / 2});
+    for (int c = 0; c < 7; ++c)
+      pos.push_back({c * a + (r % 2) * a / 2, r * a * std::sqrt(3.0) / 2});
   std::vector<std::vector<int>> nbs(pos.size());
   for (std::size_t i = 0; i < pos.size(); ++i)
     for (std::size_t j = 0; j < pos.size(); ++j)
@@ -163,7 +164,8 @@ TEST(BondOrder, PixelHexagonalTilingIsNearlyOne) {
   int judged = 0;
   for (std::size_t i = 0; i < r.fa.shapes.size(); ++i) {
     bool inner = !r.fa.shapes[i].geometry.on_border;
-    for (int j : r.fa.topology.neighbours[i]) inner = inner && !r.fa.shapes[std::size_t(j)].geometry.on_border;
+    for (int j : r.fa.topology.neighbours[i])
+      inner = inner && !r.fa.shapes[std::size_t(j)].geometry.on_border;
     if (!inner) continue;
     ++judged;
     EXPECT_GT(r.fa.psi6[i], 0.99) << "cell " << r.frame.cells[i].label;

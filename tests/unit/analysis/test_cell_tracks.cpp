@@ -1,8 +1,8 @@
 // Cells across frames: overlap matching for label movies, identities for
 // simulations, velocities from centre-of-mass displacement, MSD.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/analysis/tracks.hpp"
@@ -81,5 +81,6 @@ TEST(CellTracks, SimulationIdentitiesAndPeriodicUnwrapping) {
       EXPECT_NEAR(steps[std::size_t(k)].velocity[i][1], 0.0, 0.05);
     }
   // Ballistic motion: MSD(lag) = (v lag dt)^2, growing past the box size.
-  for (const auto& row : tr.msd()) EXPECT_NEAR(row.msd, std::pow(shift * row.lag, 2), 0.05 * std::pow(shift * row.lag, 2));
+  for (const auto& row : tr.msd())
+    EXPECT_NEAR(row.msd, std::pow(shift * row.lag, 2), 0.05 * std::pow(shift * row.lag, 2));
 }

@@ -1,11 +1,11 @@
 // The real segmented epithelium from EpiTools against EpiTools' own table.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/io/label_image.hpp"
@@ -111,7 +111,8 @@ TEST_F(EpiTools, NeighboursAgreeWithFourConnectivityExceptCornerContacts) {
   }
   // No diagonal-only (8-connected) contact is a neighbour either.
   for (const auto& [label, set] : ours)
-    for (int other : set) EXPECT_TRUE(shared.count({std::min(label, other), std::max(label, other)}));
+    for (int other : set)
+      EXPECT_TRUE(shared.count({std::min(label, other), std::max(label, other)}));
   EXPECT_GT(explained, 0) << "the image is known to contain one-pixel contacts";
 }
 

@@ -1,10 +1,10 @@
 // Label image readers: every container round-trips, and bad input gets an
 // error that names the problem.
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
+
+#include <fstream>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
@@ -13,8 +13,8 @@
 #include "temp_dir.hpp"
 
 using namespace cellfield;
-using ::testing::HasSubstr;
 using synth::TempDir;
+using ::testing::HasSubstr;
 
 namespace {
 
@@ -65,11 +65,10 @@ void expect_input_error(F fn, std::initializer_list<const char*> fragments) {
 TEST(ImageIo, TiffRoundTripAllIntegerDepths) {
   TempDir tmp;
   const io::LabelImage img = small_labels(200);  // labels up to 203 fit 8 bits
-  for (auto [sample, name] : {std::pair{io::TiffSample::u8, "u8.tif"},
-                              std::pair{io::TiffSample::u16, "u16.tif"},
-                              std::pair{io::TiffSample::u32, "u32.tif"},
-                              std::pair{io::TiffSample::f32, "f32.tif"},
-                              std::pair{io::TiffSample::f64, "f64.tif"}}) {
+  for (auto [sample, name] :
+       {std::pair{io::TiffSample::u8, "u8.tif"}, std::pair{io::TiffSample::u16, "u16.tif"},
+        std::pair{io::TiffSample::u32, "u32.tif"}, std::pair{io::TiffSample::f32, "f32.tif"},
+        std::pair{io::TiffSample::f64, "f64.tif"}}) {
     io::write_tiff_stack(tmp.file(name), img.nx, img.ny, {as_double(img)}, sample);
     const io::LabelImage back = io::read_label_image(tmp.file(name));
     EXPECT_EQ(back.nx, img.nx) << name;
@@ -133,9 +132,11 @@ TEST(ImageIo, Hdf5Datasets2DAnd3D) {
   write_h5(tmp.file("frac.h5"), "/seg", {hsize_t(a.ny), hsize_t(a.nx)}, frac, H5T_IEEE_F32LE);
   expect_input_error([&] { io::read_label_image(tmp.file("frac.h5") + ":/seg"); },
                      {"frac.h5", "1.25", "not a label"});
-  write_h5(tmp.file("four.h5"), "/x", {1, 1, hsize_t(a.ny), hsize_t(a.nx)}, as_double(a), H5T_STD_U8LE);
+  write_h5(tmp.file("four.h5"), "/x", {1, 1, hsize_t(a.ny), hsize_t(a.nx)}, as_double(a),
+           H5T_STD_U8LE);
   expect_input_error([&] { io::read_label_stack(tmp.file("four.h5") + ":/x"); }, {"4 dimensions"});
-  expect_input_error([&] { io::read_label_stack(tmp.file("one.h5") + ":/nope"); }, {"no dataset", "/nope"});
+  expect_input_error([&] { io::read_label_stack(tmp.file("one.h5") + ":/nope"); },
+                     {"no dataset", "/nope"});
 }
 
 TEST(ImageIo, FolderOfNumberedImagesInNaturalOrder) {
@@ -245,7 +246,8 @@ TEST(ImageIoErrors, FloatImageWithNonIntegralValues) {
                      {"intensity.tif", "2.5", "not a label"});
   px[10] = -3;
   io::write_tiff_stack(tmp.file("negative.tif"), 7, 5, {px}, io::TiffSample::f64);
-  expect_input_error([&] { io::read_label_image(tmp.file("negative.tif")); }, {"-3", "not a label"});
+  expect_input_error([&] { io::read_label_image(tmp.file("negative.tif")); },
+                     {"-3", "not a label"});
 }
 
 TEST(ImageIoErrors, UnreadableAndUnknownFiles) {
@@ -254,9 +256,12 @@ TEST(ImageIoErrors, UnreadableAndUnknownFiles) {
   { std::ofstream(tmp.file("broken.png")) << "nor a PNG"; }
   { std::ofstream(tmp.file("table.csv")) << "a,b\n"; }
   expect_input_error([&] { io::read_label_image(tmp.file("broken.tif")); }, {"broken.tif"});
-  expect_input_error([&] { io::read_label_image(tmp.file("broken.png")); }, {"broken.png", "not a PNG"});
-  expect_input_error([&] { io::read_label_image(tmp.file("table.csv")); }, {"table.csv", "unknown image type"});
-  expect_input_error([&] { io::read_label_image(tmp.file("missing.tif")); }, {"missing.tif", "does not exist"});
+  expect_input_error([&] { io::read_label_image(tmp.file("broken.png")); },
+                     {"broken.png", "not a PNG"});
+  expect_input_error([&] { io::read_label_image(tmp.file("table.csv")); },
+                     {"table.csv", "unknown image type"});
+  expect_input_error([&] { io::read_label_image(tmp.file("missing.tif")); },
+                     {"missing.tif", "does not exist"});
 }
 
 TEST(ImageIoErrors, ThreeDWhereTwoDExpected) {

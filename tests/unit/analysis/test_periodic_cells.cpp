@@ -1,11 +1,11 @@
 // A simulation-like frame in a periodic (rectangular) box: smooth tanh phase
 // fields, cells straddling the boundary, neighbours across it.
+#include <gtest/gtest.h>
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
-
-#include <gtest/gtest.h>
-#include <omp.h>
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "synthetic.hpp"
@@ -59,7 +59,8 @@ TEST_P(PeriodicFrame, NeighboursAcrossThePeriodicBoundary) {
     EXPECT_FALSE(fa.shapes[std::size_t(i)].geometry.on_border);
     // Periodic-aware centre of mass: the site, wrapped, in length units.
     analysis::Vec2 site{sites[std::size_t(i)][0] * h, sites[std::size_t(i)][1] * h};
-    const analysis::Vec2 d = analysis::displacement(site, fa.shapes[std::size_t(i)].geometry.com, f.grid);
+    const analysis::Vec2 d =
+        analysis::displacement(site, fa.shapes[std::size_t(i)].geometry.com, f.grid);
     EXPECT_LT(std::hypot(d[0], d[1]), 0.1 * h) << "cell " << i;
     EXPECT_GE(fa.shapes[std::size_t(i)].geometry.com[0], 0);
     EXPECT_LT(fa.shapes[std::size_t(i)].geometry.com[0], f.grid.lx());

@@ -1,9 +1,9 @@
 // CSV / JSON writers: stable columns, exact numbers, atomic replacement.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame.hpp"

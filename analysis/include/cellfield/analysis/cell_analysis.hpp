@@ -3,10 +3,9 @@
 // vertices, coordination statistics, k-Gamma, psi6, tracks and MSD for every
 // frame of a FrameSource, returned as tables with stable column names (see
 // docs/analysis.md for every column and key).
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "cellfield/analysis/geometry.hpp"
 #include "cellfield/analysis/statistics.hpp"
@@ -17,17 +16,17 @@
 namespace cellfield::analysis {
 
 struct CellAnalysisOptions {
-  TopologyOptions topology;          // max_gap, merge_length, min_contact
-  bool include_border = false;       // count border / wall cells in the statistics
+  TopologyOptions topology;     // max_gap, merge_length, min_contact
+  bool include_border = false;  // count border / wall cells in the statistics
   KGammaVariable kgamma = KGammaVariable::ar;
-  int contour_frame = 0;             // frame whose contours go to the contours table (-1: none)
+  int contour_frame = 0;  // frame whose contours go to the contours table (-1: none)
 };
 
 // One frame, analysed on its own.
 struct FrameAnalysis {
-  std::vector<CellShape> shapes;     // frame order
+  std::vector<CellShape> shapes;  // frame order
   Topology topology;
-  std::vector<double> psi6;          // |psi6| per cell
+  std::vector<double> psi6;            // |psi6| per cell
   std::vector<char> vertex_on_border;  // per vertex: within reach of the image border
 };
 
@@ -38,12 +37,12 @@ double border_margin(const io::Grid& grid, const TopologyOptions& resolved);
 FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts);
 
 struct CellAnalysisResult {
-  io::Table cells;      // frame,time,label,track,x,y,area,perimeter,aspect_ratio,orientation,
-                        // S11,S12,q,on_border,psi6,vx,vy,kgamma_x
-  io::Table vertices;   // frame,x,y,degree,on_border
-  io::Table msd;        // lag,time,msd,n
-  io::Table tracks;     // track,label,first_frame,last_frame,n_frames,mean_psi6,mean_speed,on_border
-  io::Table contours;   // frame,label,loop,x,y (one frame, for figures)
+  io::Table cells;     // frame,time,label,track,x,y,area,perimeter,aspect_ratio,orientation,
+                       // S11,S12,q,on_border,psi6,vx,vy,kgamma_x
+  io::Table vertices;  // frame,x,y,degree,on_border
+  io::Table msd;       // lag,time,msd,n
+  io::Table tracks;    // track,label,first_frame,last_frame,n_frames,mean_psi6,mean_speed,on_border
+  io::Table contours;  // frame,label,loop,x,y (one frame, for figures)
   nlohmann::json summary;
 };
 

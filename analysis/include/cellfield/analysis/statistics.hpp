@@ -7,12 +7,12 @@
 namespace cellfield::analysis {
 
 struct CoordinationStats {
-  long n = 0;                    // cells counted
-  std::map<int, double> P_q;     // q -> fraction of cells (sums to 1)
-  std::map<int, long> counts;    // q -> number of cells
+  long n = 0;                  // cells counted
+  std::map<int, double> P_q;   // q -> fraction of cells (sums to 1)
+  std::map<int, long> counts;  // q -> number of cells
   double mean_q = 0;
-  double mu = 0;                 // sum_q (q - 6)^2 P(q)
-  bool solid = false;            // mu <= kSolidThreshold
+  double mu = 0;       // sum_q (q - 6)^2 P(q)
+  bool solid = false;  // mu <= kSolidThreshold
 };
 
 inline constexpr double kSolidThreshold = 0.001;

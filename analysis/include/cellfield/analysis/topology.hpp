@@ -26,13 +26,13 @@ struct TopologyOptions {
 };
 
 struct Contact {
-  int a = 0, b = 0;       // cell indices in frame order, a < b
-  double length = 0;      // membrane length (Voronoi measure), length units
+  int a = 0, b = 0;   // cell indices in frame order, a < b
+  double length = 0;  // membrane length (Voronoi measure), length units
 };
 
 struct Vertex {
-  Vec2 position{0, 0};    // wrapped into the box when periodic
-  std::vector<int> cells; // cell indices in frame order, sorted
+  Vec2 position{0, 0};     // wrapped into the box when periodic
+  std::vector<int> cells;  // cell indices in frame order, sorted
   int degree() const { return int(cells.size()); }
 };
 

@@ -24,9 +24,9 @@ std::vector<int> match_by_overlap(const io::Frame& prev, const io::Frame& next,
 class CellTracker {
  public:
   struct Step {
-    std::vector<int> track;              // per cell of the frame
-    std::vector<Vec2> velocity;          // (r_t - r_{t-1}) / dt, NaN on a track's first frame
-    std::vector<Vec2> unwrapped;         // continuous position
+    std::vector<int> track;       // per cell of the frame
+    std::vector<Vec2> velocity;   // (r_t - r_{t-1}) / dt, NaN on a track's first frame
+    std::vector<Vec2> unwrapped;  // continuous position
   };
 
   explicit CellTracker(bool keep_identities) : keep_identities_(keep_identities) {}
@@ -35,9 +35,9 @@ class CellTracker {
   // MSD(lag) = < |r(t + lag) - r(t)|^2 > over all tracks and start frames.
   struct MsdRow {
     int lag = 0;
-    double time = 0;   // lag in time units (mean over the pairs)
+    double time = 0;  // lag in time units (mean over the pairs)
     double msd = 0;
-    long n = 0;        // pairs averaged
+    long n = 0;  // pairs averaged
   };
   std::vector<MsdRow> msd() const;
 

@@ -4,11 +4,10 @@
 // temporary file next to the target and renamed over it, so a reader (or a
 // crashed run) never sees a half-written file under the final name.
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <variant>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace cellfield::io {
 
