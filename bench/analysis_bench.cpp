@@ -77,5 +77,18 @@ int main(int argc, char** argv) {
       stage_split(frame, &g, &t);
       std::printf("%-50s %8d %12.1f %9zu %12.2f %12.2f\n", name.c_str(), threads, fps, nv, g, t);
     }
+  // A movie: analyze_cells analyses batches of frames in parallel.
+  {
+    const synth::VectorSource movie(
+        synth::translated_lattice_movie(16, 200, 174, 10, 10, 1.0, 1.5, 20, 1.3, 1.0), true);
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto res = analysis::analyze_cells(movie, {});
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf("%-50s %8d %12.1f %9s\n", "analyze_cells, 16-frame 100-cell periodic movie",
+                  threads, 16 / s, res.summary["n_vertices"].dump().c_str());
+    }
+  }
   return 0;
 }

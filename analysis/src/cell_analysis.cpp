@@ -1,8 +1,11 @@
 #include "cellfield/analysis/cell_analysis.hpp"
 
 #include <fmt/format.h>
+#include <omp.h>
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 #include <map>
 
 #include "cellfield/analysis/bond_order.hpp"
@@ -62,11 +65,41 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<Row> rows;
   long n_vertices = 0, n_rosettes = 0, n_vertices_all = 0;
   TopologyOptions resolved;
+  // Frames are read in order (sources need not be thread-safe) and analysed a
+  // batch at a time, one frame per thread; a single frame instead uses the
+  // threads inside analyze_frame. Either way each result depends only on its
+  // frame, and everything order-dependent (tracking, tables) runs serially.
+  const int batch = std::max(1, omp_get_max_threads());
+  std::vector<io::Frame> frames;
+  std::vector<FrameAnalysis> analyses;
   for (int k = 0; k < n_frames; ++k) {
-    const io::Frame frame = source.read(k);
-    if (frame.cells.empty())
-      throw InputError(fmt::format("'{}' frame {}: no cells", frame.source, k));
-    const FrameAnalysis fa = analyze_frame(frame, opts);
+    if ((k % batch) == 0) {
+      const int n = std::min(batch, n_frames - k);
+      frames.clear();
+      for (int j = 0; j < n; ++j) {
+        frames.push_back(source.read(k + j));
+        if (frames.back().cells.empty())
+          throw InputError(fmt::format("'{}' frame {}: no cells", frames.back().source, k + j));
+      }
+      analyses.assign(std::size_t(n), {});
+      if (n == 1) {
+        analyses[0] = analyze_frame(frames[0], opts);
+      } else {
+        std::vector<std::exception_ptr> errors(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int j = 0; j < n; ++j) {
+          try {
+            analyses[std::size_t(j)] = analyze_frame(frames[std::size_t(j)], opts);
+          } catch (...) {  // exceptions must not leave the parallel region
+            errors[std::size_t(j)] = std::current_exception();
+          }
+        }
+        for (const auto& e : errors)  // the first failing frame, as a serial run would report
+          if (e) std::rethrow_exception(e);
+      }
+    }
+    const io::Frame& frame = frames[std::size_t(k % batch)];
+    const FrameAnalysis& fa = analyses[std::size_t(k % batch)];
     resolved = fa.topology.options;
     const CellTracker::Step step = tracker.add(frame, fa.shapes);
     for (std::size_t i = 0; i < fa.shapes.size(); ++i)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cellfield/io/frame.hpp"
+#include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/label_image.hpp"
 
 namespace cellfield::synth {
@@ -127,6 +128,36 @@ inline io::Frame periodic_voronoi_frame(int nx, int ny,
     f.cells.push_back(std::move(c));
   }
   return f;
+}
+
+// Frames held in memory, as a FrameSource.
+class VectorSource final : public io::FrameSource {
+ public:
+  VectorSource(std::vector<io::Frame> frames, bool simulation)
+      : frames_(std::move(frames)), simulation_(simulation) {}
+  int n_frames() const override { return int(frames_.size()); }
+  io::Frame read(int k) const override { return frames_.at(std::size_t(k)); }
+  bool is_simulation() const override { return simulation_; }
+  std::string description() const override { return "frames in memory"; }
+
+ private:
+  std::vector<io::Frame> frames_;
+  bool simulation_;
+};
+
+// A periodic lattice translated by `shift` grid points per frame.
+inline std::vector<io::Frame> translated_lattice_movie(int n_frames, int nx, int ny, int cols,
+                                                       int rows, double h, double eps,
+                                                       int patch_half, double shift, double dt) {
+  std::vector<io::Frame> out;
+  for (int k = 0; k < n_frames; ++k) {
+    const auto sites = periodic_hex_sites(cols, rows, nx, ny, 2.5 + k * shift, 1.5 + 0.3 * k);
+    io::Frame f = periodic_voronoi_frame(nx, ny, sites, h, eps, patch_half);
+    f.index = k;
+    f.time = k * dt;
+    out.push_back(std::move(f));
+  }
+  return out;
 }
 
 }  // namespace cellfield::synth

@@ -109,3 +109,20 @@ TEST(PeriodicFrame, ResultsDoNotDependOnTheThreadCount) {
   for (std::size_t v = 0; v < one.topology.vertices.size(); ++v)
     EXPECT_EQ(one.topology.vertices[v].position, two.topology.vertices[v].position);
 }
+
+TEST(PeriodicFrame, WholeAnalysisOfAMovieDoesNotDependOnTheThreadCount) {
+  // Several frames: analyze_cells then analyses a batch of frames in parallel.
+  const synth::VectorSource src(
+      synth::translated_lattice_movie(5, 60, 52, 5, 4, 1.0, 1.0, 12, 1.7, 0.5), true);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto one = analysis::analyze_cells(src, {});
+  omp_set_num_threads(2);
+  const auto two = analysis::analyze_cells(src, {});
+  omp_set_num_threads(saved);
+  EXPECT_EQ(io::to_csv(one.cells), io::to_csv(two.cells));
+  EXPECT_EQ(io::to_csv(one.vertices), io::to_csv(two.vertices));
+  EXPECT_EQ(io::to_csv(one.msd), io::to_csv(two.msd));
+  EXPECT_EQ(one.summary.dump(), two.summary.dump());
+  EXPECT_EQ(one.summary["n_frames"], 5);
+}
