@@ -19,6 +19,20 @@ double border_margin(const io::Grid& grid, const TopologyOptions& resolved) {
 }
 
 FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts) {
+  // Checked here, before the parallel per-cell loop (which must not throw).
+  if (!(frame.grid.h > 0) || frame.grid.nx <= 0 || frame.grid.ny <= 0)
+    throw InputError(fmt::format("'{}' frame {}: invalid grid {}x{} with spacing {}", frame.source,
+                                 frame.index, frame.grid.nx, frame.grid.ny, frame.grid.h));
+  for (const auto& c : frame.cells) {
+    if (c.patch.w <= 0 || c.patch.h <= 0 || c.phi.size() != std::size_t(c.patch.w) * c.patch.h)
+      throw InputError(fmt::format("'{}' frame {}: cell {} has a patch of {}x{} but {} values",
+                                   frame.source, frame.index, c.label, c.patch.w, c.patch.h,
+                                   c.phi.size()));
+    for (float v : c.phi)
+      if (!std::isfinite(v))
+        throw InputError(fmt::format("'{}' frame {}: cell {} has non-finite phase-field values",
+                                     frame.source, frame.index, c.label));
+  }
   FrameAnalysis fa;
   const TopologyOptions topo = opts.topology.resolved(frame.grid.h);
   fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));

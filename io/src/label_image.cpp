@@ -75,19 +75,26 @@ Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int i
     int x0, y0, x1, y1;
   };
   std::map<std::uint32_t, Box> boxes;  // ordered: cells come out sorted by label
-  for (int y = 0; y < image.ny; ++y)
-    for (int x = 0; x < image.nx; ++x) {
+  for (int y = 0; y < image.ny; ++y) {
+    // Labels come in runs along a row: look each run up once.
+    int x = 0;
+    while (x < image.nx) {
       const std::uint32_t l = image.at(x, y);
-      if (l == 0) continue;
-      auto [it, fresh] = boxes.try_emplace(l, Box{x, y, x, y});
-      if (!fresh) {
-        Box& b = it->second;
-        b.x0 = std::min(b.x0, x);
-        b.x1 = std::max(b.x1, x);
-        b.y0 = std::min(b.y0, y);
-        b.y1 = std::max(b.y1, y);
+      int end = x + 1;
+      while (end < image.nx && image.at(end, y) == l) ++end;
+      if (l != 0) {
+        auto [it, fresh] = boxes.try_emplace(l, Box{x, y, end - 1, y});
+        if (!fresh) {
+          Box& b = it->second;
+          b.x0 = std::min(b.x0, x);
+          b.x1 = std::max(b.x1, end - 1);
+          b.y0 = std::min(b.y0, y);
+          b.y1 = std::max(b.y1, y);
+        }
       }
+      x = end;
     }
+  }
   if (boxes.empty())
     throw InputError(fmt::format("'{}' frame {}: no cells (every pixel is 0)", source, index));
   if (boxes.size() == 1)

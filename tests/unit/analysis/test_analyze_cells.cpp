@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "synthetic.hpp"
@@ -61,5 +62,18 @@ TEST(AnalyzeCells, CellsTouchingAWallAreFlagged) {
     const int col = (f.cells[i].label - 1) % 6;
     // The image border is 20 pixels away everywhere except the wall side.
     EXPECT_EQ(fa.shapes[i].geometry.on_border, col == 0) << "cell " << f.cells[i].label;
+  }
+}
+
+TEST(AnalyzeCells, RefusesNonFinitePhaseFields) {
+  io::Frame f = io::frame_from_labels(synth::square_grid(2, 2, 6, 0), {}, 3, "broken.h5");
+  f.cells[1].phi[5] = std::numeric_limits<float>::quiet_NaN();
+  try {
+    analysis::analyze_frame(f, {});
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.h5' frame 3: cell 2 has non-finite"),
+              std::string::npos)
+        << e.what();
   }
 }
