@@ -171,10 +171,9 @@ int tiff_count_pages(const std::string& path) {
   return n;
 }
 
-LabelImage tiff_read_page(const std::string& path, int page, int n_pages) {
+LabelImage tiff_read_page(TiffHandle& t, const std::string& path, int page, int n_pages) {
   const std::string where =
       n_pages > 1 ? fmt::format("'{}' page {}", path, page) : fmt::format("'{}'", path);
-  TiffHandle t(path);
   if (!TIFFSetDirectory(t.tif, tdir_t(page)))
     throw InputError(fmt::format("{}: cannot select page", where));
   const TiffPage p = tiff_page_info(t.tif, where);
@@ -402,6 +401,9 @@ void image_size(const Entry& e, int* w, int* h) {
 struct LabelStack::Impl {
   std::vector<Entry> entries;
   int tiff_pages = 1;  // pages of a single TIFF stack (for messages)
+  // A TIFF stack stays open between reads (frames are read one after the other).
+  mutable std::unique_ptr<TiffHandle> tiff;
+  mutable std::string tiff_file;
 };
 
 LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>()) {
@@ -485,7 +487,13 @@ LabelImage LabelStack::read(int k) const {
   LabelImage img;
   switch (e.kind) {
     case Container::tiff:
-      img = tiff_read_page(e.file, e.index, info_.kind == "TIFF" ? impl_->tiff_pages : 1);
+      if (!impl_->tiff || impl_->tiff_file != e.file) {
+        impl_->tiff.reset();
+        impl_->tiff = std::make_unique<TiffHandle>(e.file);
+        impl_->tiff_file = e.file;
+      }
+      img = tiff_read_page(*impl_->tiff, e.file, e.index,
+                           info_.kind == "TIFF" ? impl_->tiff_pages : 1);
       break;
     case Container::png:
       png_read(e.file, &img.nx, &img.ny, &img.labels);

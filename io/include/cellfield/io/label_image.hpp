@@ -51,7 +51,9 @@ class LabelStack {
   LabelStack& operator=(const LabelStack&) = delete;
 
   const ImageStackInfo& info() const { return info_; }
-  LabelImage read(int k) const;  // raw pixel values, no skeleton conversion
+  // Raw pixel values, no skeleton conversion. Not thread-safe (an open TIFF
+  // stack is kept between calls): read from one thread.
+  LabelImage read(int k) const;
 
  private:
   struct Impl;
