@@ -202,3 +202,19 @@ TEST(CellGeometry, RectangleAreaPerimeterAspectRatioOrientation) {
   EXPECT_GT(s.geometry.shape[0], 0);
   EXPECT_NEAR(s.geometry.shape[1], 0, 1e-9);
 }
+
+TEST(CellTopology, SkeletonOfAHexagonalTiling) {
+  // Membranes one pixel wide (as Tissue Analyzer writes them): a pixel is
+  // membrane when its right or lower neighbour belongs to another cell.
+  const auto sites = synth::hex_sites(200, 180, 20.0, 3.3, 2.1);
+  const io::LabelImage lab = synth::voronoi_labels(200, 180, sites);
+  io::LabelImage sk = lab;
+  for (int y = 0; y < lab.ny; ++y)
+    for (int x = 0; x < lab.nx; ++x) {
+      const bool edge = (x + 1 < lab.nx && lab.at(x + 1, y) != lab.at(x, y)) ||
+                        (y + 1 < lab.ny && lab.at(x, y + 1) != lab.at(x, y));
+      sk.labels[std::size_t(y) * lab.nx + x] = edge ? 255 : 0;
+    }
+  ASSERT_TRUE(io::looks_like_skeleton(sk));
+  expect_tiling(analyse(io::skeleton_to_labels(sk)), 6, 3, 60, 150);
+}
