@@ -525,7 +525,10 @@ LabelImage read_label_image(const std::string& input) {
 
 // --------------------------------------------------------------- writers ----
 
-void write_tiff_stack(const std::string& path, int nx, int ny,
+namespace {
+
+// Pages may differ in size (sizes[k] = {nx, ny}); readers refuse such stacks.
+void write_tiff_pages(const std::string& path, const std::vector<std::pair<int, int>>& sizes,
                       const std::vector<std::vector<double>>& frames, TiffSample sample) {
   TIFFSetErrorHandler(tiff_error_handler);
   TIFF* tif = TIFFOpen(path.c_str(), "w");
@@ -536,8 +539,15 @@ void write_tiff_stack(const std::string& path, int nx, int ny,
                                                : 32;
   const int format = (sample == TiffSample::f32 || sample == TiffSample::f64) ? SAMPLEFORMAT_IEEEFP
                                                                               : SAMPLEFORMAT_UINT;
-  std::vector<unsigned char> row(std::size_t(nx) * std::size_t(bits / 8));
   for (std::size_t k = 0; k < frames.size(); ++k) {
+    const int nx = sizes[k].first, ny = sizes[k].second;
+    if (frames[k].size() != std::size_t(nx) * std::size_t(ny)) {
+      TIFFClose(tif);
+      throw Error(fmt::format("write TIFF '{}': page {} has {} values for {}x{}", path, k,
+                              frames[k].size(), nx, ny),
+                  ExitCode::internal);
+    }
+    std::vector<unsigned char> row(std::size_t(nx) * std::size_t(bits / 8));
     TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, std::uint32_t(nx));
     TIFFSetField(tif, TIFFTAG_IMAGELENGTH, std::uint32_t(ny));
     TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, bits);
@@ -590,11 +600,22 @@ void write_tiff_stack(const std::string& path, int nx, int ny,
   TIFFClose(tif);
 }
 
+}  // namespace
+
+void write_tiff_stack(const std::string& path, int nx, int ny,
+                      const std::vector<std::vector<double>>& frames, TiffSample sample) {
+  write_tiff_pages(path, std::vector<std::pair<int, int>>(frames.size(), {nx, ny}), frames, sample);
+}
+
 void write_label_tiff(const std::string& path, const std::vector<LabelImage>& frames) {
   if (frames.empty()) throw Error("write_label_tiff: no frames", ExitCode::internal);
   std::vector<std::vector<double>> data;
-  for (const auto& f : frames) data.emplace_back(f.labels.begin(), f.labels.end());
-  write_tiff_stack(path, frames[0].nx, frames[0].ny, data, TiffSample::u32);
+  std::vector<std::pair<int, int>> sizes;
+  for (const auto& f : frames) {
+    data.emplace_back(f.labels.begin(), f.labels.end());
+    sizes.emplace_back(f.nx, f.ny);
+  }
+  write_tiff_pages(path, sizes, data, TiffSample::u32);
 }
 
 void write_label_png(const std::string& path, const LabelImage& image, int bit_depth) {

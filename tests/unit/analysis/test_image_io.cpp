@@ -237,6 +237,14 @@ TEST(ImageIoErrors, MismatchedFrameSizes) {
                      {"different sizes", "f2.png", "7x5"});
 }
 
+TEST(ImageIoErrors, MismatchedPagesOfATiffStack) {
+  TempDir tmp;
+  io::write_label_tiff(tmp.file("stack.tif"),
+                       {small_labels(), small_labels(), synth::square_grid(3, 2, 5, 1)});
+  expect_input_error([&] { io::open_frame_source(tmp.file("stack.tif")); },
+                     {"stack.tif", "different sizes", "page 2", "17x11", "7x5"});
+}
+
 TEST(ImageIoErrors, FloatImageWithNonIntegralValues) {
   TempDir tmp;
   std::vector<double> px = as_double(small_labels());

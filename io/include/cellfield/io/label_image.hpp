@@ -90,6 +90,7 @@ std::unique_ptr<FrameSource> open_image_source(const std::string& input,
 enum class TiffSample { u8, u16, u32, f32, f64 };
 void write_tiff_stack(const std::string& path, int nx, int ny,
                       const std::vector<std::vector<double>>& frames, TiffSample sample);
+// One page per frame, each with its own size.
 void write_label_tiff(const std::string& path, const std::vector<LabelImage>& frames);
 void write_label_png(const std::string& path, const LabelImage& image, int bit_depth = 16);
 
