@@ -16,7 +16,7 @@ using Field = Eigen::ArrayXd;  // L*L values, row-major: index b * L + a
 class CellPatch {
  public:
   CellPatch() = default;
-  CellPatch(int L, int ox, int oy) : L_(L), place_{ox, oy, L, L}, phi(Field::Constant(L * L, -1.0)) {}
+  CellPatch(int L, int ox, int oy) : phi(Field::Constant(L * L, -1.0)), L_(L), place_{ox, oy, L, L} {}
 
   int size() const { return L_; }
   const io::PatchPlacement& placement() const { return place_; }
