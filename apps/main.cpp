@@ -20,6 +20,14 @@ int main(int argc, char** argv) {
 #ifdef CELLFIELD_HAVE_ANALYZE_CELLS
   cellfield::apps::register_analyze_cells(*analyze);
 #endif
+#ifdef CELLFIELD_HAVE_ANALYSIS_II
+  cellfield::apps::register_analyze_defects(*analyze);
+  cellfield::apps::register_analyze_flow(*analyze);
+  cellfield::apps::register_analyze_confinement(*analyze);
+#endif
+#ifdef CELLFIELD_HAVE_EXPORT_VTK
+  cellfield::apps::register_export_vtk(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

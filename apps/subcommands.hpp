@@ -7,5 +7,11 @@ namespace cellfield::apps {
 void register_run(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_analyze_cells(CLI::App& analyze);
+// Analysis II (defects, flow, confinement), compiled when present.
+void register_analyze_defects(CLI::App& analyze);
+void register_analyze_flow(CLI::App& analyze);
+void register_analyze_confinement(CLI::App& analyze);
+// VTK export (issue 6), compiled when present.
+void register_export_vtk(CLI::App& app);
 
 }  // namespace cellfield::apps
