@@ -50,7 +50,7 @@ struct TrajectoryWriter::Impl {
   TrajectoryLayout layout;
   Handle file;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
-  std::vector<Handle> energy, fields;
+  std::vector<Handle> energy, fields, scalars;
   int frames = 0;
   std::vector<float> patch_buf;
 };
@@ -87,6 +87,9 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   std::string names;
   for (const auto& f : layout.cell_fields) names += (names.empty() ? "" : ",") + f;
   h5::write_attr(cells, "fields", names);
+  std::string snames;
+  for (const auto& f : layout.cell_scalars) snames += (snames.empty() ? "" : ",") + f;
+  h5::write_attr(cells, "scalars", snames);
 
   Handle frames(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   const hsize_t n = layout.n_cells, L = layout.patch_size;
@@ -106,6 +109,11 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     for (const auto& f : layout.cell_fields)
       m.fields.push_back(h5::create_extendible(fg, f, H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z));
   }
+  if (!layout.cell_scalars.empty()) {
+    Handle sg(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    for (const auto& f : layout.cell_scalars)
+      m.scalars.push_back(h5::create_extendible(sg, f, H5T_IEEE_F64LE, {n}, {n}, 0));
+  }
   // From here on only appends: readers may look at the file while it grows, and
   // a killed writer leaves every flushed frame readable.
   h5::check_status(H5Fstart_swmr_write(m.file), path + ": cannot start SWMR writing");
@@ -123,6 +131,7 @@ void TrajectoryWriter::close() {
     H5Fflush(impl_->file, H5F_SCOPE_GLOBAL);
     impl_->energy.clear();
     impl_->fields.clear();
+    impl_->scalars.clear();
     impl_->time.reset();
     impl_->step.reset();
     impl_->offset.reset();
@@ -181,6 +190,14 @@ void TrajectoryWriter::append(const Frame& f) {
     }
     h5::write_item(m.fields[q], k, H5T_NATIVE_FLOAT, m.patch_buf.data());
   }
+  for (std::size_t q = 0; q < lay.cell_scalars.size(); ++q) {
+    std::vector<double> v(n, kNaN);
+    for (int i = 0; i < n; ++i) {
+      auto it = f.cells[i].scalars.find(lay.cell_scalars[q]);
+      if (it != f.cells[i].scalars.end()) v[i] = it->second;
+    }
+    h5::write_item(m.scalars[q], k, H5T_NATIVE_DOUBLE, v.data());
+  }
   // Data first, flushed; then the time axis that marks the frame complete.
   h5::check_status(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.path + ": flush failed");
   const long long st = f.step;
@@ -199,7 +216,7 @@ struct TrajectoryReader::Impl {
   int version = 0;
   int frames = 0;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
-  std::vector<Handle> energy, fields;
+  std::vector<Handle> energy, fields, scalars;
 };
 
 namespace {
@@ -261,13 +278,18 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   lay.n_cells = int(h5::read_attr_long(cells, "n_cells", path));
   lay.patch_size = int(h5::read_attr_long(cells, "patch_size", path));
   lay.model = h5::read_attr_string(cells, "model", path);
-  const std::string names = h5::read_attr_string(cells, "fields", path);
-  for (std::size_t p = 0; p < names.size();) {
-    auto q = names.find(',', p);
-    if (q == std::string::npos) q = names.size();
-    if (q > p) lay.cell_fields.push_back(names.substr(p, q - p));
-    p = q + 1;
-  }
+  auto split = [](const std::string& names) {
+    std::vector<std::string> out;
+    for (std::size_t p = 0; p < names.size();) {
+      auto q = names.find(',', p);
+      if (q == std::string::npos) q = names.size();
+      if (q > p) out.push_back(names.substr(p, q - p));
+      p = q + 1;
+    }
+    return out;
+  };
+  lay.cell_fields = split(h5::read_attr_string(cells, "fields", path));
+  if (h5::has_attr(cells, "scalars")) lay.cell_scalars = split(h5::read_attr_string(cells, "scalars", path));
   Handle frames(h5::check(H5Gopen2(m.file, "frames", H5P_DEFAULT), path + ": missing /frames"));
   m.time = open_dset(frames, "time", path);
   m.step = open_dset(frames, "step", path);
@@ -291,6 +313,7 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
     }
   }
   for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path));
+  for (const auto& f : lay.cell_scalars) m.scalars.push_back(open_dset(frames, "scalars/" + f, path));
   // A frame is complete once its time is written (the writer writes time last).
   m.frames = int(h5::dims(m.time)[0]);
   for (const Handle* d : {&m.step, &m.offset, &m.phi, &m.com}) {
@@ -355,6 +378,11 @@ Frame TrajectoryReader::read(int k) const {
     for (int i = 0; i < n; ++i)
       f.cells[i].fields[lay.cell_fields[q]].assign(phi.begin() + std::size_t(i) * L * L,
                                                    phi.begin() + std::size_t(i + 1) * L * L);
+  }
+  for (std::size_t q = 0; q < lay.cell_scalars.size(); ++q) {
+    std::vector<double> v(n);
+    h5::read_item(m.scalars[q], k, H5T_NATIVE_DOUBLE, v.data(), what);
+    for (int i = 0; i < n; ++i) f.cells[i].scalars[lay.cell_scalars[q]] = v[i];
   }
   return f;
 }

@@ -32,8 +32,8 @@ io::ParamRegistry solver_parameters() {
       .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")
       .real("init.radius", 0.0, 0.0, 1e6, "length", "initial disc radius (0 = from init.packing)")
       .text("init.method", "lattice", {"lattice", "random", "file"},
-            "lattice: jittered triangular-like lattice; random: random sequential placement; file: CSV x,y[,r]")
-      .text("init.file", "", {}, "CSV with columns x,y and optionally r (init.method = file)")
+            "lattice: jittered triangular-like lattice; random: random sequential placement; file: CSV x,y[,r,theta]")
+      .text("init.file", "", {}, "CSV with columns x,y and optionally r, theta (init.method = file)")
       .real("init.jitter", 0.1, 0.0, 0.5, "1", "lattice jitter as a fraction of the lattice spacing")
       .real("init.relax_time", 2.0, 0.0, 1e6, "time", "passive relaxation (v0 = 0) before t = 0")
       .real("output.dt", 1.0, 0.0, 1e9, "time", "interval between trajectory frames")

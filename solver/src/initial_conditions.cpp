@@ -87,7 +87,7 @@ std::vector<Disc> from_file(const SimConfig& c) {
   if (!in) throw Error(fmt::format("{}: cannot open (init.file)", c.init_file));
   std::string line;
   std::vector<Disc> out;
-  int ix = -1, iy = -1, ir = -1, lineno = 0;
+  int ix = -1, iy = -1, ir = -1, it = -1, lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty() || line[0] == '#') continue;
@@ -104,6 +104,7 @@ std::vector<Disc> from_file(const SimConfig& c) {
         if (cols[k] == "x") ix = k;
         if (cols[k] == "y") iy = k;
         if (cols[k] == "r") ir = k;
+        if (cols[k] == "theta") it = k;
       }
       if (ix < 0 || iy < 0) throw Error(fmt::format("{}: header must name columns x and y", c.init_file));
       continue;
@@ -121,7 +122,7 @@ std::vector<Disc> from_file(const SimConfig& c) {
     };
     const double r = ir >= 0 ? num(ir) : c.radius;
     if (r <= 0) throw Error(fmt::format("{}:{}: radius must be positive", c.init_file, lineno));
-    out.push_back({num(ix), num(iy), r});
+    out.push_back({num(ix), num(iy), r, it >= 0 ? num(it) : std::nan("")});
   }
   if (int(out.size()) != c.n_cells)
     throw Error(fmt::format("{}: holds {} cells but init.n_cells = {}", c.init_file, out.size(), c.n_cells));
@@ -149,6 +150,7 @@ CellState make_disc_cell(const Disc& d, const SimConfig& cfg) {
   const int ox = int(std::lround(d.x / h)) - L / 2, oy = int(std::lround(d.y / h)) - L / 2;
   CellState s;
   s.patch = CellPatch(L, ox, oy);
+  s.theta = d.theta;
   const double k = 1.0 / (std::sqrt(2.0) * cfg.eps);
   for (int b = 0; b < L; ++b)
     for (int a = 0; a < L; ++a) {

@@ -18,8 +18,9 @@ class RandomModel final : public ActivityModel {
   explicit RandomModel(const io::Params& p) : dr_(p.real("random.D_r")) {}
   std::string name() const override { return "random"; }
   void init_cell(int i, CellState& cell, const ModelContext& ctx) const override {
-    // Initial direction: uniform on [0, 2 pi), its own stream (counter -1).
-    cell.theta = 2.0 * M_PI * uniform01(hash3(ctx.seed, std::uint64_t(i), ~0ull));
+    // Initial direction: given (init.file column theta) or uniform on [0, 2 pi)
+    // from the cell's own stream (counter -1).
+    if (!std::isfinite(cell.theta)) cell.theta = 2.0 * M_PI * uniform01(hash3(ctx.seed, std::uint64_t(i), ~0ull));
   }
   void velocity(int, const CellView& c, CellWork& work) const override {
     work.uniform_velocity = true;

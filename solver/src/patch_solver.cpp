@@ -13,7 +13,13 @@ std::mutex& planner_mutex() {  // FFTW's planner is not thread-safe
 }  // namespace
 
 PatchSolver::PatchSolver(int L, double h, double tau, double stab, double linear, double kappa, int n_threads)
-    : L_(L) {
+    : PatchSolver(L, h, tau * (stab + linear), tau * kappa, n_threads, true) {}
+
+std::unique_ptr<PatchSolver> PatchSolver::linear_operator(int L, double h, double a1, double a2, int n_threads) {
+  return std::unique_ptr<PatchSolver>(new PatchSolver(L, h, a1, a2, n_threads, true));
+}
+
+PatchSolver::PatchSolver(int L, double h, double a1, double a2, int n_threads, bool) : L_(L) {
   const int Lh = L / 2 + 1;
   denom_.resize(std::size_t(L) * Lh);
   for (int m = 0; m < L; ++m) {
@@ -21,7 +27,7 @@ PatchSolver::PatchSolver(int L, double h, double tau, double stab, double linear
     for (int n = 0; n < Lh; ++n) {
       const double sx = std::sin(M_PI * n / L);
       const double K = 4.0 / (h * h) * (sx * sx + sy * sy);  // symbol of -Laplacian (5-point)
-      denom_[std::size_t(m) * Lh + n] = 1.0 / ((1.0 + tau * (stab + linear) * K + tau * kappa * K * K) * double(L) * L);
+      denom_[std::size_t(m) * Lh + n] = 1.0 / ((1.0 + a1 * K + a2 * K * K) * double(L) * L);
     }
   }
   buf_.resize(std::max(1, n_threads));

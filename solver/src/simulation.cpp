@@ -26,7 +26,7 @@ Simulation::Simulation(const io::Params& params, std::vector<CellState> cells)
 }
 
 void Simulation::init_common() {
-  terms_ = make_terms(cfg_);
+  terms_ = make_terms(params_, cfg_);
   model_ = make_model(params_, cfg_);
   double kappa = 0.0, linear = 0.0;
   for (const auto& t : terms_) {
@@ -49,11 +49,18 @@ void Simulation::init_common() {
   for (int i = 0; i < n_cells(); ++i) {
     auto& c = cells_[i];
     if (c.patch.size() != L) throw Error(fmt::format("internal: cell {} patch is not {}", i, L), ExitCode::internal);
-    if (c.fields.size() != names.size()) {
-      c.fields.assign(names.size(), Field::Zero(L * L));
-      model_->init_cell(i, c, ctx);
-    }
+    // The model fills what is not set yet (fields, a NaN direction).
+    if (c.fields.size() != names.size()) c.fields.assign(names.size(), Field::Constant(L * L, std::nan("")));
+    model_->init_cell(i, c, ctx);
     measure_com(i, c.com);
+  }
+  const int nch = model_->n_sum_channels();
+  if (nch > 0) {
+    model_sums_ = SumFields(cfg_.grid, nch);
+    for (auto& w : work_) {
+      w.model_own.assign(nch, Field::Zero(L * L));
+      w.model_sum.assign(nch, Field::Zero(L * L));
+    }
   }
   sums_current_ = false;
 }
@@ -240,8 +247,28 @@ void Simulation::recentre(int i) {
   c.patch.shift(dx, dy, f, scratch_[omp_get_thread_num()].tmp);
 }
 
+void Simulation::assemble_model_sums() {
+  const int n = n_cells(), nch = model_->n_sum_channels();
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    const CellView v{cells_[i], work_[i], cfg_.grid};
+    model_->sum_contributions(i, v, work_[i].model_own);
+  }
+  std::vector<io::PatchPlacement> pl(n);
+  std::vector<std::vector<const double*>> contrib(nch, std::vector<const double*>(n));
+  for (int i = 0; i < n; ++i) {
+    pl[i] = cells_[i].patch.placement();
+    for (int c = 0; c < nch; ++c) contrib[c][i] = work_[i].model_own[c].data();
+  }
+  model_sums_.assemble(pl, contrib);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < nch; ++c) model_sums_.gather(c, cells_[i].patch.placement(), work_[i].model_sum[c].data());
+}
+
 void Simulation::step() {
   const int n = n_cells();
+  if (model_->n_sum_channels() > 0) assemble_model_sums();
   if (cfg_.v0 != 0.0 || !model_->field_names().empty()) {
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; ++i) advect_cell(i);
@@ -339,6 +366,8 @@ io::TrajectoryLayout Simulation::layout() const {
   l.energy_terms = energy_names();
   l.cell_fields = model_->field_names();
   l.compression = cfg_.compression;
+  l.cell_scalars = model_->scalar_names();
+  for (const auto& t : terms_) t->describe(l);
   return l;
 }
 
@@ -362,6 +391,10 @@ io::Frame Simulation::frame() {
     r.orientation = c.theta;
     for (std::size_t q = 0; q < names.size(); ++q)
       r.fields[names[q]].assign(c.fields[q].data(), c.fields[q].data() + c.fields[q].size());
+    const CellView v{c, work_[i], cfg_.grid};
+    const auto sv = model_->scalar_values(v);
+    const auto sn = model_->scalar_names();
+    for (std::size_t q = 0; q < sn.size() && q < sv.size(); ++q) r.scalars[sn[q]] = sv[q];
   }
   return f;
 }

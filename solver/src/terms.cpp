@@ -85,7 +85,7 @@ class Interaction final : public EnergyTerm {
 
 }  // namespace
 
-TermList make_terms(const SimConfig& cfg) {
+TermList make_terms(const io::Params& params, const SimConfig& cfg) {
   TermList t;
   t.push_back(std::make_unique<CahnHilliard>(cfg));
   t.push_back(std::make_unique<Interaction>(cfg));

@@ -32,6 +32,8 @@ struct CellRecord {
 
   // Further fields on the same patch (e.g. "Px", "Py" or "q1", "q2").
   std::map<std::string, std::vector<float>> fields;
+  // Further per-cell numbers (e.g. "S11", "S12" of a shape tensor, "P_mean_x").
+  std::map<std::string, double> scalars;
 
   float at(int a, int b) const { return phi[std::size_t(b) * patch.w + a]; }
 };

@@ -24,6 +24,7 @@ struct TrajectoryLayout {
   std::string model;                        // activity model name
   std::vector<std::string> energy_terms;    // one scalar per frame each
   std::vector<std::string> cell_fields;     // extra per-cell patch fields (e.g. "Px", "Py")
+  std::vector<std::string> cell_scalars;    // extra per-cell numbers (e.g. "S11", "S12")
   std::vector<unsigned char> allowed;       // optional domain mask (confinement), nx*ny
   int compression = 4;                      // deflate level for patches, 0 = none
 };

@@ -2,6 +2,7 @@
 // Per-cell state (what a checkpoint stores) and per-cell work arrays (what one
 // step computes and the energy terms read).
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "cellfield/solver/cell_patch.hpp"
@@ -11,7 +12,7 @@ namespace cellfield::solver {
 struct CellState {
   CellPatch patch;                    // placement + phi
   std::vector<Field> fields;          // model fields on the patch (e.g. Px, Py)
-  double theta = 0.0;                 // direction angle (random model)
+  double theta = std::nan("");        // direction angle (random model; NaN = not set yet)
   std::array<double, 2> com{0, 0};    // unwrapped centre of mass
   std::array<double, 2> velocity{0, 0};  // centre-of-mass velocity over the last step
   std::array<double, 2> polarity{0, 0};  // the model's v_i at the last step (before v0)
@@ -23,6 +24,7 @@ struct CellWork {
   Field w, dw, B, dB;          // w(phi), w'(phi), B(phi), B'(phi)
   Field others_w, others_B;    // sum_{j != i} w(phi_j), sum_{j != i} B(phi_j)
   Field vx, vy;                // advection velocity field (models with varying v)
+  std::vector<Field> model_own, model_sum;  // model sum-field channels: own part, totals
   bool uniform_velocity = true;
   std::array<double, 2> v{0, 0};  // uniform advection velocity v_i (multiplied by v0)
 };

@@ -2,6 +2,7 @@
 // Initial cell positions and radii, and the tanh profile that turns them into
 // phase fields on patches.
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "cellfield/solver/cell_state.hpp"
@@ -11,6 +12,7 @@ namespace cellfield::solver {
 
 struct Disc {
   double x, y, r;
+  double theta = std::nan("");  // initial direction (random model), NaN = drawn
 };
 
 // Positions for cfg.init (lattice, random sequential placement or CSV file).

@@ -26,6 +26,15 @@ class ActivityModel {
   virtual std::string name() const = 0;
   // Names of the per-cell patch fields the model keeps (stored in CellState::fields).
   virtual std::vector<std::string> field_names() const { return {}; }
+  // Per-cell numbers written with every frame (e.g. a shape tensor's S11, S12).
+  virtual std::vector<std::string> scalar_names() const { return {}; }
+  virtual std::vector<double> scalar_values(const CellView& c) const { return {}; }
+  // Global sum fields the model needs (e.g. S = sum_j S_j phit_j): how many,
+  // and this cell's contributions on its patch. The stepper assembles them from
+  // phi^n before the advection and hands each cell the totals (own included) on
+  // its patch in work.model_sum.
+  virtual int n_sum_channels() const { return 0; }
+  virtual void sum_contributions(int i, const CellView& c, std::vector<Field>& out) const {}
   // Sets the model's initial state of cell i.
   virtual void init_cell(int i, CellState& cell, const ModelContext& ctx) const = 0;
   // Fills work.v (uniform) or work.vx/vy (field) with v_i, before v0.

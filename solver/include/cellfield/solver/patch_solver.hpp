@@ -8,6 +8,7 @@
 // each thread executes them on its own buffers.
 #include <fftw3.h>
 
+#include <memory>
 #include <vector>
 
 #include "cellfield/solver/cell_patch.hpp"
@@ -18,6 +19,9 @@ class PatchSolver {
  public:
   // stab: S; linear: c of the implicit c * phi part of mu; kappa: of -kappa Lap phi.
   PatchSolver(int L, double h, double tau, double stab, double linear, double kappa, int n_threads);
+  // Solves (1 + a1 K + a2 K^2) u = rhs, K the symbol of -Lap5: e.g. a1 = tau D,
+  // a2 = 0 for an implicit diffusion step of a model field (P, Q).
+  static std::unique_ptr<PatchSolver> linear_operator(int L, double h, double a1, double a2, int n_threads);
   ~PatchSolver();
   PatchSolver(const PatchSolver&) = delete;
   PatchSolver& operator=(const PatchSolver&) = delete;
@@ -29,6 +33,7 @@ class PatchSolver {
   int size() const { return L_; }
 
  private:
+  PatchSolver(int L, double h, double a1, double a2, int n_threads, bool);
   int L_;
   std::vector<double> denom_;    // 1 / ((1 + tau (S + c) K + tau kappa K^2) L^2), half spectrum
   fftw_plan fwd_ = nullptr, bwd_ = nullptr;

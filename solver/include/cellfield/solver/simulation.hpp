@@ -68,6 +68,7 @@ class Simulation {
   void own_contributions(int i);
   void gather_others(int i);
   void advect_cell(int i);
+  void assemble_model_sums();
   void update_cell(int i, bool passive, std::string& failure);
   void recentre(int i);
   void measure_com(int i, std::array<double, 2>& com) const;
@@ -80,6 +81,7 @@ class Simulation {
   std::unique_ptr<ActivityModel> model_;
   std::unique_ptr<PatchSolver> solver_;
   SumFields sums_;
+  SumFields model_sums_;  // the model's own sum channels (if any)
   bool sums_current_ = false;
   long step_ = 0;
   int n_threads_ = 1;

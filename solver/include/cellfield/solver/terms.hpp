@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "cellfield/io/params.hpp"
+#include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/cell_state.hpp"
 #include "cellfield/solver/config.hpp"
 
@@ -30,13 +32,15 @@ class EnergyTerm {
   virtual double implicit_linear() const { return 0.0; }
   // This cell's share of the term's energy (the total is the sum over cells).
   virtual double energy(const CellView& c) const = 0;
+  // Adds what the term contributes to the trajectory layout (e.g. a wall mask).
+  virtual void describe(io::TrajectoryLayout& layout) const {}
 };
 
 using TermList = std::vector<std::unique_ptr<EnergyTerm>>;
 
 // The energy terms a configuration asks for (Cahn-Hilliard and interaction
 // always; further terms such as a confinement when configured).
-TermList make_terms(const SimConfig& cfg);
+TermList make_terms(const io::Params& params, const SimConfig& cfg);
 
 // Discrete 5-point Laplacian on a periodic L x L patch (spacing h).
 void laplacian(const Field& f, int L, double h, Field& out);
