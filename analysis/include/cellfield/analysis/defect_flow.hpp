@@ -1,0 +1,90 @@
+#pragma once
+// The analyses behind `cellfield analyze defects`, `analyze flow` and
+// `analyze confinement`: every frame of a FrameSource, returned as tables with
+// stable column names and a JSON summary (docs/defects-and-flow.md lists every
+// column, key and default).
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "cellfield/analysis/defect_tracks.hpp"
+#include "cellfield/analysis/defects.hpp"
+#include "cellfield/analysis/kymograph.hpp"
+#include "cellfield/analysis/nematic_field.hpp"
+#include "cellfield/analysis/strain.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/table.hpp"
+
+namespace cellfield::analysis {
+
+// Lengths in physical units; NaN = a default in terms of the mean cell radius
+// R = sqrt(<A>/pi) of the first frame.
+struct DefectAnalysisOptions {
+  NematicOptions nematic;        // coarse_length default R
+  DefectOptions detect;          // probe radius default max(2 h, coarse_length / 2)
+  DefectMethod method = DefectMethod::degenerate;  // the reported one; the other cross-checks
+  double max_displacement = io::kNaN;  // default R
+  int memory = 3;
+  double pair_distance = io::kNaN;  // default 2 R
+  int figure_frame = 0;             // frame of director.csv and contours.csv (-1: none)
+  double director_spacing = io::kNaN;  // director.csv sampling, default R / 2
+};
+
+struct DefectAnalysisResult {
+  io::Table defects;   // frame,x,y,charge,axis,track
+  io::Table tracks;    // track,charge,first_frame,last_frame,n_frames,duration,mean_speed,
+                       // mean_vx,mean_vy,created,annihilated
+  io::Table steps;     // frame,time,track,charge,vx,vy,speed,motion_angle
+  io::Table events;    // frame,time,kind,x,y,track_plus,track_minus,distance
+  io::Table director;  // x,y,angle,order (figure frame)
+  io::Table contours;  // frame,label,loop,x,y (figure frame)
+  nlohmann::json summary;
+};
+
+inline constexpr const char* kDefectAnalysisSchema = "cellfield.analyze.defects/1";
+DefectAnalysisResult analyze_defects(const io::FrameSource& source,
+                                     const DefectAnalysisOptions& opts);
+
+// Cell velocities of every frame: the producer's (simulations) where finite,
+// else centre-of-mass displacement from the previous frame (NaN on the first).
+struct FrameCells {
+  std::vector<CellShape> shapes;
+  std::vector<Vec2> centres;  // wrapped
+  std::vector<Vec2> velocities;
+};
+
+struct FlowAnalysisOptions {
+  double spacing = io::kNaN;        // velocity grid spacing, default R / 4 (a multiple of h)
+  double correlation_dr = io::kNaN;  // default: the velocity grid spacing
+  double strain_box = 8;            // side of the box around each +1/2, length units
+  int strain_n = 16;                // points per side of the strain map
+  NematicOptions nematic;           // defects for the strain average
+  DefectOptions detect;
+};
+
+struct FlowAnalysisResult {
+  io::Table correlation;  // r,C
+  io::Table frames;       // frame,time,rms_velocity,rms_vorticity,n_defects_plus
+  StrainMap strain;
+  nlohmann::json summary;
+};
+
+inline constexpr const char* kFlowAnalysisSchema = "cellfield.analyze.flow/1";
+FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysisOptions& opts);
+
+struct ConfinementOptions {
+  Vec2 centre{io::kNaN, io::kNaN};  // default: centroid of the allowed mask, else the box centre
+  double dr = io::kNaN;             // radial bin, default R / 2
+  double spacing = io::kNaN;        // velocity grid spacing, default R / 4
+};
+
+struct ConfinementResult {
+  io::Table kymograph;  // frame,time,r,v_r,v_theta,n
+  io::Table rotation;   // frame,time,angular_velocity
+  nlohmann::json summary;
+};
+
+inline constexpr const char* kConfinementAnalysisSchema = "cellfield.analyze.confinement/1";
+ConfinementResult analyze_confinement(const io::FrameSource& source,
+                                      const ConfinementOptions& opts);
+
+}  // namespace cellfield::analysis

@@ -1,0 +1,389 @@
+#include "cellfield/analysis/defect_flow.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/analysis/correlation.hpp"
+#include "cellfield/analysis/tracks.hpp"
+#include "cellfield/analysis/velocity_field.hpp"
+#include "cellfield/io/error.hpp"
+
+namespace cellfield::analysis {
+
+namespace {
+
+double or_default(double v, double d) { return std::isnan(v) ? d : v; }
+
+double finite_or_nan(double v) { return std::isfinite(v) ? v : io::kNaN; }
+
+// Streams frames with their shapes and cell velocities.
+class CellStream {
+ public:
+  explicit CellStream(const io::FrameSource& src) : src_(src), tracker_(src.is_simulation()) {}
+  int n() const { return src_.n_frames(); }
+  io::Frame frame(int k, FrameCells& out) {
+    io::Frame f = src_.read(k);
+    if (!(f.grid.h > 0) || f.grid.nx < 2 || f.grid.ny < 2)
+      throw InputError(fmt::format("'{}' frame {}: invalid grid {}x{} with spacing {}", f.source,
+                                   k, f.grid.nx, f.grid.ny, f.grid.h));
+    const TopologyOptions topo = TopologyOptions{}.resolved(f.grid.h);
+    out.shapes = frame_shapes(f, border_margin(f.grid, topo));
+    const CellTracker::Step st = tracker_.add(f, out.shapes);
+    out.centres.clear();
+    out.velocities.clear();
+    for (std::size_t i = 0; i < f.cells.size(); ++i) {
+      out.centres.push_back(out.shapes[i].geometry.com);
+      const auto& v = f.cells[i].velocity;
+      out.velocities.push_back(std::isfinite(v[0]) && std::isfinite(v[1]) ? Vec2{v[0], v[1]}
+                                                                          : st.velocity[i]);
+    }
+    return f;
+  }
+
+ private:
+  const io::FrameSource& src_;
+  CellTracker tracker_;
+};
+
+bool any_velocity(const FrameCells& fc) {
+  for (const Vec2& v : fc.velocities)
+    if (std::isfinite(v[0]) && std::isfinite(v[1])) return true;
+  return false;
+}
+
+nlohmann::json grid_json(const io::Grid& g) {
+  return {{"nx", g.nx}, {"ny", g.ny}, {"h", g.h}, {"periodic", g.periodic}};
+}
+
+double valid_area(const NematicField& nf) {
+  const long n = long(std::count(nf.valid.begin(), nf.valid.end(), 1));
+  return double(n) * nf.grid.h * nf.grid.h;
+}
+
+}  // namespace
+
+DefectAnalysisResult analyze_defects(const io::FrameSource& source,
+                                     const DefectAnalysisOptions& opts) {
+  if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
+  DefectAnalysisResult res;
+  res.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
+  res.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration",
+                          "mean_speed", "mean_vx", "mean_vy", "created", "annihilated"});
+  res.steps = io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
+  res.events =
+      io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
+  res.director = io::Table({"x", "y", "angle", "order"});
+  res.contours = io::Table({"frame", "label", "loop", "x", "y"});
+
+  CellStream stream(source);
+  const bool is_image = !source.is_simulation();
+  std::vector<std::vector<Defect>> per_frame;
+  std::vector<double> times;
+  io::Grid grid;
+  double radius = 0, coarse = 0, area_sum = 0;
+  long unmatched = 0, n_other = 0;
+  DefectOptions det = opts.detect;
+  NematicOptions nopt = opts.nematic;
+  const DefectMethod other =
+      opts.method == DefectMethod::degenerate ? DefectMethod::winding : DefectMethod::degenerate;
+  for (int k = 0; k < stream.n(); ++k) {
+    FrameCells fc;
+    const io::Frame f = stream.frame(k, fc);
+    if (k == 0) {
+      grid = f.grid;
+      radius = mean_cell_radius(fc.shapes);
+      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
+      nopt.coarse_length = or_default(nopt.coarse_length, radius);
+      coarse = nopt.coarse_length;
+    }
+    const NematicField nf = nematic_field(f, fc.shapes, nopt, is_image);
+    area_sum += valid_area(nf);
+    std::vector<Defect> d = find_defects(nf, opts.method, det);
+    const std::vector<Defect> d2 = find_defects(nf, other, det);
+    // Both methods see the same plaquettes; a half-diagonal apart is the same defect.
+    unmatched += count_unmatched(d, d2, f.grid, 0.75 * f.grid.h);
+    for (const Defect& x : d)
+      if (std::abs(x.charge) != 0.5) ++n_other;
+    per_frame.push_back(std::move(d));
+    times.push_back(f.time);
+
+    if (k == opts.figure_frame) {
+      const int stride = std::max(
+          1, int(std::lround(or_default(opts.director_spacing, 0.5 * radius) / f.grid.h)));
+      for (int iy = stride / 2; iy < f.grid.ny; iy += stride)
+        for (int ix = stride / 2; ix < f.grid.nx; ix += stride) {
+          const std::size_t q = std::size_t(iy) * f.grid.nx + ix;
+          if (!nf.valid[q]) continue;
+          res.director.add_row({ix * f.grid.h, iy * f.grid.h, nf.director(ix, iy),
+                                std::hypot(nf.s11[q], nf.s12[q])});
+        }
+      for (std::size_t c = 0; c < fc.shapes.size(); ++c) {
+        int loop = 0;
+        for (const Contour& ct : fc.shapes[c].contours) {
+          for (const Vec2& p : ct)
+            res.contours.add_row({std::int64_t(k), std::int64_t(fc.shapes[c].geometry.label),
+                                  std::int64_t(loop), p[0], p[1]});
+          ++loop;
+        }
+      }
+    }
+  }
+
+  TrackingOptions topt;
+  topt.max_displacement = or_default(opts.max_displacement, radius);
+  topt.memory = opts.memory;
+  topt.pair_distance = or_default(opts.pair_distance, 2 * radius);
+  const DefectTracking tr = track_defects(per_frame, times, grid, topt);
+
+  long n_plus = 0, n_minus = 0;
+  for (const TrackedDefect& d : tr.defects) {
+    res.defects.add_row({std::int64_t(d.frame), d.defect.position[0], d.defect.position[1],
+                         d.defect.charge, finite_or_nan(d.defect.axis), std::int64_t(d.track)});
+    if (d.defect.charge == 0.5) ++n_plus;
+    if (d.defect.charge == -0.5) ++n_minus;
+  }
+  std::vector<char> created(tr.tracks.size(), 0), annihilated(tr.tracks.size(), 0);
+  for (const DefectEvent& e : tr.events) {
+    const bool c = e.kind == DefectEvent::Kind::creation;
+    (c ? created : annihilated)[std::size_t(e.track_plus)] = 1;
+    (c ? created : annihilated)[std::size_t(e.track_minus)] = 1;
+    res.events.add_row({std::int64_t(e.frame), e.time, std::string(c ? "creation" : "annihilation"),
+                        e.position[0], e.position[1], std::int64_t(e.track_plus),
+                        std::int64_t(e.track_minus), e.distance});
+  }
+  std::vector<double> speed_sum(tr.tracks.size(), 0), vx_sum(tr.tracks.size(), 0),
+      vy_sum(tr.tracks.size(), 0);
+  std::vector<long> n_steps(tr.tracks.size(), 0);
+  double sp_plus = 0, sp_minus = 0;
+  long ns_plus = 0, ns_minus = 0;
+  for (const DefectStep& s : tr.steps) {
+    const double sp = std::hypot(s.velocity[0], s.velocity[1]);
+    res.steps.add_row({std::int64_t(s.frame), s.time, std::int64_t(s.track), s.charge,
+                       s.velocity[0], s.velocity[1], sp, finite_or_nan(s.motion_angle)});
+    const std::size_t t = std::size_t(s.track);
+    speed_sum[t] += sp, vx_sum[t] += s.velocity[0], vy_sum[t] += s.velocity[1], n_steps[t]++;
+    if (s.charge == 0.5) sp_plus += sp, ++ns_plus;
+    if (s.charge == -0.5) sp_minus += sp, ++ns_minus;
+  }
+  for (const DefectTrack& t : tr.tracks) {
+    const std::size_t i = std::size_t(t.id);
+    const double n = double(n_steps[i]);
+    res.tracks.add_row({std::int64_t(t.id), t.charge, std::int64_t(t.first_frame),
+                        std::int64_t(t.last_frame), std::int64_t(t.n_frames),
+                        times[std::size_t(t.last_frame)] - times[std::size_t(t.first_frame)],
+                        n > 0 ? speed_sum[i] / n : io::kNaN, n > 0 ? vx_sum[i] / n : io::kNaN,
+                        n > 0 ? vy_sum[i] / n : io::kNaN, std::int64_t(created[i]),
+                        std::int64_t(annihilated[i])});
+  }
+
+  const int nf = int(per_frame.size());
+  const double area = area_sum / nf;
+  const double duration = times.back() - times.front();
+  nlohmann::json& s = res.summary;
+  s["schema"] = kDefectAnalysisSchema;
+  s["input"] = source.description();
+  s["n_frames"] = nf;
+  s["grid"] = grid_json(grid);
+  s["method"] = opts.method == DefectMethod::degenerate ? "degenerate" : "winding";
+  s["n_plus"] = n_plus;
+  s["n_minus"] = n_minus;
+  s["n_other_charge"] = n_other;
+  s["mean_n_plus"] = double(n_plus) / nf;
+  s["mean_n_minus"] = double(n_minus) / nf;
+  s["area"] = area;
+  s["defect_density"] = area > 0 ? double(n_plus + n_minus) / nf / area : io::kNaN;
+  s["defect_density_plus"] = area > 0 ? double(n_plus) / nf / area : io::kNaN;
+  s["defect_density_minus"] = area > 0 ? double(n_minus) / nf / area : io::kNaN;
+  s["duration"] = duration;
+  s["n_creations"] = tr.n_creations();
+  s["n_annihilations"] = tr.n_annihilations();
+  s["creation_rate"] = duration > 0 && area > 0 ? tr.n_creations() / (area * duration) : io::kNaN;
+  s["annihilation_rate"] =
+      duration > 0 && area > 0 ? tr.n_annihilations() / (area * duration) : io::kNaN;
+  s["mean_speed_plus"] = ns_plus > 0 ? sp_plus / double(ns_plus) : io::kNaN;
+  s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
+  s["n_steps_plus"] = ns_plus;
+  s["n_steps_minus"] = ns_minus;
+  s["n_tracks"] = tr.tracks.size();
+  s["methods_unmatched"] = unmatched;
+  s["mean_cell_radius"] = radius;
+  s["coarse_length"] = coarse;
+  s["max_displacement"] = topt.max_displacement;
+  s["memory"] = topt.memory;
+  s["pair_distance"] = topt.pair_distance;
+  s["figure_frame"] = opts.figure_frame;
+  s["axis_convention"] =
+      "radians from +x toward +y in the frame of x, y; +1/2: toward the head (-div Q); "
+      "-1/2: one arm, in [0, 2pi/3)";
+  return res;
+}
+
+FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysisOptions& opts) {
+  if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
+  FlowAnalysisResult res;
+  res.correlation = io::Table({"r", "C"});
+  res.frames = io::Table({"frame", "time", "rms_velocity", "rms_vorticity", "n_defects_plus"});
+  CellStream stream(source);
+  const bool is_image = !source.is_simulation();
+  double radius = 0;
+  io::Grid sg, grid;
+  NematicOptions nopt = opts.nematic;
+  std::unique_ptr<RadialCorrelation> corr;
+  StrainAverager strain(opts.strain_box, opts.strain_n);
+  int used = 0;
+  for (int k = 0; k < stream.n(); ++k) {
+    FrameCells fc;
+    const io::Frame f = stream.frame(k, fc);
+    if (k == 0) {
+      grid = f.grid;
+      radius = mean_cell_radius(fc.shapes);
+      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
+      sg = sampling_grid(f.grid, or_default(opts.spacing, 0.25 * radius));
+      corr = std::make_unique<RadialCorrelation>(or_default(opts.correlation_dr, sg.h));
+      nopt.coarse_length = or_default(nopt.coarse_length, radius);
+    }
+    if (!any_velocity(fc)) continue;
+    const VectorField v = interpolate_velocity(f.grid, sg, fc.centres, fc.velocities, f.allowed);
+    const std::vector<double> w = vorticity(v);
+    corr->add(w, sg);
+    const NematicField nf = nematic_field(f, fc.shapes, nopt, is_image);
+    const std::vector<Defect> defects = find_defects(nf, DefectMethod::degenerate, opts.detect);
+    const int n_plus = strain.add(strain_rate(v), defects);
+    double sv = 0, sw = 0;
+    long nv = 0, nw = 0;
+    for (std::size_t i = 0; i < v.vx.size(); ++i) {
+      if (std::isfinite(v.vx[i]) && std::isfinite(v.vy[i]))
+        sv += v.vx[i] * v.vx[i] + v.vy[i] * v.vy[i], ++nv;
+      if (std::isfinite(w[i])) sw += w[i] * w[i], ++nw;
+    }
+    res.frames.add_row({std::int64_t(k), f.time, nv ? std::sqrt(sv / nv) : io::kNaN,
+                        nw ? std::sqrt(sw / nw) : io::kNaN, std::int64_t(n_plus)});
+    ++used;
+  }
+  double rmin = io::kNaN;
+  if (corr && corr->n_fields() > 0) {
+    const std::vector<double> r = corr->r(), c = corr->normalised();
+    for (std::size_t i = 0; i < r.size(); ++i) res.correlation.add_row({r[i], c[i]});
+    rmin = first_minimum(r, c);
+  }
+  res.strain = strain.result();
+  nlohmann::json& s = res.summary;
+  s["schema"] = kFlowAnalysisSchema;
+  s["input"] = source.description();
+  s["n_frames"] = source.n_frames();
+  s["n_frames_used"] = used;
+  s["grid"] = grid_json(grid);
+  s["velocity_grid"] = grid_json(sg);
+  s["mean_cell_radius"] = radius;
+  s["coarse_length"] = nopt.coarse_length;
+  s["correlation_dr"] = corr ? corr->dr() : io::kNaN;
+  s["vorticity_min_r"] = rmin;
+  s["strain_box"] = opts.strain_box;
+  s["strain_n"] = opts.strain_n;
+  s["n_defects_in_strain_average"] = res.strain.n_defects;
+  // Signature at the head: mean E_yy over the half box ahead of the core on the axis strip.
+  double head = 0;
+  long nh = 0;
+  const int n = res.strain.n;
+  for (int j = n / 2; j < n; ++j)
+    for (int i = n / 2 - 1; i <= n / 2; ++i) {
+      const double e = res.strain.eyy[std::size_t(j) * n + std::size_t(std::max(0, i))];
+      if (std::isfinite(e)) head += e, ++nh;
+    }
+  s["E_yy_head"] = nh ? head / nh : io::kNaN;
+  return res;
+}
+
+ConfinementResult analyze_confinement(const io::FrameSource& source,
+                                      const ConfinementOptions& opts) {
+  if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
+  ConfinementResult res;
+  res.kymograph = io::Table({"frame", "time", "r", "v_r", "v_theta", "n"});
+  res.rotation = io::Table({"frame", "time", "angular_velocity"});
+  CellStream stream(source);
+  double radius = 0;
+  io::Grid sg, grid;
+  Vec2 centre = opts.centre;
+  std::unique_ptr<KymographBuilder> kymo;
+  double omega_sum = 0;
+  long omega_n = 0;
+  std::vector<int> q_interior;
+  long n_wall = 0;
+  CellAnalysisOptions copts;
+  for (int k = 0; k < stream.n(); ++k) {
+    FrameCells fc;
+    const io::Frame f = stream.frame(k, fc);
+    if (k == 0) {
+      grid = f.grid;
+      radius = mean_cell_radius(fc.shapes);
+      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
+      sg = sampling_grid(f.grid, or_default(opts.spacing, 0.25 * radius));
+      if (std::isnan(centre[0]) || std::isnan(centre[1])) {
+        centre = {0.5 * (f.grid.nx - 1) * f.grid.h, 0.5 * (f.grid.ny - 1) * f.grid.h};
+        if (!f.allowed.empty()) {
+          double sx = 0, sy = 0, n = 0;
+          for (int iy = 0; iy < f.grid.ny; ++iy)
+            for (int ix = 0; ix < f.grid.nx; ++ix)
+              if (f.allowed[std::size_t(iy) * f.grid.nx + ix]) sx += ix, sy += iy, n += 1;
+          if (n > 0) centre = {sx / n * f.grid.h, sy / n * f.grid.h};
+        }
+      }
+      double rmax = 0;
+      for (int iy = 0; iy < f.grid.ny; ++iy)
+        for (int ix = 0; ix < f.grid.nx; ++ix) {
+          if (!f.allowed.empty() && !f.allowed[std::size_t(iy) * f.grid.nx + ix]) continue;
+          const Vec2 d = displacement(centre, {ix * f.grid.h, iy * f.grid.h}, f.grid);
+          rmax = std::max(rmax, std::hypot(d[0], d[1]));
+        }
+      kymo = std::make_unique<KymographBuilder>(centre, or_default(opts.dr, 0.5 * radius),
+                                                rmax + 1e-9);
+    }
+    // Coordination without the cells touching the wall (or the image border).
+    const FrameAnalysis fa = analyze_frame(f, copts);
+    for (std::size_t c = 0; c < fa.shapes.size(); ++c) {
+      if (fa.shapes[c].geometry.on_border) {
+        ++n_wall;
+        continue;
+      }
+      q_interior.push_back(int(fa.topology.neighbours[c].size()));
+    }
+    if (!any_velocity(fc)) continue;
+    const VectorField v = interpolate_velocity(f.grid, sg, fc.centres, fc.velocities, f.allowed);
+    kymo->add(v, f.time);
+    const KymographRow& row = kymo->result().rows.back();
+    for (std::size_t b = 0; b < row.n.size(); ++b)
+      res.kymograph.add_row({std::int64_t(k), f.time, kymo->result().r[b], row.v_r[b],
+                             row.v_theta[b], std::int64_t(row.n[b])});
+    const double om = angular_velocity(fc.centres, fc.velocities, centre, f.grid);
+    res.rotation.add_row({std::int64_t(k), f.time, om});
+    if (std::isfinite(om)) omega_sum += om, ++omega_n;
+  }
+  nlohmann::json& s = res.summary;
+  s["schema"] = kConfinementAnalysisSchema;
+  s["input"] = source.description();
+  s["n_frames"] = source.n_frames();
+  s["n_frames_used"] = omega_n;
+  s["grid"] = grid_json(grid);
+  s["velocity_grid"] = grid_json(sg);
+  s["centre"] = {centre[0], centre[1]};
+  s["dr"] = kymo ? kymo->result().dr : io::kNaN;
+  s["mean_cell_radius"] = radius;
+  s["mean_angular_velocity"] = omega_n ? omega_sum / double(omega_n) : io::kNaN;
+  s["n_wall_cells"] = n_wall;
+  if (!q_interior.empty()) {
+    const CoordinationStats cs = coordination_stats(q_interior);
+    nlohmann::json pq = nlohmann::json::object();
+    for (const auto& [q, p] : cs.P_q) pq[std::to_string(q)] = p;
+    s["coordination_interior"] = {{"n", cs.n}, {"mean_q", cs.mean_q}, {"mu", cs.mu},
+                                  {"solid", cs.solid}, {"P_q", pq}};
+  } else {
+    s["coordination_interior"] = nullptr;
+  }
+  return res;
+}
+
+}  // namespace cellfield::analysis

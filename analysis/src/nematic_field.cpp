@@ -1,0 +1,141 @@
+#include "cellfield/analysis/nematic_field.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cellfield/io/error.hpp"
+#include "fft_util.hpp"
+
+namespace cellfield::analysis {
+
+CellTensor parse_cell_tensor(const std::string& name) {
+  if (name == "shape") return CellTensor::shape;
+  if (name == "moment") return CellTensor::moment;
+  if (name == "auto") return CellTensor::automatic;
+  throw Error("unknown cell tensor '" + name + "' (expected shape, moment or auto)");
+}
+
+double NematicField::director(int ix, int iy) const {
+  const std::size_t k = std::size_t(iy) * grid.nx + ix;
+  double a = 0.5 * std::atan2(s12[k], s11[k]);
+  if (a <= -M_PI / 2) a += M_PI;
+  return a;
+}
+
+double mean_cell_radius(const std::vector<CellShape>& shapes) {
+  if (shapes.empty()) return 0;
+  double a = 0;
+  for (const CellShape& s : shapes) a += s.geometry.area;
+  return std::sqrt(a / double(shapes.size()) / M_PI);
+}
+
+void gaussian_smooth(std::vector<std::vector<double>*> fields, const io::Grid& g, double sigma) {
+  if (fields.empty() || !(sigma > 0)) return;
+  const double sp = sigma / g.h;  // grid points
+  const int pad = g.periodic ? 0 : int(std::ceil(4 * sp));
+  const int nx = g.periodic ? g.nx : detail::fft_size(g.nx + pad);
+  const int ny = g.periodic ? g.ny : detail::fft_size(g.ny + pad);
+  detail::RealFft2d fft(nx, ny);
+  const int nkx = fft.nkx();
+  // exp(-sigma^2 k^2 / 2), k = 2 pi m / n per grid point.
+  std::vector<double> gx(static_cast<std::size_t>(nkx) + 0), gy(static_cast<std::size_t>(ny) + 0);
+  for (int m = 0; m < nkx; ++m) {
+    const double k = 2 * M_PI * m / nx;
+    gx[std::size_t(m)] = std::exp(-0.5 * sp * sp * k * k);
+  }
+  for (int m = 0; m < ny; ++m) {
+    const int mm = m <= ny / 2 ? m : m - ny;
+    const double k = 2 * M_PI * mm / ny;
+    gy[std::size_t(m)] = std::exp(-0.5 * sp * sp * k * k);
+  }
+  const double norm = 1.0 / (double(nx) * ny);
+  for (std::vector<double>* f : fields) {
+    double* r = fft.real();
+    std::fill(r, r + std::size_t(nx) * ny, 0.0);
+    for (int y = 0; y < g.ny; ++y)
+      std::copy_n(f->data() + std::size_t(y) * g.nx, g.nx, r + std::size_t(y) * nx);
+    fft.forward();
+    std::complex<double>* s = fft.spectrum();
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nkx; ++x) s[std::size_t(y) * nkx + x] *= gx[x] * gy[y] * norm;
+    fft.backward();
+    for (int y = 0; y < g.ny; ++y)
+      std::copy_n(r + std::size_t(y) * nx, g.nx, f->data() + std::size_t(y) * g.nx);
+  }
+}
+
+double sample_bilinear(const std::vector<double>& f, const io::Grid& g, double x, double y) {
+  const double u = x / g.h, v = y / g.h;
+  int i0 = int(std::floor(u)), j0 = int(std::floor(v));
+  const double fu = u - i0, fv = v - j0;
+  int i1 = i0 + 1, j1 = j0 + 1;
+  if (g.periodic) {
+    i0 = io::wrap_index(i0, g.nx), i1 = io::wrap_index(i1, g.nx);
+    j0 = io::wrap_index(j0, g.ny), j1 = io::wrap_index(j1, g.ny);
+  } else {
+    if (i0 < 0 || j0 < 0 || i0 >= g.nx || j0 >= g.ny) return io::kNaN;
+    if (i1 >= g.nx) {
+      if (fu > 1e-12) return io::kNaN;
+      i1 = i0;
+    }
+    if (j1 >= g.ny) {
+      if (fv > 1e-12) return io::kNaN;
+      j1 = j0;
+    }
+  }
+  auto at = [&](int i, int j) { return f[std::size_t(j) * g.nx + i]; };
+  return (1 - fv) * ((1 - fu) * at(i0, j0) + fu * at(i1, j0)) +
+         fv * ((1 - fu) * at(i0, j1) + fu * at(i1, j1));
+}
+
+NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>& shapes,
+                           const NematicOptions& opts, bool is_image) {
+  const io::Grid& g = frame.grid;
+  if (shapes.size() != frame.cells.size())
+    throw Error("nematic_field: one shape per cell expected", ExitCode::internal);
+  NematicField nf;
+  nf.grid = g;
+  const std::size_t n = std::size_t(g.size());
+  nf.s11.assign(n, 0.0);
+  nf.s12.assign(n, 0.0);
+  nf.coverage.assign(n, 0.0);
+  nf.mean_cell_radius = mean_cell_radius(shapes);
+  nf.coarse_length = std::isnan(opts.coarse_length) ? nf.mean_cell_radius : opts.coarse_length;
+  if (nf.coarse_length < 0) throw Error("coarse-graining length must not be negative");
+  const bool use_moment = opts.tensor == CellTensor::moment ||
+                          (opts.tensor == CellTensor::automatic && is_image);
+
+  for (std::size_t c = 0; c < frame.cells.size(); ++c) {
+    const io::CellRecord& cell = frame.cells[c];
+    const CellGeometry& geo = shapes[c].geometry;
+    double t11, t12;
+    if (use_moment) {
+      const double tr = 0.5 * (geo.moment[0] + geo.moment[2]);
+      t11 = tr > 0 ? 0.5 * (geo.moment[0] - geo.moment[2]) / tr : 0.0;
+      t12 = tr > 0 ? geo.moment[1] / tr : 0.0;
+    } else {
+      t11 = geo.shape[0];
+      t12 = geo.shape[1];
+    }
+    for (int b = 0; b < cell.patch.h; ++b)
+      for (int a = 0; a < cell.patch.w; ++a) {
+        const double wt = std::clamp(0.5 * (1.0 + cell.at(a, b)), 0.0, 1.0);
+        if (wt <= 0 || !cell.patch.inside(a, b, g)) continue;
+        const std::size_t k =
+            std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        nf.s11[k] += t11 * wt;
+        nf.s12[k] += t12 * wt;
+        nf.coverage[k] += wt;
+      }
+  }
+  const bool smooth = nf.coarse_length > 0;
+  if (smooth) gaussian_smooth({&nf.s11, &nf.s12, &nf.coverage}, g, nf.coarse_length);
+  nf.valid.assign(n, 1);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!frame.allowed.empty() && !frame.allowed[k]) nf.valid[k] = 0;
+    if (smooth && nf.coverage[k] < opts.min_coverage) nf.valid[k] = 0;
+  }
+  return nf;
+}
+
+}  // namespace cellfield::analysis
