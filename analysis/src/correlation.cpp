@@ -37,24 +37,41 @@ void RadialCorrelation::add(const std::vector<double>& field, const io::Grid& g)
   fm.backward();
   const double norm = 1.0 / (double(nx) * ny);
   const double rmax = 0.5 * std::min(g.lx(), g.ly());
-  const int nb = int(std::floor(rmax / dr_ + 0.5)) + 1;
+  const int nb = int(std::floor(rmax / dr_ + 1e-9)) + 1;
   if (int(sum_.size()) < nb) {
     sum_.resize(std::size_t(nb), 0.0);
     count_.resize(std::size_t(nb), 0.0);
   }
-  // Lags: periodic -n/2..n/2 (wrapped); padded: -(n-1)..(n-1).
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      const int di = i <= nx / 2 ? i : i - nx, dj = j <= ny / 2 ? j : j - ny;
-      const double r = std::hypot(di * g.h, dj * g.h);
-      if (r > rmax) continue;
-      const std::size_t k = std::size_t(std::floor(r / dr_ + 0.5));
-      if (k >= sum_.size()) continue;
-      const double cnt = std::round(fm.real()[std::size_t(j) * nx + i] * norm);
-      if (cnt < 1) continue;
-      sum_[k] += fw.real()[std::size_t(j) * nx + i] * norm;
-      count_[k] += cnt;
+  // The lag maps are circular in FFT index space (periodic: the box; padded:
+  // lags -(n-1)..(n-1)). Bilinear value at a lag (dx, dy) in grid points.
+  const double* num = fw.real();
+  const double* cnt = fm.real();
+  auto lerp = [&](const double* m, double dx, double dy) {
+    const int i0 = int(std::floor(dx)), j0 = int(std::floor(dy));
+    const double fx = dx - i0, fy = dy - j0;
+    auto at = [&](int i, int j) {
+      return m[std::size_t(io::wrap_index(j, ny)) * nx + std::size_t(io::wrap_index(i, nx))];
+    };
+    return (1 - fy) * ((1 - fx) * at(i0, j0) + fx * at(i0 + 1, j0)) +
+           fy * ((1 - fx) * at(i0, j0 + 1) + fx * at(i0 + 1, j0 + 1));
+  };
+  // Angular average on the circle |r| = k dr (uniform in angle, so the square
+  // lattice of lags does not weight some directions more than others).
+  for (int k = 0; k < nb; ++k) {
+    const double rk = k * dr_ / g.h;  // grid points
+    const int m = k == 0 ? 1 : std::max(16, int(std::ceil(4 * M_PI * rk)));
+    double s = 0, c = 0;
+    for (int a = 0; a < m; ++a) {
+      const double phi = 2 * M_PI * (a + 0.5) / m;
+      s += lerp(num, rk * std::cos(phi), rk * std::sin(phi));
+      c += lerp(cnt, rk * std::cos(phi), rk * std::sin(phi));
     }
+    // Sums of products and pair counts (up to the common factor 1 / m).
+    if (c * norm / m >= 0.5) {
+      sum_[std::size_t(k)] += s * norm / m;
+      count_[std::size_t(k)] += c * norm / m;
+    }
+  }
   ++n_;
 }
 

@@ -18,7 +18,7 @@ KymographBuilder::KymographBuilder(const Vec2& centre, double dr, double r_max) 
 void KymographBuilder::add(const VectorField& v, double time) {
   const io::Grid& g = v.grid;
   const std::size_t nb = k_.r.size();
-  std::vector<double> sr(nb, 0), st(nb, 0);
+  std::vector<double> sr(nb, 0), st(nb, 0), rs(nb, 0);
   KymographRow row;
   row.n.assign(nb, 0);
   for (int iy = 0; iy < g.ny; ++iy)
@@ -33,14 +33,17 @@ void KymographBuilder::add(const VectorField& v, double time) {
       const double er0 = d[0] / r, er1 = d[1] / r;
       sr[b] += v.vx[k] * er0 + v.vy[k] * er1;
       st[b] += -v.vx[k] * er1 + v.vy[k] * er0;
+      rs[b] += r;
       row.n[b]++;
     }
   row.v_r.assign(nb, io::kNaN);
   row.v_theta.assign(nb, io::kNaN);
+  row.r_mean.assign(nb, io::kNaN);
   for (std::size_t b = 0; b < nb; ++b)
     if (row.n[b] > 0) {
       row.v_r[b] = sr[b] / double(row.n[b]);
       row.v_theta[b] = st[b] / double(row.n[b]);
+      row.r_mean[b] = rs[b] / double(row.n[b]);
     }
   k_.time.push_back(time);
   k_.rows.push_back(std::move(row));

@@ -1,10 +1,12 @@
 #pragma once
 // Spatial autocorrelation of a scalar field on a grid (FFTW), radially
 // averaged: C(r) = <w(x + r) w(x)> over all pairs of valid points (NaN points
-// are left out; bounded grids are zero-padded so that nothing wraps), in bins
-// of width dr centred on r_k = k dr (k = round(|r| / dr)), out to half the
-// shorter box side. Frames are accumulated by summing the pair products and the
-// pair counts per bin; normalised() divides by C(0).
+// are left out; bounded grids are zero-padded so that nothing wraps), at radii
+// r_k = k dr out to half the shorter box side. The radial average is uniform in
+// angle: the 2-D lag maps (sum of products, number of pairs) are sampled
+// (bilinear) on the circle |r| = r_k, so the square grid of lags favours no
+// direction. Frames are accumulated by summing both maps' circle averages;
+// normalised() divides by C(0).
 #include <limits>
 #include <vector>
 

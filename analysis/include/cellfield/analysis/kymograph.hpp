@@ -14,6 +14,7 @@ namespace cellfield::analysis {
 struct KymographRow {
   std::vector<double> v_r, v_theta;  // per bin, NaN where empty
   std::vector<long> n;               // grid points per bin
+  std::vector<double> r_mean;        // mean radius of those points
 };
 
 struct Kymograph {

@@ -1,0 +1,103 @@
+// `cellfield analyze confinement`: radial and orthoradial velocity about a
+// centre, averaged over angle (kymographs), angular velocity of the monolayer,
+// coordination statistics without the cells at the wall
+// (docs/defects-and-flow.md).
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cellfield/analysis/defect_flow.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/table.hpp"
+#include "subcommands.hpp"
+
+namespace cellfield::apps {
+
+namespace analysis2 {  // defined in cmd_analyze_defects.cpp
+struct InputOptions {
+  std::string input;
+  std::string out;
+  double pixel_size = 1.0;
+  double frame_interval = 1.0;
+  bool skeleton = false;
+  bool no_figures = false;
+};
+void add_input_options(CLI::App* cmd, InputOptions& o);
+std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
+std::filesystem::path output_dir(const std::string& out);
+void make_figures(const std::string& subcommand, const std::string& out);
+}  // namespace analysis2
+
+namespace {
+
+struct ConfinementCliOptions {
+  analysis2::InputOptions in;
+  std::string centre;
+  double dr = io::kNaN;
+  double spacing = io::kNaN;
+};
+
+analysis::Vec2 parse_centre(const std::string& s) {
+  const auto comma = s.find(',');
+  try {
+    if (comma == std::string::npos) throw std::invalid_argument("no comma");
+    std::size_t p1 = 0, p2 = 0;
+    const std::string a = s.substr(0, comma), b = s.substr(comma + 1);
+    const double x = std::stod(a, &p1), y = std::stod(b, &p2);
+    if (p1 != a.size() || p2 != b.size() || !std::isfinite(x) || !std::isfinite(y))
+      throw std::invalid_argument("trailing characters");
+    return {x, y};
+  } catch (const std::exception&) {
+    throw Error(fmt::format("--center '{}': expected X,Y in length units, e.g. 50,50", s));
+  }
+}
+
+void run(const ConfinementCliOptions& o) {
+  const auto source = analysis2::open_input(o.in);
+  analysis::ConfinementOptions opts;
+  if (!o.centre.empty()) opts.centre = parse_centre(o.centre);
+  opts.dr = o.dr;
+  opts.spacing = o.spacing;
+  const analysis::ConfinementResult res = analysis::analyze_confinement(*source, opts);
+  const auto dir = analysis2::output_dir(o.in.out);
+  io::write_csv(res.kymograph, (dir / "kymograph.csv").string());
+  io::write_csv(res.rotation, (dir / "angular_velocity.csv").string());
+  io::write_json(res.summary, (dir / "summary.json").string());
+  const auto& s = res.summary;
+  std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",
+                           source->description(), s["n_frames_used"].dump(), s["centre"].dump(),
+                           s["mean_angular_velocity"].dump());
+  std::cout.flush();
+  if (!o.in.no_figures) analysis2::make_figures("confinement", o.in.out);
+}
+
+}  // namespace
+
+void register_analyze_confinement(CLI::App& analyze) {
+  auto o = std::make_shared<ConfinementCliOptions>();
+  CLI::App* cmd = analyze.add_subcommand(
+      "confinement",
+      "Kymographs of radial and orthoradial velocity, angular velocity, coordination without "
+      "wall cells (see docs/defects-and-flow.md)");
+  analysis2::add_input_options(cmd, o->in);
+  cmd->add_option("--center", o->centre,
+                  "centre X,Y in length units (default: centroid of the confinement mask, else "
+                  "the centre of the box)");
+  cmd->add_option("--dr", o->dr, "radial bin width, length units (default: half the mean cell radius)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--spacing", o->spacing,
+                  "spacing of the velocity grid, length units (default: a quarter of the mean "
+                  "cell radius)")
+      ->check(CLI::PositiveNumber);
+  cmd->callback([o]() { run(*o); });
+}
+
+}  // namespace cellfield::apps

@@ -1,0 +1,144 @@
+// `cellfield analyze flow`: velocity field from the cell velocities, vorticity
+// correlation C_w(r) and its first minimum, strain rate around +1/2 defects
+// (docs/defects-and-flow.md).
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cellfield/analysis/defect_flow.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/table.hpp"
+#include "subcommands.hpp"
+
+namespace cellfield::apps {
+
+namespace analysis2 {  // defined in cmd_analyze_defects.cpp
+struct InputOptions {
+  std::string input;
+  std::string out;
+  double pixel_size = 1.0;
+  double frame_interval = 1.0;
+  bool skeleton = false;
+  bool no_figures = false;
+};
+void add_input_options(CLI::App* cmd, InputOptions& o);
+std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
+std::filesystem::path output_dir(const std::string& out);
+void make_figures(const std::string& subcommand, const std::string& out);
+}  // namespace analysis2
+
+namespace {
+
+struct FlowCliOptions {
+  analysis2::InputOptions in;
+  double spacing = io::kNaN;
+  double dr = io::kNaN;
+  double box = 8;
+  int n = 16;
+  double coarse_length = io::kNaN;
+};
+
+// strain.h5: /E_xy, /E_yy, /E_xx (n x n, row = eta, column = xi), /coord (n),
+// attributes n_defects, box. Written to a temporary name, then renamed.
+void write_strain_h5(const analysis::StrainMap& m, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  const hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw Error(fmt::format("cannot write '{}'", path), ExitCode::runtime);
+  auto dataset = [&](const char* name, const std::vector<double>& v, int rank) {
+    hsize_t dims[2] = {hsize_t(m.n), hsize_t(m.n)};
+    const hid_t sp = H5Screate_simple(rank, dims, nullptr);
+    const hid_t d = H5Dcreate2(f, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT,
+                               H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Dclose(d);
+    H5Sclose(sp);
+  };
+  dataset("E_xy", m.exy, 2);
+  dataset("E_yy", m.eyy, 2);
+  dataset("E_xx", m.exx, 2);
+  dataset("coord", m.coord, 1);
+  auto attr = [&](const char* name, hid_t type, const void* v) {
+    const hid_t sp = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(f, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, type, v);
+    H5Aclose(a);
+    H5Sclose(sp);
+  };
+  const long long nd = m.n_defects;
+  attr("n_defects", H5T_NATIVE_LLONG, &nd);
+  attr("box", H5T_NATIVE_DOUBLE, &m.box);
+  H5Fclose(f);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw Error(fmt::format("cannot write '{}': {}", path, ec.message()), ExitCode::runtime);
+}
+
+void run(const FlowCliOptions& o) {
+  const auto source = analysis2::open_input(o.in);
+  analysis::FlowAnalysisOptions opts;
+  opts.spacing = o.spacing;
+  opts.correlation_dr = o.dr;
+  opts.strain_box = o.box;
+  opts.strain_n = o.n;
+  opts.nematic.coarse_length = o.coarse_length;
+  const analysis::FlowAnalysisResult res = analysis::analyze_flow(*source, opts);
+
+  const auto dir = analysis2::output_dir(o.in.out);
+  io::write_csv(res.correlation, (dir / "vorticity_correlation.csv").string());
+  io::write_csv(res.frames, (dir / "flow_frames.csv").string());
+  io::Table map({"xi", "eta", "E_xy", "E_yy", "E_xx"});
+  const auto& m = res.strain;
+  for (int j = 0; j < m.n; ++j)
+    for (int i = 0; i < m.n; ++i) {
+      const std::size_t k = std::size_t(j) * m.n + i;
+      map.add_row({m.coord[std::size_t(i)], m.coord[std::size_t(j)], m.exy[k], m.eyy[k], m.exx[k]});
+    }
+  io::write_csv(map, (dir / "strain_map.csv").string());
+  write_strain_h5(m, (dir / "strain.h5").string());
+  io::write_json(res.summary, (dir / "summary.json").string());
+  const auto& s = res.summary;
+  std::cout << fmt::format(
+      "{}: {} frames with velocities, first minimum of C_w at r = {}, {} +1/2 defects in the "
+      "strain average\n",
+      source->description(), s["n_frames_used"].dump(), s["vorticity_min_r"].dump(),
+      s["n_defects_in_strain_average"].dump());
+  std::cout.flush();
+  if (!o.in.no_figures) analysis2::make_figures("flow", o.in.out);
+}
+
+}  // namespace
+
+void register_analyze_flow(CLI::App& analyze) {
+  auto o = std::make_shared<FlowCliOptions>();
+  CLI::App* cmd = analyze.add_subcommand(
+      "flow",
+      "Velocity field, vorticity correlation C_w(r) and strain rate around +1/2 defects "
+      "(see docs/defects-and-flow.md)");
+  analysis2::add_input_options(cmd, o->in);
+  cmd->add_option("--spacing", o->spacing,
+                  "spacing of the velocity grid, length units, rounded to a multiple of the "
+                  "grid spacing (default: a quarter of the mean cell radius)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--dr", o->dr, "radial step of C_w(r), length units (default: --spacing)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--strain-box", o->box, "side of the box around each +1/2, length units")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--strain-points", o->n, "points per side of the strain maps")
+      ->check(CLI::Range(2, 512))
+      ->capture_default_str();
+  cmd->add_option("--coarse-length", o->coarse_length,
+                  "coarse-graining of the nematic field for the defects, length units "
+                  "(default: mean cell radius)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([o]() { run(*o); });
+}
+
+}  // namespace cellfield::apps
