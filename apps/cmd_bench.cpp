@@ -24,6 +24,7 @@ struct BenchArgs {
   std::string model = "random";
   double v0 = 2.4;
   double seconds = 1.5;
+  std::vector<std::string> set;  // further parameter overrides
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -38,7 +39,7 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
   const int pts = int(std::lround(0.52 * L));
   const double h = 0.15;
   const auto reg = solver::solver_parameters();
-  const std::vector<std::string> set = {
+  std::vector<std::string> set = {
       fmt::format("domain.lx={}", side * pts * h),
       fmt::format("domain.ly={}", side * pts * h),
       fmt::format("numerics.patch_size={}", L),
@@ -46,9 +47,10 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
       fmt::format("physics.v0={}", a.v0),
       fmt::format("model.name=\"{}\"", a.model),
       "init.relax_time=0",
-      "numerics.tau=0.02",
+      "numerics.tau=0.001",
       "run.t_end=1",
   };
+  set.insert(set.end(), a.set.begin(), a.set.end());
   const auto params = io::load_params(reg, "", set);
   solver::Simulation sim(params);
   const int N = sim.n_cells();
@@ -68,8 +70,8 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
   }
   const double t_fft = seconds_since(t0) / passes;
   const double sites = double(N) * L * L;
-  fmt::print("{:<10} {:>5} {:>5} {:>7} {:>12.3e} {:>10.3f} {:>10.3f} {:>8.2f}\n", a.model, N, L, threads,
-             sites / t_step, t_step * 1e3, t_fft * 1e3, t_step / t_fft);
+  fmt::print("{:<10} {:>5} {:>5} {:>7} {:>12.3e} {:>10.3f} {:>10.3f} {:>8.2f} {:>7.2f}\n", a.model, N, L, threads,
+             sites / t_step, t_step * 1e3, t_fft * 1e3, t_step / t_fft, sim.mean_krylov_iterations());
   std::fflush(stdout);
 }
 
@@ -84,11 +86,12 @@ void register_bench(CLI::App& app) {
   cmd->add_option("--model", args->model, "activity model");
   cmd->add_option("--v0", args->v0, "activity v0");
   cmd->add_option("--seconds", args->seconds, "timing budget per configuration");
+  cmd->add_option("--set", args->set, "parameter override key=value (repeatable), e.g. numerics.scheme=linearized");
   cmd->callback([args] {
     fmt::print("# cellfield solver benchmark: cell-site updates/s = cells * L^2 * steps / wall s\n");
     fmt::print("# fft_ms = forward + backward FFT of every patch (the FFT work of one step)\n");
-    fmt::print("{:<10} {:>5} {:>5} {:>7} {:>12} {:>10} {:>10} {:>8}\n", "model", "cells", "L", "threads",
-               "sites/s", "ms/step", "fft_ms", "step/fft");
+    fmt::print("{:<10} {:>5} {:>5} {:>7} {:>12} {:>10} {:>10} {:>8} {:>7}\n", "model", "cells", "L", "threads",
+               "sites/s", "ms/step", "fft_ms", "step/fft", "krylov");
     for (int L : args->patches)
       for (int n : args->cells)
         for (int t : args->threads) bench_one(*args, n, L, t);

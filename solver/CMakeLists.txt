@@ -9,6 +9,7 @@ add_library(cellfield_solver
   src/initial_conditions.cpp
   src/simulation.cpp
   src/run.cpp
+  src/linearized_step.cpp
 )
 include(${CMAKE_CURRENT_SOURCE_DIR}/model_sources.cmake OPTIONAL)
 target_sources(cellfield_solver PRIVATE ${CELLFIELD_SOLVER_EXTRA_SOURCES})

@@ -7,6 +7,7 @@
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/initial_conditions.hpp"
+#include "linearized_step.hpp"
 
 namespace cellfield::solver {
 
@@ -36,8 +37,13 @@ void Simulation::init_common() {
   n_threads_ = std::max(1, omp_get_max_threads());
   const int L = cfg_.patch;
   solver_ = std::make_unique<PatchSolver>(L, cfg_.grid.h, cfg_.tau, cfg_.stab, linear, kappa, n_threads_);
+  kappa_ = kappa;
+  linear_ = linear;
+  if (cfg_.scheme == Scheme::Linearized)
+    precond_ = PatchSolver::linear_operator(L, cfg_.grid.h, cfg_.tau * linear, cfg_.tau * kappa, n_threads_);
   sums_ = SumFields(cfg_.grid, 2);
   work_.resize(cells_.size());
+  krylov_iterations_.assign(cells_.size(), 0);
   for (auto& w : work_) {
     for (Field* f : {&w.w, &w.dw, &w.B, &w.dB, &w.others_w, &w.others_B}) f->setZero(L * L);
   }
@@ -80,6 +86,10 @@ void Simulation::own_contributions(int i) {
   // a = 2 artanh(p); w = exp(-2 artanh^2) = exp(-a^2/2); w' = -4 artanh/(1-p^2) w.
   w.dw = ((1.0 + pc) / (1.0 - pc)).log();
   w.w = (-0.5 * w.dw.square()).exp();
+  if (cfg_.scheme == Scheme::Linearized) {
+    // w'' = 4 w (4 t^2 - 2 p t - 1) / (1 - p^2)^2 with t = artanh(p) = a / 2.
+    w.d2w = 4.0 * w.w * (w.dw.square() - pc * w.dw - 1.0) / (1.0 - pc.square()).square();
+  }
   w.dw = -2.0 * w.dw / (1.0 - pc.square()) * w.w;
   const double cB = 3.0 / (cfg_.eps * std::sqrt(2.0));
   w.B = (0.25 * cB) * (p.square() - 1.0).square();
@@ -195,11 +205,36 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
   s.mu.setZero();
   for (const auto& t : terms_) t->add_explicit_mu(view, s.mu);
   model_->add_mu(view, s.mu);
-  // rhs = phi + tau Lap(N(phi) - S phi): stabilised semi-implicit relaxation.
-  s.g = s.mu - cfg_.stab * phi;
-  laplacian(s.g, L, h, s.lap);
-  s.rhs = phi + tau * s.lap;
-  solver_->solve(s.rhs, omp_get_thread_num());
+  if (cfg_.scheme == Scheme::Linearized) {
+    // Full mu(phi*) = explicit part + c phi - kappa Lap phi; rhs = tau Lap mu.
+    laplacian(phi, L, h, s.lap);
+    s.g = s.mu + linear_ * phi - kappa_ * s.lap;
+    laplacian(s.g, L, h, s.rhs);
+    s.rhs *= tau;
+    // A = convex part of d mu_explicit / d phi (double well + interaction).
+    const double ica = 1.0 / (cfg_.eps * cfg_.Ca), iin = 1.0 / cfg_.In;
+    const double cB = 3.0 / (cfg_.eps * std::sqrt(2.0));
+    s.tmp = (3.0 * phi.square() - 1.0) * ica + iin * cB * (3.0 * phi.square() - 1.0) * work.others_w;
+    if (cfg_.interaction == InteractionForm::Full) s.tmp += iin * work.d2w * work.others_B;
+    s.tmp = s.tmp.max(0.0);
+    const auto st = solve_linearized(L, h, tau, kappa_, s.tmp, *precond_, omp_get_thread_num(), cfg_.krylov_tol,
+                                     cfg_.krylov_max_iter, s.rhs);
+    if (!(st.error <= cfg_.krylov_tol * 100)) {
+      failure = fmt::format("linearized step: BiCGSTAB did not converge for cell {} at step {} ({} iterations, "
+                            "relative residual {:.3g}); lower numerics.tau",
+                            i, step_, st.iterations, st.error);
+      return;
+    }
+    krylov_iterations_[i] = st.iterations;
+    s.rhs -= s.rhs.mean();  // the exact solution has zero mean: keep int phi exact
+    s.rhs += phi;
+  } else {
+    // rhs = phi + tau Lap(N(phi) - S phi): stabilised semi-implicit relaxation.
+    s.g = s.mu - cfg_.stab * phi;
+    laplacian(s.g, L, h, s.lap);
+    s.rhs = phi + tau * s.lap;
+    solver_->solve(s.rhs, omp_get_thread_num());
+  }
 
   // Blow-up check before the state changes.
   const double amax = s.rhs.abs().maxCoeff();
@@ -297,6 +332,12 @@ void Simulation::relax(double duration) {
       if (!f.empty()) throw RuntimeFailure("during init.relax_time: " + f);
   }
   for (auto& c : cells_) c.velocity = {0, 0};
+}
+
+double Simulation::mean_krylov_iterations() const {
+  double s = 0;
+  for (int k : krylov_iterations_) s += k;
+  return krylov_iterations_.empty() ? 0.0 : s / krylov_iterations_.size();
 }
 
 void Simulation::fft_only_pass() {

@@ -14,7 +14,7 @@ TEST(Dynamics, EnergyNeverIncreasesWithoutActivity) {
   // not a time step: it wraps far-field values of phi_i to the other side of
   // its patch, which moves the tiny B(phi_i) w(phi_j) overlap of the far field;
   // its effect is bounded separately (1e-5 |F|, docs/numerics.md).
-  auto p = test::small_params({"init.n_cells=3", "physics.v0=0", "numerics.tau=0.001"});
+  auto p = test::small_params({"init.n_cells=3", "physics.v0=0", "numerics.tau=0.0025"});
   solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
   double e = sim.total_energy();
   const double e0 = e;
@@ -90,18 +90,22 @@ TEST(Dynamics, RelaxedSingleCellHasTanhProfile) {
   EXPECT_NEAR(width / expected, 1.0, 0.05) << "width " << width << " expected " << expected;
 }
 
-TEST(Dynamics, PressedCellsRepelAndOverlapStaysBounded) {
-  // Two cells driven into each other (random model, D_r = 0, facing directions).
-  // v0 tau = 0.002 (within the accuracy rule of docs/numerics.md).
-  auto p = test::small_params({"init.n_cells=2", "init.radius=2.8", "physics.v0=2.0", "random.D_r=0",
-                               "numerics.tau=0.001", "domain.lx=24", "domain.ly=12"});
+namespace {
+// Two cells of radius 2.8 driven head-on into each other (random model,
+// D_r = 0, facing directions) for 1.5 time units; returns the final centre
+// distance and the largest overlap int phit_0 phit_1.
+std::pair<double, double> head_on(const std::vector<std::string>& set) {
+  std::vector<std::string> all = {"init.n_cells=2", "init.radius=2.8", "random.D_r=0", "domain.lx=24",
+                                  "domain.ly=12"};
+  all.insert(all.end(), set.begin(), set.end());
+  auto p = test::small_params(all);
   solver::Simulation sim(p, test::discs(p, {{9.0, 6.0, 2.8}, {15.0, 6.0, 2.8}}));
   sim.cells_mut()[0].theta = 0.0;
   sim.cells_mut()[1].theta = M_PI;
   const int L = sim.config().patch;
   const double h = sim.config().grid.h;
   auto overlap = [&] {
-    // int phit_0 phit_1 over the grid (patches overlap at the same global points).
+    // Both patches index the same global points, offset by the origin difference.
     const auto& c0 = sim.cells()[0];
     const auto& c1 = sim.cells()[1];
     double s = 0;
@@ -116,13 +120,37 @@ TEST(Dynamics, PressedCellsRepelAndOverlapStaysBounded) {
     return s * h * h;
   };
   double max_overlap = 0;
-  for (int s = 0; s < 1500; ++s) {
+  const long steps = std::lround(1.5 / sim.config().tau);
+  for (long s = 0; s < steps; ++s) {
     sim.step();
     max_overlap = std::max(max_overlap, overlap());
   }
+  return {std::abs(sim.cells()[1].com[0] - sim.cells()[0].com[0]), max_overlap};
+}
+
+void expect_repulsion(const std::vector<std::string>& set, double v0) {
+  const auto [d, max_overlap] = head_on(set);
   const double area = M_PI * 2.8 * 2.8;
-  const double d = std::abs(sim.cells()[1].com[0] - sim.cells()[0].com[0]);
-  // Free discs would have passed through each other (relative travel 2 * 2 * 1.5 = 6 > 2 R).
+  // Free discs would pass through each other: relative travel 2 v0 1.5 > 2 R.
+  ASSERT_GT(2 * v0 * 1.5, 2 * 2.8);
   EXPECT_GT(d, 2.8) << "centres closer than one radius: the cells did not repel";
   EXPECT_LT(max_overlap, 0.1 * area) << "overlap exceeded 10 % of a cell's area";
+}
+}  // namespace
+
+TEST(Dynamics, PressedCellsRepelAndOverlapStaysBounded) {
+  // Default scheme at the time steps of docs/numerics.md (v0 tau <= 0.006).
+  expect_repulsion({"physics.v0=2.4", "numerics.tau=0.0025"}, 2.4);
+  expect_repulsion({"physics.v0=3.6", "numerics.tau=0.00125"}, 3.6);
+}
+
+TEST(Dynamics, LinearizedSchemeRepelsAtLargerStep) {
+  expect_repulsion({"physics.v0=2.0", "numerics.tau=0.01", "numerics.scheme=\"linearized\""}, 2.0);
+}
+
+TEST(Dynamics, TooLargeStepLetsCellsPassThrough) {
+  // The accuracy limit is real: at v0 tau = 0.0072 with the default scheme the
+  // cells end up closer than one radius (documented in docs/numerics.md).
+  const auto [d, max_overlap] = head_on({"physics.v0=3.6", "numerics.tau=0.002"});
+  EXPECT_LT(d, 2.8);
 }

@@ -22,6 +22,7 @@ struct CellState {
 // sum fields, `others_*` the sums over all other cells on this patch.
 struct CellWork {
   Field w, dw, B, dB;          // w(phi), w'(phi), B(phi), B'(phi)
+  Field d2w;                   // w''(phi) (linearized scheme only)
   Field others_w, others_B;    // sum_{j != i} w(phi_j), sum_{j != i} B(phi_j)
   Field vx, vy;                // advection velocity field (models with varying v)
   std::vector<Field> model_own, model_sum;  // model sum-field channels: own part, totals

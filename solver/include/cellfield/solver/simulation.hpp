@@ -32,6 +32,8 @@ class Simulation {
   void relax(double duration);
 
   long step_index() const { return step_; }
+  // Mean BiCGSTAB iterations per cell in the last step (linearized scheme).
+  double mean_krylov_iterations() const;
   double time() const { return step_ * cfg_.tau; }
   const SimConfig& config() const { return cfg_; }
   const io::Params& params() const { return params_; }
@@ -55,6 +57,7 @@ class Simulation {
   // Benchmark aid: the forward and backward FFT of every cell's patch (on a
   // copy), parallel as in step(), without the rest of the step.
   void fft_only_pass();
+
 
   // The current state as an io::Frame (level sets in single precision).
   io::Frame frame();
@@ -80,6 +83,9 @@ class Simulation {
   TermList terms_;
   std::unique_ptr<ActivityModel> model_;
   std::unique_ptr<PatchSolver> solver_;
+  std::unique_ptr<PatchSolver> precond_;  // linearized scheme's preconditioner
+  double kappa_ = 0, linear_ = 0;
+  std::vector<int> krylov_iterations_;
   SumFields sums_;
   SumFields model_sums_;  // the model's own sum channels (if any)
   bool sums_current_ = false;
