@@ -1,0 +1,226 @@
+// End to end: trajectories written with io::TrajectoryWriter from tanh
+// phase-field cells (elongated along a director field with a moving +1/2 and
+// a -1/2, velocities of a vortex lattice or a rigid rotation) go through the
+// three apps; outputs exist, are finite and agree with the construction.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "cellfield/analysis/defect_flow.hpp"
+#include "cellfield/io/trajectory.hpp"
+#include "nematic_synth.hpp"
+#include "synthetic.hpp"
+#include "temp_dir.hpp"
+
+using namespace cellfield;
+
+namespace {
+
+// One cell: a tanh ellipse (semi-axes a, b, long axis at angle t) centred at
+// (x, y) in grid coordinates, on a patch of 2 half + 1 points.
+io::CellRecord ellipse_cell(int label, double x, double y, double t, double a, double b,
+                            int half, double h) {
+  io::CellRecord cell;
+  cell.label = label;
+  const int cx = int(std::floor(x)), cy = int(std::floor(y));
+  cell.patch = {cx - half, cy - half, 2 * half + 1, 2 * half + 1};
+  cell.phi.resize(std::size_t(cell.patch.w) * cell.patch.h);
+  for (int j = 0; j < cell.patch.h; ++j)
+    for (int i = 0; i < cell.patch.w; ++i) {
+      const double dx = cell.patch.ox + i - x, dy = cell.patch.oy + j - y;
+      const double u = dx * std::cos(t) + dy * std::sin(t), v = -dx * std::sin(t) + dy * std::cos(t);
+      const double r = std::hypot(u / a, v / b);
+      cell.phi[std::size_t(j) * cell.patch.w + i] = float(std::tanh((1 - r) * b));
+    }
+  cell.com = {x * h, y * h};
+  return cell;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream f(path);
+  EXPECT_TRUE(f.good()) << path;
+  return nlohmann::json::parse(f);
+}
+
+int count_lines(const std::string& path) {
+  std::ifstream f(path);
+  int n = 0;
+  std::string line;
+  while (std::getline(f, line)) ++n;
+  return n;
+}
+
+std::string first_line(const std::string& path) {
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);
+  return line;
+}
+
+int run_app(const std::string& args) {
+  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " > /dev/null";
+  return std::system(cmd.c_str());
+}
+
+constexpr int kFrames = 6;
+constexpr double kDt = 0.5, kShift = 2.0;  // the +1/2 moves kShift grid points per frame
+
+std::string write_periodic_run(const synth::TempDir& tmp) {
+  const std::string path = tmp.file("nematic.h5");
+  const int nx = 200, ny = 200, half = 9;  // square: the vortex lattice is periodic
+  const double h = 1.0;
+  const auto sites = synth::periodic_hex_sites(20, 20, nx, ny, 2.0, 1.0);
+  io::TrajectoryLayout layout;
+  layout.grid = {nx, ny, h, true};
+  layout.n_cells = int(sites.size());
+  layout.patch_size = 2 * half + 1;
+  layout.model = "random";
+  io::TrajectoryWriter w(path, layout, io::Params{});
+  const double k = 2 * M_PI * 2 / (nx * h);
+  for (int f = 0; f < kFrames; ++f) {
+    std::vector<synth::PointDefect> put{{70 + kShift * f, 90, 0.5}, {130, 90, -0.5}};
+    io::Frame fr;
+    fr.grid = layout.grid;
+    fr.time = f * kDt;
+    fr.index = f;
+    fr.step = f;
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+      const double t = synth::director_angle(put, 0.0, sites[i][0], sites[i][1]);
+      io::CellRecord c = ellipse_cell(int(i), sites[i][0], sites[i][1], t, 5.5, 3.5, half, h);
+      const double x = c.com[0], y = c.com[1];
+      c.velocity = {k * std::sin(k * x) * std::cos(k * y), -k * std::cos(k * x) * std::sin(k * y)};
+      fr.cells.push_back(std::move(c));
+    }
+    w.append(fr);
+  }
+  w.close();
+  return path;
+}
+
+}  // namespace
+
+TEST(Analysis2EndToEnd, DefectsOfAMovingPairThroughTheApp) {
+  synth::TempDir tmp;
+  const std::string run = write_periodic_run(tmp);
+  const std::string out = tmp.file("defects");
+  ASSERT_EQ(run_app("analyze defects " + run + " --out " + out + " --no-figures"), 0);
+  EXPECT_EQ(first_line(out + "/defects.csv"), "frame,x,y,charge,axis,track");
+  const auto s = read_json(out + "/summary.json");
+  for (const char* key : {"n_plus", "n_minus", "defect_density", "creation_rate",
+                          "mean_speed_plus", "mean_speed_minus"})
+    ASSERT_TRUE(s.contains(key)) << key;
+  EXPECT_EQ(s["n_plus"], kFrames);
+  EXPECT_EQ(s["n_minus"], kFrames);
+  EXPECT_EQ(s["n_tracks"], 2);
+  EXPECT_EQ(s["n_creations"], 0);
+  EXPECT_EQ(s["methods_unmatched"], 0);
+  EXPECT_DOUBLE_EQ(s["creation_rate"].get<double>(), 0.0);
+  // The +1/2 of the director field moves kShift / kDt; the detected core follows
+  // it through the cells (one cell spacing ~ 10 grid points), so a loose bound.
+  EXPECT_NEAR(s["mean_speed_plus"].get<double>(), kShift / kDt, 0.35 * kShift / kDt);
+  EXPECT_LT(s["mean_speed_minus"].get<double>(), 0.35 * kShift / kDt);
+  // 2 defects per frame on 200 x 200.
+  EXPECT_NEAR(s["defect_density"].get<double>(), 2.0 / (200 * 200), 1e-12);
+  EXPECT_EQ(count_lines(out + "/defects.csv"), 1 + 2 * kFrames);
+  EXPECT_GT(count_lines(out + "/director.csv"), 100);
+  EXPECT_GT(count_lines(out + "/contours.csv"), 400);
+}
+
+TEST(Analysis2EndToEnd, FlowOfAVortexLatticeThroughTheApp) {
+  synth::TempDir tmp;
+  const std::string run = write_periodic_run(tmp);
+  const std::string out = tmp.file("flow");
+  ASSERT_EQ(run_app("analyze flow " + run + " --out " + out + " --no-figures"), 0);
+  EXPECT_EQ(first_line(out + "/vorticity_correlation.csv"), "r,C");
+  const auto s = read_json(out + "/summary.json");
+  ASSERT_TRUE(s.contains("vorticity_min_r"));
+  ASSERT_TRUE(s.contains("n_defects_in_strain_average"));
+  const double k = 2 * M_PI * 2 / 200.0;
+  const double theory = 3.8317059702075125 / (std::sqrt(2.0) * k);
+  EXPECT_NEAR(s["vorticity_min_r"].get<double>(), theory, 0.05 * theory);
+  EXPECT_EQ(s["n_defects_in_strain_average"], kFrames);  // one +1/2 per frame
+  EXPECT_TRUE(std::ifstream(out + "/strain.h5").good());
+  EXPECT_EQ(count_lines(out + "/strain_map.csv"), 1 + 16 * 16);
+}
+
+TEST(Analysis2EndToEnd, RigidRotationInAConfinementThroughTheApp) {
+  synth::TempDir tmp;
+  const std::string path = tmp.file("disk.h5");
+  const int nx = 120, ny = 120, half = 7;
+  const double h = 0.5, R = 27, omega = 0.05;
+  const double ox = 30, oy = 30;
+  io::TrajectoryLayout layout;
+  layout.grid = {nx, ny, h, false};
+  layout.patch_size = 2 * half + 1;
+  layout.model = "random";
+  layout.allowed.assign(std::size_t(nx) * ny, 0);
+  for (int iy = 0; iy < ny; ++iy)
+    for (int ix = 0; ix < nx; ++ix)
+      layout.allowed[std::size_t(iy) * nx + ix] = std::hypot(ix * h - ox, iy * h - oy) < R;
+  std::vector<std::array<double, 2>> sites;
+  for (const auto& s : synth::hex_sites(nx, ny, 9.0))
+    if (std::hypot(s[0] * h - ox, s[1] * h - oy) < R - 3) sites.push_back(s);
+  layout.n_cells = int(sites.size());
+  {
+    io::TrajectoryWriter w(path, layout, io::Params{});
+    for (int f = 0; f < 3; ++f) {
+      io::Frame fr;
+      fr.grid = layout.grid;
+      fr.time = f;
+      fr.index = f;
+      fr.allowed = layout.allowed;
+      for (std::size_t i = 0; i < sites.size(); ++i) {
+        io::CellRecord c = ellipse_cell(int(i), sites[i][0], sites[i][1], 0.0, 4.0, 4.0, half, h);
+        c.velocity = {-omega * (c.com[1] - oy), omega * (c.com[0] - ox)};
+        fr.cells.push_back(std::move(c));
+      }
+      w.append(fr);
+    }
+    w.close();
+  }
+  const std::string out = tmp.file("conf");
+  ASSERT_EQ(run_app("analyze confinement " + path + " --out " + out + " --no-figures"), 0);
+  const auto s = read_json(out + "/summary.json");
+  ASSERT_TRUE(s.contains("mean_angular_velocity"));
+  EXPECT_NEAR(s["mean_angular_velocity"].get<double>(), omega, 1e-5 * omega);
+  // Default centre: the centroid of the disk mask.
+  EXPECT_NEAR(s["centre"][0].get<double>(), ox, 0.1);
+  EXPECT_NEAR(s["centre"][1].get<double>(), oy, 0.1);
+  EXPECT_EQ(first_line(out + "/kymograph.csv"), "frame,time,r,v_r,v_theta,n");
+  // v_r vanishes in every populated bin; v_theta / r is Omega (bins of width
+  // dr: the bin centre differs from the points' mean radius by < dr / 2).
+  std::ifstream f(out + "/kymograph.csv");
+  std::string line;
+  std::getline(f, line);
+  int rows = 0;
+  const double dr = s["dr"].get<double>();
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> v;
+    while (std::getline(ss, cell, ',')) v.push_back(cell);
+    ASSERT_EQ(v.size(), 6u);
+    if (std::stol(v[5]) == 0) continue;
+    const double r = std::stod(v[2]), vr = std::stod(v[3]), vt = std::stod(v[4]);
+    // (The analysis takes the centres from phi, stored as float: ~1e-5 off the
+    // construction's.)
+    EXPECT_NEAR(vr, 0, 1e-4 * omega * r);
+    EXPECT_NEAR(vt, omega * r, omega * dr / 2 + 1e-4 * omega * r);
+    ++rows;
+  }
+  EXPECT_GT(rows, 10);
+  // An explicit centre is used as given.
+  ASSERT_EQ(run_app("analyze confinement " + path + " --out " + out +
+                    " --no-figures --center 30,30"),
+            0);
+  EXPECT_NEAR(read_json(out + "/summary.json")["centre"][0].get<double>(), 30.0, 1e-12);
+  // A malformed centre is a usage error (exit 2) naming the option.
+  EXPECT_EQ(WEXITSTATUS(run_app("analyze confinement " + path + " --out " + out +
+                                " --no-figures --center 30 2>/dev/null")),
+            2);
+}
