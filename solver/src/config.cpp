@@ -6,6 +6,7 @@
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/models.hpp"
+#include "terms/confinement.hpp"
 
 namespace cellfield::solver {
 
@@ -17,16 +18,28 @@ io::ParamRegistry solver_parameters() {
       .real("domain.lx", 100.0, 1e-3, 1e6, "length", "box width")
       .real("domain.ly", 100.0, 1e-3, 1e6, "length", "box height")
       .text("domain.boundary", "periodic", {"periodic"}, "boundary condition of the box")
+      .text("domain.confinement", "none", {"none", "circle", "square", "mask"},
+            "wall around the cells (energy F_CO): circle (2-norm), square (max-norm) or a mask image")
+      .real("confinement.center_x", -1.0, -1.0, 1e6, "length", "wall centre x (-1 = box centre)")
+      .real("confinement.center_y", -1.0, -1.0, 1e6, "length", "wall centre y (-1 = box centre)")
+      .real("confinement.radius", 0.0, 0.0, 1e6, "length",
+            "circle radius or square half side (0 = half the shorter box side)")
+      .text("confinement.mask", "", {}, "mask image (TIFF/PNG, inside = nonzero) stretched over the box")
       .real("numerics.h", 0.15, 1e-4, 10.0, "length", "grid spacing (default = eps: the interface spans ~4 points)")
-      .real("numerics.tau", 0.001, 1e-7, 10.0, "time", "time step")
+      .real("numerics.tau", 0.0025, 1e-7, 10.0, "time", "time step")
       .integer("numerics.patch_size", 128, 8, 4096, "points", "side of each cell's square patch")
-      .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
+      .real("numerics.stabilization", 50.0, 0.0, 1e8, "1/time*length^2",
             "S of the stabilised semi-implicit step (>= stiffness of the explicit terms)")
+      .text("numerics.scheme", "stabilized", {"stabilized", "linearized"},
+            "relaxation step: stabilized (one FFT solve) or linearized (implicit local linearisation, BiCGSTAB)")
+      .real("numerics.krylov_tol", 1e-9, 1e-14, 1e-2, "1", "relative tolerance of the linearized scheme's BiCGSTAB")
+      .integer("numerics.krylov_max_iter", 60, 1, 10000, "1", "iteration limit of the linearized scheme's BiCGSTAB")
       .text("numerics.interaction", "full", {"full", "local"},
             "full: exact variation of F_INT (both terms); local: drop the w'(phi_i) sum B term")
       .real("physics.eps", 0.15, 1e-4, 100.0, "length", "interface width parameter epsilon")
       .real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)")
       .real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
+      .real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number (weights F_CO by 1/Co)")
       .real("physics.v0", 0.0, 0.0, 1e6, "length/time", "activity: scale of the self-propulsion velocity")
       .integer("init.n_cells", 100, 1, 1000000, "1", "number of cells")
       .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")
@@ -66,6 +79,9 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.stab = p.real("numerics.stabilization");
   c.patch = int(p.integer("numerics.patch_size"));
   c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
+  c.scheme = p.text("numerics.scheme") == "linearized" ? Scheme::Linearized : Scheme::Stabilized;
+  c.krylov_tol = p.real("numerics.krylov_tol");
+  c.krylov_max_iter = int(p.integer("numerics.krylov_max_iter"));
   c.model = p.text("model.name");
   bool known = false;
   std::string names;
@@ -113,7 +129,31 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.jitter = p.real("init.jitter");
   c.relax_time = p.real("init.relax_time");
   c.radius = p.real("init.radius");
-  if (c.radius <= 0) c.radius = std::sqrt(c.packing * c.grid.lx() * c.grid.ly() / (c.n_cells * M_PI));
+
+  // Confinement: the packing then refers to the area inside the wall.
+  const std::string conf = p.text("domain.confinement");
+  auto& cf = c.confinement;
+  cf.kind = conf == "circle"   ? ConfinementKind::Circle
+            : conf == "square" ? ConfinementKind::Square
+            : conf == "mask"   ? ConfinementKind::Mask
+                               : ConfinementKind::None;
+  cf.Co = p.real("physics.Co");
+  cf.cx = p.real("confinement.center_x") < 0 ? 0.5 * c.grid.lx() : p.real("confinement.center_x");
+  cf.cy = p.real("confinement.center_y") < 0 ? 0.5 * c.grid.ly() : p.real("confinement.center_y");
+  cf.radius = p.real("confinement.radius") > 0 ? p.real("confinement.radius")
+                                               : 0.5 * std::min(c.grid.lx(), c.grid.ly());
+  cf.mask = p.text("confinement.mask");
+  double free_area = c.grid.lx() * c.grid.ly();
+  if (cf.kind == ConfinementKind::Mask && cf.mask.empty())
+    p.fail("confinement.mask", "required when domain.confinement = \"mask\"");
+  if (cf.kind != ConfinementKind::None) {
+    long inside = 0;
+    for (double d : confinement_distance(c)) inside += d < 0;
+    cf.area = double(inside) * h * h;
+    if (inside == 0) p.fail("domain.confinement", "no grid point lies inside the wall");
+    free_area = cf.area;
+  }
+  if (c.radius <= 0) c.radius = std::sqrt(c.packing * free_area / (c.n_cells * M_PI));
   // A patch must hold a cell with room to deform: at least two interface widths
   // of margin on each side of the initial disc.
   const double margin = 2.0 * 4.0 * std::sqrt(2.0) * c.eps;

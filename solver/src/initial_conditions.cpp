@@ -2,12 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/rng.hpp"
+#include "terms/confinement.hpp"
 
 namespace cellfield::solver {
 
@@ -133,9 +135,90 @@ std::vector<Disc> from_file(const SimConfig& c) {
   return out;
 }
 
+// Inside a confinement: disc centres where the wall is at least r (plus one
+// grid spacing) away, so that no phi_i > 0 starts outside the wall. Lattice: a
+// triangular lattice about the confinement's centre with the largest spacing
+// (tried in steps of 0.5 %) that holds n_cells such centres; the n_cells centres
+// deepest inside are kept (ties by lattice order). Random: random sequential
+// placement as in the box, restricted to those centres.
+struct WallDistance {
+  std::vector<double> d;
+  const io::Grid& g;
+  double at(double x, double y) const {
+    const int ix = io::wrap_index(int(std::lround(x / g.h)), g.nx), iy = io::wrap_index(int(std::lround(y / g.h)), g.ny);
+    return d[std::size_t(iy) * g.nx + ix];
+  }
+};
+
+std::vector<Disc> confined_lattice(const SimConfig& c, const WallDistance& wd) {
+  const double lx = c.grid.lx(), ly = c.grid.ly(), r = c.radius, need = -(r + c.grid.h);
+  double cx = c.confinement.cx, cy = c.confinement.cy;
+  if (c.confinement.kind == ConfinementKind::Mask) {  // centroid of the inside
+    double sx = 0, sy = 0;
+    long n = 0;
+    for (int iy = 0; iy < c.grid.ny; ++iy)
+      for (int ix = 0; ix < c.grid.nx; ++ix)
+        if (wd.d[std::size_t(iy) * c.grid.nx + ix] < 0) {
+          sx += ix * c.grid.h;
+          sy += iy * c.grid.h;
+          ++n;
+        }
+    cx = sx / n;
+    cy = sy / n;
+  }
+  struct Site {
+    double d, x, y;
+  };
+  for (double a = 2.0 * r * 1.2; a > r * 1.2; a *= 0.995) {
+    std::vector<Site> sites;
+    const double ay = a * std::sqrt(3.0) / 2.0;
+    const int ny = int(ly / ay) + 2, nx = int(lx / a) + 2;
+    for (int j = -ny; j <= ny; ++j)
+      for (int i = -nx; i <= nx; ++i) {
+        const double x = cx + (i + 0.5 * (std::abs(j) % 2)) * a, y = cy + j * ay;
+        if (x < 0 || x >= lx || y < 0 || y >= ly) continue;
+        const double d = wd.at(x, y);
+        if (d <= need) sites.push_back({d, x, y});
+      }
+    if (int(sites.size()) < c.n_cells) continue;
+    std::stable_sort(sites.begin(), sites.end(), [](const Site& p, const Site& q) { return p.d < q.d; });
+    std::vector<Disc> out;
+    for (int k = 0; k < c.n_cells; ++k) out.push_back({sites[k].x, sites[k].y, r});
+    return out;
+  }
+  throw Error(fmt::format("init.n_cells = {} discs of radius {:.3g} do not fit inside the confinement "
+                          "(area {:.4g}); lower init.packing or init.n_cells",
+                          c.n_cells, r, c.confinement.area));
+}
+
+std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
+  const double lx = c.grid.lx(), ly = c.grid.ly(), need = -(c.radius + c.grid.h);
+  const double dmin = 2.0 * c.radius * 0.85;
+  std::vector<Disc> out;
+  std::uint64_t counter = 0;
+  const long max_tries = 20000L * c.n_cells;
+  for (long t = 0; t < max_tries && int(out.size()) < c.n_cells; ++t) {
+    const double x = uniform01(hash3(c.seed, 2002, counter++)) * lx;
+    const double y = uniform01(hash3(c.seed, 2002, counter++)) * ly;
+    if (wd.at(x, y) > need) continue;
+    bool ok = true;
+    for (const auto& d : out) ok = ok && periodic_dist2(x - d.x, y - d.y, lx, ly) >= dmin * dmin;
+    if (ok) out.push_back({x, y, c.radius});
+  }
+  if (int(out.size()) < c.n_cells)
+    throw Error(fmt::format("init.method = \"random\": placed only {} of {} cells of radius {:.3g} inside the "
+                            "confinement; lower init.packing or use init.method = \"lattice\"",
+                            out.size(), c.n_cells, c.radius));
+  return out;
+}
+
 }  // namespace
 
 std::vector<Disc> initial_discs(const SimConfig& cfg) {
+  if (cfg.confinement.kind != ConfinementKind::None && cfg.init != InitMethod::File) {
+    const WallDistance wd{confinement_distance(cfg), cfg.grid};
+    return cfg.init == InitMethod::Lattice ? confined_lattice(cfg, wd) : confined_random(cfg, wd);
+  }
   switch (cfg.init) {
     case InitMethod::Lattice: return lattice(cfg);
     case InitMethod::Random: return random_placement(cfg);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "terms/confinement.hpp"
+
 namespace cellfield::solver {
 
 void laplacian(const Field& f, int L, double h, Field& out) {
@@ -89,6 +91,7 @@ TermList make_terms(const io::Params& params, const SimConfig& cfg) {
   TermList t;
   t.push_back(std::make_unique<CahnHilliard>(cfg));
   t.push_back(std::make_unique<Interaction>(cfg));
+  if (cfg.confinement.kind != ConfinementKind::None) t.push_back(make_confinement_term(cfg));
   return t;
 }
 

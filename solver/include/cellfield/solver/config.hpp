@@ -10,6 +10,18 @@ namespace cellfield::solver {
 
 enum class InteractionForm { Full, Local };
 enum class InitMethod { Lattice, Random, File };
+enum class ConfinementKind { None, Circle, Square, Mask };
+
+// A wall around the cells (energy F_CO, docs/models.md): circle (2-norm) or
+// square (max-norm) of `radius` (half side) about (cx, cy), or a mask image.
+struct Confinement {
+  ConfinementKind kind = ConfinementKind::None;
+  double cx = 0.0, cy = 0.0, radius = 0.0;
+  std::string mask;     // image file (inside = nonzero), kind == Mask
+  double Co = 0.004;    // confinement number (weights F_CO by 1/Co)
+  double area = 0.0;    // area inside the wall (grid points inside times h^2)
+};
+enum class Scheme { Stabilized, Linearized };
 
 // Every parameter the solver, its terms and its models understand.
 io::ParamRegistry solver_parameters();
@@ -17,10 +29,13 @@ io::ParamRegistry solver_parameters();
 struct SimConfig {
   io::Grid grid;
   int patch = 128;          // patch side in grid points
-  double tau = 0.001;       // time step
-  double stab = 1000.0;     // stabilisation S of the semi-implicit step
+  double tau = 0.0025;      // time step
+  double stab = 50.0;       // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
   InteractionForm interaction = InteractionForm::Full;
+  Scheme scheme = Scheme::Stabilized;
+  double krylov_tol = 1e-9;
+  int krylov_max_iter = 60;
   std::string model = "random";
   long seed = 1;
   double t_end = 10.0;
@@ -34,6 +49,7 @@ struct SimConfig {
   double jitter = 0.1;
   double relax_time = 0.0;
   double radius = 0.0;      // derived from packing unless set
+  Confinement confinement;  // none unless domain.confinement is set
 
   // Builds and validates (cross-key checks name the offending keys).
   static SimConfig from(const io::Params& p);

@@ -1,0 +1,91 @@
+// Elongation model (Mueller et al. 2019): each cell's shape tensor
+//
+//   S_i = int [[ (phi_y^2 - phi_x^2)/2, -phi_x phi_y ], [ -phi_x phi_y, (phi_x^2 - phi_y^2)/2 ]] dx
+//
+// (traceless, symmetric; its positive eigenvalue's eigenvector is the long
+// axis), the global field S = sum_j S_j phit_j assembled like the other sum
+// fields (two channels, S11 and S12), and the velocity v_i = int phit_i div S dx,
+// constant over the cell and not normalised. phit is stencil::weight(phi)
+// (docs/models.md); derivatives are central differences. The cell's own term
+// drops out of v_i exactly: sum phit D(phit) = 0 for the antisymmetric D.
+#include <cmath>
+
+#include "builtin.hpp"
+#include "stencils.hpp"
+
+namespace cellfield::solver::models {
+
+namespace {
+
+class ElongationModel final : public ActivityModel {
+ public:
+  explicit ElongationModel(const SimConfig& cfg) : L_(cfg.patch), scratch_(3, cfg.patch) {}
+
+  std::string name() const override { return "elongation"; }
+  std::vector<std::string> scalar_names() const override { return {"S11", "S12"}; }
+  std::vector<double> scalar_values(const CellView& c) const override {
+    const auto s = shape(c);
+    return {s[0], s[1]};
+  }
+  int n_sum_channels() const override { return 2; }
+  void sum_contributions(int, const CellView& c, std::vector<Field>& out) const override {
+    const auto s = shape(c);
+    const Field& phi = c.cell.patch.phi;
+    out[0].resize(phi.size());
+    out[1].resize(phi.size());
+    for (Eigen::Index k = 0; k < phi.size(); ++k) {
+      const double w = stencil::weight(phi[k]);
+      out[0][k] = s[0] * w;
+      out[1][k] = s[1] * w;
+    }
+  }
+  void init_cell(int, CellState& cell, const ModelContext&) const override {
+    if (!std::isfinite(cell.theta)) cell.theta = 0.0;  // set to the long axis from the first step on
+  }
+  void velocity(int, const CellView& c, CellWork& work) const override {
+    // v_i = h^2 sum phit_i (d_x S11 + d_y S12, d_x S12 - d_y S11) on the patch.
+    auto& s = scratch_.get();
+    const double h = c.grid.h;
+    const Field& phi = c.cell.patch.phi;
+    for (Eigen::Index k = 0; k < phi.size(); ++k) s[2][k] = stencil::weight(phi[k]);
+    stencil::dx(work.model_sum[0], L_, h, s[0]);
+    stencil::dy(work.model_sum[1], L_, h, s[1]);
+    const double vx = (s[2] * (s[0] + s[1])).sum() * h * h;
+    stencil::dx(work.model_sum[1], L_, h, s[0]);
+    stencil::dy(work.model_sum[0], L_, h, s[1]);
+    const double vy = (s[2] * (s[0] - s[1])).sum() * h * h;
+    work.uniform_velocity = true;
+    work.v = {vx, vy};
+  }
+  void advance(int, CellState& cell, const CellView& c, const ModelContext&) const override {
+    const auto s = shape(c);
+    cell.theta = 0.5 * std::atan2(s[1], s[0]);  // long axis
+  }
+
+  // (S11, S12) of the cell on its patch (central differences).
+  std::array<double, 2> shape(const CellView& c) const {
+    auto& s = scratch_.get();
+    const double h = c.grid.h;
+    stencil::dx(c.cell.patch.phi, L_, h, s[0]);
+    stencil::dy(c.cell.patch.phi, L_, h, s[1]);
+    const double s11 = 0.5 * (s[1].square() - s[0].square()).sum() * h * h;
+    const double s12 = -(s[0] * s[1]).sum() * h * h;
+    return {s11, s12};
+  }
+
+ private:
+  int L_;
+  stencil::Scratch scratch_;
+};
+
+}  // namespace
+
+ModelEntry elongation_entry() {
+  return {"elongation", "velocity along the cell's long axis from the interpolated shape tensor (Mueller et al. 2019)",
+          [](io::ParamRegistry&) {},
+          [](const io::Params&, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
+            return std::make_unique<ElongationModel>(cfg);
+          }};
+}
+
+}  // namespace cellfield::solver::models

@@ -1,0 +1,143 @@
+// Polar model (Wenzel et al. 2019): a polarisation field P_i on each cell's
+// patch with the Frank-Oseen type energy
+//
+//   F_P = (1/Pa) sum_i int |grad P_i|^2/2 + (c_p/4)|P_i|^2 (|P_i|^2 - 2 phi_i) + beta P_i . grad phi_i,
+//
+// relaxational dynamics d_t P_i = -dF/dP_i (no self-advection) and the active
+// velocity v_i = P_i(x), which varies over the cell. Discretisation: forward
+// differences in |grad P|^2 (variation -Lap5 P), central differences in
+// grad phi (variation wrt phi: -div P, central). Time step: the Laplacian is
+// implicit (FFT solve of (1 + tau/Pa K) P^{n+1} = rhs), the rest explicit.
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "builtin.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/patch_solver.hpp"
+#include "stencils.hpp"
+
+namespace cellfield::solver::models {
+
+namespace {
+
+class PolarModel final : public FieldModel {
+ public:
+  PolarModel(const io::Params& p, const SimConfig& cfg)
+      : pa_(p.real("polar.Pa")),
+        cp_(p.real("polar.c_p")),
+        beta_(p.real("polar.beta")),
+        init_(p.text("polar.init")),
+        init_m_(p.real("polar.init_magnitude")),
+        tau_(cfg.tau),
+        L_(cfg.patch),
+        solver_(PatchSolver::linear_operator(cfg.patch, cfg.grid.h, cfg.tau / pa_, 0.0,
+                                             std::max(1, omp_get_max_threads()))),
+        scratch_(4, cfg.patch) {}
+
+  std::string name() const override { return "polar"; }
+  std::vector<std::string> field_names() const override { return {"Px", "Py"}; }
+  std::vector<std::string> scalar_names() const override { return {"P_mean_x", "P_mean_y"}; }
+  std::vector<double> scalar_values(const CellView& c) const override {
+    const auto m = stencil::weighted_mean(c.cell.patch.phi, c.cell.fields[0], c.cell.fields[1]);
+    return {m[0], m[1]};
+  }
+  std::string energy_name() const override { return "frank_oseen"; }
+
+  void init_cell(int i, CellState& cell, const ModelContext& ctx) const override {
+    if (!std::isnan(cell.fields[0][0])) return;  // given (tests, restored state)
+    init_two_fields(i, cell, ctx, init_, init_m_, 1.0);
+  }
+
+  void velocity(int, const CellView& c, CellWork& work) const override {
+    work.uniform_velocity = false;
+    work.vx = c.cell.fields[0];
+    work.vy = c.cell.fields[1];
+    // The cell's polarity: the weighted mean of P over the cell.
+    work.v = stencil::weighted_mean(c.cell.patch.phi, work.vx, work.vy);
+  }
+
+  void add_mu(const CellView& c, Field& mu) const override {
+    const Field &px = c.cell.fields[0], &py = c.cell.fields[1];
+    auto& s = scratch_.get();
+    const double h = c.grid.h;
+    stencil::dx(px, L_, h, s[0]);
+    stencil::dy(py, L_, h, s[1]);
+    mu += (1.0 / pa_) * (-0.5 * cp_ * (px.square() + py.square()) - beta_ * (s[0] + s[1]));
+  }
+
+  double energy(const CellView& c) const override {
+    const Field &px = c.cell.fields[0], &py = c.cell.fields[1], &phi = c.cell.patch.phi;
+    auto& s = scratch_.get();
+    const double h = c.grid.h;
+    stencil::dx(phi, L_, h, s[0]);
+    stencil::dy(phi, L_, h, s[1]);
+    const double grad = 0.5 * (stencil::forward_grad_sq(px, L_) + stencil::forward_grad_sq(py, L_));
+    const Field p2 = px.square() + py.square();
+    const double bulk = ((0.25 * cp_) * p2 * (p2 - 2.0 * phi) + beta_ * (px * s[0] + py * s[1])).sum();
+    return (1.0 / pa_) * (grad + h * h * bulk);
+  }
+
+  std::vector<Field> variation(const CellView& c) const override {
+    const Field &px = c.cell.fields[0], &py = c.cell.fields[1], &phi = c.cell.patch.phi;
+    const double h = c.grid.h;
+    Field gx, gy, lx, ly;
+    stencil::dx(phi, L_, h, gx);
+    stencil::dy(phi, L_, h, gy);
+    laplacian(px, L_, h, lx);
+    laplacian(py, L_, h, ly);
+    const Field r = cp_ * (px.square() + py.square() - phi);
+    return {(1.0 / pa_) * (-lx + r * px + beta_ * gx), (1.0 / pa_) * (-ly + r * py + beta_ * gy)};
+  }
+
+  void advance(int, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
+    if (ctx.tau != tau_) throw Error("internal: polar model built for another time step");
+    // (1 + tau/Pa K) P^{n+1} = P^n - (tau/Pa) (c_p (|P|^2 - phi) P + beta grad phi), phi = phi*
+    // (the advected phase field of this step).
+    const Field& phi = c.cell.patch.phi;
+    Field &px = cell.fields[0], &py = cell.fields[1];
+    auto& s = scratch_.get();
+    const double h = c.grid.h, k = tau_ / pa_;
+    stencil::dx(phi, L_, h, s[0]);
+    stencil::dy(phi, L_, h, s[1]);
+    s[2] = cp_ * (px.square() + py.square() - phi);
+    s[3] = px - k * (s[2] * px + beta_ * s[0]);
+    s[0] = py - k * (s[2] * py + beta_ * s[1]);
+    const int t = omp_get_thread_num();
+    solver_->solve(s[3], t);
+    solver_->solve(s[0], t);
+    px.swap(s[3]);
+    py.swap(s[0]);
+    const auto m = stencil::weighted_mean(phi, px, py);
+    cell.theta = std::atan2(m[1], m[0]);
+  }
+
+ private:
+  double pa_, cp_, beta_;
+  std::string init_;
+  double init_m_, tau_;
+  int L_;
+  std::unique_ptr<PatchSolver> solver_;
+  stencil::Scratch scratch_;
+};
+
+}  // namespace
+
+ModelEntry polar_entry() {
+  return {"polar", "polarisation field per cell with a Frank-Oseen energy, v_i = P_i(x) (Wenzel et al. 2019)",
+          [](io::ParamRegistry& r) {
+            r.real("polar.Pa", 1.0, 1e-8, 1e8, "1", "elastic parameter Pa (weights F_P by 1/Pa)")
+                .real("polar.c_p", 1.0, 0.0, 1e8, "1", "c_p: |P| = 1 inside (phi = 1), P = 0 outside")
+                .real("polar.beta", 0.01, -1e8, 1e8, "1/length",
+                      "beta: anchoring of P to grad phi at the boundary (beta > 0: P points outward)")
+                .text("polar.init", "direction", {"direction", "noise"},
+                      "initial P: direction = uniform along the cell's theta; noise = N(0,1) per point")
+                .real("polar.init_magnitude", 0.1, 0.0, 1e3, "1",
+                      "scale of the initial P (times the cell weight (1 + phi)/2)");
+          },
+          [](const io::Params& p, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
+            return std::make_unique<PolarModel>(p, cfg);
+          }};
+}
+
+}  // namespace cellfield::solver::models

@@ -1,0 +1,51 @@
+// Area drift of each model over a fixed run (docs/models.md reports these
+// figures). The advection with a velocity that varies over the cell (polar,
+// nematic) does not conserve int phi exactly; the uniform-velocity models do.
+// Run: three cells in a 12 x 12 box, 0.5 of passive relaxation, then t = 2 at
+// the paper's medium v0 of the model, tau = 0.001 (nematic: 0.0005).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "model_helpers.hpp"
+
+using namespace cellfield;
+
+namespace {
+
+struct Drift {
+  double mass, area;  // largest relative change of int (1 + phi)/2 and of the area phi > 0
+};
+
+Drift measure(const std::string& model, double v0, double tau) {
+  auto p = test::small_params({"init.n_cells=3", "model.name=\"" + model + "\"", fmt::format("physics.v0={}", v0),
+                               fmt::format("numerics.tau={}", tau), "polar.init_magnitude=1",
+                               "nematic.init_magnitude=0.7", "nematic.init=\"noise\"", "run.seed=2"});
+  solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
+  sim.relax(0.5);
+  const double h2 = sim.config().grid.h * sim.config().grid.h;
+  auto mass = [&](const solver::CellState& c) { return 0.5 * (1.0 + c.patch.phi).sum() * h2; };
+  auto area = [&](const solver::CellState& c) { return double((c.patch.phi > 0).count()) * h2; };
+  std::vector<double> m0, a0;
+  for (const auto& c : sim.cells()) {
+    m0.push_back(mass(c));
+    a0.push_back(area(c));
+  }
+  const long steps = std::lround(2.0 / tau);
+  for (long s = 0; s < steps; ++s) sim.step();
+  Drift d{0, 0};
+  for (int i = 0; i < sim.n_cells(); ++i) {
+    d.mass = std::max(d.mass, std::abs(mass(sim.cells()[i]) / m0[i] - 1));
+    d.area = std::max(d.area, std::abs(area(sim.cells()[i]) / a0[i] - 1));
+  }
+  std::printf("area drift %-10s v0 = %5.1f tau = %.4g: int (1+phi)/2: %.2e, area(phi > 0): %.2e\n", model.c_str(), v0,
+              tau, d.mass, d.area);
+  return d;
+}
+
+}  // namespace
+
+TEST(AreaDrift, Random) { EXPECT_LT(measure("random", 2.4, 0.001).mass, 1e-10); }
+TEST(AreaDrift, Elongation) { EXPECT_LT(measure("elongation", 2.0, 0.001).mass, 1e-10); }
+TEST(AreaDrift, Polar) { EXPECT_LT(measure("polar", 2.4, 0.001).mass, 0.05); }
+TEST(AreaDrift, Nematic) { EXPECT_LT(measure("nematic", 24.0, 0.0005).mass, 0.05); }

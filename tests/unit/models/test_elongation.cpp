@@ -1,0 +1,66 @@
+// Elongation model: the shape tensor's positive-eigenvalue eigenvector is the
+// long axis; a mirror-symmetric arrangement gives zero velocity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "model_helpers.hpp"
+
+using namespace cellfield;
+
+namespace {
+
+io::Params elongation_params(int n) {
+  return test::small_params({fmt::format("init.n_cells={}", n), "init.radius=2.5", "model.name=\"elongation\"", "physics.v0=1",
+                             "numerics.tau=0.001"});
+}
+
+}  // namespace
+
+TEST(Elongation, ShapeTensorEigenvectorIsTheLongAxis) {
+  const auto p = elongation_params(1);
+  const auto cfg = solver::SimConfig::from(p);
+  for (double angle : {0.0, 0.4, 1.2, -0.7, 2.0}) {
+    solver::Simulation sim(p, {test::ellipse_cell(cfg, 6.0, 6.0, 3.6, 2.4, angle)});
+    const auto f = sim.frame();
+    const double s11 = f.cells[0].scalars.at("S11"), s12 = f.cells[0].scalars.at("S12");
+    // Eigenvalues +-sqrt(S11^2 + S12^2); the positive one's eigenvector is at
+    // half the angle of (S11, S12).
+    const double axis = 0.5 * std::atan2(s12, s11);
+    double diff = std::remainder(axis - angle, M_PI);
+    EXPECT_LT(std::abs(diff), 0.03) << "ellipse at " << angle << ": S = (" << s11 << ", " << s12 << ")";
+    EXPECT_GT(std::hypot(s11, s12), 1.0);
+  }
+  // A disc: S vanishes up to the grid's anisotropy.
+  solver::Simulation disc(p, test::discs(p, {{6.0, 6.0, 3.0}}));
+  const auto f = disc.frame();
+  EXPECT_LT(std::hypot(f.cells[0].scalars.at("S11"), f.cells[0].scalars.at("S12")), 0.02);
+}
+
+TEST(Elongation, MirrorSymmetricArrangementHasZeroVelocity) {
+  // A cell elongated along y between two mirror-image neighbours elongated
+  // along x; centres on grid points, symmetric about x = 6 and y = 6.
+  const auto p = elongation_params(3);
+  const auto cfg = solver::SimConfig::from(p);
+  const double h = cfg.grid.h, xc = 40 * h, yc = 40 * h, dx = 24 * h;
+  std::vector<solver::CellState> cells = {test::ellipse_cell(cfg, xc, yc, 2.8, 1.8, M_PI / 2),
+                                          test::ellipse_cell(cfg, xc - dx, yc, 2.4, 1.6, 0.0),
+                                          test::ellipse_cell(cfg, xc + dx, yc, 2.4, 1.6, 0.0)};
+  solver::Simulation sim(p, std::move(cells));
+  sim.step();
+  const auto& v0 = sim.cells()[0].polarity;
+  const auto& v1 = sim.cells()[1].polarity;
+  const auto& v2 = sim.cells()[2].polarity;
+  std::printf("elongation: v = (%.3g, %.3g), (%.3g, %.3g), (%.3g, %.3g)\n", v0[0], v0[1], v1[0], v1[1], v2[0], v2[1]);
+  const double scale = std::hypot(v1[0], v1[1]);
+  EXPECT_GT(scale, 1e-3);  // the side cells are driven
+  EXPECT_LT(std::hypot(v0[0], v0[1]), 1e-8 * scale);
+  EXPECT_NEAR(v1[0], -v2[0], 1e-8 * scale);
+  EXPECT_LT(std::abs(v1[1]) + std::abs(v2[1]), 1e-8 * scale);
+  // Breaking the symmetry (drop one neighbour) drives the middle cell.
+  std::vector<solver::CellState> two = {test::ellipse_cell(cfg, xc, yc, 2.8, 1.8, M_PI / 2),
+                                        test::ellipse_cell(cfg, xc - dx, yc, 2.4, 1.6, 0.0)};
+  solver::Simulation asym(elongation_params(2), std::move(two));
+  asym.step();
+  EXPECT_GT(std::abs(asym.cells()[0].polarity[0]), 1e-3 * scale);
+}
