@@ -193,6 +193,194 @@ def plot_cells(d, args):
         plot_msd(d, args)
 
 
+# ---------------------------------------------------------------------------
+# Analysis II: defects, flow, confinement (docs/defects-and-flow.md).
+
+
+def _col(rows, name):
+    return np.array([num(r[name]) for r in rows]) if rows else np.array([])
+
+
+@subcommand("director", "director field of one frame with the +-1/2 defects on the cells")
+def plot_director(d, args):
+    s = read_summary(d)
+    frame = args.frame if args.frame is not None else int(s.get("figure_frame", 0))
+    director = read_csv(os.path.join(d, "director.csv"))
+    contours = read_csv(os.path.join(d, "contours.csv"))
+    defects = [r for r in read_csv(os.path.join(d, "defects.csv")) if int(r["frame"]) == frame]
+    fig, ax = plt.subplots(figsize=(7.6, 5.6))
+    loops = {}
+    for r in contours:
+        if int(r["frame"]) != frame:
+            continue
+        loops.setdefault((r["label"], r["loop"]), []).append((num(r["x"]), num(r["y"])))
+    if loops:
+        ax.add_collection(PolyCollection(list(loops.values()), facecolors="0.93",
+                                         edgecolors="0.6", linewidths=0.4, label="cells"))
+    x, y, a = _col(director, "x"), _col(director, "y"), _col(director, "angle")
+    if x.size:
+        ax.quiver(x, y, np.cos(a), np.sin(a), headaxislength=0, headlength=0, pivot="middle",
+                  scale=40, width=0.002, color="0.2", label="director")
+    scale = 0.8 * float(s.get("coarse_length") or 1.0)
+    for charge, color, label in ((0.5, "tab:red", "+1/2 (arrow: head)"),
+                                 (-0.5, "tab:blue", "-1/2 (three arms)")):
+        pts = [r for r in defects if num(r["charge"]) == charge]
+        if not pts:
+            continue
+        px, py, pa = _col(pts, "x"), _col(pts, "y"), _col(pts, "axis")
+        ax.plot(px, py, "o" if charge > 0 else "^", color=color, ms=6, label=label)
+        if charge > 0:
+            ax.quiver(px, py, np.cos(pa), np.sin(pa), color=color, angles="xy",
+                      scale_units="xy", scale=1 / scale, width=0.005)
+        else:
+            for k in range(3):
+                b = pa + 2 * np.pi * k / 3
+                ax.quiver(px, py, np.cos(b), np.sin(b), color=color, angles="xy",
+                          scale_units="xy", scale=1.5 / scale, width=0.004,
+                          headlength=0, headaxislength=0)
+    g = s.get("grid", {})
+    lx, ly = g.get("nx", 1) * g.get("h", 1.0), g.get("ny", 1) * g.get("h", 1.0)
+    ax.set_xlim(0, lx)
+    ax.set_ylim(0, ly)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (length units)")
+    ax.set_ylabel("y (length units)")
+    ax.set_title(f"Director field and defects, frame {frame}\n"
+                 f"coarse-graining {s.get('coarse_length', float('nan')):.3g}, "
+                 f"method {s.get('method', '?')}", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    save(fig, d, "director_defects.png")
+
+
+@subcommand("defect_speeds", "distributions of defect speed per charge")
+def plot_defect_speeds(d, args):
+    s = read_summary(d)
+    steps = read_csv(os.path.join(d, "defect_steps.csv"))
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    for charge, color, key in ((0.5, "tab:red", "mean_speed_plus"),
+                               (-0.5, "tab:blue", "mean_speed_minus")):
+        sp = np.array([num(r["speed"]) for r in steps if num(r["charge"]) == charge])
+        sp = sp[np.isfinite(sp)]
+        if sp.size:
+            ax.hist(sp, bins=max(5, min(40, sp.size // 3)), density=True, histtype="step",
+                    color=color, lw=1.5,
+                    label=f"{'+' if charge > 0 else '-'}1/2 (n={sp.size}, mean {s.get(key) or float('nan'):.3g})")
+    ax.set_xlabel("defect speed (length units / time unit)")
+    ax.set_ylabel("probability density")
+    ax.set_title("Defect speed distributions", fontsize=9)
+    ax.legend(fontsize=8)
+    save(fig, d, "defect_speeds.png")
+
+
+@subcommand("defect_motion", "direction of motion relative to the defect axis")
+def plot_defect_motion(d, args):
+    steps = read_csv(os.path.join(d, "defect_steps.csv"))
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), subplot_kw={"projection": "polar"})
+    for ax, charge, color, span in ((axes[0], 0.5, "tab:red", 2 * np.pi),
+                                    (axes[1], -0.5, "tab:blue", 2 * np.pi / 3)):
+        a = np.array([num(r["motion_angle"]) for r in steps if num(r["charge"]) == charge])
+        a = a[np.isfinite(a)]
+        nb = 24 if charge > 0 else 12
+        edges = np.linspace(-span / 2, span / 2, nb + 1)
+        if a.size:
+            h, _ = np.histogram(a, bins=edges, density=True)
+            ax.bar(0.5 * (edges[1:] + edges[:-1]), h, width=np.diff(edges), color=color,
+                   alpha=0.6, label=f"{'+' if charge > 0 else '-'}1/2, n={a.size}")
+        else:
+            ax.plot([], [], color=color, label=f"{'+' if charge > 0 else '-'}1/2: no steps")
+        ax.set_title(("+1/2: 0 = toward the head" if charge > 0 else
+                      "-1/2: 0 = along an arm (mod 120 deg)"), fontsize=8)
+        ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle("Direction of defect motion relative to the defect axis (probability density)",
+                 fontsize=9)
+    save(fig, d, "defect_motion.png")
+
+
+@subcommand("defects", "every figure of `cellfield analyze defects`")
+def plot_defects(d, args):
+    plot_director(d, args)
+    plot_defect_speeds(d, args)
+    plot_defect_motion(d, args)
+
+
+@subcommand("correlation", "vorticity correlation C_w(r) with its first minimum")
+def plot_correlation(d, args):
+    s = read_summary(d)
+    rows = read_csv(os.path.join(d, "vorticity_correlation.csv"))
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    ax.plot(_col(rows, "r"), _col(rows, "C"), "-", color="tab:purple", label="$C_\\omega(r)$")
+    rmin = s.get("vorticity_min_r")
+    if rmin is not None:
+        ax.axvline(rmin, color="0.4", ls="--", lw=1, label=f"first minimum r = {rmin:.3g}")
+    ax.axhline(0, color="0.8", lw=0.8)
+    ax.set_xlabel("r (length units)")
+    ax.set_ylabel("$C_\\omega(r) / C_\\omega(0)$")
+    ax.set_title(f"Vorticity correlation, {s.get('n_frames_used', '?')} frames", fontsize=9)
+    ax.legend(fontsize=8)
+    save(fig, d, "vorticity_correlation.png")
+
+
+@subcommand("strain", "strain-rate maps E_xy and E_yy around +1/2 defects (head up)")
+def plot_strain(d, args):
+    s = read_summary(d)
+    rows = read_csv(os.path.join(d, "strain_map.csv"))
+    xi, eta = _col(rows, "xi"), _col(rows, "eta")
+    n = int(round(math.sqrt(len(rows)))) if rows else 0
+    fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.8))
+    for ax, key in zip(axes, ("E_xy", "E_yy")):
+        if n:
+            z = _col(rows, key).reshape(n, n)
+            vmax = np.nanmax(np.abs(z)) if np.isfinite(z).any() else 1.0
+            half = 0.5 * float(s.get("strain_box", 8))
+            im = ax.imshow(z, origin="lower", extent=(-half, half, -half, half), cmap="RdBu_r",
+                           vmin=-vmax, vmax=vmax)
+            fig.colorbar(im, ax=ax, label=f"{key} (1 / time unit)")
+        ax.plot([0], [0], "o", color="k", ms=4, label="+1/2 core")
+        ax.annotate("", xy=(0, 2), xytext=(0, 0), arrowprops=dict(arrowstyle="->", color="k"))
+        ax.set_xlabel("$\\xi$ (length units)")
+        ax.set_ylabel("$\\eta$ (length units), head up")
+        ax.set_title(f"{key}, mean over {s.get('n_defects_in_strain_average', 0)} defects",
+                     fontsize=9)
+        ax.legend(fontsize=7, loc="lower right")
+    save(fig, d, "strain_maps.png")
+
+
+@subcommand("flow", "every figure of `cellfield analyze flow`")
+def plot_flow(d, args):
+    plot_correlation(d, args)
+    plot_strain(d, args)
+
+
+@subcommand("confinement", "kymographs of v_r and v_theta")
+def plot_confinement(d, args):
+    s = read_summary(d)
+    rows = read_csv(os.path.join(d, "kymograph.csv"))
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    if rows:
+        t = np.array(sorted({num(r["time"]) for r in rows}))
+        rr = np.array(sorted({num(r["r"]) for r in rows}))
+        ti = {v: i for i, v in enumerate(t)}
+        ri = {v: i for i, v in enumerate(rr)}
+        for ax, key, label in zip(axes, ("v_r", "v_theta"), ("$v_r$", "$v_\\theta$")):
+            z = np.full((rr.size, t.size), np.nan)
+            for r in rows:
+                z[ri[num(r["r"])], ti[num(r["time"])]] = num(r[key])
+            vmax = np.nanmax(np.abs(z)) if np.isfinite(z).any() else 1.0
+            dt = (t[1] - t[0]) if t.size > 1 else 1.0
+            dr = float(s.get("dr") or 1.0)
+            im = ax.imshow(z, origin="lower", aspect="auto", cmap="RdBu_r", vmin=-vmax,
+                           vmax=vmax, extent=(t[0] - dt / 2, t[-1] + dt / 2, 0, rr[-1] + dr / 2))
+            fig.colorbar(im, ax=ax, label=f"{label} (length units / time unit)")
+            ax.set_xlabel("time (time units)")
+            ax.set_ylabel("r (length units)")
+            ax.set_title(f"{label} averaged over angle, bin {dr:.3g}", fontsize=9)
+    om = s.get("mean_angular_velocity")
+    c = s.get("centre", [float("nan")] * 2)
+    fig.suptitle(f"Kymographs about ({c[0]:.3g}, {c[1]:.3g}); mean angular velocity "
+                 f"{om if om is None else f'{om:.3g}'} rad / time unit", fontsize=9)
+    save(fig, d, "kymographs.png")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
