@@ -52,6 +52,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/CMakeLists.txt)
 endif()
 add_subdirectory(apps)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis2.cmake OPTIONAL)
 
 if(CELLFIELD_BUILD_TESTS)
   enable_testing()
