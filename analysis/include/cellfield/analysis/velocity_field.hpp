@@ -20,10 +20,10 @@ struct VectorField {
   std::vector<double> vx, vy;  // row-major
 };
 
-// The sampling grid of spacing about `spacing` covering the frame grid: stride
-// = max(1, round(spacing / h)) frame points; periodic grids keep a whole number
-// of points per period (nx divisible by the stride, else stride 1 is used...
-// the closest divisor of nx and ny is taken).
+// The sampling grid of spacing about `spacing` covering the frame grid: every
+// s-th frame point, s = max(1, round(spacing / h)); on periodic grids s is
+// lowered to the largest value that divides both nx and ny, so the sampling
+// grid stays periodic.
 io::Grid sampling_grid(const io::Grid& frame_grid, double spacing);
 
 // `allowed`: optional mask on the *frame* grid (row-major, empty = all).
