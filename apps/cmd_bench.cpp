@@ -25,6 +25,7 @@ struct BenchArgs {
   double v0 = 2.4;
   double seconds = 1.5;
   std::vector<std::string> set;  // further parameter overrides
+  bool phases = false;
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -55,6 +56,7 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
   solver::Simulation sim(params);
   const int N = sim.n_cells();
   sim.step();  // warm-up
+  sim.reset_phase_seconds();
   long steps = 0;
   auto t0 = std::chrono::steady_clock::now();
   while (seconds_since(t0) < a.seconds || steps < 3) {
@@ -62,6 +64,7 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
     ++steps;
   }
   const double t_step = seconds_since(t0) / steps;
+  const auto phases = sim.phase_seconds();
   long passes = 0;
   t0 = std::chrono::steady_clock::now();
   while (seconds_since(t0) < a.seconds / 2 || passes < 3) {
@@ -72,6 +75,9 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
   const double sites = double(N) * L * L;
   fmt::print("{:<10} {:>5} {:>5} {:>7} {:>12.3e} {:>10.3f} {:>10.3f} {:>8.2f} {:>7.2f}\n", a.model, N, L, threads,
              sites / t_step, t_step * 1e3, t_fft * 1e3, t_step / t_fft, sim.mean_krylov_iterations());
+  if (a.phases) {
+    for (const auto& [name, sec] : phases) fmt::print("#   {:<20} {:8.3f} ms/step\n", name, sec / steps * 1e3);
+  }
   std::fflush(stdout);
 }
 
@@ -86,6 +92,7 @@ void register_bench(CLI::App& app) {
   cmd->add_option("--model", args->model, "activity model");
   cmd->add_option("--v0", args->v0, "activity v0");
   cmd->add_option("--seconds", args->seconds, "timing budget per configuration");
+  cmd->add_flag("--phases", args->phases, "print the time of each phase of a step");
   cmd->add_option("--set", args->set, "parameter override key=value (repeatable), e.g. numerics.scheme=linearized");
   cmd->callback([args] {
     fmt::print("# cellfield solver benchmark: cell-site updates/s = cells * L^2 * steps / wall s\n");

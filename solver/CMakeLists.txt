@@ -10,7 +10,10 @@ add_library(cellfield_solver
   src/simulation.cpp
   src/run.cpp
   src/linearized_step.cpp
+  src/kernels.cpp
 )
+# The hot loops only: -ffast-math lets GCC use glibc's vectorised log/exp.
+set_source_files_properties(src/kernels.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fopenmp-simd")
 include(${CMAKE_CURRENT_SOURCE_DIR}/model_sources.cmake OPTIONAL)
 target_sources(cellfield_solver PRIVATE ${CELLFIELD_SOLVER_EXTRA_SOURCES})
 add_library(cellfield::solver ALIAS cellfield_solver)

@@ -64,6 +64,19 @@ void PatchSolver::solve(Field& rhs, int t) const {
   std::copy(b.real, b.real + n, rhs.data());
 }
 
+void PatchSolver::solve_buffer(int t, Field& out) const {
+  const auto& b = buf_[t];
+  const std::size_t n = std::size_t(L_) * L_, nh = std::size_t(L_) * (L_ / 2 + 1);
+  fftw_execute_dft_r2c(fwd_, b.real, b.spec);
+  for (std::size_t k = 0; k < nh; ++k) {
+    b.spec[k][0] *= denom_[k];
+    b.spec[k][1] *= denom_[k];
+  }
+  fftw_execute_dft_c2r(bwd_, b.spec, b.real);
+  out.resize(n);
+  std::copy(b.real, b.real + n, out.data());
+}
+
 void PatchSolver::transforms_only(Field& data, int t) const {
   const auto& b = buf_[t];
   const std::size_t n = std::size_t(L_) * L_;

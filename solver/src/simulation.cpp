@@ -3,17 +3,30 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/initial_conditions.hpp"
+#include "kernels.hpp"
 #include "linearized_step.hpp"
 
 namespace cellfield::solver {
 
 namespace {
 constexpr double kClamp = 1.0 - 1e-12;  // |phi| bound before artanh
-}
+
+// Adds the wall time of its scope to a phase total (benchmark breakdown).
+class PhaseTimer {
+ public:
+  explicit PhaseTimer(double& total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
+  ~PhaseTimer() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point t0_;
+};
+}  // namespace
 
 Simulation::Simulation(const io::Params& params) : params_(params), cfg_(SimConfig::from(params)) {
   for (const auto& d : initial_discs(cfg_)) cells_.push_back(make_disc_cell(d, cfg_));
@@ -81,35 +94,27 @@ std::vector<std::string> Simulation::energy_names() const {
 void Simulation::own_contributions(int i) {
   auto& w = work_[i];
   const Field& p = cells_[i].patch.phi;
-  Field& pc = scratch_[omp_get_thread_num()].tmp;
-  pc = p.max(-kClamp).min(kClamp);
-  // a = 2 artanh(p); w = exp(-2 artanh^2) = exp(-a^2/2); w' = -4 artanh/(1-p^2) w.
-  w.dw = ((1.0 + pc) / (1.0 - pc)).log();
-  w.w = (-0.5 * w.dw.square()).exp();
-  if (cfg_.scheme == Scheme::Linearized) {
-    // w'' = 4 w (4 t^2 - 2 p t - 1) / (1 - p^2)^2 with t = artanh(p) = a / 2.
-    w.d2w = 4.0 * w.w * (w.dw.square() - pc * w.dw - 1.0) / (1.0 - pc.square()).square();
-  }
-  w.dw = -2.0 * w.dw / (1.0 - pc.square()) * w.w;
-  const double cB = 3.0 / (cfg_.eps * std::sqrt(2.0));
-  w.B = (0.25 * cB) * (p.square() - 1.0).square();
-  w.dB = cB * (p.cube() - p);
+  const bool second = cfg_.scheme == Scheme::Linearized;
+  if (second && w.d2w.size() != p.size()) w.d2w.resize(p.size());
+  kernels::interaction_functions(p.data(), int(p.size()), 3.0 / (cfg_.eps * std::sqrt(2.0)), w.w.data(), w.dw.data(),
+                                 w.B.data(), w.dB.data(), second ? w.d2w.data() : nullptr);
 }
 
 void Simulation::gather_others(int i) {
   auto& w = work_[i];
   const auto& pl = cells_[i].patch.placement();
-  sums_.gather(0, pl, w.others_w.data());
-  sums_.gather(1, pl, w.others_B.data());
-  w.others_w -= w.w;
-  w.others_B -= w.B;
+  sums_.gather_minus(0, pl, w.w.data(), w.others_w.data());
+  sums_.gather_minus(1, pl, w.B.data(), w.others_B.data());
 }
 
 void Simulation::ensure_sums() {
   if (sums_current_) return;
   const int n = n_cells();
+  {
+    PhaseTimer t(phase_["own w, B"]);
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) own_contributions(i);
+    for (int i = 0; i < n; ++i) own_contributions(i);
+  }
   std::vector<io::PatchPlacement> pl(n);
   std::vector<std::vector<const double*>> contrib(2, std::vector<const double*>(n));
   for (int i = 0; i < n; ++i) {
@@ -117,7 +122,11 @@ void Simulation::ensure_sums() {
     contrib[0][i] = work_[i].w.data();
     contrib[1][i] = work_[i].B.data();
   }
-  sums_.assemble(pl, contrib);
+  {
+    PhaseTimer t(phase_["assemble sums"]);
+    sums_.assemble(pl, contrib);
+  }
+  PhaseTimer t(phase_["gather others"]);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < n; ++i) gather_others(i);
   sums_current_ = true;
@@ -231,9 +240,22 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
   } else {
     // rhs = phi + tau Lap(N(phi) - S phi): stabilised semi-implicit relaxation.
     s.g = s.mu - cfg_.stab * phi;
-    laplacian(s.g, L, h, s.lap);
-    s.rhs = phi + tau * s.lap;
-    solver_->solve(s.rhs, omp_get_thread_num());
+    // Fused: the right-hand side goes straight into the FFT input buffer.
+    double* in = solver_->buffer(omp_get_thread_num());
+    const double c = tau / (h * h);
+    const double* g = s.g.data();
+    const double* p = phi.data();
+    for (int b = 0; b < L; ++b) {
+      const double* r = g + b * L;
+      const double* up = g + ((b + 1) % L) * L;
+      const double* dn = g + ((b + L - 1) % L) * L;
+      const double* pr = p + b * L;
+      double* o = in + b * L;
+      o[0] = pr[0] + c * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
+      for (int a = 1; a < L - 1; ++a) o[a] = pr[a] + c * (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]);
+      o[L - 1] = pr[L - 1] + c * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
+    }
+    solver_->solve_buffer(omp_get_thread_num(), s.rhs);
   }
 
   // Blow-up check before the state changes.
@@ -305,14 +327,18 @@ void Simulation::step() {
   const int n = n_cells();
   if (model_->n_sum_channels() > 0) assemble_model_sums();
   if (cfg_.v0 != 0.0 || !model_->field_names().empty()) {
+    PhaseTimer t(phase_["advect"]);
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; ++i) advect_cell(i);
     sums_current_ = false;
   }
   ensure_sums();
   std::vector<std::string> fail(n);
+  {
+    PhaseTimer t(phase_["relax (incl. FFT)"]);
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) update_cell(i, false, fail[i]);
+    for (int i = 0; i < n; ++i) update_cell(i, false, fail[i]);
+  }
   sums_current_ = false;
   for (const auto& f : fail)
     if (!f.empty()) throw RuntimeFailure(f);

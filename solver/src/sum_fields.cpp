@@ -53,4 +53,16 @@ void SumFields::gather(int c, const io::PatchPlacement& p, double* out) const {
   }
 }
 
+void SumFields::gather_minus(int c, const io::PatchPlacement& p, const double* own, double* out) const {
+  const int nx = grid_.nx;
+  const int gx0 = p.global_x(0, grid_);
+  const int run1 = std::min(p.w, nx - gx0);
+  for (int b = 0; b < p.h; ++b) {
+    const double* row = data_[c].data() + std::size_t(p.global_y(b, grid_)) * nx;
+    const std::size_t off = std::size_t(b) * p.w;
+    for (int a = 0; a < run1; ++a) out[off + a] = row[gx0 + a] - own[off + a];
+    for (int a = run1; a < p.w; ++a) out[off + a] = row[a - run1] - own[off + a];
+  }
+}
+
 }  // namespace cellfield::solver

@@ -28,6 +28,10 @@ class PatchSolver {
 
   // Replaces `rhs` by the solution of the implicit system (thread `t`'s buffers).
   void solve(Field& rhs, int t) const;
+  // Thread t's real input buffer (L*L, FFTW-aligned): fill it, then call
+  // solve_buffer(t, out) to get the solution in `out` (saves one copy).
+  double* buffer(int t) const { return buf_[t].real; }
+  void solve_buffer(int t, Field& out) const;
   // Forward and backward transforms only (for the benchmark's FFT-only figure).
   void transforms_only(Field& data, int t) const;
   int size() const { return L_; }

@@ -32,6 +32,9 @@ class Simulation {
   void relax(double duration);
 
   long step_index() const { return step_; }
+  // Accumulated wall time of each phase of step() (benchmark breakdown).
+  const std::map<std::string, double>& phase_seconds() const { return phase_; }
+  void reset_phase_seconds() { phase_.clear(); }
   // Mean BiCGSTAB iterations per cell in the last step (linearized scheme).
   double mean_krylov_iterations() const;
   double time() const { return step_ * cfg_.tau; }
@@ -86,6 +89,7 @@ class Simulation {
   std::unique_ptr<PatchSolver> precond_;  // linearized scheme's preconditioner
   double kappa_ = 0, linear_ = 0;
   std::vector<int> krylov_iterations_;
+  std::map<std::string, double> phase_;
   SumFields sums_;
   SumFields model_sums_;  // the model's own sum channels (if any)
   bool sums_current_ = false;

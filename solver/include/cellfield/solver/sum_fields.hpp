@@ -27,6 +27,8 @@ class SumFields {
                 const std::vector<std::vector<const double*>>& contributions);
   // out[b*w + a] = channel c at the global position of patch point (a, b).
   void gather(int c, const io::PatchPlacement& p, double* out) const;
+  // out = channel c on the patch minus `own` (the "sum minus own" of a cell).
+  void gather_minus(int c, const io::PatchPlacement& p, const double* own, double* out) const;
 
   // Completes a distributed sum in place (no-op for a single process).
   std::function<void(double* data, std::size_t n)> reduce;
