@@ -51,6 +51,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/CMakeLists.txt)
   add_subdirectory(analysis)
 endif()
 add_subdirectory(apps)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/vtk_export.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis2.cmake OPTIONAL)
 
