@@ -135,8 +135,10 @@ std::vector<Disc> from_file(const SimConfig& c) {
   return out;
 }
 
-// Inside a confinement: disc centres where the wall is at least r (plus one
-// grid spacing) away, so that no phi_i > 0 starts outside the wall. Lattice: a
+// Inside a confinement: disc centres where the wall is at least r + 4 eps away:
+// no phi_i > 0 starts outside the wall, and the discs' interfaces start clear
+// of the wall's repulsion (w = exp(-d^2/eps^2) < 0.02 within 2 eps of the disc
+// edge), which would otherwise kick the first step (1/Co = 250). Lattice: a
 // triangular lattice about the confinement's centre with the largest spacing
 // (tried in steps of 0.5 %) that holds n_cells such centres; the n_cells centres
 // deepest inside are kept (ties by lattice order). Random: random sequential
@@ -151,7 +153,7 @@ struct WallDistance {
 };
 
 std::vector<Disc> confined_lattice(const SimConfig& c, const WallDistance& wd) {
-  const double lx = c.grid.lx(), ly = c.grid.ly(), r = c.radius, need = -(r + c.grid.h);
+  const double lx = c.grid.lx(), ly = c.grid.ly(), r = c.radius, need = -(r + 4.0 * c.eps);
   double cx = c.confinement.cx, cy = c.confinement.cy;
   if (c.confinement.kind == ConfinementKind::Mask) {  // centroid of the inside
     double sx = 0, sy = 0;
@@ -192,7 +194,7 @@ std::vector<Disc> confined_lattice(const SimConfig& c, const WallDistance& wd) {
 }
 
 std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
-  const double lx = c.grid.lx(), ly = c.grid.ly(), need = -(c.radius + c.grid.h);
+  const double lx = c.grid.lx(), ly = c.grid.ly(), need = -(c.radius + 4.0 * c.eps);
   const double dmin = 2.0 * c.radius * 0.85;
   std::vector<Disc> out;
   std::uint64_t counter = 0;

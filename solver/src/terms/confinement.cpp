@@ -4,10 +4,20 @@
 // w(phi_delta) = exp(-2 artanh(phi_delta)^2) = exp(-d^2 / eps^2) is evaluated
 // from d directly (no clamping needed). mu_i gets (1/Co) B'(phi_i) w(phi_delta);
 // the wall does not move, so there is no second term.
+//
+// Stiffness: d mu / d phi = (1/Co) B''(phi) w reaches (1/Co) 2 cB = 7070 (Co =
+// 0.004) where a cell's far field (phi ~ -1) lies on the wall, four times the
+// ~1600 that the step's implicit linear part 2/(eps Ca) + S absorbs (docs/
+// numerics.md); the explicit term then blows up within a few steps. The term
+// therefore treats c_co phi implicitly (reported as implicit_linear) and
+// subtracts it explicitly, with c_co = max(0, cB/Co - S - 2/(eps Ca)): the
+// scheme is unchanged in its fixed points but damped like a larger S
+// (docs/models.md: this lowers the accurate time step).
 #include "confinement.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -91,6 +101,8 @@ std::vector<double> edt2(const std::vector<unsigned char>& site, int nx, int ny)
 class ConfinementTerm final : public EnergyTerm {
  public:
   explicit ConfinementTerm(const SimConfig& cfg) : grid_(cfg.grid), co_(cfg.confinement.Co) {
+    const double cB = 3.0 / (cfg.eps * std::sqrt(2.0));
+    stab_ = std::max(0.0, cB / co_ - cfg.stab - 2.0 / (cfg.eps * cfg.Ca));
     const auto d = confinement_distance(cfg);
     wall_.resize(d.size());
     allowed_.resize(d.size());
@@ -100,7 +112,9 @@ class ConfinementTerm final : public EnergyTerm {
     }
   }
   std::string name() const override { return "confinement"; }
+  double implicit_linear() const override { return stab_; }
   void add_explicit_mu(const CellView& c, Field& mu) const override {
+    if (stab_ > 0) mu -= stab_ * c.cell.patch.phi;
     const auto& pl = c.cell.patch.placement();
     const int L = c.cell.patch.size();
     for (int b = 0; b < L; ++b) {
@@ -122,7 +136,7 @@ class ConfinementTerm final : public EnergyTerm {
 
  private:
   io::Grid grid_;
-  double co_;
+  double co_, stab_ = 0.0;
   std::vector<double> wall_;
   std::vector<unsigned char> allowed_;
 };

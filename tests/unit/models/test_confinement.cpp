@@ -26,9 +26,11 @@ double max_phi_outside(const solver::Simulation& sim, const std::vector<unsigned
   return worst;
 }
 
-void run_confined(const std::string& model, double v0, const std::string& shape) {
+// tau from docs/models.md: the confinement's implicit damping (S + 2/(eps Ca) +
+// c_co ~ 3500) asks for tau v0 max|v_i| <= 0.001.
+void run_confined(const std::string& model, double v0, const std::string& shape, double tau, double t) {
   auto p = test::small_params({"domain.lx=21", "domain.ly=21", "init.n_cells=6", "model.name=\"" + model + "\"",
-                               fmt::format("physics.v0={}", v0), "numerics.tau=0.001",
+                               fmt::format("physics.v0={}", v0), fmt::format("numerics.tau={}", tau),
                                "domain.confinement=\"" + shape + "\"", "confinement.radius=8", "init.relax_time=0.2",
                                "polar.init_magnitude=1", "nematic.init_magnitude=0.7", "nematic.init=\"noise\""});
   solver::Simulation sim(p);
@@ -37,24 +39,25 @@ void run_confined(const std::string& model, double v0, const std::string& shape)
   EXPECT_LT(max_phi_outside(sim, allowed), 0.0) << "initial condition";
   sim.relax(sim.config().relax_time);
   double worst = max_phi_outside(sim, allowed);
-  for (int s = 0; s < 1500; ++s) {
+  const long steps = std::lround(t / tau);
+  for (long s = 0; s < steps; ++s) {
     sim.step();
     if (s % 10 == 9) worst = std::max(worst, max_phi_outside(sim, allowed));
   }
   double speed = 0;
   for (const auto& c : sim.cells()) speed += std::hypot(c.velocity[0], c.velocity[1]) / sim.n_cells();
-  std::printf("%s in a %s, v0 = %g: max phi outside the wall = %.3f, mean cell speed at the end %.3f\n",
-              model.c_str(), shape.c_str(), v0, worst, speed);
+  std::printf("%s in a %s, v0 = %g, tau = %g, t = %g: max phi outside the wall = %.3f, mean cell speed at the end %.3f\n",
+              model.c_str(), shape.c_str(), v0, tau, t, worst, speed);
   EXPECT_LT(worst, 0.0) << model;
 }
 
 }  // namespace
 
-TEST(Confinement, RandomStaysInsideCircle) { run_confined("random", 3.6, "circle"); }
-TEST(Confinement, ElongationStaysInsideCircle) { run_confined("elongation", 3.0, "circle"); }
-TEST(Confinement, PolarStaysInsideCircle) { run_confined("polar", 3.6, "circle"); }
-TEST(Confinement, NematicStaysInsideCircle) { run_confined("nematic", 30.0, "circle"); }
-TEST(Confinement, RandomStaysInsideSquare) { run_confined("random", 3.6, "square"); }
+TEST(Confinement, RandomStaysInsideCircle) { run_confined("random", 3.6, "circle", 0.00025, 1.5); }
+TEST(Confinement, ElongationStaysInsideCircle) { run_confined("elongation", 3.0, "circle", 0.00002, 0.3); }
+TEST(Confinement, PolarStaysInsideCircle) { run_confined("polar", 3.6, "circle", 0.00025, 1.5); }
+TEST(Confinement, NematicStaysInsideCircle) { run_confined("nematic", 30.0, "circle", 0.00005, 0.5); }
+TEST(Confinement, RandomStaysInsideSquare) { run_confined("random", 3.6, "square", 0.00025, 1.5); }
 
 TEST(Confinement, PaperCircleHolds106Cells) {
   auto p = io::load_params(solver::solver_parameters(), "",
