@@ -23,6 +23,8 @@ cellfield_add_test(test_solver
 target_link_libraries(test_solver PRIVATE cellfield::solver)
 cellfield_add_test(test_cli e2e/test_cli.cpp)
 add_dependencies(test_cli cellfield)
+cellfield_add_test(test_crash e2e/test_crash.cpp)
+add_dependencies(test_crash cellfield)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/analysis.cmake OPTIONAL)
 target_include_directories(test_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -139,9 +139,9 @@ void expect_repulsion(const std::vector<std::string>& set, double v0) {
 }  // namespace
 
 TEST(Dynamics, PressedCellsRepelAndOverlapStaysBounded) {
-  // Default scheme at the time steps of docs/numerics.md (v0 tau <= 0.006).
-  expect_repulsion({"physics.v0=2.4", "numerics.tau=0.0025"}, 2.4);
-  expect_repulsion({"physics.v0=3.6", "numerics.tau=0.00125"}, 3.6);
+  // Default scheme (S = 1000) at the time steps of docs/numerics.md.
+  expect_repulsion({"physics.v0=2.4", "numerics.tau=0.001"}, 2.4);
+  expect_repulsion({"physics.v0=3.6", "numerics.tau=0.0005"}, 3.6);
 }
 
 TEST(Dynamics, LinearizedSchemeRepelsAtLargerStep) {
@@ -149,8 +149,8 @@ TEST(Dynamics, LinearizedSchemeRepelsAtLargerStep) {
 }
 
 TEST(Dynamics, TooLargeStepLetsCellsPassThrough) {
-  // The accuracy limit is real: at v0 tau = 0.0072 with the default scheme the
-  // cells end up closer than one radius (documented in docs/numerics.md).
-  const auto [d, max_overlap] = head_on({"physics.v0=3.6", "numerics.tau=0.002"});
+  // The accuracy limit is real: at v0 = 3.6 and tau = 0.001 with the default
+  // S = 1000 the cells end up closer than one radius (docs/numerics.md).
+  const auto [d, max_overlap] = head_on({"physics.v0=3.6", "numerics.tau=0.001"});
   EXPECT_LT(d, 2.8);
 }

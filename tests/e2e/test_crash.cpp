@@ -1,0 +1,101 @@
+// Crash safety: `cellfield run` killed with SIGKILL at random moments, several
+// times, then resumed, must end in the same state as an uninterrupted run, and
+// its trajectory must stay readable after every kill.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "cellfield/io/trajectory.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+const char* kConfig =
+    "[run]\nt_end = 1.5\n[domain]\nlx = 24.0\nly = 24.0\n[numerics]\npatch_size = 64\n"
+    "[init]\nn_cells = 9\npacking = 0.6\nrelax_time = 0.05\n[physics]\nv0 = 2.0\n"
+    "[output]\ndt = 0.05\ncheckpoint_dt = 0.1\n";
+
+pid_t start(const std::string& cfg, const fs::path& out, bool resume) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::string o = out.string();
+    if (resume)
+      execl(CELLFIELD_EXE, CELLFIELD_EXE, "run", cfg.c_str(), "--out", o.c_str(), "--quiet", "--threads", "1",
+            "--resume", (char*)nullptr);
+    else
+      execl(CELLFIELD_EXE, CELLFIELD_EXE, "run", cfg.c_str(), "--out", o.c_str(), "--quiet", "--threads", "1",
+            (char*)nullptr);
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+}  // namespace
+
+TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
+  const fs::path base = fs::temp_directory_path() / "cf_crash_test";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << kConfig;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(wait_exit(start(cfg, base / "ref", false)), 0);
+  const double ref_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::mt19937 gen(2024);
+  std::uniform_real_distribution<double> when(0.15 * ref_seconds, 0.6 * ref_seconds);
+  const fs::path out = base / "crash";
+  int kills = 0;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const bool resume = fs::exists(out / "checkpoint.h5");
+    const pid_t pid = start(cfg, out, resume);
+    std::this_thread::sleep_for(std::chrono::duration<double>(when(gen)));
+    int st = 0;
+    if (waitpid(pid, &st, WNOHANG) == 0) {  // still running: kill it mid-run
+      kill(pid, SIGKILL);
+      waitpid(pid, &st, 0);
+      ++kills;
+    }
+    // Whatever moment the kill hit, the trajectory on disk is readable.
+    if (fs::exists(out / "trajectory.h5")) {
+      cellfield::io::TrajectoryReader r((out / "trajectory.h5").string());
+      for (int k = 0; k < r.n_frames(); ++k) {
+        const auto f = r.read(k);
+        ASSERT_EQ(f.cells.size(), 9u);
+        EXPECT_NEAR(f.time, 0.05 * k, 1e-9);
+      }
+    }
+    EXPECT_FALSE(fs::exists(out / "config.toml.tmp") && fs::exists(out / "config.toml") &&
+                 fs::file_size(out / "config.toml") == 0);
+  }
+  EXPECT_GE(kills, 3);
+  ASSERT_EQ(wait_exit(start(cfg, out, fs::exists(out / "checkpoint.h5"))), 0);
+
+  const auto a = cellfield::io::read_checkpoint((base / "ref" / "checkpoint.h5").string());
+  const auto b = cellfield::io::read_checkpoint((out / "checkpoint.h5").string());
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(a.reals == b.reals) << "final state differs from the uninterrupted run";
+  EXPECT_TRUE(a.ints == b.ints);
+  cellfield::io::TrajectoryReader ra((base / "ref" / "trajectory.h5").string());
+  cellfield::io::TrajectoryReader rb((out / "trajectory.h5").string());
+  ASSERT_EQ(ra.n_frames(), rb.n_frames());
+  for (int k = 0; k < ra.n_frames(); ++k) {
+    const auto fa = ra.read(k), fb = rb.read(k);
+    ASSERT_EQ(fa.step, fb.step);
+    for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
+  }
+  fs::remove_all(base);
+}
