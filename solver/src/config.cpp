@@ -26,9 +26,9 @@ io::ParamRegistry solver_parameters() {
             "circle radius or square half side (0 = half the shorter box side)")
       .text("confinement.mask", "", {}, "mask image (TIFF/PNG, inside = nonzero) stretched over the box")
       .real("numerics.h", 0.15, 1e-4, 10.0, "length", "grid spacing (default = eps: the interface spans ~4 points)")
-      .real("numerics.tau", 0.0025, 1e-7, 10.0, "time", "time step")
-      .integer("numerics.patch_size", 128, 8, 4096, "points", "side of each cell's square patch")
-      .real("numerics.stabilization", 50.0, 0.0, 1e8, "1/time*length^2",
+      .real("numerics.tau", 0.001, 1e-7, 10.0, "time", "time step")
+      .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
+      .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
             "S of the stabilised semi-implicit step (>= stiffness of the explicit terms)")
       .text("numerics.scheme", "stabilized", {"stabilized", "linearized"},
             "relaxation step: stabilized (one FFT solve) or linearized (implicit local linearisation, BiCGSTAB)")

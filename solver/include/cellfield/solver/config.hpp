@@ -28,9 +28,9 @@ io::ParamRegistry solver_parameters();
 
 struct SimConfig {
   io::Grid grid;
-  int patch = 128;          // patch side in grid points
-  double tau = 0.0025;      // time step
-  double stab = 50.0;       // stabilisation S of the semi-implicit step
+  int patch = 160;          // patch side in grid points
+  double tau = 0.001;       // time step
+  double stab = 1000.0;     // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
   InteractionForm interaction = InteractionForm::Full;
   Scheme scheme = Scheme::Stabilized;
