@@ -28,11 +28,12 @@ double max_phi_outside(const solver::Simulation& sim, const std::vector<unsigned
 
 // tau from docs/models.md: the confinement's implicit damping (S + 2/(eps Ca) +
 // c_co ~ 3500) asks for tau v0 max|v_i| <= 0.001.
-void run_confined(const std::string& model, double v0, const std::string& shape, double tau, double t) {
+void run_confined(const std::string& model, double v0, const std::string& shape, double tau, double t,
+                  double packing = 0.9) {
   auto p = test::small_params({"domain.lx=21", "domain.ly=21", "init.n_cells=6", "model.name=\"" + model + "\"",
                                fmt::format("physics.v0={}", v0), fmt::format("numerics.tau={}", tau),
                                "domain.confinement=\"" + shape + "\"", "confinement.radius=8", "init.relax_time=0.2",
-                               "polar.init_magnitude=1", "nematic.init_magnitude=0.7", "nematic.init=\"noise\""});
+                               "polar.init_magnitude=1", fmt::format("init.packing={}", packing), "nematic.init_magnitude=0.7", "nematic.init=\"noise\""});
   solver::Simulation sim(p);
   const auto allowed = sim.layout().allowed;
   ASSERT_EQ(allowed.size(), std::size_t(sim.config().grid.size()));
@@ -57,7 +58,7 @@ TEST(Confinement, RandomStaysInsideCircle) { run_confined("random", 3.6, "circle
 TEST(Confinement, ElongationStaysInsideCircle) { run_confined("elongation", 3.0, "circle", 0.00002, 0.3); }
 TEST(Confinement, PolarStaysInsideCircle) { run_confined("polar", 3.6, "circle", 0.00025, 1.5); }
 TEST(Confinement, NematicStaysInsideCircle) { run_confined("nematic", 30.0, "circle", 0.00005, 0.5); }
-TEST(Confinement, RandomStaysInsideSquare) { run_confined("random", 3.6, "square", 0.00025, 1.5); }
+TEST(Confinement, RandomStaysInsideSquare) { run_confined("random", 3.6, "square", 0.00025, 1.5, 0.7); }
 
 TEST(Confinement, PaperCircleHolds106Cells) {
   auto p = io::load_params(solver::solver_parameters(), "",
@@ -88,7 +89,7 @@ TEST(Confinement, MaskImageGivesTheSignedDistanceOfItsShape) {
   const std::string path = ::testing::TempDir() + "/cellfield_mask_circle.png";
   io::write_label_png(path, img, 8);
   auto pm = test::small_params({"domain.lx=21", "domain.ly=21", "domain.confinement=\"mask\"",
-                                "confinement.mask=\"" + path + "\"", "init.n_cells=2", "init.radius=3"});
+                                "confinement.mask=\"" + path + "\"", "init.n_cells=2", "init.radius=2.5"});
   const auto cfg_m = solver::SimConfig::from(pm);
   const auto dm = solver::confinement_distance(cfg_m);
   const auto& g = cfg_m.grid;
