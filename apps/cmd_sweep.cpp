@@ -444,10 +444,12 @@ void run(const SweepArgs& a) {
     j["base"] = spec.base.string();
     j["set"] = spec.set;
     j["axes"] = nlohmann::json::array();
+    const auto reg = solver::solver_parameters();
     for (const Axis& ax : spec.axes) {
       std::vector<std::string> vals;
       for (const auto& v : ax.values) vals.push_back(io::format_value(v));
-      j["axes"].push_back({{"key", ax.key}, {"values", vals}});
+      const io::ParamSpec* ps = reg.find(ax.key);
+      j["axes"].push_back({{"key", ax.key}, {"unit", ps ? ps->unit : ""}, {"values", vals}});
     }
     j["runs"] = nlohmann::json::array();
     for (const RunSpec& r : runs) j["runs"].push_back({{"name", r.name}, {"overrides", r.overrides}});

@@ -392,5 +392,83 @@ def main():
     SUBCOMMANDS[args.cmd][0](args.dir, args)
 
 
+# ---------------------------------------------------------------------------
+# Sweeps (docs/sweeps.md): the phase diagram of `cellfield sweep`.
+
+
+def _axis_label(ax_info):
+    unit = ax_info.get("unit") or ""
+    return ax_info["key"] + (f" ({unit})" if unit and unit != "1" else "")
+
+
+@subcommand("sweep", "phase diagram of a sweep: solid / liquid by mu with the 0.001 threshold")
+def plot_sweep(d, args):
+    rows = read_csv(os.path.join(d, "sweep.csv"))
+    path = os.path.join(d, "sweep.json")
+    if not os.path.exists(path):
+        print(f"cellfield_plot.py: missing {path}", file=sys.stderr)
+        sys.exit(4)
+    with open(path) as f:
+        sw = json.load(f)
+    axes = sw.get("axes", [])
+    threshold = 0.001
+    floor = 1e-5  # mu = 0 (a perfect hexagonal solid) drawn at this value on the log scale
+    ok = [r for r in rows if r["status"] == "ok" and math.isfinite(num(r["mu"]))]
+    bad = [r for r in rows if r not in ok]
+    mu = np.array([max(num(r["mu"]), floor) for r in ok])
+    solid = np.array([num(r["mu"]) <= threshold for r in ok], dtype=bool)
+    base = os.path.basename(sw.get("base", "") or "defaults")
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    if len(axes) >= 2:
+        kx, ky = axes[0]["key"], axes[1]["key"]
+        x, y = np.array([num(r[kx]) for r in ok]), np.array([num(r[ky]) for r in ok])
+        norm = matplotlib.colors.LogNorm(vmin=floor, vmax=max(1.0, float(mu.max()) if mu.size else 1.0))
+        sc = None
+        for mask, marker, label in ((solid, "s", f"solid (mu <= {threshold:g})"),
+                                    (~solid, "o", f"liquid (mu > {threshold:g})")):
+            if mask.any():
+                sc = ax.scatter(x[mask], y[mask], c=mu[mask], cmap="viridis", norm=norm, marker=marker,
+                                s=140, edgecolors="k", label=label)
+            else:
+                ax.scatter([], [], marker=marker, s=140, facecolors="none", edgecolors="k", label=label)
+        for xi, yi, m in zip(x, y, mu):
+            ax.annotate(f"mu={m:.2g}", (xi, yi), textcoords="offset points", xytext=(0, 11), ha="center",
+                        fontsize=7)
+        if bad:
+            ax.scatter([num(r[kx]) for r in bad], [num(r[ky]) for r in bad], marker="x", color="tab:red",
+                       s=60, label="failed run")
+        if sc is not None:
+            cb = fig.colorbar(sc, ax=ax, label="mu = sum (q - 6)^2 P(q)")
+            cb.ax.axhline(threshold, color="tab:red", lw=2)  # the solid / liquid threshold
+        # The threshold as a contour line where the grid allows it.
+        if ok and len(set(x)) >= 2 and len(set(y)) >= 2 and (mu > threshold).any() and \
+                (mu <= threshold).any():
+            try:
+                ax.tricontour(x, y, np.log10(mu), levels=[math.log10(threshold)], colors="tab:red",
+                              linestyles="--")
+                ax.plot([], [], "--", color="tab:red", label=f"mu = {threshold:g}")
+            except Exception:  # degenerate triangulation: points only
+                pass
+        ax.set_xlabel(_axis_label(axes[0]))
+        ax.set_ylabel(_axis_label(axes[1]))
+        ax.margins(0.15)
+        extra = f"; {len(axes) - 2} further axes pooled" if len(axes) > 2 else ""
+    else:
+        kx = axes[0]["key"] if axes else "name"
+        x = np.array([num(r[kx]) for r in ok])
+        order = np.argsort(x)
+        ax.semilogy(x[order], mu[order], "-", color="0.6")
+        ax.semilogy(x[solid], mu[solid], "s", color="tab:blue", ms=8, label=f"solid (mu <= {threshold:g})")
+        ax.semilogy(x[~solid], mu[~solid], "o", color="tab:orange", ms=8, label=f"liquid (mu > {threshold:g})")
+        ax.axhline(threshold, color="tab:red", ls="--", label=f"threshold mu = {threshold:g}")
+        ax.set_xlabel(_axis_label(axes[0]) if axes else "run")
+        ax.set_ylabel("mu = sum (q - 6)^2 P(q)")
+        extra = ""
+    ax.set_title(f"Phase diagram, {len(ok)} of {len(rows)} runs analysed{extra}\n"
+                 f"base {base}, t_end = {rows[0]['t_end'] if rows else '?'}", fontsize=9)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4, framealpha=0.8)
+    save(fig, d, "phase_diagram.png")
+
+
 if __name__ == "__main__":
     main()
