@@ -34,6 +34,9 @@ io::ParamRegistry solver_parameters() {
             "relaxation step: stabilized (one FFT solve) or linearized (implicit local linearisation, BiCGSTAB)")
       .real("numerics.krylov_tol", 1e-9, 1e-14, 1e-2, "1", "relative tolerance of the linearized scheme's BiCGSTAB")
       .integer("numerics.krylov_max_iter", 60, 1, 10000, "1", "iteration limit of the linearized scheme's BiCGSTAB")
+      .text("numerics.advection", "corrected", {"corrected", "conservative", "advective"},
+            "varying velocities: v.grad phi with its area change given back at the interface (corrected), "
+            "flux form 2 div(phit v) (conservative), or v.grad phi as written (advective)")
       .text("numerics.interaction", "full", {"full", "local"},
             "full: exact variation of F_INT (both terms); local: drop the w'(phi_i) sum B term")
       .real("physics.eps", 0.15, 1e-4, 100.0, "length", "interface width parameter epsilon")
@@ -80,6 +83,10 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.patch = int(p.integer("numerics.patch_size"));
   c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
   c.scheme = p.text("numerics.scheme") == "linearized" ? Scheme::Linearized : Scheme::Stabilized;
+  const std::string adv = p.text("numerics.advection");
+  c.advection = adv == "advective"      ? AdvectionForm::Advective
+                : adv == "conservative" ? AdvectionForm::Conservative
+                                        : AdvectionForm::Corrected;
   c.krylov_tol = p.real("numerics.krylov_tol");
   c.krylov_max_iter = int(p.integer("numerics.krylov_max_iter"));
   c.model = p.text("model.name");

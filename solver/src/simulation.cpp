@@ -153,11 +153,26 @@ void Simulation::measure_com(int i, std::array<double, 2>& com) const {
   com = {(c.patch.placement().ox + sx / sw) * cfg_.grid.h, (c.patch.placement().oy + sy / sw) * cfg_.grid.h};
 }
 
+namespace {
+// 12 h times the fourth-order central difference of f (periodic L x L patch)
+// along x at (a, b), and along y.
+inline double d4x(const double* f, int L, int a, int b) {
+  const double* r = f + b * L;
+  auto at = [&](int k) { return r[k < 0 ? k + L : (k >= L ? k - L : k)]; };
+  return 8.0 * (at(a + 1) - at(a - 1)) - (at(a + 2) - at(a - 2));
+}
+inline double d4y(const double* f, int L, int a, int b) {
+  auto at = [&](int k) { return f[std::size_t(k < 0 ? k + L : (k >= L ? k - L : k)) * L + a]; };
+  return 8.0 * (at(b + 1) - at(b - 1)) - (at(b + 2) - at(b - 2));
+}
+}  // namespace
+
 void Simulation::advect_cell(int i) {
-  // Lie splitting, first part: phi* = phi^n - tau v0 v_i . grad phi^n, explicit.
-  // The relaxation step then starts from phi* with its energy evaluated at phi*,
-  // so the stabilisation damps the relaxation only and neither lags nor slows
-  // the advection (docs/numerics.md).
+  // Lie splitting, first part, explicit: phi* = phi^n - tau v0 A(phi^n). The
+  // relaxation step then starts from phi* with its energy evaluated at phi*, so
+  // the stabilisation damps the relaxation only and neither lags nor slows the
+  // advection (docs/numerics.md). Fourth-order central differences: at h = eps
+  // the interface spans ~4 points, where second order slowed a cell by ~15 %.
   auto& cell = cells_[i];
   auto& work = work_[i];
   auto& s = scratch_[omp_get_thread_num()];
@@ -166,39 +181,53 @@ void Simulation::advect_cell(int i) {
   const CellView view{cell, work, cfg_.grid};
   Field& phi = cell.patch.phi;
   model_->velocity(i, view, work);
-  cell.polarity = work.v;
+  if (work.uniform_velocity) cell.polarity = work.v;
   const double v0 = cfg_.v0;
   if (v0 == 0.0) return;
+  const double c = tau * v0 / (12.0 * h);
+  const double* p = phi.data();
   s.rhs = phi;
-  {
-
-      // Fourth-order central differences: at h = eps the interface spans ~4
-      // points, where second-order differences would slow the advection by
-      // ~15 % (docs/numerics.md).
-      const double c = tau * v0 / (12.0 * h);
-      auto row = [&](int b) { return phi.data() + io::wrap_index(b, L) * L; };
-      for (int b = 0; b < L; ++b) {
-        const double *r = row(b), *u1 = row(b + 1), *u2 = row(b + 2), *d1 = row(b - 1), *d2 = row(b - 2);
-        double* o = s.rhs.data() + b * L;
-        auto dx = [&](int a) {
-          auto at = [&](int k) { return r[k < 0 ? k + L : (k >= L ? k - L : k)]; };
-          return 8.0 * (at(a + 1) - at(a - 1)) - (at(a + 2) - at(a - 2));
-        };
-        if (work.uniform_velocity) {
-          const double vx = work.v[0] * c, vy = work.v[1] * c;
-          for (int a = 0; a < 2; ++a) o[a] -= vx * dx(a) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
-          for (int a = 2; a < L - 2; ++a)
-            o[a] -= vx * (8.0 * (r[a + 1] - r[a - 1]) - (r[a + 2] - r[a - 2])) +
-                    vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
-          for (int a = L - 2; a < L; ++a) o[a] -= vx * dx(a) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
-        } else {
-          const double* fx = work.vx.data() + b * L;
-          const double* fy = work.vy.data() + b * L;
-          for (int a = 0; a < L; ++a) o[a] -= c * (fx[a] * dx(a) + fy[a] * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a])));
-        }
-      }
+  double* o = s.rhs.data();
+  if (work.uniform_velocity) {
+    // A = v . grad phi (advective and conservative forms agree: div v = 0).
+    const double vx = work.v[0] * c, vy = work.v[1] * c;
+    for (int b = 0; b < L; ++b) {
+      const double* r = p + b * L;
+      const double *u1 = p + io::wrap_index(b + 1, L) * L, *u2 = p + io::wrap_index(b + 2, L) * L;
+      const double *d1 = p + io::wrap_index(b - 1, L) * L, *d2 = p + io::wrap_index(b - 2, L) * L;
+      double* orow = o + b * L;
+      for (int a = 0; a < 2; ++a) orow[a] -= vx * d4x(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+      for (int a = 2; a < L - 2; ++a)
+        orow[a] -= vx * (8.0 * (r[a + 1] - r[a - 1]) - (r[a + 2] - r[a - 2])) +
+                   vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+      for (int a = L - 2; a < L; ++a) orow[a] -= vx * d4x(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
     }
-  
+  } else if (cfg_.advection == AdvectionForm::Conservative) {
+    // A = 2 div(phit v), phit = (1 + phi)/2: the flux form, which keeps int phi
+    // exact when v varies over the cell (the sum of a central difference over
+    // the periodic patch vanishes).
+    s.g = 0.5 * (1.0 + phi) * work.vx;
+    s.lap = 0.5 * (1.0 + phi) * work.vy;
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a)
+        o[b * L + a] -= 2.0 * c * (d4x(s.g.data(), L, a, b) + d4y(s.lap.data(), L, a, b));
+  } else {
+    // A = v . grad phi with varying v, as the equation is written (MODEL.md).
+    const double* fx = work.vx.data();
+    const double* fy = work.vy.data();
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a) {
+        const int k = b * L + a;
+        o[k] -= c * (fx[k] * d4x(p, L, a, b) + fy[k] * d4y(p, L, a, b));
+      }
+    if (cfg_.advection == AdvectionForm::Corrected) {
+      // This form changes int phi; give back the difference at the interface,
+      // phi* += lambda (1 - phi*^2), lambda chosen so int phi* = int phi^n.
+      const double lost = phi.sum() - s.rhs.sum();
+      const double weight = (1.0 - s.rhs.square()).max(0.0).sum();
+      if (weight > 0) s.rhs += (lost / weight) * (1.0 - s.rhs.square()).max(0.0);
+    }
+  }
   phi.swap(s.rhs);
 }
 

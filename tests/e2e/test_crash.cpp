@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 const char* kConfig =
-    "[run]\nt_end = 1.5\n[domain]\nlx = 24.0\nly = 24.0\n[numerics]\npatch_size = 64\n"
+    "[run]\nt_end = 2.5\n[domain]\nlx = 24.0\nly = 24.0\n[numerics]\npatch_size = 96\n"
     "[init]\nn_cells = 9\npacking = 0.6\nrelax_time = 0.05\n[physics]\nv0 = 2.0\n"
     "[output]\ndt = 0.05\ncheckpoint_dt = 0.1\n";
 
@@ -55,19 +55,39 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
   ASSERT_EQ(wait_exit(start(cfg, base / "ref", false)), 0);
   const double ref_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+  // Kill moments: after a random number (1-4) of new frames have appeared
+  // since the start of the attempt, plus a random delay of up to 1/20 of the
+  // reference run, so kills land inside steps, frame writes and checkpoints.
   std::mt19937 gen(2024);
-  std::uniform_real_distribution<double> when(0.15 * ref_seconds, 0.6 * ref_seconds);
+  std::uniform_int_distribution<int> new_frames(1, 4);
+  std::uniform_real_distribution<double> extra(0.0, 0.05 * ref_seconds);
   const fs::path out = base / "crash";
+  auto frames_on_disk = [&] {
+    try {
+      if (fs::exists(out / "trajectory.h5")) return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
+    } catch (...) {
+    }
+    return 0;
+  };
   int kills = 0;
   for (int attempt = 0; attempt < 4; ++attempt) {
     const bool resume = fs::exists(out / "checkpoint.h5");
+    const int target = (resume ? frames_on_disk() : 0) + new_frames(gen);
     const pid_t pid = start(cfg, out, resume);
-    std::this_thread::sleep_for(std::chrono::duration<double>(when(gen)));
     int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == 0) {  // still running: kill it mid-run
-      kill(pid, SIGKILL);
-      waitpid(pid, &st, 0);
-      ++kills;
+    bool exited = false;
+    for (int w = 0; w < 6000 && !exited; ++w) {
+      if (waitpid(pid, &st, WNOHANG) == pid) exited = true;
+      else if (frames_on_disk() >= target) break;
+      else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!exited) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(extra(gen)));
+      if (waitpid(pid, &st, WNOHANG) == 0) {  // still running: kill it mid-run
+        kill(pid, SIGKILL);
+        waitpid(pid, &st, 0);
+        ++kills;
+      }
     }
     // Whatever moment the kill hit, the trajectory on disk is readable.
     if (fs::exists(out / "trajectory.h5")) {

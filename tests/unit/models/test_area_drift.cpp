@@ -1,6 +1,7 @@
 // Area drift of each model over a fixed run (docs/models.md reports these
 // figures). The advection with a velocity that varies over the cell (polar,
-// nematic) does not conserve int phi exactly; the uniform-velocity models do.
+// nematic) does not conserve int phi as written; the default corrected form
+// and the uniform-velocity models do.
 // Run: three cells in a 12 x 12 box, 0.5 of passive relaxation, then t = 1 at
 // the paper's medium v0 of the model, tau = 0.001 (nematic: 0.0005). The bounds
 // on polar and nematic are regression guards on the measured drift, not a
@@ -19,8 +20,10 @@ struct Drift {
   double mass, area;  // largest relative change of int (1 + phi)/2 and of the area phi > 0
 };
 
-Drift measure(const std::string& model, double v0, double tau, double t = 1.0) {
+Drift measure(const std::string& model, double v0, double tau, double t = 1.0,
+              const std::string& advection = "corrected") {
   auto p = test::small_params({"init.n_cells=3", "model.name=\"" + model + "\"", fmt::format("physics.v0={}", v0),
+                               "numerics.advection=\"" + advection + "\"",
                                fmt::format("numerics.tau={}", tau), "polar.init_magnitude=1",
                                "nematic.init_magnitude=0.7", "nematic.init=\"noise\"", "run.seed=2"});
   solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
@@ -49,6 +52,19 @@ Drift measure(const std::string& model, double v0, double tau, double t = 1.0) {
 
 TEST(AreaDrift, Random) { EXPECT_LT(measure("random", 2.4, 0.001).mass, 1e-10); }
 TEST(AreaDrift, Elongation) { EXPECT_LT(measure("elongation", 2.0, 0.001).mass, 1e-10); }
-TEST(AreaDrift, Polar) { EXPECT_LT(measure("polar", 2.4, 0.001).mass, 0.3); }
-// At v0 = 24 a cell of radius 2.6 vanishes before t = 0.9: measured over t = 0.5.
-TEST(AreaDrift, Nematic) { EXPECT_LT(measure("nematic", 24.0, 0.0005, 0.5).mass, 0.9); }
+// Varying velocities: the default "corrected" advection gives the area change
+// of v . grad phi back at the interface, so int phi is kept to round-off.
+TEST(AreaDrift, Polar) { EXPECT_LT(measure("polar", 2.4, 0.001).mass, 1e-10); }
+TEST(AreaDrift, Nematic) { EXPECT_LT(measure("nematic", 24.0, 0.0005, 0.5).mass, 1e-10); }
+// The equation as written (numerics.advection = "advective") drifts: measured
+// and reported in docs/models.md, bounded here as a regression guard.
+TEST(AreaDrift, PolarAsWrittenDrifts) {
+  const double d = measure("polar", 2.4, 0.001, 1.0, "advective").mass;
+  EXPECT_GT(d, 1e-3);
+  EXPECT_LT(d, 0.3);
+}
+TEST(AreaDrift, NematicAsWrittenDrifts) {
+  const double d = measure("nematic", 24.0, 0.0005, 0.5, "advective").mass;
+  EXPECT_GT(d, 1e-3);
+  EXPECT_LT(d, 0.9);
+}

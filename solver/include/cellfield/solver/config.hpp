@@ -22,6 +22,7 @@ struct Confinement {
   double area = 0.0;    // area inside the wall (grid points inside times h^2)
 };
 enum class Scheme { Stabilized, Linearized };
+enum class AdvectionForm { Corrected, Conservative, Advective };
 
 // Every parameter the solver, its terms and its models understand.
 io::ParamRegistry solver_parameters();
@@ -34,6 +35,7 @@ struct SimConfig {
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
   InteractionForm interaction = InteractionForm::Full;
   Scheme scheme = Scheme::Stabilized;
+  AdvectionForm advection = AdvectionForm::Corrected;
   double krylov_tol = 1e-9;
   int krylov_max_iter = 60;
   std::string model = "random";
