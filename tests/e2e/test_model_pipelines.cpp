@@ -1,0 +1,78 @@
+// Issue 5, test 5: a short simulation of each activity model goes through the
+// whole analysis pipeline (cells, defects, flow, VTK export) and every summary
+// number it reports is finite.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+int run(const std::string& args, std::string* out = nullptr) {
+  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string text;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) text += buf.data();
+  const int st = pclose(p);
+  if (out) *out = text;
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+void expect_finite(const nlohmann::json& j, const std::vector<std::string>& keys, const std::string& what) {
+  for (const auto& k : keys) {
+    ASSERT_TRUE(j.contains(k)) << what << ": missing key " << k;
+    if (j[k].is_number()) EXPECT_TRUE(std::isfinite(j[k].get<double>())) << what << ": " << k << " = " << j[k];
+  }
+}
+
+struct Case {
+  std::string model, tau;
+  double v0;
+};
+}  // namespace
+
+class ModelPipeline : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
+  const auto c = GetParam();
+  const fs::path dir = fs::temp_directory_path() / ("cf_pipeline_" + c.model);
+  fs::remove_all(dir);
+  std::string log;
+  const std::string set = " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"
+                          " --set init.packing=0.9 --set init.relax_time=0.02 --set run.t_end=0.1"
+                          " --set output.dt=0.02 --set output.checkpoint_dt=0 --set model.name=" +
+                          c.model + " --set numerics.tau=" + c.tau + " --set physics.v0=" + std::to_string(c.v0);
+  ASSERT_EQ(run("run --quiet --out " + (dir / "run").string() + set, &log), 0) << log;
+  const std::string traj = (dir / "run" / "trajectory.h5").string();
+  ASSERT_EQ(run("analyze cells " + traj + " --no-figures --out " + (dir / "cells").string(), &log), 0) << log;
+  ASSERT_EQ(run("analyze defects " + traj + " --no-figures --out " + (dir / "defects").string(), &log), 0) << log;
+  ASSERT_EQ(run("analyze flow " + traj + " --no-figures --out " + (dir / "flow").string(), &log), 0) << log;
+  ASSERT_EQ(run("export-vtk " + traj + " --out " + (dir / "vtk").string(), &log), 0) << log;
+  auto load = [&](const fs::path& p) {
+    std::ifstream in(p);
+    return nlohmann::json::parse(in);
+  };
+  const auto cells = load(dir / "cells" / "summary.json");
+  expect_finite(cells, {"n_frames", "n_cells", "mean_q", "mu", "phase", "n_vertices", "mean_aspect_ratio"}, "cells");
+  EXPECT_EQ(cells["n_frames"].get<int>(), 6);
+  EXPECT_GT(cells["mean_q"].get<double>(), 1.0);
+  const auto defects = load(dir / "defects" / "summary.json");
+  expect_finite(defects, {"n_plus", "n_minus", "defect_density"}, "defects");
+  const auto flow = load(dir / "flow" / "summary.json");
+  ASSERT_TRUE(flow.contains("n_defects_in_strain_average"));
+  EXPECT_TRUE(fs::exists(dir / "flow" / "vorticity_correlation.csv"));
+  EXPECT_TRUE(fs::exists(dir / "vtk" / "cellfield.pvd"));
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModels, ModelPipeline,
+                         ::testing::Values(Case{"random", "0.001", 2.4}, Case{"polar", "0.001", 2.4},
+                                           Case{"nematic", "0.00025", 24.0}, Case{"elongation", "0.0001", 2.0}),
+                         [](const auto& info) { return info.param.model; });
