@@ -11,18 +11,15 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "e2e/run_cli.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 int run(const std::string& args, std::string* out = nullptr) {
-  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string text;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) text += buf.data();
-  const int st = pclose(p);
-  if (out) *out = text;
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  const auto r = cellfield::test::run_cli(args);
+  if (out) *out = r.output;
+  return r.code;
 }
 
 void expect_finite(const nlohmann::json& j, const std::vector<std::string>& keys, const std::string& what) {

@@ -19,25 +19,15 @@
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "temp_dir.hpp"
+#include "e2e/run_cli.hpp"
 
 namespace fs = std::filesystem;
 using cellfield::synth::TempDir;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using Result = cellfield::test::CliResult;
+Result run(const std::string& args) { return cellfield::test::run_cli(args); }
 
 std::vector<std::string> lines(const std::string& s) {
   std::vector<std::string> out;
