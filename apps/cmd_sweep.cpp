@@ -492,6 +492,12 @@ void run(const SweepArgs& a) {
                                      "--out", (dir / "cells").string(), "--no-figures"};
     argv.insert(argv.end(), spec.analysis_args.begin(), spec.analysis_args.end());
     tasks.push_back({"analyze " + runs[i].name, argv, dir / "analyze.log", threads});
+    // Defects too, for defect density and creation rate against the swept parameters.
+    tasks.push_back({"analyze defects " + runs[i].name,
+                     {exe, "analyze", "defects", (dir / "trajectory.h5").string(), "--out",
+                      (dir / "defects").string(), "--no-figures"},
+                     dir / "analyze-defects.log",
+                     threads});
   }
   const std::vector<int> acodes = run_pool(tasks, jobs);
 
@@ -499,7 +505,8 @@ void run(const SweepArgs& a) {
   for (const Axis& ax : spec.axes) cols.push_back(ax.key);
   for (const char* c : {"status", "t_end", "mu", "phase", "mean_q", "k_gamma", "k_gamma_low", "k_gamma_high",
                         "rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6",
-                        "n_frames", "n_cells_used"})
+                        "n_frames", "n_cells_used", "defect_density", "creation_rate", "mean_speed_plus",
+                        "mean_speed_minus"})
     cols.emplace_back(c);
   io::Table table(cols);
   int n_failed = 0;
@@ -533,6 +540,17 @@ void run(const SweepArgs& a) {
     for (const char* k : {"rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6",
                           "n_frames", "n_cells_used"})
       row.push_back(json_number(s, k));
+    nlohmann::json d;
+    if (ok[i]) {
+      std::ifstream din(out / "runs" / runs[i].name / "defects" / "summary.json");
+      try {
+        if (din) din >> d;
+      } catch (const std::exception&) {
+        d = nlohmann::json();
+      }
+    }
+    for (const char* k : {"defect_density", "creation_rate", "mean_speed_plus", "mean_speed_minus"})
+      row.push_back(json_number(d, k));
     table.add_row(std::move(row));
   }
   (void)acodes;

@@ -184,6 +184,36 @@ def plot_msd(d, args):
     save(fig, d, "msd.png")
 
 
+@subcommand("tracks", "trajectories of the cell centres over all frames")
+def plot_tracks(d, args):
+    rows = read_csv(os.path.join(d, "cells.csv"))
+    by_track = {}
+    for r in rows:
+        by_track.setdefault(r["track"], []).append((num(r["time"]), num(r["x"]), num(r["y"])))
+    fig, ax = plt.subplots(figsize=(5.4, 5))
+    xs = [num(r["x"]) for r in rows] or [0.0, 1.0]
+    ys = [num(r["y"]) for r in rows] or [0.0, 1.0]
+    span = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
+    cmap = plt.get_cmap("tab20")
+    for k, (name, pts) in enumerate(sorted(by_track.items(), key=lambda kv: kv[0])):
+        pts.sort()
+        t, x, y = (np.array(v) for v in zip(*pts))
+        # Break the line where a track wraps across a periodic boundary.
+        jump = np.hypot(np.diff(x), np.diff(y)) > 0.5 * span
+        start = 0
+        for cut in list(np.nonzero(jump)[0] + 1) + [len(x)]:
+            ax.plot(x[start:cut], y[start:cut], "-", color=cmap(k % 20), lw=1)
+            start = cut
+        ax.plot(x[-1:], y[-1:], "o", color=cmap(k % 20), ms=3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (length units)")
+    ax.set_ylabel("y (length units)")
+    s = read_summary(d)
+    ax.set_title(f"Cell tracks: {len(by_track)} cells, {s.get('n_frames', '?')} frames "
+                 f"(dot: last position)", fontsize=9)
+    save(fig, d, "tracks.png")
+
+
 @subcommand("cells", "every figure of `cellfield analyze cells`")
 def plot_cells(d, args):
     plot_pq(d, args)
@@ -191,6 +221,7 @@ def plot_cells(d, args):
     plot_cellmap(d, args)
     if len(read_csv(os.path.join(d, "msd.csv"))) > 0:
         plot_msd(d, args)
+        plot_tracks(d, args)
 
 
 # ---------------------------------------------------------------------------
@@ -468,6 +499,34 @@ def plot_sweep(d, args):
                  f"base {base}, t_end = {rows[0]['t_end'] if rows else '?'}", fontsize=9)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=4, framealpha=0.8)
     save(fig, d, "phase_diagram.png")
+    if ok and "defect_density" in ok[0] and any(math.isfinite(num(r["defect_density"])) for r in ok):
+        plot_sweep_defects(d, ok, axes, base)
+
+
+def plot_sweep_defects(d, ok, axes, base):
+    """Defect density and creation rate against activity (physics.v0 if swept)."""
+    keys = [a["key"] for a in axes]
+    kx = "physics.v0" if "physics.v0" in keys else (keys[-1] if keys else None)
+    if kx is None:
+        return
+    others = [k for k in keys if k != kx]
+    groups = {}
+    for r in ok:
+        groups.setdefault(tuple(r[k] for k in others), []).append(r)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
+    for g, rs in sorted(groups.items()):
+        rs.sort(key=lambda r: num(r[kx]))
+        x = [num(r[kx]) for r in rs]
+        label = ", ".join(f"{k} = {v}" for k, v in zip(others, g)) or "runs"
+        a1.plot(x, [num(r["defect_density"]) for r in rs], "o-", label=label)
+        a2.plot(x, [num(r["creation_rate"]) for r in rs], "s-", label=label)
+    ax_info = next(a for a in axes if a["key"] == kx)
+    for a, yl in ((a1, "defect density (1/length$^2$)"), (a2, "creation rate (1/(length$^2$ time))")):
+        a.set_xlabel(_axis_label(ax_info))
+        a.set_ylabel(yl)
+        a.legend(fontsize=7)
+    fig.suptitle(f"Defects against activity, base {base}", fontsize=9)
+    save(fig, d, "defects_vs_activity.png")
 
 
 if __name__ == "__main__":

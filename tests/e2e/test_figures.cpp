@@ -100,6 +100,7 @@ TEST(Figures, DemoFiguresAreValidNonBlankImages) {
   for (const char* f : {"pq.png", "kgamma.png", "msd.png"})
     expected[tmp.file("cells/") + f] = {750, 540};
   expected[tmp.file("cells/cellmap.png")] = {960, 840};
+  expected[tmp.file("cells/tracks.png")] = {810, 750};
 
   const std::string help = run("analyze --help").output;
   if (help.find("defects") != std::string::npos) {
@@ -122,6 +123,7 @@ TEST(Figures, DemoFiguresAreValidNonBlankImages) {
   const Result s = run("sweep " + tmp.file("sweep.toml") + " --out " + tmp.file("sweep") + " --jobs 2");
   ASSERT_EQ(s.code, 0) << s.output;
   expected[tmp.file("sweep/phase_diagram.png")] = {960, 720};
+  expected[tmp.file("sweep/defects_vs_activity.png")] = {1350, 570};
 
   std::vector<fs::path> files;
   for (const auto& [f, size] : expected) {
