@@ -112,7 +112,7 @@ void Simulation::ensure_sums() {
   const int n = n_cells();
   {
     PhaseTimer t(phase_["own w, B"]);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) own_contributions(i);
   }
   std::vector<io::PatchPlacement> pl(n);
@@ -127,7 +127,7 @@ void Simulation::ensure_sums() {
     sums_.assemble(pl, contrib);
   }
   PhaseTimer t(phase_["gather others"]);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) gather_others(i);
   sums_current_ = true;
 }
@@ -335,7 +335,7 @@ void Simulation::recentre(int i) {
 
 void Simulation::assemble_model_sums() {
   const int n = n_cells(), nch = model_->n_sum_channels();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     const CellView v{cells_[i], work_[i], cfg_.grid};
     model_->sum_contributions(i, v, work_[i].model_own);
@@ -347,7 +347,7 @@ void Simulation::assemble_model_sums() {
     for (int c = 0; c < nch; ++c) contrib[c][i] = work_[i].model_own[c].data();
   }
   model_sums_.assemble(pl, contrib);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i)
     for (int c = 0; c < nch; ++c) model_sums_.gather(c, cells_[i].patch.placement(), work_[i].model_sum[c].data());
 }
@@ -357,7 +357,7 @@ void Simulation::step() {
   if (model_->n_sum_channels() > 0) assemble_model_sums();
   if (cfg_.v0 != 0.0 || !model_->field_names().empty()) {
     PhaseTimer t(phase_["advect"]);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) advect_cell(i);
     sums_current_ = false;
   }
@@ -365,7 +365,7 @@ void Simulation::step() {
   std::vector<std::string> fail(n);
   {
     PhaseTimer t(phase_["relax (incl. FFT)"]);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) update_cell(i, false, fail[i]);
   }
   sums_current_ = false;
@@ -380,7 +380,7 @@ void Simulation::relax(double duration) {
   for (long k = 0; k < steps; ++k) {
     ensure_sums();
     std::vector<std::string> fail(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) update_cell(i, true, fail[i]);
     sums_current_ = false;
     for (const auto& f : fail)
@@ -397,7 +397,7 @@ double Simulation::mean_krylov_iterations() const {
 
 void Simulation::fft_only_pass() {
   const int n = n_cells();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     auto& s = scratch_[omp_get_thread_num()];
     s.rhs = cells_[i].patch.phi;
@@ -411,7 +411,7 @@ std::map<std::string, double> Simulation::energies() {
   const auto names = energy_names();
   const int nt = int(terms_.size());
   std::vector<double> e(std::size_t(n) * names.size(), 0.0);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     const CellView v{cells_[i], work_[i], cfg_.grid};
     for (int k = 0; k < nt; ++k) e[std::size_t(i) * names.size() + k] = terms_[k]->energy(v);
