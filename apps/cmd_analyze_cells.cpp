@@ -29,6 +29,7 @@ struct AnalyzeCellsOptions {
   std::string out;
   double pixel_size = 1.0;
   double frame_interval = 1.0;
+  std::int64_t max_pixels = io::kDefaultMaxImagePixels;
   double max_gap = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
@@ -81,6 +82,7 @@ void run(const AnalyzeCellsOptions& o) {
   img.pixel_size = o.pixel_size;
   img.frame_interval = o.frame_interval;
   img.skeleton = o.skeleton;
+  img.max_pixels = o.max_pixels;
   const auto source = io::open_frame_source(o.input, img);
 
   analysis::CellAnalysisOptions opts;
@@ -132,6 +134,8 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--frame-interval", o->frame_interval, "image input: time units per frame")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--max-pixels", o->max_pixels, "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 bytes of memory per pixel)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "
                   "units (default: 2 pixels / grid spacings)")

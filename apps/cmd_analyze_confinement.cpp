@@ -27,6 +27,7 @@ struct InputOptions {
   std::string out;
   double pixel_size = 1.0;
   double frame_interval = 1.0;
+  std::int64_t max_pixels = io::kDefaultMaxImagePixels;  // same layout as in cmd_analyze_defects.cpp
   bool skeleton = false;
   bool no_figures = false;
 };

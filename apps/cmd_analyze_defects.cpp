@@ -77,6 +77,7 @@ struct InputOptions {
   std::string out;
   double pixel_size = 1.0;
   double frame_interval = 1.0;
+  std::int64_t max_pixels = io::kDefaultMaxImagePixels;
   bool skeleton = false;
   bool no_figures = false;
 };
@@ -93,6 +94,8 @@ void add_input_options(CLI::App* cmd, InputOptions& o) {
   cmd->add_option("--frame-interval", o.frame_interval, "image input: time units per frame")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--max-pixels", o.max_pixels, "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 bytes of memory per pixel)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--skeleton", o.skeleton, "image input is a membrane skeleton");
   cmd->add_flag("--no-figures", o.no_figures, "write tables only");
 }
@@ -102,6 +105,7 @@ std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
   img.pixel_size = o.pixel_size;
   img.frame_interval = o.frame_interval;
   img.skeleton = o.skeleton;
+  img.max_pixels = o.max_pixels;
   return io::open_frame_source(o.input, img);
 }
 

@@ -43,6 +43,7 @@ struct ExportOptions {
   std::string out;
   double pixel_size = 1.0;
   double frame_interval = 1.0;
+  std::int64_t max_pixels = io::kDefaultMaxImagePixels;
   bool skeleton = false;
   int every = 1;
   int max_frames = -1;
@@ -266,6 +267,7 @@ void run(const ExportOptions& o) {
   img.pixel_size = o.pixel_size;
   img.frame_interval = o.frame_interval;
   img.skeleton = o.skeleton;
+  img.max_pixels = o.max_pixels;
   const auto source = io::open_frame_source(o.input, img);
   if (source->n_frames() < 1) throw InputError("no frames in " + source->description());
 
@@ -336,6 +338,10 @@ void register_export_vtk(CLI::App& app) {
   cmd->add_option("--frame-interval", o->frame_interval, "image input: time units per frame")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--max-pixels", o->max_pixels,
+                  "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 "
+                  "bytes of memory per pixel)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--skeleton", o->skeleton, "image input is a membrane skeleton");
   cmd->add_option("--every", o->every, "export every N-th frame")
       ->check(CLI::PositiveNumber)

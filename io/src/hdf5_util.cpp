@@ -41,6 +41,20 @@ void check_status(herr_t st, const std::string& what) {
 bool has_attr(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
 
 namespace {
+// Opens attribute `name` and checks that it holds exactly one value: the
+// readers below read one value into a buffer of one, so an array-valued
+// attribute from a foreign or damaged file must not reach H5Aread.
+Handle open_scalar_attr(hid_t obj, const std::string& name, const std::string& file) {
+  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
+  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  Handle space(H5Aget_space(attr));
+  if (!space.valid() || H5Sget_simple_extent_npoints(space) != 1)
+    throw InputError(fmt::format("{}: attribute '{}' does not hold a single value", file, name));
+  return attr;
+}
+}  // namespace
+
+namespace {
 void replace_attr(hid_t obj, const std::string& name) {
   if (has_attr(obj, name)) H5Adelete(obj, name.c_str());
 }
@@ -73,8 +87,7 @@ void write_attr(hid_t obj, const std::string& name, long value) {
 }
 
 std::string read_attr_string(hid_t obj, const std::string& name, const std::string& file) {
-  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
-  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  Handle attr = open_scalar_attr(obj, name, file);
   Handle ftype(H5Aget_type(attr));
   if (H5Tget_class(ftype) != H5T_STRING) throw InputError(fmt::format("{}: attribute '{}' is not a string", file, name));
   if (H5Tis_variable_str(ftype) > 0) {
@@ -95,16 +108,14 @@ std::string read_attr_string(hid_t obj, const std::string& name, const std::stri
 }
 
 double read_attr_double(hid_t obj, const std::string& name, const std::string& file) {
-  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
-  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  Handle attr = open_scalar_attr(obj, name, file);
   double v = 0;
   check_status(H5Aread(attr, H5T_NATIVE_DOUBLE, &v), file + ": cannot read attribute " + name);
   return v;
 }
 
 long read_attr_long(hid_t obj, const std::string& name, const std::string& file) {
-  if (!has_attr(obj, name)) throw InputError(fmt::format("{}: missing attribute '{}'", file, name));
-  Handle attr(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), file + ": cannot open attribute " + name));
+  Handle attr = open_scalar_attr(obj, name, file);
   long long v = 0;
   check_status(H5Aread(attr, H5T_NATIVE_LLONG, &v), file + ": cannot read attribute " + name);
   return long(v);

@@ -360,6 +360,19 @@ bool split_hdf5(const std::string& input, std::string* file, std::string* datase
   return true;
 }
 
+// Refuses a frame too large to read, before any pixel is decoded: the limit
+// and the memory estimate are in the message so the user can decide.
+void check_frame_size(std::int64_t w, std::int64_t h, std::int64_t max_pixels, const std::string& where) {
+  if (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() || w * h > max_pixels) {
+    const double gib = double(w) * double(h) * kImageBytesPerPixel / double(1 << 30);
+    throw InputError(fmt::format(
+        "{}: {} x {} pixels ({:.0f} Mpixel) exceed the limit of {} pixels per frame; reading and "
+        "analysing it would need about {:.1f} GiB of memory. Raise the limit with --max-pixels N "
+        "if the machine has that memory, or crop / downsample the image",
+        where, w, h, double(w) * double(h) / 1e6, max_pixels, gib));
+  }
+}
+
 // --------------------------------------------------------------- folders ----
 
 // Natural order of numbered files: by the last run of digits, then by name.
@@ -406,11 +419,12 @@ struct LabelStack::Impl {
   mutable std::string tiff_file;
 };
 
-LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>()) {
+LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl_(std::make_unique<Impl>()) {
   std::error_code ec;
   std::string h5file, h5set;
   auto& entries = impl_->entries;
-  auto size_check = [&](int w, int h, const std::string& where) {
+  auto size_check = [&](std::int64_t w, std::int64_t h, const std::string& where) {
+    check_frame_size(w, h, max_pixels, where.front() == '\'' ? where : fmt::format("'{}' {}", input, where));
     if (info_.nx == 0) {
       info_.nx = w;
       info_.ny = h;
@@ -439,6 +453,11 @@ LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>(
     info_.kind = "HDF5";
     H5Dataset d(h5file, h5set);
     const bool stack = d.dims.size() == 3;
+    const std::string where = fmt::format("'{}:{}'", h5file, h5set);
+    check_frame_size(std::int64_t(std::min<hsize_t>(d.dims[stack ? 2 : 1], hsize_t(1) << 40)),
+                     std::int64_t(std::min<hsize_t>(d.dims[stack ? 1 : 0], hsize_t(1) << 40)), max_pixels, where);
+    if (stack && d.dims[0] > hsize_t(std::numeric_limits<int>::max()))
+      throw InputError(fmt::format("{}: {} frames is too many", where, d.dims[0]));
     info_.ny = int(d.dims[stack ? 1 : 0]);
     info_.nx = int(d.dims[stack ? 2 : 1]);
     const int n = stack ? int(d.dims[0]) : 1;
@@ -450,6 +469,7 @@ LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>(
       info_.kind = "PNG";
       Entry e{Container::png, input, "", 0};
       png_read(input, &info_.nx, &info_.ny, nullptr);
+      check_frame_size(info_.nx, info_.ny, max_pixels, fmt::format("'{}'", input));
       entries.push_back(e);
     } else if (has_ext(p, {".tif", ".tiff"})) {
       info_.kind = "TIFF";
@@ -457,12 +477,20 @@ LabelStack::LabelStack(const std::string& input) : impl_(std::make_unique<Impl>(
       impl_->tiff_pages = n;
       TiffHandle t(input);
       for (int k = 0; k < n; ++k) {
-        TIFFSetDirectory(t.tif, tdir_t(k));
+        if (!TIFFSetDirectory(t.tif, tdir_t(k)))
+          throw InputError(fmt::format("'{}' page {}: cannot select page", input, k));
         const TiffPage pg = tiff_page_info(t.tif, fmt::format("'{}' page {}", input, k));
-        size_check(int(pg.w), int(pg.h), fmt::format("page {}", k));
+        size_check(pg.w, pg.h, fmt::format("page {}", k));
         entries.push_back({Container::tiff, input, "", k});
       }
     } else if (has_ext(p, {".h5", ".hdf5", ".he5"})) {
+      {
+        H5Quiet quiet;
+        const hid_t f = H5Fopen(input.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+        if (f < 0)
+          throw InputError(fmt::format("'{}': cannot open HDF5 file (truncated, damaged or not HDF5)", input));
+        H5Fclose(f);
+      }
       throw InputError(fmt::format(
           "'{}' is an HDF5 file but not a cellfield trajectory; name the label dataset as "
           "'{}:/path/to/dataset'",

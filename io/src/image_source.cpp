@@ -13,7 +13,7 @@ namespace {
 class ImageFrameSource final : public FrameSource {
  public:
   ImageFrameSource(const std::string& input, const ImageOptions& opts)
-      : input_(input), opts_(opts), stack_(input) {}
+      : input_(input), opts_(opts), stack_(input, opts.max_pixels) {}
 
   int n_frames() const override { return stack_.info().n_frames; }
 

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <limits>
 #include <map>
 
 #include "cellfield/io/error.hpp"
@@ -102,6 +103,11 @@ Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int i
         "'{}' frame {}: a single label ({}); a label image needs at least two cells (if this is "
         "a membrane skeleton, pass --skeleton)",
         source, index, boxes.begin()->first));
+  // CellRecord::label is an int: a label of 2^31 or more would come out negative.
+  if (const auto last = boxes.rbegin()->first; last > std::uint32_t(std::numeric_limits<int>::max()))
+    throw InputError(fmt::format("'{}' frame {}: label {} is above the largest supported label {}; renumber the "
+                                 "labels (they need not be contiguous)",
+                                 source, index, last, std::numeric_limits<int>::max()));
   if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
     throw Error(fmt::format("pixel size and frame interval must be positive (got {} and {})",
                             opts.pixel_size, opts.frame_interval));

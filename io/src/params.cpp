@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <toml.hpp>
@@ -96,6 +97,35 @@ void check_range(const ParamSpec& spec, const ParamValue& val, const std::string
       throw Error(fmt::format("{}: key '{}' = \"{}\" is not one of: {}", where, spec.key, s, list));
     }
   }
+}
+
+// toml11 explains a syntax error over several lines (message, file, the line
+// with a caret, hints); cellfield errors are one line: "line N: message
+// (explanation): source text".
+std::string one_line_toml_error(const std::string& what) {
+  std::vector<std::string> lines;
+  std::istringstream is(what);
+  for (std::string l; std::getline(is, l);) lines.push_back(l);
+  if (lines.empty()) return what;
+  std::string msg = lines[0];
+  if (msg.rfind("[error] ", 0) == 0) msg = msg.substr(8);
+  std::string lineno, text, note;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto bar = lines[i].find(" | ");
+    if (bar == std::string::npos) continue;
+    const std::string left = lines[i].substr(0, bar), right = lines[i].substr(bar + 3);
+    if (left.find_first_not_of(' ') != std::string::npos && lineno.empty()) {
+      lineno = left.substr(left.find_first_not_of(' '));
+      text = right;
+    } else if (!lineno.empty() && note.empty()) {
+      const auto dash = right.find("--- ");
+      if (dash != std::string::npos) note = right.substr(dash + 4);
+    }
+  }
+  std::string out = lineno.empty() ? msg : "line " + lineno + ": " + msg;
+  if (!note.empty()) out += " (" + note + ")";
+  if (!text.empty()) out += ": " + text;
+  return out;
 }
 
 toml::value parse_override_value(const std::string& text) {
@@ -229,7 +259,7 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
       std::istringstream is(toml_text);
       doc = toml::parse(is, source);
     } catch (const toml::syntax_error& e) {
-      throw Error(fmt::format("{}: malformed TOML: {}", source, e.what()));
+      throw Error(fmt::format("{}: malformed TOML: {}", source, one_line_toml_error(e.what())));
     } catch (const std::exception& e) {
       throw Error(fmt::format("{}: cannot parse TOML: {}", source, e.what()));
     }
@@ -264,10 +294,14 @@ Params load_params(const ParamRegistry& reg, const std::string& path, const std:
   std::string text;
   std::string source = path.empty() ? "defaults" : path;
   if (!path.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+      throw Error(fmt::format("{}: cannot open config file (it is a folder)", path));
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(fmt::format("{}: cannot open config file", path));
     std::ostringstream ss;
     ss << in.rdbuf();
+    if (in.bad()) throw Error(fmt::format("{}: cannot read config file", path));
     text = ss.str();
     if (text.empty()) text = "\n";
   }

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -28,7 +29,9 @@ Handle make_fapl_latest() {
 void write_params(hid_t file, const Params& params) {
   Handle g(h5::check(H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create /parameters"));
   h5::write_attr(g, "toml", params.to_toml());
-  for (const auto& [k, v] : params.values()) {
+  for (const auto& kv : params.values()) {
+    const std::string& k = kv.first;  // not a structured binding: clang 14 cannot capture those
+    const ParamValue& v = kv.second;
     std::visit(
         [&](const auto& x) {
           using T = std::decay_t<decltype(x)>;
@@ -226,10 +229,28 @@ Handle open_ro(const std::string& path) {
   if (!f.valid()) f = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   return f;
 }
-Handle open_dset(hid_t loc, const std::string& name, const std::string& path) {
+// Opens a per-frame dataset and checks that each item (one frame) has the shape
+// `item`: reads copy one item into a buffer of exactly that size, so a foreign
+// or damaged file with other dimensions must be refused here.
+Handle open_dset(hid_t loc, const std::string& name, const std::string& path, const std::vector<hsize_t>& item) {
   if (!h5::has_link(loc, name)) throw InputError(fmt::format("{}: not a complete cellfield trajectory (missing {})", path, name));
-  return Handle(h5::check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), path + ": cannot open " + name));
+  Handle d(h5::check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), path + ": cannot open " + name));
+  const auto dd = h5::dims(d);
+  bool ok = dd.size() == item.size() + 1;
+  for (std::size_t i = 0; ok && i < item.size(); ++i) ok = dd[i + 1] == item[i];
+  if (!ok) {
+    std::string want = "frames";
+    for (auto x : item) want += fmt::format(" x {}", x);
+    std::string got;
+    for (auto x : dd) got += fmt::format("{}{}", got.empty() ? "" : " x ", x);
+    throw InputError(fmt::format("{}: /frames/{} has shape ({}), expected ({})", path, name, got, want));
+  }
+  return d;
 }
+// Largest frame the reader accepts: n_cells * patch_size^2 values of phi. A
+// damaged header could otherwise ask for terabytes (2^28 floats = 1 GiB, i.e.
+// 10000 cells of 160^2 points).
+constexpr double kMaxPatchValues = double(1 << 28);
 }  // namespace
 
 bool is_cellfield_trajectory(const std::string& path) {
@@ -271,6 +292,10 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   if (lay.grid.nx <= 0 || lay.grid.ny <= 0 || !(lay.grid.h > 0))
     throw InputError(fmt::format("{}: invalid grid {}x{} h={}", path, lay.grid.nx, lay.grid.ny, lay.grid.h));
   if (h5::has_link(grid, "allowed")) {
+    Handle a(h5::check(H5Dopen2(grid, "allowed", H5P_DEFAULT), path + ": cannot open /grid/allowed"));
+    const auto ad = h5::dims(a);
+    if (ad.size() != 2 || ad[0] != hsize_t(lay.grid.ny) || ad[1] != hsize_t(lay.grid.nx))
+      throw InputError(fmt::format("{}: /grid/allowed is not {} x {}", path, lay.grid.ny, lay.grid.nx));
     lay.allowed.resize(lay.grid.size());
     h5::read_dataset(grid, "allowed", H5T_NATIVE_UCHAR, lay.allowed.size(), lay.allowed.data(), path);
   }
@@ -291,17 +316,17 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   lay.cell_fields = split(h5::read_attr_string(cells, "fields", path));
   if (h5::has_attr(cells, "scalars")) lay.cell_scalars = split(h5::read_attr_string(cells, "scalars", path));
   Handle frames(h5::check(H5Gopen2(m.file, "frames", H5P_DEFAULT), path + ": missing /frames"));
-  m.time = open_dset(frames, "time", path);
-  m.step = open_dset(frames, "step", path);
-  m.offset = open_dset(frames, "offset", path);
-  m.phi = open_dset(frames, "phi", path);
-  m.com = open_dset(frames, "com", path);
-  m.velocity = open_dset(frames, "velocity", path);
-  m.polarity = open_dset(frames, "polarity", path);
-  m.orientation = open_dset(frames, "orientation", path);
-  const auto pd = h5::dims(m.phi);
-  if (pd.size() != 4 || int(pd[1]) != lay.n_cells || int(pd[2]) != lay.patch_size || int(pd[3]) != lay.patch_size)
-    throw InputError(fmt::format("{}: /frames/phi has an unexpected shape", path));
+  if (lay.n_cells < 1 || lay.patch_size < 1 || double(lay.n_cells) * lay.patch_size * lay.patch_size > kMaxPatchValues)
+    throw InputError(fmt::format("{}: invalid /cells: n_cells = {}, patch_size = {}", path, lay.n_cells, lay.patch_size));
+  const hsize_t n = hsize_t(lay.n_cells), L = hsize_t(lay.patch_size);
+  m.time = open_dset(frames, "time", path, {});
+  m.step = open_dset(frames, "step", path, {});
+  m.offset = open_dset(frames, "offset", path, {n, 2});
+  m.phi = open_dset(frames, "phi", path, {n, L, L});
+  m.com = open_dset(frames, "com", path, {n, 2});
+  m.velocity = open_dset(frames, "velocity", path, {n, 2});
+  m.polarity = open_dset(frames, "polarity", path, {n, 2});
+  m.orientation = open_dset(frames, "orientation", path, {n});
   // Every energy dataset present is an energy term.
   if (h5::has_link(frames, "energy")) {
     Handle eg(H5Gopen2(frames, "energy", H5P_DEFAULT));
@@ -309,11 +334,11 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
     H5Literate(eg, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
     for (const auto& name : names) {
       lay.energy_terms.push_back(name);
-      m.energy.push_back(open_dset(eg, name, path));
+      m.energy.push_back(open_dset(eg, name, path, {}));
     }
   }
-  for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path));
-  for (const auto& f : lay.cell_scalars) m.scalars.push_back(open_dset(frames, "scalars/" + f, path));
+  for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path, {n, L, L}));
+  for (const auto& f : lay.cell_scalars) m.scalars.push_back(open_dset(frames, "scalars/" + f, path, {n}));
   // A frame is complete once its time is written (the writer writes time last).
   m.frames = int(h5::dims(m.time)[0]);
   for (const Handle* d : {&m.step, &m.offset, &m.phi, &m.com}) {
@@ -368,6 +393,15 @@ Frame TrajectoryReader::read(int k) const {
     c.polarity = {pol[2 * i], pol[2 * i + 1]};
     c.orientation = ori[i];
   }
+  // A non-finite phase field is a damaged file (the solver stops before writing
+  // one): refuse it here so that no analysis or export computes with it.
+  auto check_finite = [&](const std::vector<float>& v, const std::string& field) {
+    for (std::size_t j = 0; j < v.size(); ++j)
+      if (!std::isfinite(v[j]))
+        throw InputError(fmt::format("{}: cell {} has a non-finite {} ({} at patch point {})", what, j / (std::size_t(L) * L),
+                                     field, v[j], j % (std::size_t(L) * L)));
+  };
+  check_finite(phi, "phi");
   for (std::size_t e = 0; e < lay.energy_terms.size(); ++e) {
     double v = kNaN;
     if (h5::dims(m.energy[e])[0] > hsize_t(k)) h5::read_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v, what);
@@ -375,6 +409,7 @@ Frame TrajectoryReader::read(int k) const {
   }
   for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
     h5::read_item(m.fields[q], k, H5T_NATIVE_FLOAT, phi.data(), what);
+    check_finite(phi, "field " + lay.cell_fields[q]);
     for (int i = 0; i < n; ++i)
       f.cells[i].fields[lay.cell_fields[q]].assign(phi.begin() + std::size_t(i) * L * L,
                                                    phi.begin() + std::size_t(i + 1) * L * L);

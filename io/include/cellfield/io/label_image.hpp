@@ -45,7 +45,9 @@ struct ImageStackInfo {
 // frames of different sizes.
 class LabelStack {
  public:
-  explicit LabelStack(const std::string& input);
+  // Refuses (InputError, from the headers) frames of more than `max_pixels`
+  // pixels, stating the memory they would need.
+  explicit LabelStack(const std::string& input, std::int64_t max_pixels = kDefaultMaxImagePixels);
   ~LabelStack();
   LabelStack(const LabelStack&) = delete;
   LabelStack& operator=(const LabelStack&) = delete;
@@ -77,7 +79,8 @@ LabelImage skeleton_to_labels(const LabelImage& skeleton);
 // One Frame: a +1/-1 indicator patch per label (bounding box plus margin).
 // grid.periodic = false, grid.h = pixel_size, time = index * frame_interval.
 // Throws InputError (naming `source` and the frame) when the image holds no
-// cell or a single label.
+// cell, a single label, or a label above 2^31 - 1. Labels need not be
+// contiguous: each distinct value is one cell, cells sorted by label.
 Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int index,
                         const std::string& source);
 
