@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <new>
 
 #include "cellfield/io/error.hpp"
 #include "subcommands.hpp"
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
   } catch (const cellfield::Error& e) {
     fmt::print(stderr, "cellfield: error: {}\n", e.what());
     return int(e.code());
+  } catch (const std::bad_alloc&) {
+    // Not a bug: the input or the configuration needs more memory than there is.
+    fmt::print(stderr, "cellfield: error: out of memory (input or configuration too large for this machine)\n");
+    return int(cellfield::ExitCode::runtime);
   } catch (const std::exception& e) {
     fmt::print(stderr, "cellfield: internal error: {}\n", e.what());
     return int(cellfield::ExitCode::internal);
