@@ -1,0 +1,404 @@
+// The table of bad inputs in docs/errors.md, row by row, through the
+// `cellfield` executable: each bad input gives exit code 2 (usage / config),
+// 3 (input data) or 4 (runtime) and one message naming the key, file, frame or
+// label; inputs that look odd but are valid (non-contiguous labels, 64-bit or
+// float labels, a 1-pixel cell) are analysed correctly. Inputs are built in a
+// temporary folder with libtiff and the HDF5 C API.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <sys/wait.h>
+#include <tiffio.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cellfield/io/label_image.hpp"
+#include "cellfield/io/params.hpp"
+#include "cellfield/io/trajectory.hpp"
+#include "temp_dir.hpp"
+
+using namespace cellfield;
+namespace fs = std::filesystem;
+using synth::TempDir;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+// Runs and checks the exit code and that every fragment is in the output.
+void expect_failure(const std::string& args, int code, std::initializer_list<std::string> fragments) {
+  const Result r = run(args);
+  EXPECT_EQ(r.code, code) << args << "\n" << r.output;
+  for (const auto& f : fragments) EXPECT_NE(r.output.find(f), std::string::npos) << "'" << f << "' not in:\n" << r.output;
+  // One line, no HDF5 / libtiff diagnostics on the way.
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+}
+
+std::string write_text(const TempDir& tmp, const std::string& name, const std::string& text) {
+  const auto path = tmp.file(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+const char* kSmall =
+    "[domain]\nlx = 24.0\nly = 24.0\n[numerics]\npatch_size = 64\n[init]\nn_cells = 9\npacking = 0.6\n"
+    "relax_time = 0.0\n[physics]\nv0 = 1.0\n[run]\nt_end = 0.01\n[output]\ndt = 0.01\n";
+
+// A w x h label image of a cols x rows grid of blocks separated by 1-pixel gaps,
+// block k (raster order) labelled labels[k].
+io::LabelImage block_grid(int cols, int rows, int block, const std::vector<std::uint32_t>& labels) {
+  io::LabelImage img;
+  img.nx = cols * (block + 1) + 1;
+  img.ny = rows * (block + 1) + 1;
+  img.labels.assign(std::size_t(img.nx) * img.ny, 0);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      for (int y = 0; y < block; ++y)
+        for (int x = 0; x < block; ++x)
+          img.labels[std::size_t(1 + r * (block + 1) + y) * img.nx + 1 + c * (block + 1) + x] =
+              labels[std::size_t(r * cols + c)];
+  return img;
+}
+
+// One-page TIFF with raw samples of any integer/float type (the io writers
+// cover only u8..u32, f32, f64).
+template <class T>
+void write_raw_tiff(const std::string& path, int nx, int ny, const std::vector<T>& px, int format) {
+  TIFF* t = TIFFOpen(path.c_str(), "w");
+  ASSERT_NE(t, nullptr);
+  TIFFSetField(t, TIFFTAG_IMAGEWIDTH, std::uint32_t(nx));
+  TIFFSetField(t, TIFFTAG_IMAGELENGTH, std::uint32_t(ny));
+  TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, int(8 * sizeof(T)));
+  TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, format);
+  TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+  TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+  TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+  TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, std::uint32_t(ny));
+  std::vector<T> row(nx);
+  for (int y = 0; y < ny; ++y) {
+    std::copy(px.begin() + std::size_t(y) * nx, px.begin() + std::size_t(y + 1) * nx, row.begin());
+    ASSERT_GE(TIFFWriteScanline(t, row.data(), std::uint32_t(y), 0), 0);
+  }
+  TIFFClose(t);
+}
+
+// cells.csv -> rows of column name -> text.
+std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> cols;
+  std::vector<std::map<std::string, std::string>> rows;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string tok;
+    while (std::getline(ss, tok, ',')) out.push_back(tok);
+    return out;
+  };
+  if (std::getline(in, line)) cols = split(line);
+  while (std::getline(in, line)) {
+    const auto v = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < cols.size() && i < v.size(); ++i) row[cols[i]] = v[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+io::Params tiny_params() {
+  io::ParamRegistry r;
+  r.real("physics.eps", 1.0, 0, 10, "length", "interface width");
+  return io::parse_params(r, "", "test");
+}
+
+// A small valid trajectory: 4 disc-shaped cells of radius 5 on a 40 x 40 grid.
+std::string write_trajectory(const TempDir& tmp, const std::string& name, int n_frames, bool nan_in_last) {
+  io::TrajectoryLayout lay;
+  lay.grid = {40, 40, 1.0, true};
+  lay.n_cells = 4;
+  lay.patch_size = 16;
+  lay.model = "random";
+  lay.energy_terms = {"cahn_hilliard"};
+  const auto path = tmp.file(name);
+  io::TrajectoryWriter w(path, lay, tiny_params());
+  for (int k = 0; k < n_frames; ++k) {
+    io::Frame f;
+    f.time = k;
+    f.step = k;
+    f.energy = {{"cahn_hilliard", 1.0}};
+    for (int i = 0; i < 4; ++i) {
+      io::CellRecord c;
+      c.label = i;
+      c.patch = {2 + 20 * (i % 2), 2 + 20 * (i / 2), 16, 16};
+      for (int b = 0; b < 16; ++b)
+        for (int a = 0; a < 16; ++a) c.phi.push_back(float(std::tanh(5.0 - std::hypot(a - 7.5, b - 7.5))));
+      c.com = {c.patch.ox + 7.5, c.patch.oy + 7.5};
+      c.velocity = {0, 0};
+      c.polarity = {1, 0};
+      c.orientation = 0;
+      if (nan_in_last && k == n_frames - 1 && i == 2) c.phi[40] = std::numeric_limits<float>::quiet_NaN();
+      f.cells.push_back(c);
+    }
+    w.append(f);
+  }
+  return path;
+}
+
+}  // namespace
+
+// ---- configuration (exit 2) ------------------------------------------------
+
+TEST(Errors, MalformedToml) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "bad.toml", "[physics\nCa = 0.1\n");
+  expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "malformed TOML"});
+}
+
+TEST(Errors, ConfigIsAFolderOrUnreadable) {
+  TempDir tmp;
+  expect_failure("run " + tmp.path().string() + " --out " + tmp.file("out"), 2, {tmp.path().string(), "folder"});
+  if (::geteuid() != 0) {  // root reads any file
+    const auto cfg = write_text(tmp, "locked.toml", kSmall);
+    fs::permissions(cfg, fs::perms::none);
+    expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "cannot open"});
+  }
+}
+
+TEST(Errors, MoreCellsThanFit) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "crowd.toml", kSmall);
+  expect_failure("run " + cfg + " --set init.n_cells=100 --set init.radius=3 --out " + tmp.file("out"), 2,
+                 {"init.n_cells = 100", "do not fit"});
+}
+
+TEST(Errors, NanInInitFile) {
+  TempDir tmp;
+  const auto csv = write_text(tmp, "init.csv", "x,y\n5,5\n12,nan\n");
+  const auto cfg = write_text(tmp, "file.toml", kSmall);
+  expect_failure("run " + cfg + " --set init.method=file --set init.n_cells=2 --set init.file=" + csv + " --out " +
+                     tmp.file("out"),
+                 2, {csv + ":3", "'nan' is not a finite number"});
+}
+
+// ---- trajectories (exit 3) -------------------------------------------------
+
+TEST(Errors, MissingInputFile) {
+  TempDir tmp;
+  expect_failure("analyze cells " + tmp.file("nothing.h5") + " --out " + tmp.file("out") + " --no-figures", 3,
+                 {tmp.file("nothing.h5"), "does not exist"});
+}
+
+TEST(Errors, ForeignHdf5) {
+  TempDir tmp;
+  const auto path = tmp.file("foreign.h5");
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  H5Fclose(f);
+  expect_failure("analyze cells " + path + " --out " + tmp.file("out") + " --no-figures", 3,
+                 {path, "not a cellfield trajectory"});
+}
+
+TEST(Errors, TruncatedTrajectory) {
+  TempDir tmp;
+  const auto good = write_trajectory(tmp, "good.h5", 3, false);
+  std::ifstream in(good, std::ios::binary);
+  const std::string data((std::istreambuf_iterator<char>(in)), {});
+  for (const double frac : {0.3, 0.9}) {
+    const auto cut = tmp.file("cut" + std::to_string(int(frac * 10)) + ".h5");
+    std::ofstream(cut, std::ios::binary).write(data.data(), std::streamsize(data.size() * frac));
+    expect_failure("analyze cells " + cut + " --out " + tmp.file("out") + " --no-figures", 3, {cut});
+  }
+}
+
+TEST(Errors, NewerTrajectoryFormat) {
+  TempDir tmp;
+  const auto path = write_trajectory(tmp, "newer.h5", 1, false);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  const hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
+  const long long v = io::kTrajectoryFormatVersion + 1;
+  H5Awrite(a, H5T_NATIVE_LLONG, &v);
+  H5Aclose(a);
+  H5Fclose(f);
+  expect_failure("analyze cells " + path + " --out " + tmp.file("out") + " --no-figures", 3,
+                 {path, "format version 2 is newer"});
+}
+
+TEST(Errors, NanPhaseFieldInTrajectory) {
+  TempDir tmp;
+  const auto path = write_trajectory(tmp, "nan.h5", 2, true);
+  expect_failure("analyze cells " + path + " --out " + tmp.file("cells") + " --no-figures", 3,
+                 {path + ": frame 1: cell 2 has a non-finite phi"});
+  expect_failure("analyze defects " + path + " --out " + tmp.file("defects") + " --no-figures", 3,
+                 {path + ": frame 1: cell 2"});
+  // Nothing half-done under the final names.
+  EXPECT_FALSE(fs::exists(tmp.file("cells") + "/cells.csv"));
+}
+
+// ---- label images (exit 3, or accepted) -------------------------------------
+
+TEST(Errors, EmptyAndSingleLabelImages) {
+  TempDir tmp;
+  io::write_label_tiff(tmp.file("empty.tif"), {block_grid(2, 2, 6, {0, 0, 0, 0})});
+  expect_failure("analyze cells " + tmp.file("empty.tif") + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {tmp.file("empty.tif"), "frame 0", "no cells"});
+  io::write_label_tiff(tmp.file("one.tif"), {block_grid(2, 2, 6, {0, 7, 0, 0})});
+  expect_failure("analyze cells " + tmp.file("one.tif") + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {tmp.file("one.tif"), "single label (7)"});
+}
+
+TEST(Errors, NonContiguousLabelsAreAnalysedLikeContiguousOnes) {
+  TempDir tmp;
+  const std::vector<std::uint32_t> sparse = {2, 17, 1000, 4096, 99999, 123456, 7000000, 2000000000, 2147483647};
+  const std::vector<std::uint32_t> dense = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  io::write_label_tiff(tmp.file("sparse.tif"), {block_grid(3, 3, 9, sparse)});
+  io::write_label_tiff(tmp.file("dense.tif"), {block_grid(3, 3, 9, dense)});
+  for (const char* n : {"sparse", "dense"}) {
+    const auto r = run(std::string("analyze cells ") + tmp.file(std::string(n) + ".tif") + " --out " +
+                       tmp.file(n) + " --no-figures");
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  const auto a = read_csv(tmp.file("sparse") + "/cells.csv");
+  const auto b = read_csv(tmp.file("dense") + "/cells.csv");
+  ASSERT_EQ(a.size(), 9u);
+  ASSERT_EQ(b.size(), 9u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].at("label"), std::to_string(sparse[i]));
+    for (const auto& [col, val] : b[i]) {
+      if (col == "label" || col == "track") continue;
+      EXPECT_EQ(a[i].at(col), val) << "row " << i << " column " << col;
+    }
+    // A 9 x 9 block: its phi = 0 contour cuts each corner by 1/8 pixel.
+    EXPECT_NEAR(std::stod(a[i].at("area")), 81.0, 0.6);
+  }
+}
+
+TEST(Errors, LabelAboveIntRangeRefused) {
+  TempDir tmp;
+  io::write_label_tiff(tmp.file("huge.tif"), {block_grid(2, 1, 6, {3, 3000000000u})});
+  expect_failure("analyze cells " + tmp.file("huge.tif") + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {tmp.file("huge.tif"), "label 3000000000"});
+}
+
+TEST(Errors, SixtyFourBitAndFloatLabels) {
+  TempDir tmp;
+  const io::LabelImage img = block_grid(2, 2, 8, {1, 2, 3, 40});
+  std::vector<std::uint64_t> u64(img.labels.begin(), img.labels.end());
+  std::vector<double> f64(img.labels.begin(), img.labels.end());
+  std::vector<float> f32(img.labels.begin(), img.labels.end());
+  write_raw_tiff(tmp.file("u64.tif"), img.nx, img.ny, u64, SAMPLEFORMAT_UINT);
+  write_raw_tiff(tmp.file("f64.tif"), img.nx, img.ny, f64, SAMPLEFORMAT_IEEEFP);
+  write_raw_tiff(tmp.file("f32.tif"), img.nx, img.ny, f32, SAMPLEFORMAT_IEEEFP);
+  for (const char* n : {"u64", "f64", "f32"}) {
+    const auto r = run(std::string("analyze cells ") + tmp.file(std::string(n) + ".tif") + " --out " + tmp.file(n) +
+                       " --no-figures");
+    ASSERT_EQ(r.code, 0) << n << ": " << r.output;
+    EXPECT_EQ(read_csv(tmp.file(n) + "/cells.csv").size(), 4u) << n;
+  }
+  u64[20] = std::uint64_t(1) << 40;  // does not fit 32 bits
+  write_raw_tiff(tmp.file("u64big.tif"), img.nx, img.ny, u64, SAMPLEFORMAT_UINT);
+  expect_failure("analyze cells " + tmp.file("u64big.tif") + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {tmp.file("u64big.tif"), "1099511627776 is not a label"});
+  f32[20] = std::numeric_limits<float>::quiet_NaN();
+  write_raw_tiff(tmp.file("f32nan.tif"), img.nx, img.ny, f32, SAMPLEFORMAT_IEEEFP);
+  expect_failure("analyze cells " + tmp.file("f32nan.tif") + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {tmp.file("f32nan.tif"), "pixel value nan is not a label"});
+}
+
+TEST(Errors, FramesOfDifferentSizes) {
+  TempDir tmp;
+  fs::create_directories(tmp.file("movie"));
+  io::write_label_png(tmp.file("movie/t1.png"), block_grid(2, 2, 6, {1, 2, 3, 4}), 8);
+  io::write_label_png(tmp.file("movie/t2.png"), block_grid(3, 2, 6, {1, 2, 3, 4, 5, 6}), 8);
+  expect_failure("analyze cells " + tmp.file("movie") + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {"different sizes", "t2.png", "22x15", "15x15"});
+}
+
+TEST(Errors, OnePixelCellIsKept) {
+  TempDir tmp;
+  io::LabelImage img = block_grid(2, 2, 8, {1, 2, 3, 4});
+  img.labels[std::size_t(9) * img.nx + 9] = 77;  // the gap crossing
+  io::write_label_tiff(tmp.file("dot.tif"), {img});
+  const auto r = run("analyze cells " + tmp.file("dot.tif") + " --out " + tmp.file("o") + " --no-figures");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto rows = read_csv(tmp.file("o") + "/cells.csv");
+  ASSERT_EQ(rows.size(), 5u);
+  EXPECT_EQ(rows[4].at("label"), "77");
+  const double area = std::stod(rows[4].at("area"));
+  EXPECT_GT(area, 0.0);
+  EXPECT_LE(area, 1.0);  // the contour of one pixel is the diamond of area 1/2
+  EXPECT_NEAR(std::stod(rows[4].at("x")), 9.0, 1e-9);
+  EXPECT_NEAR(std::stod(rows[4].at("y")), 9.0, 1e-9);
+}
+
+TEST(Errors, HugeImageRefusedFromItsHeader) {
+  // 20000 x 20000 pixels, 1 bit, deflate: a 50 kB file that would need
+  // gigabytes once decoded. Refused before any pixel is read.
+  TempDir tmp;
+  const auto path = tmp.file("huge.tif");
+  {
+    TIFF* t = TIFFOpen(path.c_str(), "w");
+    ASSERT_NE(t, nullptr);
+    const std::uint32_t n = 20000;
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, n);
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, n);
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 1);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(t, TIFFTAG_COMPRESSION, COMPRESSION_ADOBE_DEFLATE);
+    TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, std::uint32_t(1024));
+    std::vector<unsigned char> row(n / 8, 0);
+    for (std::uint32_t y = 0; y < n; ++y) ASSERT_GE(TIFFWriteScanline(t, row.data(), y, 0), 0);
+    TIFFClose(t);
+  }
+  ASSERT_LT(fs::file_size(path), 2u << 20);
+  expect_failure("analyze cells " + path + " --out " + tmp.file("o") + " --no-figures", 3,
+                 {path, "20000 x 20000 pixels", "exceed the limit of 67108864 pixels", "GiB", "--max-pixels"});
+  // The limit is an option: a lower one refuses a small image, which is read by default.
+  io::write_label_tiff(tmp.file("small.tif"), {block_grid(2, 2, 8, {1, 2, 3, 4})});
+  expect_failure("analyze cells " + tmp.file("small.tif") + " --max-pixels 100 --out " + tmp.file("o") +
+                     " --no-figures",
+                 3, {"19 x 19 pixels", "limit of 100 pixels"});
+  EXPECT_EQ(run("analyze cells " + tmp.file("small.tif") + " --out " + tmp.file("o") + " --no-figures").code, 0);
+}
+
+// ---- runtime (exit 4) ------------------------------------------------------
+
+TEST(Errors, BlowUpExitsWithCode4AndKeepsFrames) {
+  TempDir tmp;
+  // No stabilisation, a long step and a stiff interaction: unstable at step 1.
+  const auto cfg = write_text(tmp, "unstable.toml", kSmall);
+  const auto r = run("run " + cfg +
+                     " --set numerics.stabilization=0 --set numerics.tau=0.01 --set physics.In=0.008"
+                     " --set run.t_end=5 --set output.dt=0.01 --set output.checkpoint_dt=0 -q --threads 1 --out " +
+                     tmp.file("out"));
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("blow-up at step"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("in cell"), std::string::npos) << r.output;
+  io::TrajectoryReader traj(tmp.file("out") + "/trajectory.h5");
+  ASSERT_GE(traj.n_frames(), 2);  // frames 0 and 1, written before the failing step
+  for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+}
