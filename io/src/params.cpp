@@ -99,6 +99,41 @@ void check_range(const ParamSpec& spec, const ParamValue& val, const std::string
   }
 }
 
+// Offset of the first byte that is not part of valid UTF-8, or npos. TOML
+// documents must be UTF-8; checking here also keeps invalid bytes away from
+// toml11 3.7, whose error path for them reads out of bounds (found by fuzzing).
+std::size_t first_invalid_utf8(const std::string& s) {
+  std::size_t i = 0;
+  const std::size_t n = s.size();
+  while (i < n) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    std::size_t len = 0;
+    unsigned cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      len = 2, cp = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      len = 3, cp = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      len = 4, cp = c & 0x07;
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    for (std::size_t k = 1; k < len; ++k) {
+      const unsigned char d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xC0) != 0x80) return i;
+      cp = (cp << 6) | (d & 0x3F);
+    }
+    const unsigned min_cp[5] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < min_cp[len] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return i;
+    i += len;
+  }
+  return std::string::npos;
+}
+
 // toml11 explains a syntax error over several lines (message, file, the line
 // with a caret, hints); cellfield errors are one line: "line N: message
 // (explanation): source text".
@@ -129,6 +164,7 @@ std::string one_line_toml_error(const std::string& what) {
 }
 
 toml::value parse_override_value(const std::string& text) {
+  if (first_invalid_utf8(text) != std::string::npos) return toml::value(text);  // refused as a value later
   try {
     std::istringstream is("v = " + text);
     const auto doc = toml::parse(is, "--set");
@@ -254,6 +290,11 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
 
   std::vector<std::pair<std::string, toml::value>> entries;
   if (!toml_text.empty()) {
+    if (const auto bad = first_invalid_utf8(toml_text); bad != std::string::npos) {
+      const auto line = 1 + std::count(toml_text.begin(), toml_text.begin() + long(bad), '\n');
+      throw Error(fmt::format("{}: malformed TOML: line {}: byte 0x{:02x} is not valid UTF-8", source, line,
+                              static_cast<unsigned char>(toml_text[bad])));
+    }
     toml::value doc;
     try {
       std::istringstream is(toml_text);

@@ -178,6 +178,14 @@ TEST(Errors, MalformedToml) {
   expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "malformed TOML"});
 }
 
+TEST(Errors, InvalidUtf8InToml) {
+  // toml11 3.7 reads out of bounds on invalid UTF-8 in a literal string (found
+  // by fuzz_params): such bytes are refused before parsing.
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "latin1.toml", "[model]\nname = 'caf\xe9'\n");
+  expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "line 2", "0xe9 is not valid UTF-8"});
+}
+
 TEST(Errors, ConfigIsAFolderOrUnreadable) {
   TempDir tmp;
   expect_failure("run " + tmp.path().string() + " --out " + tmp.file("out"), 2, {tmp.path().string(), "folder"});
