@@ -225,7 +225,13 @@ struct TrajectoryReader::Impl {
 namespace {
 Handle open_ro(const std::string& path) {
   // SWMR read also opens a file whose writer was killed (its status flags still set).
-  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+  // A SWMR reader retries metadata whose checksum fails (the writer may be
+  // half-way through an update), by default 100 times with growing sleeps: a
+  // damaged file then hangs the open for minutes (found by fuzz_trajectory).
+  // A few attempts cover a concurrent writer's flush.
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_metadata_read_attempts(fapl, 8);
+  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl));
   if (!f.valid()) f = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   return f;
 }

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -239,6 +240,21 @@ TEST(Errors, TruncatedTrajectory) {
     std::ofstream(cut, std::ios::binary).write(data.data(), std::streamsize(data.size() * frac));
     expect_failure("analyze cells " + cut + " --out " + tmp.file("out") + " --no-figures", 3, {cut});
   }
+}
+
+TEST(Errors, DamagedSuperblockFailsFast) {
+  // A bad superblock checksum made the SWMR open retry for minutes (found by
+  // fuzz_trajectory); it must fail at once.
+  TempDir tmp;
+  const auto path = write_trajectory(tmp, "damaged.h5", 1, false);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(44);  // the superblock checksum (version 2/3 superblock: bytes 44..47)
+    f.put('\x5a');
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  expect_failure("analyze cells " + path + " --out " + tmp.file("out") + " --no-figures", 3, {path});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
 }
 
 TEST(Errors, NewerTrajectoryFormat) {
