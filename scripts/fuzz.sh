@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan + UBSan) in ${BUILD_DIR:-build-fuzz}
+# and runs each for ${FUZZ_SECONDS:-180} seconds on a copy of its seed corpus
+# (docs/fuzzing.md). Findings (crash-*, leak-*, oom-*, timeout-*) land in
+# ${FUZZ_OUT:-fuzz-out}/<target>/.
+#   scripts/fuzz.sh                   build and run all three targets
+#   scripts/fuzz.sh fuzz_params       only this one
+#   scripts/fuzz.sh --seeds           rewrite the binary seeds in tests/fuzz/corpus
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "${SKIP_DEPS:-0}" != "1" ]; then
+  bash scripts/install-deps.sh
+  SUDO=""; if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
+  # clang, libFuzzer (compiler-rt) and clang's OpenMP runtime: only the fuzz build needs them.
+  $SUDO apt-get install -y --no-install-recommends clang libclang-rt-14-dev libomp-14-dev
+fi
+BUILD_DIR=${BUILD_DIR:-build-fuzz}
+CC=clang CXX=clang++ cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCELLFIELD_FUZZ=ON -DCELLFIELD_SANITIZE=ON -DCELLFIELD_NATIVE=OFF -DCELLFIELD_BUILD_TESTS=OFF ${CMAKE_ARGS:-}
+cmake --build "$BUILD_DIR" -j "${JOBS:-2}" --target fuzzers
+CORPUS=tests/fuzz/corpus
+if [ "${1:-}" = "--seeds" ]; then
+  "$BUILD_DIR"/tests/fuzz/fuzz_make_seeds "$CORPUS"
+  exit 0
+fi
+declare -A SEEDS=([fuzz_params]=params [fuzz_label_image]=label_image [fuzz_trajectory]=trajectory)
+TARGETS=("$@")
+if [ ${#TARGETS[@]} -eq 0 ]; then TARGETS=(fuzz_params fuzz_label_image fuzz_trajectory); fi
+OUT=${FUZZ_OUT:-fuzz-out}
+BIN=$(cd "$BUILD_DIR/tests/fuzz" && pwd)
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+status=0
+for t in "${TARGETS[@]}"; do
+  mkdir -p "$OUT/$t/corpus"
+  cp -n "$CORPUS/${SEEDS[$t]}"/* "$OUT/$t/corpus/" 2>/dev/null || true
+  echo "== $t for ${FUZZ_SECONDS:-180} s"
+  (cd "$OUT/$t" && "$BIN/$t" corpus -max_total_time="${FUZZ_SECONDS:-180}" \
+    -max_len="${FUZZ_MAX_LEN:-65536}" -rss_limit_mb=2048 -timeout=20 -print_final_stats=1 ${FUZZ_ARGS:-}) || status=1
+done
+exit $status
