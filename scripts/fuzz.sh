@@ -29,6 +29,7 @@ if [ ${#TARGETS[@]} -eq 0 ]; then TARGETS=(fuzz_params fuzz_label_image fuzz_tra
 OUT=${FUZZ_OUT:-fuzz-out}
 BIN=$(cd "$BUILD_DIR/tests/fuzz" && pwd)
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 status=0
 for t in "${TARGETS[@]}"; do

@@ -470,6 +470,8 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (version > kTrajectoryFormatVersion)
     throw InputError(fmt::format("{}: checkpoint format version {} is newer than supported ({})", path, version,
                                  kTrajectoryFormatVersion));
+  std::error_code size_ec;
+  const auto file_size = std::filesystem::file_size(path, size_ec);
   Checkpoint cp;
   cp.step = h5::read_attr_long(f, "step", path);
   cp.time = h5::read_attr_double(f, "time", path);
@@ -483,6 +485,12 @@ Checkpoint read_checkpoint(const std::string& path) {
       Handle d(h5::check(H5Dopen2(g, name.c_str(), H5P_DEFAULT), path + ": cannot open " + name));
       const auto dd = h5::dims(d);
       const std::size_t n = dd.empty() ? 1 : dd[0];
+      // Checkpoints are written uncompressed: a dataset cannot hold more 8-byte
+      // values than the file has bytes (a damaged header asked for 2^45; found
+      // by fuzz_trajectory).
+      if (dd.size() > 1 || double(n) * 8 > double(file_size))
+        throw InputError(fmt::format("{}: checkpoint dataset '{}/{}' has an impossible size (damaged file?)", path,
+                                     group, name));
       if (std::string(group) == "reals") {
         auto& v = cp.reals[name];
         v.resize(n);
