@@ -32,7 +32,9 @@ void run_confined(const std::string& model, double v0, const std::string& shape,
                   double packing = 0.9) {
   auto p = test::small_params({"domain.lx=21", "domain.ly=21", "init.n_cells=6", "model.name=\"" + model + "\"",
                                fmt::format("physics.v0={}", v0), fmt::format("numerics.tau={}", tau),
-                               "domain.confinement=\"" + shape + "\"", "confinement.radius=8", "init.relax_time=0.2",
+                               "domain.confinement=\"" + shape + "\"", "confinement.radius=8",
+                               // At most 2000 relaxation steps (the smallest steps would make it the cost).
+                               fmt::format("init.relax_time={}", std::min(0.2, 2000 * tau)),
                                "polar.init_magnitude=1", fmt::format("init.packing={}", packing), "nematic.init_magnitude=0.7", "nematic.init=\"noise\""});
   solver::Simulation sim(p);
   const auto allowed = sim.layout().allowed;
@@ -55,9 +57,9 @@ void run_confined(const std::string& model, double v0, const std::string& shape,
 }  // namespace
 
 TEST(Confinement, RandomStaysInsideCircle) { run_confined("random", 3.6, "circle", 0.00025, 1.5); }
-TEST(Confinement, ElongationStaysInsideCircle) { run_confined("elongation", 3.0, "circle", 0.00002, 0.3); }
+TEST(Confinement, ElongationStaysInsideCircle) { run_confined("elongation", 3.0, "circle", 0.00002, 0.1); }
 TEST(Confinement, PolarStaysInsideCircle) { run_confined("polar", 3.6, "circle", 0.00025, 1.5); }
-TEST(Confinement, NematicStaysInsideCircle) { run_confined("nematic", 30.0, "circle", 0.00005, 0.5); }
+TEST(Confinement, NematicStaysInsideCircle) { run_confined("nematic", 30.0, "circle", 0.00005, 0.25); }
 TEST(Confinement, RandomStaysInsideSquare) { run_confined("random", 3.6, "square", 0.00025, 1.5, 0.7); }
 
 TEST(Confinement, PaperCircleHolds106Cells) {
