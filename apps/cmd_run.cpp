@@ -17,6 +17,7 @@ struct RunArgs {
   std::string out = "run";
   std::vector<std::string> set;
   bool resume = false;
+  bool force = false;
   bool help_params = false;
   bool quiet = false;
   int threads = 0;
@@ -31,6 +32,7 @@ void register_run(CLI::App& app) {
   cmd->add_option("-o,--out", args->out, "output folder (trajectory.h5, checkpoint.h5, config.toml)");
   cmd->add_option("--set", args->set, "override a parameter: key=value (repeatable)");
   cmd->add_flag("--resume", args->resume, "continue from OUT/checkpoint.h5");
+  cmd->add_flag("--force", args->force, "replace an existing OUT/trajectory.h5 (a fresh run refuses otherwise)");
   cmd->add_flag("--help-params", args->help_params, "list every parameter with default, range, unit");
   cmd->add_flag("-q,--quiet", args->quiet, "no progress lines");
   cmd->add_option("-j,--threads", args->threads, "OpenMP threads (default: all cores)");
@@ -46,6 +48,7 @@ void register_run(CLI::App& app) {
     solver::RunOptions opts;
     opts.out_dir = args->out;
     opts.resume = args->resume;
+    opts.force = args->force;
     opts.progress = !args->quiet;
     opts.stop_after_steps = args->stop_after;
     const auto s = solver::run_simulation(params, opts);

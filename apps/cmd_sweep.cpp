@@ -278,7 +278,8 @@ std::vector<std::string> run_command(const std::string& exe, const SweepSpec& s,
   argv.insert(argv.end(), {"--out", dir.string()});
   for (const auto& o : r.overrides) argv.insert(argv.end(), {"--set", o});
   argv.insert(argv.end(), {"--threads", std::to_string(threads), "--quiet"});
-  if (resume) argv.push_back("--resume");
+  // A run without a checkpoint starts again from scratch: its old output goes.
+  argv.push_back(resume ? "--resume" : "--force");
   return argv;
 }
 

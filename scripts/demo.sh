@@ -9,7 +9,7 @@ bash scripts/build.sh
 BUILD_DIR=${BUILD_DIR:-build}
 OUT=${OUT:-demo-output}
 CF="$BUILD_DIR"/apps/cellfield
-"$CF" run data/configs/demo.toml --out "$OUT/run"
+"$CF" run data/configs/demo.toml --out "$OUT/run" --force
 "$CF" analyze cells "$OUT/run/trajectory.h5" --out "$OUT/cells"
 "$CF" analyze defects "$OUT/run/trajectory.h5" --out "$OUT/defects"
 "$CF" analyze flow "$OUT/run/trajectory.h5" --out "$OUT/flow"

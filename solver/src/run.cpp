@@ -71,8 +71,15 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
       for (int k = 0; k < cp.n_frames; ++k) writer->append(old.read(k));
     }
-    fs::rename(tmp, traj);
+    fs::rename(tmp, traj, ec);
+    if (ec)
+      throw Error(fmt::format("{}: cannot rename the rebuilt trajectory into place: {}", traj.string(), ec.message()),
+                  ExitCode::runtime);
   } else {
+    // A fresh run never silently destroys a trajectory already written.
+    if (fs::exists(traj) && !opts.force)
+      throw Error(fmt::format("{} exists: continue it with --resume, choose another --out, or replace it with --force",
+                              traj.string()));
     write_text_atomic(dir / "config.toml", params.to_toml());
     sim.relax(cfg.relax_time);
     writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);

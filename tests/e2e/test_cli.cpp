@@ -125,3 +125,19 @@ TEST(Cli, BlowUpStopsWithStepAndCellAndKeepsFrames) {
   EXPECT_EQ(traj.n_frames(), 1);
   fs::remove_all(out);
 }
+
+TEST(Cli, FreshRunRefusesToOverwriteATrajectory) {
+  const fs::path out = fs::temp_directory_path() / "cf_cli_overwrite";
+  fs::remove_all(out);
+  const std::string args = "run --quiet --out " + out.string() +
+                           " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=64 --set init.n_cells=9"
+                           " --set init.packing=0.4 --set init.relax_time=0 --set run.t_end=0.01 --set output.dt=0.01";
+  ASSERT_EQ(run(args).code, 0);
+  const auto size = fs::file_size(out / "trajectory.h5");
+  const auto again = run(args);
+  EXPECT_EQ(again.code, 2) << again.output;
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  EXPECT_EQ(fs::file_size(out / "trajectory.h5"), size);  // untouched
+  EXPECT_EQ(run(args + " --force").code, 0);
+  fs::remove_all(out);
+}

@@ -12,6 +12,7 @@ struct RunOptions {
   bool resume = false;        // continue from out_dir/checkpoint.h5
   bool progress = true;       // progress lines on stderr
   long stop_after_steps = -1; // stop early (tests): checkpoint then return
+  bool force = false;         // replace an existing trajectory (otherwise refused)
 };
 
 struct RunSummary {
