@@ -21,7 +21,7 @@ namespace {
 using Result = cellfield::test::CliResult;
 Result run(const std::string& args) { return cellfield::test::run_cli(args); }
 std::string write_config(const std::string& name, const std::string& text) {
-  const auto path = (fs::temp_directory_path() / name).string();
+  const auto path = (fs::temp_directory_path() / (std::to_string(getpid()) + "_" + name)).string();
   std::ofstream(path) << text;
   return path;
 }
@@ -74,7 +74,7 @@ TEST(Cli, HelpParamsListsEveryKeyWithUnits) {
 
 TEST(Cli, KilledRunLeavesReadableTrajectory) {
   const auto cfg = write_config("cf_kill.toml", kSmall);
-  const fs::path out = fs::temp_directory_path() / "cf_cli_kill";
+  const fs::path out = fs::temp_directory_path() / ("cf_cli_kill_" + std::to_string(getpid()));
   fs::remove_all(out);
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -111,7 +111,7 @@ TEST(Cli, KilledRunLeavesReadableTrajectory) {
 
 TEST(Cli, BlowUpStopsWithStepAndCellAndKeepsFrames) {
   // v0 tau / h = 6.7 grid spacings per step: the explicit advection explodes.
-  const fs::path out = fs::temp_directory_path() / "cf_cli_blowup";
+  const fs::path out = fs::temp_directory_path() / ("cf_cli_blowup_" + std::to_string(getpid()));
   fs::remove_all(out);
   const auto r = run("run --quiet --out " + out.string() +
                      " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"
@@ -127,7 +127,7 @@ TEST(Cli, BlowUpStopsWithStepAndCellAndKeepsFrames) {
 }
 
 TEST(Cli, FreshRunRefusesToOverwriteATrajectory) {
-  const fs::path out = fs::temp_directory_path() / "cf_cli_overwrite";
+  const fs::path out = fs::temp_directory_path() / ("cf_cli_overwrite_" + std::to_string(getpid()));
   fs::remove_all(out);
   const std::string args = "run --quiet --out " + out.string() +
                            " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=64 --set init.n_cells=9"

@@ -45,7 +45,7 @@ int wait_exit(pid_t pid) {
 }  // namespace
 
 TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
-  const fs::path base = fs::temp_directory_path() / "cf_crash_test";
+  const fs::path base = fs::temp_directory_path() / ("cf_crash_test_" + std::to_string(getpid()));
   fs::remove_all(base);
   fs::create_directories(base);
   const std::string cfg = (base / "cfg.toml").string();

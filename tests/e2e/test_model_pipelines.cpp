@@ -2,6 +2,7 @@
 // whole analysis pipeline (cells, defects, flow, VTK export) and every summary
 // number it reports is finite.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -39,7 +40,7 @@ class ModelPipeline : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   const auto c = GetParam();
-  const fs::path dir = fs::temp_directory_path() / ("cf_pipeline_" + c.model);
+  const fs::path dir = fs::temp_directory_path() / ("cf_pipeline_" + c.model + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   std::string log;
   const std::string set = " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"

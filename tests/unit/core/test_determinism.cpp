@@ -1,6 +1,7 @@
 // Same configuration and seed: the same state bit for bit, whatever the
 // thread count, and after a checkpoint / resume.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <omp.h>
 
 #include <filesystem>
@@ -47,7 +48,7 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalStates) {
 
 TEST(Determinism, ResumeFromCheckpointIsBitwiseIdentical) {
   const auto p = det_params();
-  const fs::path base = fs::temp_directory_path() / "cellfield_resume_test";
+  const fs::path base = fs::temp_directory_path() / ("cellfield_resume_test_" + std::to_string(getpid()));
   fs::remove_all(base);
   solver::RunOptions full{(base / "full").string(), false, false, -1};
   solver::run_simulation(p, full);

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <hdf5.h>
 
 #include <filesystem>
@@ -43,7 +44,7 @@ io::Params params() {
   r.real("physics.Ca", 0.018, 0, 1, "1", "capillary number");
   return io::parse_params(r, "", "test");
 }
-std::string tmp(const std::string& name) { return (fs::temp_directory_path() / name).string(); }
+std::string tmp(const std::string& name) { return (fs::temp_directory_path() / (std::to_string(getpid()) + "_" + name)).string(); }
 }  // namespace
 
 TEST(Trajectory, RoundTripEveryField) {
