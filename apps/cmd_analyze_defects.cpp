@@ -16,6 +16,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "analysis2_common.hpp"
 #include "subcommands.hpp"
 
 #ifndef CELLFIELD_SCRIPTS_DIR
@@ -72,15 +73,7 @@ std::filesystem::path output_dir(const std::string& out) {
 }
 
 // Options every analysis II app shares: the input and its units.
-struct InputOptions {
-  std::string input;
-  std::string out;
-  double pixel_size = 1.0;
-  double frame_interval = 1.0;
-  std::int64_t max_pixels = io::kDefaultMaxImagePixels;
-  bool skeleton = false;
-  bool no_figures = false;
-};
+// InputOptions: analysis2_common.hpp
 
 void add_input_options(CLI::App* cmd, InputOptions& o) {
   cmd->add_option("INPUT", o.input,

@@ -15,25 +15,12 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "analysis2_common.hpp"
 #include "subcommands.hpp"
 
 namespace cellfield::apps {
 
-namespace analysis2 {  // defined in cmd_analyze_defects.cpp
-struct InputOptions {
-  std::string input;
-  std::string out;
-  double pixel_size = 1.0;
-  double frame_interval = 1.0;
-  std::int64_t max_pixels = io::kDefaultMaxImagePixels;  // same layout as in cmd_analyze_defects.cpp
-  bool skeleton = false;
-  bool no_figures = false;
-};
-void add_input_options(CLI::App* cmd, InputOptions& o);
-std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
-std::filesystem::path output_dir(const std::string& out);
-void make_figures(const std::string& subcommand, const std::string& out);
-}  // namespace analysis2
+// analysis2::InputOptions and helpers: analysis2_common.hpp
 
 namespace {
 
