@@ -3,7 +3,9 @@ add_executable(cellfield
   main.cpp
   cmd_run.cpp
   cmd_bench.cpp
+  plot.cpp
 )
+target_compile_definitions(cellfield PRIVATE CELLFIELD_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 include(${CMAKE_CURRENT_SOURCE_DIR}/analysis_apps.cmake OPTIONAL)
 target_sources(cellfield PRIVATE ${CELLFIELD_ANALYSIS_APP_SOURCES})
 target_link_libraries(cellfield PRIVATE cellfield::solver cellfield::io)

@@ -3,9 +3,7 @@
 set(CELLFIELD_ANALYSIS_APP_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/cmd_analyze_cells.cpp
 )
-# The plotting script ships in the source tree; the app finds it there.
-target_compile_definitions(cellfield PRIVATE
-  CELLFIELD_SCRIPTS_DIR="${CMAKE_CURRENT_LIST_DIR}/../scripts")
+# The plotting script ships in the source tree (apps/plot.cpp finds it there).
 # Analysis II: defects, flow, confinement.
 list(APPEND CELLFIELD_ANALYSIS_APP_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/cmd_analyze_defects.cpp

@@ -15,10 +15,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
-
-#ifndef CELLFIELD_SCRIPTS_DIR
-#define CELLFIELD_SCRIPTS_DIR ""
-#endif
+#include "plot.hpp"
 
 namespace cellfield::apps {
 
@@ -38,44 +35,6 @@ struct AnalyzeCellsOptions {
   bool skeleton = false;
   bool no_figures = false;
 };
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-// Figures are a convenience: a missing python3 or matplotlib is a warning.
-void make_figures(const std::string& out) {
-  const char* env = std::getenv("CELLFIELD_PLOT_SCRIPT");
-  const std::string script =
-      env && *env ? env : std::string(CELLFIELD_SCRIPTS_DIR) + "/cellfield_plot.py";
-  if (!std::filesystem::exists(script)) {
-    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures\n",
-                             script);
-    return;
-  }
-  // The first python3 on PATH may lack matplotlib (virtualenvs, pyenv); the
-  // Debian interpreter is the fallback. Probe quietly, then run loudly.
-  std::vector<std::string> pythons;
-  if (const char* py = std::getenv("CELLFIELD_PYTHON"); py && *py) pythons.emplace_back(py);
-  pythons.emplace_back("python3");
-  pythons.emplace_back("/usr/bin/python3");
-  for (const std::string& py : pythons) {
-    const std::string probe =
-        fmt::format("{} -c 'import matplotlib, numpy' >/dev/null 2>&1", shell_quote(py));
-    const int ps = std::system(probe.c_str());
-    if (ps == -1 || !WIFEXITED(ps) || WEXITSTATUS(ps) != 0) continue;
-    const std::string cmd =
-        fmt::format("{} {} cells {}", shell_quote(py), shell_quote(script), shell_quote(out));
-    const int status = std::system(cmd.c_str());
-    if (status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-    std::cerr << fmt::format("cellfield: warning: `{}` failed; the tables are complete\n", cmd);
-    return;
-  }
-  std::cerr << "cellfield: warning: no python3 with matplotlib and numpy found (set "
-               "CELLFIELD_PYTHON); figures not made, the tables are complete\n";
-}
 
 void run(const AnalyzeCellsOptions& o) {
   io::ImageOptions img;
@@ -112,7 +71,7 @@ void run(const AnalyzeCellsOptions& o) {
       source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
       s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
   std::cout.flush();
-  if (!o.no_figures) make_figures(o.out);
+  if (!o.no_figures) run_plot_script("cells", o.out, "the tables are complete");
 }
 
 }  // namespace

@@ -17,51 +17,16 @@
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
 #include "analysis2_common.hpp"
+#include "plot.hpp"
 #include "subcommands.hpp"
 
-#ifndef CELLFIELD_SCRIPTS_DIR
-#define CELLFIELD_SCRIPTS_DIR ""
-#endif
 
 namespace cellfield::apps {
 
 namespace analysis2 {
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-// Runs `cellfield_plot.py SUBCOMMAND DIR`. Figures are a convenience: a missing
-// python3 with matplotlib is a warning (the tables are complete).
 void make_figures(const std::string& subcommand, const std::string& out) {
-  const char* env = std::getenv("CELLFIELD_PLOT_SCRIPT");
-  const std::string script =
-      env && *env ? env : std::string(CELLFIELD_SCRIPTS_DIR) + "/cellfield_plot.py";
-  if (!std::filesystem::exists(script)) {
-    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures\n",
-                             script);
-    return;
-  }
-  std::vector<std::string> pythons;
-  if (const char* py = std::getenv("CELLFIELD_PYTHON"); py && *py) pythons.emplace_back(py);
-  pythons.emplace_back("python3");
-  pythons.emplace_back("/usr/bin/python3");
-  for (const std::string& py : pythons) {
-    const std::string probe =
-        fmt::format("{} -c 'import matplotlib, numpy' >/dev/null 2>&1", shell_quote(py));
-    const int ps = std::system(probe.c_str());
-    if (ps == -1 || !WIFEXITED(ps) || WEXITSTATUS(ps) != 0) continue;
-    const std::string cmd = fmt::format("{} {} {} {}", shell_quote(py), shell_quote(script),
-                                        subcommand, shell_quote(out));
-    const int status = std::system(cmd.c_str());
-    if (status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-    std::cerr << fmt::format("cellfield: warning: `{}` failed; the tables are complete\n", cmd);
-    return;
-  }
-  std::cerr << "cellfield: warning: no python3 with matplotlib and numpy found (set "
-               "CELLFIELD_PYTHON); figures not made, the tables are complete\n";
+  run_plot_script(subcommand, out, "the tables are complete");
 }
 
 std::filesystem::path output_dir(const std::string& out) {

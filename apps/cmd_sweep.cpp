@@ -41,11 +41,9 @@
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/config.hpp"
+#include "plot.hpp"
 #include "sweep.hpp"
 
-#ifndef CELLFIELD_SWEEP_PLOT_SCRIPT
-#define CELLFIELD_SWEEP_PLOT_SCRIPT ""
-#endif
 
 namespace cellfield::apps {
 
@@ -249,15 +247,6 @@ RunStatus run_status(const RunSpec& r, const fs::path& dir) {
   return st;
 }
 
-std::string shell_quote(const std::string& s) {
-  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
-                                        "._-+=/:,") == std::string::npos)
-    return s;
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 std::string join_command(const std::vector<std::string>& argv) {
   std::string s;
   for (const auto& a : argv) s += (s.empty() ? "" : " ") + shell_quote(a);
@@ -385,31 +374,7 @@ io::TableValue table_value(const io::ParamValue& v) {
   return std::get<std::string>(v);
 }
 
-void make_figure(const fs::path& out) {
-  const char* env = std::getenv("CELLFIELD_PLOT_SCRIPT");
-  const std::string script = env && *env ? env : CELLFIELD_SWEEP_PLOT_SCRIPT;
-  if (script.empty() || !fs::exists(script)) {
-    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figure\n", script);
-    return;
-  }
-  std::vector<std::string> pythons;
-  if (const char* py = std::getenv("CELLFIELD_PYTHON"); py && *py) pythons.emplace_back(py);
-  pythons.emplace_back("python3");
-  pythons.emplace_back("/usr/bin/python3");
-  for (const std::string& py : pythons) {
-    const std::string probe = fmt::format("{} -c 'import matplotlib, numpy' >/dev/null 2>&1", shell_quote(py));
-    const int ps = std::system(probe.c_str());
-    if (ps == -1 || !WIFEXITED(ps) || WEXITSTATUS(ps) != 0) continue;
-    const std::string cmd = fmt::format("{} {} sweep {}", shell_quote(py), shell_quote(script),
-                                        shell_quote(out.string()));
-    const int status = std::system(cmd.c_str());
-    if (status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
-    std::cerr << fmt::format("cellfield: warning: `{}` failed; sweep.csv is complete\n", cmd);
-    return;
-  }
-  std::cerr << "cellfield: warning: no python3 with matplotlib and numpy found (set CELLFIELD_PYTHON); "
-               "phase diagram not drawn, sweep.csv is complete\n";
-}
+void make_figure(const fs::path& out) { run_plot_script("sweep", out.string(), "sweep.csv is complete"); }
 
 void run(const SweepArgs& a) {
   const SweepSpec spec = parse_sweep(a.file);

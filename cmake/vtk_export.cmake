@@ -24,5 +24,3 @@ target_sources(cellfield PRIVATE
   ${PROJECT_SOURCE_DIR}/apps/cmd_export_vtk.cpp
   ${PROJECT_SOURCE_DIR}/apps/cmd_sweep.cpp)
 target_compile_definitions(cellfield PRIVATE CELLFIELD_HAVE_EXPORT_VTK=1)
-set_source_files_properties(${PROJECT_SOURCE_DIR}/apps/cmd_sweep.cpp TARGET_DIRECTORY cellfield PROPERTIES
-  COMPILE_DEFINITIONS CELLFIELD_SWEEP_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/cellfield_plot.py")
