@@ -3,7 +3,13 @@
 // Each exposes its registry entry; models.cpp lists them in model_registry().
 // The polar and nematic models also expose the variation of their energy with
 // respect to their own fields, for the finite-difference tests.
+#include <array>
+#include <memory>
+#include <string>
+
 #include "cellfield/solver/models.hpp"
+#include "cellfield/solver/patch_solver.hpp"
+#include "stencils.hpp"
 
 namespace cellfield::solver::models {
 
@@ -20,11 +26,33 @@ class FieldModel : public ActivityModel {
   virtual std::vector<Field> variation(const CellView& c) const = 0;
 };
 
-// Initial values of a two-component field on a cell (polar P; nematic (q1, q2)):
-// "direction": m (cos a, sin a) weight(phi) with a = k theta_i, theta_i the
-// cell's direction (init.file column theta, else uniform from the cell's stream);
-// "noise": m (N(0,1), N(0,1)) weight(phi) per grid point, seeded per cell and point.
-void init_two_fields(int i, CellState& cell, const ModelContext& ctx, const std::string& mode, double m,
-                     double angle_factor);
+// The set-up the polar and nematic models share: two fields per cell, started
+// from `<prefix>.init` and `<prefix>.init_magnitude`, relaxed with the
+// Laplacian implicit (one FFT solve of (1 + (tau/K) k^2) f = rhs per field,
+// K = the elastic parameter Pa or Ne) and the rest explicit. The per-cell
+// scalars are the phi-weighted means of the two fields.
+class TwoFieldModel : public FieldModel {
+ public:
+  std::vector<double> scalar_values(const CellView& c) const override;
+  void init_cell(int i, CellState& cell, const ModelContext& ctx) const override;
+
+ protected:
+  // angle_factor: the initial direction is (cos, sin)(angle_factor theta_i).
+  TwoFieldModel(const io::Params& p, const SimConfig& cfg, const std::string& prefix, double elastic,
+                double angle_factor);
+  // Solves for the new fields from the explicit right-hand sides (overwritten)
+  // and swaps them into cell.fields; returns the weighted means of the new fields.
+  std::array<double, 2> implicit_update(CellState& cell, const ModelContext& ctx, Field& rhs0, Field& rhs1) const;
+  std::vector<Field>& scratch() const { return scratch_.get(); }
+
+  const double tau_;  // the step the solver was built for
+  const int L_;
+
+ private:
+  std::string init_;
+  double init_m_, angle_factor_;
+  std::unique_ptr<PatchSolver> solver_;
+  stencil::Scratch scratch_;
+};
 
 }  // namespace cellfield::solver::models

@@ -1,11 +1,18 @@
 #include <cmath>
 
 #include "builtin.hpp"
+#include "cellfield/io/error.hpp"
 #include "cellfield/solver/rng.hpp"
 #include "stencils.hpp"
 
 namespace cellfield::solver::models {
 
+namespace {
+
+// Initial values of a two-component field on a cell (polar P; nematic (q1, q2)):
+// "direction": m (cos a, sin a) weight(phi) with a = k theta_i, theta_i the
+// cell's direction (init.file column theta, else uniform from the cell's stream);
+// "noise": m (N(0,1), N(0,1)) weight(phi) per grid point, seeded per cell and point.
 void init_two_fields(int i, CellState& cell, const ModelContext& ctx, const std::string& mode, double m,
                      double angle_factor) {
   // Counters from 2^40 up: disjoint from the step counters of any model noise.
@@ -25,6 +32,41 @@ void init_two_fields(int i, CellState& cell, const ModelContext& ctx, const std:
       f2[k] = w * std::sin(a);
     }
   }
+}
+
+}  // namespace
+
+TwoFieldModel::TwoFieldModel(const io::Params& p, const SimConfig& cfg, const std::string& prefix, double elastic,
+                             double angle_factor)
+    : tau_(cfg.tau),
+      L_(cfg.patch),
+      init_(p.text(prefix + ".init")),
+      init_m_(p.real(prefix + ".init_magnitude")),
+      angle_factor_(angle_factor),
+      solver_(PatchSolver::linear_operator(cfg.patch, cfg.grid.h, cfg.tau / elastic, 0.0,
+                                           std::max(1, omp_get_max_threads()))),
+      scratch_(4, cfg.patch) {}
+
+std::vector<double> TwoFieldModel::scalar_values(const CellView& c) const {
+  const auto m = stencil::weighted_mean(c.cell.patch.phi, c.cell.fields[0], c.cell.fields[1]);
+  return {m[0], m[1]};
+}
+
+void TwoFieldModel::init_cell(int i, CellState& cell, const ModelContext& ctx) const {
+  if (!std::isnan(cell.fields[0][0])) return;  // given (tests, restored state)
+  init_two_fields(i, cell, ctx, init_, init_m_, angle_factor_);
+}
+
+std::array<double, 2> TwoFieldModel::implicit_update(CellState& cell, const ModelContext& ctx, Field& rhs0,
+                                                     Field& rhs1) const {
+  if (ctx.tau != tau_) throw Error("internal: " + name() + " model built for another time step");
+  const int t = omp_get_thread_num();
+  solver_->solve(rhs0, t);
+  solver_->solve(rhs1, t);
+  cell.fields[0].swap(rhs0);
+  cell.fields[1].swap(rhs1);
+  const auto m = stencil::weighted_mean(cell.patch.phi, cell.fields[0], cell.fields[1]);
+  return {m[0], m[1]};
 }
 
 }  // namespace cellfield::solver::models

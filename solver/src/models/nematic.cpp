@@ -20,38 +20,22 @@ namespace cellfield::solver::models {
 
 namespace {
 
-class NematicModel final : public FieldModel {
+class NematicModel final : public TwoFieldModel {
  public:
   NematicModel(const io::Params& p, const SimConfig& cfg)
-      : ne_(p.real("nematic.Ne")),
+      : TwoFieldModel(p, cfg, "nematic", p.real("nematic.Ne"), 2.0),
+        ne_(p.real("nematic.Ne")),
         cn_(p.real("nematic.c_n")),
-        gamma_(p.real("nematic.gamma")),
-        init_(p.text("nematic.init")),
-        init_m_(p.real("nematic.init_magnitude")),
-        tau_(cfg.tau),
-        L_(cfg.patch),
-        solver_(PatchSolver::linear_operator(cfg.patch, cfg.grid.h, cfg.tau / ne_, 0.0,
-                                             std::max(1, omp_get_max_threads()))),
-        scratch_(4, cfg.patch) {}
+        gamma_(p.real("nematic.gamma")) {}
 
   std::string name() const override { return "nematic"; }
   std::vector<std::string> field_names() const override { return {"q1", "q2"}; }
   std::vector<std::string> scalar_names() const override { return {"q1_mean", "q2_mean"}; }
-  std::vector<double> scalar_values(const CellView& c) const override {
-    const auto m = stencil::weighted_mean(c.cell.patch.phi, c.cell.fields[0], c.cell.fields[1]);
-    return {m[0], m[1]};
-  }
   std::string energy_name() const override { return "landau_de_gennes"; }
-
-  void init_cell(int i, CellState& cell, const ModelContext& ctx) const override {
-    if (!std::isnan(cell.fields[0][0])) return;  // given (tests, restored state)
-    // Director along theta: (q1, q2) = m (cos 2 theta, sin 2 theta).
-    init_two_fields(i, cell, ctx, init_, init_m_, 2.0);
-  }
 
   void velocity(int, const CellView& c, CellWork& work) const override {
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1];
-    auto& s = scratch_.get();
+    auto& s = scratch();
     const double h = c.grid.h;
     work.uniform_velocity = false;
     stencil::dx(q1, L_, h, s[0]);
@@ -66,7 +50,7 @@ class NematicModel final : public FieldModel {
   void add_mu(const CellView& c, Field& mu) const override {
     // (1/Ne) (-c_n (q1^2 + q2^2) - 2 gamma div(Q grad phi)), central differences.
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1], &phi = c.cell.patch.phi;
-    auto& s = scratch_.get();
+    auto& s = scratch();
     const double h = c.grid.h;
     stencil::dx(phi, L_, h, s[0]);
     stencil::dy(phi, L_, h, s[1]);
@@ -79,7 +63,7 @@ class NematicModel final : public FieldModel {
 
   double energy(const CellView& c) const override {
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1], &phi = c.cell.patch.phi;
-    auto& s = scratch_.get();
+    auto& s = scratch();
     const double h = c.grid.h;
     stencil::dx(phi, L_, h, s[0]);
     stencil::dy(phi, L_, h, s[1]);
@@ -106,33 +90,22 @@ class NematicModel final : public FieldModel {
   }
 
   void advance(int, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
-    if (ctx.tau != tau_) throw Error("internal: nematic model built for another time step");
     // (1 + tau/Ne K) q^{n+1} = q^n + (tau/Ne) (c_n (phi - 2 (q1^2 + q2^2)) q - gamma-term), phi = phi*.
     const Field& phi = c.cell.patch.phi;
-    Field &q1 = cell.fields[0], &q2 = cell.fields[1];
-    auto& s = scratch_.get();
+    const Field &q1 = cell.fields[0], &q2 = cell.fields[1];
+    auto& s = scratch();
     const double h = c.grid.h, k = tau_ / ne_;
     stencil::dx(phi, L_, h, s[0]);
     stencil::dy(phi, L_, h, s[1]);
     s[2] = cn_ * (phi - 2.0 * (q1.square() + q2.square()));
     s[3] = q1 + k * (s[2] * q1 - 0.5 * gamma_ * (s[0].square() - s[1].square()));
     s[0] = q2 + k * (s[2] * q2 - gamma_ * s[0] * s[1]);
-    const int t = omp_get_thread_num();
-    solver_->solve(s[3], t);
-    solver_->solve(s[0], t);
-    q1.swap(s[3]);
-    q2.swap(s[0]);
-    const auto m = stencil::weighted_mean(phi, q1, q2);
+    const auto m = implicit_update(cell, ctx, s[3], s[0]);
     cell.theta = 0.5 * std::atan2(m[1], m[0]);  // director angle of the mean Q
   }
 
  private:
   double ne_, cn_, gamma_;
-  std::string init_;
-  double init_m_, tau_;
-  int L_;
-  std::unique_ptr<PatchSolver> solver_;
-  stencil::Scratch scratch_;
 };
 
 }  // namespace

@@ -21,33 +21,18 @@ namespace cellfield::solver::models {
 
 namespace {
 
-class PolarModel final : public FieldModel {
+class PolarModel final : public TwoFieldModel {
  public:
   PolarModel(const io::Params& p, const SimConfig& cfg)
-      : pa_(p.real("polar.Pa")),
+      : TwoFieldModel(p, cfg, "polar", p.real("polar.Pa"), 1.0),
+        pa_(p.real("polar.Pa")),
         cp_(p.real("polar.c_p")),
-        beta_(p.real("polar.beta")),
-        init_(p.text("polar.init")),
-        init_m_(p.real("polar.init_magnitude")),
-        tau_(cfg.tau),
-        L_(cfg.patch),
-        solver_(PatchSolver::linear_operator(cfg.patch, cfg.grid.h, cfg.tau / pa_, 0.0,
-                                             std::max(1, omp_get_max_threads()))),
-        scratch_(4, cfg.patch) {}
+        beta_(p.real("polar.beta")) {}
 
   std::string name() const override { return "polar"; }
   std::vector<std::string> field_names() const override { return {"Px", "Py"}; }
   std::vector<std::string> scalar_names() const override { return {"P_mean_x", "P_mean_y"}; }
-  std::vector<double> scalar_values(const CellView& c) const override {
-    const auto m = stencil::weighted_mean(c.cell.patch.phi, c.cell.fields[0], c.cell.fields[1]);
-    return {m[0], m[1]};
-  }
   std::string energy_name() const override { return "frank_oseen"; }
-
-  void init_cell(int i, CellState& cell, const ModelContext& ctx) const override {
-    if (!std::isnan(cell.fields[0][0])) return;  // given (tests, restored state)
-    init_two_fields(i, cell, ctx, init_, init_m_, 1.0);
-  }
 
   void velocity(int, const CellView& c, CellWork& work) const override {
     work.uniform_velocity = false;
@@ -59,7 +44,7 @@ class PolarModel final : public FieldModel {
 
   void add_mu(const CellView& c, Field& mu) const override {
     const Field &px = c.cell.fields[0], &py = c.cell.fields[1];
-    auto& s = scratch_.get();
+    auto& s = scratch();
     const double h = c.grid.h;
     stencil::dx(px, L_, h, s[0]);
     stencil::dy(py, L_, h, s[1]);
@@ -68,7 +53,7 @@ class PolarModel final : public FieldModel {
 
   double energy(const CellView& c) const override {
     const Field &px = c.cell.fields[0], &py = c.cell.fields[1], &phi = c.cell.patch.phi;
-    auto& s = scratch_.get();
+    auto& s = scratch();
     const double h = c.grid.h;
     stencil::dx(phi, L_, h, s[0]);
     stencil::dy(phi, L_, h, s[1]);
@@ -91,34 +76,23 @@ class PolarModel final : public FieldModel {
   }
 
   void advance(int, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
-    if (ctx.tau != tau_) throw Error("internal: polar model built for another time step");
     // (1 + tau/Pa K) P^{n+1} = P^n - (tau/Pa) (c_p (|P|^2 - phi) P + beta grad phi), phi = phi*
     // (the advected phase field of this step).
     const Field& phi = c.cell.patch.phi;
-    Field &px = cell.fields[0], &py = cell.fields[1];
-    auto& s = scratch_.get();
+    const Field &px = cell.fields[0], &py = cell.fields[1];
+    auto& s = scratch();
     const double h = c.grid.h, k = tau_ / pa_;
     stencil::dx(phi, L_, h, s[0]);
     stencil::dy(phi, L_, h, s[1]);
     s[2] = cp_ * (px.square() + py.square() - phi);
     s[3] = px - k * (s[2] * px + beta_ * s[0]);
     s[0] = py - k * (s[2] * py + beta_ * s[1]);
-    const int t = omp_get_thread_num();
-    solver_->solve(s[3], t);
-    solver_->solve(s[0], t);
-    px.swap(s[3]);
-    py.swap(s[0]);
-    const auto m = stencil::weighted_mean(phi, px, py);
+    const auto m = implicit_update(cell, ctx, s[3], s[0]);
     cell.theta = std::atan2(m[1], m[0]);
   }
 
  private:
   double pa_, cp_, beta_;
-  std::string init_;
-  double init_m_, tau_;
-  int L_;
-  std::unique_ptr<PatchSolver> solver_;
-  stencil::Scratch scratch_;
 };
 
 }  // namespace
