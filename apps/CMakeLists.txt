@@ -4,6 +4,7 @@ add_executable(cellfield
   cmd_run.cpp
   cmd_bench.cpp
   plot.cpp
+  input_options.cpp
 )
 target_compile_definitions(cellfield PRIVATE CELLFIELD_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 include(${CMAKE_CURRENT_SOURCE_DIR}/analysis_apps.cmake OPTIONAL)

@@ -1,7 +1,6 @@
 // `cellfield analyze cells`: per-cell shapes, neighbours, vertices, rosettes,
 // coordination and shape statistics of a trajectory or of segmented images.
 #include <fmt/format.h>
-#include <sys/wait.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdlib>
@@ -15,6 +14,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "input_options.hpp"
 #include "plot.hpp"
 
 namespace cellfield::apps {
@@ -22,27 +22,16 @@ namespace cellfield::apps {
 namespace {
 
 struct AnalyzeCellsOptions {
-  std::string input;
-  std::string out;
-  double pixel_size = 1.0;
-  double frame_interval = 1.0;
-  std::int64_t max_pixels = io::kDefaultMaxImagePixels;
+  input::InputOptions in;
   double max_gap = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
   std::string kgamma = "ar";
   bool include_border = false;
-  bool skeleton = false;
-  bool no_figures = false;
 };
 
 void run(const AnalyzeCellsOptions& o) {
-  io::ImageOptions img;
-  img.pixel_size = o.pixel_size;
-  img.frame_interval = o.frame_interval;
-  img.skeleton = o.skeleton;
-  img.max_pixels = o.max_pixels;
-  const auto source = io::open_frame_source(o.input, img);
+  const auto source = input::open_input(o.in);
 
   analysis::CellAnalysisOptions opts;
   opts.topology.max_gap = o.max_gap;
@@ -53,11 +42,7 @@ void run(const AnalyzeCellsOptions& o) {
 
   const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec || !std::filesystem::is_directory(o.out))
-    throw Error(fmt::format("cannot create output folder '{}'", o.out), ExitCode::runtime);
-  const std::filesystem::path dir(o.out);
+  const std::filesystem::path dir = input::output_dir(o.in.out);
   io::write_csv(res.cells, (dir / "cells.csv").string());
   io::write_csv(res.vertices, (dir / "vertices.csv").string());
   io::write_csv(res.msd, (dir / "msd.csv").string());
@@ -71,7 +56,7 @@ void run(const AnalyzeCellsOptions& o) {
       source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
       s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
   std::cout.flush();
-  if (!o.no_figures) run_plot_script("cells", o.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("cells", o.in.out, "the tables are complete");
 }
 
 }  // namespace
@@ -82,19 +67,7 @@ void register_analyze_cells(CLI::App& analyze) {
       "cells",
       "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
       "or of label images (see docs/analysis.md)");
-  cmd->add_option("INPUT", o->input,
-                  "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
-                  "file.h5:/dataset, or a folder of numbered images")
-      ->required();
-  cmd->add_option("--out", o->out, "output folder (created if needed)")->required();
-  cmd->add_option("--pixel-size", o->pixel_size, "image input: length units per pixel")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd->add_option("--frame-interval", o->frame_interval, "image input: time units per frame")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd->add_option("--max-pixels", o->max_pixels, "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 bytes of memory per pixel)")
-      ->check(CLI::PositiveNumber);
+  input::add_input_options(cmd, o->in);
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "
                   "units (default: 2 pixels / grid spacings)")
@@ -113,10 +86,6 @@ void register_analyze_cells(CLI::App& analyze) {
       ->capture_default_str();
   cmd->add_flag("--include-border", o->include_border,
                 "count cells touching the image border or a wall in the statistics");
-  cmd->add_flag("--skeleton", o->skeleton,
-                "image input is a membrane skeleton (non-zero membranes on zero cells); "
-                "otherwise binary skeletons are auto-detected");
-  cmd->add_flag("--no-figures", o->no_figures, "write tables only");
   cmd->callback([o]() { run(*o); });
 }
 

@@ -17,17 +17,17 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
-#include "analysis2_common.hpp"
+#include "input_options.hpp"
+#include "plot.hpp"
 #include "subcommands.hpp"
 
 namespace cellfield::apps {
 
-// analysis2::InputOptions and helpers: analysis2_common.hpp
 
 namespace {
 
 struct ConfinementCliOptions {
-  analysis2::InputOptions in;
+  input::InputOptions in;
   std::string centre;
   double dr = io::kNaN;
   double spacing = io::kNaN;
@@ -49,13 +49,13 @@ analysis::Vec2 parse_centre(const std::string& s) {
 }
 
 void run(const ConfinementCliOptions& o) {
-  const auto source = analysis2::open_input(o.in);
+  const auto source = input::open_input(o.in);
   analysis::ConfinementOptions opts;
   if (!o.centre.empty()) opts.centre = parse_centre(o.centre);
   opts.dr = o.dr;
   opts.spacing = o.spacing;
   const analysis::ConfinementResult res = analysis::analyze_confinement(*source, opts);
-  const auto dir = analysis2::output_dir(o.in.out);
+  const auto dir = input::output_dir(o.in.out);
   io::write_csv(res.kymograph, (dir / "kymograph.csv").string());
   io::write_csv(res.rotation, (dir / "angular_velocity.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
@@ -64,7 +64,7 @@ void run(const ConfinementCliOptions& o) {
                            source->description(), s["n_frames_used"].dump(), s["centre"].dump(),
                            s["mean_angular_velocity"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) analysis2::make_figures("confinement", o.in.out);
+  if (!o.in.no_figures) run_plot_script("confinement", o.in.out, "the tables are complete");
 }
 
 }  // namespace
@@ -75,7 +75,7 @@ void register_analyze_confinement(CLI::App& analyze) {
       "confinement",
       "Kymographs of radial and orthoradial velocity, angular velocity, coordination without "
       "wall cells (see docs/defects-and-flow.md)");
-  analysis2::add_input_options(cmd, o->in);
+  input::add_input_options(cmd, o->in);
   cmd->add_option("--center", o->centre,
                   "centre X,Y in length units (default: centroid of the confinement mask, else "
                   "the centre of the box)");

@@ -15,17 +15,17 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
-#include "analysis2_common.hpp"
+#include "input_options.hpp"
+#include "plot.hpp"
 #include "subcommands.hpp"
 
 namespace cellfield::apps {
 
-// analysis2::InputOptions and helpers: analysis2_common.hpp
 
 namespace {
 
 struct FlowCliOptions {
-  analysis2::InputOptions in;
+  input::InputOptions in;
   double spacing = io::kNaN;
   double dr = io::kNaN;
   double box = 8;
@@ -69,7 +69,7 @@ void write_strain_h5(const analysis::StrainMap& m, const std::string& path) {
 }
 
 void run(const FlowCliOptions& o) {
-  const auto source = analysis2::open_input(o.in);
+  const auto source = input::open_input(o.in);
   analysis::FlowAnalysisOptions opts;
   opts.spacing = o.spacing;
   opts.correlation_dr = o.dr;
@@ -78,7 +78,7 @@ void run(const FlowCliOptions& o) {
   opts.nematic.coarse_length = o.coarse_length;
   const analysis::FlowAnalysisResult res = analysis::analyze_flow(*source, opts);
 
-  const auto dir = analysis2::output_dir(o.in.out);
+  const auto dir = input::output_dir(o.in.out);
   io::write_csv(res.correlation, (dir / "vorticity_correlation.csv").string());
   io::write_csv(res.frames, (dir / "flow_frames.csv").string());
   io::Table map({"xi", "eta", "E_xy", "E_yy", "E_xx"});
@@ -98,7 +98,7 @@ void run(const FlowCliOptions& o) {
       source->description(), s["n_frames_used"].dump(), s["vorticity_min_r"].dump(),
       s["n_defects_in_strain_average"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) analysis2::make_figures("flow", o.in.out);
+  if (!o.in.no_figures) run_plot_script("flow", o.in.out, "the tables are complete");
 }
 
 }  // namespace
@@ -109,7 +109,7 @@ void register_analyze_flow(CLI::App& analyze) {
       "flow",
       "Velocity field, vorticity correlation C_w(r) and strain rate around +1/2 defects "
       "(see docs/defects-and-flow.md)");
-  analysis2::add_input_options(cmd, o->in);
+  input::add_input_options(cmd, o->in);
   cmd->add_option("--spacing", o->spacing,
                   "spacing of the velocity grid, length units, rounded to a multiple of the "
                   "grid spacing (default: a quarter of the mean cell radius)")

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "cellfield/io/error.hpp"
+#include "input_options.hpp"
 #include "sweep.hpp"
 #include "subcommands.hpp"
 
@@ -39,12 +40,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ExportOptions {
-  std::string input;
-  std::string out;
-  double pixel_size = 1.0;
-  double frame_interval = 1.0;
-  std::int64_t max_pixels = io::kDefaultMaxImagePixels;
-  bool skeleton = false;
+  input::InputOptions in;
   int every = 1;
   int max_frames = -1;
   double coarse_length = io::kNaN;
@@ -263,19 +259,10 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
 }
 
 void run(const ExportOptions& o) {
-  io::ImageOptions img;
-  img.pixel_size = o.pixel_size;
-  img.frame_interval = o.frame_interval;
-  img.skeleton = o.skeleton;
-  img.max_pixels = o.max_pixels;
-  const auto source = io::open_frame_source(o.input, img);
+  const auto source = input::open_input(o.in);
   if (source->n_frames() < 1) throw InputError("no frames in " + source->description());
 
-  std::error_code ec;
-  const fs::path dir(o.out);
-  fs::create_directories(dir / "frames", ec);
-  if (ec || !fs::is_directory(dir / "frames"))
-    throw Error(fmt::format("cannot create output folder '{}'", o.out), ExitCode::runtime);
+  const fs::path dir = input::output_dir(o.in.out, "frames");
 
   analysis::CellTracker tracker(source->is_simulation());
   std::vector<io::vtk::CollectionEntry> all, fields, cells, centres, defects;
@@ -327,22 +314,7 @@ void register_export_vtk(CLI::App& app) {
       "export-vtk",
       "Export a trajectory or label images as a ParaView time series (.pvd of .vti/.vtp; "
       "see docs/vtk.md)");
-  cmd->add_option("INPUT", o->input,
-                  "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
-                  "file.h5:/dataset, or a folder of numbered images")
-      ->required();
-  cmd->add_option("--out", o->out, "output folder (created if needed)")->required();
-  cmd->add_option("--pixel-size", o->pixel_size, "image input: length units per pixel")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd->add_option("--frame-interval", o->frame_interval, "image input: time units per frame")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  cmd->add_option("--max-pixels", o->max_pixels,
-                  "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 "
-                  "bytes of memory per pixel)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_flag("--skeleton", o->skeleton, "image input is a membrane skeleton");
+  input::add_input_options(cmd, o->in, false);
   cmd->add_option("--every", o->every, "export every N-th frame")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -1,0 +1,52 @@
+#include "input_options.hpp"
+
+#include <fmt/format.h>
+
+#include <system_error>
+
+#include "cellfield/io/error.hpp"
+
+namespace cellfield::apps::input {
+
+void add_input_options(CLI::App* cmd, InputOptions& o, bool figures) {
+  cmd->add_option("INPUT", o.input,
+                  "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
+                  "file.h5:/dataset, or a folder of numbered images")
+      ->required();
+  cmd->add_option("--out", o.out, "output folder (created if needed)")->required();
+  cmd->add_option("--pixel-size", o.pixel_size, "image input: length units per pixel")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--frame-interval", o.frame_interval, "image input: time units per frame")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-pixels", o.max_pixels,
+                  "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 "
+                  "bytes of memory per pixel)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--skeleton", o.skeleton,
+                "image input is a membrane skeleton (non-zero membranes on zero cells); "
+                "otherwise binary skeletons are auto-detected");
+  if (figures) cmd->add_flag("--no-figures", o.no_figures, "write tables only");
+}
+
+std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
+  io::ImageOptions img;
+  img.pixel_size = o.pixel_size;
+  img.frame_interval = o.frame_interval;
+  img.skeleton = o.skeleton;
+  img.max_pixels = o.max_pixels;
+  return io::open_frame_source(o.input, img);
+}
+
+std::filesystem::path output_dir(const std::string& out, const std::string& sub) {
+  const std::filesystem::path dir(out);
+  const std::filesystem::path target = sub.empty() ? dir : dir / sub;
+  std::error_code ec;
+  std::filesystem::create_directories(target, ec);
+  if (ec || !std::filesystem::is_directory(target))
+    throw Error(fmt::format("cannot create output folder '{}'", target.string()), ExitCode::runtime);
+  return dir;
+}
+
+}  // namespace cellfield::apps::input
