@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <map>
 
@@ -53,6 +54,25 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   return fa;
 }
 
+Coverage frame_coverage(const io::Frame& frame) {
+  const io::Grid& g = frame.grid;
+  std::vector<std::uint8_t> count(std::size_t(g.nx) * std::size_t(g.ny), 0);
+  for (const auto& c : frame.cells)
+    for (int b = 0; b < c.patch.h; ++b)
+      for (int a = 0; a < c.patch.w; ++a) {
+        if (!(c.phi[std::size_t(b) * c.patch.w + a] > 0.0f) || !c.patch.inside(a, b, g)) continue;
+        auto& n = count[std::size_t(c.patch.global_y(b, g)) * g.nx + c.patch.global_x(a, g)];
+        if (n < 2) ++n;
+      }
+  std::size_t one = 0, two = 0;
+  for (std::uint8_t n : count) {
+    one += n >= 1;
+    two += n >= 2;
+  }
+  const double total = double(count.size());
+  return {double(one) / total, double(two) / total};
+}
+
 namespace {
 
 struct Row {
@@ -79,6 +99,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<Row> rows;
   long n_vertices = 0, n_rosettes = 0, n_vertices_all = 0;
   TopologyOptions resolved;
+  double covered_sum = 0, overlap_sum = 0, overlap_max = 0, overlap_last = 0;
   // Frames are read in order (sources need not be thread-safe) and analysed a
   // batch at a time, one frame per thread; a single frame instead uses the
   // threads inside analyze_frame. Either way each result depends only on its
@@ -116,6 +137,13 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     const FrameAnalysis& fa = analyses[std::size_t(k % batch)];
     resolved = fa.topology.options;
     const CellTracker::Step step = tracker.add(frame, fa.shapes);
+    if (source.is_simulation()) {
+      const Coverage cov = frame_coverage(frame);
+      covered_sum += cov.covered;
+      overlap_sum += cov.overlap;
+      overlap_max = std::max(overlap_max, cov.overlap);
+      overlap_last = cov.overlap;
+    }
     for (std::size_t i = 0; i < fa.shapes.size(); ++i)
       rows.push_back({k, frame.time, frame.cells[i].label, step.track[i], fa.shapes[i].geometry,
                       int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i]});
@@ -203,6 +231,15 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["n_cells"] = rows.size();
   s["n_cells_used"] = used_rows.size();
   s["n_border_cells"] = n_border;
+  if (source.is_simulation()) {
+    s["covered_fraction"] = covered_sum / n_frames;
+    s["overlap_fraction"] = overlap_sum / n_frames;
+    s["overlap_fraction_max"] = overlap_max;
+    s["overlap_fraction_last"] = overlap_last;
+  } else {
+    for (const char* key : {"covered_fraction", "overlap_fraction", "overlap_fraction_max", "overlap_fraction_last"})
+      s[key] = nullptr;
+  }
   s["include_border"] = opts.include_border;
   s["max_gap"] = resolved.max_gap;
   s["merge_length"] = resolved.merge_length;

@@ -126,3 +126,36 @@ TEST(PeriodicFrame, WholeAnalysisOfAMovieDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(one.summary.dump(), two.summary.dump());
   EXPECT_EQ(one.summary["n_frames"], 5);
 }
+
+// Two square cells of 10 x 10 points on a periodic 40 x 30 grid, one straddling
+// the corner; they share a 4 x 6 block (the second also wraps onto the first's
+// columns). Covered: 200 - 24 points; two or more: 24 points.
+TEST(FrameCoverage, CountsCoveredAndOverlappingPointsAcrossThePeriodicBoundary) {
+  io::Frame f;
+  f.grid.nx = 40;
+  f.grid.ny = 30;
+  f.grid.h = 0.5;
+  f.grid.periodic = true;
+  auto square = [](int ox, int oy) {
+    io::CellRecord c;
+    c.patch = {ox, oy, 14, 14};
+    c.phi.assign(14 * 14, -1.0f);
+    for (int b = 2; b < 12; ++b)
+      for (int a = 2; a < 12; ++a) c.phi[std::size_t(b) * 14 + a] = 0.9f;
+    return c;
+  };
+  // Cell 0 covers x in [-5, 5), y in [-4, 6) (wrapped: x in 35..39, 0..4).
+  f.cells.push_back(square(-7, -6));
+  // Cell 1 covers x in [1, 11), y in [0, 10): shares x in [1, 5), y in [0, 6).
+  f.cells.push_back(square(-1, -2));
+  f.cells[1].label = 1;
+  const analysis::Coverage c = analysis::frame_coverage(f);
+  const double total = 40.0 * 30.0;
+  EXPECT_DOUBLE_EQ(c.overlap, 24.0 / total);
+  EXPECT_DOUBLE_EQ(c.covered, (200.0 - 24.0) / total);
+  // A bounded grid drops the points outside it: cell 0 keeps x, y >= 0 only.
+  f.grid.periodic = false;
+  const analysis::Coverage b = analysis::frame_coverage(f);
+  EXPECT_DOUBLE_EQ(b.overlap, 24.0 / total);
+  EXPECT_DOUBLE_EQ(b.covered, (5.0 * 6.0 + 100.0 - 24.0) / total);
+}

@@ -36,6 +36,16 @@ double border_margin(const io::Grid& grid, const TopologyOptions& resolved);
 
 FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts);
 
+// Fractions of the grid's points inside (phi > 0) at least one cell and inside
+// two or more cells. Label images give overlap 0 by construction; phase fields
+// can overlap (docs/analysis.md, "Overlap"). Points of a bounded grid outside
+// it are not counted.
+struct Coverage {
+  double covered = 0;
+  double overlap = 0;
+};
+Coverage frame_coverage(const io::Frame& frame);
+
 struct CellAnalysisResult {
   io::Table cells;     // frame,time,label,track,x,y,area,perimeter,aspect_ratio,orientation,
                        // S11,S12,q,on_border,psi6,vx,vy,kgamma_x
