@@ -8,7 +8,27 @@
 
 namespace cellfield::apps::input {
 
-void add_input_options(CLI::App* cmd, InputOptions& o, bool figures) {
+namespace {
+
+// Every n-th frame of another source; times and identities are the original ones.
+class StrideSource final : public io::FrameSource {
+ public:
+  StrideSource(std::unique_ptr<io::FrameSource> inner, int every) : inner_(std::move(inner)), every_(every) {}
+  int n_frames() const override { return (inner_->n_frames() + every_ - 1) / every_; }
+  io::Frame read(int k) const override { return inner_->read(k * every_); }
+  bool is_simulation() const override { return inner_->is_simulation(); }
+  std::string description() const override {
+    return fmt::format("{}, every {}th frame", inner_->description(), every_);
+  }
+
+ private:
+  std::unique_ptr<io::FrameSource> inner_;
+  int every_;
+};
+
+}  // namespace
+
+void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
   cmd->add_option("INPUT", o.input,
                   "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
                   "file.h5:/dataset, or a folder of numbered images")
@@ -27,7 +47,14 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool figures) {
   cmd->add_flag("--skeleton", o.skeleton,
                 "image input is a membrane skeleton (non-zero membranes on zero cells); "
                 "otherwise binary skeletons are auto-detected");
-  if (figures) cmd->add_flag("--no-figures", o.no_figures, "write tables only");
+  if (analysis) {
+    cmd->add_flag("--no-figures", o.no_figures, "write tables only");
+    cmd->add_option("--every", o.every,
+                    "analyse every N-th frame (frame interval N times the input's; speeds and rates "
+                    "are measured over that interval)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+  }
 }
 
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
@@ -36,7 +63,9 @@ std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
   img.frame_interval = o.frame_interval;
   img.skeleton = o.skeleton;
   img.max_pixels = o.max_pixels;
-  return io::open_frame_source(o.input, img);
+  auto source = io::open_frame_source(o.input, img);
+  if (o.every <= 1) return source;
+  return std::make_unique<StrideSource>(std::move(source), o.every);
 }
 
 std::filesystem::path output_dir(const std::string& out, const std::string& sub) {

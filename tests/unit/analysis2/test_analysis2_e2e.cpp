@@ -131,6 +131,23 @@ TEST(Analysis2EndToEnd, DefectsOfAMovingPairThroughTheApp) {
   EXPECT_GT(count_lines(out + "/contours.csv"), 400);
 }
 
+TEST(Analysis2EndToEnd, EveryNthFrameKeepsTimesAndSpeeds) {
+  // Frames 0, 2, 4 of the moving pair: half the frames, the same +1/2 speed
+  // (it moves uniformly), measured over twice the frame interval.
+  synth::TempDir tmp;
+  const std::string run = write_periodic_run(tmp);
+  const std::string all = tmp.file("all"), half = tmp.file("half");
+  ASSERT_EQ(run_app("analyze defects " + run + " --out " + all + " --no-figures"), 0);
+  ASSERT_EQ(run_app("analyze defects " + run + " --out " + half + " --no-figures --every 2"), 0);
+  const auto a = read_json(all + "/summary.json"), b = read_json(half + "/summary.json");
+  EXPECT_EQ(b["n_frames"], (kFrames + 1) / 2);
+  EXPECT_EQ(b["n_plus"], (kFrames + 1) / 2);
+  EXPECT_NEAR(b["duration"].get<double>(), 2 * kDt * ((kFrames + 1) / 2 - 1), 1e-12);
+  EXPECT_NEAR(b["mean_speed_plus"].get<double>(), kShift / kDt, 0.35 * kShift / kDt);
+  EXPECT_NEAR(b["defect_density"].get<double>(), a["defect_density"].get<double>(), 1e-12);
+  EXPECT_NE(run_app("analyze defects " + run + " --out " + half + " --every 0 2> /dev/null"), 0);
+}
+
 TEST(Analysis2EndToEnd, FlowOfAVortexLatticeThroughTheApp) {
   synth::TempDir tmp;
   const std::string run = write_periodic_run(tmp);
