@@ -158,8 +158,8 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   std::vector<double> speed_sum(tr.tracks.size(), 0), vx_sum(tr.tracks.size(), 0),
       vy_sum(tr.tracks.size(), 0);
   std::vector<long> n_steps(tr.tracks.size(), 0);
-  double sp_plus = 0, sp_minus = 0;
-  long ns_plus = 0, ns_minus = 0;
+  double sp_plus = 0, sp_minus = 0, cos_plus = 0;
+  long ns_plus = 0, ns_minus = 0, n_angle_plus = 0, n_head_first = 0;
   for (const DefectStep& s : tr.steps) {
     const double sp = std::hypot(s.velocity[0], s.velocity[1]);
     res.steps.add_row({std::int64_t(s.frame), s.time, std::int64_t(s.track), s.charge,
@@ -167,6 +167,11 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
     const std::size_t t = std::size_t(s.track);
     speed_sum[t] += sp, vx_sum[t] += s.velocity[0], vy_sum[t] += s.velocity[1], n_steps[t]++;
     if (s.charge == 0.5) sp_plus += sp, ++ns_plus;
+    if (s.charge == 0.5 && std::isfinite(s.motion_angle)) {
+      const double c = std::cos(s.motion_angle);
+      cos_plus += c, ++n_angle_plus;
+      n_head_first += c > 0;
+    }
     if (s.charge == -0.5) sp_minus += sp, ++ns_minus;
   }
   for (const DefectTrack& t : tr.tracks) {
@@ -206,6 +211,9 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
       duration > 0 && area > 0 ? tr.n_annihilations() / (area * duration) : io::kNaN;
   s["mean_speed_plus"] = ns_plus > 0 ? sp_plus / double(ns_plus) : io::kNaN;
   s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
+  // Head-first (|motion_angle| < pi/2) against tail-first motion of the +1/2.
+  s["head_first_fraction_plus"] = n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
+  s["mean_cos_motion_plus"] = n_angle_plus > 0 ? cos_plus / double(n_angle_plus) : io::kNaN;
   s["n_steps_plus"] = ns_plus;
   s["n_steps_minus"] = ns_minus;
   s["n_tracks"] = tr.tracks.size();

@@ -124,6 +124,11 @@ TEST(Analysis2EndToEnd, DefectsOfAMovingPairThroughTheApp) {
   // it through the cells (one cell spacing ~ 10 grid points), so a loose bound.
   EXPECT_NEAR(s["mean_speed_plus"].get<double>(), kShift / kDt, 0.35 * kShift / kDt);
   EXPECT_LT(s["mean_speed_minus"].get<double>(), 0.35 * kShift / kDt);
+  // Near the +1/2 the -1/2 to its right (+x) adds -(1/2) atan2 ~ -pi/2 to the
+  // director angle, so the director is tangential on the +x side: the head
+  // points toward +x, the way the +1/2 moves. Every step is head-first.
+  EXPECT_EQ(s["head_first_fraction_plus"].get<double>(), 1.0);
+  EXPECT_GT(s["mean_cos_motion_plus"].get<double>(), 0.8);
   // 2 defects per frame on 200 x 200.
   EXPECT_NEAR(s["defect_density"].get<double>(), 2.0 / (200 * 200), 1e-12);
   EXPECT_EQ(count_lines(out + "/defects.csv"), 1 + 2 * kFrames);
