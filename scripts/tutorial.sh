@@ -51,11 +51,19 @@ wait $q2
 
 for m in random polar nematic elongation; do
   t="$OUT/${m}_periodic/trajectory.h5"
+  [[ -f "$t" ]] || continue
   "$CF" analyze cells "$t" --out "$OUT/an/${m}_cells"
+  # The variants docs/tutorial.md reports beside the defaults.
+  "$CF" analyze cells "$t" --out "$OUT/an/${m}_cells_atia" --kgamma-variable atia --no-figures
+  "$CF" analyze cells "$t" --out "$OUT/an/${m}_cells_gap1" --max-gap 1.0 --no-figures
   "$CF" analyze defects "$t" --out "$OUT/an/${m}_defects"
+  "$CF" analyze defects "$t" --out "$OUT/an/${m}_defects_every5" --every 5 --no-figures
   "$CF" analyze flow "$t" --out "$OUT/an/${m}_flow"
 done
 for m in random polar; do
-  "$CF" analyze confinement "$OUT/${m}_circle/trajectory.h5" --out "$OUT/an/${m}_circle"
+  t="$OUT/${m}_circle/trajectory.h5"
+  [[ -f "$t" ]] || continue
+  "$CF" analyze confinement "$t" --out "$OUT/an/${m}_circle"
+  "$CF" analyze cells "$t" --out "$OUT/an/${m}_circle_cells"
 done
 echo "tutorial runs finished: tables and figures in $OUT/an"
