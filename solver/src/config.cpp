@@ -51,6 +51,11 @@ io::ParamRegistry solver_parameters() {
             "lattice: jittered triangular-like lattice; random: random sequential placement; file: CSV x,y[,r,theta]")
       .text("init.file", "", {}, "CSV with columns x,y and optionally r, theta (init.method = file)")
       .real("init.jitter", 0.1, 0.0, 0.5, "1", "lattice jitter as a fraction of the lattice spacing")
+      .text("init.shape", "clipped", {"clipped", "disc"},
+            "clipped: each disc cut back to its Voronoi cell less init.gap, so that no two cells start overlapped "
+            "(overlapped interfaces never separate); disc: plain discs")
+      .real("init.gap", 0.3, 0.0, 1e6, "length", "init.shape = clipped: least distance between the phi = 0 lines of two "
+            "neighbouring cells at the start")
       .real("init.relax_time", 2.0, 0.0, 1e6, "time", "passive relaxation (v0 = 0) before t = 0")
       .real("output.dt", 1.0, 0.0, 1e9, "time", "interval between trajectory frames")
       .real("output.checkpoint_dt", 50.0, 0.0, 1e9, "time", "interval between checkpoints (0 = only at the end)")
@@ -138,6 +143,8 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.init_file = p.text("init.file");
   if (c.init == InitMethod::File && c.init_file.empty()) p.fail("init.file", "required when init.method = \"file\"");
   c.jitter = p.real("init.jitter");
+  c.clip_discs = p.text("init.shape") == "clipped";
+  c.init_gap = p.real("init.gap");
   c.relax_time = p.real("init.relax_time");
   c.radius = p.real("init.radius");
 

@@ -245,4 +245,48 @@ CellState make_disc_cell(const Disc& d, const SimConfig& cfg) {
   return s;
 }
 
+std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg) {
+  std::vector<CellState> cells;
+  cells.reserve(discs.size());
+  const double h = cfg.grid.h, lx = cfg.grid.lx(), ly = cfg.grid.ly();
+  const double k = 1.0 / (std::sqrt(2.0) * cfg.eps);
+  const int L = cfg.patch;
+  for (std::size_t i = 0; i < discs.size(); ++i) {
+    CellState s = make_disc_cell(discs[i], cfg);
+    if (cfg.clip_discs) {
+      const Disc& d = discs[i];
+      // Other centres (minimum image relative to this one) whose bisector can cut the disc.
+      struct Near {
+        double ux, uy, half;  // unit vector toward the other centre, half the distance
+      };
+      std::vector<Near> near;
+      for (std::size_t j = 0; j < discs.size(); ++j) {
+        if (j == i) continue;
+        double dx = discs[j].x - d.x, dy = discs[j].y - d.y;
+        if (cfg.grid.periodic) {
+          dx -= lx * std::round(dx / lx);
+          dy -= ly * std::round(dy / ly);
+        }
+        const double dist = std::hypot(dx, dy);
+        if (dist <= 0.0 || dist / 2 > d.r + cfg.init_gap) continue;
+        near.push_back({dx / dist, dy / dist, dist / 2});
+      }
+      if (!near.empty()) {
+        const int ox = s.patch.placement().ox, oy = s.patch.placement().oy;
+        for (int b = 0; b < L; ++b)
+          for (int a = 0; a < L; ++a) {
+            const double rx = (ox + a) * h - d.x, ry = (oy + b) * h - d.y;
+            double dist = d.r - std::sqrt(rx * rx + ry * ry);
+            // Signed distance to the bisector with centre j: half the centre
+            // distance minus the projection on the direction to j.
+            for (const Near& n : near) dist = std::min(dist, n.half - (rx * n.ux + ry * n.uy) - 0.5 * cfg.init_gap);
+            s.patch.phi[b * L + a] = std::tanh(dist * k);
+          }
+      }
+    }
+    cells.push_back(std::move(s));
+  }
+  return cells;
+}
+
 }  // namespace cellfield::solver

@@ -29,7 +29,7 @@ class PhaseTimer {
 }  // namespace
 
 Simulation::Simulation(const io::Params& params) : params_(params), cfg_(SimConfig::from(params)) {
-  for (const auto& d : initial_discs(cfg_)) cells_.push_back(make_disc_cell(d, cfg_));
+  cells_ = make_initial_cells(initial_discs(cfg_), cfg_);
   init_common();
 }
 

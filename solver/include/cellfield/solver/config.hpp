@@ -49,6 +49,8 @@ struct SimConfig {
   InitMethod init = InitMethod::Lattice;
   std::string init_file;
   double jitter = 0.1;
+  bool clip_discs = true;  // init.shape = clipped
+  double init_gap = 0.3;   // init.gap
   double relax_time = 0.0;
   double radius = 0.0;      // derived from packing unless set
   Confinement confinement;  // none unless domain.confinement is set

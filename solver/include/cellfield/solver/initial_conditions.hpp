@@ -23,4 +23,12 @@ std::vector<Disc> initial_discs(const SimConfig& cfg);
 // patch centred on the disc.
 CellState make_disc_cell(const Disc& d, const SimConfig& cfg);
 
+// The cells of cfg's initial condition. With cfg.clip_discs each disc is cut
+// back to its Voronoi cell less cfg.init_gap/2 on each side (periodic minimum
+// image): the profile is tanh(min(r - |x - c_i|, d_V(x) - gap/2) / (sqrt 2 eps))
+// with d_V the distance to the nearest bisector between c_i and another centre,
+// so that no two cells start with phi > 0 at the same point. Otherwise plain
+// discs (make_disc_cell).
+std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg);
+
 }  // namespace cellfield::solver
