@@ -154,3 +154,44 @@ TEST(Dynamics, TooLargeStepLetsCellsPassThrough) {
   const auto [d, max_overlap] = head_on({"physics.v0=3.6", "numerics.tau=0.001"});
   EXPECT_LT(d, 2.8);
 }
+
+TEST(InitialConditions, ClippedDiscsDoNotOverlapAndKeepTheirGap) {
+  // Radius 3, centres 5 apart across the periodic boundary (x = 1 and x = 20 in
+  // a 24 x 12 box): plain discs overlap by 1; clipped, the phi = 0 lines are
+  // init.gap = 0.6 apart on the bisector, and a third, distant cell is a plain disc.
+  auto p = test::small_params({"domain.lx=24", "init.n_cells=3", "init.radius=3", "init.gap=0.6"});
+  const auto cfg = solver::SimConfig::from(p);
+  ASSERT_TRUE(cfg.clip_discs);  // the default
+  const std::vector<solver::Disc> discs = {{1.0, 6.0, 3.0}, {20.0, 6.0, 3.0}, {10.5, 6.0, 3.0}};
+  const auto cells = solver::make_initial_cells(discs, cfg);
+  const auto plain = solver::make_disc_cell(discs[2], cfg);
+  EXPECT_EQ((cells[2].patch.phi - plain.patch.phi).abs().maxCoeff(), 0.0);
+  // Map each cell's phi > 0 points to the grid; count the points of both.
+  const int nx = cfg.grid.nx, ny = cfg.grid.ny, L = cfg.patch;
+  std::vector<int> count(std::size_t(nx) * ny, 0);
+  // Along y = 6: the leftmost point of cell 0 and the rightmost of cell 1 (shifted by -lx).
+  double x_left_of_0 = 1e9, x_right_of_1 = -1e9;
+  const double h = cfg.grid.h;
+  for (int i = 0; i < 2; ++i) {
+    const auto& c = cells[std::size_t(i)];
+    const auto& pl = c.patch.placement();
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a) {
+        if (c.patch.phi[b * L + a] <= 0) continue;
+        ++count[std::size_t(io::wrap_index(pl.oy + b, ny)) * nx + io::wrap_index(pl.ox + a, nx)];
+        if (std::abs((pl.oy + b) * h - 6.0) < 0.5 * h) {
+          const double x = (pl.ox + a) * h;  // unwrapped, near its own centre
+          if (i == 0) x_left_of_0 = std::min(x_left_of_0, x);
+          if (i == 1) x_right_of_1 = std::max(x_right_of_1, x - 24.0);
+        }
+      }
+  }
+  for (int n : count) ASSERT_LE(n, 1) << "two clipped cells share a point with phi > 0";
+  // Cell 1 is at -4 (minimum image): the bisector is at x = -1.5, and the cells
+  // end 0.3 either side of it (to about one grid spacing).
+  EXPECT_NEAR(x_left_of_0, -1.5 + 0.3, 1.5 * h);
+  EXPECT_NEAR(x_right_of_1, -1.5 - 0.3, 1.5 * h);
+  // With init.shape = disc the same discs overlap.
+  auto q = test::small_params({"domain.lx=24", "init.n_cells=3", "init.radius=3", "init.shape=\"disc\""});
+  EXPECT_FALSE(solver::SimConfig::from(q).clip_discs);
+}
