@@ -412,7 +412,11 @@ void image_size(const Entry& e, int* w, int* h) {
 // ------------------------------------------------------------ LabelStack ----
 
 struct LabelStack::Impl {
+  // One entry per frame, except for an HDF5 time series: its one entry stands
+  // for every slice (a damaged or sparse header may claim 2^31 of them, which
+  // must not cost memory before anything is read).
   std::vector<Entry> entries;
+  bool hdf5_stack = false;
   int tiff_pages = 1;  // pages of a single TIFF stack (for messages)
   // A TIFF stack stays open between reads (frames are read one after the other).
   mutable std::unique_ptr<TiffHandle> tiff;
@@ -461,8 +465,10 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
     info_.ny = int(d.dims[stack ? 1 : 0]);
     info_.nx = int(d.dims[stack ? 2 : 1]);
     const int n = stack ? int(d.dims[0]) : 1;
-    for (int k = 0; k < n; ++k) entries.push_back({Container::hdf5, h5file, h5set, stack ? k : -1});
-    if (entries.empty()) throw InputError(fmt::format("'{}': dataset holds no frame", input));
+    if (n == 0) throw InputError(fmt::format("'{}': dataset holds no frame", input));
+    entries.push_back({Container::hdf5, h5file, h5set, stack ? 0 : -1});
+    impl_->hdf5_stack = stack;
+    info_.n_frames = n;
   } else if (fs::is_regular_file(input, ec)) {
     const fs::path p(input);
     if (has_ext(p, {".png"})) {
@@ -503,7 +509,7 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
   } else {
     throw InputError(fmt::format("input '{}' does not exist", input));
   }
-  info_.n_frames = int(entries.size());
+  if (!impl_->hdf5_stack) info_.n_frames = int(entries.size());
 }
 
 LabelStack::~LabelStack() = default;
@@ -511,7 +517,8 @@ LabelStack::~LabelStack() = default;
 LabelImage LabelStack::read(int k) const {
   if (k < 0 || k >= info_.n_frames)
     throw InputError(fmt::format("frame {} out of range (0..{})", k, info_.n_frames - 1));
-  const Entry& e = impl_->entries[std::size_t(k)];
+  Entry e = impl_->entries[impl_->hdf5_stack ? 0 : std::size_t(k)];
+  if (impl_->hdf5_stack) e.index = k;
   LabelImage img;
   switch (e.kind) {
     case Container::tiff:

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <cstdint>
 #include <fstream>
+#include <limits>
+#include <vector>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
@@ -137,6 +140,40 @@ TEST(ImageIo, Hdf5Datasets2DAnd3D) {
   expect_input_error([&] { io::read_label_stack(tmp.file("four.h5") + ":/x"); }, {"4 dimensions"});
   expect_input_error([&] { io::read_label_stack(tmp.file("one.h5") + ":/nope"); },
                      {"no dataset", "/nope"});
+}
+
+// A chunked 3-D dataset may claim 2^31 - 1 frames in a file of a few kB
+// (unwritten chunks read as the fill value). Opening it must not cost memory
+// per claimed frame (it did: one entry per frame, about 150 GB); frames are
+// read on demand, each from its own slice.
+TEST(ImageIo, Hdf5StackClaimingBillionsOfFramesOpensAtOnce) {
+  TempDir tmp;
+  const io::LabelImage a = small_labels(0);
+  const hsize_t n = hsize_t(std::numeric_limits<int>::max());
+  const hsize_t dims[3] = {n, hsize_t(a.ny), hsize_t(a.nx)}, chunk[3] = {1, dims[1], dims[2]};
+  const std::string path = tmp.file("sparse.h5");
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t s = H5Screate_simple(3, dims, nullptr);
+  const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, 3, chunk);
+  const hid_t d = H5Dcreate2(f, "/labels", H5T_STD_U32LE, s, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  // Only frame 1000 is written.
+  const hsize_t start[3] = {1000, 0, 0}, count[3] = {1, dims[1], dims[2]};
+  H5Sselect_hyperslab(s, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  const hid_t mem = H5Screate_simple(3, count, nullptr);
+  H5Dwrite(d, H5T_NATIVE_UINT32, mem, s, H5P_DEFAULT, a.labels.data());
+  H5Sclose(mem);
+  H5Dclose(d);
+  H5Pclose(dcpl);
+  H5Sclose(s);
+  H5Fclose(f);
+  io::LabelStack stack(path + ":/labels");
+  EXPECT_EQ(stack.info().n_frames, std::numeric_limits<int>::max());
+  EXPECT_EQ(stack.read(1000).labels, a.labels);
+  const io::LabelImage last = stack.read(std::numeric_limits<int>::max() - 1);
+  EXPECT_EQ(last.nx, a.nx);
+  EXPECT_EQ(last.ny, a.ny);
+  EXPECT_EQ(last.labels, std::vector<std::uint32_t>(a.labels.size(), 0u));
 }
 
 TEST(ImageIo, FolderOfNumberedImagesInNaturalOrder) {
