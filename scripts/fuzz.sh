@@ -3,7 +3,7 @@
 # and runs each for ${FUZZ_SECONDS:-180} seconds on a copy of its seed corpus
 # (docs/fuzzing.md). Findings (crash-*, leak-*, oom-*, timeout-*) land in
 # ${FUZZ_OUT:-fuzz-out}/<target>/.
-#   scripts/fuzz.sh                   build and run all three targets
+#   scripts/fuzz.sh                   build and run all five targets
 #   scripts/fuzz.sh fuzz_params       only this one
 #   scripts/fuzz.sh --seeds           rewrite the binary seeds in tests/fuzz/corpus
 set -euo pipefail
@@ -23,20 +23,33 @@ if [ "${1:-}" = "--seeds" ]; then
   "$BUILD_DIR"/tests/fuzz/fuzz_make_seeds "$CORPUS"
   exit 0
 fi
-declare -A SEEDS=([fuzz_params]=params [fuzz_label_image]=label_image [fuzz_trajectory]=trajectory)
+declare -A SEEDS=([fuzz_params]=params [fuzz_label_image]=label_image [fuzz_label_hdf5]=label_hdf5
+  [fuzz_label_folder]=label_folder [fuzz_trajectory]=trajectory)
 TARGETS=("$@")
-if [ ${#TARGETS[@]} -eq 0 ]; then TARGETS=(fuzz_params fuzz_label_image fuzz_trajectory); fi
+if [ ${#TARGETS[@]} -eq 0 ]; then TARGETS=(fuzz_params fuzz_label_image fuzz_label_hdf5 fuzz_label_folder fuzz_trajectory); fi
 OUT=${FUZZ_OUT:-fuzz-out}
 BIN=$(cd "$BUILD_DIR/tests/fuzz" && pwd)
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
+ASAN_DEFAULT=${ASAN_OPTIONS:-detect_leaks=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# Targets whose input goes through libhdf5 1.10.8, which itself crashes on some
+# damaged files (docs/fuzzing.md): run them in fork mode, so that the run goes
+# on after such a crash (each one is saved as crash-* for triage), and let
+# malloc return NULL as in a normal build (libhdf5 asks for absurd sizes from
+# damaged headers and handles the NULL; ASan would abort instead).
+declare -A HDF5_TARGET=([fuzz_label_hdf5]=1 [fuzz_trajectory]=1)
 status=0
 for t in "${TARGETS[@]}"; do
   mkdir -p "$OUT/$t/corpus"
   cp -n "$CORPUS/${SEEDS[$t]}"/* "$OUT/$t/corpus/" 2>/dev/null || true
+  extra=() asan=$ASAN_DEFAULT
+  if [ -n "${HDF5_TARGET[$t]:-}" ]; then
+    extra=(-fork=1 -ignore_crashes=1)
+    if [ -z "${ASAN_OPTIONS:-}" ]; then asan="$asan:allocator_may_return_null=1"; fi
+  fi
   echo "== $t for ${FUZZ_SECONDS:-180} s"
-  (cd "$OUT/$t" && "$BIN/$t" corpus -max_total_time="${FUZZ_SECONDS:-180}" \
-    -max_len="${FUZZ_MAX_LEN:-65536}" -rss_limit_mb=2048 -timeout=20 -print_final_stats=1 ${FUZZ_ARGS:-}) || status=1
+  (cd "$OUT/$t" && ASAN_OPTIONS=$asan "$BIN/$t" corpus -max_total_time="${FUZZ_SECONDS:-180}" \
+    -max_len="${FUZZ_MAX_LEN:-65536}" -rss_limit_mb=2048 -timeout=20 -print_final_stats=1 \
+    "${extra[@]}" ${FUZZ_ARGS:-}) || status=1
 done
 exit $status

@@ -10,9 +10,7 @@
 #include <cstring>
 #include <string>
 
-#include "cellfield/io/error.hpp"
-#include "cellfield/io/frame_source.hpp"
-#include "cellfield/io/label_image.hpp"
+#include "label_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string base = "/tmp/cellfield-fuzz-label-" + std::to_string(::getpid());
@@ -24,20 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } else {
     return 0;
   }
-  try {
-    // A small pixel limit keeps each input cheap; the limit itself is tested.
-    cellfield::io::LabelStack stack(path, std::int64_t(1) << 20);
-    const int n = std::min(stack.info().n_frames, 4);
-    for (int k = 0; k < n; ++k) {
-      cellfield::io::LabelImage img = stack.read(k);
-      if (cellfield::io::looks_like_skeleton(img)) img = cellfield::io::skeleton_to_labels(img);
-      try {
-        (void)cellfield::io::frame_from_labels(img, {}, k, path);
-      } catch (const cellfield::InputError&) {
-      }
-    }
-  } catch (const cellfield::Error&) {
-  }
+  cellfield_fuzz::exercise_label_input(path);
   std::remove(path.c_str());
   return 0;
 }
