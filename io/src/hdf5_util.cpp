@@ -140,6 +140,16 @@ std::vector<hsize_t> dims(hid_t dset) {
   return d;
 }
 
+bool compact_storage_too_small(hid_t dset) {
+  Handle dcpl(H5Dget_create_plist(dset));
+  if (!dcpl.valid() || H5Pget_layout(dcpl) != H5D_COMPACT) return false;
+  Handle type(H5Dget_type(dset)), space(H5Dget_space(dset));
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  const std::size_t size = type.valid() ? H5Tget_size(type) : 0;
+  if (n < 0 || size == 0) return true;
+  return H5Dget_storage_size(dset) / size < hsize_t(n);
+}
+
 Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::vector<hsize_t> item_dims,
                          std::vector<hsize_t> chunk_item_dims, int deflate_level) {
   std::vector<hsize_t> cur{0}, max{H5S_UNLIMITED}, chunk{1};
@@ -183,6 +193,7 @@ void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::
   count[0] = 1;
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   Handle mspace(H5Screate_simple(int(count.size()), count.data(), nullptr));
+  if (compact_storage_too_small(dset)) throw InputError(what + ": cannot read (damaged file: dataset shorter than its size)");
   check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), what + ": cannot read (truncated or damaged file?)");
 }
 
@@ -202,6 +213,8 @@ void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t
   const std::size_t n = std::accumulate(d.begin(), d.end(), std::size_t(1), std::multiplies<>());
   if (n != n_expected)
     throw InputError(fmt::format("{}: dataset '{}' has {} values, expected {}", file, name, n, n_expected));
+  if (compact_storage_too_small(dset))
+    throw InputError(fmt::format("{}: dataset '{}' is shorter than its size (damaged file?)", file, name));
   check_status(H5Dread(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), file + ": cannot read " + name);
 }
 

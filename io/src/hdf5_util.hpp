@@ -60,6 +60,12 @@ long read_attr_long(hid_t obj, const std::string& name, const std::string& file)
 bool has_link(hid_t loc, const std::string& path);
 // Dimensions of a dataset.
 std::vector<hsize_t> dims(hid_t dset);
+// True when `dset` is stored compactly (inside its object header) in fewer
+// bytes than its dataspace and type need. Only a damaged file does that, and
+// libhdf5 1.10.8 then reads past its own buffer into the caller's data
+// (found by fuzz_label_hdf5, docs/fuzzing.md), so every H5Dread of cellfield
+// checks this first.
+bool compact_storage_too_small(hid_t dset);
 
 // Creates a chunked dataset extendible along its first dimension (initial size
 // 0), with shuffle + deflate when level > 0.

@@ -20,6 +20,7 @@
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/label_image.hpp"
+#include "hdf5_util.hpp"
 
 namespace cellfield::io {
 
@@ -295,6 +296,11 @@ struct H5Dataset {
       throw InputError(fmt::format("'{}:{}': dataset is not numeric", path, name));
     }
     is_float = cls == H5T_FLOAT;
+    if (h5::compact_storage_too_small(dset)) {
+      close();
+      throw InputError(fmt::format(
+          "'{}:{}': dataset stores fewer bytes than its size needs (damaged file?)", path, name));
+    }
     if (rank != 2 && rank != 3) {
       close();
       throw InputError(fmt::format(

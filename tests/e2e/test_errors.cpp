@@ -13,10 +13,12 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -349,6 +351,47 @@ TEST(Errors, SixtyFourBitAndFloatLabels) {
   write_raw_tiff(tmp.file("f32nan.tif"), img.nx, img.ny, f32, SAMPLEFORMAT_IEEEFP);
   expect_failure("analyze cells " + tmp.file("f32nan.tif") + " --out " + tmp.file("o") + " --no-figures", 3,
                  {tmp.file("f32nan.tif"), "pixel value nan is not a label"});
+}
+
+// A compact HDF5 dataset (stored in its object header) whose header says it
+// holds 8 bytes for 16 x 16 one-byte pixels: libhdf5 1.10.8 read the 248
+// missing bytes from past its own buffer, and the labels were analysed
+// (found by fuzz_label_hdf5). Refused before reading.
+TEST(Errors, CompactHdf5DatasetShorterThanItsSize) {
+  TempDir tmp;
+  const std::string path = tmp.file("compact.h5");
+  std::vector<std::uint8_t> px(16 * 16);
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) px[std::size_t(y) * 16 + x] = std::uint8_t(1 + (x >= 8) + 2 * (y >= 8));
+  const hsize_t dims[2] = {16, 16};
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t s = H5Screate_simple(2, dims, nullptr);
+  const hid_t p = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_layout(p, H5D_COMPACT);
+  const hid_t d = H5Dcreate2(f, "/labels", H5T_STD_U8LE, s, H5P_DEFAULT, p, H5P_DEFAULT);
+  H5Dwrite(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, px.data());
+  H5Dclose(d);
+  H5Pclose(p);
+  H5Sclose(s);
+  H5Fclose(f);
+  // The intact file is analysed (4 cells).
+  const auto ok = run("analyze cells " + path + ":/labels --out " + tmp.file("ok") + " --no-figures");
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_EQ(read_csv(tmp.file("ok") + "/cells.csv").size(), 4u);
+  // The layout message holds the compact size (2 bytes, little-endian) right
+  // before the raw data: make it 8.
+  std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
+  const auto pos = bytes.find(std::string(px.begin(), px.end()));
+  ASSERT_NE(pos, std::string::npos);
+  ASSERT_GE(pos, 2u);
+  ASSERT_EQ(bytes.substr(pos - 2, 2), std::string("\x00\x01", 2));  // 256
+  io.seekp(std::streamoff(pos - 2));
+  io.put('\x08');
+  io.put('\0');
+  io.close();
+  expect_failure("analyze cells " + path + ":/labels --out " + tmp.file("o") + " --no-figures", 3,
+                 {path, "fewer bytes than its size needs"});
 }
 
 TEST(Errors, FramesOfDifferentSizes) {
