@@ -4,7 +4,7 @@
 # one cell per 100 area units) at the medium activity, and the polar and random
 # models in a circle of radius 25 (18 cells), each at the toolkit's default
 # resolution and the preset's time step, shortened in time. Then every analysis.
-# Run scripts/demo.sh (or scripts/build.sh) first. About 30 minutes on 2 cores:
+# Run scripts/demo.sh (or scripts/build.sh) first. About 25 minutes on 2 cores:
 # two runs at a time, one thread each. A run that stops early (for example a
 # cell reaching its patch edge) keeps its frames; the analyses then use them and
 # the failure is in OUT/NAME.log.
@@ -35,13 +35,13 @@ run() {  # name config t_end frame_dt extra...
 
 # Two queues of about the same cost (measured: 15-25 ms per step per queue).
 (
-  run random_periodic random_periodic_medium.toml 12 0.2 "${BOX[@]}"
-  run nematic_periodic nematic_periodic_medium.toml 3 0.05 "${BOX[@]}"
+  run random_periodic random_periodic_medium.toml 6 0.2 "${BOX[@]}"
+  run nematic_periodic nematic_periodic_medium.toml 1.5 0.05 "${BOX[@]}"
   run random_circle random_circle_medium.toml 6 0.1 "${CIRCLE[@]}"
 ) &
 q1=$!
 (
-  run polar_periodic polar_periodic_medium.toml 10 0.2 "${BOX[@]}"
+  run polar_periodic polar_periodic_medium.toml 6 0.2 "${BOX[@]}"
   run elongation_periodic elongation_periodic_medium.toml 1 0.02 "${BOX[@]}"
   run polar_circle polar_circle_medium.toml 6 0.1 "${CIRCLE[@]}"
 ) &
