@@ -4,7 +4,7 @@
 # one cell per 100 area units) at the medium activity, and the polar and random
 # models in a circle of radius 25 (18 cells), each at the toolkit's default
 # resolution and the preset's time step, shortened in time. Then every analysis.
-# Run scripts/demo.sh (or scripts/build.sh) first. About 25 minutes on 2 cores:
+# Run scripts/demo.sh (or scripts/build.sh) first. About 30 minutes on 2 cores:
 # two runs at a time, one thread each. A run that stops early (for example a
 # cell reaching its patch edge) keeps its frames; the analyses then use them and
 # the failure is in OUT/NAME.log.
