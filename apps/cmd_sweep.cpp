@@ -114,7 +114,17 @@ SweepSpec parse_sweep(const std::string& path) {
   if (!fs::exists(path)) throw Error(fmt::format("{}: cannot open sweep file", path));
   toml::value doc;
   try {
-    doc = toml::parse(path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(fmt::format("{}: cannot open sweep file", path));
+    std::ostringstream text;
+    text << in.rdbuf();
+    // What toml11 cannot take safely; `args = []` is allowed here (so toml11's
+    // crash on `x = []` followed by `x.y = ...` remains, docs/fuzzing.md).
+    io::check_toml_text(text.str(), path, /*allow_empty_arrays=*/true);
+    std::istringstream is(text.str());
+    doc = toml::parse(is, path);
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception& e) {
     throw Error(fmt::format("{}: malformed TOML: {}", path, e.what()));
   }

@@ -134,6 +134,82 @@ std::size_t first_invalid_utf8(const std::string& s) {
   return std::string::npos;
 }
 
+// Arrays and inline tables may nest at most this deep in a config (real ones
+// nest 1 or 2 levels). toml11 parses them recursively: about 10000 levels
+// overflowed the stack of `cellfield run` (found by fuzz_params).
+constexpr int kMaxTomlNesting = 64;
+
+// What toml11 3.7 cannot take safely, found by a scan that skips strings and
+// comments: the offset of the first '[' or '{' nested deeper than
+// kMaxTomlNesting, and of the first empty array `[]` (toml11 calls back() on
+// it when a later dotted key or table header goes through its key, e.g.
+// `a = []` then `a.b = 1`: a crash; found by fuzz_params). No cellfield
+// setting takes an array, so an empty one is never needed.
+struct TomlHazards {
+  std::size_t too_deep = std::string::npos;
+  std::size_t empty_array = std::string::npos;
+};
+
+TomlHazards scan_toml_hazards(const std::string& s) {
+  const std::size_t n = s.size();
+  TomlHazards h;
+  int depth = 0;
+  // Skips a multi-line string opened at i (three `q`s) to just after its
+  // closing run of 3-5 `q`s (1-2 quotes before the closing ones are content).
+  auto skip_multiline = [&](std::size_t i, char q, bool escapes) {
+    for (i += 3; i < n; ++i) {
+      if (escapes && s[i] == '\\') {
+        ++i;
+      } else if (s[i] == q && i + 2 < n && s[i + 1] == q && s[i + 2] == q) {
+        std::size_t end = i + 3;
+        while (end < n && end < i + 5 && s[end] == q) ++end;
+        return end;
+      }
+    }
+    return n;
+  };
+  // Offset of the first character after i that is not blank, a newline or in
+  // a comment.
+  auto next_token = [&](std::size_t i) {
+    while (i < n) {
+      if (s[i] == '#') {
+        while (i < n && s[i] != '\n') ++i;
+      } else if (s[i] == ' ' || s[i] == '\t' || s[i] == '\r' || s[i] == '\n') {
+        ++i;
+      } else {
+        break;
+      }
+    }
+    return i;
+  };
+  for (std::size_t i = 0; i < n;) {
+    const char c = s[i];
+    if (c == '#') {
+      while (i < n && s[i] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      if (i + 2 < n && s[i + 1] == c && s[i + 2] == c) {
+        i = skip_multiline(i, c, c == '"');
+        continue;
+      }
+      for (++i; i < n && s[i] != c && s[i] != '\n'; ++i)
+        if (c == '"' && s[i] == '\\') ++i;
+      ++i;
+      continue;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxTomlNesting && h.too_deep == std::string::npos) h.too_deep = i;
+      if (c == '[' && h.empty_array == std::string::npos) {
+        const std::size_t j = next_token(i + 1);
+        if (j < n && s[j] == ']') h.empty_array = i;
+      }
+      if (h.too_deep != std::string::npos) break;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+    ++i;
+  }
+  return h;
+}
+
 // toml11 explains a syntax error over several lines (message, file, the line
 // with a caret, hints); cellfield errors are one line: "line N: message
 // (explanation): source text".
@@ -164,7 +240,10 @@ std::string one_line_toml_error(const std::string& what) {
 }
 
 toml::value parse_override_value(const std::string& text) {
-  if (first_invalid_utf8(text) != std::string::npos) return toml::value(text);  // refused as a value later
+  const TomlHazards h = scan_toml_hazards(text);
+  if (first_invalid_utf8(text) != std::string::npos || h.too_deep != std::string::npos ||
+      h.empty_array != std::string::npos)
+    return toml::value(text);  // refused as a value later
   try {
     std::istringstream is("v = " + text);
     const auto doc = toml::parse(is, "--set");
@@ -290,11 +369,7 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
 
   std::vector<std::pair<std::string, toml::value>> entries;
   if (!toml_text.empty()) {
-    if (const auto bad = first_invalid_utf8(toml_text); bad != std::string::npos) {
-      const auto line = 1 + std::count(toml_text.begin(), toml_text.begin() + long(bad), '\n');
-      throw Error(fmt::format("{}: malformed TOML: line {}: byte 0x{:02x} is not valid UTF-8", source, line,
-                              static_cast<unsigned char>(toml_text[bad])));
-    }
+    check_toml_text(toml_text, source);
     toml::value doc;
     try {
       std::istringstream is(toml_text);
@@ -329,6 +404,22 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
     values[key] = std::move(val);
   }
   return Params(reg, std::move(values), source);
+}
+
+void check_toml_text(const std::string& text, const std::string& source, bool allow_empty_arrays) {
+  if (const auto bad = first_invalid_utf8(text); bad != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + long(bad), '\n');
+    throw Error(fmt::format("{}: malformed TOML: line {}: byte 0x{:02x} is not valid UTF-8", source, line,
+                            static_cast<unsigned char>(text[bad])));
+  }
+  const TomlHazards h = scan_toml_hazards(text);
+  auto line_of = [&](std::size_t pos) { return 1 + std::count(text.begin(), text.begin() + long(pos), '\n'); };
+  if (h.too_deep != std::string::npos)
+    throw Error(fmt::format("{}: malformed TOML: line {}: arrays or inline tables nested deeper than {} levels",
+                            source, line_of(h.too_deep), kMaxTomlNesting));
+  if (h.empty_array != std::string::npos && !allow_empty_arrays)
+    throw Error(fmt::format("{}: malformed TOML: line {}: empty array (no cellfield setting takes one)", source,
+                            line_of(h.empty_array)));
 }
 
 Params load_params(const ParamRegistry& reg, const std::string& path, const std::vector<std::string>& overrides) {

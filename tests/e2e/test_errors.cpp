@@ -189,6 +189,27 @@ TEST(Errors, InvalidUtf8InToml) {
   expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "line 2", "0xe9 is not valid UTF-8"});
 }
 
+TEST(Errors, DeeplyNestedTomlRefused) {
+  // 10000 nested arrays overflowed toml11's recursive parser: SIGSEGV (found
+  // by fuzz_params). Refused before parsing.
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "deep.toml",
+                              "[physics]\nCa = " + std::string(10000, '[') + std::string(10000, ']') + "\n");
+  expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "line 2", "nested deeper than 64 levels"});
+  // Sweep files go through toml11 too.
+  const auto sweep = write_text(tmp, "deep_sweep.toml",
+                                "base = \"deep.toml\"\nset = " + std::string(10000, '[') + std::string(10000, ']') + "\n");
+  expect_failure("sweep " + sweep + " --out " + tmp.file("sw"), 2, {sweep, "line 2", "nested deeper than 64 levels"});
+}
+
+TEST(Errors, EmptyArrayInTomlRefused) {
+  // `a = []` then `a.b = 1` made toml11 3.7 call back() on the empty array:
+  // SIGSEGV (found by fuzz_params). No setting takes an array.
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "empty.toml", "[physics]\nCa = []\nCa.x = 1\n");
+  expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "line 2", "empty array"});
+}
+
 TEST(Errors, ConfigIsAFolderOrUnreadable) {
   TempDir tmp;
   expect_failure("run " + tmp.path().string() + " --out " + tmp.file("out"), 2, {tmp.path().string(), "folder"});

@@ -73,6 +73,54 @@ TEST(Params, MalformedTomlNamesFile) {
   EXPECT_NE(m.find("malformed"), std::string::npos) << m;
 }
 
+// toml11 parses nested arrays and inline tables recursively; about 10000
+// levels overflowed the stack (found by fuzz_params). Deeper than 64 levels is
+// refused before parsing; brackets in strings and comments do not count.
+TEST(Params, DeepNestingRefusedBeforeParsing) {
+  const std::string deep = "[physics]\nCa = " + std::string(10000, '[') + std::string(10000, ']') + "\n";
+  auto m = message_of(deep);
+  EXPECT_NE(m.find("cfg.toml"), std::string::npos) << m;
+  EXPECT_NE(m.find("line 2"), std::string::npos) << m;
+  EXPECT_NE(m.find("nested deeper than 64 levels"), std::string::npos) << m;
+  EXPECT_NE(message_of("physics.Ca = {a = " + std::string(65, '[') + "]}\n").find("nested deeper"),
+            std::string::npos);
+  // 64 levels reach toml11 (and are refused as the wrong type).
+  m = message_of("physics.Ca = " + std::string(64, '[') + "1" + std::string(64, ']') + "\n");
+  EXPECT_EQ(m.find("nested deeper"), std::string::npos) << m;
+  EXPECT_NE(m.find("physics.Ca"), std::string::npos) << m;
+  // Brackets in comments and strings, with escapes and 4-5 closing quotes.
+  const std::string b(100, '[');
+  const auto p = io::parse_params(registry(), "# " + b + "\n[physics] # {{{" + b + "\nCa = 0.5\n", "cfg.toml");
+  EXPECT_DOUBLE_EQ(p.real("physics.Ca"), 0.5);
+  for (const std::string& str : {"'" + b + "'", "\"\\\"" + b + "\"", "\"\"\"" + b + "\"\"\"\"\"",
+                                 "\'\'\'" + b + "\'\'\'\'"}) {
+    m = message_of("physics.x = " + str + "\n");
+    EXPECT_NE(m.find("unknown key"), std::string::npos) << str << ": " << m;
+  }
+  // An override that deep is a string, refused for a real key (no crash).
+  m = message_of("", {"physics.Ca=" + std::string(10000, '[')});
+  EXPECT_NE(m.find("physics.Ca"), std::string::npos) << m.substr(0, 200);
+}
+
+// toml11 3.7 calls back() on an empty array when a later dotted key or table
+// header goes through its key (`a = []` then `a.b = 1`: SIGSEGV; found by
+// fuzz_params). No setting takes an array: empty ones are refused before
+// parsing, also with blanks and comments inside; "[]" in a string is text.
+TEST(Params, EmptyArrayRefusedBeforeParsing) {
+  for (const std::string& toml : {std::string("a = []\na.b = 1\n"),
+                                  std::string("[x]\na = [ # c\n ]\n[x.a.b]\nc = 1\n"),
+                                  std::string("physics.Ca = [\t]\n")}) {
+    const auto m = message_of(toml);
+    EXPECT_NE(m.find("cfg.toml"), std::string::npos) << toml << ": " << m;
+    EXPECT_NE(m.find("empty array"), std::string::npos) << toml << ": " << m;
+  }
+  EXPECT_NE(message_of("\n\nphysics.Ca = []\n").find("line 3"), std::string::npos);
+  EXPECT_NE(message_of("physics.x = \"[]\" # []\n").find("unknown key"), std::string::npos);
+  EXPECT_NE(message_of("physics.Ca = [[1], []]\n").find("empty array"), std::string::npos);
+  const auto m = message_of("", {"physics.Ca=[]"});
+  EXPECT_NE(m.find("physics.Ca"), std::string::npos) << m;
+}
+
 TEST(Params, OverrideErrorsNameTheOverride) {
   const auto m = message_of("", {"physics.Ca=abc"});
   EXPECT_NE(m.find("--set physics.Ca"), std::string::npos) << m;

@@ -83,4 +83,13 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
 
 std::string format_value(const ParamValue& v);
 
+// Throws cellfield::Error (exit 2, "SOURCE: malformed TOML: line N: ...") when
+// `text` is not UTF-8, nests arrays / inline tables deeper than 64 levels or
+// (unless allowed) holds an empty array: on each of these toml11 3.7 can read
+// out of bounds or crash (found by fuzzing; an empty array only when a later
+// dotted key or table header goes through its key). parse_params calls it
+// without empty arrays (no setting takes an array); so must any other reader
+// of TOML text.
+void check_toml_text(const std::string& text, const std::string& source, bool allow_empty_arrays = false);
+
 }  // namespace cellfield::io
