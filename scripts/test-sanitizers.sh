@@ -3,8 +3,8 @@
 # (CELLFIELD_SANITIZE=ON) in ${BUILD_DIR:-build-asan} and runs it with ctest.
 #   scripts/test-sanitizers.sh          the quick subset: every test except the
 #                                       long solver runs listed in SLOW below
-#                                       (127 of the 166 tests, about 100 s)
-#   scripts/test-sanitizers.sh --full   every test: 166 of 166 passed in 355 s
+#                                       (132 of the 171 tests, about 90 s)
+#   scripts/test-sanitizers.sh --full   every test: 171 of 171 passed in 365 s
 #                                       of ctest time with JOBS=1 (2026-12-13,
 #                                       2 cores, the other one busy)
 # The sanitizer build comes on top of CI's normal build (~10 min): rebuilding
@@ -26,9 +26,9 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 # One OpenMP thread per ctest job, waiting passively (as scripts/test.sh; the
 # times above were measured so).
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
-# Long runs of the solver (39 tests, 258 of the 355 s of the full run under the
+# Long runs of the solver (39 tests, 274 of the 365 s of the full run under the
 # sanitizers; the longest, Crash.KilledAndResumedRunMatchesUninterruptedRun,
-# 44 s) whose code paths the subset still covers through shorter tests
+# 48 s) whose code paths the subset still covers through shorter tests
 # (Determinism.*, Derivatives.*, Errors.*).
 SLOW='^(Confinement|Polar|Nematic|Elongation|Dynamics|AreaDrift|ModelDerivatives|Crash|Sweep|Figures)\.|KilledRun'
 cd "$BUILD_DIR"
