@@ -82,7 +82,7 @@ struct RunSpec {
   std::vector<io::ParamValue> values;  // one per axis
   std::vector<std::string> overrides;  // spec.set, then key=value per axis
   io::Params params;
-  long n_steps = 0;
+  double t_end = 0;  // run.t_end (the implicit scheme's steps vary, so a run is done by its time)
 };
 
 [[noreturn]] void fail(const SweepSpec& s, const std::string& what) {
@@ -214,7 +214,7 @@ std::vector<RunSpec> expand(const SweepSpec& s) {
     // Every combination is validated before anything runs: a typo fails now.
     try {
       r.params = io::load_params(reg, s.base.string(), r.overrides);
-      r.n_steps = solver::SimConfig::from(r.params).n_steps;
+      r.t_end = solver::SimConfig::from(r.params).t_end;
     } catch (const Error& e) {
       throw Error(fmt::format("{}: run {}: {}", s.file.string(), r.name, e.what()), e.code());
     }
@@ -253,7 +253,7 @@ RunStatus run_status(const RunSpec& r, const fs::path& dir) {
                               io::format_value(v)));
   }
   st.time = cp.time;
-  st.state = cp.step >= r.n_steps ? RunState::finished : RunState::partial;
+  st.state = cp.time >= r.t_end * (1 - 1e-9) - 1e-12 ? RunState::finished : RunState::partial;
   return st;
 }
 

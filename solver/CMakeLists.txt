@@ -8,6 +8,8 @@ add_library(cellfield_solver
   src/patch_solver.cpp
   src/initial_conditions.cpp
   src/simulation.cpp
+  src/implicit_step.cpp
+  src/spectral_solver.cpp
   src/run.cpp
   src/linearized_step.cpp
   src/kernels.cpp

@@ -166,11 +166,13 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
                        s.velocity[0], s.velocity[1], sp, finite_or_nan(s.motion_angle)});
     const std::size_t t = std::size_t(s.track);
     speed_sum[t] += sp, vx_sum[t] += s.velocity[0], vy_sum[t] += s.velocity[1], n_steps[t]++;
-    if (s.charge == 0.5) sp_plus += sp, ++ns_plus;
-    if (s.charge == 0.5 && std::isfinite(s.motion_angle)) {
-      const double c = std::cos(s.motion_angle);
-      cos_plus += c, ++n_angle_plus;
-      n_head_first += c > 0;
+    if (s.charge == 0.5) {
+      sp_plus += sp, ++ns_plus;
+      if (std::isfinite(s.motion_angle)) {
+        const double c = std::cos(s.motion_angle);
+        cos_plus += c, ++n_angle_plus;
+        n_head_first += c > 0;
+      }
     }
     if (s.charge == -0.5) sp_minus += sp, ++ns_minus;
   }

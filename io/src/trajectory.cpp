@@ -53,7 +53,7 @@ struct TrajectoryWriter::Impl {
   TrajectoryLayout layout;
   Handle file;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
-  std::vector<Handle> energy, fields, scalars;
+  std::vector<Handle> energy, fields, scalars, solver;
   int frames = 0;
   std::vector<float> patch_buf;
 };
@@ -107,6 +107,10 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.orientation = h5::create_extendible(frames, "orientation", H5T_IEEE_F64LE, {n}, {n}, 0);
   Handle eg(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   for (const auto& e : layout.energy_terms) m.energy.push_back(h5::create_extendible(eg, e, H5T_IEEE_F64LE, {}, {}, 0));
+  if (!layout.solver_stats.empty()) {
+    Handle sg(H5Gcreate2(frames, "solver", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    for (const auto& e : layout.solver_stats) m.solver.push_back(h5::create_extendible(sg, e, H5T_IEEE_F64LE, {}, {}, 0));
+  }
   if (!layout.cell_fields.empty()) {
     Handle fg(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
     for (const auto& f : layout.cell_fields)
@@ -133,6 +137,7 @@ void TrajectoryWriter::close() {
   if (impl_ && impl_->file.valid()) {
     H5Fflush(impl_->file, H5F_SCOPE_GLOBAL);
     impl_->energy.clear();
+    impl_->solver.clear();
     impl_->fields.clear();
     impl_->scalars.clear();
     impl_->time.reset();
@@ -184,6 +189,11 @@ void TrajectoryWriter::append(const Frame& f) {
     const double v = it == f.energy.end() ? kNaN : it->second;
     h5::write_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v);
   }
+  for (std::size_t e = 0; e < lay.solver_stats.size(); ++e) {
+    auto it = f.solver.find(lay.solver_stats[e]);
+    const double v = it == f.solver.end() ? kNaN : it->second;
+    h5::write_item(m.solver[e], k, H5T_NATIVE_DOUBLE, &v);
+  }
   for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
     for (int i = 0; i < n; ++i) {
       auto it = f.cells[i].fields.find(lay.cell_fields[q]);
@@ -219,7 +229,7 @@ struct TrajectoryReader::Impl {
   int version = 0;
   int frames = 0;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
-  std::vector<Handle> energy, fields, scalars;
+  std::vector<Handle> energy, fields, scalars, solver;
 };
 
 namespace {
@@ -343,6 +353,15 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
       m.energy.push_back(open_dset(eg, name, path, {}));
     }
   }
+  if (h5::has_link(frames, "solver")) {
+    Handle sg(H5Gopen2(frames, "solver", H5P_DEFAULT));
+    std::vector<std::string> names;
+    H5Literate(sg, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
+    for (const auto& name : names) {
+      lay.solver_stats.push_back(name);
+      m.solver.push_back(open_dset(sg, name, path, {}));
+    }
+  }
   for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path, {n, L, L}));
   for (const auto& f : lay.cell_scalars) m.scalars.push_back(open_dset(frames, "scalars/" + f, path, {n}));
   // A frame is complete once its time is written (the writer writes time last).
@@ -412,6 +431,11 @@ Frame TrajectoryReader::read(int k) const {
     double v = kNaN;
     if (h5::dims(m.energy[e])[0] > hsize_t(k)) h5::read_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v, what);
     f.energy[lay.energy_terms[e]] = v;
+  }
+  for (std::size_t e = 0; e < lay.solver_stats.size(); ++e) {
+    double v = kNaN;
+    if (h5::dims(m.solver[e])[0] > hsize_t(k)) h5::read_item(m.solver[e], k, H5T_NATIVE_DOUBLE, &v, what);
+    f.solver[lay.solver_stats[e]] = v;
   }
   for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
     h5::read_item(m.fields[q], k, H5T_NATIVE_FLOAT, phi.data(), what);

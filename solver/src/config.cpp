@@ -26,12 +26,30 @@ io::ParamRegistry solver_parameters() {
             "circle radius or square half side (0 = half the shorter box side)")
       .text("confinement.mask", "", {}, "mask image (TIFF/PNG, inside = nonzero) stretched over the box")
       .real("numerics.h", 0.15, 1e-4, 10.0, "length", "grid spacing (default = eps: the interface spans ~4 points)")
-      .real("numerics.tau", 0.001, 1e-7, 10.0, "time", "time step")
+      .real("numerics.tau", 0.05, 1e-7, 10.0, "time",
+            "time step of the stabilized and linearized schemes; the implicit scheme's largest step (its fixed "
+            "step with numerics.adaptive = false)")
+      .flag("numerics.adaptive", true, "implicit scheme: choose each step from the local error estimate")
+      .real("numerics.tau_start", 1e-3, 1e-7, 10.0, "time", "implicit scheme: the first step (at most numerics.tau)")
+      .real("numerics.tau_min", 1e-6, 1e-12, 10.0, "time",
+            "implicit scheme: smallest step; a step that needs less stops the run with an error")
+      .real("numerics.error_tol", 0.03, 1e-9, 1.0, "1",
+            "implicit scheme: tolerated local error of phi per step (max-norm, estimated from the predictor)")
+      .real("numerics.iteration_tol", 3e-4, 1e-13, 1.0, "1",
+            "implicit scheme: the fixed-point iteration stops when no value of phi or of a model field changes by more")
+      .integer("numerics.max_iterations", 40, 1, 10000, "1",
+               "implicit scheme: fixed-point iterations per try; a try that needs more is repeated with half the step")
+      .integer("numerics.anderson_depth", 5, 0, 50, "1",
+               "implicit scheme: iterates that Anderson mixing combines (0 = plain fixed-point iteration)")
+      .text("numerics.anderson", "cell", {"cell", "global"},
+            "implicit scheme: Anderson mixing per cell (cell) or one combination for all cells (global)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
-            "S of the stabilised semi-implicit step (>= stiffness of the explicit terms)")
-      .text("numerics.scheme", "stabilized", {"stabilized", "linearized"},
-            "relaxation step: stabilized (one FFT solve) or linearized (implicit local linearisation, BiCGSTAB)")
+            "S: the constant part of the stabilized step's operator (>= stiffness of the explicit terms), and of the "
+            "implicit scheme's fixed-point map")
+      .text("numerics.scheme", "implicit", {"implicit", "stabilized", "linearized"},
+            "time step: implicit (BDF2 solved to convergence, adaptive), stabilized (Lie splitting, one FFT solve "
+            "per step) or linearized (splitting, implicit local linearisation, BiCGSTAB)")
       .real("numerics.krylov_tol", 1e-9, 1e-14, 1e-2, "1", "relative tolerance of the linearized scheme's BiCGSTAB")
       .integer("numerics.krylov_max_iter", 60, 1, 10000, "1", "iteration limit of the linearized scheme's BiCGSTAB")
       .text("numerics.advection", "corrected", {"corrected", "conservative", "advective"},
@@ -87,7 +105,25 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.stab = p.real("numerics.stabilization");
   c.patch = int(p.integer("numerics.patch_size"));
   c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
-  c.scheme = p.text("numerics.scheme") == "linearized" ? Scheme::Linearized : Scheme::Stabilized;
+  const std::string scheme = p.text("numerics.scheme");
+  c.scheme = scheme == "linearized" ? Scheme::Linearized : scheme == "stabilized" ? Scheme::Stabilized : Scheme::Implicit;
+  auto& im = c.implicit;
+  im.adaptive = p.flag("numerics.adaptive");
+  im.tau_start = std::min(p.real("numerics.tau_start"), c.tau);
+  im.tau_min = p.real("numerics.tau_min");
+  im.error_tol = p.real("numerics.error_tol");
+  im.iteration_tol = p.real("numerics.iteration_tol");
+  im.max_iterations = int(p.integer("numerics.max_iterations"));
+  im.anderson_depth = int(p.integer("numerics.anderson_depth"));
+  im.anderson_global = p.text("numerics.anderson") == "global";
+  im.shift = c.stab;
+  if (c.scheme == Scheme::Implicit && im.adaptive && im.iteration_tol > 0.1 * im.error_tol)
+    p.fail("numerics.iteration_tol",
+           fmt::format("{} is above a tenth of numerics.error_tol = {}: the error estimate would measure the "
+                       "unfinished iteration, not the time step",
+                       im.iteration_tol, im.error_tol));
+  if (c.scheme == Scheme::Implicit && im.adaptive && im.tau_min > c.tau)
+    p.fail("numerics.tau_min", fmt::format("{} exceeds numerics.tau = {}", im.tau_min, c.tau));
   const std::string adv = p.text("numerics.advection");
   c.advection = adv == "advective"      ? AdvectionForm::Advective
                 : adv == "conservative" ? AdvectionForm::Conservative
@@ -131,10 +167,15 @@ SimConfig SimConfig::from(const io::Params& p) {
     p.fail("numerics.patch_size", fmt::format("{} points exceed the grid ({} x {})", c.patch, c.grid.nx, c.grid.ny));
   if (c.patch % 2 != 0) p.fail("numerics.patch_size", "must be even");
 
-  c.n_steps = steps_for(p, "run.t_end", c.tau);
-  c.frame_every = p.real("output.dt") > 0 ? steps_for(p, "output.dt", c.tau) : 0;
-  if (p.real("output.dt") > 0 && c.frame_every < 1) p.fail("output.dt", "shorter than one time step");
-  c.checkpoint_every = p.real("output.checkpoint_dt") > 0 ? steps_for(p, "output.checkpoint_dt", c.tau) : 0;
+  c.output_dt = p.real("output.dt");
+  c.checkpoint_dt = p.real("output.checkpoint_dt");
+  if (c.scheme != Scheme::Implicit || !c.implicit.adaptive) {
+    // Fixed steps: every output time must be a whole number of them.
+    c.n_steps = steps_for(p, "run.t_end", c.tau);
+    c.frame_every = c.output_dt > 0 ? steps_for(p, "output.dt", c.tau) : 0;
+    if (c.output_dt > 0 && c.frame_every < 1) p.fail("output.dt", "shorter than one time step");
+    c.checkpoint_every = c.checkpoint_dt > 0 ? steps_for(p, "output.checkpoint_dt", c.tau) : 0;
+  }
 
   c.n_cells = int(p.integer("init.n_cells"));
   c.packing = p.real("init.packing");

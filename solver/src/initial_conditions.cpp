@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -15,10 +16,14 @@ namespace cellfield::solver {
 
 namespace {
 
+// The minimum-image displacement in a periodic lx x ly box.
+std::array<double, 2> min_image(double dx, double dy, double lx, double ly) {
+  return {dx - lx * std::round(dx / lx), dy - ly * std::round(dy / ly)};
+}
+
 double periodic_dist2(double dx, double dy, double lx, double ly) {
-  dx -= lx * std::round(dx / lx);
-  dy -= ly * std::round(dy / ly);
-  return dx * dx + dy * dy;
+  const auto [x, y] = min_image(dx, dy, lx, ly);
+  return x * x + y * y;
 }
 
 std::vector<Disc> lattice(const SimConfig& c) {
@@ -229,7 +234,17 @@ std::vector<Disc> initial_discs(const SimConfig& cfg) {
   return {};
 }
 
-CellState make_disc_cell(const Disc& d, const SimConfig& cfg) {
+namespace {
+
+// A bisector that cuts a disc: unit vector toward the other centre and half
+// the centre distance.
+struct Cut {
+  double ux, uy, half;
+};
+
+// The tanh profile of min(r - |x - c|, (distance to each cut) - gap/2) on a
+// patch centred on the disc; no cuts gives the plain disc.
+CellState profile_cell(const Disc& d, const SimConfig& cfg, const std::vector<Cut>& cuts) {
   const int L = cfg.patch;
   const double h = cfg.grid.h;
   const int ox = int(std::lround(d.x / h)) - L / 2, oy = int(std::lround(d.y / h)) - L / 2;
@@ -240,51 +255,36 @@ CellState make_disc_cell(const Disc& d, const SimConfig& cfg) {
   for (int b = 0; b < L; ++b)
     for (int a = 0; a < L; ++a) {
       const double rx = (ox + a) * h - d.x, ry = (oy + b) * h - d.y;
-      s.patch.phi[b * L + a] = std::tanh((d.r - std::sqrt(rx * rx + ry * ry)) * k);
+      double dist = d.r - std::sqrt(rx * rx + ry * ry);
+      // Signed distance to a bisector: half the centre distance minus the
+      // projection on the direction to the other centre.
+      for (const Cut& c : cuts) dist = std::min(dist, c.half - (rx * c.ux + ry * c.uy) - 0.5 * cfg.init_gap);
+      s.patch.phi[b * L + a] = std::tanh(dist * k);
     }
   return s;
 }
 
+}  // namespace
+
+CellState make_disc_cell(const Disc& d, const SimConfig& cfg) { return profile_cell(d, cfg, {}); }
+
 std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg) {
   std::vector<CellState> cells;
   cells.reserve(discs.size());
-  const double h = cfg.grid.h, lx = cfg.grid.lx(), ly = cfg.grid.ly();
-  const double k = 1.0 / (std::sqrt(2.0) * cfg.eps);
-  const int L = cfg.patch;
+  const double lx = cfg.grid.lx(), ly = cfg.grid.ly();
   for (std::size_t i = 0; i < discs.size(); ++i) {
-    CellState s = make_disc_cell(discs[i], cfg);
-    if (cfg.clip_discs) {
-      const Disc& d = discs[i];
-      // Other centres (minimum image relative to this one) whose bisector can cut the disc.
-      struct Near {
-        double ux, uy, half;  // unit vector toward the other centre, half the distance
-      };
-      std::vector<Near> near;
-      for (std::size_t j = 0; j < discs.size(); ++j) {
-        if (j == i) continue;
-        double dx = discs[j].x - d.x, dy = discs[j].y - d.y;
-        if (cfg.grid.periodic) {
-          dx -= lx * std::round(dx / lx);
-          dy -= ly * std::round(dy / ly);
-        }
-        const double dist = std::hypot(dx, dy);
-        if (dist <= 0.0 || dist / 2 > d.r + cfg.init_gap) continue;
-        near.push_back({dx / dist, dy / dist, dist / 2});
-      }
-      if (!near.empty()) {
-        const int ox = s.patch.placement().ox, oy = s.patch.placement().oy;
-        for (int b = 0; b < L; ++b)
-          for (int a = 0; a < L; ++a) {
-            const double rx = (ox + a) * h - d.x, ry = (oy + b) * h - d.y;
-            double dist = d.r - std::sqrt(rx * rx + ry * ry);
-            // Signed distance to the bisector with centre j: half the centre
-            // distance minus the projection on the direction to j.
-            for (const Near& n : near) dist = std::min(dist, n.half - (rx * n.ux + ry * n.uy) - 0.5 * cfg.init_gap);
-            s.patch.phi[b * L + a] = std::tanh(dist * k);
-          }
-      }
+    const Disc& d = discs[i];
+    // Other centres (minimum image relative to this one) whose bisector can cut the disc.
+    std::vector<Cut> cuts;
+    for (std::size_t j = 0; cfg.clip_discs && j < discs.size(); ++j) {
+      if (j == i) continue;
+      std::array<double, 2> r{discs[j].x - d.x, discs[j].y - d.y};
+      if (cfg.grid.periodic) r = min_image(r[0], r[1], lx, ly);
+      const double dx = r[0], dy = r[1], dist = std::hypot(dx, dy);
+      if (dist <= 0.0 || dist / 2 > d.r + cfg.init_gap) continue;
+      cuts.push_back({dx / dist, dy / dist, dist / 2});
     }
-    cells.push_back(std::move(s));
+    cells.push_back(profile_cell(d, cfg, cuts));
   }
   return cells;
 }

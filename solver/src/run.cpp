@@ -5,6 +5,8 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <cmath>
+#include <limits>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -85,28 +87,60 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);
   }
 
+  // Frames at t = k output.dt, checkpoints at t = k output.checkpoint_dt; the
+  // implicit scheme lands its steps on these times exactly.
+  const double dt_out = cfg.output_dt, dt_cp = cfg.checkpoint_dt, t_end = cfg.t_end;
+  const double slack = 1e-9 * std::max(1.0, t_end);
   auto write_frame_if_due = [&] {
-    if (cfg.frame_every <= 0) return;
-    const long s = sim.step_index();
-    if (s % cfg.frame_every == 0 && writer->n_frames() == s / cfg.frame_every) writer->append(sim.frame());
+    if (dt_out <= 0) return;
+    const long k = writer->n_frames();
+    if (std::abs(sim.time() - k * dt_out) <= slack && k * dt_out <= t_end + slack) {
+      io::Frame f = sim.frame();
+      const auto& st = sim.step_stats();
+      f.solver["steps"] = double(st.steps);
+      f.solver["rejected_steps"] = double(st.rejected);
+      f.solver["mean_tau"] = st.steps > 0 ? st.tau_sum / st.steps : io::kNaN;
+      f.solver["min_tau"] = st.steps > 0 ? st.tau_min : io::kNaN;
+      f.solver["max_tau"] = st.steps > 0 ? st.tau_max : io::kNaN;
+      f.solver["mean_iterations"] = st.steps > 0 ? double(st.iterations) / double(st.steps + st.rejected) : io::kNaN;
+      f.solver["max_iterations"] = double(st.max_iterations);
+      writer->append(f);
+      sim.reset_step_stats();
+    }
+  };
+  auto next_multiple = [&](double dt) {
+    return dt > 0 ? (std::floor(sim.time() / dt + 1e-9) + 1) * dt : std::numeric_limits<double>::infinity();
   };
   auto t_last = std::chrono::steady_clock::now();
   const long start_step = sim.step_index();
-  const long end_step = opts.stop_after_steps >= 0 ? std::min(cfg.n_steps, start_step + opts.stop_after_steps)
-                                                   : cfg.n_steps;
+  const double start_time = sim.time();
+  long steps_left = opts.stop_after_steps;
+  long iterations = 0, steps_seen = 0;
+  sim.reset_step_stats();
   while (true) {
     write_frame_if_due();
-    const long s = sim.step_index();
-    if (s > start_step && cfg.checkpoint_every > 0 && s % cfg.checkpoint_every == 0)
+    if (sim.time() >= t_end - slack || steps_left == 0) break;
+    const double t_cp = next_multiple(dt_cp);
+    const double target = std::min({next_multiple(dt_out), t_cp, t_end});
+    const long before_it = sim.step_stats().iterations, before_st = sim.step_stats().steps;
+    const long taken = sim.advance_to(target, steps_left);
+    iterations += sim.step_stats().iterations - before_it;
+    steps_seen += sim.step_stats().steps - before_st;
+    if (steps_left > 0) steps_left -= taken;
+    if (dt_cp > 0 && std::abs(sim.time() - t_cp) <= slack && sim.time() < t_end - slack)
       io::write_checkpoint(ckpt.string(), sim.checkpoint(writer->n_frames()));
-    if (s >= end_step) break;
-    sim.step();
     const auto now = std::chrono::steady_clock::now();
-    if (opts.progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || sim.step_index() == end_step)) {
+    if (opts.progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || sim.time() >= t_end - slack)) {
       const double el = std::chrono::duration<double>(now - t0).count();
-      const double rate = (sim.step_index() - start_step) / std::max(el, 1e-9);
-      fmt::print(stderr, "step {:>8}/{}  t = {:<10.4g} {:8.1f} steps/s  ETA {:.0f} s\n", sim.step_index(),
-                 cfg.n_steps, sim.time(), rate, (end_step - sim.step_index()) / std::max(rate, 1e-9));
+      const double rate = (sim.time() - start_time) / std::max(el, 1e-9);
+      if (cfg.scheme == Scheme::Implicit) {
+        fmt::print(stderr, "t = {:<10.4g}/{:<8g} step {:>7}  tau {:<9.3g} {:5.1f} it/step  {:8.3g} time/s  ETA {:.0f} s\n",
+                   sim.time(), t_end, sim.step_index(), sim.next_tau(),
+                   steps_seen > 0 ? double(iterations) / steps_seen : 0.0, rate, (t_end - sim.time()) / std::max(rate, 1e-12));
+      } else {
+        fmt::print(stderr, "step {:>8}/{}  t = {:<10.4g} {:8.1f} steps/s  ETA {:.0f} s\n", sim.step_index(), cfg.n_steps,
+                   sim.time(), (sim.step_index() - start_step) / std::max(el, 1e-9), (t_end - sim.time()) / std::max(rate, 1e-12));
+      }
       t_last = now;
     }
   }

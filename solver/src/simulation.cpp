@@ -5,10 +5,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/initial_conditions.hpp"
+#include "central4.hpp"
+#include "phase_timer.hpp"
 #include "kernels.hpp"
+#include "spectral_solver.hpp"
 #include "linearized_step.hpp"
 
 namespace cellfield::solver {
@@ -16,16 +20,6 @@ namespace cellfield::solver {
 namespace {
 constexpr double kClamp = 1.0 - 1e-12;  // |phi| bound before artanh
 
-// Adds the wall time of its scope to a phase total (benchmark breakdown).
-class PhaseTimer {
- public:
-  explicit PhaseTimer(double& total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
-  ~PhaseTimer() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
-
- private:
-  double& total_;
-  std::chrono::steady_clock::time_point t0_;
-};
 }  // namespace
 
 Simulation::Simulation(const io::Params& params) : params_(params), cfg_(SimConfig::from(params)) {
@@ -38,6 +32,9 @@ Simulation::Simulation(const io::Params& params, std::vector<CellState> cells)
   cfg_.n_cells = int(cells_.size());
   init_common();
 }
+
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
 
 void Simulation::init_common() {
   terms_ = make_terms(params_, cfg_);
@@ -81,6 +78,7 @@ void Simulation::init_common() {
       w.model_sum.assign(nch, Field::Zero(L * L));
     }
   }
+  if (cfg_.scheme == Scheme::Implicit) implicit_setup();
   sums_current_ = false;
 }
 
@@ -153,19 +151,8 @@ void Simulation::measure_com(int i, std::array<double, 2>& com) const {
   com = {(c.patch.placement().ox + sx / sw) * cfg_.grid.h, (c.patch.placement().oy + sy / sw) * cfg_.grid.h};
 }
 
-namespace {
-// 12 h times the fourth-order central difference of f (periodic L x L patch)
-// along x at (a, b), and along y.
-inline double d4x(const double* f, int L, int a, int b) {
-  const double* r = f + b * L;
-  auto at = [&](int k) { return r[k < 0 ? k + L : (k >= L ? k - L : k)]; };
-  return 8.0 * (at(a + 1) - at(a - 1)) - (at(a + 2) - at(a - 2));
-}
-inline double d4y(const double* f, int L, int a, int b) {
-  auto at = [&](int k) { return f[std::size_t(k < 0 ? k + L : (k >= L ? k - L : k)) * L + a]; };
-  return 8.0 * (at(b + 1) - at(b - 1)) - (at(b + 2) - at(b - 2));
-}
-}  // namespace
+using central4::dx12h;
+using central4::dy12h;
 
 void Simulation::advect_cell(int i) {
   // Lie splitting, first part, explicit: phi* = phi^n - tau v0 A(phi^n). The
@@ -196,11 +183,11 @@ void Simulation::advect_cell(int i) {
       const double *u1 = p + io::wrap_index(b + 1, L) * L, *u2 = p + io::wrap_index(b + 2, L) * L;
       const double *d1 = p + io::wrap_index(b - 1, L) * L, *d2 = p + io::wrap_index(b - 2, L) * L;
       double* orow = o + b * L;
-      for (int a = 0; a < 2; ++a) orow[a] -= vx * d4x(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+      for (int a = 0; a < 2; ++a) orow[a] -= vx * dx12h(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
       for (int a = 2; a < L - 2; ++a)
         orow[a] -= vx * (8.0 * (r[a + 1] - r[a - 1]) - (r[a + 2] - r[a - 2])) +
                    vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
-      for (int a = L - 2; a < L; ++a) orow[a] -= vx * d4x(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+      for (int a = L - 2; a < L; ++a) orow[a] -= vx * dx12h(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
     }
   } else if (cfg_.advection == AdvectionForm::Conservative) {
     // A = 2 div(phit v), phit = (1 + phi)/2: the flux form, which keeps int phi
@@ -210,7 +197,7 @@ void Simulation::advect_cell(int i) {
     s.lap = 0.5 * (1.0 + phi) * work.vy;
     for (int b = 0; b < L; ++b)
       for (int a = 0; a < L; ++a)
-        o[b * L + a] -= 2.0 * c * (d4x(s.g.data(), L, a, b) + d4y(s.lap.data(), L, a, b));
+        o[b * L + a] -= 2.0 * c * (dx12h(s.g.data(), L, a, b) + dy12h(s.lap.data(), L, a, b));
   } else {
     // A = v . grad phi with varying v, as the equation is written (MODEL.md).
     const double* fx = work.vx.data();
@@ -218,7 +205,7 @@ void Simulation::advect_cell(int i) {
     for (int b = 0; b < L; ++b)
       for (int a = 0; a < L; ++a) {
         const int k = b * L + a;
-        o[k] -= c * (fx[k] * d4x(p, L, a, b) + fy[k] * d4y(p, L, a, b));
+        o[k] -= c * (fx[k] * dx12h(p, L, a, b) + fy[k] * dy12h(p, L, a, b));
       }
     if (cfg_.advection == AdvectionForm::Corrected) {
       // This form changes int phi; give back the difference at the interface,
@@ -330,6 +317,10 @@ void Simulation::recentre(int i) {
   if (dx == 0 && dy == 0) return;
   std::vector<Field*> f;
   for (auto& x : c.fields) f.push_back(&x);
+  for (Field* x : {&c.phi_prev, &c.phi_prev2})
+    if (x->size() == c.patch.phi.size()) f.push_back(x);
+  for (auto& x : c.fields_prev)
+    if (x.size() == c.patch.phi.size()) f.push_back(&x);
   c.patch.shift(dx, dy, f, scratch_[omp_get_thread_num()].tmp);
 }
 
@@ -353,6 +344,38 @@ void Simulation::assemble_model_sums() {
 }
 
 void Simulation::step() {
+  if (cfg_.scheme == Scheme::Implicit) {
+    implicit_step(false, std::numeric_limits<double>::infinity());
+  } else {
+    stabilized_step();
+  }
+}
+
+long Simulation::advance_to(double t_target, long max_steps) {
+  long taken = 0;
+  const double slack = 1e-12 * std::max(1.0, std::abs(t_target));
+  if (cfg_.scheme != Scheme::Implicit) {
+    const long end = std::lround(t_target / cfg_.tau);
+    while (step_ < end && (max_steps < 0 || taken < max_steps)) stabilized_step(), ++taken;
+    return taken;
+  }
+  while (t_ < t_target - slack && (max_steps < 0 || taken < max_steps)) {
+    const double remaining = t_target - t_;
+    double proposal = tau_next_;
+    if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);
+    // Land on t_target: the last step takes what is left; when less than two
+    // steps are left, two equal ones (no sliver of a step before the target).
+    double cap = remaining;
+    if (remaining > proposal && remaining < 2.0 * proposal) cap = 0.5 * remaining;
+    const double before = t_;
+    implicit_step(false, cap);
+    if (std::abs(t_ - t_target) <= slack || (cap == remaining && t_ - before >= remaining)) t_ = t_target;
+    ++taken;
+  }
+  return taken;
+}
+
+void Simulation::stabilized_step() {
   const int n = n_cells();
   if (model_->n_sum_channels() > 0) assemble_model_sums();
   if (cfg_.v0 != 0.0 || !model_->field_names().empty()) {
@@ -372,9 +395,39 @@ void Simulation::step() {
   for (const auto& f : fail)
     if (!f.empty()) throw RuntimeFailure(f);
   ++step_;
+  t_ = step_ * cfg_.tau;
 }
 
 void Simulation::relax(double duration) {
+  if (cfg_.scheme == Scheme::Implicit) {
+    // Passive steps with their own time and history; the run then starts
+    // afresh (backward Euler, numerics.tau_start) at t = 0.
+    const double t_run = t_;
+    const long step_run = step_;
+    history_ = 0;
+    double t = 0;
+    while (t < duration * (1 - 1e-12)) {
+      const double before = t_;
+      const double remaining = duration - t;
+      double proposal = tau_next_;
+      if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);
+      double cap = remaining;
+      if (remaining > proposal && remaining < 2.0 * proposal) cap = 0.5 * remaining;
+      try {
+        implicit_step(true, cap);
+      } catch (const RuntimeFailure& e) {
+        throw RuntimeFailure(std::string("during init.relax_time: ") + e.what());
+      }
+      (void)before;
+      t += tau_prev_;
+    }
+    t_ = t_run;
+    step_ = step_run;
+    history_ = 0;
+    tau_next_ = cfg_.implicit.adaptive ? cfg_.implicit.tau_start : cfg_.tau;
+    for (auto& c : cells_) c.velocity = {0, 0};
+    return;
+  }
   const long steps = std::lround(duration / cfg_.tau);
   const int n = n_cells();
   for (long k = 0; k < steps; ++k) {
@@ -464,6 +517,8 @@ io::TrajectoryLayout Simulation::layout() const {
   l.compression = cfg_.compression;
   l.cell_scalars = model_->scalar_names();
   for (const auto& t : terms_) t->describe(l);
+  if (cfg_.scheme == Scheme::Implicit)
+    l.solver_stats = {"steps", "rejected_steps", "mean_tau", "min_tau", "max_tau", "mean_iterations", "max_iterations"};
   return l;
 }
 
@@ -525,6 +580,24 @@ io::Checkpoint Simulation::checkpoint(long n_frames) const {
     for (std::size_t q = 0; q < names.size(); ++q)
       std::copy(c.fields[q].data(), c.fields[q].data() + LL, cp.reals["field_" + names[q]].begin() + std::size_t(i) * LL);
   }
+  if (cfg_.scheme == Scheme::Implicit) {
+    // What the next step needs besides the state: the history of the BDF2
+    // formula and the step control (docs/file-format.md).
+    cp.reals["implicit_control"] = {double(history_), tau_prev_, tau_prev2_, tau_next_};
+    auto save = [&](const std::string& key, auto get) {
+      auto& out = cp.reals[key];
+      out.resize(std::size_t(n) * LL);
+      for (int i = 0; i < n; ++i) {
+        const Field& f = get(cells_[i]);
+        std::copy(f.data(), f.data() + LL, out.begin() + std::size_t(i) * LL);
+      }
+    };
+    if (history_ >= 1) save("phi_prev", [](const CellState& c) -> const Field& { return c.phi_prev; });
+    if (history_ >= 2) save("phi_prev2", [](const CellState& c) -> const Field& { return c.phi_prev2; });
+    if (history_ >= 1)
+      for (std::size_t q = 0; q < names.size(); ++q)
+        save("field_prev_" + names[q], [q](const CellState& c) -> const Field& { return c.fields_prev[q]; });
+  }
   return cp;
 }
 
@@ -559,6 +632,32 @@ void Simulation::restore(const io::Checkpoint& cp) {
     }
   }
   step_ = cp.step;
+  t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
+  if (cfg_.scheme == Scheme::Implicit) {
+    const auto& ctl = need("implicit_control", 4);
+    history_ = int(ctl[0]);
+    if (history_ < 0 || history_ > 2) throw InputError("checkpoint: 'implicit_control' holds a history depth outside 0-2");
+    tau_prev_ = ctl[1];
+    tau_prev2_ = ctl[2];
+    tau_next_ = ctl[3];
+    auto load = [&](const std::string& key, auto get) {
+      const auto& f = need(key, std::size_t(n) * LL);
+      for (int i = 0; i < n; ++i) {
+        Field& out = get(cells_[i]);
+        out.resize(LL);
+        std::copy(f.begin() + std::size_t(i) * LL, f.begin() + std::size_t(i + 1) * LL, out.data());
+      }
+    };
+    if (history_ >= 1) load("phi_prev", [](CellState& c) -> Field& { return c.phi_prev; });
+    if (history_ >= 2) load("phi_prev2", [](CellState& c) -> Field& { return c.phi_prev2; });
+    if (history_ >= 1)
+      for (std::size_t q = 0; q < names.size(); ++q) {
+        load("field_prev_" + names[q], [q, &names](CellState& c) -> Field& {
+          c.fields_prev.resize(names.size());
+          return c.fields_prev[q];
+        });
+      }
+  }
   sums_current_ = false;
 }
 

@@ -477,10 +477,11 @@ TEST(Errors, HugeImageRefusedFromItsHeader) {
 
 TEST(Errors, BlowUpExitsWithCode4AndKeepsFrames) {
   TempDir tmp;
-  // No stabilisation, a long step and a stiff interaction: unstable at step 1.
+  // The stabilized scheme without stabilisation, a long step and a stiff
+  // interaction: unstable at step 1.
   const auto cfg = write_text(tmp, "unstable.toml", kSmall);
   const auto r = run("run " + cfg +
-                     " --set numerics.stabilization=0 --set numerics.tau=0.01 --set physics.In=0.008"
+                     " --set numerics.scheme='\"stabilized\"' --set numerics.stabilization=0 --set numerics.tau=0.01 --set physics.In=0.008"
                      " --set run.t_end=5 --set output.dt=0.01 --set output.checkpoint_dt=0 -q --threads 1 --out " +
                      tmp.file("out"));
   EXPECT_EQ(r.code, 4) << r.output;

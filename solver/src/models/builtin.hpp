@@ -9,6 +9,7 @@
 
 #include "cellfield/solver/models.hpp"
 #include "cellfield/solver/patch_solver.hpp"
+#include "../spectral_solver.hpp"
 #include "stencils.hpp"
 
 namespace cellfield::solver::models {
@@ -35,6 +36,12 @@ class TwoFieldModel : public FieldModel {
  public:
   std::vector<double> scalar_values(const CellView& c) const override;
   void init_cell(int i, CellState& cell, const ModelContext& ctx) const override;
+  void implicit_fields(const CellView& c, const std::vector<Field>& base, double te,
+                       std::vector<Field>& out) const override;
+  void finish_step(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const override;
+  // The explicit part of d_t f_k (everything but the (1/elastic) Lap f_k term)
+  // at the cell's current state, into r0 and r1.
+  virtual void explicit_rate(const CellView& c, Field& r0, Field& r1) const = 0;
 
  protected:
   // angle_factor: the initial direction is (cos, sin)(angle_factor theta_i).
@@ -52,6 +59,8 @@ class TwoFieldModel : public FieldModel {
   std::string init_;
   double init_m_, angle_factor_;
   std::unique_ptr<PatchSolver> solver_;
+  std::unique_ptr<SpectralSolver> spectral_;  // the implicit scheme's solves (any step)
+  double elastic_;
   stencil::Scratch scratch_;
 };
 

@@ -61,6 +61,9 @@ class ElongationModel final : public ActivityModel {
     const auto s = shape(c);
     cell.theta = 0.5 * std::atan2(s[1], s[0]);  // long axis
   }
+  void finish_step(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
+    advance(i, cell, c, ctx);
+  }
 
   // (S11, S12) of the cell on its patch (central differences).
   std::array<double, 2> shape(const CellView& c) const {

@@ -45,6 +45,8 @@ TwoFieldModel::TwoFieldModel(const io::Params& p, const SimConfig& cfg, const st
       angle_factor_(angle_factor),
       solver_(PatchSolver::linear_operator(cfg.patch, cfg.grid.h, cfg.tau / elastic, 0.0,
                                            std::max(1, omp_get_max_threads()))),
+      spectral_(std::make_unique<SpectralSolver>(cfg.patch, cfg.grid.h, std::max(1, omp_get_max_threads()))),
+      elastic_(elastic),
       scratch_(4, cfg.patch) {}
 
 std::vector<double> TwoFieldModel::scalar_values(const CellView& c) const {
@@ -55,6 +57,24 @@ std::vector<double> TwoFieldModel::scalar_values(const CellView& c) const {
 void TwoFieldModel::init_cell(int i, CellState& cell, const ModelContext& ctx) const {
   if (!std::isnan(cell.fields[0][0])) return;  // given (tests, restored state)
   init_two_fields(i, cell, ctx, init_, init_m_, angle_factor_);
+}
+
+void TwoFieldModel::implicit_fields(const CellView& c, const std::vector<Field>& base, double te,
+                                    std::vector<Field>& out) const {
+  out.resize(2);
+  explicit_rate(c, out[0], out[1]);
+  const int t = omp_get_thread_num();
+  SpectralSolver::Coefficients k;
+  k.a1 = te / elastic_;
+  for (int q = 0; q < 2; ++q) {
+    out[q] = base[q] + te * out[q];
+    spectral_->solve(out[q], t, k);
+  }
+}
+
+void TwoFieldModel::finish_step(int, CellState& cell, const CellView&, const ModelContext&) const {
+  const auto m = stencil::weighted_mean(cell.patch.phi, cell.fields[0], cell.fields[1]);
+  cell.theta = std::atan2(m[1], m[0]) / angle_factor_;
 }
 
 std::array<double, 2> TwoFieldModel::implicit_update(CellState& cell, const ModelContext& ctx, Field& rhs0,

@@ -89,6 +89,19 @@ class NematicModel final : public TwoFieldModel {
             (1.0 / ne_) * (-2.0 * l2 + r * q2 + 2.0 * gamma_ * gx * gy)};
   }
 
+  void explicit_rate(const CellView& c, Field& r0, Field& r1) const override {
+    // d_t q_k = (1/Ne) Lap q_k + (1/Ne) (c_n (phi - 2 (q1^2 + q2^2)) q_k - anchoring): the part after the Laplacian.
+    const Field& phi = c.cell.patch.phi;
+    const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1];
+    auto& s = scratch();
+    const double h = c.grid.h, k = 1.0 / ne_;
+    stencil::dx(phi, L_, h, s[0]);
+    stencil::dy(phi, L_, h, s[1]);
+    s[2] = cn_ * (phi - 2.0 * (q1.square() + q2.square()));
+    r0 = k * (s[2] * q1 - 0.5 * gamma_ * (s[0].square() - s[1].square()));
+    r1 = k * (s[2] * q2 - gamma_ * s[0] * s[1]);
+  }
+
   void advance(int, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
     // (1 + tau/Ne K) q^{n+1} = q^n + (tau/Ne) (c_n (phi - 2 (q1^2 + q2^2)) q - gamma-term), phi = phi*.
     const Field& phi = c.cell.patch.phi;

@@ -75,6 +75,19 @@ class PolarModel final : public TwoFieldModel {
     return {(1.0 / pa_) * (-lx + r * px + beta_ * gx), (1.0 / pa_) * (-ly + r * py + beta_ * gy)};
   }
 
+  void explicit_rate(const CellView& c, Field& r0, Field& r1) const override {
+    // d_t P = (1/Pa) Lap P - (1/Pa) (c_p (|P|^2 - phi) P + beta grad phi): the part after the Laplacian.
+    const Field& phi = c.cell.patch.phi;
+    const Field &px = c.cell.fields[0], &py = c.cell.fields[1];
+    auto& s = scratch();
+    const double h = c.grid.h, k = 1.0 / pa_;
+    stencil::dx(phi, L_, h, s[0]);
+    stencil::dy(phi, L_, h, s[1]);
+    s[2] = cp_ * (px.square() + py.square() - phi);
+    r0 = -k * (s[2] * px + beta_ * s[0]);
+    r1 = -k * (s[2] * py + beta_ * s[1]);
+  }
+
   void advance(int, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
     // (1 + tau/Pa K) P^{n+1} = P^n - (tau/Pa) (c_p (|P|^2 - phi) P + beta grad phi), phi = phi*
     // (the advected phase field of this step).

@@ -26,6 +26,9 @@ class RandomModel final : public ActivityModel {
   void advance(int i, CellState& cell, const CellView&, const ModelContext& ctx) const override {
     cell.theta += std::sqrt(2.0 * dr_ * ctx.tau) * normal(ctx.seed, std::uint64_t(i), std::uint64_t(ctx.step));
   }
+  void finish_step(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const override {
+    advance(i, cell, c, ctx);
+  }
 
  private:
   double dr_;

@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 namespace {
 io::Params det_params() {
   return test::small_params({"domain.lx=24", "domain.ly=24", "init.n_cells=12", "physics.v0=2.4",
-                             "numerics.tau=0.001", "init.relax_time=0.01", "run.t_end=0.2", "output.dt=0.05",
+                             "numerics.scheme=\"implicit\"", "init.relax_time=0.01", "run.t_end=0.2", "output.dt=0.05",
                              "output.checkpoint_dt=0.1", "init.packing=0.8"});
 }
 std::vector<double> state_of(solver::Simulation& s) {
@@ -51,9 +51,12 @@ TEST(Determinism, ResumeFromCheckpointIsBitwiseIdentical) {
   const fs::path base = fs::temp_directory_path() / ("cellfield_resume_test_" + std::to_string(getpid()));
   fs::remove_all(base);
   solver::RunOptions full{(base / "full").string(), false, false, -1};
-  solver::run_simulation(p, full);
-  // Interrupted: stop after 130 steps (checkpoint at step 100), then resume.
-  solver::RunOptions part{(base / "part").string(), false, false, 130};
+  const auto sum = solver::run_simulation(p, full);
+  // Interrupted two thirds of the way (past the checkpoint at t = 0.1, between
+  // two frames, with the implicit scheme's history and step control in the
+  // checkpoint written at the stop), then resumed.
+  ASSERT_GT(sum.steps, 6);
+  solver::RunOptions part{(base / "part").string(), false, false, 2 * sum.steps / 3};
   solver::run_simulation(p, part);
   solver::RunOptions resume{(base / "part").string(), true, false, -1};
   solver::run_simulation(p, resume);

@@ -46,6 +46,9 @@ struct Frame {
   std::string source;            // file name (for error messages)
   std::vector<CellRecord> cells;
   std::map<std::string, double> energy;   // energy of each term (simulations)
+  // What the time stepping did since the previous frame (simulations; e.g.
+  // "steps", "mean_tau", "mean_iterations"; docs/file-format.md).
+  std::map<std::string, double> solver;
   // Optional mask of the domain: 1 where cells may live, 0 for walls / outside a
   // confinement (empty = everywhere allowed). Row-major nx * ny.
   std::vector<unsigned char> allowed;

@@ -23,6 +23,7 @@ struct TrajectoryLayout {
   int patch_size = 0;                       // every cell's patch is patch_size^2 points
   std::string model;                        // activity model name
   std::vector<std::string> energy_terms;    // one scalar per frame each
+  std::vector<std::string> solver_stats;    // /frames/solver/<name>: one scalar per frame each (optional)
   std::vector<std::string> cell_fields;     // extra per-cell patch fields (e.g. "Px", "Py")
   std::vector<std::string> cell_scalars;    // extra per-cell numbers (e.g. "S11", "S12")
   std::vector<unsigned char> allowed;       // optional domain mask (confinement), nx*ny

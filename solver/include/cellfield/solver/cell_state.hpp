@@ -16,6 +16,10 @@ struct CellState {
   std::array<double, 2> com{0, 0};    // unwrapped centre of mass
   std::array<double, 2> velocity{0, 0};  // centre-of-mass velocity over the last step
   std::array<double, 2> polarity{0, 0};  // the model's v_i at the last step (before v0)
+  // The implicit scheme's history (empty otherwise): phi at the last two
+  // accepted steps and the model fields at the last one, on the same patch.
+  Field phi_prev, phi_prev2;
+  std::vector<Field> fields_prev;
 };
 
 // Arrays recomputed every step; `own_*` are this cell's contributions to the
@@ -28,6 +32,15 @@ struct CellWork {
   std::vector<Field> model_own, model_sum;  // model sum-field channels: own part, totals
   bool uniform_velocity = true;
   std::array<double, 2> v{0, 0};  // uniform advection velocity v_i (multiplied by v0)
+  // The implicit scheme's step (implicit_step.cpp): the state at the start of
+  // the step, the predictor, the time formula's combination of the history, and
+  // the fixed-point iteration's vectors (phi then the fields, concatenated):
+  // the last map output and residual and Anderson's differences of them.
+  Field phi_n, pred, base;
+  std::vector<Field> fields_n, field_base, fields_g;
+  Field g, f, g_last, f_last;
+  std::vector<Field> dG, dF;
+  int n_diff = 0, next_diff = 0;
 };
 
 }  // namespace cellfield::solver

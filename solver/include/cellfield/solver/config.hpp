@@ -21,7 +21,20 @@ struct Confinement {
   double Co = 0.004;    // confinement number (weights F_CO by 1/Co)
   double area = 0.0;    // area inside the wall (grid points inside times h^2)
 };
-enum class Scheme { Stabilized, Linearized };
+enum class Scheme { Implicit, Stabilized, Linearized };
+
+// The implicit scheme's controls (docs/numerics.md, "The implicit step").
+struct ImplicitOptions {
+  bool adaptive = true;        // numerics.adaptive: step size from the error estimate
+  double tau_start = 1e-3;     // numerics.tau_start: the first step (never above numerics.tau)
+  double tau_min = 1e-6;       // numerics.tau_min: below this the run stops with an error
+  double error_tol = 0.03;     // numerics.error_tol: local error per step, max-norm of phi
+  double iteration_tol = 3e-4; // numerics.iteration_tol: max-norm of the last fixed-point update
+  int max_iterations = 40;     // numerics.max_iterations
+  int anderson_depth = 5;      // numerics.anderson_depth (0 = plain fixed-point iteration)
+  bool anderson_global = false;  // numerics.anderson = "global": one least-squares problem for all cells
+  double shift = 1000.0;       // numerics.stabilization: the constant part of the map's operator
+};
 enum class AdvectionForm { Corrected, Conservative, Advective };
 
 // Every parameter the solver, its terms and its models understand.
@@ -34,14 +47,16 @@ struct SimConfig {
   double stab = 1000.0;     // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
   InteractionForm interaction = InteractionForm::Full;
-  Scheme scheme = Scheme::Stabilized;
+  Scheme scheme = Scheme::Implicit;
+  ImplicitOptions implicit;
   AdvectionForm advection = AdvectionForm::Corrected;
   double krylov_tol = 1e-9;
   int krylov_max_iter = 60;
   std::string model = "random";
   long seed = 1;
   double t_end = 10.0;
-  long n_steps = 0, frame_every = 1, checkpoint_every = 0;
+  long n_steps = 0, frame_every = 1, checkpoint_every = 0;  // fixed-step schemes only
+  double output_dt = 1.0, checkpoint_dt = 50.0;
   int compression = 4;
   // Initial condition.
   int n_cells = 1;

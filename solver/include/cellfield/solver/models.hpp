@@ -45,8 +45,21 @@ class ActivityModel {
   virtual std::string energy_name() const { return ""; }
   // Energy of the model's own terms for this cell (default: none).
   virtual double energy(const CellView& c) const { return 0.0; }
-  // Advances the model's state of cell i by one step.
+  // Advances the model's state of cell i by one step (stabilized and linearized schemes).
   virtual void advance(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const = 0;
+
+  // The implicit scheme (docs/numerics.md, "The implicit step"). One fixed-point
+  // iteration of the model's fields: with c holding the current iterate of phi
+  // and of the fields, `base` the combination of the fields' history that the
+  // time formula needs and `te` its effective step, writes the next iterate of
+  // field k, the solution of (1 + (te/elastic) K) f_k = base_k + te rest_k(iterate),
+  // into out[k]. Models without fields do nothing.
+  virtual void implicit_fields(const CellView& c, const std::vector<Field>& base, double te,
+                               std::vector<Field>& out) const {}
+  // After a step of the implicit scheme was accepted (phi and the fields hold
+  // the new state; ctx.tau is the step taken): the model's per-cell numbers,
+  // e.g. the random model's noise on theta.
+  virtual void finish_step(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const = 0;
 };
 
 struct ModelEntry {

@@ -17,6 +17,10 @@
 #include "cellfield/solver/terms.hpp"
 
 namespace cellfield::solver {
+class SpectralSolver;
+}
+
+namespace cellfield::solver {
 
 class Simulation {
  public:
@@ -24,20 +28,40 @@ class Simulation {
   explicit Simulation(const io::Params& params);
   // Builds from given cells (tests); the model initialises its state.
   Simulation(const io::Params& params, std::vector<CellState> cells);
+  ~Simulation();
+  Simulation(Simulation&&) noexcept;
 
-  // One time step of every cell. Throws RuntimeFailure on a blow-up (NaN or
-  // |phi| > 2) naming the step and the cell; the state is then not advanced.
+  // One time step of every cell: for the implicit scheme one accepted step of
+  // the size the step control proposes (after as many rejected tries as it
+  // takes), for the others one step of numerics.tau. Throws RuntimeFailure on
+  // a blow-up (NaN or |phi| > 2), a cell at its patch edge or a step that
+  // cannot be made, naming the step and the cell; phi, the fields and the time
+  // are then those of the last accepted step (the model's work arrays and the
+  // sum fields may hold the failed try).
   void step();
+  // Steps until time() == t_target (the last step shortened to land on it
+  // exactly), or until max_steps steps were taken (< 0: no limit). Returns the
+  // number of steps taken.
+  long advance_to(double t_target, long max_steps = -1);
   // Passive relaxation (v0 = 0, model frozen), not counted in time or steps.
   void relax(double duration);
 
   long step_index() const { return step_; }
+  // What the steps since the last reset_step_stats() did (implicit scheme).
+  struct StepStats {
+    long steps = 0, rejected = 0, iterations = 0, max_iterations = 0;
+    double tau_sum = 0, tau_min = 0, tau_max = 0;
+  };
+  const StepStats& step_stats() const { return stats_; }
+  void reset_step_stats() { stats_ = StepStats{}; }
+  // The step the implicit scheme will try next.
+  double next_tau() const { return tau_next_; }
   // Accumulated wall time of each phase of step() (benchmark breakdown).
   const std::map<std::string, double>& phase_seconds() const { return phase_; }
   void reset_phase_seconds() { phase_.clear(); }
   // Mean BiCGSTAB iterations per cell in the last step (linearized scheme).
   double mean_krylov_iterations() const;
-  double time() const { return step_ * cfg_.tau; }
+  double time() const { return t_; }
   const SimConfig& config() const { return cfg_; }
   const io::Params& params() const { return params_; }
   const ActivityModel& model() const { return *model_; }
@@ -78,6 +102,15 @@ class Simulation {
   void update_cell(int i, bool passive, std::string& failure);
   void recentre(int i);
   void measure_com(int i, std::array<double, 2>& com) const;
+  // The implicit scheme (implicit_step.cpp).
+  void implicit_setup();
+  bool implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations);
+  void implicit_map(int i, double te, bool passive, double& residual);
+  void anderson_mix(int iteration);
+  void implicit_accept(double tau, bool passive);
+  void implicit_reject();
+  void implicit_step(bool passive, double tau_cap);
+  void stabilized_step();
 
   io::Params params_;
   SimConfig cfg_;
@@ -87,6 +120,14 @@ class Simulation {
   std::unique_ptr<ActivityModel> model_;
   std::unique_ptr<PatchSolver> solver_;
   std::unique_ptr<PatchSolver> precond_;  // linearized scheme's preconditioner
+  std::unique_ptr<SpectralSolver> spectral_;  // implicit scheme's solves
+  double t_ = 0.0;          // simulated time
+  int history_ = 0;         // accepted implicit steps held in phi_prev (1) and phi_prev2 (2)
+  double tau_prev_ = 0.0, tau_prev2_ = 0.0;  // the last two accepted steps
+  double tau_next_ = 0.0;   // the step control's proposal
+  StepStats stats_;
+  std::vector<double> cell_residual_, cell_error_;
+  std::vector<std::string> cell_failure_;
   double kappa_ = 0, linear_ = 0;
   std::vector<int> krylov_iterations_;
   std::map<std::string, double> phase_;

@@ -1,0 +1,190 @@
+#!/usr/bin/env python3
+"""Accuracy harness of the solver's time stepping (docs/numerics.md, "Accuracy").
+
+Runs small cases with several schemes and step controls through the
+`cellfield run` command, reads the trajectories with h5py and prints, per case
+and run, the observables, their error against the case's converged reference
+and the cost (steps, fixed-point iterations, FFT solves per cell and simulated
+time unit, wall time).
+
+The reference of a case is the implicit scheme with fixed small steps solved to
+a fixed-point tolerance of 1e-9 (`ref` runs); the table also shows the same
+observables from a second fixed step and from the stabilized scheme at small
+steps, so that the reference's convergence can be read off.
+
+    python3 bench/accuracy.py [--cellfield build/apps/cellfield] [--cases a,b] [--quick] [--out DIR]
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+try:
+    import h5py
+except ImportError:  # pragma: no cover
+    sys.exit("bench/accuracy.py needs h5py (Debian: python3-h5py)")
+
+PI = math.pi
+
+
+def cells_csv(path, rows):
+    with open(path, "w") as f:
+        f.write("x,y,r,theta\n")
+        for r in rows:
+            f.write(",".join(str(v) for v in r) + "\n")
+
+
+# Each case: the parameters (a list of key=value), its cells (or None for the
+# lattice start), the observable time grid and which observables to report.
+def cases(workdir):
+    c = {}
+    two = os.path.join(workdir, "two.csv")
+    cells_csv(two, [(9, 6, 2.8, 0.0), (15, 6, 2.8, PI)])
+    base_two = ["domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2",
+                "init.method=\"file\"", f"init.file=\"{two}\"", "init.shape=\"disc\"", "init.relax_time=0",
+                "random.D_r=0", "run.t_end=1.5", "output.dt=0.05"]
+    c["collision_2.4"] = dict(params=base_two + ["physics.v0=2.4"], obs="pair")
+    c["collision_3.6"] = dict(params=base_two + ["physics.v0=3.6"], obs="pair")
+    three = os.path.join(workdir, "three.csv")
+    cells_csv(three, [(5.6, 6, 2.8, 0.0), (12, 6, 2.8, PI / 2), (18.4, 6, 2.8, PI)])
+    c["three_in_row"] = dict(params=["domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=3",
+                                     "init.method=\"file\"", f"init.file=\"{three}\"", "init.shape=\"disc\"",
+                                     "init.relax_time=0", "random.D_r=0", "run.t_end=1.5", "output.dt=0.05",
+                                     "physics.v0=2.4"], obs="cells")
+    c["dense_16"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
+                                 "init.relax_time=0", "random.D_r=0.1", "run.t_end=1", "output.dt=0.1",
+                                 "physics.v0=2.4", "run.seed=3"], obs="cells")
+    c["dense_16_v3.6"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
+                                      "init.relax_time=0", "random.D_r=0.1", "run.t_end=1", "output.dt=0.1",
+                                      "physics.v0=3.6", "run.seed=3"], obs="cells")
+    one = os.path.join(workdir, "one.csv")
+    cells_csv(one, [(12, 12, 3.0, 0.0)])
+    single = ["domain.lx=24", "domain.ly=24", "numerics.patch_size=80", "init.n_cells=1", "init.method=\"file\"",
+              f"init.file=\"{one}\"", "init.shape=\"disc\"", "init.relax_time=0", "run.t_end=2", "output.dt=0.1"]
+    c["polar_cell"] = dict(params=single + ["model.name=\"polar\"", "physics.v0=2.4", "polar.init_magnitude=1"],
+                           obs="cells")
+    c["nematic_cell"] = dict(params=single + ["model.name=\"nematic\"", "physics.v0=24", "nematic.init_magnitude=1"],
+                             obs="cells")
+    c["elongation_16"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
+                                      "init.relax_time=0", "run.t_end=0.5", "output.dt=0.05", "physics.v0=1.0",
+                                      "model.name=\"elongation\"", "run.seed=3"], obs="cells")
+    wall = os.path.join(workdir, "wall.csv")
+    cells_csv(wall, [(10, 10, 2.8, 0.0)])
+    c["circle_wall"] = dict(params=["domain.lx=20", "domain.ly=20", "numerics.patch_size=80", "init.n_cells=1",
+                                    "init.method=\"file\"", f"init.file=\"{wall}\"", "init.shape=\"disc\"",
+                                    "init.relax_time=0", "random.D_r=0", "run.t_end=3", "output.dt=0.1",
+                                    "physics.v0=2.4", "domain.confinement=\"circle\"", "confinement.radius=8"],
+                        obs="cells")
+    return c
+
+
+# Runs compared on every case: name -> extra parameters.
+RUNS = {
+    "ref": ["numerics.scheme=\"implicit\"", "numerics.adaptive=false", "numerics.tau=0.0025",
+            "numerics.iteration_tol=1e-9", "numerics.max_iterations=400"],
+    "ref/2": ["numerics.scheme=\"implicit\"", "numerics.adaptive=false", "numerics.tau=0.00125",
+              "numerics.iteration_tol=1e-9", "numerics.max_iterations=400"],
+    "implicit default": ["numerics.scheme=\"implicit\""],
+    "implicit tol*3": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.1", "numerics.iteration_tol=1e-3"],
+    "implicit tol/3": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.01", "numerics.iteration_tol=1e-4"],
+    "stabilized 1e-3": ["numerics.scheme=\"stabilized\"", "numerics.tau=0.001"],
+    "stabilized 1e-4": ["numerics.scheme=\"stabilized\"", "numerics.tau=0.0001"],
+}
+
+
+def observe(path, kind):
+    f = h5py.File(path, "r")
+    com = f["frames/com"][:]
+    t = f["frames/time"][:]
+    phi = f["frames/phi"]
+    h = f["grid"].attrs["h"]
+    area = np.array([[(phi[k, i] > 0).sum() * h * h for i in range(phi.shape[1])] for k in (0, phi.shape[0] - 1)])
+    out = dict(t=t, com=com, area0=area[0], area1=area[1])
+    if "solver" in f["frames"]:
+        s = f["frames/solver"]
+        out["steps"] = float(np.nansum(s["steps"][:]))
+        out["rejected"] = float(np.nansum(s["rejected_steps"][:]))
+        out["iterations"] = float(np.nansum(s["mean_iterations"][:] * (s["steps"][:] + s["rejected_steps"][:])))
+    else:
+        out["steps"] = float(f["frames/step"][-1])
+        out["rejected"] = 0.0
+        out["iterations"] = out["steps"]
+    if kind == "pair":
+        d = np.hypot(com[:, 0, 0] - com[:, 1, 0], com[:, 0, 1] - com[:, 1, 1])
+        out["d_min"] = float(d.min())
+    return out
+
+
+def compare(ref, run, kind, radius):
+    e = {}
+    if kind == "pair":
+        e["d_min"] = run["d_min"]
+        e["err d_min %"] = 100 * abs(run["d_min"] - ref["d_min"]) / ref["d_min"]
+    n = min(len(ref["t"]), len(run["t"]))
+    dc = np.hypot(run["com"][:n, :, 0] - ref["com"][:n, :, 0], run["com"][:n, :, 1] - ref["com"][:n, :, 1])
+    e["err centre / R %"] = 100 * float(np.nanmax(dc)) / radius
+    e["err area %"] = 100 * float(np.max(np.abs(run["area1"] - ref["area1"]) / ref["area1"]))
+    e["area change %"] = 100 * float(np.mean(run["area1"] / run["area0"] - 1))
+    return e
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cellfield", default=os.path.join(os.path.dirname(__file__), "..", "build", "apps", "cellfield"))
+    ap.add_argument("--cases", default="")
+    ap.add_argument("--runs", default="")
+    ap.add_argument("--out", default="accuracy-output")
+    ap.add_argument("--json", default="")
+    ap.add_argument("--threads", type=int, default=1)
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    allc = cases(os.path.abspath(a.out))
+    names = a.cases.split(",") if a.cases else list(allc)
+    runs = a.runs.split(",") if a.runs else list(RUNS)
+    if "ref" not in runs:
+        runs = ["ref"] + runs
+    results = {}
+    for cname in names:
+        case = allc[cname]
+        obs = {}
+        print(f"\n## {cname}", flush=True)
+        print(f"{'run':<18} {'steps':>6} {'rej':>4} {'it/step':>7} {'solves/time':>11} {'wall s':>7}  errors")
+        for rname in runs:
+            out = os.path.join(a.out, cname.replace(".", "_"), rname.replace(" ", "_").replace("/", "_"))
+            params = case["params"] + RUNS[rname]
+            cmd = [a.cellfield, "run", "--out", out, "--force", "-q", "-j", str(a.threads)]
+            for p in params:
+                cmd += ["--set", p]
+            t0 = time.time()
+            r = subprocess.run(cmd, capture_output=True, text=True)
+            wall = time.time() - t0
+            if r.returncode != 0:
+                msg = (r.stderr.strip().splitlines() or ["?"])[-1]
+                print(f"{rname:<18} failed: {msg}")
+                results.setdefault(cname, {})[rname] = dict(failed=msg)
+                continue
+            o = observe(os.path.join(out, "trajectory.h5"), case["obs"])
+            o["wall"] = wall
+            obs[rname] = o
+            t_end = float(o["t"][-1])
+            n_cells = o["com"].shape[1]
+            its = o["iterations"]
+            e = compare(obs["ref"], o, case["obs"], math.sqrt(np.mean(o["area0"]) / PI)) if "ref" in obs else {}
+            row = {"steps": o["steps"], "rejected": o["rejected"], "iterations_per_step": its / max(o["steps"], 1),
+                   "solves_per_time": its / t_end, "wall_s": wall, **e}
+            results.setdefault(cname, {})[rname] = row
+            es = "  ".join(f"{k} {v:.4g}" for k, v in e.items())
+            print(f"{rname:<18} {o['steps']:>6.0f} {o['rejected']:>4.0f} {its / max(o['steps'], 1):>7.2f} "
+                  f"{its / t_end:>11.0f} {wall:>7.1f}  {es}", flush=True)
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(results, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

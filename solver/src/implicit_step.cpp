@@ -1,0 +1,412 @@
+// The implicit scheme (numerics.scheme = "implicit", docs/numerics.md, "The
+// implicit step"): BDF2 with variable steps (backward Euler for the first step
+// after a start), the whole chemical potential, the advection and the model
+// fields at the new time, solved to convergence by a fixed-point iteration of
+// the stabilised FFT map accelerated by Anderson mixing, with the step size
+// chosen from a predictor-corrector estimate of the local error.
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "central4.hpp"
+#include "phase_timer.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/solver/simulation.hpp"
+#include "spectral_solver.hpp"
+
+namespace cellfield::solver {
+
+namespace {
+
+// Concatenates phi and the first nf model fields of a cell into x.
+void pack(const CellState& c, int nf, Field& x) {
+  const Eigen::Index LL = c.patch.phi.size();
+  x.resize(LL * (1 + nf));
+  x.head(LL) = c.patch.phi;
+  for (int q = 0; q < nf; ++q) x.segment(LL * (q + 1), LL) = c.fields[q];
+}
+
+void unpack(const Field& x, int nf, CellState& c) {
+  const Eigen::Index LL = c.patch.phi.size();
+  c.patch.phi = x.head(LL);
+  for (int q = 0; q < nf; ++q) c.fields[q] = x.segment(LL * (q + 1), LL);
+}
+
+// Predictor-corrector constant of BDF2: with the quadratic extrapolation of the
+// last three accepted states as predictor, the local error of the corrector is
+// about 2/11 of the difference (constant steps; the same factor is used for
+// variable ones).
+constexpr double kMilne = 2.0 / 11.0;
+
+}  // namespace
+
+void Simulation::implicit_setup() {
+  spectral_ = std::make_unique<SpectralSolver>(cfg_.patch, cfg_.grid.h, n_threads_);
+  tau_next_ = cfg_.implicit.adaptive ? cfg_.implicit.tau_start : cfg_.tau;
+  cell_residual_.assign(cells_.size(), 0.0);
+  cell_error_.assign(cells_.size(), 0.0);
+  cell_failure_.assign(cells_.size(), "");
+}
+
+void Simulation::implicit_map(int i, double te, bool passive, double& residual) {
+  auto& cell = cells_[i];
+  auto& work = work_[i];
+  auto& s = scratch_[omp_get_thread_num()];
+  const int L = cfg_.patch, t = omp_get_thread_num();
+  const double h = cfg_.grid.h, S = cfg_.implicit.shift;
+  const int nf = passive ? 0 : int(cell.fields.size());
+  const CellView view{cell, work, cfg_.grid};
+  const Field& phi = cell.patch.phi;
+
+  const bool advect = !passive && cfg_.v0 != 0.0;
+  if (advect || (!passive && nf > 0)) {
+    model_->velocity(i, view, work);
+    if (work.uniform_velocity) cell.polarity = work.v;
+  }
+  s.mu.setZero();
+  for (const auto& term : terms_) term->add_explicit_mu(view, s.mu);
+  model_->add_mu(view, s.mu);
+  s.g = s.mu - S * phi;
+
+  // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
+  double* in = spectral_->buffer(t);
+  {
+    const double c = te / (h * h);
+    const double* g = s.g.data();
+    const double* b0 = work.base.data();
+    for (int b = 0; b < L; ++b) {
+      const double* r = g + b * L;
+      const double* up = g + ((b + 1) % L) * L;
+      const double* dn = g + ((b + L - 1) % L) * L;
+      const double* pr = b0 + b * L;
+      double* o = in + b * L;
+      o[0] = pr[0] + c * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
+      for (int a = 1; a < L - 1; ++a) o[a] = pr[a] + c * (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]);
+      o[L - 1] = pr[L - 1] + c * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
+    }
+  }
+  SpectralSolver::Coefficients co;
+  co.a1 = te * (S + linear_);
+  co.a2 = te * kappa_;
+  if (advect && work.uniform_velocity) {
+    // A uniform velocity goes into the solve: (1 + ... + te v0 v . D) U.
+    co.ax = te * cfg_.v0 * work.v[0];
+    co.ay = te * cfg_.v0 * work.v[1];
+  } else if (advect) {
+    // A velocity field stays on the right-hand side, at the iterate.
+    const double* p = phi.data();
+    const double c = 1.0 / (12.0 * h);
+    Field& A = s.tmp;
+    A.resize(phi.size());
+    if (cfg_.advection == AdvectionForm::Conservative) {
+      // 2 div(phit v) = div((1 + phi) v): exact in int phi.
+      s.lap = (1.0 + phi) * work.vx;
+      s.rhs = (1.0 + phi) * work.vy;
+      for (int b = 0; b < L; ++b)
+        for (int a = 0; a < L; ++a)
+          A[b * L + a] = c * (central4::dx12h(s.lap.data(), L, a, b) + central4::dy12h(s.rhs.data(), L, a, b));
+    } else {
+      const double* fx = work.vx.data();
+      const double* fy = work.vy.data();
+      for (int b = 0; b < L; ++b)
+        for (int a = 0; a < L; ++a) {
+          const int k = b * L + a;
+          A[k] = c * (fx[k] * central4::dx12h(p, L, a, b) + fy[k] * central4::dy12h(p, L, a, b));
+        }
+      if (cfg_.advection == AdvectionForm::Corrected) {
+        // Give back the change of int phi at the interface: A -= lambda (1 - phi^2).
+        s.lap = (1.0 - phi.square()).max(0.0);
+        const double weight = s.lap.sum();
+        if (weight > 0) A -= (A.sum() / weight) * s.lap;
+      }
+    }
+    const double k = te * cfg_.v0;
+    for (Eigen::Index q = 0; q < A.size(); ++q) in[q] -= k * A[q];
+  }
+  spectral_->solve_buffer(t, co, s.rhs);
+
+  const Eigen::Index LL = phi.size();
+  work.g.resize(LL * (1 + nf));
+  work.g.head(LL) = s.rhs;
+  if (nf > 0) {
+    model_->implicit_fields(view, work.field_base, te, work.fields_g);
+    for (int q = 0; q < nf; ++q) work.g.segment(LL * (q + 1), LL) = work.fields_g[q];
+  }
+  pack(cell, nf, work.f);
+  work.f = work.g - work.f;
+  const double r = work.f.abs().maxCoeff();
+  residual = std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
+void Simulation::anderson_mix(int iteration) {
+  const int n = n_cells(), m = cfg_.implicit.anderson_depth;
+  const int nf = int(model_->field_names().size());
+  if (m == 0) {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < n; ++i) unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
+    return;
+  }
+  (void)nf;
+  // New differences, then the per-cell Gram matrices of the residual differences.
+  std::vector<Eigen::MatrixXd> gram(n);
+  std::vector<Eigen::VectorXd> rhs(n);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    auto& w = work_[i];
+    if (iteration > 0) {
+      if (int(w.dF.size()) < m) w.dF.resize(m), w.dG.resize(m);
+      const int col = w.next_diff;
+      w.dF[col] = w.f - w.f_last;
+      w.dG[col] = w.g - w.g_last;
+      w.next_diff = (col + 1) % m;
+      w.n_diff = std::min(w.n_diff + 1, m);
+    }
+    w.f_last = w.f;
+    w.g_last = w.g;
+    const int k = w.n_diff;
+    gram[i].resize(k, k);
+    rhs[i].resize(k);
+    for (int a = 0; a < k; ++a) {
+      rhs[i][a] = (w.dF[a] * w.f).sum();
+      for (int b = 0; b <= a; ++b) gram[i](a, b) = gram[i](b, a) = (w.dF[a] * w.dF[b]).sum();
+    }
+  }
+  const int k = n > 0 ? work_[0].n_diff : 0;
+  auto solve = [](const Eigen::MatrixXd& G, const Eigen::VectorXd& b) -> Eigen::VectorXd {
+    if (G.rows() == 0) return Eigen::VectorXd();
+    Eigen::VectorXd gamma = G.completeOrthogonalDecomposition().solve(b);
+    if (!gamma.allFinite()) gamma.setZero();
+    return gamma;
+  };
+  std::vector<Eigen::VectorXd> gamma(n);
+  if (cfg_.implicit.anderson_global) {
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(k);
+    for (int i = 0; i < n; ++i) G += gram[i], b += rhs[i];  // fixed order: cell index
+    const Eigen::VectorXd g = solve(G, b);
+    for (int i = 0; i < n; ++i) gamma[i] = g;
+  } else {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < n; ++i) gamma[i] = solve(gram[i], rhs[i]);
+  }
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    auto& w = work_[i];
+    auto& s = scratch_[omp_get_thread_num()];
+    s.tmp = w.g;
+    for (int a = 0; a < w.n_diff; ++a) s.tmp -= gamma[i][a] * w.dG[a];
+    unpack(s.tmp, int(s.tmp.size() / cells_[i].patch.phi.size()) - 1, cells_[i]);
+  }
+}
+
+bool Simulation::implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations) {
+  const int n = n_cells();
+  const bool bdf2 = history_ >= 1;
+  const double r = bdf2 ? tau / tau_prev_ : 0.0;
+  // BDF2 with variable steps: U - base = te F(U).
+  const double te = bdf2 ? tau * (1 + r) / (1 + 2 * r) : tau;
+  const double cn = bdf2 ? (1 + r) * (1 + r) / (1 + 2 * r) : 1.0;
+  const double cp = bdf2 ? -r * r / (1 + 2 * r) : 0.0;
+  // Predictor: extrapolation of the last accepted states (quadratic with two of
+  // them in the history, linear with one).
+  double w0 = 1, w1 = 0, w2 = 0;
+  if (history_ >= 2) {
+    const double a = tau_prev_, b = tau_prev2_, s = tau;
+    w0 = (s + a) * (s + a + b) / (a * (a + b));
+    w1 = -s * (s + a + b) / (a * b);
+    w2 = s * (s + a) / ((a + b) * b);
+  } else if (history_ == 1) {
+    w0 = 1 + r;
+    w1 = -r;
+  }
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    auto& c = cells_[i];
+    auto& w = work_[i];
+    const int nf = passive ? 0 : int(c.fields.size());
+    w.phi_n = c.patch.phi;
+    w.fields_n = c.fields;
+    w.base = bdf2 ? (cn * c.patch.phi + cp * c.phi_prev).eval() : c.patch.phi;
+    w.field_base.resize(nf);
+    for (int q = 0; q < nf; ++q) w.field_base[q] = bdf2 ? (cn * c.fields[q] + cp * c.fields_prev[q]).eval() : c.fields[q];
+    w.pred = w0 * c.patch.phi;
+    if (w1 != 0) w.pred += w1 * c.phi_prev;
+    if (w2 != 0) w.pred += w2 * c.phi_prev2;
+    c.patch.phi = w.pred;
+    w.n_diff = 0;
+    w.next_diff = 0;
+  }
+  const int max_it = cfg_.implicit.max_iterations;
+  bool converged = false;
+  iterations = 0;
+  for (int k = 0; k < max_it; ++k) {
+    sums_current_ = false;
+    ensure_sums();
+    if (!passive && model_->n_sum_channels() > 0) assemble_model_sums();
+    {
+      PhaseTimer t(phase_["implicit map (incl. FFT)"]);
+#pragma omp parallel for schedule(dynamic, 1)
+      for (int i = 0; i < n; ++i) implicit_map(i, te, passive, cell_residual_[i]);
+    }
+    iterations = k + 1;
+    double res = 0;
+    for (double v : cell_residual_) res = std::max(res, v);
+    if (!std::isfinite(res)) break;
+    if (res <= cfg_.implicit.iteration_tol) {
+      converged = true;
+      break;
+    }
+    if (k + 1 < max_it) {
+      PhaseTimer t(phase_["anderson"]);
+      anderson_mix(k);
+    }
+  }
+  if (!converged) {
+    implicit_reject();
+    return false;
+  }
+  // The last map output is the solution; check it before it is accepted.
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    auto& c = cells_[i];
+    auto& w = work_[i];
+    const int nf = passive ? 0 : int(c.fields.size());
+    unpack(w.g, nf, c);
+    const Field& phi = c.patch.phi;
+    const double amax = phi.abs().maxCoeff();
+    cell_failure_[i].clear();
+    cell_error_[i] = std::isfinite(amax) ? (phi - w.pred).abs().maxCoeff() : std::numeric_limits<double>::infinity();
+    if (!std::isfinite(amax) || amax > 2.0) {
+      cell_error_[i] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const int L = c.patch.size();
+    double edge = -1.0;
+    for (int q = 0; q < L; ++q)
+      edge = std::max({edge, phi[q], phi[(L - 1) * L + q], phi[q * L], phi[q * L + L - 1]});
+    if (edge > 0.0)
+      cell_failure_[i] = fmt::format("cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
+                                     "increase numerics.patch_size",
+                                     i, L, L, step_, time());
+  }
+  error = 0;
+  for (int i = 0; i < n; ++i) {
+    error = std::max(error, cell_error_[i]);
+    if (failure.empty() && !cell_failure_[i].empty()) failure = cell_failure_[i];
+  }
+  error *= history_ >= 2 ? kMilne : 1.0;
+  if (!failure.empty() || !std::isfinite(error)) {
+    implicit_reject();
+    return false;
+  }
+  return true;
+}
+
+void Simulation::implicit_reject() {
+  const int n = n_cells();
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    cells_[i].patch.phi.swap(work_[i].phi_n);
+    cells_[i].fields.swap(work_[i].fields_n);
+  }
+  sums_current_ = false;
+}
+
+void Simulation::implicit_accept(double tau, bool passive) {
+  const int n = n_cells();
+  const ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed)};
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    auto& c = cells_[i];
+    auto& w = work_[i];
+    // History: phi^{n-1} -> phi_prev2, phi^n -> phi_prev, fields^n -> fields_prev.
+    c.phi_prev2.swap(c.phi_prev);
+    c.phi_prev.swap(w.phi_n);
+    if (!passive) c.fields_prev.swap(w.fields_n);
+    if (!passive) {
+      const CellView view{c, w, cfg_.grid};
+      model_->finish_step(i, c, view, ctx);
+    }
+    const auto old = c.com;
+    measure_com(i, c.com);
+    cell_failure_[i].clear();
+    if (!std::isfinite(c.com[0])) {
+      cell_failure_[i] = fmt::format("cell {} vanished (no phi > 0 left) at step {}", i, step_);
+      continue;
+    }
+    c.velocity = {(c.com[0] - old[0]) / tau, (c.com[1] - old[1]) / tau};
+    recentre(i);
+  }
+  history_ = std::min(history_ + 1, 2);
+  tau_prev2_ = tau_prev_;
+  tau_prev_ = tau;
+  sums_current_ = false;
+  for (const auto& f : cell_failure_)
+    if (!f.empty()) throw RuntimeFailure(f);
+}
+
+void Simulation::implicit_step(bool passive, double tau_cap) {
+  const auto& im = cfg_.implicit;
+  double proposal = tau_next_;
+  if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);  // BDF2 step ratio <= 2
+  for (;;) {
+    const double tau = std::min(proposal, tau_cap);
+    const bool landing = tau_cap <= proposal;
+    std::string failure;
+    double error = 0;
+    int its = 0;
+    const bool ok = implicit_try(tau, passive, failure, error, its);
+    stats_.iterations += its;
+    stats_.max_iterations = std::max<long>(stats_.max_iterations, its);
+    if (!failure.empty()) throw RuntimeFailure(failure);
+    const bool too_large = ok && im.adaptive && history_ >= 2 && error > im.error_tol;
+    if (!ok || too_large) {
+      if (too_large) implicit_reject();  // (a failed try has restored the state itself)
+      ++stats_.rejected;
+      if (!im.adaptive)
+        throw RuntimeFailure(fmt::format("implicit step: the fixed-point iteration did not converge in {} iterations "
+                                         "at step {} (t = {:.6g}, tau = {:.3g}); lower numerics.tau or set "
+                                         "numerics.adaptive = true",
+                                         its, step_, time(), tau));
+      proposal = !ok ? 0.5 * tau : tau * std::max(0.2, 0.9 * std::cbrt(im.error_tol / error));
+      if (proposal < im.tau_min)
+        throw RuntimeFailure(fmt::format(
+            "implicit step: no step above numerics.tau_min = {:.3g} is accepted at step {} (t = {:.6g}; last try "
+            "tau = {:.3g}: {}); the state at t = {:.6g} is kept",
+            im.tau_min, step_, time(), tau,
+            !ok ? fmt::format("no convergence in {} iterations or |phi| > 2", its)
+                : fmt::format("error estimate {:.3g} > numerics.error_tol", error),
+            time()));
+      continue;
+    }
+    const int hist_before = history_;
+    implicit_accept(tau, passive);
+    if (!passive) {
+      t_ += tau;
+      ++step_;
+    }
+    ++stats_.steps;
+    stats_.tau_sum += tau;
+    stats_.tau_min = stats_.steps == 1 ? tau : std::min(stats_.tau_min, tau);
+    stats_.tau_max = std::max(stats_.tau_max, tau);
+    if (!im.adaptive) {
+      tau_next_ = cfg_.tau;
+    } else {
+      double fac = hist_before >= 2 ? 0.9 * std::cbrt(im.error_tol / std::max(error, 1e-300)) : 2.0;
+      fac = std::clamp(fac, 0.2, 2.0);
+      if (its > im.max_iterations / 2) fac = std::min(fac, 1.0);
+      double next = tau * fac;
+      // A step cut short to land on an output time says nothing against the
+      // step planned before.
+      if (landing && tau < proposal && fac >= 1.0) next = std::max(next, std::min(proposal, 2.0 * tau));
+      tau_next_ = std::min(next, cfg_.tau);
+    }
+    return;
+  }
+}
+
+}  // namespace cellfield::solver

@@ -1,0 +1,153 @@
+// The implicit scheme (docs/numerics.md, "The implicit step"): exact
+// conservation, energy decrease without activity, output times hit exactly, the
+// step control, and agreement with a converged reference where the stabilized
+// step at its old default is far off.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim_helpers.hpp"
+
+using namespace cellfield;
+
+namespace {
+io::Params implicit_params(std::vector<std::string> set) {
+  set.insert(set.begin(), "numerics.scheme=\"implicit\"");
+  return test::small_params(set);
+}
+
+// Two cells of radius 2.8, centres 6 apart, driven head-on (D_r = 0) in a
+// 24 x 12 box with 80-point patches; the closest centre distance sampled every
+// 0.05 over 1.5 time units.
+double head_on_distance(std::vector<std::string> set) {
+  set.insert(set.end(), {"domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2",
+                         "init.radius=2.8", "physics.v0=2.4", "random.D_r=0", "run.t_end=1.5"});
+  auto p = test::small_params(set);
+  auto cells = test::discs(p, {{9.0, 6.0, 2.8}, {15.0, 6.0, 2.8}});
+  cells[0].theta = 0.0;
+  cells[1].theta = M_PI;
+  solver::Simulation sim(p, cells);
+  double d = 1e9;
+  for (int k = 1; k <= 30; ++k) {
+    sim.advance_to(0.05 * k);
+    const auto &a = sim.cells()[0].com, &b = sim.cells()[1].com;
+    d = std::min(d, std::hypot(a[0] - b[0], a[1] - b[1]));
+  }
+  return d;
+}
+}  // namespace
+
+TEST(Implicit, ConservesEachCellsIntegralExactly) {
+  for (const std::string model : {"random", "polar"}) {
+    auto p = implicit_params({"init.n_cells=3", "physics.v0=2.4", "model.name=\"" + model + "\"",
+                              "polar.init_magnitude=1"});
+    solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
+    std::vector<double> m0;
+    for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
+    const auto c0 = sim.cells()[0].com;
+    sim.advance_to(1.0);
+    EXPECT_DOUBLE_EQ(sim.time(), 1.0);
+    for (int i = 0; i < sim.n_cells(); ++i)
+      EXPECT_LT(std::abs(test::patch_sum(sim.cells()[i]) - m0[i]) / std::abs(m0[i]), 1e-10) << model << " cell " << i;
+    const auto c1 = sim.cells()[0].com;
+    EXPECT_GT(std::hypot(c1[0] - c0[0], c1[1] - c0[1]), 0.1) << model;  // it moved
+    // Steps far above the old scheme's 0.001 were taken.
+    EXPECT_GT(sim.step_stats().tau_max, 0.01) << model;
+  }
+}
+
+TEST(Implicit, EnergyDoesNotIncreaseWithoutActivity) {
+  // Gradient flow (v0 = 0): the energy of three relaxing cells (started a little
+  // apart) must not grow from one accepted step to the next
+  // (tolerance 1e-10 |F| for round-off) with fixed steps of 0.005 solved to
+  // 1e-8; with the default adaptive control and a looser one, by at most 1e-4
+  // |F| in a step (docs/numerics.md). Re-centrings are excluded as in the
+  // stabilized test.
+  for (const std::vector<std::string> set :
+       {std::vector<std::string>{"numerics.adaptive=false", "numerics.tau=0.005", "numerics.iteration_tol=1e-8",
+                                 "numerics.max_iterations=400"},
+        std::vector<std::string>{"numerics.error_tol=0.1", "numerics.iteration_tol=1e-3"},
+        std::vector<std::string>{}}) {
+    auto s = set;
+    s.insert(s.end(), {"init.n_cells=3", "physics.v0=0"});
+    auto p = implicit_params(s);
+    solver::Simulation sim(p, test::discs(p, {{3.5, 3.5, 2.6}, {9.0, 4.0, 2.6}, {6.0, 9.0, 2.6}}));
+    double e = sim.total_energy();
+    const double e0 = e;
+    int increases = 0, steps = 0;
+    double worst = 0;
+    while (sim.time() < 2.0) {
+      std::vector<io::PatchPlacement> before;
+      for (const auto& c : sim.cells()) before.push_back(c.patch.placement());
+      sim.step();
+      ++steps;
+      bool moved = false;
+      for (int i = 0; i < sim.n_cells(); ++i)
+        moved = moved || before[i].ox != sim.cells()[i].patch.placement().ox ||
+                before[i].oy != sim.cells()[i].patch.placement().oy;
+      const double en = sim.total_energy();
+      if (!moved && en > e + 1e-10 * std::abs(e)) ++increases, worst = std::max(worst, (en - e) / std::abs(e));
+      e = en;
+    }
+    if (set.size() == 4) {
+      EXPECT_EQ(increases, 0) << "largest relative increase " << worst << " in " << steps << " steps";
+    } else {
+      // Solved to the control's iteration tolerance (3e-4, 1e-3) with variable
+      // BDF2 steps, the energy is not monotone to round-off: measured increases
+      // up to 1.2e-6 (default) and 3.7e-5 (looser) of |F| in a step.
+      EXPECT_LT(worst, 1e-4) << increases << " increases in " << steps << " steps";
+    }
+    EXPECT_LT(e, e0 - 1e-3 * std::abs(e0));  // and it did relax
+  }
+}
+
+TEST(Implicit, HeadOnCollisionAgreesWithConvergedReference) {
+  // Reference: the implicit scheme with fixed steps 0.0025 solved to 1e-9; its
+  // convergence is shown by the step halved (agreement to 1e-5 relative; the
+  // harness, bench/accuracy.py, has the full table). The default control must
+  // be within 1 % of it; the stabilized step at its old default 0.001 comes
+  // 23 % closer (docs/numerics.md), so the comparison can fail.
+  const std::vector<std::string> tight = {"numerics.scheme=\"implicit\"", "numerics.adaptive=false",
+                                          "numerics.iteration_tol=1e-9", "numerics.max_iterations=400"};
+  auto with = [&](std::vector<std::string> s, const std::string& tau) {
+    s.push_back("numerics.tau=" + tau);
+    return s;
+  };
+  const double ref = head_on_distance(with(tight, "0.0025"));
+  const double ref2 = head_on_distance(with(tight, "0.00125"));
+  EXPECT_LT(std::abs(ref2 - ref) / ref, 1e-4) << ref << " vs " << ref2;
+  const double d = head_on_distance({"numerics.scheme=\"implicit\""});
+  EXPECT_LT(std::abs(d - ref) / ref, 0.01) << "default control " << d << ", reference " << ref;
+  const double old = head_on_distance({"numerics.scheme=\"stabilized\"", "numerics.tau=0.001"});
+  EXPECT_GT(std::abs(old - ref) / ref, 0.1) << old;
+}
+
+TEST(Implicit, LandsExactlyOnRequestedTimesAndControlsTheStep) {
+  auto p = implicit_params({"init.n_cells=2", "init.radius=2.6", "physics.v0=2.4", "numerics.tau=0.05"});
+  solver::Simulation sim(p, test::discs(p, {{3.5, 6.0, 2.6}, {8.5, 6.0, 2.6}}));
+  for (double t : {0.0123, 0.37, 0.5, 1.0}) {
+    sim.advance_to(t);
+    EXPECT_EQ(sim.time(), t);
+  }
+  const auto st = sim.step_stats();
+  EXPECT_GT(st.steps, 0);
+  EXPECT_LE(st.tau_max, 0.05 * (1 + 1e-12));   // never above numerics.tau
+  EXPECT_LE(st.tau_min, 1e-3 * (1 + 1e-12));   // started at numerics.tau_start
+  // A tighter tolerance takes more, smaller steps over the same interval.
+  auto pt = implicit_params({"init.n_cells=2", "init.radius=2.6", "physics.v0=2.4", "numerics.tau=0.05", "numerics.error_tol=0.003",
+                             "numerics.iteration_tol=3e-5"});
+  solver::Simulation st2(pt, test::discs(pt, {{3.5, 6.0, 2.6}, {8.5, 6.0, 2.6}}));
+  st2.advance_to(1.0);
+  EXPECT_GT(st2.step_stats().steps, 1.5 * st.steps);
+}
+
+TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
+  try {
+    implicit_params({"numerics.error_tol=0.01", "numerics.iteration_tol=0.005"});
+    auto p = implicit_params({"numerics.error_tol=0.01", "numerics.iteration_tol=0.005"});
+    (void)solver::SimConfig::from(p);
+    FAIL() << "accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("numerics.iteration_tol"), std::string::npos) << e.what();
+  }
+}
