@@ -110,13 +110,14 @@ TEST(Cli, KilledRunLeavesReadableTrajectory) {
 }
 
 TEST(Cli, BlowUpStopsWithStepAndCellAndKeepsFrames) {
-  // v0 tau / h = 6.7 grid spacings per step: the explicit advection explodes.
+  // The stabilized scheme at v0 tau / h = 6.7 grid spacings per step: its
+  // explicit advection explodes.
   const fs::path out = fs::temp_directory_path() / ("cf_cli_blowup_" + std::to_string(getpid()));
   fs::remove_all(out);
   const auto r = run("run --quiet --out " + out.string() +
                      " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"
                      " --set init.packing=0.8 --set init.relax_time=0 --set numerics.tau=0.01 --set run.t_end=2"
-                     " --set output.dt=0.01 --set physics.v0=100");
+                     " --set output.dt=0.01 --set physics.v0=100 --set numerics.scheme='\"stabilized\"'");
   EXPECT_EQ(r.code, 4) << r.output;
   EXPECT_NE(r.output.find("blow-up at step 0"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("in cell"), std::string::npos) << r.output;
