@@ -6,4 +6,5 @@ set(CELLFIELD_SOLVER_EXTRA_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/models/nematic.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/models/field_init.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/terms/confinement.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/terms/area.cpp
 )

@@ -61,6 +61,9 @@ io::ParamRegistry solver_parameters() {
       .real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)")
       .real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
       .real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number (weights F_CO by 1/Co)")
+      .real("physics.Ar", 0.0, 0.0, 1e8, "1",
+            "area constraint number: F_A = (1/Ar) sum_i (A_i - A_i0)^2 / (2 A_i0) keeps each cell's area near its "
+            "start (0 = none, the model as written; docs/models.md)")
       .real("physics.v0", 0.0, 0.0, 1e6, "length/time", "activity: scale of the self-propulsion velocity")
       .integer("init.n_cells", 100, 1, 1000000, "1", "number of cells")
       .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")
@@ -101,6 +104,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.Ca = p.real("physics.Ca");
   c.In = p.real("physics.In");
   c.v0 = p.real("physics.v0");
+  c.Ar = p.real("physics.Ar");
   c.tau = p.real("numerics.tau");
   c.stab = p.real("numerics.stabilization");
   c.patch = int(p.integer("numerics.patch_size"));

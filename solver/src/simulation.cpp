@@ -13,6 +13,7 @@
 #include "phase_timer.hpp"
 #include "kernels.hpp"
 #include "spectral_solver.hpp"
+#include "terms/area.hpp"
 #include "linearized_step.hpp"
 
 namespace cellfield::solver {
@@ -69,6 +70,7 @@ void Simulation::init_common() {
     if (c.fields.size() != names.size()) c.fields.assign(names.size(), Field::Constant(L * L, std::nan("")));
     model_->init_cell(i, c, ctx);
     measure_com(i, c.com);
+    if (!std::isfinite(c.area0)) c.area0 = smooth_area(c.patch.phi, cfg_.grid.h);
   }
   const int nch = model_->n_sum_channels();
   if (nch > 0) {
@@ -580,6 +582,8 @@ io::Checkpoint Simulation::checkpoint(long n_frames) const {
     for (std::size_t q = 0; q < names.size(); ++q)
       std::copy(c.fields[q].data(), c.fields[q].data() + LL, cp.reals["field_" + names[q]].begin() + std::size_t(i) * LL);
   }
+  auto& area0 = cp.reals["area0"];
+  for (const auto& c : cells_) area0.push_back(c.area0);
   if (cfg_.scheme == Scheme::Implicit) {
     // What the next step needs besides the state: the history of the BDF2
     // formula and the step control (docs/file-format.md).
@@ -630,6 +634,10 @@ void Simulation::restore(const io::Checkpoint& cp) {
       const auto& f = need("field_" + names[q], std::size_t(n) * LL);
       std::copy(f.begin() + std::size_t(i) * LL, f.begin() + std::size_t(i + 1) * LL, c.fields[q].data());
     }
+  }
+  if (cp.reals.count("area0")) {
+    const auto& a0 = need("area0", n);
+    for (int i = 0; i < n; ++i) cells_[i].area0 = a0[i];
   }
   step_ = cp.step;
   t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;

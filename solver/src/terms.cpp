@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "terms/area.hpp"
 #include "terms/confinement.hpp"
 
 namespace cellfield::solver {
@@ -92,6 +93,7 @@ TermList make_terms(const io::Params& params, const SimConfig& cfg) {
   t.push_back(std::make_unique<CahnHilliard>(cfg));
   t.push_back(std::make_unique<Interaction>(cfg));
   if (cfg.confinement.kind != ConfinementKind::None) t.push_back(make_confinement_term(cfg));
+  if (cfg.Ar > 0) t.push_back(make_area_term(cfg));
   return t;
 }
 

@@ -16,6 +16,7 @@ struct CellState {
   std::array<double, 2> com{0, 0};    // unwrapped centre of mass
   std::array<double, 2> velocity{0, 0};  // centre-of-mass velocity over the last step
   std::array<double, 2> polarity{0, 0};  // the model's v_i at the last step (before v0)
+  double area0 = std::nan("");        // target of the area constraint (its smooth area at the start)
   // The implicit scheme's history (empty otherwise): phi at the last two
   // accepted steps and the model fields at the last one, on the same patch.
   Field phi_prev, phi_prev2;

@@ -1,0 +1,58 @@
+// The area constraint: with conserved dynamics each cell keeps its integral of
+// phi, but a compressed cell pushes mass into its far field and the area inside
+// phi > 0 falls (docs/numerics.md, "Area"). F_A restores it: its chemical
+// potential (1/Ar) (A_i - A_i0)/A_i0 s'(phi_i) lives on the interface and moves
+// it outward while the cell is below its initial area, drawing the mass back
+// from the far field. A_i0 is the cell's smooth area when the run starts.
+#include "area.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cellfield::solver {
+
+namespace {
+inline double step01(double phi) { return std::clamp(0.5 * (1.0 + phi), 0.0, 1.0); }
+}  // namespace
+
+double smooth_area(const Field& phi, double h) {
+  double a = 0;
+  for (Eigen::Index k = 0; k < phi.size(); ++k) {
+    const double p = step01(phi[k]);
+    a += p * p * (3.0 - 2.0 * p);
+  }
+  return a * h * h;
+}
+
+namespace {
+
+class AreaTerm final : public EnergyTerm {
+ public:
+  explicit AreaTerm(const SimConfig& c) : ar_(c.Ar) {}
+  std::string name() const override { return "area"; }
+  void add_explicit_mu(const CellView& c, Field& mu) const override {
+    const double a0 = c.cell.area0;
+    if (!(a0 > 0)) return;
+    const Field& phi = c.cell.patch.phi;
+    const double k = (smooth_area(phi, c.grid.h) - a0) / (ar_ * a0);
+    for (Eigen::Index q = 0; q < phi.size(); ++q) {
+      const double p = step01(phi[q]);
+      mu[q] += k * 3.0 * p * (1.0 - p);  // d s / d phi = 6 p (1 - p) dp/dphi, dp/dphi = 1/2
+    }
+  }
+  double energy(const CellView& c) const override {
+    const double a0 = c.cell.area0;
+    if (!(a0 > 0)) return 0.0;
+    const double d = smooth_area(c.cell.patch.phi, c.grid.h) - a0;
+    return d * d / (2.0 * ar_ * a0);
+  }
+
+ private:
+  double ar_;
+};
+
+}  // namespace
+
+std::unique_ptr<EnergyTerm> make_area_term(const SimConfig& cfg) { return std::make_unique<AreaTerm>(cfg); }
+
+}  // namespace cellfield::solver
