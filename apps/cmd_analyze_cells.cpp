@@ -43,20 +43,23 @@ void run(const AnalyzeCellsOptions& o) {
   const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
 
   const std::filesystem::path dir = input::output_dir(o.in.out);
+  io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.cells, (dir / "cells.csv").string());
   io::write_csv(res.vertices, (dir / "vertices.csv").string());
   io::write_csv(res.msd, (dir / "msd.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  batch.commit();
 
   const auto& s = res.summary;
-  std::cout << fmt::format(
+  if (!o.in.quiet)
+    std::cout << fmt::format(
       "{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
       source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
       s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) run_plot_script("cells", o.in.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("cells", o.in.out, "the tables are complete", o.in.quiet);
 }
 
 }  // namespace

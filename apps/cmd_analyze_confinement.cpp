@@ -56,15 +56,18 @@ void run(const ConfinementCliOptions& o) {
   opts.spacing = o.spacing;
   const analysis::ConfinementResult res = analysis::analyze_confinement(*source, opts);
   const auto dir = input::output_dir(o.in.out);
+  io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.kymograph, (dir / "kymograph.csv").string());
   io::write_csv(res.rotation, (dir / "angular_velocity.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  batch.commit();
   const auto& s = res.summary;
-  std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",
+  if (!o.in.quiet)
+    std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",
                            source->description(), s["n_frames_used"].dump(), s["centre"].dump(),
                            s["mean_angular_velocity"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) run_plot_script("confinement", o.in.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("confinement", o.in.out, "the tables are complete", o.in.quiet);
 }
 
 }  // namespace

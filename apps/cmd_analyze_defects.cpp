@@ -50,6 +50,7 @@ void run(const DefectCliOptions& o) {
   const analysis::DefectAnalysisResult res = analysis::analyze_defects(*source, opts);
 
   const auto dir = input::output_dir(o.in.out);
+  io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.defects, (dir / "defects.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.steps, (dir / "defect_steps.csv").string());
@@ -57,15 +58,17 @@ void run(const DefectCliOptions& o) {
   io::write_csv(res.director, (dir / "director.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  batch.commit();
   const auto& s = res.summary;
-  std::cout << fmt::format(
+  if (!o.in.quiet)
+    std::cout << fmt::format(
       "{}: {} frames, {} +1/2 and {} -1/2 detections, {} tracks, {} creations, {} "
       "annihilations, mean +1/2 speed {}\n",
       source->description(), s["n_frames"].dump(), s["n_plus"].dump(), s["n_minus"].dump(),
       s["n_tracks"].dump(), s["n_creations"].dump(), s["n_annihilations"].dump(),
       s["mean_speed_plus"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) run_plot_script("defects", o.in.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("defects", o.in.out, "the tables are complete", o.in.quiet);
 }
 
 }  // namespace

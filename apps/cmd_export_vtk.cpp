@@ -47,6 +47,7 @@ struct ExportOptions {
   bool no_nematic = false;
   bool no_velocity = false;
   bool no_defects = false;
+  std::string precision = "float";
 };
 
 #ifdef CELLFIELD_WITH_VTK
@@ -141,6 +142,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
     cd.q.push_back(int(fa.topology.neighbours[i].size()));
   }
   Written w;
+  const auto precision = o.precision == "double" ? io::vtk::Precision::float64 : io::vtk::Precision::float32;
   const std::string stem = fmt::format("{:05d}", k);
 
   // Image data on the frame's grid.
@@ -204,7 +206,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
     img.point_data.push_back(std::move(vort));
   }
   w.fields = "frames/fields_" + stem + ".vti";
-  io::vtk::write_image_data(img, (dir / w.fields).string());
+  io::vtk::write_image_data(img, (dir / w.fields).string(), precision);
 
   // Cell contours: one polygon per closed phi = 0 loop, moved with the cell so
   // that its centre of mass lies in the box.
@@ -227,7 +229,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
   }
   cells.cell_data = cell_arrays(f, fa, cd, owner);
   w.cells = "frames/cells_" + stem + ".vtp";
-  io::vtk::write_poly_data(cells, (dir / w.cells).string());
+  io::vtk::write_poly_data(cells, (dir / w.cells).string(), precision);
 
   // Cell centres with velocity vectors (Glyph by "velocity").
   io::vtk::PolyData centres;
@@ -239,7 +241,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
   }
   centres.point_data = cell_arrays(f, fa, cd, all);
   w.centres = "frames/centres_" + stem + ".vtp";
-  io::vtk::write_poly_data(centres, (dir / w.centres).string());
+  io::vtk::write_poly_data(centres, (dir / w.centres).string(), precision);
 
   if (!o.no_defects) {
     io::vtk::PolyData dp;
@@ -253,7 +255,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
     }
     dp.point_data = {std::move(charge), std::move(axis), std::move(axis3)};
     w.defects = "frames/defects_" + stem + ".vtp";
-    io::vtk::write_poly_data(dp, (dir / w.defects).string());
+    io::vtk::write_poly_data(dp, (dir / w.defects).string(), precision);
   }
   return w;
 }
@@ -327,6 +329,10 @@ void register_export_vtk(CLI::App& app) {
   cmd->add_flag("--no-nematic", o->no_nematic, "leave the nematic field out of the .vti files");
   cmd->add_flag("--no-velocity", o->no_velocity, "leave the velocity field out of the .vti files");
   cmd->add_flag("--no-defects", o->no_defects, "write no defect files");
+  cmd->add_option("--precision", o->precision,
+                  "float: arrays as float32 (half the size); double: float64 (both zlib-compressed)")
+      ->check(CLI::IsMember({"float", "double"}))
+      ->capture_default_str();
   cmd->callback([o]() { run(*o); });
   register_sweep(app);
 }

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/folder_lock.hpp"
 #include "cellfield/io/params.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -394,6 +395,11 @@ void run(const SweepArgs& a) {
   const int jobs = a.jobs > 0 ? a.jobs : spec.jobs > 0 ? spec.jobs : std::max(1, hw / threads);
   const fs::path out = fs::absolute(a.out);
   const std::string exe = self_exe();
+
+  // One sweep per folder (the runs lock their own folders below it);
+  // --print-commands only reads.
+  std::unique_ptr<io::FolderLock> lock;
+  if (!a.print_commands) lock = std::make_unique<io::FolderLock>(out.string(), "sweep");
 
   std::vector<RunStatus> status;
   for (const RunSpec& r : runs) status.push_back(run_status(r, out / "runs" / r.name));

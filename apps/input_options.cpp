@@ -49,6 +49,7 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
                 "otherwise binary skeletons are auto-detected");
   if (analysis) {
     cmd->add_flag("--no-figures", o.no_figures, "write tables only");
+    cmd->add_flag("-q,--quiet", o.quiet, "print nothing but warnings and errors");
     cmd->add_option("--every", o.every,
                     "analyse every N-th frame (frame interval N times the input's; speeds and rates "
                     "are measured over that interval)")

@@ -21,11 +21,12 @@ struct InputOptions {
   std::int64_t max_pixels = io::kDefaultMaxImagePixels;
   bool skeleton = false;
   bool no_figures = false;
+  bool quiet = false;  // analysis: no summary line, no "wrote" lines of the figures
   int every = 1;  // analyse every N-th frame (1 = all)
 };
 
 // INPUT, --out, --pixel-size, --frame-interval, --max-pixels, --skeleton and,
-// with `analysis`, --no-figures and --every (export-vtk has its own --every).
+// with `analysis`, --no-figures, -q and --every (export-vtk has its own --every).
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis = true);
 // The input, reduced to every o.every-th frame (frames 0, every, 2 every, ...).
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);

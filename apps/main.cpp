@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <new>
 
 #include "cellfield/io/error.hpp"
@@ -35,7 +36,11 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : int(cellfield::ExitCode::usage);
   } catch (const cellfield::Error& e) {
     fmt::print(stderr, "cellfield: error: {}\n", e.what());
-    return int(e.code());
+    // Without the exit handlers: after a failed write (disk full) libhdf5's
+    // own handler would retry closing the file's objects and print "infinite
+    // loop closing library". Every file cellfield keeps is already flushed.
+    std::fflush(nullptr);
+    std::_Exit(int(e.code()));
   } catch (const std::bad_alloc&) {
     // Not a bug: the input or the configuration needs more memory than there is.
     fmt::print(stderr, "cellfield: error: out of memory (input or configuration too large for this machine)\n");

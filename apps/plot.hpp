@@ -11,6 +11,8 @@ std::string shell_quote(const std::string& s);
 // python3, /usr/bin/python3 that has matplotlib and numpy. Figures are a
 // convenience: a missing script or python is a warning naming `complete` (what
 // was written anyway), never an error. $CELLFIELD_PLOT_SCRIPT overrides the script.
-void run_plot_script(const std::string& subcommand, const std::string& dir, const std::string& complete);
+// `quiet` drops the script's "wrote FILE" lines (warnings stay).
+void run_plot_script(const std::string& subcommand, const std::string& dir, const std::string& complete,
+                     bool quiet = false);
 
 }  // namespace cellfield::apps

@@ -11,6 +11,9 @@ namespace cellfield::io::h5 {
 
 void Handle::reset() {
   if (id_ < 0) return;
+  // A close that fails (its final flush hit a full disk) is not reported
+  // again: the write that failed first was.
+  QuietErrors quiet;
   switch (H5Iget_type(id_)) {
     case H5I_FILE: H5Fclose(id_); break;
     case H5I_GROUP: H5Gclose(id_); break;
@@ -36,6 +39,60 @@ hid_t check(hid_t id, const std::string& what) {
 }
 void check_status(herr_t st, const std::string& what) {
   if (st < 0) throw InputError(what);
+}
+
+namespace {
+struct StackText {
+  std::string os, innermost;
+};
+herr_t scan_error(unsigned n, const H5E_error2_t* e, void* data) {
+  auto& t = *static_cast<StackText*>(data);
+  const std::string desc = e && e->desc ? e->desc : "";
+  if (n == 0) t.innermost = desc;
+  const std::string key = "error message = '";
+  if (const auto p = desc.find(key); p != std::string::npos && t.os.empty()) {
+    const auto q = desc.find('\'', p + key.size());
+    t.os = desc.substr(p + key.size(), q == std::string::npos ? std::string::npos : q - p - key.size());
+  }
+  return 0;
+}
+}  // namespace
+
+std::string os_error() {
+  StackText t;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, scan_error, &t);
+  if (!t.os.empty()) return t.os;
+  return t.innermost.empty() ? "unknown reason (HDF5 gave none)" : t.innermost;
+}
+
+std::string file_name(hid_t obj) {
+  const ssize_t n = H5Fget_name(obj, nullptr, 0);
+  if (n <= 0) return "HDF5 file";
+  std::string s(std::size_t(n) + 1, '\0');
+  H5Fget_name(obj, s.data(), s.size());
+  s.resize(std::size_t(n));
+  return s;
+}
+
+void write_failed(const std::string& file, const std::string& what) {
+  throw RuntimeFailure(fmt::format("{}: {}: {}", file, what, os_error()));
+}
+
+namespace {
+// The reason first: any further HDF5 call (H5Fget_name) clears the error stack.
+[[noreturn]] void write_failed_at(hid_t obj, const std::string& what) {
+  const std::string reason = os_error();
+  throw RuntimeFailure(fmt::format("{}: {}: {}", file_name(obj), what, reason));
+}
+}  // namespace
+
+void check_write(herr_t st, hid_t obj, const std::string& what) {
+  if (st < 0) write_failed_at(obj, what);
+}
+
+hid_t check_write(hid_t id, hid_t obj, const std::string& what) {
+  if (id < 0) write_failed_at(obj, what);
+  return id;
 }
 
 bool has_attr(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
@@ -67,23 +124,26 @@ void write_attr(hid_t obj, const std::string& name, const std::string& value) {
   H5Tset_strpad(type, H5T_STR_NULLTERM);
   H5Tset_cset(type, H5T_CSET_UTF8);
   Handle space(H5Screate(H5S_SCALAR));
-  Handle attr(check(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name));
-  check_status(H5Awrite(attr, type, value.c_str()), "cannot write attribute " + name);
+  Handle attr(check_write(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), obj,
+                          "cannot create attribute " + name));
+  check_write(H5Awrite(attr, type, value.c_str()), obj, "cannot write attribute " + name);
 }
 
 void write_attr(hid_t obj, const std::string& name, double value) {
   replace_attr(obj, name);
   Handle space(H5Screate(H5S_SCALAR));
-  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name));
-  check_status(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "cannot write attribute " + name);
+  Handle attr(check_write(H5Acreate2(obj, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), obj,
+                          "cannot create attribute " + name));
+  check_write(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), obj, "cannot write attribute " + name);
 }
 
 void write_attr(hid_t obj, const std::string& name, long value) {
   replace_attr(obj, name);
   Handle space(H5Screate(H5S_SCALAR));
   const long long v = value;
-  Handle attr(check(H5Acreate2(obj, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name));
-  check_status(H5Awrite(attr, H5T_NATIVE_LLONG, &v), "cannot write attribute " + name);
+  Handle attr(check_write(H5Acreate2(obj, name.c_str(), H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT), obj,
+                          "cannot create attribute " + name));
+  check_write(H5Awrite(attr, H5T_NATIVE_LLONG, &v), obj, "cannot write attribute " + name);
 }
 
 std::string read_attr_string(hid_t obj, const std::string& name, const std::string& file) {
@@ -132,6 +192,21 @@ bool has_link(hid_t loc, const std::string& path) {
   }
 }
 
+namespace {
+std::string object_name(hid_t obj) {
+  const ssize_t n = H5Iget_name(obj, nullptr, 0);
+  if (n <= 0) return "?";
+  std::string s(std::size_t(n) + 1, '\0');
+  H5Iget_name(obj, s.data(), s.size());
+  s.resize(std::size_t(n));
+  return s;
+}
+[[noreturn]] void dataset_write_failed(hid_t dset, const char* verb) {
+  const std::string reason = os_error();  // before the stack is cleared
+  throw RuntimeFailure(fmt::format("{}: {} dataset {}: {}", file_name(dset), verb, object_name(dset), reason));
+}
+}  // namespace
+
 std::vector<hsize_t> dims(hid_t dset) {
   Handle space(H5Dget_space(dset));
   const int rank = H5Sget_simple_extent_ndims(space);
@@ -165,15 +240,15 @@ Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::ve
     H5Pset_shuffle(dcpl);
     H5Pset_deflate(dcpl, unsigned(deflate_level));
   }
-  return Handle(check(H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
-                      "cannot create dataset " + name));
+  return Handle(check_write(H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), loc,
+                            "cannot create dataset " + name));
 }
 
 void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data) {
   auto d = dims(dset);
   if (d[0] < index + 1) {
     d[0] = index + 1;
-    check_status(H5Dset_extent(dset, d.data()), "cannot extend dataset");
+    if (H5Dset_extent(dset, d.data()) < 0) dataset_write_failed(dset, "cannot extend");
   }
   Handle fspace(H5Dget_space(dset));
   std::vector<hsize_t> start(d.size(), 0), count = d;
@@ -181,7 +256,7 @@ void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data) {
   count[0] = 1;
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   Handle mspace(H5Screate_simple(int(count.size()), count.data(), nullptr));
-  check_status(H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data), "cannot write dataset");
+  if (H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data) < 0) dataset_write_failed(dset, "cannot write");
 }
 
 void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what) {
@@ -200,9 +275,9 @@ void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::
 void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
                    const std::vector<hsize_t>& shape, const void* data) {
   Handle space(H5Screate_simple(int(shape.size()), shape.data(), nullptr));
-  Handle dset(check(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                    "cannot create dataset " + name));
-  check_status(H5Dwrite(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "cannot write dataset " + name);
+  Handle dset(check_write(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                          loc, "cannot create dataset " + name));
+  check_write(H5Dwrite(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), loc, "cannot write dataset " + name);
 }
 
 void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t n_expected, void* data,

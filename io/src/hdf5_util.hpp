@@ -49,6 +49,18 @@ class QuietErrors {
 hid_t check(hid_t id, const std::string& what);
 void check_status(herr_t st, const std::string& what);
 
+// Writers: a failed write (disk full, quota, I/O error) is a runtime failure
+// (exit code 4) naming the file and the operating system's reason, which
+// libhdf5 keeps on its error stack ("errno = 28, error message = 'No space
+// left on device'"). os_error() returns that reason, or the innermost HDF5
+// message when the stack holds no errno.
+std::string os_error();
+[[noreturn]] void write_failed(const std::string& file, const std::string& what);
+void check_write(herr_t st, hid_t obj, const std::string& what);
+hid_t check_write(hid_t id, hid_t obj, const std::string& what);
+// Name of the file holding `obj` (for messages).
+std::string file_name(hid_t obj);
+
 bool has_attr(hid_t obj, const std::string& name);
 void write_attr(hid_t obj, const std::string& name, const std::string& value);
 void write_attr(hid_t obj, const std::string& name, double value);

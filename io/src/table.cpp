@@ -1,9 +1,13 @@
 #include "cellfield/io/table.hpp"
 
 #include <fmt/format.h>
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -84,29 +88,72 @@ void write_json(const nlohmann::json& doc, const std::string& path, int indent) 
   write_file_atomic(path, doc.dump(indent) + "\n");
 }
 
-void write_file_atomic(const std::string& path, const std::string& contents) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  // Same directory as the target so that rename() is atomic (same file system).
-  fs::path tmp = target;
-  tmp += fmt::format(".tmp.{}", static_cast<long>(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(fmt::format("cannot write '{}'", path), ExitCode::runtime);
-    out.write(contents.data(), std::streamsize(contents.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error(fmt::format("writing '{}' failed (disk full?)", path), ExitCode::runtime);
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error(fmt::format("cannot move finished file into place at '{}'", path),
+namespace {
+
+thread_local OutputBatch* t_batch = nullptr;
+
+std::string temporary_name(const std::string& path) {
+  // Same folder as the target so that rename() is atomic (same file system).
+  return fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
+}
+
+void rename_into_place(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    throw Error(fmt::format("{}: cannot move the finished file into place: {}", path, std::strerror(err)),
                 ExitCode::runtime);
+  }
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, const std::string& contents) {
+  const std::string tmp = temporary_name(path);
+  auto fail = [&](const char* what, int err, int fd) {
+    if (fd >= 0) ::close(fd);
+    std::remove(tmp.c_str());
+    throw Error(fmt::format("{}: {}: {}", path, what, std::strerror(err)), ExitCode::runtime);
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail("cannot create file", errno, -1);
+  for (std::size_t done = 0; done < contents.size();) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail("cannot write", n < 0 ? errno : EIO, fd);
+    done += std::size_t(n);
+  }
+  // Network file systems may report a full disk only here.
+  if (::close(fd) != 0) fail("cannot write", errno, -1);
+  if (t_batch)
+    t_batch->staged_.emplace_back(tmp, path);
+  else
+    rename_into_place(tmp, path);
+}
+
+OutputBatch::OutputBatch() : outer_(t_batch) { t_batch = this; }
+
+OutputBatch::~OutputBatch() {
+  t_batch = outer_;
+  if (!committed_)
+    for (const auto& [tmp, path] : staged_) std::remove(tmp.c_str());
+}
+
+std::string OutputBatch::stage(const std::string& path) {
+  staged_.emplace_back(temporary_name(path), path);
+  return staged_.back().first;
+}
+
+void OutputBatch::commit() {
+  t_batch = outer_;
+  committed_ = true;
+  for (std::size_t i = 0; i < staged_.size(); ++i) {
+    try {
+      rename_into_place(staged_[i].first, staged_[i].second);
+    } catch (...) {
+      for (std::size_t j = i + 1; j < staged_.size(); ++j) std::remove(staged_[j].first.c_str());
+      throw;
+    }
   }
 }
 

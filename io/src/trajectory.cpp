@@ -27,7 +27,8 @@ Handle make_fapl_latest() {
 }
 
 void write_params(hid_t file, const Params& params) {
-  Handle g(h5::check(H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "cannot create /parameters"));
+  Handle g(h5::check_write(H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), file,
+                           "cannot create /parameters"));
   h5::write_attr(g, "toml", params.to_toml());
   for (const auto& kv : params.values()) {
     const std::string& k = kv.first;  // not a structured binding: clang 14 cannot capture those
@@ -66,13 +67,13 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.layout = layout;
   Handle fapl = make_fapl_latest();
   m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl));
-  if (!m.file.valid()) throw Error(fmt::format("{}: cannot create trajectory file", path), ExitCode::runtime);
+  if (!m.file.valid()) h5::write_failed(path, "cannot create trajectory file");
   h5::write_attr(m.file, "format", std::string(kTrajectoryFormatName));
   h5::write_attr(m.file, "format_version", long(kTrajectoryFormatVersion));
   h5::write_attr(m.file, "producer", std::string("cellfield"));
   write_params(m.file, params);
 
-  Handle grid(H5Gcreate2(m.file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Handle grid(h5::check_write(H5Gcreate2(m.file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group grid"));
   h5::write_attr(grid, "nx", long(layout.grid.nx));
   h5::write_attr(grid, "ny", long(layout.grid.ny));
   h5::write_attr(grid, "h", layout.grid.h);
@@ -83,7 +84,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     h5::write_dataset(grid, "allowed", H5T_NATIVE_UCHAR, H5T_STD_U8LE,
                       {hsize_t(layout.grid.ny), hsize_t(layout.grid.nx)}, layout.allowed.data());
   }
-  Handle cells(H5Gcreate2(m.file, "cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Handle cells(h5::check_write(H5Gcreate2(m.file, "cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group cells"));
   h5::write_attr(cells, "n_cells", long(layout.n_cells));
   h5::write_attr(cells, "patch_size", long(layout.patch_size));
   h5::write_attr(cells, "model", layout.model);
@@ -94,7 +95,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   for (const auto& f : layout.cell_scalars) snames += (snames.empty() ? "" : ",") + f;
   h5::write_attr(cells, "scalars", snames);
 
-  Handle frames(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Handle frames(h5::check_write(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group frames"));
   const hsize_t n = layout.n_cells, L = layout.patch_size;
   const int z = layout.compression;
   m.time = h5::create_extendible(frames, "time", H5T_IEEE_F64LE, {}, {}, 0);
@@ -105,21 +106,21 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.velocity = h5::create_extendible(frames, "velocity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.polarity = h5::create_extendible(frames, "polarity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.orientation = h5::create_extendible(frames, "orientation", H5T_IEEE_F64LE, {n}, {n}, 0);
-  Handle eg(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Handle eg(h5::check_write(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group energy"));
   for (const auto& e : layout.energy_terms) m.energy.push_back(h5::create_extendible(eg, e, H5T_IEEE_F64LE, {}, {}, 0));
   if (!layout.cell_fields.empty()) {
-    Handle fg(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Handle fg(h5::check_write(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group fields"));
     for (const auto& f : layout.cell_fields)
       m.fields.push_back(h5::create_extendible(fg, f, H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z));
   }
   if (!layout.cell_scalars.empty()) {
-    Handle sg(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Handle sg(h5::check_write(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group scalars"));
     for (const auto& f : layout.cell_scalars)
       m.scalars.push_back(h5::create_extendible(sg, f, H5T_IEEE_F64LE, {n}, {n}, 0));
   }
   // From here on only appends: readers may look at the file while it grows, and
   // a killed writer leaves every flushed frame readable.
-  h5::check_status(H5Fstart_swmr_write(m.file), path + ": cannot start SWMR writing");
+  h5::check_write(H5Fstart_swmr_write(m.file), m.file, "cannot start SWMR writing");
 }
 
 TrajectoryWriter::~TrajectoryWriter() {
@@ -130,7 +131,10 @@ TrajectoryWriter::~TrajectoryWriter() {
 }
 
 void TrajectoryWriter::close() {
+  h5::QuietErrors quiet;
   if (impl_ && impl_->file.valid()) {
+    // Frames are flushed as they are appended; this flush only fails when the
+    // last one did too (reported there), so it is not checked.
     H5Fflush(impl_->file, H5F_SCOPE_GLOBAL);
     impl_->energy.clear();
     impl_->fields.clear();
@@ -150,6 +154,7 @@ void TrajectoryWriter::close() {
 int TrajectoryWriter::n_frames() const { return impl_->frames; }
 
 void TrajectoryWriter::append(const Frame& f) {
+  h5::QuietErrors quiet;
   auto& m = *impl_;
   const auto& lay = m.layout;
   const int n = lay.n_cells, L = lay.patch_size;
@@ -202,11 +207,11 @@ void TrajectoryWriter::append(const Frame& f) {
     h5::write_item(m.scalars[q], k, H5T_NATIVE_DOUBLE, v.data());
   }
   // Data first, flushed; then the time axis that marks the frame complete.
-  h5::check_status(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.path + ": flush failed");
+  h5::check_write(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.file, fmt::format("cannot write frame {}", k));
   const long long st = f.step;
   h5::write_item(m.step, k, H5T_NATIVE_LLONG, &st);
   h5::write_item(m.time, k, H5T_NATIVE_DOUBLE, &f.time);
-  h5::check_status(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.path + ": flush failed");
+  h5::check_write(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.file, fmt::format("cannot write frame {}", k));
   ++m.frames;
 }
 
@@ -436,26 +441,36 @@ std::unique_ptr<FrameSource> open_trajectory_source(const std::string& path) {
 void write_checkpoint(const std::string& path, const Checkpoint& cp) {
   h5::QuietErrors quiet;
   const std::string tmp = path + ".tmp";
-  {
+  try {
     Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
-    if (!f.valid()) throw Error(fmt::format("{}: cannot create checkpoint", tmp), ExitCode::runtime);
+    if (!f.valid()) h5::write_failed(tmp, "cannot create checkpoint");
     h5::write_attr(f, "format", std::string("cellfield-checkpoint"));
     h5::write_attr(f, "format_version", long(kTrajectoryFormatVersion));
     h5::write_attr(f, "step", cp.step);
     h5::write_attr(f, "time", cp.time);
     h5::write_attr(f, "n_frames", cp.n_frames);
     h5::write_attr(f, "toml", cp.params_toml);
-    Handle gr(H5Gcreate2(f, "reals", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Handle gr(h5::check_write(H5Gcreate2(f, "reals", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /reals"));
     for (const auto& [k, v] : cp.reals)
       h5::write_dataset(gr, k, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {hsize_t(v.size())}, v.data());
-    Handle gi(H5Gcreate2(f, "ints", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Handle gi(h5::check_write(H5Gcreate2(f, "ints", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /ints"));
     for (const auto& [k, v] : cp.ints)
       h5::write_dataset(gi, k, H5T_NATIVE_LLONG, H5T_STD_I64LE, {hsize_t(v.size())}, v.data());
-    h5::check_status(H5Fflush(f, H5F_SCOPE_GLOBAL), tmp + ": flush failed");
+    h5::check_write(H5Fflush(f, H5F_SCOPE_GLOBAL), f, "cannot write checkpoint");
+  } catch (const Error& e) {
+    // No half-written checkpoint stays behind; the previous one is untouched.
+    // The message names the checkpoint, not the temporary that is now gone.
+    std::remove(tmp.c_str());
+    std::string msg = e.what();
+    if (const auto p = msg.find(tmp); p != std::string::npos) msg.replace(p, tmp.size(), path);
+    throw Error(msg, e.code());
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(fmt::format("{}: cannot rename checkpoint into place: {}", path, ec.message()), ExitCode::runtime);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw Error(fmt::format("{}: cannot rename checkpoint into place: {}", path, ec.message()), ExitCode::runtime);
+  }
 }
 
 Checkpoint read_checkpoint(const std::string& path) {

@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
+#include <vtkFloatArray.h>
+#include <vtkLogger.h>
+#include <vtkObject.h>
 #include <vtkIdList.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
@@ -14,8 +17,7 @@
 #include <vtkXMLImageDataWriter.h>
 #include <vtkXMLPolyDataWriter.h>
 
-#include <cstdio>
-#include <filesystem>
+#include <algorithm>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/table.hpp"
@@ -24,36 +26,54 @@ namespace cellfield::io::vtk {
 
 namespace {
 
-vtkSmartPointer<vtkDoubleArray> to_vtk(const Array& a, std::size_t n_tuples, const std::string& path,
-                                       const char* where) {
+// VTK reports failures through its own logger (coloured, multi-line, on
+// stderr); cellfield reports them itself, in one line.
+void silence_vtk() {
+  static const bool once = [] {
+    vtkObject::GlobalWarningDisplayOff();
+    vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
+    return true;
+  }();
+  (void)once;
+}
+
+vtkSmartPointer<vtkDataArray> to_vtk(const Array& a, std::size_t n_tuples, const std::string& path,
+                                     const char* where, Precision precision) {
   if (a.name.empty() || a.components < 1 ||
       a.values.size() != n_tuples * std::size_t(a.components))
     throw Error(fmt::format("{}: {} array '{}' has {} values, expected {} tuples x {} components",
                             path, where, a.name, a.values.size(), n_tuples, a.components),
                 ExitCode::internal);
-  auto v = vtkSmartPointer<vtkDoubleArray>::New();
+  vtkSmartPointer<vtkDataArray> v;
+  if (precision == Precision::float64) {
+    auto d = vtkSmartPointer<vtkDoubleArray>::New();
+    d->SetNumberOfComponents(a.components);
+    d->SetNumberOfTuples(vtkIdType(n_tuples));
+    std::copy(a.values.begin(), a.values.end(), d->GetPointer(0));
+    v = d;
+  } else {
+    auto f = vtkSmartPointer<vtkFloatArray>::New();
+    f->SetNumberOfComponents(a.components);
+    f->SetNumberOfTuples(vtkIdType(n_tuples));
+    std::transform(a.values.begin(), a.values.end(), f->GetPointer(0), [](double x) { return float(x); });
+    v = f;
+  }
   v->SetName(a.name.c_str());
-  v->SetNumberOfComponents(a.components);
-  v->SetNumberOfTuples(vtkIdType(n_tuples));
-  std::copy(a.values.begin(), a.values.end(), v->GetPointer(0));
   return v;
 }
 
-// The writers write to `path`.tmp; the rename makes the final name appear whole.
+// The XML goes to memory (appended raw binary, zlib-compressed blocks), then
+// through write_file_atomic: a temporary name, renamed when complete, and a
+// failed write reported with the system's reason.
 template <class Writer>
 void finish(Writer& w, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  w->SetFileName(tmp.c_str());
+  w->SetWriteToOutputString(true);
   w->SetDataModeToAppended();
+  w->SetEncodeAppendedData(false);
   w->SetCompressorTypeToZLib();
-  if (w->Write() != 1 || w->GetErrorCode() != 0) {
-    std::remove(tmp.c_str());
-    throw Error(fmt::format("{}: VTK writer failed", path), ExitCode::runtime);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(fmt::format("{}: cannot rename from {}: {}", path, tmp, ec.message()),
-                      ExitCode::runtime);
+  if (w->Write() != 1 || w->GetErrorCode() != 0)
+    throw Error(fmt::format("{}: VTK writer failed (error code {})", path, w->GetErrorCode()), ExitCode::runtime);
+  write_file_atomic(path, w->GetOutputString());
 }
 
 std::string xml_escape(const std::string& s) {
@@ -72,7 +92,8 @@ std::string xml_escape(const std::string& s) {
 
 }  // namespace
 
-void write_image_data(const ImageData& image, const std::string& path) {
+void write_image_data(const ImageData& image, const std::string& path, Precision precision) {
+  silence_vtk();
   const Grid& g = image.grid;
   if (g.nx < 1 || g.ny < 1 || !(g.h > 0))
     throw Error(fmt::format("{}: invalid grid {}x{} h = {}", path, g.nx, g.ny, g.h),
@@ -82,16 +103,20 @@ void write_image_data(const ImageData& image, const std::string& path) {
   img->SetSpacing(g.h, g.h, g.h);
   img->SetOrigin(0, 0, 0);
   for (const Array& a : image.point_data)
-    img->GetPointData()->AddArray(to_vtk(a, std::size_t(g.size()), path, "point"));
+    img->GetPointData()->AddArray(to_vtk(a, std::size_t(g.size()), path, "point", precision));
   vtkNew<vtkXMLImageDataWriter> w;
   w->SetInputData(img);
   vtkXMLImageDataWriter* wp = w;
   finish(wp, path);
 }
 
-void write_poly_data(const PolyData& poly, const std::string& path) {
+void write_poly_data(const PolyData& poly, const std::string& path, Precision precision) {
+  silence_vtk();
   vtkNew<vtkPoints> pts;
-  pts->SetDataTypeToDouble();
+  if (precision == Precision::float64)
+    pts->SetDataTypeToDouble();
+  else
+    pts->SetDataTypeToFloat();
   pts->SetNumberOfPoints(vtkIdType(poly.points.size()));
   for (std::size_t i = 0; i < poly.points.size(); ++i)
     pts->SetPoint(vtkIdType(i), poly.points[i][0], poly.points[i][1], 0.0);
@@ -115,10 +140,10 @@ void write_poly_data(const PolyData& poly, const std::string& path) {
   pd->SetPolys(polys);
   pd->SetVerts(verts);
   for (const Array& a : poly.point_data)
-    pd->GetPointData()->AddArray(to_vtk(a, poly.points.size(), path, "point"));
+    pd->GetPointData()->AddArray(to_vtk(a, poly.points.size(), path, "point", precision));
   const std::size_t n_cells = poly.polygons.size() + poly.vertices.size();
   for (const Array& a : poly.cell_data)
-    pd->GetCellData()->AddArray(to_vtk(a, n_cells, path, "cell"));
+    pd->GetCellData()->AddArray(to_vtk(a, n_cells, path, "cell", precision));
   vtkNew<vtkXMLPolyDataWriter> w;
   w->SetInputData(pd);
   vtkXMLPolyDataWriter* wp = w;

@@ -7,6 +7,8 @@
 #include <fstream>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/folder_lock.hpp"
+#include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/simulation.hpp"
 
@@ -15,17 +17,6 @@ namespace cellfield::solver {
 namespace fs = std::filesystem;
 
 namespace {
-
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error(fmt::format("{}: cannot write", tmp.string()), ExitCode::runtime);
-    out << text;
-    if (!out) throw Error(fmt::format("{}: write failed", tmp.string()), ExitCode::runtime);
-  }
-  fs::rename(tmp, path);
-}
 
 // Parameters of a resumed run must be those of the checkpoint, except the run
 // length, which may be extended.
@@ -49,8 +40,8 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   if (opts.out_dir.empty()) throw Error("run: an output folder is required (--out DIR)");
   const fs::path dir(opts.out_dir);
   std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create output folder: {}", dir.string(), ec.message()), ExitCode::runtime);
+  // One writer per folder, held to the end of the run (creates the folder).
+  const io::FolderLock lock(opts.out_dir, opts.resume ? "run --resume" : "run");
   const fs::path traj = dir / "trajectory.h5", ckpt = dir / "checkpoint.h5";
 
   Simulation sim(params);
@@ -80,7 +71,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     if (fs::exists(traj) && !opts.force)
       throw Error(fmt::format("{} exists: continue it with --resume, choose another --out, or replace it with --force",
                               traj.string()));
-    write_text_atomic(dir / "config.toml", params.to_toml());
+    io::write_file_atomic((dir / "config.toml").string(), params.to_toml());
     sim.relax(cfg.relax_time);
     writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);
   }

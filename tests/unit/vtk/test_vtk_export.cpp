@@ -9,6 +9,7 @@
 #include <vtkCell.h>
 #include <vtkCellData.h>
 #include <vtkCellType.h>
+#include <vtkType.h>
 #include <vtkDataArray.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
@@ -207,8 +208,9 @@ TEST(VtkWriters, ImageDataRoundTrip) {
     v.values.insert(v.values.end(), {double(k), -double(k), std::nan("")});
   }
   img.point_data = {a, v};
-  cfvtk::write_image_data(img, tmp.file("x.vti"));
-  EXPECT_FALSE(fs::exists(tmp.file("x.vti.tmp")));
+  cfvtk::write_image_data(img, tmp.file("x.vti"), cfvtk::Precision::float64);
+  // Nothing but the file itself (no temporary left behind).
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path()), fs::directory_iterator()), 1);
   auto r = read_vti(tmp.file("x.vti"));
   int dims[3];
   r->GetDimensions(dims);
@@ -273,13 +275,57 @@ TEST(ExportVtk, SimulationTrajectory) {
   }
   const auto r = run("run " + tmp.file("small.toml") + " --out " + tmp.file("run") + " -q --threads 1");
   ASSERT_EQ(r.code, 0) << r.output;
-  const auto e = run("export-vtk " + tmp.file("run/trajectory.h5") + " --out " + tmp.file("vtk"));
+  // float64, so that the velocities compare exactly with the trajectory's.
+  const auto e = run("export-vtk " + tmp.file("run/trajectory.h5") + " --out " + tmp.file("vtk") +
+                     " --precision double");
   ASSERT_EQ(e.code, 0) << e.output;
   const auto src = cellfield::io::open_frame_source(tmp.file("run/trajectory.h5"));
   ASSERT_EQ(src->n_frames(), 3);
   check_collection(tmp.path() / "vtk", *src);
   for (int k = 0; k < src->n_frames(); ++k)
     check_frame(src->read(k), tmp.path() / "vtk", fmt::format("{:05d}", k), true);
+
+  // The default, float32: every value is the float64 export's rounded to
+  // float (bit for bit, NaN where NaN), and the files are smaller.
+  const auto f = run("export-vtk " + tmp.file("run/trajectory.h5") + " --out " + tmp.file("vtk32"));
+  ASSERT_EQ(f.code, 0) << f.output;
+  std::uintmax_t bytes64 = 0, bytes32 = 0;
+  for (int k = 0; k < src->n_frames(); ++k) {
+    const std::string stem = fmt::format("{:05d}", k);
+    for (const char* kind : {"fields", "cells", "centres", "defects"}) {
+      const std::string name = fmt::format("frames/{}_{}.{}", kind, stem, kind == std::string("fields") ? "vti" : "vtp");
+      bytes64 += fs::file_size(tmp.path() / "vtk" / name);
+      bytes32 += fs::file_size(tmp.path() / "vtk32" / name);
+      std::ifstream in(tmp.path() / "vtk32" / name);
+      std::string head(400, '\0');
+      in.read(head.data(), 400);
+      EXPECT_NE(head.find("compressor=\"vtkZLibDataCompressor\""), std::string::npos) << name;
+    }
+    auto a = read_vti((tmp.path() / "vtk" / ("frames/fields_" + stem + ".vti")).string());
+    auto b = read_vti((tmp.path() / "vtk32" / ("frames/fields_" + stem + ".vti")).string());
+    auto* pa = a->GetPointData();
+    auto* pb = b->GetPointData();
+    ASSERT_EQ(pa->GetNumberOfArrays(), pb->GetNumberOfArrays());
+    for (int i = 0; i < pa->GetNumberOfArrays(); ++i) {
+      vtkDataArray* x = pa->GetArray(i);
+      vtkDataArray* y = pb->GetArray(x->GetName());
+      ASSERT_NE(y, nullptr) << x->GetName();
+      EXPECT_EQ(x->GetDataType(), VTK_DOUBLE) << x->GetName();
+      EXPECT_EQ(y->GetDataType(), VTK_FLOAT) << x->GetName();
+      ASSERT_EQ(x->GetNumberOfValues(), y->GetNumberOfValues());
+      for (vtkIdType v = 0; v < x->GetNumberOfValues(); ++v) {
+        const double d = x->GetComponent(v / x->GetNumberOfComponents(), int(v % x->GetNumberOfComponents()));
+        const double g = y->GetComponent(v / y->GetNumberOfComponents(), int(v % y->GetNumberOfComponents()));
+        if (std::isnan(d))
+          ASSERT_TRUE(std::isnan(g)) << x->GetName() << " " << v;
+        else
+          ASSERT_EQ(g, double(float(d))) << x->GetName() << " " << v;
+      }
+    }
+  }
+  // Half the bytes before compression; docs/vtk.md gives the sizes measured
+  // on a 334 x 334 frame (4.1 MB against 8.4 MB).
+  EXPECT_LT(double(bytes32), 0.7 * double(bytes64)) << bytes32 << " vs " << bytes64;
 }
 
 TEST(ExportVtk, LabelMovie) {

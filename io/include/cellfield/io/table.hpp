@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -43,8 +44,35 @@ void write_csv(const Table& table, const std::string& path);
 // NaN and infinities are written as null (JSON has no NaN).
 void write_json(const nlohmann::json& doc, const std::string& path, int indent = 2);
 
-// Writes `contents` to `path` via a temporary file and rename; throws
-// cellfield::Error naming the path on failure.
+// Writes `contents` to `path` via a temporary file and rename; a failed write
+// (disk full, ...) throws cellfield::Error with exit code 4 naming the path and
+// the system's reason, and leaves no temporary file. While an OutputBatch is
+// open on this thread, the rename waits for the batch's commit().
 void write_file_atomic(const std::string& path, const std::string& contents);
+
+// All of a command's output files or none (docs/errors.md): while a batch is
+// open, write_file_atomic (and so write_csv, write_json, the VTK writers)
+// leaves each file under its temporary name; commit() renames them all into
+// place once every one was written. A batch destroyed without commit() (an
+// exception on the way) removes its temporaries, so a failing analysis leaves
+// no table, complete or not, and no temporary file.
+class OutputBatch {
+ public:
+  OutputBatch();
+  ~OutputBatch();
+  OutputBatch(const OutputBatch&) = delete;
+  OutputBatch& operator=(const OutputBatch&) = delete;
+
+  // A temporary name for `path` (next to it), for a file written by other
+  // means (HDF5); renamed to `path` by commit().
+  std::string stage(const std::string& path);
+  void commit();
+
+ private:
+  friend void write_file_atomic(const std::string&, const std::string&);
+  std::vector<std::pair<std::string, std::string>> staged_;  // temporary, final
+  OutputBatch* outer_ = nullptr;
+  bool committed_ = false;
+};
 
 }  // namespace cellfield::io

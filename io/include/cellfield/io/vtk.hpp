@@ -5,8 +5,10 @@
 // nothing of cells or defects (apps/cmd_export_vtk.cpp composes them) and does
 // not expose VTK types, so only cellfield::vtk links VTK.
 //
-// Every array is written as float64 (NaN kept: ParaView shows it as the NaN
-// colour). Files go to `path`.tmp and are renamed, like every cellfield output.
+// Arrays (and points) are written as float32 by default, float64 on request
+// (NaN kept: ParaView shows it as the NaN colour), as raw appended data in
+// zlib-compressed blocks. Files go to a temporary name and are renamed, like
+// every cellfield output.
 #include <array>
 #include <string>
 #include <vector>
@@ -42,10 +44,13 @@ struct PolyData {
   std::vector<Array> cell_data;
 };
 
-// Throws cellfield::Error (exit code 4) naming the file when an array's length
-// does not match its tuples or the write fails.
-void write_image_data(const ImageData& image, const std::string& path);
-void write_poly_data(const PolyData& poly, const std::string& path);
+enum class Precision { float32, float64 };
+
+// Throws cellfield::Error naming the file when an array's length does not
+// match its tuples (exit code 1) or the write fails (exit code 4, with the
+// system's reason).
+void write_image_data(const ImageData& image, const std::string& path, Precision precision = Precision::float32);
+void write_poly_data(const PolyData& poly, const std::string& path, Precision precision = Precision::float32);
 
 // One entry of a .pvd collection: `file` relative to the .pvd's folder.
 struct CollectionEntry {
