@@ -1,8 +1,15 @@
 #include "cellfield/io/trajectory.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 
@@ -49,6 +56,57 @@ void write_params(hid_t file, const Params& params) {
 }  // namespace
 
 // ---------------------------------------------------------------------------
+// Room on disk for the next frame, reserved before any of it is written. A
+// write that fails half-way leaves the file's recorded end beyond its real end,
+// and libhdf5 then refuses to open it ("truncated file"), losing every frame;
+// a reservation that fails leaves the file as it was, with every frame before
+// readable. fallocate(FALLOC_FL_KEEP_SIZE) claims the blocks past the end of
+// the file without changing its size; file systems without it (some network
+// ones) go unprotected. The file-size limit (ulimit -f) is checked as well.
+class SpaceReservation {
+ public:
+  void open(const std::string& path) {
+    path_ = path;
+    fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
+  }
+  ~SpaceReservation() { release(); }
+  // Throws RuntimeFailure naming the file and the reason.
+  void reserve(std::uint64_t bytes, int frame) {
+    if (fd_ < 0) return;
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0) return;
+    const std::uint64_t size = std::uint64_t(st.st_size);
+    auto fail = [&](int err) {
+      throw RuntimeFailure(fmt::format("{}: cannot write frame {}: {} (reserving {} bytes for it; the {} complete "
+                                       "frames stay readable)",
+                                       path_, frame, std::strerror(err), bytes, frame));
+    };
+    struct rlimit lim {};
+    if (::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY && size + bytes > lim.rlim_cur)
+      fail(EFBIG);
+    if (size + bytes <= reserved_to_) return;
+    if (::fallocate(fd_, FALLOC_FL_KEEP_SIZE, off_t(size), off_t(bytes)) != 0) {
+      if (errno == EOPNOTSUPP || errno == ENOSYS) return;
+      fail(errno);
+    }
+    reserved_to_ = size + bytes;
+  }
+  // Gives back the blocks reserved past the end of the file.
+  void release() {
+    if (fd_ < 0) return;
+    struct stat st {};
+    if (reserved_to_ > 0 && ::fstat(fd_, &st) == 0 && std::uint64_t(st.st_size) < reserved_to_)
+      ::fallocate(fd_, FALLOC_FL_PUNCH_HOLE | FALLOC_FL_KEEP_SIZE, st.st_size, off_t(reserved_to_ - st.st_size));
+    ::close(fd_);
+    fd_ = -1;
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t reserved_to_ = 0;
+};
+
 struct TrajectoryWriter::Impl {
   std::string path;
   TrajectoryLayout layout;
@@ -57,6 +115,8 @@ struct TrajectoryWriter::Impl {
   std::vector<Handle> energy, fields, scalars;
   int frames = 0;
   std::vector<float> patch_buf;
+  SpaceReservation space;
+  std::uint64_t frame_bytes = 0;  // upper bound of one frame on disk
 };
 
 TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayout& layout, const Params& params)
@@ -121,6 +181,13 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   // From here on only appends: readers may look at the file while it grows, and
   // a killed writer leaves every flushed frame readable.
   h5::check_write(H5Fstart_swmr_write(m.file), m.file, "cannot start SWMR writing");
+  // One frame uncompressed (deflate may add 0.1 %), one chunk header per cell
+  // and dataset, and room for the chunk indices and object headers.
+  const std::uint64_t values = std::uint64_t(n) * L * L * (1 + layout.cell_fields.size());
+  const std::uint64_t per_cell = 8 * (2 + 2 + 2 + 1 + layout.cell_scalars.size()) + 4 * 2;
+  m.frame_bytes = values * 4 + values * 4 / 512 + n * (per_cell + 64 * (1 + layout.cell_fields.size())) +
+                  8 * (2 + layout.energy_terms.size()) + (64u << 10);
+  m.space.open(path);
 }
 
 TrajectoryWriter::~TrajectoryWriter() {
@@ -148,6 +215,7 @@ void TrajectoryWriter::close() {
     impl_->polarity.reset();
     impl_->orientation.reset();
     impl_->file.reset();
+    impl_->space.release();
   }
 }
 
@@ -161,6 +229,7 @@ void TrajectoryWriter::append(const Frame& f) {
   if (int(f.cells.size()) != n)
     throw Error(fmt::format("internal: frame has {} cells, trajectory {}", f.cells.size(), n), ExitCode::internal);
   const hsize_t k = m.frames;
+  m.space.reserve(m.frame_bytes, int(k));
   std::vector<int> off(2 * n);
   std::vector<double> com(2 * n), vel(2 * n), pol(2 * n), ori(n);
   m.patch_buf.resize(std::size_t(n) * L * L);

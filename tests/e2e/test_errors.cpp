@@ -6,6 +6,7 @@
 // temporary folder with libtiff and the HDF5 C API.
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <tiffio.h>
 #include <unistd.h>
@@ -16,7 +17,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -489,4 +492,196 @@ TEST(Errors, BlowUpExitsWithCode4AndKeepsFrames) {
   io::TrajectoryReader traj(tmp.file("out") + "/trajectory.h5");
   ASSERT_GE(traj.n_frames(), 2);  // frames 0 and 1, written before the failing step
   for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+}
+
+// ---- one writer per folder, full disks (docs/errors.md, "Reliability") -----
+
+namespace {
+
+// Starts `cellfield ARGS...` in the background (output discarded).
+pid_t spawn_cellfield(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    freopen("/dev/null", "w", stdout);
+    freopen("/dev/null", "w", stderr);
+    std::vector<char*> argv = {const_cast<char*>(CELLFIELD_EXE)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(CELLFIELD_EXE, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits (at most 60 s) until DIR/.cellfield.lock names `pid`.
+bool wait_for_lock(const std::string& dir, pid_t pid) {
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(60)) {
+    std::ifstream in(dir + "/.cellfield.lock");
+    long holder = 0;
+    if (in >> holder && holder == pid) return true;
+    if (waitpid(pid, nullptr, WNOHANG) != 0) return false;  // it ended
+    usleep(20000);
+  }
+  return false;
+}
+
+// Files in `dir` (recursively) whose name contains ".tmp".
+std::vector<std::string> temporaries(const std::string& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::recursive_directory_iterator(dir, ec))
+    if (e.path().filename().string().find(".tmp") != std::string::npos) out.push_back(e.path().string());
+  return out;
+}
+
+// A small tmpfs of `kib` KiB, mounted for the lifetime of the object when the
+// test runs as root in a mount namespace that allows it; else ok() is false.
+class SmallTmpfs {
+ public:
+  SmallTmpfs(const TempDir& tmp, int kib) : dir_(tmp.file("tmpfs")) {
+    fs::create_directories(dir_);
+    const std::string cmd = "mount -t tmpfs -o size=" + std::to_string(kib) + "k tmpfs " + dir_ + " 2>/dev/null";
+    ok_ = ::geteuid() == 0 && std::system(cmd.c_str()) == 0;
+  }
+  ~SmallTmpfs() {
+    if (ok_) std::system(("umount " + dir_).c_str());
+  }
+  bool ok() const { return ok_; }
+  std::string file(const std::string& name) const { return dir_ + "/" + name; }
+
+ private:
+  std::string dir_;
+  bool ok_ = false;
+};
+
+// `cellfield ARGS` with writes limited to `kib` KiB per file (RLIMIT_FSIZE,
+// SIGXFSZ ignored: a write beyond the limit fails with EFBIG, "File too
+// large"): a full disk by fault injection, for machines where mounting a
+// small file system is not allowed.
+Result run_with_file_limit(const std::string& args, int kib) {
+  // dash's ulimit -f counts 512-byte blocks.
+  const std::string cmd = "sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(2 * kib) + "; exec " +
+                          std::string(CELLFIELD_EXE) + " " + args + "\" 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+}  // namespace
+
+TEST(Errors, SecondWriterRefusedNamingFolderAndPid) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "long.toml", kSmall);
+  const std::string out = tmp.file("out");
+  const pid_t first = spawn_cellfield({"run", cfg, "--set", "run.t_end=1000", "--set", "output.checkpoint_dt=0.05",
+                                       "-q", "--threads", "1", "--out", out});
+  ASSERT_GT(first, 0);
+  ASSERT_TRUE(wait_for_lock(out, first)) << "the first run never took the lock";
+  const std::string pid = "pid " + std::to_string(first);
+  // A fresh run, --force, --resume and a sweep into the same folder: refused.
+  for (const std::string extra : {"", " --force", " --resume"})
+    expect_failure("run " + cfg + " -q --out " + out + extra, 2, {"output folder '" + out + "'", "in use", pid});
+  const auto sweep = write_text(tmp, "sweep.toml",
+                                "base = \"long.toml\"\n[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n");
+  const pid_t sweeper = spawn_cellfield({"sweep", sweep, "--out", tmp.file("sw"), "--no-figures", "--no-analysis"});
+  ASSERT_TRUE(wait_for_lock(tmp.file("sw"), sweeper));
+  expect_failure("sweep " + sweep + " --out " + tmp.file("sw"), 2,
+                 {"output folder '" + tmp.file("sw") + "'", "cellfield sweep (pid " + std::to_string(sweeper)});
+  kill(sweeper, SIGTERM);
+  waitpid(sweeper, nullptr, 0);
+
+  // The trajectory of the first run is untouched by the refused writers.
+  // SIGKILL: the kernel drops the lock with the process, so --resume runs.
+  while (!fs::exists(out + "/checkpoint.h5")) usleep(20000);
+  kill(first, SIGKILL);
+  waitpid(first, nullptr, 0);
+  EXPECT_TRUE(fs::exists(out + "/.cellfield.lock"));  // the file stays; the lock is gone
+  const auto r = run("run " + cfg + " --set run.t_end=1000 --set output.checkpoint_dt=0.05 -q --threads 1"
+                     " --stop-after-steps 20 --resume --out " + out);
+  EXPECT_EQ(r.code, 0) << r.output;
+  io::TrajectoryReader traj(out + "/trajectory.h5");
+  ASSERT_GE(traj.n_frames(), 1);
+  for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+}
+
+TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const std::string args = " --set run.t_end=2 --set output.dt=0.1 -q --threads 1";
+  // The trajectory fills the disk (1 MiB tmpfs; a frame is about 90 KB).
+  SmallTmpfs disk(tmp, 1024);
+  if (disk.ok()) {
+    const Result r = run("run " + cfg + args + " --out " + disk.file("run"));
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(disk.file("run/trajectory.h5") + ": cannot write frame"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("No space left on device"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;  // no HDF5 diagnostics
+    EXPECT_EQ(temporaries(disk.file("run")), std::vector<std::string>{});
+    // Every frame written before the disk filled is readable.
+    io::TrajectoryReader traj(disk.file("run/trajectory.h5"));
+    EXPECT_GE(traj.n_frames(), 2);
+    for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+  } else {
+    std::cerr << "(no tmpfs: mounting is not allowed here; the file-size limit below stands in)\n";
+  }
+  // The same by fault injection: the trajectory (600 KiB) ...
+  {
+    const Result r = run_with_file_limit("run " + cfg + args + " --out " + tmp.file("lim"), 600);
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(tmp.file("lim/trajectory.h5") + ": cannot write frame"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    io::TrajectoryReader traj(tmp.file("lim/trajectory.h5"));
+    EXPECT_GE(traj.n_frames(), 2);
+    for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+    EXPECT_NE(r.output.find(std::to_string(traj.n_frames()) + " complete frames stay readable"), std::string::npos)
+        << r.output;
+  }
+  // ... and the checkpoint (9 cells x 64^2 doubles = 295 KB > 200 KiB; no
+  // frames, so that the trajectory fits): no checkpoint.h5.tmp left behind.
+  {
+    const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.02 --set output.dt=0 -q --threads 1 --out " +
+                                             tmp.file("cp"),
+                                         200);
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(tmp.file("cp/checkpoint.h5") + ": cannot write dataset"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(temporaries(tmp.file("cp")), std::vector<std::string>{});
+    EXPECT_FALSE(fs::exists(tmp.file("cp/checkpoint.h5")));
+  }
+}
+
+TEST(Errors, FullDiskLeavesNoAnalysisTableAndNoVtkLog) {
+  TempDir tmp;
+  const auto traj = write_trajectory(tmp, "t.h5", 3, false);
+  // cells.csv etc. are a few KiB each; 4 KiB per file fails on contours.csv.
+  for (const std::string cmd : {"analyze cells", "analyze defects"}) {
+    const std::string out = tmp.file(cmd.substr(8));
+    const Result r = run_with_file_limit(cmd + " " + traj + " --no-figures -q --out " + out, 4);
+    EXPECT_EQ(r.code, 4) << cmd << "\n" << r.output;
+    EXPECT_NE(r.output.find(out + "/"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(": cannot write: File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    // No table at all, complete or not, and no temporary.
+    EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 0) << cmd;
+  }
+  // export-vtk: one line, none of VTK's own (coloured) log.
+  const Result v = run_with_file_limit("export-vtk " + traj + " --out " + tmp.file("vtk"), 4);
+  EXPECT_EQ(v.code, 4) << v.output;
+  EXPECT_NE(v.output.find(tmp.file("vtk/frames/fields_00000.vti") + ": cannot write: File too large"),
+            std::string::npos)
+      << v.output;
+  EXPECT_EQ(std::count(v.output.begin(), v.output.end(), '\n'), 1) << v.output;
+  EXPECT_EQ(v.output.find("\x1b["), std::string::npos) << v.output;
+  EXPECT_EQ(temporaries(tmp.file("vtk")), std::vector<std::string>{});
+  // With room, the same commands succeed and write every table.
+  const Result ok = run("analyze cells " + traj + " --no-figures -q --out " + tmp.file("ok"));
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_EQ(ok.output, "");  // -q: nothing on stdout or stderr
+  for (const char* f : {"cells.csv", "vertices.csv", "msd.csv", "tracks.csv", "contours.csv", "summary.json"})
+    EXPECT_TRUE(fs::exists(tmp.file("ok/") + f)) << f;
 }
