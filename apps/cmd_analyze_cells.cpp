@@ -14,6 +14,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 
@@ -74,15 +75,15 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "
                   "units (default: 2 pixels / grid spacings)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--merge-length", o->merge_length,
                   "junctions closer than this are one vertex, length units (default: "
                   "max(1.5, (max_gap/h + 1)/2) grid spacings)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--min-contact", o->min_contact,
                   "shortest membrane that makes two cells neighbours, length units (default: "
                   "1.5 grid spacings; shorter contacts are corner contacts)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--kgamma-variable", o->kgamma,
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
       ->check(CLI::IsMember({"ar", "atia"}))

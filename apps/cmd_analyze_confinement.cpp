@@ -17,6 +17,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 #include "subcommands.hpp"
@@ -83,11 +84,11 @@ void register_analyze_confinement(CLI::App& analyze) {
                   "centre X,Y in length units (default: centroid of the confinement mask, else "
                   "the centre of the box)");
   cmd->add_option("--dr", o->dr, "radial bin width, length units (default: half the mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--spacing", o->spacing,
                   "spacing of the velocity grid, length units (default: a quarter of the mean "
                   "cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->callback([o]() { run(*o); });
 }
 

@@ -14,6 +14,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 #include "subcommands.hpp"
@@ -83,7 +84,7 @@ void register_analyze_defects(CLI::App& analyze) {
   cmd->add_option("--coarse-length", o->coarse_length,
                   "standard deviation of the Gaussian coarse-graining of the nematic field, "
                   "length units (default: the mean cell radius sqrt(<A>/pi); 0 = none)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--tensor", o->tensor,
                   "per-cell tensor: shape (phase-field gradients, MODEL.md), moment (second "
                   "moments, traceless, normalised), auto (shape for simulations, moment for "
@@ -97,17 +98,17 @@ void register_analyze_defects(CLI::App& analyze) {
       ->capture_default_str();
   cmd->add_option("--max-displacement", o->max_displacement,
                   "longest link of a defect track, length units (default: mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--memory", o->memory,
                   "frames a defect may go undetected and keep its track")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::non_negative)
       ->capture_default_str();
   cmd->add_option("--pair-distance", o->pair_distance,
                   "largest +1/2 to -1/2 distance of a creation or annihilation pair, length "
                   "units (default: twice the mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--figure-frame", o->figure_frame, "frame of the director-field figure")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::non_negative)
       ->capture_default_str();
   cmd->callback([o]() { run(*o); });
 }

@@ -18,6 +18,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 #include "subcommands.hpp"
@@ -134,11 +135,11 @@ void register_analyze_flow(CLI::App& analyze) {
   cmd->add_option("--spacing", o->spacing,
                   "spacing of the velocity grid, length units, rounded to a multiple of the "
                   "grid spacing (default: a quarter of the mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--dr", o->dr, "radial step of C_w(r), length units (default: --spacing)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--strain-box", o->box, "side of the box around each +1/2, length units")
-      ->check(CLI::PositiveNumber)
+      ->check(cli::positive)
       ->capture_default_str();
   cmd->add_option("--strain-points", o->n, "points per side of the strain maps")
       ->check(CLI::Range(2, 512))
@@ -146,7 +147,7 @@ void register_analyze_flow(CLI::App& analyze) {
   cmd->add_option("--coarse-length", o->coarse_length,
                   "coarse-graining of the nematic field for the defects, length units "
                   "(default: mean cell radius)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->callback([o]() { run(*o); });
 }
 

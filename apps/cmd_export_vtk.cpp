@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "cellfield/io/error.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "sweep.hpp"
 #include "subcommands.hpp"
@@ -318,14 +319,14 @@ void register_export_vtk(CLI::App& app) {
       "see docs/vtk.md)");
   input::add_input_options(cmd, o->in, false);
   cmd->add_option("--every", o->every, "export every N-th frame")
-      ->check(CLI::PositiveNumber)
+      ->check(cli::positive)
       ->capture_default_str();
   cmd->add_option("--max-frames", o->max_frames, "export at most this many frames")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--coarse-length", o->coarse_length,
                   "Gaussian coarse-graining of the nematic field, length units (default: the "
                   "mean cell radius; 0 = none)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_flag("--no-nematic", o->no_nematic, "leave the nematic field out of the .vti files");
   cmd->add_flag("--no-velocity", o->no_velocity, "leave the velocity field out of the .vti files");
   cmd->add_flag("--no-defects", o->no_defects, "write no defect files");

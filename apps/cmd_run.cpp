@@ -6,6 +6,7 @@
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/config.hpp"
+#include "cellfield/solver/memory_estimate.hpp"
 #include "cellfield/solver/run.hpp"
 #include "subcommands.hpp"
 
@@ -22,6 +23,7 @@ struct RunArgs {
   bool quiet = false;
   int threads = 0;
   long stop_after = -1;
+  std::string max_memory;
 };
 }  // namespace
 
@@ -37,6 +39,9 @@ void register_run(CLI::App& app) {
   cmd->add_flag("-q,--quiet", args->quiet, "no progress lines");
   cmd->add_option("-j,--threads", args->threads, "OpenMP threads (default: all cores)");
   cmd->add_option("--stop-after-steps", args->stop_after, "stop after this many steps (checkpoint written)");
+  cmd->add_option("--max-memory", args->max_memory,
+                  "refuse a run whose estimated memory exceeds this (8G, 512M, bytes; default: the memory "
+                  "available on this machine)");
   cmd->callback([args] {
     const auto reg = solver::solver_parameters();
     if (args->help_params) {
@@ -51,6 +56,7 @@ void register_run(CLI::App& app) {
     opts.force = args->force;
     opts.progress = !args->quiet;
     opts.stop_after_steps = args->stop_after;
+    if (!args->max_memory.empty()) opts.max_memory_bytes = solver::parse_memory_size(args->max_memory, "--max-memory");
     const auto s = solver::run_simulation(params, opts);
     fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time,
                s.frames, s.trajectory, s.wall_seconds);

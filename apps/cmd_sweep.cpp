@@ -42,6 +42,7 @@
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/config.hpp"
+#include "cli_checks.hpp"
 #include "plot.hpp"
 #include "sweep.hpp"
 
@@ -557,9 +558,9 @@ void register_sweep(CLI::App& app) {
   cmd->add_option("SWEEP", a->file, "sweep file (TOML: base config and [[axis]] tables)")->required();
   cmd->add_option("--out", a->out, "output folder: runs/<name>/, sweep.csv, phase_diagram.png")->required();
   cmd->add_option("-j,--jobs", a->jobs, "runs at a time (default: the sweep file's, else cores / threads)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--threads", a->threads, "OpenMP threads per run (default: the sweep file's, else 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_flag("--print-commands", a->print_commands,
                 "print the `cellfield run` command of every unfinished run, one per line, and exit "
                 "(for Slurm arrays or GNU parallel)");

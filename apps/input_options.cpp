@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "cellfield/io/error.hpp"
+#include "cli_checks.hpp"
 
 namespace cellfield::apps::input {
 
@@ -35,15 +36,15 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
       ->required();
   cmd->add_option("--out", o.out, "output folder (created if needed)")->required();
   cmd->add_option("--pixel-size", o.pixel_size, "image input: length units per pixel")
-      ->check(CLI::PositiveNumber)
+      ->check(cli::positive)
       ->capture_default_str();
   cmd->add_option("--frame-interval", o.frame_interval, "image input: time units per frame")
-      ->check(CLI::PositiveNumber)
+      ->check(cli::positive)
       ->capture_default_str();
   cmd->add_option("--max-pixels", o.max_pixels,
                   "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 "
                   "bytes of memory per pixel)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_flag("--skeleton", o.skeleton,
                 "image input is a membrane skeleton (non-zero membranes on zero cells); "
                 "otherwise binary skeletons are auto-detected");
@@ -53,7 +54,7 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
     cmd->add_option("--every", o.every,
                     "analyse every N-th frame (frame interval N times the input's; speeds and rates "
                     "are measured over that interval)")
-        ->check(CLI::PositiveNumber)
+        ->check(cli::positive)
         ->capture_default_str();
   }
 }

@@ -9,6 +9,7 @@ add_library(cellfield_solver
   src/initial_conditions.cpp
   src/simulation.cpp
   src/run.cpp
+  src/memory_estimate.cpp
   src/linearized_step.cpp
   src/kernels.cpp
 )

@@ -20,7 +20,8 @@ cellfield_add_test(test_io unit/core/test_params.cpp unit/core/test_trajectory.c
 cellfield_add_test(test_solver
   unit/core/test_derivatives.cpp
   unit/core/test_dynamics.cpp
-  unit/core/test_determinism.cpp)
+  unit/core/test_determinism.cpp
+  unit/core/test_run_loop.cpp)
 target_link_libraries(test_solver PRIVATE cellfield::solver)
 cellfield_add_test(test_cli e2e/test_cli.cpp)
 add_dependencies(test_cli cellfield)

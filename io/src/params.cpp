@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <toml.hpp>
 
@@ -36,18 +37,53 @@ void flatten(const toml::value& v, const std::string& prefix, std::vector<std::p
   }
 }
 
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+// Edit distance with adjacent transpositions (optimal string alignment): the
+// number of typed characters wrong, missing, extra or swapped.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  const std::size_t n = a.size(), m = b.size();
+  std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
+  for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= n; ++i)
+    for (std::size_t j = 1; j <= m; ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[n][m];
+}
+
 std::string edit_hint(const ParamRegistry& reg, const std::string& key) {
-  // Suggest a declared key with the same last component or the same table.
-  const auto dot = key.rfind('.');
-  const std::string last = dot == std::string::npos ? key : key.substr(dot + 1);
-  std::string lower_last = last;
-  std::transform(lower_last.begin(), lower_last.end(), lower_last.begin(), ::tolower);
+  // The declared key closest to the typed one (case ignored; ties go to the
+  // longer common prefix, so 'physics.vo' gives 'physics.v0'): one edit away,
+  // else a key with the same name in another table ('numerics.Ca' gives
+  // 'physics.Ca'), else the closest within two edits or a quarter of its length.
+  const std::string k = lower(key);
+  const auto dot = k.rfind('.');
+  const std::string last = dot == std::string::npos ? k : k.substr(dot + 1);
+  auto prefix = [&](const std::string& s) {
+    std::size_t i = 0;
+    while (i < s.size() && i < k.size() && s[i] == k[i]) ++i;
+    return i;
+  };
+  const ParamSpec* best = nullptr;
+  std::size_t best_d = std::string::npos, best_p = 0;
+  for (const auto& s : reg.specs()) {
+    const std::string l = lower(s.key);
+    const std::size_t d = edit_distance(k, l), p = prefix(l);
+    if (d < best_d || (d == best_d && p > best_p)) best_d = d, best_p = p, best = &s;
+  }
+  const auto hint = [](const std::string& name) { return fmt::format(" (did you mean '{}'?)", name); };
+  if (best && best_d <= 1) return hint(best->key);
   for (const auto& s : reg.specs()) {
     const auto d = s.key.rfind('.');
-    std::string l = d == std::string::npos ? s.key : s.key.substr(d + 1);
-    std::transform(l.begin(), l.end(), l.begin(), ::tolower);
-    if (l == lower_last) return fmt::format(" (did you mean '{}'?)", s.key);
+    if (lower(d == std::string::npos ? s.key : s.key.substr(d + 1)) == last) return hint(s.key);
   }
+  if (best && best_d <= std::max<std::size_t>(2, best->key.size() / 4)) return hint(best->key);
   return " (see `cellfield run --help-params`)";
 }
 
@@ -249,6 +285,14 @@ toml::value parse_override_value(const std::string& text) {
     const auto doc = toml::parse(is, "--set");
     return toml::find(doc, "v");
   } catch (const std::exception&) {
+    // TOML spells them nan and inf only; NaN, Inf, -INF, infinity on a
+    // command line mean the same and are refused as non-finite numbers.
+    std::string t = lower(text);
+    const bool minus = !t.empty() && t[0] == '-';
+    if (!t.empty() && (t[0] == '+' || t[0] == '-')) t.erase(0, 1);
+    if (t == "nan") return toml::value(std::numeric_limits<double>::quiet_NaN());
+    if (t == "inf" || t == "infinity")
+      return toml::value(minus ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
     return toml::value(text);  // a bare word: a string
   }
 }

@@ -1,8 +1,10 @@
 #include "cellfield/solver/run.hpp"
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -10,6 +12,7 @@
 #include "cellfield/io/folder_lock.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
+#include "cellfield/solver/memory_estimate.hpp"
 #include "cellfield/solver/simulation.hpp"
 
 namespace cellfield::solver {
@@ -33,6 +36,34 @@ void check_resumable(const io::Params& now, const std::string& saved_toml, const
   }
 }
 
+// The passive relaxation one step at a time, with a progress line every 2 s:
+// relax(n tau) is n relax(tau) bit for bit (Run.RelaxationInStepsIsBitwiseTheSame).
+void relax_with_progress(Simulation& sim, double duration, bool progress) {
+  const double tau = sim.config().tau;
+  const long steps = std::lround(duration / tau);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto t_last = t0;
+  for (long k = 1; k <= steps; ++k) {
+    sim.relax(tau);
+    const auto now = std::chrono::steady_clock::now();
+    if (progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || k == steps)) {
+      const double rate = k / std::max(std::chrono::duration<double>(now - t0).count(), 1e-9);
+      fmt::print(stderr, "relax {:>8}/{}  (init.relax_time, passive, before t = 0) {:8.1f} steps/s  ETA {:.0f} s\n", k,
+                 steps, rate, (steps - k) / std::max(rate, 1e-9));
+      t_last = now;
+    }
+  }
+}
+
+// Frame 0 has no previous step: its cell velocities are unknown (NaN), as the
+// analysis has them (docs/file-format.md).
+io::Frame frame_for_output(Simulation& sim) {
+  io::Frame f = sim.frame();
+  if (f.step == 0)
+    for (auto& c : f.cells) c.velocity = {io::kNaN, io::kNaN};
+  return f;
+}
+
 }  // namespace
 
 RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
@@ -40,12 +71,21 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   if (opts.out_dir.empty()) throw Error("run: an output folder is required (--out DIR)");
   const fs::path dir(opts.out_dir);
   std::error_code ec;
+  // Parameters checked and memory estimated before anything is allocated.
+  const SimConfig checked = SimConfig::from(params);
+  check_cells_fit(params, checked);
+  const MemoryEstimate mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes);
+
   // One writer per folder, held to the end of the run (creates the folder).
   const io::FolderLock lock(opts.out_dir, opts.resume ? "run --resume" : "run");
   const fs::path traj = dir / "trajectory.h5", ckpt = dir / "checkpoint.h5";
 
   Simulation sim(params);
   const auto& cfg = sim.config();
+  if (opts.progress)  // after the initial condition, whose own checks come first
+    fmt::print(stderr, "cellfield run: memory {}\n", mem.describe(cfg.n_cells, cfg.patch));
+  if (cfg.frame_every <= 0)
+    fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
   std::unique_ptr<io::TrajectoryWriter> writer;
   if (opts.resume) {
     const io::Checkpoint cp = io::read_checkpoint(ckpt.string());
@@ -72,14 +112,14 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       throw Error(fmt::format("{} exists: continue it with --resume, choose another --out, or replace it with --force",
                               traj.string()));
     io::write_file_atomic((dir / "config.toml").string(), params.to_toml());
-    sim.relax(cfg.relax_time);
+    relax_with_progress(sim, cfg.relax_time, opts.progress);
     writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);
   }
 
   auto write_frame_if_due = [&] {
     if (cfg.frame_every <= 0) return;
     const long s = sim.step_index();
-    if (s % cfg.frame_every == 0 && writer->n_frames() == s / cfg.frame_every) writer->append(sim.frame());
+    if (s % cfg.frame_every == 0 && writer->n_frames() == s / cfg.frame_every) writer->append(frame_for_output(sim));
   };
   auto t_last = std::chrono::steady_clock::now();
   const long start_step = sim.step_index();

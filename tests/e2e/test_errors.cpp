@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <tiffio.h>
 #include <unistd.h>
@@ -24,6 +25,7 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -684,4 +686,166 @@ TEST(Errors, FullDiskLeavesNoAnalysisTableAndNoVtkLog) {
   EXPECT_EQ(ok.output, "");  // -q: nothing on stdout or stderr
   for (const char* f : {"cells.csv", "vertices.csv", "msd.csv", "tracks.csv", "contours.csv", "summary.json"})
     EXPECT_TRUE(fs::exists(tmp.file("ok/") + f)) << f;
+}
+
+// ---- memory up front, small ones -------------------------------------------
+
+namespace {
+
+// Runs cellfield with `args` (a vector, no shell) and returns its exit code,
+// combined output and peak resident memory in bytes (wait4).
+struct Measured {
+  int code = -1;
+  std::string output;
+  double max_rss_bytes = 0;
+};
+Measured run_measured(const std::vector<std::string>& args, const TempDir& tmp) {
+  const std::string log = tmp.file("measured.log");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    freopen(log.c_str(), "w", stdout);
+    dup2(fileno(stdout), 2);
+    std::vector<char*> argv = {const_cast<char*>(CELLFIELD_EXE)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(CELLFIELD_EXE, argv.data());
+    _exit(127);
+  }
+  int st = 0;
+  struct rusage ru {};
+  wait4(pid, &st, 0, &ru);
+  Measured m;
+  m.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream in(log);
+  m.output.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  m.max_rss_bytes = double(ru.ru_maxrss) * 1024;
+  return m;
+}
+
+// "memory about 61 MiB (...": the estimate printed by `run`, in bytes.
+double printed_estimate(const std::string& out) {
+  const auto p = out.find("memory about ");
+  if (p == std::string::npos) return -1;
+  std::istringstream is(out.substr(p + 13));
+  double x = 0;
+  std::string unit;
+  is >> x >> unit;
+  const double scale = unit == "KiB" ? 1024.0 : unit == "MiB" ? 1048576.0 : unit == "GiB" ? 1073741824.0 : 1.0;
+  return x * scale;
+}
+
+}  // namespace
+
+TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
+  TempDir tmp;
+  // Printed before the run; within 15 % of the measured peak (measured: 61
+  // MiB estimated, 60 MiB peak for these 100 cells of 64^2 points).
+  const Measured m = run_measured({"run", "--set", "domain.lx=30", "--set", "domain.ly=30", "--set",
+                                   "numerics.patch_size=64", "--set", "init.n_cells=100", "--set", "init.radius=1.2",
+                                   "--set", "init.packing=0.3", "--set", "init.relax_time=0", "--set",
+                                   "run.t_end=0.002", "--set", "output.dt=0.001", "--threads", "1", "--out",
+                                   tmp.file("m")},
+                                  tmp);
+  ASSERT_EQ(m.code, 0) << m.output;
+  const double est = printed_estimate(m.output);
+  ASSERT_GT(est, 0) << m.output;
+  EXPECT_NEAR(est / m.max_rss_bytes, 1.0, 0.15) << "estimate " << est << " B, peak " << m.max_rss_bytes << " B";
+  // Above --max-memory: refused, naming the estimate, before allocating.
+  expect_failure("run --set init.n_cells=1000 --max-memory 500M --out " + tmp.file("big"), 2,
+                 {"the run needs about 1.8 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
+  expect_failure("run --max-memory 12X --out " + tmp.file("big"), 2, {"--max-memory '12X'"});
+  expect_failure("run --set init.radius=0.5 --out " + tmp.file("big"), 2,
+                 {"init.radius = 0.5 is below 1.05 (7 x physics.eps)"});
+  // 1e6 cells (the largest init.n_cells) of 64^2 points in a 4000 x 4000 box:
+  // over 200 GiB, refused at once.
+  const Measured huge = run_measured({"run", "--set", "init.n_cells=1000000", "--set", "domain.lx=4000", "--set",
+                                      "domain.ly=4000", "--set", "numerics.patch_size=64", "--out", tmp.file("huge")},
+                                     tmp);
+  EXPECT_EQ(huge.code, 2) << huge.output;
+  EXPECT_NE(huge.output.find("the run needs about"), std::string::npos) << huge.output;
+  EXPECT_NE(huge.output.find("(1000000 cells of 64 x 64 points: 214 GiB;"), std::string::npos) << huge.output;
+  EXPECT_LT(huge.max_rss_bytes, 200e6) << "allocated before refusing";
+  EXPECT_FALSE(fs::exists(tmp.file("huge/trajectory.h5")));
+}
+
+TEST(Errors, CellsTooSmallForTheBoxRefusedBeforeAllocation) {
+  TempDir tmp;
+  // 20000 cells at packing 0.9 in the default 100 x 100 box: discs of radius
+  // 0.38 (2.5 eps). Refused in well under a second, without allocating.
+  const Measured m = run_measured({"run", "--set", "init.n_cells=20000", "--out", tmp.file("crowd")}, tmp);
+  EXPECT_EQ(m.code, 2) << m.output;
+  EXPECT_NE(m.output.find("init.n_cells = 20000 cells at init.packing = 0.9 start as discs of radius 0.378, below "
+                          "1.05 (7 x physics.eps)"),
+            std::string::npos)
+      << m.output;
+  EXPECT_LT(m.max_rss_bytes, 200e6);
+}
+
+TEST(Errors, UnknownKeysGetADidYouMeanHint) {
+  TempDir tmp;
+  expect_failure("run --set physics.Caa=1 --out " + tmp.file("o"), 2, {"unknown key 'physics.Caa' (did you mean 'physics.Ca'?)"});
+  expect_failure("run --set physics.vo=1 --out " + tmp.file("o"), 2, {"(did you mean 'physics.v0'?)"});
+  expect_failure("run --set numerics.Ca=1 --out " + tmp.file("o"), 2, {"(did you mean 'physics.Ca'?)"});
+  const auto cfg = write_text(tmp, "typo.toml", "[init]\nncells = 4\n");
+  expect_failure("run " + cfg + " --out " + tmp.file("o"), 2, {cfg, "unknown key 'init.ncells' (did you mean 'init.n_cells'?)"});
+  expect_failure("run --set foo.bar=1 --out " + tmp.file("o"), 2, {"unknown key 'foo.bar' (see `cellfield run --help-params`)"});
+}
+
+TEST(Errors, NanAndInfInAnySpellingAreNotFinite) {
+  TempDir tmp;
+  for (const char* v : {"NaN", "nan", "NAN", "-Inf", "INF", "infinity"})
+    expect_failure(std::string("run --set physics.v0=") + v + " --out " + tmp.file("o"), 2,
+                   {"key 'physics.v0' is not a finite number"});
+}
+
+TEST(Errors, NumericOptionBoundsArePlain) {
+  TempDir tmp;
+  const auto traj = write_trajectory(tmp, "t.h5", 2, false);
+  for (const std::string opt : {"--pixel-size -1", "--pixel-size 0", "--frame-interval -2", "--every 0"}) {
+    const Result r = run("analyze cells " + traj + " --out " + tmp.file("o") + " " + opt);
+    EXPECT_EQ(r.code, 2) << r.output;
+    const std::string name = opt.substr(0, opt.find(' '));
+    EXPECT_NE(r.output.find(name + ": must be a positive number, got " + opt.substr(opt.find(' ') + 1)),
+              std::string::npos)
+        << r.output;
+    // No DBL_MAX printed in full (310 digits before).
+    EXPECT_FALSE(std::regex_search(r.output, std::regex("[0-9]{20}"))) << r.output;
+  }
+  const Result r = run("analyze cells " + traj + " --out " + tmp.file("o") + " --max-gap -1");
+  EXPECT_NE(r.output.find("--max-gap: must be a non-negative number, got -1"), std::string::npos) << r.output;
+}
+
+TEST(Errors, OutputDtZeroWarnsThatNoFramesWillBeWritten) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const Result r = run("run " + cfg + " --set output.dt=0 -q --threads 1 --out " + tmp.file("o"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: output.dt = 0: no frames will be written, only checkpoints"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(io::TrajectoryReader(tmp.file("o/trajectory.h5")).n_frames(), 0);
+  EXPECT_TRUE(fs::exists(tmp.file("o/checkpoint.h5")));
+}
+
+TEST(Errors, RelaxationShowsProgressAndFrameZeroVelocitiesAreUnknown) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const Result r = run("run " + cfg + " --set init.relax_time=0.01 --set run.t_end=0.02 --threads 1 --out " +
+                       tmp.file("o"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("relax       10/10  (init.relax_time, passive, before t = 0)"), std::string::npos)
+      << r.output;
+  // Frame 0 has no previous step: NaN velocities in the trajectory, as in cells.csv.
+  io::TrajectoryReader traj(tmp.file("o/trajectory.h5"));
+  ASSERT_EQ(traj.n_frames(), 3);
+  for (const auto& c : traj.read(0).cells) EXPECT_TRUE(std::isnan(c.velocity[0]) && std::isnan(c.velocity[1]));
+  for (const auto& c : traj.read(1).cells) EXPECT_TRUE(std::isfinite(c.velocity[0]) && std::isfinite(c.velocity[1]));
+  const Result a = run("analyze cells " + tmp.file("o/trajectory.h5") + " --no-figures -q --out " + tmp.file("a"));
+  ASSERT_EQ(a.code, 0) << a.output;
+  int frame0 = 0;
+  for (const auto& row : read_csv(tmp.file("a/cells.csv")))
+    if (row.at("frame") == "0") {
+      ++frame0;
+      EXPECT_EQ(row.at("vx"), "nan");
+    }
+  EXPECT_EQ(frame0, 9);
 }

@@ -147,9 +147,15 @@ void check_frame(const cellfield::io::Frame& f, const fs::path& dir, const std::
     EXPECT_EQ(int(value(pd, "label", vtkIdType(i))), f.cells[i].label);
     area += value(pd, "area", vtkIdType(i));
     q_of[f.cells[i].label] = int(value(pd, "q", vtkIdType(i)));
-    if (simulation) {  // the trajectory's own velocities
-      EXPECT_DOUBLE_EQ(value(pd, "velocity", vtkIdType(i), 0), f.cells[i].velocity[0]);
-      EXPECT_DOUBLE_EQ(value(pd, "velocity", vtkIdType(i), 1), f.cells[i].velocity[1]);
+    if (simulation) {  // the trajectory's own velocities; NaN (unknown) in frame 0
+      for (int d = 0; d < 2; ++d) {
+        if (f.step == 0) {
+          EXPECT_TRUE(std::isnan(f.cells[i].velocity[d]));
+          EXPECT_TRUE(std::isnan(value(pd, "velocity", vtkIdType(i), d)));
+        } else {
+          EXPECT_DOUBLE_EQ(value(pd, "velocity", vtkIdType(i), d), f.cells[i].velocity[d]);
+        }
+      }
     }
     const double* p = centres->GetPoint(vtkIdType(i));
     EXPECT_GE(p[0], -1e-9);

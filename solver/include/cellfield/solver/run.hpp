@@ -13,6 +13,7 @@ struct RunOptions {
   bool progress = true;       // progress lines on stderr
   long stop_after_steps = -1; // stop early (tests): checkpoint then return
   bool force = false;         // replace an existing trajectory (otherwise refused)
+  double max_memory_bytes = 0;  // refuse runs estimated above this (0 = the available memory)
 };
 
 struct RunSummary {
