@@ -12,20 +12,24 @@ namespace cellfield::apps::cli {
 namespace detail {
 inline CLI::Validator number_check(bool allow_zero) {
   return CLI::Validator(
-      [allow_zero](std::string& text) -> std::string {
-        const char* what = allow_zero ? "a non-negative number" : "a positive number";
-        char* end = nullptr;
+      [allow_zero](std::string &text) -> std::string {
+        const char *what =
+            allow_zero ? "a non-negative number" : "a positive number";
+        char *end = nullptr;
         const double x = std::strtod(text.c_str(), &end);
-        if (text.empty() || end == text.c_str() || *end != '\0') return std::string("must be ") + what + ", got '" + text + "'";
-        if (!std::isfinite(x)) return std::string("must be a finite number, got ") + text;
-        if (allow_zero ? x < 0 : !(x > 0)) return std::string("must be ") + what + ", got " + text;
+        if (text.empty() || end == text.c_str() || *end != '\0')
+          return std::string("must be ") + what + ", got '" + text + "'";
+        if (!std::isfinite(x))
+          return std::string("must be a finite number, got ") + text;
+        if (allow_zero ? x < 0 : !(x > 0))
+          return std::string("must be ") + what + ", got " + text;
         return {};
       },
       allow_zero ? "NONNEGATIVE" : "POSITIVE");
 }
-}  // namespace detail
+} // namespace detail
 
 inline const CLI::Validator positive = detail::number_check(false);
 inline const CLI::Validator non_negative = detail::number_check(true);
 
-}  // namespace cellfield::apps::cli
+} // namespace cellfield::apps::cli

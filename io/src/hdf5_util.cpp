@@ -65,14 +65,19 @@ std::string os_error() {
   return t.innermost.empty() ? "unknown reason (HDF5 gave none)" : t.innermost;
 }
 
-std::string file_name(hid_t obj) {
-  const ssize_t n = H5Fget_name(obj, nullptr, 0);
-  if (n <= 0) return "HDF5 file";
+namespace {
+// A name from one of HDF5's two-call getters (H5Fget_name, H5Iget_name).
+std::string h5_name(ssize_t (*get)(hid_t, char*, size_t), hid_t obj, const char* unknown) {
+  const ssize_t n = get(obj, nullptr, 0);
+  if (n <= 0) return unknown;
   std::string s(std::size_t(n) + 1, '\0');
-  H5Fget_name(obj, s.data(), s.size());
+  get(obj, s.data(), s.size());
   s.resize(std::size_t(n));
   return s;
 }
+}  // namespace
+
+std::string file_name(hid_t obj) { return h5_name(H5Fget_name, obj, "HDF5 file"); }
 
 void write_failed(const std::string& file, const std::string& what) {
   throw RuntimeFailure(fmt::format("{}: {}: {}", file, what, os_error()));
@@ -193,14 +198,7 @@ bool has_link(hid_t loc, const std::string& path) {
 }
 
 namespace {
-std::string object_name(hid_t obj) {
-  const ssize_t n = H5Iget_name(obj, nullptr, 0);
-  if (n <= 0) return "?";
-  std::string s(std::size_t(n) + 1, '\0');
-  H5Iget_name(obj, s.data(), s.size());
-  s.resize(std::size_t(n));
-  return s;
-}
+std::string object_name(hid_t obj) { return h5_name(H5Iget_name, obj, "?"); }
 [[noreturn]] void dataset_write_failed(hid_t dset, const char* verb) {
   const std::string reason = os_error();  // before the stack is cleared
   throw RuntimeFailure(fmt::format("{}: {} dataset {}: {}", file_name(dset), verb, object_name(dset), reason));

@@ -46,8 +46,8 @@ struct Result {
   std::string output;
 };
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
+// A shell command's exit code and combined output.
+Result run_shell(const std::string& cmd) {
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
@@ -55,6 +55,8 @@ Result run(const std::string& args) {
   const int st = pclose(p);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
+
+Result run(const std::string& args) { return run_shell(std::string(CELLFIELD_EXE) + " " + args + " 2>&1"); }
 
 // Runs and checks the exit code and that every fragment is in the output.
 void expect_failure(const std::string& args, int code, std::initializer_list<std::string> fragments) {
@@ -563,14 +565,8 @@ class SmallTmpfs {
 // small file system is not allowed.
 Result run_with_file_limit(const std::string& args, int kib) {
   // dash's ulimit -f counts 512-byte blocks.
-  const std::string cmd = "sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(2 * kib) + "; exec " +
-                          std::string(CELLFIELD_EXE) + " " + args + "\" 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  return run_shell("sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(2 * kib) + "; exec " +
+                   std::string(CELLFIELD_EXE) + " " + args + "\" 2>&1");
 }
 
 }  // namespace
