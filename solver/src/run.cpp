@@ -94,13 +94,21 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     // Rebuild the trajectory from the frames the checkpoint vouches for, so
     // frames written after it (by the interrupted run) are dropped.
     const fs::path tmp = dir / "trajectory.h5.resume";
-    {
+    try {
       io::TrajectoryReader old(traj.string());
       if (old.n_frames() < cp.n_frames)
         throw InputError(fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(),
                                      cp.n_frames));
       writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
       for (int k = 0; k < cp.n_frames; ++k) writer->append(old.read(k));
+    } catch (const Error& e) {
+      // A full disk while copying: the old trajectory stays as it was, the copy goes.
+      writer.reset();
+      fs::remove(tmp, ec);
+      if (e.code() != ExitCode::runtime) throw;
+      throw RuntimeFailure(fmt::format("--resume: copying the first {} frames of {} failed, {} and {} are unchanged: {}",
+                                       cp.n_frames, traj.string(), traj.filename().string(),
+                                       ckpt.filename().string(), e.what()));
     }
     fs::rename(tmp, traj, ec);
     if (ec)

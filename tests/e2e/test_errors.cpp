@@ -651,6 +651,25 @@ TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
     EXPECT_EQ(temporaries(tmp.file("cp")), std::vector<std::string>{});
     EXPECT_FALSE(fs::exists(tmp.file("cp/checkpoint.h5")));
   }
+  // ... and --resume, whose copy of the trajectory fails: no copy left, the
+  // trajectory and the checkpoint unchanged, so a later --resume works.
+  {
+    const std::string rs = tmp.file("rs");
+    ASSERT_EQ(run("run " + cfg + " --set run.t_end=0.04 --set output.dt=0.01 -q --threads 1 --out " + rs).code, 0);
+    const auto size = fs::file_size(rs + "/trajectory.h5");
+    const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 "
+                                         "--resume --out " + rs,
+                                         100);
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find("--resume: copying the first 5 frames of " + rs + "/trajectory.h5 failed"),
+              std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(rs + "/trajectory.h5.resume"));
+    EXPECT_EQ(fs::file_size(rs + "/trajectory.h5"), size);
+    const Result again = run("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 --resume --out " + rs);
+    EXPECT_EQ(again.code, 0) << again.output;
+    EXPECT_EQ(io::TrajectoryReader(rs + "/trajectory.h5").n_frames(), 9);
+  }
 }
 
 TEST(Errors, FullDiskLeavesNoAnalysisTableAndNoVtkLog) {
