@@ -594,7 +594,8 @@ TEST(Errors, SecondWriterRefusedNamingFolderAndPid) {
 
   // The trajectory of the first run is untouched by the refused writers.
   // SIGKILL: the kernel drops the lock with the process, so --resume runs.
-  while (!fs::exists(out + "/checkpoint.h5")) usleep(20000);
+  for (int i = 0; i < 3000 && !fs::exists(out + "/checkpoint.h5"); ++i) usleep(20000);
+  ASSERT_TRUE(fs::exists(out + "/checkpoint.h5")) << "no checkpoint within 60 s";
   kill(first, SIGKILL);
   waitpid(first, nullptr, 0);
   EXPECT_TRUE(fs::exists(out + "/.cellfield.lock"));  // the file stays; the lock is gone
