@@ -14,6 +14,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 
@@ -43,20 +44,23 @@ void run(const AnalyzeCellsOptions& o) {
   const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
 
   const std::filesystem::path dir = input::output_dir(o.in.out);
+  io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.cells, (dir / "cells.csv").string());
   io::write_csv(res.vertices, (dir / "vertices.csv").string());
   io::write_csv(res.msd, (dir / "msd.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  batch.commit();
 
   const auto& s = res.summary;
-  std::cout << fmt::format(
+  if (!o.in.quiet)
+    std::cout << fmt::format(
       "{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
       source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
       s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) run_plot_script("cells", o.in.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("cells", o.in.out, "the tables are complete", o.in.quiet);
 }
 
 }  // namespace
@@ -71,15 +75,15 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "
                   "units (default: 2 pixels / grid spacings)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--merge-length", o->merge_length,
                   "junctions closer than this are one vertex, length units (default: "
                   "max(1.5, (max_gap/h + 1)/2) grid spacings)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--min-contact", o->min_contact,
                   "shortest membrane that makes two cells neighbours, length units (default: "
                   "1.5 grid spacings; shorter contacts are corner contacts)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--kgamma-variable", o->kgamma,
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
       ->check(CLI::IsMember({"ar", "atia"}))

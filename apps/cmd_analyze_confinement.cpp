@@ -17,6 +17,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 #include "subcommands.hpp"
@@ -56,15 +57,18 @@ void run(const ConfinementCliOptions& o) {
   opts.spacing = o.spacing;
   const analysis::ConfinementResult res = analysis::analyze_confinement(*source, opts);
   const auto dir = input::output_dir(o.in.out);
+  io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.kymograph, (dir / "kymograph.csv").string());
   io::write_csv(res.rotation, (dir / "angular_velocity.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  batch.commit();
   const auto& s = res.summary;
-  std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",
+  if (!o.in.quiet)
+    std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",
                            source->description(), s["n_frames_used"].dump(), s["centre"].dump(),
                            s["mean_angular_velocity"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) run_plot_script("confinement", o.in.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("confinement", o.in.out, "the tables are complete", o.in.quiet);
 }
 
 }  // namespace
@@ -80,11 +84,11 @@ void register_analyze_confinement(CLI::App& analyze) {
                   "centre X,Y in length units (default: centroid of the confinement mask, else "
                   "the centre of the box)");
   cmd->add_option("--dr", o->dr, "radial bin width, length units (default: half the mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--spacing", o->spacing,
                   "spacing of the velocity grid, length units (default: a quarter of the mean "
                   "cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->callback([o]() { run(*o); });
 }
 

@@ -14,6 +14,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/table.hpp"
+#include "cli_checks.hpp"
 #include "input_options.hpp"
 #include "plot.hpp"
 #include "subcommands.hpp"
@@ -50,6 +51,7 @@ void run(const DefectCliOptions& o) {
   const analysis::DefectAnalysisResult res = analysis::analyze_defects(*source, opts);
 
   const auto dir = input::output_dir(o.in.out);
+  io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.defects, (dir / "defects.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.steps, (dir / "defect_steps.csv").string());
@@ -57,15 +59,17 @@ void run(const DefectCliOptions& o) {
   io::write_csv(res.director, (dir / "director.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  batch.commit();
   const auto& s = res.summary;
-  std::cout << fmt::format(
+  if (!o.in.quiet)
+    std::cout << fmt::format(
       "{}: {} frames, {} +1/2 and {} -1/2 detections, {} tracks, {} creations, {} "
       "annihilations, mean +1/2 speed {}\n",
       source->description(), s["n_frames"].dump(), s["n_plus"].dump(), s["n_minus"].dump(),
       s["n_tracks"].dump(), s["n_creations"].dump(), s["n_annihilations"].dump(),
       s["mean_speed_plus"].dump());
   std::cout.flush();
-  if (!o.in.no_figures) run_plot_script("defects", o.in.out, "the tables are complete");
+  if (!o.in.no_figures) run_plot_script("defects", o.in.out, "the tables are complete", o.in.quiet);
 }
 
 }  // namespace
@@ -80,7 +84,7 @@ void register_analyze_defects(CLI::App& analyze) {
   cmd->add_option("--coarse-length", o->coarse_length,
                   "standard deviation of the Gaussian coarse-graining of the nematic field, "
                   "length units (default: the mean cell radius sqrt(<A>/pi); 0 = none)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::non_negative);
   cmd->add_option("--tensor", o->tensor,
                   "per-cell tensor: shape (phase-field gradients, MODEL.md), moment (second "
                   "moments, traceless, normalised), auto (shape for simulations, moment for "
@@ -94,17 +98,17 @@ void register_analyze_defects(CLI::App& analyze) {
       ->capture_default_str();
   cmd->add_option("--max-displacement", o->max_displacement,
                   "longest link of a defect track, length units (default: mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--memory", o->memory,
                   "frames a defect may go undetected and keep its track")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::non_negative)
       ->capture_default_str();
   cmd->add_option("--pair-distance", o->pair_distance,
                   "largest +1/2 to -1/2 distance of a creation or annihilation pair, length "
                   "units (default: twice the mean cell radius)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--figure-frame", o->figure_frame, "frame of the director-field figure")
-      ->check(CLI::NonNegativeNumber)
+      ->check(cli::non_negative)
       ->capture_default_str();
   cmd->callback([o]() { run(*o); });
 }

@@ -37,10 +37,12 @@
 #include <vector>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/folder_lock.hpp"
 #include "cellfield/io/params.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/config.hpp"
+#include "cli_checks.hpp"
 #include "plot.hpp"
 #include "sweep.hpp"
 
@@ -395,6 +397,11 @@ void run(const SweepArgs& a) {
   const fs::path out = fs::absolute(a.out);
   const std::string exe = self_exe();
 
+  // One sweep per folder (the runs lock their own folders below it);
+  // --print-commands only reads.
+  std::unique_ptr<io::FolderLock> lock;
+  if (!a.print_commands) lock = std::make_unique<io::FolderLock>(out.string(), "sweep");
+
   std::vector<RunStatus> status;
   for (const RunSpec& r : runs) status.push_back(run_status(r, out / "runs" / r.name));
 
@@ -551,9 +558,9 @@ void register_sweep(CLI::App& app) {
   cmd->add_option("SWEEP", a->file, "sweep file (TOML: base config and [[axis]] tables)")->required();
   cmd->add_option("--out", a->out, "output folder: runs/<name>/, sweep.csv, phase_diagram.png")->required();
   cmd->add_option("-j,--jobs", a->jobs, "runs at a time (default: the sweep file's, else cores / threads)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_option("--threads", a->threads, "OpenMP threads per run (default: the sweep file's, else 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::positive);
   cmd->add_flag("--print-commands", a->print_commands,
                 "print the `cellfield run` command of every unfinished run, one per line, and exit "
                 "(for Slurm arrays or GNU parallel)");

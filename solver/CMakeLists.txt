@@ -11,6 +11,7 @@ add_library(cellfield_solver
   src/implicit_step.cpp
   src/spectral_solver.cpp
   src/run.cpp
+  src/memory_estimate.cpp
   src/linearized_step.cpp
   src/kernels.cpp
 )

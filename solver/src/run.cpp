@@ -1,15 +1,20 @@
 #include "cellfield/solver/run.hpp"
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <cmath>
 #include <limits>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/folder_lock.hpp"
+#include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
+#include "cellfield/solver/memory_estimate.hpp"
 #include "cellfield/solver/simulation.hpp"
 
 namespace cellfield::solver {
@@ -17,17 +22,6 @@ namespace cellfield::solver {
 namespace fs = std::filesystem;
 
 namespace {
-
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error(fmt::format("{}: cannot write", tmp.string()), ExitCode::runtime);
-    out << text;
-    if (!out) throw Error(fmt::format("{}: write failed", tmp.string()), ExitCode::runtime);
-  }
-  fs::rename(tmp, path);
-}
 
 // Parameters of a resumed run must be those of the checkpoint, except the run
 // length, which may be extended.
@@ -44,6 +38,49 @@ void check_resumable(const io::Params& now, const std::string& saved_toml, const
   }
 }
 
+// The passive relaxation one step at a time, with a progress line every 2 s:
+// relax(n tau) is n relax(tau) bit for bit (Run.RelaxationInStepsIsBitwiseTheSame).
+void relax_with_progress(Simulation& sim, double duration, bool progress) {
+  if (sim.config().scheme == Scheme::Implicit) {
+    // One passive run with its own adaptive steps; progress from its callback.
+    const auto t0 = std::chrono::steady_clock::now();
+    auto t_last = t0;
+    sim.relax(duration, [&](double done) {
+      const auto now = std::chrono::steady_clock::now();
+      if (progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || done >= duration * (1 - 1e-12))) {
+        const double rate = done / std::max(std::chrono::duration<double>(now - t0).count(), 1e-9);
+        fmt::print(stderr, "relax t = {:<8.4g}/{:<6g} (init.relax_time, passive, before t = 0)  ETA {:.0f} s\n", done,
+                   duration, (duration - done) / std::max(rate, 1e-12));
+        t_last = now;
+      }
+    });
+    return;
+  }
+  const double tau = sim.config().tau;
+  const long steps = std::lround(duration / tau);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto t_last = t0;
+  for (long k = 1; k <= steps; ++k) {
+    sim.relax(tau);
+    const auto now = std::chrono::steady_clock::now();
+    if (progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || k == steps)) {
+      const double rate = k / std::max(std::chrono::duration<double>(now - t0).count(), 1e-9);
+      fmt::print(stderr, "relax {:>8}/{}  (init.relax_time, passive, before t = 0) {:8.1f} steps/s  ETA {:.0f} s\n", k,
+                 steps, rate, (steps - k) / std::max(rate, 1e-9));
+      t_last = now;
+    }
+  }
+}
+
+// Frame 0 has no previous step: its cell velocities are unknown (NaN), as the
+// analysis has them (docs/file-format.md).
+io::Frame frame_for_output(Simulation& sim) {
+  io::Frame f = sim.frame();
+  if (f.step == 0)
+    for (auto& c : f.cells) c.velocity = {io::kNaN, io::kNaN};
+  return f;
+}
+
 }  // namespace
 
 RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
@@ -51,12 +88,21 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   if (opts.out_dir.empty()) throw Error("run: an output folder is required (--out DIR)");
   const fs::path dir(opts.out_dir);
   std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create output folder: {}", dir.string(), ec.message()), ExitCode::runtime);
+  // Parameters checked and memory estimated before anything is allocated.
+  const SimConfig checked = SimConfig::from(params);
+  check_cells_fit(params, checked);
+  const MemoryEstimate mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes);
+
+  // One writer per folder, held to the end of the run (creates the folder).
+  const io::FolderLock lock(opts.out_dir, opts.resume ? "run --resume" : "run");
   const fs::path traj = dir / "trajectory.h5", ckpt = dir / "checkpoint.h5";
 
   Simulation sim(params);
   const auto& cfg = sim.config();
+  if (opts.progress)  // after the initial condition, whose own checks come first
+    fmt::print(stderr, "cellfield run: memory {}\n", mem.describe(cfg.n_cells, cfg.patch));
+  if (cfg.output_dt <= 0)
+    fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
   std::unique_ptr<io::TrajectoryWriter> writer;
   if (opts.resume) {
     const io::Checkpoint cp = io::read_checkpoint(ckpt.string());
@@ -65,13 +111,21 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     // Rebuild the trajectory from the frames the checkpoint vouches for, so
     // frames written after it (by the interrupted run) are dropped.
     const fs::path tmp = dir / "trajectory.h5.resume";
-    {
+    try {
       io::TrajectoryReader old(traj.string());
       if (old.n_frames() < cp.n_frames)
         throw InputError(fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(),
                                      cp.n_frames));
       writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
       for (int k = 0; k < cp.n_frames; ++k) writer->append(old.read(k));
+    } catch (const Error& e) {
+      // A full disk while copying: the old trajectory stays as it was, the copy goes.
+      writer.reset();
+      fs::remove(tmp, ec);
+      if (e.code() != ExitCode::runtime) throw;
+      throw RuntimeFailure(fmt::format("--resume: copying the first {} frames of {} failed, {} and {} are unchanged: {}",
+                                       cp.n_frames, traj.string(), traj.filename().string(),
+                                       ckpt.filename().string(), e.what()));
     }
     fs::rename(tmp, traj, ec);
     if (ec)
@@ -82,8 +136,8 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     if (fs::exists(traj) && !opts.force)
       throw Error(fmt::format("{} exists: continue it with --resume, choose another --out, or replace it with --force",
                               traj.string()));
-    write_text_atomic(dir / "config.toml", params.to_toml());
-    sim.relax(cfg.relax_time);
+    io::write_file_atomic((dir / "config.toml").string(), params.to_toml());
+    relax_with_progress(sim, cfg.relax_time, opts.progress);
     writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);
   }
 
@@ -95,7 +149,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     if (dt_out <= 0) return;
     const long k = writer->n_frames();
     if (std::abs(sim.time() - k * dt_out) <= slack && k * dt_out <= t_end + slack) {
-      io::Frame f = sim.frame();
+      io::Frame f = frame_for_output(sim);
       const auto& st = sim.step_stats();
       f.solver["steps"] = double(st.steps);
       f.solver["rejected_steps"] = double(st.rejected);

@@ -400,7 +400,7 @@ void Simulation::stabilized_step() {
   t_ = step_ * cfg_.tau;
 }
 
-void Simulation::relax(double duration) {
+void Simulation::relax(double duration, const std::function<void(double)>& progress) {
   if (cfg_.scheme == Scheme::Implicit) {
     // Passive steps with their own time and history; the run then starts
     // afresh (backward Euler, numerics.tau_start) at t = 0.
@@ -422,6 +422,7 @@ void Simulation::relax(double duration) {
       }
       (void)before;
       t += tau_prev_;
+      if (progress) progress(std::min(t, duration));
     }
     t_ = t_run;
     step_ = step_run;

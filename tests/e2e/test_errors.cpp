@@ -6,6 +6,8 @@
 // temporary folder with libtiff and the HDF5 C API.
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <tiffio.h>
 #include <unistd.h>
@@ -16,11 +18,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <fstream>
 #include <iterator>
 #include <limits>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -41,8 +46,8 @@ struct Result {
   std::string output;
 };
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
+// A shell command's exit code and combined output.
+Result run_shell(const std::string& cmd) {
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
@@ -50,6 +55,8 @@ Result run(const std::string& args) {
   const int st = pclose(p);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
+
+Result run(const std::string& args) { return run_shell(std::string(CELLFIELD_EXE) + " " + args + " 2>&1"); }
 
 // Runs and checks the exit code and that every fragment is in the output.
 void expect_failure(const std::string& args, int code, std::initializer_list<std::string> fragments) {
@@ -490,4 +497,372 @@ TEST(Errors, BlowUpExitsWithCode4AndKeepsFrames) {
   io::TrajectoryReader traj(tmp.file("out") + "/trajectory.h5");
   ASSERT_GE(traj.n_frames(), 2);  // frames 0 and 1, written before the failing step
   for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+}
+
+// ---- one writer per folder, full disks (docs/errors.md, "Reliability") -----
+
+namespace {
+
+// Starts `cellfield ARGS...` in the background (output discarded).
+pid_t spawn_cellfield(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    freopen("/dev/null", "w", stdout);
+    freopen("/dev/null", "w", stderr);
+    std::vector<char*> argv = {const_cast<char*>(CELLFIELD_EXE)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(CELLFIELD_EXE, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits (at most 60 s) until DIR/.cellfield.lock names `pid`.
+bool wait_for_lock(const std::string& dir, pid_t pid) {
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(60)) {
+    std::ifstream in(dir + "/.cellfield.lock");
+    long holder = 0;
+    if (in >> holder && holder == pid) return true;
+    if (waitpid(pid, nullptr, WNOHANG) != 0) return false;  // it ended
+    usleep(20000);
+  }
+  return false;
+}
+
+// Files in `dir` (recursively) whose name contains ".tmp".
+std::vector<std::string> temporaries(const std::string& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::recursive_directory_iterator(dir, ec))
+    if (e.path().filename().string().find(".tmp") != std::string::npos) out.push_back(e.path().string());
+  return out;
+}
+
+// A small tmpfs of `kib` KiB, mounted for the lifetime of the object when the
+// test runs as root in a mount namespace that allows it; else ok() is false.
+class SmallTmpfs {
+ public:
+  SmallTmpfs(const TempDir& tmp, int kib) : dir_(tmp.file("tmpfs")) {
+    fs::create_directories(dir_);
+    const std::string cmd = "mount -t tmpfs -o size=" + std::to_string(kib) + "k tmpfs " + dir_ + " 2>/dev/null";
+    ok_ = ::geteuid() == 0 && std::system(cmd.c_str()) == 0;
+  }
+  ~SmallTmpfs() {
+    if (ok_) std::system(("umount " + dir_).c_str());
+  }
+  bool ok() const { return ok_; }
+  std::string file(const std::string& name) const { return dir_ + "/" + name; }
+
+ private:
+  std::string dir_;
+  bool ok_ = false;
+};
+
+// `cellfield ARGS` with writes limited to `kib` KiB per file (RLIMIT_FSIZE,
+// SIGXFSZ ignored: a write beyond the limit fails with EFBIG, "File too
+// large"): a full disk by fault injection, for machines where mounting a
+// small file system is not allowed.
+Result run_with_file_limit(const std::string& args, int kib) {
+  // dash's ulimit -f counts 512-byte blocks.
+  return run_shell("sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(2 * kib) + "; exec " +
+                   std::string(CELLFIELD_EXE) + " " + args + "\" 2>&1");
+}
+
+}  // namespace
+
+TEST(Errors, SecondWriterRefusedNamingFolderAndPid) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "long.toml", kSmall);
+  const std::string out = tmp.file("out");
+  const pid_t first = spawn_cellfield({"run", cfg, "--set", "run.t_end=1000", "--set", "output.checkpoint_dt=0.05",
+                                       "-q", "--threads", "1", "--out", out});
+  ASSERT_GT(first, 0);
+  ASSERT_TRUE(wait_for_lock(out, first)) << "the first run never took the lock";
+  const std::string pid = "pid " + std::to_string(first);
+  // A fresh run, --force, --resume and a sweep into the same folder: refused.
+  for (const std::string extra : {"", " --force", " --resume"})
+    expect_failure("run " + cfg + " -q --out " + out + extra, 2, {"output folder '" + out + "'", "in use", pid});
+  const auto sweep = write_text(tmp, "sweep.toml",
+                                "base = \"long.toml\"\n[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n");
+  const pid_t sweeper = spawn_cellfield({"sweep", sweep, "--out", tmp.file("sw"), "--no-figures", "--no-analysis"});
+  ASSERT_TRUE(wait_for_lock(tmp.file("sw"), sweeper));
+  expect_failure("sweep " + sweep + " --out " + tmp.file("sw"), 2,
+                 {"output folder '" + tmp.file("sw") + "'", "cellfield sweep (pid " + std::to_string(sweeper)});
+  kill(sweeper, SIGTERM);
+  waitpid(sweeper, nullptr, 0);
+
+  // The trajectory of the first run is untouched by the refused writers.
+  // SIGKILL: the kernel drops the lock with the process, so --resume runs.
+  for (int i = 0; i < 3000 && !fs::exists(out + "/checkpoint.h5"); ++i) usleep(20000);
+  ASSERT_TRUE(fs::exists(out + "/checkpoint.h5")) << "no checkpoint within 60 s";
+  kill(first, SIGKILL);
+  waitpid(first, nullptr, 0);
+  EXPECT_TRUE(fs::exists(out + "/.cellfield.lock"));  // the file stays; the lock is gone
+  const auto r = run("run " + cfg + " --set run.t_end=1000 --set output.checkpoint_dt=0.05 -q --threads 1"
+                     " --stop-after-steps 20 --resume --out " + out);
+  EXPECT_EQ(r.code, 0) << r.output;
+  io::TrajectoryReader traj(out + "/trajectory.h5");
+  ASSERT_GE(traj.n_frames(), 1);
+  for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+}
+
+TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const std::string args = " --set run.t_end=2 --set output.dt=0.1 -q --threads 1";
+  // The trajectory fills the disk (1 MiB tmpfs; a frame is about 90 KB).
+  SmallTmpfs disk(tmp, 1024);
+  if (disk.ok()) {
+    const Result r = run("run " + cfg + args + " --out " + disk.file("run"));
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(disk.file("run/trajectory.h5") + ": cannot write frame"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("No space left on device"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;  // no HDF5 diagnostics
+    EXPECT_EQ(temporaries(disk.file("run")), std::vector<std::string>{});
+    // Every frame written before the disk filled is readable.
+    io::TrajectoryReader traj(disk.file("run/trajectory.h5"));
+    EXPECT_GE(traj.n_frames(), 2);
+    for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+  } else {
+    std::cerr << "(no tmpfs: mounting is not allowed here; the file-size limit below stands in)\n";
+  }
+  // The same by fault injection: the trajectory (600 KiB) ...
+  {
+    const Result r = run_with_file_limit("run " + cfg + args + " --out " + tmp.file("lim"), 600);
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(tmp.file("lim/trajectory.h5") + ": cannot write frame"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    io::TrajectoryReader traj(tmp.file("lim/trajectory.h5"));
+    EXPECT_GE(traj.n_frames(), 2);
+    for (int k = 0; k < traj.n_frames(); ++k) EXPECT_NO_THROW(traj.read(k)) << "frame " << k;
+    EXPECT_NE(r.output.find(std::to_string(traj.n_frames()) + " complete frames stay readable"), std::string::npos)
+        << r.output;
+  }
+  // ... and the checkpoint (9 cells x 64^2 doubles = 295 KB > 200 KiB; no
+  // frames, so that the trajectory fits): no checkpoint.h5.tmp left behind.
+  {
+    const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.02 --set output.dt=0 -q --threads 1 --out " +
+                                             tmp.file("cp"),
+                                         200);
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find(tmp.file("cp/checkpoint.h5") + ": cannot write dataset"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(temporaries(tmp.file("cp")), std::vector<std::string>{});
+    EXPECT_FALSE(fs::exists(tmp.file("cp/checkpoint.h5")));
+  }
+  // ... and --resume, whose copy of the trajectory fails: no copy left, the
+  // trajectory and the checkpoint unchanged, so a later --resume works.
+  {
+    const std::string rs = tmp.file("rs");
+    ASSERT_EQ(run("run " + cfg + " --set run.t_end=0.04 --set output.dt=0.01 -q --threads 1 --out " + rs).code, 0);
+    const auto size = fs::file_size(rs + "/trajectory.h5");
+    const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 "
+                                         "--resume --out " + rs,
+                                         100);
+    EXPECT_EQ(r.code, 4) << r.output;
+    EXPECT_NE(r.output.find("--resume: copying the first 5 frames of " + rs + "/trajectory.h5 failed"),
+              std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(rs + "/trajectory.h5.resume"));
+    EXPECT_EQ(fs::file_size(rs + "/trajectory.h5"), size);
+    const Result again = run("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 --resume --out " + rs);
+    EXPECT_EQ(again.code, 0) << again.output;
+    EXPECT_EQ(io::TrajectoryReader(rs + "/trajectory.h5").n_frames(), 9);
+  }
+}
+
+TEST(Errors, FullDiskLeavesNoAnalysisTableAndNoVtkLog) {
+  TempDir tmp;
+  const auto traj = write_trajectory(tmp, "t.h5", 3, false);
+  // cells.csv etc. are a few KiB each; 4 KiB per file fails on contours.csv.
+  for (const std::string cmd : {"analyze cells", "analyze defects"}) {
+    const std::string out = tmp.file(cmd.substr(8));
+    const Result r = run_with_file_limit(cmd + " " + traj + " --no-figures -q --out " + out, 4);
+    EXPECT_EQ(r.code, 4) << cmd << "\n" << r.output;
+    EXPECT_NE(r.output.find(out + "/"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(": cannot write: File too large"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    // No table at all, complete or not, and no temporary.
+    EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 0) << cmd;
+  }
+  // export-vtk: one line, none of VTK's own (coloured) log.
+  const Result v = run_with_file_limit("export-vtk " + traj + " --out " + tmp.file("vtk"), 4);
+  EXPECT_EQ(v.code, 4) << v.output;
+  EXPECT_NE(v.output.find(tmp.file("vtk/frames/fields_00000.vti") + ": cannot write: File too large"),
+            std::string::npos)
+      << v.output;
+  EXPECT_EQ(std::count(v.output.begin(), v.output.end(), '\n'), 1) << v.output;
+  EXPECT_EQ(v.output.find("\x1b["), std::string::npos) << v.output;
+  EXPECT_EQ(temporaries(tmp.file("vtk")), std::vector<std::string>{});
+  // With room, the same commands succeed and write every table.
+  const Result ok = run("analyze cells " + traj + " --no-figures -q --out " + tmp.file("ok"));
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_EQ(ok.output, "");  // -q: nothing on stdout or stderr
+  for (const char* f : {"cells.csv", "vertices.csv", "msd.csv", "tracks.csv", "contours.csv", "summary.json"})
+    EXPECT_TRUE(fs::exists(tmp.file("ok/") + f)) << f;
+}
+
+// ---- memory up front, small ones -------------------------------------------
+
+namespace {
+
+// Runs cellfield with `args` (a vector, no shell) and returns its exit code,
+// combined output and peak resident memory in bytes (wait4).
+struct Measured {
+  int code = -1;
+  std::string output;
+  double max_rss_bytes = 0;
+};
+Measured run_measured(const std::vector<std::string>& args, const TempDir& tmp) {
+  const std::string log = tmp.file("measured.log");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    freopen(log.c_str(), "w", stdout);
+    dup2(fileno(stdout), 2);
+    std::vector<char*> argv = {const_cast<char*>(CELLFIELD_EXE)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(CELLFIELD_EXE, argv.data());
+    _exit(127);
+  }
+  int st = 0;
+  struct rusage ru {};
+  wait4(pid, &st, 0, &ru);
+  Measured m;
+  m.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream in(log);
+  m.output.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  m.max_rss_bytes = double(ru.ru_maxrss) * 1024;
+  return m;
+}
+
+// "memory about 61 MiB (...": the estimate printed by `run`, in bytes.
+double printed_estimate(const std::string& out) {
+  const auto p = out.find("memory about ");
+  if (p == std::string::npos) return -1;
+  std::istringstream is(out.substr(p + 13));
+  double x = 0;
+  std::string unit;
+  is >> x >> unit;
+  const double scale = unit == "KiB" ? 1024.0 : unit == "MiB" ? 1048576.0 : unit == "GiB" ? 1073741824.0 : 1.0;
+  return x * scale;
+}
+
+}  // namespace
+
+TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
+  TempDir tmp;
+  // Printed before the run; within 15 % of the measured peak (measured: 61
+  // MiB estimated, 60 MiB peak for these 100 cells of 64^2 points).
+  const Measured m = run_measured({"run", "--set", "domain.lx=30", "--set", "domain.ly=30", "--set",
+                                   "numerics.patch_size=64", "--set", "init.n_cells=100", "--set", "init.radius=1.2",
+                                   "--set", "init.packing=0.3", "--set", "init.relax_time=0", "--set",
+                                   "run.t_end=0.002", "--set", "output.dt=0.001", "--threads", "1", "--out",
+                                   tmp.file("m")},
+                                  tmp);
+  ASSERT_EQ(m.code, 0) << m.output;
+  const double est = printed_estimate(m.output);
+  ASSERT_GT(est, 0) << m.output;
+  EXPECT_NEAR(est / m.max_rss_bytes, 1.0, 0.15) << "estimate " << est << " B, peak " << m.max_rss_bytes << " B";
+  // Above --max-memory: refused, naming the estimate, before allocating.
+  expect_failure("run --set init.n_cells=1000 --max-memory 500M --out " + tmp.file("big"), 2,
+                 {"the run needs about 1.8 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
+  expect_failure("run --max-memory 12X --out " + tmp.file("big"), 2, {"--max-memory '12X'"});
+  expect_failure("run --set init.radius=0.5 --out " + tmp.file("big"), 2,
+                 {"init.radius = 0.5 is below 1.05 (7 x physics.eps)"});
+  // 1e6 cells (the largest init.n_cells) of 64^2 points in a 4000 x 4000 box:
+  // over 200 GiB, refused at once.
+  const Measured huge = run_measured({"run", "--set", "init.n_cells=1000000", "--set", "domain.lx=4000", "--set",
+                                      "domain.ly=4000", "--set", "numerics.patch_size=64", "--out", tmp.file("huge")},
+                                     tmp);
+  EXPECT_EQ(huge.code, 2) << huge.output;
+  EXPECT_NE(huge.output.find("the run needs about"), std::string::npos) << huge.output;
+  EXPECT_NE(huge.output.find("(1000000 cells of 64 x 64 points: 214 GiB;"), std::string::npos) << huge.output;
+  EXPECT_LT(huge.max_rss_bytes, 200e6) << "allocated before refusing";
+  EXPECT_FALSE(fs::exists(tmp.file("huge/trajectory.h5")));
+}
+
+TEST(Errors, CellsTooSmallForTheBoxRefusedBeforeAllocation) {
+  TempDir tmp;
+  // 20000 cells at packing 0.9 in the default 100 x 100 box: discs of radius
+  // 0.38 (2.5 eps). Refused in well under a second, without allocating.
+  const Measured m = run_measured({"run", "--set", "init.n_cells=20000", "--out", tmp.file("crowd")}, tmp);
+  EXPECT_EQ(m.code, 2) << m.output;
+  EXPECT_NE(m.output.find("init.n_cells = 20000 cells at init.packing = 0.9 start as discs of radius 0.378, below "
+                          "1.05 (7 x physics.eps)"),
+            std::string::npos)
+      << m.output;
+  EXPECT_LT(m.max_rss_bytes, 200e6);
+}
+
+TEST(Errors, UnknownKeysGetADidYouMeanHint) {
+  TempDir tmp;
+  expect_failure("run --set physics.Caa=1 --out " + tmp.file("o"), 2, {"unknown key 'physics.Caa' (did you mean 'physics.Ca'?)"});
+  expect_failure("run --set physics.vo=1 --out " + tmp.file("o"), 2, {"(did you mean 'physics.v0'?)"});
+  expect_failure("run --set numerics.Ca=1 --out " + tmp.file("o"), 2, {"(did you mean 'physics.Ca'?)"});
+  const auto cfg = write_text(tmp, "typo.toml", "[init]\nncells = 4\n");
+  expect_failure("run " + cfg + " --out " + tmp.file("o"), 2, {cfg, "unknown key 'init.ncells' (did you mean 'init.n_cells'?)"});
+  expect_failure("run --set foo.bar=1 --out " + tmp.file("o"), 2, {"unknown key 'foo.bar' (see `cellfield run --help-params`)"});
+}
+
+TEST(Errors, NanAndInfInAnySpellingAreNotFinite) {
+  TempDir tmp;
+  for (const char* v : {"NaN", "nan", "NAN", "-Inf", "INF", "infinity"})
+    expect_failure(std::string("run --set physics.v0=") + v + " --out " + tmp.file("o"), 2,
+                   {"key 'physics.v0' is not a finite number"});
+}
+
+TEST(Errors, NumericOptionBoundsArePlain) {
+  TempDir tmp;
+  const auto traj = write_trajectory(tmp, "t.h5", 2, false);
+  for (const std::string opt : {"--pixel-size -1", "--pixel-size 0", "--frame-interval -2", "--every 0"}) {
+    const Result r = run("analyze cells " + traj + " --out " + tmp.file("o") + " " + opt);
+    EXPECT_EQ(r.code, 2) << r.output;
+    const std::string name = opt.substr(0, opt.find(' '));
+    EXPECT_NE(r.output.find(name + ": must be a positive number, got " + opt.substr(opt.find(' ') + 1)),
+              std::string::npos)
+        << r.output;
+    // No DBL_MAX printed in full (310 digits before).
+    EXPECT_FALSE(std::regex_search(r.output, std::regex("[0-9]{20}"))) << r.output;
+  }
+  const Result r = run("analyze cells " + traj + " --out " + tmp.file("o") + " --max-gap -1");
+  EXPECT_NE(r.output.find("--max-gap: must be a non-negative number, got -1"), std::string::npos) << r.output;
+}
+
+TEST(Errors, OutputDtZeroWarnsThatNoFramesWillBeWritten) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const Result r = run("run " + cfg + " --set output.dt=0 -q --threads 1 --out " + tmp.file("o"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: output.dt = 0: no frames will be written, only checkpoints"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(io::TrajectoryReader(tmp.file("o/trajectory.h5")).n_frames(), 0);
+  EXPECT_TRUE(fs::exists(tmp.file("o/checkpoint.h5")));
+}
+
+TEST(Errors, RelaxationShowsProgressAndFrameZeroVelocitiesAreUnknown) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const Result r = run("run " + cfg + " --set init.relax_time=0.01 --set run.t_end=0.02 --threads 1 --out " +
+                       tmp.file("o"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("relax       10/10  (init.relax_time, passive, before t = 0)"), std::string::npos)
+      << r.output;
+  // Frame 0 has no previous step: NaN velocities in the trajectory, as in cells.csv.
+  io::TrajectoryReader traj(tmp.file("o/trajectory.h5"));
+  ASSERT_EQ(traj.n_frames(), 3);
+  for (const auto& c : traj.read(0).cells) EXPECT_TRUE(std::isnan(c.velocity[0]) && std::isnan(c.velocity[1]));
+  for (const auto& c : traj.read(1).cells) EXPECT_TRUE(std::isfinite(c.velocity[0]) && std::isfinite(c.velocity[1]));
+  const Result a = run("analyze cells " + tmp.file("o/trajectory.h5") + " --no-figures -q --out " + tmp.file("a"));
+  ASSERT_EQ(a.code, 0) << a.output;
+  int frame0 = 0;
+  for (const auto& row : read_csv(tmp.file("a/cells.csv")))
+    if (row.at("frame") == "0") {
+      ++frame0;
+      EXPECT_EQ(row.at("vx"), "nan");
+    }
+  EXPECT_EQ(frame0, 9);
 }

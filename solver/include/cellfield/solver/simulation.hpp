@@ -1,6 +1,7 @@
 #pragma once
 // The multiphase-field simulation: N cells on their patches, the global sum
 // fields, the energy terms, the activity model and the time step.
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -44,7 +45,8 @@ class Simulation {
   // number of steps taken.
   long advance_to(double t_target, long max_steps = -1);
   // Passive relaxation (v0 = 0, model frozen), not counted in time or steps.
-  void relax(double duration);
+  // The implicit scheme calls `progress` with the relaxed time after each step.
+  void relax(double duration, const std::function<void(double)>& progress = {});
 
   long step_index() const { return step_; }
   // What the steps since the last reset_step_stats() did (implicit scheme).
