@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -25,6 +26,7 @@ namespace {
 struct DefectCliOptions {
   input::InputOptions in;
   double coarse_length = io::kNaN;
+  double min_coverage = analysis::kDefaultMinCoverage;
   std::string tensor = "auto";
   std::string method = "degenerate";
   double max_displacement = io::kNaN;
@@ -37,6 +39,7 @@ void run(const DefectCliOptions& o) {
   const auto source = input::open_input(o.in);
   analysis::DefectAnalysisOptions opts;
   opts.nematic.coarse_length = o.coarse_length;
+  opts.nematic.min_coverage = o.min_coverage;
   opts.nematic.tensor = analysis::parse_cell_tensor(o.tensor);
   opts.method = o.method == "winding" ? analysis::DefectMethod::winding
                                       : analysis::DefectMethod::degenerate;
@@ -57,6 +60,7 @@ void run(const DefectCliOptions& o) {
   io::write_csv(res.director, (dir / "director.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   io::write_json(res.summary, (dir / "summary.json").string());
+  for (const std::string& w : res.warnings) std::cerr << "cellfield: warning: " << w << "\n";
   const auto& s = res.summary;
   std::cout << fmt::format(
       "{}: {} frames, {} +1/2 and {} -1/2 detections, {} tracks, {} creations, {} "
@@ -79,8 +83,14 @@ void register_analyze_defects(CLI::App& analyze) {
   input::add_input_options(cmd, o->in);
   cmd->add_option("--coarse-length", o->coarse_length,
                   "standard deviation of the Gaussian coarse-graining of the nematic field, "
-                  "length units (default: the mean cell radius sqrt(<A>/pi); 0 = none)")
+                  "length units (default: the mean cell radius sqrt(<A>/pi); 0 = none, "
+                  "simulations only)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--min-coverage", o->min_coverage,
+                  "smallest coarse-grained cell coverage (fraction of the image near a point "
+                  "covered by cells) where defects are searched")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--tensor", o->tensor,
                   "per-cell tensor: shape (phase-field gradients, MODEL.md), moment (second "
                   "moments, traceless, normalised), auto (shape for simulations, moment for "
@@ -106,7 +116,12 @@ void register_analyze_defects(CLI::App& analyze) {
   cmd->add_option("--figure-frame", o->figure_frame, "frame of the director-field figure")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->callback([o]() { run(*o); });
+  cmd->callback([o, cmd]() {
+    // NaN means "the default" inside; given on the command line it is refused.
+    if (cmd->count("--coarse-length") > 0 && std::isnan(o->coarse_length))
+      throw Error("--coarse-length must be a finite number, got nan");
+    run(*o);
+  });
 }
 
 }  // namespace cellfield::apps

@@ -59,6 +59,19 @@ nlohmann::json grid_json(const io::Grid& g) {
   return {{"nx", g.nx}, {"ny", g.ny}, {"h", g.h}, {"periodic", g.periodic}};
 }
 
+// "0-4, 7, 9-10" for sorted frame indices.
+std::string frame_list(const std::vector<int>& f) {
+  std::string out;
+  for (std::size_t i = 0; i < f.size();) {
+    std::size_t j = i;
+    while (j + 1 < f.size() && f[j + 1] == f[j] + 1) ++j;
+    if (!out.empty()) out += ", ";
+    out += j == i ? std::to_string(f[i]) : fmt::format("{}-{}", f[i], f[j]);
+    i = j + 1;
+  }
+  return out;
+}
+
 double valid_area(const NematicField& nf) {
   const long n = long(std::count(nf.valid.begin(), nf.valid.end(), 1));
   return double(n) * nf.grid.h * nf.grid.h;
@@ -86,6 +99,8 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   io::Grid grid;
   double radius = 0, coarse = 0, area_sum = 0;
   long unmatched = 0, n_other = 0;
+  double covered_sum = 0, valid_sum = 0, partial_valid_sum = 0;
+  std::vector<int> empty_frames, partial_frames;
   DefectOptions det = opts.detect;
   NematicOptions nopt = opts.nematic;
   const DefectMethod other =
@@ -102,6 +117,14 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
     }
     const NematicField nf = nematic_field(f, fc.shapes, nopt, is_image);
     area_sum += valid_area(nf);
+    covered_sum += nf.covered_fraction;
+    valid_sum += nf.valid_fraction;
+    if (nf.valid_fraction == 0) {
+      empty_frames.push_back(k);
+    } else if (nf.valid_fraction < kWarnValidFraction) {
+      partial_frames.push_back(k);
+      partial_valid_sum += nf.valid_fraction;
+    }
     std::vector<Defect> d = find_defects(nf, opts.method, det);
     const std::vector<Defect> d2 = find_defects(nf, other, det);
     // Both methods see the same plaquettes; a half-diagonal apart is the same defect.
@@ -188,6 +211,20 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   const int nf = int(per_frame.size());
   const double area = area_sum / nf;
   const double duration = times.back() - times.front();
+  if (!empty_frames.empty())
+    res.warnings.push_back(fmt::format(
+        "frames {} ({} of {}): no point of the image has a coarse-grained cell coverage of at "
+        "least {} (cells cover {:.1f} % of the image on average), so no defect could be "
+        "detected there; the cells are too sparse for a nematic field at --coarse-length {} "
+        "(a larger one, or a lower --min-coverage, may do)",
+        frame_list(empty_frames), empty_frames.size(), nf, nopt.min_coverage,
+        100 * covered_sum / nf, coarse));
+  if (!partial_frames.empty())
+    res.warnings.push_back(fmt::format(
+        "frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
+        "rest has a coarse-grained cell coverage below {} (empty background or sparse cells)",
+        frame_list(partial_frames), partial_frames.size(), nf,
+        100 * partial_valid_sum / double(partial_frames.size()), nopt.min_coverage));
   nlohmann::json& s = res.summary;
   s["schema"] = kDefectAnalysisSchema;
   s["input"] = source.description();
@@ -220,6 +257,10 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   s["methods_unmatched"] = unmatched;
   s["mean_cell_radius"] = radius;
   s["coarse_length"] = coarse;
+  s["min_coverage"] = nopt.min_coverage;
+  s["covered_fraction"] = covered_sum / nf;
+  s["valid_fraction"] = valid_sum / nf;
+  s["warnings"] = res.warnings;
   s["max_displacement"] = topt.max_displacement;
   s["memory"] = topt.memory;
   s["pair_distance"] = topt.pair_distance;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "cellfield/io/error.hpp"
 #include "fft_util.hpp"
 
@@ -88,6 +90,23 @@ double sample_bilinear(const std::vector<double>& f, const io::Grid& g, double x
          fv * ((1 - fu) * at(i0, j1) + fu * at(i1, j1));
 }
 
+void check_coarse_length(double length, const io::Grid& g, bool is_image) {
+  if (!std::isfinite(length))
+    throw Error(fmt::format("--coarse-length must be a finite number, got {}", length));
+  if (length < 0) throw Error(fmt::format("--coarse-length must not be negative, got {}", length));
+  const double extent = std::max(g.lx(), g.ly());
+  if (length > extent)
+    throw Error(fmt::format("--coarse-length {} is larger than the {} x {} domain: the "
+                            "coarse-grained field would be one average",
+                            length, g.lx(), g.ly()));
+  if (is_image && length < g.h)
+    throw Error(fmt::format(
+        "--coarse-length {} is below one pixel ({}): label cells give a piecewise-constant "
+        "tensor with gaps between cells, and without smoothing every junction and gap makes "
+        "spurious defects; use about a cell radius (the default, when the option is left out)",
+        length, g.h));
+}
+
 NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>& shapes,
                            const NematicOptions& opts, bool is_image) {
   const io::Grid& g = frame.grid;
@@ -101,7 +120,9 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
   nf.coverage.assign(n, 0.0);
   nf.mean_cell_radius = mean_cell_radius(shapes);
   nf.coarse_length = std::isnan(opts.coarse_length) ? nf.mean_cell_radius : opts.coarse_length;
-  if (nf.coarse_length < 0) throw Error("coarse-graining length must not be negative");
+  check_coarse_length(nf.coarse_length, g, is_image);
+  if (!(opts.min_coverage > 0 && opts.min_coverage <= 1))
+    throw Error(fmt::format("--min-coverage must be in (0, 1], got {}", opts.min_coverage));
   const bool use_moment = opts.tensor == CellTensor::moment ||
                           (opts.tensor == CellTensor::automatic && is_image);
 
@@ -128,13 +149,51 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
         nf.coverage[k] += wt;
       }
   }
+  // The domain: the allowed points, or the whole grid.
+  std::vector<double> domain(n, 1.0);
+  if (!frame.allowed.empty())
+    for (std::size_t k = 0; k < n; ++k) domain[k] = frame.allowed[k] ? 1.0 : 0.0;
+  double covered = 0, dom = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    if (domain[k] > 0) covered += nf.coverage[k], dom += 1;
+  nf.covered_fraction = dom > 0 ? covered / dom : 0.0;
+
   const bool smooth = nf.coarse_length > 0;
-  if (smooth) gaussian_smooth({&nf.s11, &nf.s12, &nf.coverage}, g, nf.coarse_length);
-  nf.valid.assign(n, 1);
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!frame.allowed.empty() && !frame.allowed[k]) nf.valid[k] = 0;
-    if (smooth && nf.coverage[k] < opts.min_coverage) nf.valid[k] = 0;
+  if (smooth) {
+    // Normalised convolution: dividing by the smoothed coverage makes S the
+    // local mean tensor of the cells however sparse they are, and dividing the
+    // coverage by the smoothed domain makes it the covered fraction of the
+    // domain near the point, also at the image edge and next to walls.
+    const bool whole = frame.allowed.empty() && g.periodic;
+    if (whole)
+      gaussian_smooth({&nf.s11, &nf.s12, &nf.coverage}, g, nf.coarse_length);
+    else
+      gaussian_smooth({&nf.s11, &nf.s12, &nf.coverage, &domain}, g, nf.coarse_length);
+    // FFT round-off leaves values of order 1e-16 far from every cell: below
+    // this the point has no cell near it.
+    constexpr double kTiny = 1e-9;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double c = nf.coverage[k];
+      if (c > kTiny) {
+        nf.s11[k] /= c;
+        nf.s12[k] /= c;
+      } else {
+        nf.s11[k] = nf.s12[k] = 0;
+      }
+      const double d = whole ? 1.0 : domain[k];
+      nf.coverage[k] = d > kTiny ? std::max(0.0, c) / d : 0.0;
+    }
   }
+  nf.valid.assign(n, 1);
+  long n_valid = 0, n_domain = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const bool in_domain = frame.allowed.empty() || frame.allowed[k];
+    if (!in_domain) nf.valid[k] = 0;
+    if (smooth && !(nf.coverage[k] >= opts.min_coverage)) nf.valid[k] = 0;
+    n_domain += in_domain;
+    n_valid += nf.valid[k];
+  }
+  nf.valid_fraction = n_domain > 0 ? double(n_valid) / double(n_domain) : 0.0;
   return nf;
 }
 

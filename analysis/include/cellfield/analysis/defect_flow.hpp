@@ -4,6 +4,7 @@
 // stable column names and a JSON summary (docs/defects-and-flow.md lists every
 // column, key and default).
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "cellfield/analysis/defect_tracks.hpp"
@@ -38,7 +39,13 @@ struct DefectAnalysisResult {
   io::Table director;  // x,y,angle,order (figure frame)
   io::Table contours;  // frame,label,loop,x,y (figure frame)
   nlohmann::json summary;
+  // Frames or regions where too little of the image is covered by cells for
+  // defects to be detected (also in summary["warnings"]); the app prints them.
+  std::vector<std::string> warnings;
 };
+
+// Below this fraction of the domain searched (valid points), a frame is reported.
+inline constexpr double kWarnValidFraction = 0.9;
 
 inline constexpr const char* kDefectAnalysisSchema = "cellfield.analyze.defects/1";
 DefectAnalysisResult analyze_defects(const io::FrameSource& source,
