@@ -247,20 +247,38 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
   }
   constexpr double kShift = 0.25;  // pixels
   out.samples.reserve(m.points.size());
-  for (const Crossing& p : m.points) {
-    const double da = p.ia - p.a, db = p.ib - p.b;
-    const double len = std::hypot(da, db);
-    const double s = len > 0 ? std::min(kShift, len) / len : 0.0;
-    Vec2 q{(cell.patch.ox + p.a + s * da) * h, (cell.patch.oy + p.b + s * db) * h};
+  out.crossings.reserve(m.points.size());
+  out.inside_points.reserve(m.points.size());
+  auto wrap = [&](Vec2 q) {
     if (g.periodic) {
       q[0] -= g.lx() * std::floor(q[0] / g.lx());
       q[1] -= g.ly() * std::floor(q[1] / g.ly());
       if (q[0] >= g.lx()) q[0] = 0;  // floor rounding at the upper edge
       if (q[1] >= g.ly()) q[1] = 0;
     }
-    out.samples.push_back(q);
+    return q;
+  };
+  for (const Crossing& p : m.points) {
+    const double da = p.ia - p.a, db = p.ib - p.b;
+    const double len = std::hypot(da, db);
+    const double s = len > 0 ? std::min(kShift, len) / len : 0.0;
+    out.samples.push_back(wrap({(cell.patch.ox + p.a + s * da) * h, (cell.patch.oy + p.b + s * db) * h}));
+    out.crossings.push_back(wrap({(cell.patch.ox + p.a) * h, (cell.patch.oy + p.b) * h}));
+    out.inside_points.push_back(wrap({(cell.patch.ox + p.ia) * h, (cell.patch.oy + p.ib) * h}));
   }
+  out.binary = std::all_of(cell.phi.begin(), cell.phi.end(), [](float v) { return v == 1.0f || v == -1.0f; });
   return out;
+}
+
+double boundary_gap(const CellShape& a, std::size_t i, const CellShape& b, std::size_t j,
+                    const io::Grid& g) {
+  if (a.binary && b.binary) {
+    const Vec2 d = displacement(a.inside_points[i], b.inside_points[j], g);
+    const double dx = std::max(0.0, std::abs(d[0]) - g.h), dy = std::max(0.0, std::abs(d[1]) - g.h);
+    return std::hypot(dx, dy);
+  }
+  const Vec2 d = displacement(a.crossings[i], b.crossings[j], g);
+  return std::hypot(d[0], d[1]);
 }
 
 std::vector<CellShape> frame_shapes(const io::Frame& frame, double border_margin) {

@@ -57,19 +57,43 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   const int n_cells = int(shapes.size());
   topo.neighbours.resize(std::size_t(n_cells));
 
-  // Samples of touching cells sit 2 x 0.25 pixel apart across a gap; another
-  // half pixel of tolerance admits the diagonal pairs along a membrane.
-  const double d_max = o.max_gap + 1.0 * h;
-  const double d_max2 = d_max * d_max;
+  // Two samples of different cells bridge when
+  //  - they are at most max_gap + h apart (touching cells have samples half a
+  //    pixel apart; another half pixel admits the diagonal pairs along a
+  //    membrane), or
+  //  - the Euclidean distance between the cells' boundaries there
+  //    (boundary_gap: pixel squares for label masks, phi = 0 crossings for
+  //    phase fields) is positive and at most max_gap plus half a grid spacing
+  //    for the discretisation of the boundary, so that a gap of g pixels is
+  //    bridged at --max-gap g whatever its direction.
+  // Pixels that touch (gap 0, edge or corner) are left to the first rule, which
+  // keeps a corner contact from being a membrane.
+  const double gap_max = o.max_gap + 0.5 * h;
+  const double near = o.max_gap + 1.0 * h;
+  // Samples lie within 0.75 sqrt(2) h of their pixel square or crossing: no
+  // bridging pair is farther apart than this (for the periodic halo).
+  const double d_max = std::max(near, gap_max + 2.2 * h);
 
   // Sample list: originals first, then periodic images within a halo.
   std::vector<std::pair<Point, int>> pts;
-  std::vector<int> cell_of;
-  for (int c = 0; c < n_cells; ++c)
-    for (const Vec2& s : shapes[std::size_t(c)].samples) {
-      pts.emplace_back(Point(s[0], s[1]), int(cell_of.size()));
+  std::vector<int> cell_of, sample_of;
+  for (int c = 0; c < n_cells; ++c) {
+    const auto& smp = shapes[std::size_t(c)].samples;
+    for (std::size_t k = 0; k < smp.size(); ++k) {
+      pts.emplace_back(Point(smp[k][0], smp[k][1]), int(cell_of.size()));
       cell_of.push_back(c);
+      sample_of.push_back(int(k));
     }
+  }
+  // Do the boundaries at points i and j (indices into pts) bridge?
+  auto bridges = [&](int i, int j) {
+    if (CGAL::squared_distance(pts[std::size_t(i)].first, pts[std::size_t(j)].first) <= near * near)
+      return true;
+    const int ci = cell_of[std::size_t(i)], cj = cell_of[std::size_t(j)];
+    const double gap = boundary_gap(shapes[std::size_t(ci)], std::size_t(sample_of[std::size_t(i)]),
+                                    shapes[std::size_t(cj)], std::size_t(sample_of[std::size_t(j)]), g);
+    return gap > 0 && gap <= gap_max;
+  };
   const int n_orig = int(cell_of.size());
   if (n_orig < 3) return topo;
   if (g.periodic) {
@@ -86,6 +110,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
       auto add = [&](int ix, int iy) {
         pts.emplace_back(Point(x + ix * lx, y + iy * ly), int(cell_of.size()));
         cell_of.push_back(cell_of[std::size_t(i)]);
+        sample_of.push_back(sample_of[std::size_t(i)]);
       };
       if (sx) add(sx, 0);
       if (sy) add(0, sy);
@@ -109,7 +134,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     if (c1 == c2) continue;
     const Point& p1 = v1->point();
     const Point& p2 = v2->point();
-    if (CGAL::squared_distance(p1, p2) > d_max2) continue;
+    if (!bridges(v1->info(), v2->info())) continue;
     if (!in_box(0.5 * (p1.x() + p2.x()), 0.5 * (p1.y() + p2.y()))) continue;  // one image per edge
     const auto g2 = f->neighbor(i);
     double len = 0;
@@ -133,17 +158,18 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   };
   std::vector<Candidate> cand;
   for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
-    int c[3];
+    int c[3], id[3];
     Point p[3];
     for (int k = 0; k < 3; ++k) {
-      c[k] = cell_of[std::size_t(f->vertex(k)->info())];
+      id[k] = f->vertex(k)->info();
+      c[k] = cell_of[std::size_t(id[k])];
       p[k] = f->vertex(k)->point();
     }
     if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
-    int bridges = 0;
+    int n_bridges = 0;
     for (int k = 0; k < 3; ++k)
-      if (CGAL::squared_distance(p[k], p[(k + 1) % 3]) <= d_max2) ++bridges;
-    if (bridges < 2) continue;
+      if (bridges(id[k], id[(k + 1) % 3])) ++n_bridges;
+    if (n_bridges < 2) continue;
     const double x = (p[0].x() + p[1].x() + p[2].x()) / 3, y = (p[0].y() + p[1].y() + p[2].y()) / 3;
     if (!in_box(x, y)) continue;
     cand.push_back({{x, y}, {c[0], c[1], c[2]}});

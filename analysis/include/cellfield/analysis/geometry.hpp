@@ -37,7 +37,21 @@ struct CellShape {
   // They feed the neighbour triangulation; the inward shift keeps the samples of
   // two touching cells apart.
   std::vector<Vec2> samples;
+  // Per sample: the phi = 0 crossing it was moved from, and the inside end of
+  // the crossed grid edge (same coordinates as the samples).
+  std::vector<Vec2> crossings;
+  std::vector<Vec2> inside_points;
+  // phi is +1 / -1 only (a label mask): its boundary is the outline of its pixels.
+  bool binary = false;
 };
+
+// Euclidean distance between the boundaries of two cells at their samples i
+// (of a) and j (of b): for two label masks the distance between the pixel
+// squares the samples belong to (sqrt(max(|dx| - h, 0)^2 + max(|dy| - h, 0)^2)
+// of the pixel centres, so a gap of g empty pixels measures g in any
+// direction); otherwise the distance between the phi = 0 crossings.
+double boundary_gap(const CellShape& a, std::size_t i, const CellShape& b, std::size_t j,
+                    const io::Grid& grid);
 
 // Marching squares on phi = 0; values outside the patch count as outside, so
 // every contour closes. Saddles are resolved by the mean of the four corners.
