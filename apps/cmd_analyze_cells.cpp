@@ -26,6 +26,8 @@ struct AnalyzeCellsOptions {
   double max_gap = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
+  double min_exposed = io::kNaN;
+  std::string rim = "auto";
   std::string kgamma = "ar";
   bool include_border = false;
 };
@@ -37,6 +39,8 @@ void run(const AnalyzeCellsOptions& o) {
   opts.topology.max_gap = o.max_gap;
   opts.topology.merge_length = o.merge_length;
   opts.topology.min_contact = o.min_contact;
+  opts.topology.min_exposed = o.min_exposed;
+  opts.rim = analysis::parse_rim_cells(o.rim);
   opts.include_border = o.include_border;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
 
@@ -84,8 +88,19 @@ void register_analyze_cells(CLI::App& analyze) {
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
       ->check(CLI::IsMember({"ar", "atia"}))
       ->capture_default_str();
+  cmd->add_option("--rim-cells", o->rim,
+                  "flag cells facing unlabelled background (a stretch of boundary of at least "
+                  "--min-exposed with no cell within --max-gap) as on_border: auto = for label "
+                  "images and confinements, not for unconfined simulations")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--min-exposed", o->min_exposed,
+                  "shortest stretch of boundary facing background that makes a rim cell, length "
+                  "units (default: max_gap + 2 pixels / grid spacings)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--include-border", o->include_border,
-                "count cells touching the image border or a wall in the statistics");
+                "count cells touching the image border, a wall or the background in the "
+                "statistics");
   cmd->callback([o]() { run(*o); });
 }
 

@@ -15,6 +15,13 @@
 
 namespace cellfield::analysis {
 
+RimCells parse_rim_cells(const std::string& name) {
+  if (name == "auto") return RimCells::automatic;
+  if (name == "on") return RimCells::on;
+  if (name == "off") return RimCells::off;
+  throw Error("unknown rim-cell mode '" + name + "' (expected auto, on or off)");
+}
+
 double border_margin(const io::Grid& grid, const TopologyOptions& resolved) {
   return grid.h + resolved.max_gap;
 }
@@ -38,6 +45,19 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   const TopologyOptions topo = opts.topology.resolved(frame.grid.h);
   fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));
   fa.topology = frame_topology(frame, fa.shapes, topo);
+  bool rim = opts.rim == RimCells::on;
+  if (opts.rim == RimCells::automatic) {
+    const bool image = std::all_of(fa.shapes.begin(), fa.shapes.end(),
+                                   [](const CellShape& s) { return s.binary; });
+    rim = image || !frame.allowed.empty();
+  }
+  fa.rim.assign(fa.shapes.size(), 0);
+  if (rim)
+    for (std::size_t i = 0; i < fa.shapes.size(); ++i)
+      if (fa.topology.exposed_length[i] >= fa.topology.options.min_exposed) {
+        fa.rim[i] = 1;
+        fa.shapes[i].geometry.on_border = true;
+      }
   std::vector<Vec2> centres;
   centres.reserve(fa.shapes.size());
   for (const auto& s : fa.shapes) centres.push_back(s.geometry.com);
@@ -83,6 +103,7 @@ struct Row {
   int q;
   double psi6;
   Vec2 v;
+  bool rim;
 };
 
 }  // namespace
@@ -146,7 +167,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     }
     for (std::size_t i = 0; i < fa.shapes.size(); ++i)
       rows.push_back({k, frame.time, frame.cells[i].label, step.track[i], fa.shapes[i].geometry,
-                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i]});
+                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i],
+                      fa.rim[i] != 0});
     for (std::size_t v = 0; v < fa.topology.vertices.size(); ++v) {
       const Vertex& vx = fa.topology.vertices[v];
       res.vertices.add_row({std::int64_t(k), vx.position[0], vx.position[1],
@@ -169,9 +191,10 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<int> q_used;
   std::vector<double> ar_used, psi_used;
   std::vector<std::size_t> used_rows;
-  long n_border = 0;
+  long n_border = 0, n_rim = 0;
   for (std::size_t r = 0; r < rows.size(); ++r) {
     if (rows[r].geo.on_border) ++n_border;
+    if (rows[r].rim) ++n_rim;
     if (rows[r].geo.on_border && !opts.include_border) continue;
     used_rows.push_back(r);
     q_used.push_back(rows[r].q);
@@ -184,13 +207,15 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
 
   res.cells =
       io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter", "aspect_ratio",
-                 "orientation", "S11", "S12", "q", "on_border", "psi6", "vx", "vy", "kgamma_x"});
+                 "orientation", "S11", "S12", "q", "on_border", "psi6", "vx", "vy", "kgamma_x",
+                 "rim"});
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const Row& w = rows[r];
     res.cells.add_row({std::int64_t(w.frame), w.time, std::int64_t(w.label), std::int64_t(w.track),
                        w.geo.com[0], w.geo.com[1], w.geo.area, w.geo.perimeter, w.geo.aspect_ratio,
                        w.geo.orientation, w.geo.shape[0], w.geo.shape[1], std::int64_t(w.q),
-                       std::int64_t(w.geo.on_border ? 1 : 0), w.psi6, w.v[0], w.v[1], x_row[r]});
+                       std::int64_t(w.geo.on_border ? 1 : 0), w.psi6, w.v[0], w.v[1], x_row[r],
+                       std::int64_t(w.rim ? 1 : 0)});
   }
   // Per track: the time average of psi6 and of the speed.
   struct TrackSum {
@@ -231,6 +256,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["n_cells"] = rows.size();
   s["n_cells_used"] = used_rows.size();
   s["n_border_cells"] = n_border;
+  s["n_rim_cells"] = n_rim;
   if (source.is_simulation()) {
     s["covered_fraction"] = covered_sum / n_frames;
     s["overlap_fraction"] = overlap_sum / n_frames;
@@ -244,6 +270,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["max_gap"] = resolved.max_gap;
   s["merge_length"] = resolved.merge_length;
   s["min_contact"] = resolved.min_contact;
+  s["min_exposed"] = resolved.min_exposed;
+  s["rim_cells"] = opts.rim == RimCells::automatic ? "auto" : (opts.rim == RimCells::on ? "on" : "off");
   s["solid_threshold"] = kSolidThreshold;
   s["n_vertices"] = n_vertices;
   s["n_vertices_all"] = n_vertices_all;

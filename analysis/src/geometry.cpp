@@ -237,12 +237,15 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
     for (int start : m.edge_of_point) {
       if (done[start] || next[start] < 0) continue;
       Contour c;
+      std::vector<int> idx;
       for (int e = start; e >= 0 && !done[e]; e = next[e]) {
         done[e] = 1;
         const Crossing& p = m.points[m.point_index[e]];
         c.push_back({(cell.patch.ox + p.a) * h, (cell.patch.oy + p.b) * h});
+        idx.push_back(m.point_index[e]);
       }
       out.contours.push_back(std::move(c));
+      out.contour_samples.push_back(std::move(idx));
     }
   }
   constexpr double kShift = 0.25;  // pixels

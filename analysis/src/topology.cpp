@@ -44,6 +44,7 @@ TopologyOptions TopologyOptions::resolved(double h) const {
   if (std::isnan(o.max_gap)) o.max_gap = 2 * h;
   if (std::isnan(o.merge_length)) o.merge_length = std::max(1.5 * h, 0.5 * o.max_gap + 0.5 * h);
   if (std::isnan(o.min_contact)) o.min_contact = 1.5 * h;
+  if (std::isnan(o.min_exposed)) o.min_exposed = o.max_gap + 2 * h;
   return o;
 }
 
@@ -76,13 +77,14 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
 
   // Sample list: originals first, then periodic images within a halo.
   std::vector<std::pair<Point, int>> pts;
-  std::vector<int> cell_of, sample_of;
+  std::vector<int> cell_of, sample_of, original;
   for (int c = 0; c < n_cells; ++c) {
     const auto& smp = shapes[std::size_t(c)].samples;
     for (std::size_t k = 0; k < smp.size(); ++k) {
       pts.emplace_back(Point(smp[k][0], smp[k][1]), int(cell_of.size()));
       cell_of.push_back(c);
       sample_of.push_back(int(k));
+      original.push_back(int(original.size()));
     }
   }
   // Do the boundaries at points i and j (indices into pts) bridge?
@@ -95,7 +97,9 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     return gap > 0 && gap <= gap_max;
   };
   const int n_orig = int(cell_of.size());
+  topo.exposed_length.assign(std::size_t(n_cells), 0.0);
   if (n_orig < 3) return topo;
+  std::vector<char> bridged(std::size_t(n_orig), 0);  // per original sample
   if (g.periodic) {
     // CGAL 5.5's periodic triangulation needs a square box; simulation boxes can
     // be rectangular, so the periodic images within a halo are added instead.
@@ -111,6 +115,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
         pts.emplace_back(Point(x + ix * lx, y + iy * ly), int(cell_of.size()));
         cell_of.push_back(cell_of[std::size_t(i)]);
         sample_of.push_back(sample_of[std::size_t(i)]);
+        original.push_back(i);
       };
       if (sx) add(sx, 0);
       if (sy) add(0, sy);
@@ -135,6 +140,8 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     const Point& p1 = v1->point();
     const Point& p2 = v2->point();
     if (!bridges(v1->info(), v2->info())) continue;
+    bridged[std::size_t(original[std::size_t(v1->info())])] = 1;
+    bridged[std::size_t(original[std::size_t(v2->info())])] = 1;
     if (!in_box(0.5 * (p1.x() + p2.x()), 0.5 * (p1.y() + p2.y()))) continue;  // one image per edge
     const auto g2 = f->neighbor(i);
     double len = 0;
@@ -150,6 +157,56 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     }
   }
   for (auto& nb : topo.neighbours) std::sort(nb.begin(), nb.end());
+
+  // Exposed boundary: the longest circular run of unbridged samples along each
+  // contour, measured along the contour. Samples within max_gap + h of the
+  // edge of a bounded grid face the field of view's edge, not background.
+  if (!g.periodic) {
+    const double m = o.max_gap + h;
+    for (int i = 0; i < n_orig; ++i) {
+      const double x = pts[std::size_t(i)].first.x(), y = pts[std::size_t(i)].first.y();
+      if (x < m || y < m || x > (g.nx - 1) * h - m || y > (g.ny - 1) * h - m) bridged[std::size_t(i)] = 1;
+    }
+  }
+  {
+    int first = 0;  // index of the cell's first sample in the original list
+    for (int c = 0; c < n_cells; ++c) {
+      const CellShape& sh = shapes[std::size_t(c)];
+      double best = 0;
+      for (std::size_t l = 0; l < sh.contours.size(); ++l) {
+        const Contour& ct = sh.contours[l];
+        const std::vector<int>& idx = sh.contour_samples[l];
+        const std::size_t n = idx.size();
+        if (n == 0) continue;
+        auto exposed = [&](std::size_t k) { return !bridged[std::size_t(first + idx[k % n])]; };
+        std::size_t start = n;  // a bridged point to start from (none: the whole loop)
+        for (std::size_t k = 0; k < n; ++k)
+          if (!exposed(k)) {
+            start = k;
+            break;
+          }
+        if (start == n) {
+          double len = 0;
+          for (std::size_t k = 0; k < n; ++k)
+            len += std::hypot(ct[(k + 1) % n][0] - ct[k][0], ct[(k + 1) % n][1] - ct[k][1]);
+          best = std::max(best, len);
+          continue;
+        }
+        double run = 0;
+        for (std::size_t s = 1; s <= n; ++s) {
+          const std::size_t k = start + s, kp = k - 1;
+          if (exposed(k) && exposed(kp)) {
+            run += std::hypot(ct[k % n][0] - ct[kp % n][0], ct[k % n][1] - ct[kp % n][1]);
+            best = std::max(best, run);
+          } else {
+            run = 0;
+          }
+        }
+      }
+      topo.exposed_length[std::size_t(c)] = best;
+      first += int(sh.samples.size());
+    }
+  }
 
   // Junction triangles -> vertex candidates.
   struct Candidate {

@@ -57,11 +57,21 @@ TEST(AnalyzeCells, CellsTouchingAWallAreFlagged) {
   f.allowed.assign(std::size_t(img.nx) * img.ny, 1);
   for (int y = 0; y < img.ny; ++y)
     for (int x = 0; x < 20; ++x) f.allowed[std::size_t(y) * img.nx + x] = 0;
-  const auto fa = analysis::analyze_frame(f, {});
+  analysis::CellAnalysisOptions no_rim;
+  no_rim.rim = analysis::RimCells::off;
+  const auto fa = analysis::analyze_frame(f, no_rim);
   for (std::size_t i = 0; i < f.cells.size(); ++i) {
     const int col = (f.cells[i].label - 1) % 6;
     // The image border is 20 pixels away everywhere except the wall side.
     EXPECT_EQ(fa.shapes[i].geometry.on_border, col == 0) << "cell " << f.cells[i].label;
+  }
+  // With rim cells (the default) the other outer cells, which face 20 pixels
+  // of unlabelled background, are flagged too.
+  const auto rim = analysis::analyze_frame(f, {});
+  for (std::size_t i = 0; i < f.cells.size(); ++i) {
+    const int col = (f.cells[i].label - 1) % 6, row = (f.cells[i].label - 1) / 6;
+    const bool outer = col == 0 || col == 5 || row == 0 || row == 4;
+    EXPECT_EQ(rim.shapes[i].geometry.on_border, outer) << "cell " << f.cells[i].label;
   }
 }
 

@@ -15,9 +15,17 @@
 
 namespace cellfield::analysis {
 
+// Which frames get rim cells (cells facing unlabelled background, see
+// topology.hpp) flagged on_border: automatic = label images and frames with a
+// wall mask (confinements), not unconfined simulations, whose gaps between
+// cells at rest can exceed the default max_gap everywhere.
+enum class RimCells { automatic, on, off };
+RimCells parse_rim_cells(const std::string& name);  // "auto" | "on" | "off"
+
 struct CellAnalysisOptions {
-  TopologyOptions topology;     // max_gap, merge_length, min_contact
-  bool include_border = false;  // count border / wall cells in the statistics
+  TopologyOptions topology;     // max_gap, merge_length, min_contact, min_exposed
+  RimCells rim = RimCells::automatic;
+  bool include_border = false;  // count border / wall / rim cells in the statistics
   KGammaVariable kgamma = KGammaVariable::ar;
   int contour_frame = 0;  // frame whose contours go to the contours table (-1: none)
 };
@@ -28,6 +36,7 @@ struct FrameAnalysis {
   Topology topology;
   std::vector<double> psi6;            // |psi6| per cell
   std::vector<char> vertex_on_border;  // per vertex: within reach of the image border
+  std::vector<char> rim;               // per cell: faces unlabelled background (also on_border)
 };
 
 // Border margin (length) used for the on_border flag: one pixel plus max_gap,
@@ -48,7 +57,7 @@ Coverage frame_coverage(const io::Frame& frame);
 
 struct CellAnalysisResult {
   io::Table cells;     // frame,time,label,track,x,y,area,perimeter,aspect_ratio,orientation,
-                       // S11,S12,q,on_border,psi6,vx,vy,kgamma_x
+                       // S11,S12,q,on_border,psi6,vx,vy,kgamma_x,rim
   io::Table vertices;  // frame,x,y,degree,on_border
   io::Table msd;       // lag,time,msd,n
   io::Table tracks;    // track,label,first_frame,last_frame,n_frames,mean_psi6,mean_speed,on_border

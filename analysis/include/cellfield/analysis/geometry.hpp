@@ -32,6 +32,8 @@ struct CellGeometry {
 struct CellShape {
   CellGeometry geometry;
   std::vector<Contour> contours;
+  // Per contour, the index of the sample of each of its points (in order).
+  std::vector<std::vector<int>> contour_samples;
   // Points on the phi = 0 crossings moved a quarter pixel into the cell, one per
   // crossed grid edge, physical coordinates wrapped into the box when periodic.
   // They feed the neighbour triangulation; the inward shift keeps the samples of

@@ -9,6 +9,8 @@
 // cluster (single linkage within merge_length) of Delaunay triangles whose
 // three samples belong to three different cells and at least two of whose
 // sides bridge a gap; its degree is the number of distinct cells in the cluster.
+// A cell whose boundary has a stretch of at least min_exposed bridged to no
+// other cell faces unlabelled background (the rim of the tissue, a hole).
 #include <vector>
 
 #include "cellfield/analysis/geometry.hpp"
@@ -21,6 +23,9 @@ struct TopologyOptions {
   double max_gap = io::kNaN;       // default 2 h
   double merge_length = io::kNaN;  // default max(1.5 h, (max_gap + h) / 2)
   double min_contact = io::kNaN;   // default 1.5 h
+  // A stretch of a cell's boundary at least this long with no other cell
+  // within max_gap makes the cell touch the background (a rim cell).
+  double min_exposed = io::kNaN;   // default max_gap + 2 h
 
   TopologyOptions resolved(double h) const;  // defaults filled in
 };
@@ -40,6 +45,9 @@ struct Topology {
   std::vector<std::vector<int>> neighbours;  // per cell, sorted cell indices
   std::vector<Contact> contacts;             // every bridged pair, also those below min_contact
   std::vector<Vertex> vertices;              // sorted by (y, x)
+  // Per cell: the longest stretch of its boundary (length units, along its
+  // contour) whose samples bridge to no other cell: it faces the background.
+  std::vector<double> exposed_length;
   TopologyOptions options;                   // as resolved
 };
 
