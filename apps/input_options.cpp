@@ -30,7 +30,7 @@ class StrideSource final : public io::FrameSource {
 
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
   cmd->add_option("INPUT", o.input,
-                  "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, "
+                  "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, NumPy array (.npy), "
                   "file.h5:/dataset, or a folder of numbered images")
       ->required();
   cmd->add_option("--out", o.out, "output folder (created if needed)")->required();

@@ -4,5 +4,6 @@ set(CELLFIELD_IO_IMAGE_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/table.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/label_image.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/image_readers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/npy.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/image_source.cpp
 )

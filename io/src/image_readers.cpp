@@ -21,16 +21,30 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "hdf5_util.hpp"
+#include "npy.hpp"
 
 namespace cellfield::io {
 
 namespace fs = std::filesystem;
 
+namespace detail {
+
+std::uint32_t to_label(double v, const std::string& where) {
+  if (!(v >= 0.0) || v > double(std::numeric_limits<std::uint32_t>::max()) || v != std::floor(v))
+    throw InputError(
+        fmt::format("{}: pixel value {} is not a label (labels are non-negative integers; "
+                    "is this an intensity image rather than a segmentation?)",
+                    where, v));
+  return std::uint32_t(v);
+}
+
+}  // namespace detail
+
 namespace {
 
 // ---------------------------------------------------------------- common ----
 
-enum class Container { tiff, png, hdf5 };
+enum class Container { tiff, png, hdf5, npy };
 
 struct Entry {
   Container kind;
@@ -51,15 +65,7 @@ bool has_ext(const fs::path& p, std::initializer_list<const char*> exts) {
   return false;
 }
 
-// Checks that a decoded value is a usable label and converts it.
-inline std::uint32_t to_label(double v, const std::string& where) {
-  if (!(v >= 0.0) || v > double(std::numeric_limits<std::uint32_t>::max()) || v != std::floor(v))
-    throw InputError(
-        fmt::format("{}: pixel value {} is not a label (labels are non-negative integers; "
-                    "is this an intensity image rather than a segmentation?)",
-                    where, v));
-  return std::uint32_t(v);
-}
+using detail::to_label;
 
 // ------------------------------------------------------------------ TIFF ----
 
@@ -424,6 +430,7 @@ struct LabelStack::Impl {
   std::vector<Entry> entries;
   bool hdf5_stack = false;
   int tiff_pages = 1;  // pages of a single TIFF stack (for messages)
+  npy::Header npy;     // a NumPy array
   // A TIFF stack stays open between reads (frames are read one after the other).
   mutable std::unique_ptr<TiffHandle> tiff;
   mutable std::string tiff_file;
@@ -495,6 +502,19 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
         size_check(pg.w, pg.h, fmt::format("page {}", k));
         entries.push_back({Container::tiff, input, "", k});
       }
+    } else if (has_ext(p, {".npy"})) {
+      info_.kind = "NumPy";
+      impl_->npy = npy::read_header(input);
+      const auto& sh = impl_->npy.shape;
+      const bool stack = sh.size() == 3;
+      check_frame_size(sh[stack ? 2 : 1], sh[stack ? 1 : 0], max_pixels, fmt::format("'{}'", input));
+      if (stack && sh[0] > std::numeric_limits<int>::max())
+        throw InputError(fmt::format("'{}': {} frames is too many", input, sh[0]));
+      info_.ny = int(sh[stack ? 1 : 0]);
+      info_.nx = int(sh[stack ? 2 : 1]);
+      const int n = stack ? int(sh[0]) : 1;
+      if (n == 0) throw InputError(fmt::format("'{}': array holds no frame", input));
+      for (int k = 0; k < n; ++k) entries.push_back({Container::npy, input, "", k});
     } else if (has_ext(p, {".h5", ".hdf5", ".he5"})) {
       {
         H5Quiet quiet;
@@ -509,7 +529,8 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
           input, input));
     } else {
       throw InputError(fmt::format(
-          "'{}': unknown image type (expected .tif, .tiff, .png, file.h5:/dataset or a folder)",
+          "'{}': unknown image type (expected .tif, .tiff, .png, .npy, file.h5:/dataset or a "
+          "folder)",
           input));
     }
   } else {
@@ -541,6 +562,9 @@ LabelImage LabelStack::read(int k) const {
       break;
     case Container::hdf5:
       img = hdf5_read_slice(e);
+      break;
+    case Container::npy:
+      img = npy::read_frame(e.file, impl_->npy, e.index);
       break;
   }
   if (img.nx != info_.nx || img.ny != info_.ny)
