@@ -169,6 +169,64 @@ void decode_row(const unsigned char* buf, const TiffPage& p, std::uint32_t* out,
   }
 }
 
+// Axes from the metadata microscopes write into the first page's
+// ImageDescription: ImageJ ("ImageJ=...\nchannels=C\nslices=Z\nframes=T")
+// and OME-XML (<Pixels SizeC= SizeZ= SizeT=>). 0 where not stated.
+struct TiffAxes {
+  std::string kind;  // "ImageJ", "OME" or "" (no axis metadata)
+  long c = 0, z = 0, t = 0;
+};
+
+TiffAxes tiff_axes(TIFF* tif) {
+  TiffAxes a;
+  char* desc = nullptr;
+  if (!TIFFGetField(tif, TIFFTAG_IMAGEDESCRIPTION, &desc) || !desc) return a;
+  const std::string d(desc);
+  std::smatch m;
+  auto number = [&](const std::regex& re) {
+    return std::regex_search(d, m, re) ? std::stol(m[1].str().substr(0, 12)) : 0L;
+  };
+  if (d.rfind("ImageJ=", 0) == 0) {
+    a.kind = "ImageJ";
+    a.c = number(std::regex(R"((?:^|\n)channels=(\d+))"));
+    a.z = number(std::regex(R"((?:^|\n)slices=(\d+))"));
+    a.t = number(std::regex(R"((?:^|\n)frames=(\d+))"));
+  } else if (d.find("<OME") != std::string::npos && std::regex_search(d, m, std::regex(R"(<(?:\w+:)?Pixels\b[^>]*>)"))) {
+    a.kind = "OME";
+    const std::string px = m[0];
+    auto attr = [&](const char* name) {
+      std::smatch mm;
+      return std::regex_search(px, mm, std::regex(std::string("\\b") + name + R"re(\s*=\s*"(\d+)")re"))
+                 ? std::stol(mm[1].str().substr(0, 12))
+                 : 0L;
+    };
+    a.c = attr("SizeC");
+    a.z = attr("SizeZ");
+    a.t = attr("SizeT");
+  }
+  return a;
+}
+
+// Refuses stacks whose metadata give them a Z (or channel) axis: only T
+// becomes frames.
+void check_tiff_axes(const TiffAxes& a, const std::string& path, int pages) {
+  if (a.kind.empty()) return;
+  if (a.z > 1)
+    throw InputError(fmt::format(
+        "'{}' is a z-stack ({} metadata: {} z-slices{}): cellfield analyses 2-D label images, "
+        "one per time point; segment a projection (e.g. Fiji's Image > Stacks > Z Project) or "
+        "the slice you want, and save it, or a time series of them, as labels",
+        path, a.kind, a.z, a.t > 1 ? fmt::format(" x {} time points", a.t) : std::string()));
+  if (a.c > 1)
+    throw InputError(fmt::format(
+        "'{}' has {} channels ({} metadata): a label image has one; save the label channel "
+        "alone",
+        path, a.c, a.kind));
+  if (a.t > 1 && a.t != pages)
+    throw InputError(fmt::format("'{}': {} metadata state {} time points but the file has {} pages",
+                                 path, a.kind, a.t, pages));
+}
+
 int tiff_count_pages(const std::string& path) {
   TiffHandle t(path);
   int n = 0;
@@ -495,6 +553,9 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
       const int n = tiff_count_pages(input);
       impl_->tiff_pages = n;
       TiffHandle t(input);
+      const TiffAxes axes = tiff_axes(t.tif);
+      check_tiff_axes(axes, input, n);
+      info_.axes = axes.kind;
       for (int k = 0; k < n; ++k) {
         if (!TIFFSetDirectory(t.tif, tdir_t(k)))
           throw InputError(fmt::format("'{}' page {}: cannot select page", input, k));

@@ -37,7 +37,10 @@ struct ImageStackInfo {
   int nx = 0;
   int ny = 0;
   int n_frames = 0;
-  std::string kind;  // "TIFF", "PNG", "HDF5", "folder"
+  std::string kind;  // "TIFF", "PNG", "HDF5", "NumPy", "folder"
+  // Where the axes of a TIFF stack came from: "ImageJ" or "OME" metadata
+  // (Z and channel axes refused, T = frames), or "" (pages = frames).
+  std::string axes;
 };
 
 // An opened container of label frames. Throws InputError naming the file (and
