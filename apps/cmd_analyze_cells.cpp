@@ -30,6 +30,7 @@ struct AnalyzeCellsOptions {
   std::string rim = "auto";
   std::string kgamma = "ar";
   bool include_border = false;
+  int frame = analysis::kLastFrame;
 };
 
 void run(const AnalyzeCellsOptions& o) {
@@ -42,6 +43,10 @@ void run(const AnalyzeCellsOptions& o) {
   opts.topology.min_exposed = o.min_exposed;
   opts.rim = analysis::parse_rim_cells(o.rim);
   opts.include_border = o.include_border;
+  if (o.frame != analysis::kLastFrame && o.frame >= source->n_frames())
+    throw Error(fmt::format("--frame {} is beyond the {} frames of '{}'", o.frame, source->n_frames(),
+                            o.in.input));
+  opts.contour_frame = o.frame;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
 
   const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
@@ -83,6 +88,9 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--min-contact", o->min_contact,
                   "shortest membrane that makes two cells neighbours, length units (default: "
                   "1.5 grid spacings; shorter contacts are corner contacts)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--frame", o->frame,
+                  "frame of the cell map figure and of contours.csv (default: the last)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--kgamma-variable", o->kgamma,
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")

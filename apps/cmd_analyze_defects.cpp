@@ -32,7 +32,7 @@ struct DefectCliOptions {
   double max_displacement = io::kNaN;
   int memory = 3;
   double pair_distance = io::kNaN;
-  int figure_frame = 0;
+  int figure_frame = analysis::kLastFrame;
 };
 
 void run(const DefectCliOptions& o) {
@@ -46,7 +46,7 @@ void run(const DefectCliOptions& o) {
   opts.max_displacement = o.max_displacement;
   opts.memory = o.memory;
   opts.pair_distance = o.pair_distance;
-  if (o.figure_frame >= source->n_frames())
+  if (o.figure_frame != analysis::kLastFrame && o.figure_frame >= source->n_frames())
     throw Error(fmt::format("--figure-frame {} is beyond the {} frames of '{}'", o.figure_frame,
                             source->n_frames(), o.in.input));
   opts.figure_frame = o.figure_frame;
@@ -113,9 +113,9 @@ void register_analyze_defects(CLI::App& analyze) {
                   "largest +1/2 to -1/2 distance of a creation or annihilation pair, length "
                   "units (default: twice the mean cell radius)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--figure-frame", o->figure_frame, "frame of the director-field figure")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  cmd->add_option("--figure-frame,--frame", o->figure_frame,
+                  "frame of the director-field figure (default: the last)")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([o, cmd]() {
     // NaN means "the default" inside; given on the command line it is refused.
     if (cmd->count("--coarse-length") > 0 && std::isnan(o->coarse_length))

@@ -21,6 +21,7 @@ try:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     from matplotlib.collections import PolyCollection
     import numpy as np
 except ImportError as exc:  # the app treats this as a warning
@@ -123,9 +124,10 @@ def plot_cellmap(d, args):
     contours = read_csv(os.path.join(d, "contours.csv"))
     vertices = read_csv(os.path.join(d, "vertices.csv"))
     frame = args.frame
-    if frame is None:
-        frame = int(contours[0]["frame"]) if contours else 0
+    if frame is None:  # the frame the analysis wrote contours for (default: the last)
+        frame = int(contours[0]["frame"]) if contours else int(s.get("figure_frame", 0))
     info = {int(r["label"]): r for r in cells if int(r["frame"]) == frame}
+    time = next((num(r["time"]) for r in info.values()), math.nan)
     loops = {}
     for r in contours:
         if int(r["frame"]) != frame:
@@ -139,17 +141,20 @@ def plot_cellmap(d, args):
         polys.append(pts)
         qs.append(int(info[label]["q"]))
         border.append(info[label]["on_border"] == "1")
-    cmap = plt.get_cmap("viridis", 8)
+    # One colour per integer q, covering every q in the frame (at least 3..9).
+    qlo = min([3] + qs)
+    qhi = max([9] + qs)
+    cmap = plt.get_cmap("viridis", qhi - qlo + 1)
     if polys:
         pc = PolyCollection([p for p, b in zip(polys, border) if not b], cmap=cmap, edgecolors="k",
                             linewidths=0.4)
         pc.set_array(np.array([q for q, b in zip(qs, border) if not b], dtype=float))
-        pc.set_clim(2.5, 10.5)
+        pc.set_clim(qlo - 0.5, qhi + 0.5)
         ax.add_collection(pc)
         ax.add_collection(PolyCollection([p for p, b in zip(polys, border) if b], facecolors="0.85",
                                          edgecolors="0.4", linewidths=0.4, hatch="///",
-                                         label="border cell (excluded)"))
-        fig.colorbar(pc, ax=ax, label="coordination number q", ticks=range(3, 11))
+                                         label="border / rim cell (excluded)"))
+        fig.colorbar(pc, ax=ax, label="coordination number q", ticks=range(qlo, qhi + 1))
         allpts = np.array([pt for p in polys for pt in p])
         ax.set_xlim(allpts[:, 0].min(), allpts[:, 0].max())
         ax.set_ylim(allpts[:, 1].min(), allpts[:, 1].max())
@@ -164,7 +169,7 @@ def plot_cellmap(d, args):
         ax.invert_yaxis()  # image rows grow downwards
     ax.set_xlabel("x (length units)")
     ax.set_ylabel("y (length units)")
-    ax.set_title(f"Cells of frame {frame} coloured by q", fontsize=9)
+    ax.set_title(f"Cells of frame {frame} (t = {time:.4g}) coloured by q", fontsize=9)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     save(fig, d, "cellmap.png")
 
@@ -175,8 +180,28 @@ def plot_msd(d, args):
     fig, ax = plt.subplots(figsize=(5, 3.6))
     t = np.array([num(r["time"]) for r in rows])
     m = np.array([num(r["msd"]) for r in rows])
+    ok = (t > 0) & (m > 0) & np.isfinite(t) & np.isfinite(m)
+    t, m = t[ok], m[ok]
     if t.size:
         ax.loglog(t, m, "o-", ms=3, label="cells")
+        # Reference slopes through the first point: 1 (diffusive), 2 (ballistic).
+        tt = np.array([t[0], t[-1]])
+        ax.loglog(tt, m[0] * (tt / t[0]), "--", color="0.4", lw=1, label="slope 1 (diffusive)")
+        ax.loglog(tt, m[0] * (tt / t[0]) ** 2, ":", color="0.4", lw=1, label="slope 2 (ballistic)")
+        ax.set_ylim(0.5 * m.min(), 2 * m.max())
+    # Decades labelled 10^k; over less than two decades the 2 and 5 ticks in
+    # between are labelled too (plain numbers), so that every axis reads.
+    plain = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}")
+    for axis, vals in ((ax.xaxis, t), (ax.yaxis, m)):
+        axis.set_major_locator(matplotlib.ticker.LogLocator(base=10, numticks=12))
+        if vals.size and math.log10(vals.max() / vals.min()) < 2:
+            axis.set_minor_locator(matplotlib.ticker.LogLocator(base=10, subs=(2.0, 5.0), numticks=12))
+            axis.set_minor_formatter(plain)
+            axis.set_major_formatter(plain)
+        else:
+            axis.set_minor_locator(matplotlib.ticker.LogLocator(base=10, subs=np.arange(2, 10), numticks=12))
+            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.grid(True, which="major", lw=0.3, alpha=0.5)
     ax.set_xlabel("lag time (time units)")
     ax.set_ylabel("MSD (length units$^2$)")
     ax.set_title("Mean-square displacement of cell centres", fontsize=9)
@@ -306,7 +331,7 @@ def plot_defect_speeds(d, args):
 @subcommand("defect_motion", "direction of motion relative to the defect axis")
 def plot_defect_motion(d, args):
     steps = read_csv(os.path.join(d, "defect_steps.csv"))
-    fig, axes = plt.subplots(1, 2, figsize=(8, 3.6), subplot_kw={"projection": "polar"})
+    fig, axes = plt.subplots(1, 2, figsize=(8.4, 4.8), subplot_kw={"projection": "polar"})
     for ax, charge, color, span in ((axes[0], 0.5, "tab:red", 2 * np.pi),
                                     (axes[1], -0.5, "tab:blue", 2 * np.pi / 3)):
         a = np.array([num(r["motion_angle"]) for r in steps if num(r["charge"]) == charge])
@@ -315,15 +340,18 @@ def plot_defect_motion(d, args):
         edges = np.linspace(-span / 2, span / 2, nb + 1)
         if a.size:
             h, _ = np.histogram(a, bins=edges, density=True)
-            ax.bar(0.5 * (edges[1:] + edges[:-1]), h, width=np.diff(edges), color=color,
-                   alpha=0.6, label=f"{'+' if charge > 0 else '-'}1/2, n={a.size}")
-        else:
-            ax.plot([], [], color=color, label=f"{'+' if charge > 0 else '-'}1/2: no steps")
+            ax.bar(0.5 * (edges[1:] + edges[:-1]), h, width=np.diff(edges), color=color, alpha=0.6)
+        count = f"n = {a.size} steps" if a.size else "no steps"
+        # The count in the title instead of a legend, which would overlap the
+        # angle labels of a polar axes.
         ax.set_title(("+1/2: 0 = toward the head" if charge > 0 else
-                      "-1/2: 0 = along an arm (mod 120 deg)"), fontsize=8)
-        ax.legend(fontsize=7, loc="lower left")
+                      "-1/2: 0 = along an arm (mod 120 deg)") + f"\n{count}", fontsize=8, pad=14)
+        ax.tick_params(labelsize=7)
+        ax.set_rlabel_position(100)  # radial labels away from 0 and 180 deg
     fig.suptitle("Direction of defect motion relative to the defect axis (probability density)",
                  fontsize=9)
+    fig.tight_layout()
+    fig.subplots_adjust(top=0.82, bottom=0.06)  # room for the titles and the 270 deg label
     save(fig, d, "defect_motion.png")
 
 
@@ -418,7 +446,8 @@ def main():
     for name, (_, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text)
         p.add_argument("dir", help="folder written by the analysis")
-        p.add_argument("--frame", type=int, default=None, help="frame for maps (default: first)")
+        p.add_argument("--frame", type=int, default=None,
+                       help="frame for maps (default: the analysis' figure frame, the last)")
     args = parser.parse_args()
     SUBCOMMANDS[args.cmd][0](args.dir, args)
 

@@ -178,7 +178,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       ++n_vertices;
       if (vx.degree() >= 4) ++n_rosettes;
     }
-    if (k == opts.contour_frame)
+    if (k == (opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame))
       for (std::size_t i = 0; i < fa.shapes.size(); ++i)
         for (std::size_t l = 0; l < fa.shapes[i].contours.size(); ++l)
           for (const Vec2& p : fa.shapes[i].contours[l])
@@ -253,6 +253,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["input"] = source.description();
   s["is_simulation"] = source.is_simulation();
   s["n_frames"] = n_frames;
+  s["figure_frame"] = opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame;
   s["n_cells"] = rows.size();
   s["n_cells_used"] = used_rows.size();
   s["n_border_cells"] = n_border;

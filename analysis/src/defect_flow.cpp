@@ -94,6 +94,7 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
 
   CellStream stream(source);
   const bool is_image = !source.is_simulation();
+  const int figure_frame = opts.figure_frame == kLastFrame ? stream.n() - 1 : opts.figure_frame;
   std::vector<std::vector<Defect>> per_frame;
   std::vector<double> times;
   io::Grid grid;
@@ -134,7 +135,7 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
     per_frame.push_back(std::move(d));
     times.push_back(f.time);
 
-    if (k == opts.figure_frame) {
+    if (k == figure_frame) {
       const int stride = std::max(
           1, int(std::lround(or_default(opts.director_spacing, 0.5 * radius) / f.grid.h)));
       for (int iy = stride / 2; iy < f.grid.ny; iy += stride)
@@ -264,7 +265,7 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   s["max_displacement"] = topt.max_displacement;
   s["memory"] = topt.memory;
   s["pair_distance"] = topt.pair_distance;
-  s["figure_frame"] = opts.figure_frame;
+  s["figure_frame"] = figure_frame;
   s["axis_convention"] =
       "radians from +x toward +y in the frame of x, y; +1/2: toward the head (-div Q); "
       "-1/2: one arm, in [0, 2pi/3)";

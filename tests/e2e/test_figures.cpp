@@ -108,7 +108,7 @@ TEST(Figures, DemoFiguresAreValidNonBlankImages) {
     ASSERT_EQ(d.code, 0) << d.output;
     expected[tmp.file("defects/director_defects.png")] = {1140, 840};
     expected[tmp.file("defects/defect_speeds.png")] = {750, 540};
-    expected[tmp.file("defects/defect_motion.png")] = {1200, 540};
+    expected[tmp.file("defects/defect_motion.png")] = {1260, 720};
   }
   if (help.find("flow") != std::string::npos) {
     const Result f = run("analyze flow " + traj + " --out " + tmp.file("flow"));

@@ -15,6 +15,10 @@
 
 namespace cellfield::analysis {
 
+// A figure frame meaning "the last frame of the input" (what a simulation is
+// looked at for; its frame 0 is the initial condition).
+inline constexpr int kLastFrame = -2;
+
 // Which frames get rim cells (cells facing unlabelled background, see
 // topology.hpp) flagged on_border: automatic = label images and frames with a
 // wall mask (confinements), not unconfined simulations, whose gaps between
@@ -27,7 +31,9 @@ struct CellAnalysisOptions {
   RimCells rim = RimCells::automatic;
   bool include_border = false;  // count border / wall / rim cells in the statistics
   KGammaVariable kgamma = KGammaVariable::ar;
-  int contour_frame = 0;  // frame whose contours go to the contours table (-1: none)
+  // Frame whose contours go to the contours table (the cell map figure):
+  // kLastFrame (default) = the last one, -1 = none.
+  int contour_frame = kLastFrame;
 };
 
 // One frame, analysed on its own.

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/analysis/defect_tracks.hpp"
 #include "cellfield/analysis/defects.hpp"
 #include "cellfield/analysis/kymograph.hpp"
@@ -26,7 +27,7 @@ struct DefectAnalysisOptions {
   double max_displacement = io::kNaN;  // default R
   int memory = 3;
   double pair_distance = io::kNaN;  // default 2 R
-  int figure_frame = 0;             // frame of director.csv and contours.csv (-1: none)
+  int figure_frame = kLastFrame;    // frame of director.csv and contours.csv (-1: none)
   double director_spacing = io::kNaN;  // director.csv sampling, default R / 2
 };
 
