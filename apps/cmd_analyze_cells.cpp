@@ -49,7 +49,7 @@ void run(const AnalyzeCellsOptions& o) {
   opts.contour_frame = o.frame;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
 
-  const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
+  analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
 
   const std::filesystem::path dir = input::output_dir(o.in.out);
   io::write_csv(res.cells, (dir / "cells.csv").string());
@@ -57,6 +57,7 @@ void run(const AnalyzeCellsOptions& o) {
   io::write_csv(res.msd, (dir / "msd.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
+  res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
 
   const auto& s = res.summary;

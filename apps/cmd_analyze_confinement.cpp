@@ -54,10 +54,11 @@ void run(const ConfinementCliOptions& o) {
   if (!o.centre.empty()) opts.centre = parse_centre(o.centre);
   opts.dr = o.dr;
   opts.spacing = o.spacing;
-  const analysis::ConfinementResult res = analysis::analyze_confinement(*source, opts);
+  analysis::ConfinementResult res = analysis::analyze_confinement(*source, opts);
   const auto dir = input::output_dir(o.in.out);
   io::write_csv(res.kymograph, (dir / "kymograph.csv").string());
   io::write_csv(res.rotation, (dir / "angular_velocity.csv").string());
+  res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
   const auto& s = res.summary;
   std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",

@@ -50,7 +50,7 @@ void run(const DefectCliOptions& o) {
     throw Error(fmt::format("--figure-frame {} is beyond the {} frames of '{}'", o.figure_frame,
                             source->n_frames(), o.in.input));
   opts.figure_frame = o.figure_frame;
-  const analysis::DefectAnalysisResult res = analysis::analyze_defects(*source, opts);
+  analysis::DefectAnalysisResult res = analysis::analyze_defects(*source, opts);
 
   const auto dir = input::output_dir(o.in.out);
   io::write_csv(res.defects, (dir / "defects.csv").string());
@@ -59,6 +59,7 @@ void run(const DefectCliOptions& o) {
   io::write_csv(res.events, (dir / "defect_events.csv").string());
   io::write_csv(res.director, (dir / "director.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
+  res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
   for (const std::string& w : res.warnings) std::cerr << "cellfield: warning: " << w << "\n";
   const auto& s = res.summary;

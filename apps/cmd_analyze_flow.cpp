@@ -76,7 +76,7 @@ void run(const FlowCliOptions& o) {
   opts.strain_box = o.box;
   opts.strain_n = o.n;
   opts.nematic.coarse_length = o.coarse_length;
-  const analysis::FlowAnalysisResult res = analysis::analyze_flow(*source, opts);
+  analysis::FlowAnalysisResult res = analysis::analyze_flow(*source, opts);
 
   const auto dir = input::output_dir(o.in.out);
   io::write_csv(res.correlation, (dir / "vorticity_correlation.csv").string());
@@ -90,6 +90,7 @@ void run(const FlowCliOptions& o) {
     }
   io::write_csv(map, (dir / "strain_map.csv").string());
   write_strain_h5(m, (dir / "strain.h5").string());
+  res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
   const auto& s = res.summary;
   std::cout << fmt::format(

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <system_error>
+#include <vector>
 
 #include "cellfield/io/error.hpp"
 
@@ -26,7 +28,50 @@ class StrideSource final : public io::FrameSource {
   int every_;
 };
 
+// "0.65um" -> (0.65, "um"); the unit must be one of `units` (aliases map to
+// the first spelling of their entry); none -> `none`.
+struct Quantity {
+  double value;
+  std::string unit;
+};
+
+Quantity parse_quantity(const std::string& option, const std::string& text,
+                        const std::vector<std::vector<std::string>>& units, const std::string& none) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0)
+    throw Error(fmt::format("{} '{}': expected a number with an optional unit, e.g. {}", option, text,
+                            option == "--pixel-size" ? "0.65um" : "10min"));
+  if (!std::isfinite(v) || !(v > 0)) throw Error(fmt::format("{} '{}': must be a positive number", option, text));
+  std::string u = text.substr(used);
+  u.erase(0, u.find_first_not_of(' '));
+  if (u.empty()) return {v, none};
+  std::string known;
+  for (const auto& names : units) {
+    for (const auto& n : names)
+      if (u == n) return {v, names.front()};
+    known += (known.empty() ? "" : ", ") + names.front();
+  }
+  throw Error(fmt::format("{} '{}': unknown unit '{}' (expected one of {})", option, text, u, known));
+}
+
+const std::vector<std::vector<std::string>> kLengthUnits{
+    {"nm"}, {"um", "µm", "micron", "microns"}, {"mm"}, {"m"}, {"px", "pixel", "pixels"}};
+const std::vector<std::vector<std::string>> kTimeUnits{
+    {"ms"}, {"s", "sec"}, {"min"}, {"h", "hr", "hour", "hours"}, {"frame", "frames"}};
+
 }  // namespace
+
+nlohmann::json units_json(const InputOptions& o, bool is_simulation) {
+  if (is_simulation) return {{"length", "length units"}, {"time", "time units"}};
+  return {{"length", parse_quantity("--pixel-size", o.pixel_size, kLengthUnits, "length units").unit},
+          {"time", parse_quantity("--frame-interval", o.frame_interval, kTimeUnits, "time units").unit}};
+}
 
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
   cmd->add_option("INPUT", o.input,
@@ -34,11 +79,13 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
                   "file.h5:/dataset, or a folder of numbered images")
       ->required();
   cmd->add_option("--out", o.out, "output folder (created if needed)")->required();
-  cmd->add_option("--pixel-size", o.pixel_size, "image input: length units per pixel")
-      ->check(CLI::PositiveNumber)
+  cmd->add_option("--pixel-size", o.pixel_size,
+                  "image input: length per pixel, with an optional unit (0.65um; nm, um, mm, m, px); "
+                  "lengths in the outputs are in that unit")
       ->capture_default_str();
-  cmd->add_option("--frame-interval", o.frame_interval, "image input: time units per frame")
-      ->check(CLI::PositiveNumber)
+  cmd->add_option("--frame-interval", o.frame_interval,
+                  "image input: time per frame, with an optional unit (10min; ms, s, min, h); "
+                  "times in the outputs are in that unit")
       ->capture_default_str();
   cmd->add_option("--max-pixels", o.max_pixels,
                   "image input: refuse frames of more than N pixels (default 2^26 = 8192 x 8192; about 16 "
@@ -59,8 +106,8 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
 
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
   io::ImageOptions img;
-  img.pixel_size = o.pixel_size;
-  img.frame_interval = o.frame_interval;
+  img.pixel_size = parse_quantity("--pixel-size", o.pixel_size, kLengthUnits, "").value;
+  img.frame_interval = parse_quantity("--frame-interval", o.frame_interval, kTimeUnits, "").value;
   img.skeleton = o.skeleton;
   img.max_pixels = o.max_pixels;
   auto source = io::open_frame_source(o.input, img);

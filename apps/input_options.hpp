@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cellfield/io/frame_source.hpp"
@@ -16,8 +17,10 @@ namespace cellfield::apps::input {
 struct InputOptions {
   std::string input;
   std::string out;
-  double pixel_size = 1.0;
-  double frame_interval = 1.0;
+  // As given: a number with an optional unit ("0.65um", "10 min"); parsed
+  // by open_input (the number is kept in that unit, the unit recorded).
+  std::string pixel_size = "1";
+  std::string frame_interval = "1";
   std::int64_t max_pixels = io::kDefaultMaxImagePixels;
   bool skeleton = false;
   bool no_figures = false;
@@ -29,6 +32,11 @@ struct InputOptions {
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis = true);
 // The input, reduced to every o.every-th frame (frames 0, every, 2 every, ...).
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
+// {"length": ..., "time": ...}: the units of every length and time in the
+// outputs (for image input: those of --pixel-size / --frame-interval, or
+// "length units" / "time units" when none was given; simulations: "length
+// units" / "time units" of the model).
+nlohmann::json units_json(const InputOptions& o, bool is_simulation);
 // Creates `out` (and `sub` below it when given); a runtime error names the folder.
 std::filesystem::path output_dir(const std::string& out, const std::string& sub = "");
 

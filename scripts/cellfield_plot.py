@@ -30,6 +30,19 @@ except ImportError as exc:  # the app treats this as a warning
 
 SUBCOMMANDS = {}
 
+# Units of lengths and times in the tables (summary.json "units"; set in main).
+L, T = "length units", "time units"
+
+
+def _units(d):
+    path = os.path.join(d, "summary.json")
+    try:
+        with open(path) as f:
+            u = json.load(f).get("units") or {}
+    except (OSError, ValueError):
+        u = {}
+    return u.get("length", "length units"), u.get("time", "time units")
+
 
 def subcommand(name, help_text):
     def register(fn):
@@ -167,8 +180,8 @@ def plot_cellmap(d, args):
     ax.set_aspect("equal")
     if not s.get("is_simulation", False):
         ax.invert_yaxis()  # image rows grow downwards
-    ax.set_xlabel("x (length units)")
-    ax.set_ylabel("y (length units)")
+    ax.set_xlabel(f"x ({L})")
+    ax.set_ylabel(f"y ({L})")
     ax.set_title(f"Cells of frame {frame} (t = {time:.4g}) coloured by q", fontsize=9)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     save(fig, d, "cellmap.png")
@@ -202,8 +215,8 @@ def plot_msd(d, args):
             axis.set_minor_locator(matplotlib.ticker.LogLocator(base=10, subs=np.arange(2, 10), numticks=12))
             axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.grid(True, which="major", lw=0.3, alpha=0.5)
-    ax.set_xlabel("lag time (time units)")
-    ax.set_ylabel("MSD (length units$^2$)")
+    ax.set_xlabel(f"lag time ({T})")
+    ax.set_ylabel(f"MSD ({L}$^2$)")
     ax.set_title("Mean-square displacement of cell centres", fontsize=9)
     ax.legend(fontsize=8)
     save(fig, d, "msd.png")
@@ -231,8 +244,8 @@ def plot_tracks(d, args):
             start = cut
         ax.plot(x[-1:], y[-1:], "o", color=cmap(k % 20), ms=3)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (length units)")
-    ax.set_ylabel("y (length units)")
+    ax.set_xlabel(f"x ({L})")
+    ax.set_ylabel(f"y ({L})")
     s = read_summary(d)
     ax.set_title(f"Cell tracks: {len(by_track)} cells, {s.get('n_frames', '?')} frames "
                  f"(dot: last position)", fontsize=9)
@@ -299,8 +312,8 @@ def plot_director(d, args):
     ax.set_xlim(0, lx)
     ax.set_ylim(0, ly)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (length units)")
-    ax.set_ylabel("y (length units)")
+    ax.set_xlabel(f"x ({L})")
+    ax.set_ylabel(f"y ({L})")
     ax.set_title(f"Director field and defects, frame {frame}\n"
                  f"coarse-graining {s.get('coarse_length', float('nan')):.3g}, "
                  f"method {s.get('method', '?')}", fontsize=9)
@@ -321,7 +334,7 @@ def plot_defect_speeds(d, args):
             ax.hist(sp, bins=max(5, min(40, sp.size // 3)), density=True, histtype="step",
                     color=color, lw=1.5,
                     label=f"{'+' if charge > 0 else '-'}1/2 (n={sp.size}, mean {s.get(key) or float('nan'):.3g})")
-    ax.set_xlabel("defect speed (length units / time unit)")
+    ax.set_xlabel(f"defect speed ({L} / {T})")
     ax.set_ylabel("probability density")
     ax.set_title("Defect speed distributions", fontsize=9)
     ax.legend(fontsize=8)
@@ -372,7 +385,7 @@ def plot_correlation(d, args):
     if rmin is not None:
         ax.axvline(rmin, color="0.4", ls="--", lw=1, label=f"first minimum r = {rmin:.3g}")
     ax.axhline(0, color="0.8", lw=0.8)
-    ax.set_xlabel("r (length units)")
+    ax.set_xlabel(f"r ({L})")
     ax.set_ylabel("$C_\\omega(r) / C_\\omega(0)$")
     ax.set_title(f"Vorticity correlation, {s.get('n_frames_used', '?')} frames", fontsize=9)
     ax.legend(fontsize=8)
@@ -393,11 +406,11 @@ def plot_strain(d, args):
             half = 0.5 * float(s.get("strain_box", 8))
             im = ax.imshow(z, origin="lower", extent=(-half, half, -half, half), cmap="RdBu_r",
                            vmin=-vmax, vmax=vmax)
-            fig.colorbar(im, ax=ax, label=f"{key} (1 / time unit)")
+            fig.colorbar(im, ax=ax, label=f"{key} (1 / {T})")
         ax.plot([0], [0], "o", color="k", ms=4, label="+1/2 core")
         ax.annotate("", xy=(0, 2), xytext=(0, 0), arrowprops=dict(arrowstyle="->", color="k"))
-        ax.set_xlabel("$\\xi$ (length units)")
-        ax.set_ylabel("$\\eta$ (length units), head up")
+        ax.set_xlabel(f"$\\xi$ ({L})")
+        ax.set_ylabel(f"$\\eta$ ({L}), head up")
         ax.set_title(f"{key}, mean over {s.get('n_defects_in_strain_average', 0)} defects",
                      fontsize=9)
         ax.legend(fontsize=7, loc="lower right")
@@ -429,14 +442,14 @@ def plot_confinement(d, args):
             dr = float(s.get("dr") or 1.0)
             im = ax.imshow(z, origin="lower", aspect="auto", cmap="RdBu_r", vmin=-vmax,
                            vmax=vmax, extent=(t[0] - dt / 2, t[-1] + dt / 2, 0, rr[-1] + dr / 2))
-            fig.colorbar(im, ax=ax, label=f"{label} (length units / time unit)")
-            ax.set_xlabel("time (time units)")
-            ax.set_ylabel("r (length units)")
+            fig.colorbar(im, ax=ax, label=f"{label} ({L} / {T})")
+            ax.set_xlabel(f"time ({T})")
+            ax.set_ylabel(f"r ({L})")
             ax.set_title(f"{label} averaged over angle, bin {dr:.3g}", fontsize=9)
     om = s.get("mean_angular_velocity")
     c = s.get("centre", [float("nan")] * 2)
     fig.suptitle(f"Kymographs about ({c[0]:.3g}, {c[1]:.3g}); mean angular velocity "
-                 f"{om if om is None else f'{om:.3g}'} rad / time unit", fontsize=9)
+                 f"{om if om is None else f'{om:.3g}'} rad / {T}", fontsize=9)
     save(fig, d, "kymographs.png")
 
 
@@ -449,6 +462,8 @@ def main():
         p.add_argument("--frame", type=int, default=None,
                        help="frame for maps (default: the analysis' figure frame, the last)")
     args = parser.parse_args()
+    global L, T
+    L, T = _units(args.dir)
     SUBCOMMANDS[args.cmd][0](args.dir, args)
 
 
