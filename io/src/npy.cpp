@@ -18,12 +18,16 @@ namespace cellfield::io::npy {
 
 namespace {
 
-std::string cellpose_hint(const std::string& path) {
+std::string cellpose_hint(const std::string &path) {
   return fmt::format(
-      "'{}' is a pickled NumPy object array, not a label array (a Cellpose _seg.npy is a pickled "
-      "dictionary), and cellfield does not unpickle files. Export its masks as a label array: in "
-      "Python, np.save('masks.npy', np.load('{}', allow_pickle=True).item()['masks']); or save "
-      "them from Cellpose as a TIFF (cellpose --save_tif, or cellpose.io.save_masks)",
+      "'{}' is a pickled NumPy object array, not a label array "
+      "(a Cellpose _seg.npy is a pickled "
+      "dictionary), and cellfield does not unpickle files. "
+      "Export its masks as a label array: in "
+      "Python, np.save('masks.npy', np.load('{}', "
+      "allow_pickle=True).item()['masks']); or save "
+      "them from Cellpose as a TIFF (cellpose --save_tif, or "
+      "cellpose.io.save_masks)",
       path, path);
 }
 
@@ -36,7 +40,7 @@ bool host_big_endian() {
 
 }  // namespace
 
-Header read_header(const std::string& path) {
+Header read_header(const std::string &path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(fmt::format("cannot open NumPy file '{}'", path));
   char magic[8];
@@ -47,21 +51,26 @@ Header read_header(const std::string& path) {
   std::int64_t offset = 0;
   if (major == 1) {
     unsigned char b[2];
-    if (!f.read(reinterpret_cast<char*>(b), 2)) throw InputError(fmt::format("'{}': truncated .npy header", path));
+    if (!f.read(reinterpret_cast<char *>(b), 2))
+      throw InputError(fmt::format("'{}': truncated .npy header", path));
     hlen = std::uint32_t(b[0]) | (std::uint32_t(b[1]) << 8);
     offset = 10;
   } else if (major == 2 || major == 3) {
     unsigned char b[4];
-    if (!f.read(reinterpret_cast<char*>(b), 4)) throw InputError(fmt::format("'{}': truncated .npy header", path));
+    if (!f.read(reinterpret_cast<char *>(b), 4))
+      throw InputError(fmt::format("'{}': truncated .npy header", path));
     hlen = std::uint32_t(b[0]) | (std::uint32_t(b[1]) << 8) | (std::uint32_t(b[2]) << 16) |
            (std::uint32_t(b[3]) << 24);
     offset = 12;
   } else {
-    throw InputError(fmt::format("'{}': .npy format version {} is not supported (1 to 3 are)", path, major));
+    throw InputError(
+        fmt::format("'{}': .npy format version {} is not supported (1 to 3 are)", path, major));
   }
-  if (hlen > (1u << 20)) throw InputError(fmt::format("'{}': .npy header of {} bytes (damaged file?)", path, hlen));
+  if (hlen > (1u << 20))
+    throw InputError(fmt::format("'{}': .npy header of {} bytes (damaged file?)", path, hlen));
   std::string text(hlen, '\0');
-  if (!f.read(text.data(), std::streamsize(hlen))) throw InputError(fmt::format("'{}': truncated .npy header", path));
+  if (!f.read(text.data(), std::streamsize(hlen)))
+    throw InputError(fmt::format("'{}': truncated .npy header", path));
   Header h;
   h.data_offset = offset + hlen;
 
@@ -71,7 +80,8 @@ Header read_header(const std::string& path) {
   static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
   if (!std::regex_search(text, m, descr_re)) {
     if (text.find("'descr'") != std::string::npos && text.find("[(") != std::string::npos)
-      throw InputError(fmt::format("'{}': a structured NumPy array (record fields) is not a label array", path));
+      throw InputError(
+          fmt::format("'{}': a structured NumPy array (record fields) is not a label array", path));
     throw InputError(fmt::format("'{}': .npy header without a readable 'descr' ({})", path, text));
   }
   const char order = m[1].str()[0];
@@ -79,14 +89,16 @@ Header read_header(const std::string& path) {
   if (h.kind == 'O') throw InputError(cellpose_hint(path));
   h.itemsize = m[3].str().empty() ? 0 : std::stoi(m[3].str());
   h.big_endian = order == '>' || (order == '=' && host_big_endian());
-  const bool ok_type = (h.kind == 'u' || h.kind == 'i') ? (h.itemsize == 1 || h.itemsize == 2 || h.itemsize == 4 || h.itemsize == 8)
-                       : h.kind == 'f' ? (h.itemsize == 4 || h.itemsize == 8)
-                       : h.kind == 'b' ? h.itemsize == 1
-                                       : false;
+  const bool ok_type = (h.kind == 'u' || h.kind == 'i') ? (h.itemsize == 1 || h.itemsize == 2 ||
+                                                           h.itemsize == 4 || h.itemsize == 8)
+                       : h.kind == 'f'                  ? (h.itemsize == 4 || h.itemsize == 8)
+                       : h.kind == 'b'                  ? h.itemsize == 1
+                                                        : false;
   if (!ok_type)
-    throw InputError(fmt::format("'{}': NumPy dtype '{}{}' is not a label type (expected integers, "
-                                 "bool, float32 or float64)",
-                                 path, h.kind, h.itemsize));
+    throw InputError(
+        fmt::format("'{}': NumPy dtype '{}{}' is not a label type (expected integers, "
+                    "bool, float32 or float64)",
+                    path, h.kind, h.itemsize));
   if (!std::regex_search(text, m, fortran_re))
     throw InputError(fmt::format("'{}': .npy header without 'fortran_order' ({})", path, text));
   h.fortran = m[1] == "True";
@@ -94,30 +106,35 @@ Header read_header(const std::string& path) {
     throw InputError(fmt::format("'{}': .npy header without a readable 'shape' ({})", path, text));
   const std::string dims = m[1];
   static const std::regex num_re(R"(\d+)");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num_re); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num_re);
+       it != std::sregex_iterator(); ++it) {
     const std::string d = it->str();
     if (d.size() > 12) throw InputError(fmt::format("'{}': dimension {} is too large", path, d));
     h.shape.push_back(std::stoll(d));
   }
   if (h.shape.size() != 2 && h.shape.size() != 3)
-    throw InputError(fmt::format(
-        "'{}': NumPy array has {} dimensions; expected 2 (one image: row, column) or 3 (frame, "
-        "row, column)",
-        path, h.shape.size()));
+    throw InputError(
+        fmt::format("'{}': NumPy array has {} dimensions; expected 2 (one "
+                    "image: row, column) or 3 (frame, "
+                    "row, column)",
+                    path, h.shape.size()));
   // The data must be in the file (overflow-safe: each dimension below 2^40).
   long double bytes = h.itemsize;
   for (std::int64_t d : h.shape) bytes *= (long double)d;
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (ec || (long double)(size) < (long double)(h.data_offset) + bytes)
-    throw InputError(fmt::format("'{}': the file holds fewer bytes than its shape needs (truncated?)", path));
+    throw InputError(
+        fmt::format("'{}': the file holds fewer bytes than its shape needs (truncated?)", path));
   return h;
 }
 
-LabelImage read_frame(const std::string& path, const Header& h, int k) {
+LabelImage read_frame(const std::string &path, const Header &h, int k) {
   const bool stack = h.shape.size() == 3;
-  const std::int64_t nt = stack ? h.shape[0] : 1, ny = h.shape[stack ? 1 : 0], nx = h.shape[stack ? 2 : 1];
-  const std::string where = stack ? fmt::format("'{}' frame {}", path, k) : fmt::format("'{}'", path);
+  const std::int64_t nt = stack ? h.shape[0] : 1, ny = h.shape[stack ? 1 : 0],
+                     nx = h.shape[stack ? 2 : 1];
+  const std::string where =
+      stack ? fmt::format("'{}' frame {}", path, k) : fmt::format("'{}'", path);
   LabelImage img;
   img.nx = int(nx);
   img.ny = int(ny);
@@ -128,9 +145,9 @@ LabelImage read_frame(const std::string& path, const Header& h, int k) {
   std::vector<unsigned char> buf;
   // C order: frame k is one contiguous block. Fortran order (column-major,
   // first index fastest): element (t, y, x) sits at t + nt (y + ny x).
-  auto read_at = [&](std::int64_t element, unsigned char* out, std::size_t count) {
+  auto read_at = [&](std::int64_t element, unsigned char *out, std::size_t count) {
     f.seekg(std::streamoff(h.data_offset + element * std::int64_t(isz)));
-    if (!f.read(reinterpret_cast<char*>(out), std::streamsize(count * isz)))
+    if (!f.read(reinterpret_cast<char *>(out), std::streamsize(count * isz)))
       throw InputError(fmt::format("{}: cannot read array data (truncated?)", where));
   };
   if (!h.fortran) {
@@ -142,7 +159,8 @@ LabelImage read_frame(const std::string& path, const Header& h, int k) {
     buf.resize(n * isz);
     for (std::int64_t y = 0; y < ny; ++y)
       for (std::int64_t x = 0; x < nx; ++x)
-        std::memcpy(&buf[std::size_t(y * nx + x) * isz], &all[std::size_t(k + nt * (y + ny * x)) * isz], isz);
+        std::memcpy(&buf[std::size_t(y * nx + x) * isz],
+                    &all[std::size_t(k + nt * (y + ny * x)) * isz], isz);
   }
   const bool swap = h.big_endian != host_big_endian();
   for (std::size_t i = 0; i < n; ++i) {
@@ -155,23 +173,47 @@ LabelImage read_frame(const std::string& path, const Header& h, int k) {
       case 'u': {
         std::uint64_t u = 0;
         if (isz == 1) u = b[0];
-        if (isz == 2) { std::uint16_t t; std::memcpy(&t, b, 2); u = t; }
-        if (isz == 4) { std::uint32_t t; std::memcpy(&t, b, 4); u = t; }
+        if (isz == 2) {
+          std::uint16_t t;
+          std::memcpy(&t, b, 2);
+          u = t;
+        }
+        if (isz == 4) {
+          std::uint32_t t;
+          std::memcpy(&t, b, 4);
+          u = t;
+        }
         if (isz == 8) std::memcpy(&u, b, 8);
         v = double(u);
         break;
       }
       case 'i': {
         std::int64_t s = 0;
-        if (isz == 1) { std::int8_t t; std::memcpy(&t, b, 1); s = t; }
-        if (isz == 2) { std::int16_t t; std::memcpy(&t, b, 2); s = t; }
-        if (isz == 4) { std::int32_t t; std::memcpy(&t, b, 4); s = t; }
+        if (isz == 1) {
+          std::int8_t t;
+          std::memcpy(&t, b, 1);
+          s = t;
+        }
+        if (isz == 2) {
+          std::int16_t t;
+          std::memcpy(&t, b, 2);
+          s = t;
+        }
+        if (isz == 4) {
+          std::int32_t t;
+          std::memcpy(&t, b, 4);
+          s = t;
+        }
         if (isz == 8) std::memcpy(&s, b, 8);
         v = double(s);
         break;
       }
       case 'f': {
-        if (isz == 4) { float t; std::memcpy(&t, b, 4); v = t; }
+        if (isz == 4) {
+          float t;
+          std::memcpy(&t, b, 4);
+          v = t;
+        }
         if (isz == 8) std::memcpy(&v, b, 8);
         break;
       }

@@ -3,15 +3,13 @@
 // column names, and summary.json records the units; unknown units and
 // non-positive values are refused (exit 2) naming the option.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "cellfield/io/label_image.hpp"
+#include "e2e/run_cli.hpp"
 #include "synthetic.hpp"
 #include "temp_dir.hpp"
 
@@ -19,22 +17,10 @@ using namespace cellfield;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
+using Result = test::CliResult;
+Result run(const std::string &args) { return test::run_cli(args); }
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-
-std::vector<std::string> lines(const std::string& path) {
+std::vector<std::string> lines(const std::string &path) {
   std::ifstream f(path);
   std::vector<std::string> v;
   for (std::string l; std::getline(f, l);) v.push_back(l);
@@ -47,11 +33,13 @@ TEST(Units, PixelSizeAndFrameIntervalWithUnits) {
   synth::TempDir tmp;
   const io::LabelImage img = synth::square_grid(3, 3, 10, 0, 0);
   io::write_label_tiff(tmp.file("movie.tif"), {img, img});
-  const Result plain = run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("plain") +
-                           " --no-figures --pixel-size 0.65 --frame-interval 10");
+  const Result plain =
+      run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("plain") +
+          " --no-figures --pixel-size 0.65 --frame-interval 10");
   ASSERT_EQ(plain.code, 0) << plain.output;
-  const Result units = run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("units") +
-                           " --no-figures --pixel-size 0.65um --frame-interval 10min");
+  const Result units =
+      run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("units") +
+          " --no-figures --pixel-size 0.65um --frame-interval 10min");
   ASSERT_EQ(units.code, 0) << units.output;
   // Same tables, same column names, same numbers.
   EXPECT_EQ(lines(tmp.file("plain/cells.csv")), lines(tmp.file("units/cells.csv")));
@@ -70,7 +58,9 @@ TEST(Units, PixelSizeAndFrameIntervalWithUnits) {
   EXPECT_EQ(sp["units"]["length"], "length units");
   // Aliases and a space.
   ASSERT_EQ(run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("alias") +
-                " --no-figures --pixel-size '0.65 micron' --frame-interval 30s").code, 0);
+                " --no-figures --pixel-size '0.65 micron' --frame-interval 30s")
+                .code,
+            0);
   std::ifstream h(tmp.file("alias/summary.json"));
   const auto sa = nlohmann::json::parse(h);
   EXPECT_EQ(sa["units"]["length"], "um");
@@ -80,10 +70,12 @@ TEST(Units, PixelSizeAndFrameIntervalWithUnits) {
 TEST(Units, BadValuesRefused) {
   synth::TempDir tmp;
   io::write_label_tiff(tmp.file("a.tif"), {synth::square_grid(2, 2, 6, 0)});
-  const std::string base = "analyze cells " + tmp.file("a.tif") + " --out " + tmp.file("o") + " --no-figures ";
+  const std::string base =
+      "analyze cells " + tmp.file("a.tif") + " --out " + tmp.file("o") + " --no-figures ";
   Result r = run(base + "--pixel-size 0.65furlong");
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("--pixel-size '0.65furlong': unknown unit 'furlong'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--pixel-size '0.65furlong': unknown unit 'furlong'"), std::string::npos)
+      << r.output;
   r = run(base + "--frame-interval -3min");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("must be a positive number"), std::string::npos) << r.output;

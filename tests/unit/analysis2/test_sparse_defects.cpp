@@ -26,7 +26,7 @@ struct SparseTissue {
 // axes along theta of `put`; cells whose centre lies outside [x_lo, x_hi) are
 // left out (an empty region).
 SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
-                           const std::vector<synth::PointDefect>& put, double x_lo = -1e9,
+                           const std::vector<synth::PointDefect> &put, double x_lo = -1e9,
                            double x_hi = 1e9) {
   SparseTissue t;
   t.image.nx = nx;
@@ -34,7 +34,7 @@ SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
   t.image.labels.assign(std::size_t(nx) * ny, 0);
   const auto sites = synth::hex_sites(nx, ny, d, d / 2, d / 2);
   std::uint32_t label = 0;
-  for (const auto& s : sites) {
+  for (const auto &s : sites) {
     if (s[0] < x_lo || s[0] >= x_hi) continue;
     const double th = synth::director_angle(put, 0.0, s[0], s[1]);
     ++label;
@@ -45,7 +45,8 @@ SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
         const double dx = x - s[0], dy = y - s[1];
         const double u = dx * std::cos(th) + dy * std::sin(th);
         const double v = -dx * std::sin(th) + dy * std::cos(th);
-        if ((u / a) * (u / a) + (v / b) * (v / b) <= 1) t.image.labels[std::size_t(y) * nx + x] = label;
+        if ((u / a) * (u / a) + (v / b) * (v / b) <= 1)
+          t.image.labels[std::size_t(y) * nx + x] = label;
       }
   }
   long n = 0;
@@ -54,7 +55,7 @@ SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
   return t;
 }
 
-analysis::DefectAnalysisResult analyse(const io::LabelImage& img,
+analysis::DefectAnalysisResult analyse(const io::LabelImage &img,
                                        analysis::DefectAnalysisOptions opts = {}) {
   std::vector<io::Frame> frames{io::frame_from_labels(img, {}, 0, "sparse.tif")};
   synth::VectorSource src(std::move(frames), false);
@@ -64,13 +65,14 @@ analysis::DefectAnalysisResult analyse(const io::LabelImage& img,
 const std::vector<synth::PointDefect> kPut{{90, 120, 0.5}, {170, 120, -0.5}};
 
 // Exactly one +1/2 and one -1/2, each within `tol` pixels of where it was put.
-void expect_two(const analysis::DefectAnalysisResult& res, double tol, const std::string& what) {
+void expect_two(const analysis::DefectAnalysisResult &res, double tol, const std::string &what) {
   ASSERT_EQ(res.defects.n_rows(), 2u) << what;
   for (std::size_t r = 0; r < 2; ++r) {
     const double x = res.defects.number(r, "x"), y = res.defects.number(r, "y");
     const double q = res.defects.number(r, "charge");
-    const synth::PointDefect& p = q > 0 ? kPut[0] : kPut[1];
-    EXPECT_LT(std::hypot(x - p.x, y - p.y), tol) << what << ": charge " << q << " at " << x << ", " << y;
+    const synth::PointDefect &p = q > 0 ? kPut[0] : kPut[1];
+    EXPECT_LT(std::hypot(x - p.x, y - p.y), tol)
+        << what << ": charge " << q << " at " << x << ", " << y;
   }
   EXPECT_EQ(res.summary["n_plus"], 1) << what;
   EXPECT_EQ(res.summary["n_minus"], 1) << what;
@@ -79,7 +81,8 @@ void expect_two(const analysis::DefectAnalysisResult& res, double tol, const std
 }  // namespace
 
 TEST(SparseDefects, FoundDownToThirtyPercentCoverage) {
-  // Lattice spacings for about 37 % and 30 % coverage of 7 x 3.5 pixel ellipses.
+  // Lattice spacings for about 37 % and 30 % coverage of 7 x 3.5 pixel
+  // ellipses.
   for (double d : {15.5, 17.2}) {
     const SparseTissue t = sparse_tissue(260, 240, d, 7.0, 3.5, kPut);
     const std::string what = "coverage " + std::to_string(t.coverage);
@@ -126,7 +129,7 @@ TEST(SparseDefects, InvalidCoarseLengthIsRefused) {
     try {
       analyse(t.image, o);
       ADD_FAILURE() << "coarse length " << bad << " accepted";
-    } catch (const Error& e) {
+    } catch (const Error &e) {
       EXPECT_EQ(e.code(), ExitCode::usage) << bad;
       EXPECT_NE(std::string(e.what()).find("--coarse-length"), std::string::npos) << e.what();
     }
