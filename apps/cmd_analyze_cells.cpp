@@ -31,6 +31,7 @@ struct AnalyzeCellsOptions {
   std::string kgamma = "ar";
   bool include_border = false;
   int frame = analysis::kLastFrame;
+  std::vector<int> snapshots;
 };
 
 void run(const AnalyzeCellsOptions& o) {
@@ -47,6 +48,11 @@ void run(const AnalyzeCellsOptions& o) {
     throw Error(fmt::format("--frame {} is beyond the {} frames of '{}'", o.frame, source->n_frames(),
                             o.in.input));
   opts.contour_frame = o.frame;
+  for (int k : o.snapshots)
+    if (k >= source->n_frames())
+      throw Error(fmt::format("--snapshots: frame {} is beyond the {} frames of '{}'", k,
+                              source->n_frames(), o.in.input));
+  opts.snapshot_frames = o.snapshots;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
 
   analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
@@ -92,6 +98,11 @@ void register_analyze_cells(CLI::App& analyze) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--frame", o->frame,
                   "frame of the cell map figure and of contours.csv (default: the last)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--snapshots", o->snapshots,
+                  "frames (comma-separated) of which a snapshot figure cellmap_frameN.png is "
+                  "made as well")
+      ->delimiter(',')
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--kgamma-variable", o->kgamma,
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")

@@ -137,8 +137,8 @@ def plot_cellmap(d, args):
     contours = read_csv(os.path.join(d, "contours.csv"))
     vertices = read_csv(os.path.join(d, "vertices.csv"))
     frame = args.frame
-    if frame is None:  # the frame the analysis wrote contours for (default: the last)
-        frame = int(contours[0]["frame"]) if contours else int(s.get("figure_frame", 0))
+    if frame is None:  # the analysis' figure frame (default: the last)
+        frame = int(s.get("figure_frame", contours[0]["frame"] if contours else 0))
     info = {int(r["label"]): r for r in cells if int(r["frame"]) == frame}
     time = next((num(r["time"]) for r in info.values()), math.nan)
     loops = {}
@@ -184,7 +184,7 @@ def plot_cellmap(d, args):
     ax.set_ylabel(f"y ({L})")
     ax.set_title(f"Cells of frame {frame} (t = {time:.4g}) coloured by q", fontsize=9)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
-    save(fig, d, "cellmap.png")
+    save(fig, d, getattr(args, "cellmap_name", None) or "cellmap.png")
 
 
 @subcommand("msd", "mean-square displacement of the cell centres")
@@ -257,6 +257,11 @@ def plot_cells(d, args):
     plot_pq(d, args)
     plot_kgamma(d, args)
     plot_cellmap(d, args)
+    # Snapshots of further frames (`analyze cells --snapshots`).
+    for k in read_summary(d).get("snapshot_frames") or []:
+        snap = argparse.Namespace(**vars(args))
+        snap.frame, snap.cellmap_name = int(k), f"cellmap_frame{int(k)}.png"
+        plot_cellmap(d, snap)
     if len(read_csv(os.path.join(d, "msd.csv"))) > 0:
         plot_msd(d, args)
         plot_tracks(d, args)

@@ -178,7 +178,9 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       ++n_vertices;
       if (vx.degree() >= 4) ++n_rosettes;
     }
-    if (k == (opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame))
+    if (k == (opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame) ||
+        std::find(opts.snapshot_frames.begin(), opts.snapshot_frames.end(), k) !=
+            opts.snapshot_frames.end())
       for (std::size_t i = 0; i < fa.shapes.size(); ++i)
         for (std::size_t l = 0; l < fa.shapes[i].contours.size(); ++l)
           for (const Vec2& p : fa.shapes[i].contours[l])
@@ -254,6 +256,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["is_simulation"] = source.is_simulation();
   s["n_frames"] = n_frames;
   s["figure_frame"] = opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame;
+  s["snapshot_frames"] = opts.snapshot_frames;
   s["n_cells"] = rows.size();
   s["n_cells_used"] = used_rows.size();
   s["n_border_cells"] = n_border;

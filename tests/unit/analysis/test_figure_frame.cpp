@@ -47,6 +47,12 @@ TEST(FigureFrame, LastFrameByDefaultOrTheOneAskedFor) {
   const auto one = analysis::analyze_cells(src, o);
   EXPECT_EQ(frames_in(one.contours), std::set<double>{1});
   EXPECT_EQ(one.summary["figure_frame"], 1);
+  // Snapshot frames add their contours (and are listed for the figures).
+  analysis::CellAnalysisOptions snap;
+  snap.snapshot_frames = {0};
+  const auto sn = analysis::analyze_cells(src, snap);
+  EXPECT_EQ(frames_in(sn.contours), (std::set<double>{0, 2}));
+  EXPECT_EQ(sn.summary["snapshot_frames"], nlohmann::json::array({0}));
 
   const auto d = analysis::analyze_defects(src, {});
   EXPECT_EQ(frames_in(d.contours), std::set<double>{2});

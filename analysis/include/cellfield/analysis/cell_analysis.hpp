@@ -34,6 +34,8 @@ struct CellAnalysisOptions {
   // Frame whose contours go to the contours table (the cell map figure):
   // kLastFrame (default) = the last one, -1 = none.
   int contour_frame = kLastFrame;
+  // Further frames whose contours go to the contours table (snapshot figures).
+  std::vector<int> snapshot_frames;
 };
 
 // One frame, analysed on its own.
@@ -67,7 +69,7 @@ struct CellAnalysisResult {
   io::Table vertices;  // frame,x,y,degree,on_border
   io::Table msd;       // lag,time,msd,n
   io::Table tracks;    // track,label,first_frame,last_frame,n_frames,mean_psi6,mean_speed,on_border
-  io::Table contours;  // frame,label,loop,x,y (one frame, for figures)
+  io::Table contours;  // frame,label,loop,x,y (the figure frame and the snapshot frames)
   nlohmann::json summary;
 };
 
