@@ -154,13 +154,15 @@ LabelImage read_frame(const std::string &path, const Header &h, int k) {
     buf.resize(n * isz);
     read_at(std::int64_t(k) * nx * ny, buf.data(), n);
   } else {
-    std::vector<unsigned char> all(std::size_t(nt) * n * isz);
-    read_at(0, all.data(), std::size_t(nt) * n);
+    // One column x of every frame at a time (nt * ny elements), not the
+    // whole movie.
+    std::vector<unsigned char> col(std::size_t(nt * ny) * isz);
     buf.resize(n * isz);
-    for (std::int64_t y = 0; y < ny; ++y)
-      for (std::int64_t x = 0; x < nx; ++x)
-        std::memcpy(&buf[std::size_t(y * nx + x) * isz],
-                    &all[std::size_t(k + nt * (y + ny * x)) * isz], isz);
+    for (std::int64_t x = 0; x < nx; ++x) {
+      read_at(nt * ny * x, col.data(), std::size_t(nt * ny));
+      for (std::int64_t y = 0; y < ny; ++y)
+        std::memcpy(&buf[std::size_t(y * nx + x) * isz], &col[std::size_t(k + nt * y) * isz], isz);
+    }
   }
   const bool swap = h.big_endian != host_big_endian();
   for (std::size_t i = 0; i < n; ++i) {
