@@ -27,8 +27,12 @@ struct AnalyzeCellsOptions {
   double max_gap = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
+  double min_exposed = io::kNaN;
+  std::string rim = "auto";
   std::string kgamma = "ar";
   bool include_border = false;
+  int frame = analysis::kLastFrame;
+  std::vector<int> snapshots;
 };
 
 void run(const AnalyzeCellsOptions& o) {
@@ -38,10 +42,21 @@ void run(const AnalyzeCellsOptions& o) {
   opts.topology.max_gap = o.max_gap;
   opts.topology.merge_length = o.merge_length;
   opts.topology.min_contact = o.min_contact;
+  opts.topology.min_exposed = o.min_exposed;
+  opts.rim = analysis::parse_rim_cells(o.rim);
   opts.include_border = o.include_border;
+  if (o.frame != analysis::kLastFrame && o.frame >= source->n_frames())
+    throw Error(fmt::format("--frame {} is beyond the {} frames of '{}'", o.frame, source->n_frames(),
+                            o.in.input));
+  opts.contour_frame = o.frame;
+  for (int k : o.snapshots)
+    if (k >= source->n_frames())
+      throw Error(fmt::format("--snapshots: frame {} is beyond the {} frames of '{}'", k,
+                              source->n_frames(), o.in.input));
+  opts.snapshot_frames = o.snapshots;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
 
-  const analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
+  analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
 
   const std::filesystem::path dir = input::output_dir(o.in.out);
   io::OutputBatch batch;  // every table or none (docs/errors.md)
@@ -50,6 +65,7 @@ void run(const AnalyzeCellsOptions& o) {
   io::write_csv(res.msd, (dir / "msd.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
+  res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
   batch.commit();
 
@@ -84,12 +100,31 @@ void register_analyze_cells(CLI::App& analyze) {
                   "shortest membrane that makes two cells neighbours, length units (default: "
                   "1.5 grid spacings; shorter contacts are corner contacts)")
       ->check(cli::non_negative);
+  cmd->add_option("--frame", o->frame,
+                  "frame of the cell map figure and of contours.csv (default: the last)")
+      ->check(cli::non_negative);
+  cmd->add_option("--snapshots", o->snapshots,
+                  "frames (comma-separated) of which a snapshot figure cellmap_frameN.png is "
+                  "made as well")
+      ->delimiter(',')
+      ->check(cli::non_negative);
   cmd->add_option("--kgamma-variable", o->kgamma,
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
       ->check(CLI::IsMember({"ar", "atia"}))
       ->capture_default_str();
+  cmd->add_option("--rim-cells", o->rim,
+                  "flag cells facing unlabelled background (a stretch of boundary of at least "
+                  "--min-exposed with no cell within --max-gap) as on_border: auto = for label "
+                  "images and confinements, not for unconfined simulations")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--min-exposed", o->min_exposed,
+                  "shortest stretch of boundary facing background that makes a rim cell, length "
+                  "units (default: max_gap + 2 pixels / grid spacings)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--include-border", o->include_border,
-                "count cells touching the image border or a wall in the statistics");
+                "count cells touching the image border, a wall or the background in the "
+                "statistics");
   cmd->callback([o]() { run(*o); });
 }
 

@@ -95,7 +95,7 @@ void run(const FlowCliOptions& o) {
   opts.strain_box = o.box;
   opts.strain_n = o.n;
   opts.nematic.coarse_length = o.coarse_length;
-  const analysis::FlowAnalysisResult res = analysis::analyze_flow(*source, opts);
+  analysis::FlowAnalysisResult res = analysis::analyze_flow(*source, opts);
 
   const auto dir = input::output_dir(o.in.out);
   io::OutputBatch batch;  // every table or none (docs/errors.md)
@@ -110,6 +110,7 @@ void run(const FlowCliOptions& o) {
     }
   io::write_csv(map, (dir / "strain_map.csv").string());
   write_strain_h5(m, batch.stage((dir / "strain.h5").string()), (dir / "strain.h5").string());
+  res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
   batch.commit();
   const auto& s = res.summary;

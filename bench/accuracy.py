@@ -57,10 +57,10 @@ def cases(workdir):
                                      "init.relax_time=0", "random.D_r=0", "run.t_end=1.5", "output.dt=0.05",
                                      "physics.v0=2.4"], obs="cells")
     c["dense_16"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
-                                 "init.relax_time=0", "random.D_r=0.1", "run.t_end=1", "output.dt=0.1",
+                                 "init.relax_time=0", "random.D_r=0", "run.t_end=1", "output.dt=0.1",
                                  "physics.v0=2.4", "run.seed=3"], obs="cells")
     c["dense_16_v3.6"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
-                                      "init.relax_time=0", "random.D_r=0.1", "run.t_end=1", "output.dt=0.1",
+                                      "init.relax_time=0", "random.D_r=0", "run.t_end=1", "output.dt=0.1",
                                       "physics.v0=3.6", "run.seed=3"], obs="cells")
     one = os.path.join(workdir, "one.csv")
     cells_csv(one, [(12, 12, 3.0, 0.0)])

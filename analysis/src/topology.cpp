@@ -44,6 +44,7 @@ TopologyOptions TopologyOptions::resolved(double h) const {
   if (std::isnan(o.max_gap)) o.max_gap = 2 * h;
   if (std::isnan(o.merge_length)) o.merge_length = std::max(1.5 * h, 0.5 * o.max_gap + 0.5 * h);
   if (std::isnan(o.min_contact)) o.min_contact = 1.5 * h;
+  if (std::isnan(o.min_exposed)) o.min_exposed = o.max_gap + 2 * h;
   return o;
 }
 
@@ -57,21 +58,48 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   const int n_cells = int(shapes.size());
   topo.neighbours.resize(std::size_t(n_cells));
 
-  // Samples of touching cells sit 2 x 0.25 pixel apart across a gap; another
-  // half pixel of tolerance admits the diagonal pairs along a membrane.
-  const double d_max = o.max_gap + 1.0 * h;
-  const double d_max2 = d_max * d_max;
+  // Two samples of different cells bridge when
+  //  - they are at most max_gap + h apart (touching cells have samples half a
+  //    pixel apart; another half pixel admits the diagonal pairs along a
+  //    membrane), or
+  //  - the Euclidean distance between the cells' boundaries there
+  //    (boundary_gap: pixel squares for label masks, phi = 0 crossings for
+  //    phase fields) is positive and at most max_gap plus half a grid spacing
+  //    for the discretisation of the boundary, so that a gap of g pixels is
+  //    bridged at --max-gap g whatever its direction.
+  // Pixels that touch (gap 0, edge or corner) are left to the first rule, which
+  // keeps a corner contact from being a membrane.
+  const double gap_max = o.max_gap + 0.5 * h;
+  const double near = o.max_gap + 1.0 * h;
+  // Samples lie within 0.75 sqrt(2) h of their pixel square or crossing: no
+  // bridging pair is farther apart than this (for the periodic halo).
+  const double d_max = std::max(near, gap_max + 2.2 * h);
 
   // Sample list: originals first, then periodic images within a halo.
   std::vector<std::pair<Point, int>> pts;
-  std::vector<int> cell_of;
-  for (int c = 0; c < n_cells; ++c)
-    for (const Vec2& s : shapes[std::size_t(c)].samples) {
-      pts.emplace_back(Point(s[0], s[1]), int(cell_of.size()));
+  std::vector<int> cell_of, sample_of, original;
+  for (int c = 0; c < n_cells; ++c) {
+    const auto& smp = shapes[std::size_t(c)].samples;
+    for (std::size_t k = 0; k < smp.size(); ++k) {
+      pts.emplace_back(Point(smp[k][0], smp[k][1]), int(cell_of.size()));
       cell_of.push_back(c);
+      sample_of.push_back(int(k));
+      original.push_back(int(original.size()));
     }
+  }
+  // Do the boundaries at points i and j (indices into pts) bridge?
+  auto bridges = [&](int i, int j) {
+    if (CGAL::squared_distance(pts[std::size_t(i)].first, pts[std::size_t(j)].first) <= near * near)
+      return true;
+    const int ci = cell_of[std::size_t(i)], cj = cell_of[std::size_t(j)];
+    const double gap = boundary_gap(shapes[std::size_t(ci)], std::size_t(sample_of[std::size_t(i)]),
+                                    shapes[std::size_t(cj)], std::size_t(sample_of[std::size_t(j)]), g);
+    return gap > 0 && gap <= gap_max;
+  };
   const int n_orig = int(cell_of.size());
+  topo.exposed_length.assign(std::size_t(n_cells), 0.0);
   if (n_orig < 3) return topo;
+  std::vector<char> bridged(std::size_t(n_orig), 0);  // per original sample
   if (g.periodic) {
     // CGAL 5.5's periodic triangulation needs a square box; simulation boxes can
     // be rectangular, so the periodic images within a halo are added instead.
@@ -86,6 +114,8 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
       auto add = [&](int ix, int iy) {
         pts.emplace_back(Point(x + ix * lx, y + iy * ly), int(cell_of.size()));
         cell_of.push_back(cell_of[std::size_t(i)]);
+        sample_of.push_back(sample_of[std::size_t(i)]);
+        original.push_back(i);
       };
       if (sx) add(sx, 0);
       if (sy) add(0, sy);
@@ -109,7 +139,9 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     if (c1 == c2) continue;
     const Point& p1 = v1->point();
     const Point& p2 = v2->point();
-    if (CGAL::squared_distance(p1, p2) > d_max2) continue;
+    if (!bridges(v1->info(), v2->info())) continue;
+    bridged[std::size_t(original[std::size_t(v1->info())])] = 1;
+    bridged[std::size_t(original[std::size_t(v2->info())])] = 1;
     if (!in_box(0.5 * (p1.x() + p2.x()), 0.5 * (p1.y() + p2.y()))) continue;  // one image per edge
     const auto g2 = f->neighbor(i);
     double len = 0;
@@ -126,6 +158,56 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   }
   for (auto& nb : topo.neighbours) std::sort(nb.begin(), nb.end());
 
+  // Exposed boundary: the longest circular run of unbridged samples along each
+  // contour, measured along the contour. Samples within max_gap + h of the
+  // edge of a bounded grid face the field of view's edge, not background.
+  if (!g.periodic) {
+    const double m = o.max_gap + h;
+    for (int i = 0; i < n_orig; ++i) {
+      const double x = pts[std::size_t(i)].first.x(), y = pts[std::size_t(i)].first.y();
+      if (x < m || y < m || x > (g.nx - 1) * h - m || y > (g.ny - 1) * h - m) bridged[std::size_t(i)] = 1;
+    }
+  }
+  {
+    int first = 0;  // index of the cell's first sample in the original list
+    for (int c = 0; c < n_cells; ++c) {
+      const CellShape& sh = shapes[std::size_t(c)];
+      double best = 0;
+      for (std::size_t l = 0; l < sh.contours.size(); ++l) {
+        const Contour& ct = sh.contours[l];
+        const std::vector<int>& idx = sh.contour_samples[l];
+        const std::size_t n = idx.size();
+        if (n == 0) continue;
+        auto exposed = [&](std::size_t k) { return !bridged[std::size_t(first + idx[k % n])]; };
+        std::size_t start = n;  // a bridged point to start from (none: the whole loop)
+        for (std::size_t k = 0; k < n; ++k)
+          if (!exposed(k)) {
+            start = k;
+            break;
+          }
+        if (start == n) {
+          double len = 0;
+          for (std::size_t k = 0; k < n; ++k)
+            len += std::hypot(ct[(k + 1) % n][0] - ct[k][0], ct[(k + 1) % n][1] - ct[k][1]);
+          best = std::max(best, len);
+          continue;
+        }
+        double run = 0;
+        for (std::size_t s = 1; s <= n; ++s) {
+          const std::size_t k = start + s, kp = k - 1;
+          if (exposed(k) && exposed(kp)) {
+            run += std::hypot(ct[k % n][0] - ct[kp % n][0], ct[k % n][1] - ct[kp % n][1]);
+            best = std::max(best, run);
+          } else {
+            run = 0;
+          }
+        }
+      }
+      topo.exposed_length[std::size_t(c)] = best;
+      first += int(sh.samples.size());
+    }
+  }
+
   // Junction triangles -> vertex candidates.
   struct Candidate {
     Vec2 p;
@@ -133,17 +215,18 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   };
   std::vector<Candidate> cand;
   for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
-    int c[3];
+    int c[3], id[3];
     Point p[3];
     for (int k = 0; k < 3; ++k) {
-      c[k] = cell_of[std::size_t(f->vertex(k)->info())];
+      id[k] = f->vertex(k)->info();
+      c[k] = cell_of[std::size_t(id[k])];
       p[k] = f->vertex(k)->point();
     }
     if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
-    int bridges = 0;
+    int n_bridges = 0;
     for (int k = 0; k < 3; ++k)
-      if (CGAL::squared_distance(p[k], p[(k + 1) % 3]) <= d_max2) ++bridges;
-    if (bridges < 2) continue;
+      if (bridges(id[k], id[(k + 1) % 3])) ++n_bridges;
+    if (n_bridges < 2) continue;
     const double x = (p[0].x() + p[1].x() + p[2].x()) / 3, y = (p[0].y() + p[1].y() + p[2].y()) / 3;
     if (!in_box(x, y)) continue;
     cand.push_back({{x, y}, {c[0], c[1], c[2]}});

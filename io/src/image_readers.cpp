@@ -21,16 +21,30 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "hdf5_util.hpp"
+#include "npy.hpp"
 
 namespace cellfield::io {
 
 namespace fs = std::filesystem;
 
+namespace detail {
+
+std::uint32_t to_label(double v, const std::string& where) {
+  if (!(v >= 0.0) || v > double(std::numeric_limits<std::uint32_t>::max()) || v != std::floor(v))
+    throw InputError(
+        fmt::format("{}: pixel value {} is not a label (labels are non-negative integers; "
+                    "is this an intensity image rather than a segmentation?)",
+                    where, v));
+  return std::uint32_t(v);
+}
+
+}  // namespace detail
+
 namespace {
 
 // ---------------------------------------------------------------- common ----
 
-enum class Container { tiff, png, hdf5 };
+enum class Container { tiff, png, hdf5, npy };
 
 struct Entry {
   Container kind;
@@ -51,15 +65,7 @@ bool has_ext(const fs::path& p, std::initializer_list<const char*> exts) {
   return false;
 }
 
-// Checks that a decoded value is a usable label and converts it.
-inline std::uint32_t to_label(double v, const std::string& where) {
-  if (!(v >= 0.0) || v > double(std::numeric_limits<std::uint32_t>::max()) || v != std::floor(v))
-    throw InputError(
-        fmt::format("{}: pixel value {} is not a label (labels are non-negative integers; "
-                    "is this an intensity image rather than a segmentation?)",
-                    where, v));
-  return std::uint32_t(v);
-}
+using detail::to_label;
 
 // ------------------------------------------------------------------ TIFF ----
 
@@ -161,6 +167,64 @@ void decode_row(const unsigned char* buf, const TiffPage& p, std::uint32_t* out,
     else
       run(std::int64_t{});
   }
+}
+
+// Axes from the metadata microscopes write into the first page's
+// ImageDescription: ImageJ ("ImageJ=...\nchannels=C\nslices=Z\nframes=T")
+// and OME-XML (<Pixels SizeC= SizeZ= SizeT=>). 0 where not stated.
+struct TiffAxes {
+  std::string kind;  // "ImageJ", "OME" or "" (no axis metadata)
+  long c = 0, z = 0, t = 0;
+};
+
+TiffAxes tiff_axes(TIFF* tif) {
+  TiffAxes a;
+  char* desc = nullptr;
+  if (!TIFFGetField(tif, TIFFTAG_IMAGEDESCRIPTION, &desc) || !desc) return a;
+  const std::string d(desc);
+  std::smatch m;
+  auto number = [&](const std::regex& re) {
+    return std::regex_search(d, m, re) ? std::stol(m[1].str().substr(0, 12)) : 0L;
+  };
+  if (d.rfind("ImageJ=", 0) == 0) {
+    a.kind = "ImageJ";
+    a.c = number(std::regex(R"((?:^|\n)channels=(\d+))"));
+    a.z = number(std::regex(R"((?:^|\n)slices=(\d+))"));
+    a.t = number(std::regex(R"((?:^|\n)frames=(\d+))"));
+  } else if (d.find("<OME") != std::string::npos && std::regex_search(d, m, std::regex(R"(<(?:\w+:)?Pixels\b[^>]*>)"))) {
+    a.kind = "OME";
+    const std::string px = m[0];
+    auto attr = [&](const char* name) {
+      std::smatch mm;
+      return std::regex_search(px, mm, std::regex(std::string("\\b") + name + R"re(\s*=\s*"(\d+)")re"))
+                 ? std::stol(mm[1].str().substr(0, 12))
+                 : 0L;
+    };
+    a.c = attr("SizeC");
+    a.z = attr("SizeZ");
+    a.t = attr("SizeT");
+  }
+  return a;
+}
+
+// Refuses stacks whose metadata give them a Z (or channel) axis: only T
+// becomes frames.
+void check_tiff_axes(const TiffAxes& a, const std::string& path, int pages) {
+  if (a.kind.empty()) return;
+  if (a.z > 1)
+    throw InputError(fmt::format(
+        "'{}' is a z-stack ({} metadata: {} z-slices{}): cellfield analyses 2-D label images, "
+        "one per time point; segment a projection (e.g. Fiji's Image > Stacks > Z Project) or "
+        "the slice you want, and save it, or a time series of them, as labels",
+        path, a.kind, a.z, a.t > 1 ? fmt::format(" x {} time points", a.t) : std::string()));
+  if (a.c > 1)
+    throw InputError(fmt::format(
+        "'{}' has {} channels ({} metadata): a label image has one; save the label channel "
+        "alone",
+        path, a.c, a.kind));
+  if (a.t > 1 && a.t != pages)
+    throw InputError(fmt::format("'{}': {} metadata state {} time points but the file has {} pages",
+                                 path, a.kind, a.t, pages));
 }
 
 int tiff_count_pages(const std::string& path) {
@@ -424,6 +488,7 @@ struct LabelStack::Impl {
   std::vector<Entry> entries;
   bool hdf5_stack = false;
   int tiff_pages = 1;  // pages of a single TIFF stack (for messages)
+  npy::Header npy;     // a NumPy array
   // A TIFF stack stays open between reads (frames are read one after the other).
   mutable std::unique_ptr<TiffHandle> tiff;
   mutable std::string tiff_file;
@@ -488,6 +553,9 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
       const int n = tiff_count_pages(input);
       impl_->tiff_pages = n;
       TiffHandle t(input);
+      const TiffAxes axes = tiff_axes(t.tif);
+      check_tiff_axes(axes, input, n);
+      info_.axes = axes.kind;
       for (int k = 0; k < n; ++k) {
         if (!TIFFSetDirectory(t.tif, tdir_t(k)))
           throw InputError(fmt::format("'{}' page {}: cannot select page", input, k));
@@ -495,6 +563,19 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
         size_check(pg.w, pg.h, fmt::format("page {}", k));
         entries.push_back({Container::tiff, input, "", k});
       }
+    } else if (has_ext(p, {".npy"})) {
+      info_.kind = "NumPy";
+      impl_->npy = npy::read_header(input);
+      const auto& sh = impl_->npy.shape;
+      const bool stack = sh.size() == 3;
+      check_frame_size(sh[stack ? 2 : 1], sh[stack ? 1 : 0], max_pixels, fmt::format("'{}'", input));
+      if (stack && sh[0] > std::numeric_limits<int>::max())
+        throw InputError(fmt::format("'{}': {} frames is too many", input, sh[0]));
+      info_.ny = int(sh[stack ? 1 : 0]);
+      info_.nx = int(sh[stack ? 2 : 1]);
+      const int n = stack ? int(sh[0]) : 1;
+      if (n == 0) throw InputError(fmt::format("'{}': array holds no frame", input));
+      for (int k = 0; k < n; ++k) entries.push_back({Container::npy, input, "", k});
     } else if (has_ext(p, {".h5", ".hdf5", ".he5"})) {
       {
         H5Quiet quiet;
@@ -509,7 +590,8 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
           input, input));
     } else {
       throw InputError(fmt::format(
-          "'{}': unknown image type (expected .tif, .tiff, .png, file.h5:/dataset or a folder)",
+          "'{}': unknown image type (expected .tif, .tiff, .png, .npy, file.h5:/dataset or a "
+          "folder)",
           input));
     }
   } else {
@@ -541,6 +623,9 @@ LabelImage LabelStack::read(int k) const {
       break;
     case Container::hdf5:
       img = hdf5_read_slice(e);
+      break;
+    case Container::npy:
+      img = npy::read_frame(e.file, impl_->npy, e.index);
       break;
   }
   if (img.nx != info_.nx || img.ny != info_.ny)

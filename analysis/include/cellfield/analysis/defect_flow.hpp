@@ -4,8 +4,10 @@
 // stable column names and a JSON summary (docs/defects-and-flow.md lists every
 // column, key and default).
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
+#include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/analysis/defect_tracks.hpp"
 #include "cellfield/analysis/defects.hpp"
 #include "cellfield/analysis/kymograph.hpp"
@@ -25,7 +27,7 @@ struct DefectAnalysisOptions {
   double max_displacement = io::kNaN;  // default R
   int memory = 3;
   double pair_distance = io::kNaN;  // default 2 R
-  int figure_frame = 0;             // frame of director.csv and contours.csv (-1: none)
+  int figure_frame = kLastFrame;    // frame of director.csv and contours.csv (-1: none)
   double director_spacing = io::kNaN;  // director.csv sampling, default R / 2
 };
 
@@ -38,7 +40,13 @@ struct DefectAnalysisResult {
   io::Table director;  // x,y,angle,order (figure frame)
   io::Table contours;  // frame,label,loop,x,y (figure frame)
   nlohmann::json summary;
+  // Frames or regions where too little of the image is covered by cells for
+  // defects to be detected (also in summary["warnings"]); the app prints them.
+  std::vector<std::string> warnings;
 };
+
+// Below this fraction of the domain searched (valid points), a frame is reported.
+inline constexpr double kWarnValidFraction = 0.9;
 
 inline constexpr const char* kDefectAnalysisSchema = "cellfield.analyze.defects/1";
 DefectAnalysisResult analyze_defects(const io::FrameSource& source,
