@@ -11,7 +11,7 @@ function(cellfield_add_test name)
   endif()
   target_compile_definitions(${name} PRIVATE
     CELLFIELD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    CELLFIELD_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+    CELLFIELD_SHARED_DATA="${PROJECT_SOURCE_DIR}/data"
     CELLFIELD_EXE="$<TARGET_FILE:cellfield>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()

@@ -25,7 +25,7 @@ endif()
 
 # Tests that need the real EpiTools image skip themselves when it is absent.
 target_compile_definitions(test_epitools PRIVATE
-  CELLFIELD_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  CELLFIELD_SHARED_DATA="${PROJECT_SOURCE_DIR}/data")
 # Writing HDF5 inputs and sampling Gamma variates need the C libraries directly;
 # the thread-count test needs OpenMP.
 target_include_directories(test_image_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
