@@ -12,18 +12,21 @@ namespace {
 
 // Three overlapping cells, one straddling the periodic boundary, with random
 // values in (-0.95, 0.95) on top of their discs.
-solver::Simulation random_state(const std::string& interaction) {
-  auto p = test::small_params({"init.n_cells=3", "numerics.interaction=\"" + interaction + "\""});
+solver::Simulation random_state(const std::string& interaction, double Ar = 0.0) {
+  auto p = test::small_params({"init.n_cells=3", "numerics.interaction=\"" + interaction + "\"",
+                               "physics.Ar=" + std::to_string(Ar)});
   auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
   std::mt19937_64 gen(42);
   std::uniform_real_distribution<double> u(-0.95, 0.95);
   for (auto& c : cells)
     for (int k = 0; k < c.patch.phi.size(); ++k) c.patch.phi[k] = 0.5 * c.patch.phi[k] + 0.45 * u(gen);
+  // Area targets away from the cells' areas, so that the area term is not at its minimum.
+  for (std::size_t i = 0; i < cells.size(); ++i) cells[i].area0 = 20.0 + 3.0 * double(i);
   return solver::Simulation(p, std::move(cells));
 }
 
-void check_term(const std::string& interaction, const std::string& term) {
-  auto sim = random_state(interaction);
+void check_term(const std::string& interaction, const std::string& term, double Ar = 0.0) {
+  auto sim = random_state(interaction, Ar);
   const double h2 = sim.config().grid.h * sim.config().grid.h;
   const int L = sim.config().patch;
   const double delta = 1e-5;
@@ -53,6 +56,7 @@ void check_term(const std::string& interaction, const std::string& term) {
 
 TEST(Derivatives, CahnHilliardMatchesFiniteDifference) { check_term("full", "cahn_hilliard"); }
 TEST(Derivatives, InteractionFullMatchesFiniteDifference) { check_term("full", "interaction"); }
+TEST(Derivatives, AreaConstraintMatchesFiniteDifference) { check_term("full", "area", 0.01); }
 
 TEST(Derivatives, LocalInteractionIsNotTheVariation) {
   // The local form drops w'(phi_k) sum B: its mu must differ from the FD of F_INT.
