@@ -1,0 +1,95 @@
+"""cellfield from Python: the analyses of ``cellfield analyze cells`` and
+``cellfield analyze defects`` on NumPy label arrays (or any input the command
+line reads), and the trajectory reader. See docs/python.md.
+
+Tables have the command line's names and columns (``cells``, ``vertices``,
+``defects``, ...): pandas DataFrames when pandas is importable, else dicts of
+NumPy columns (``tables="dict"`` always gives dicts). Summaries are dicts with
+the keys of summary.json (NaN where the file writes null).
+"""
+import numpy as _np
+
+from . import _cellfield
+from ._cellfield import Error, InputError, RuntimeFailure, Trajectory
+
+__all__ = ["analyze_cells", "analyze_defects", "Trajectory", "frame_fields",
+           "Error", "InputError", "RuntimeFailure"]
+
+_CELL_TABLES = ("cells", "vertices", "msd", "tracks", "contours")
+_DEFECT_TABLES = ("defects", "tracks", "defect_steps", "defect_events", "director", "contours")
+
+
+def _convert(result, names, tables):
+    if tables not in ("auto", "pandas", "dict"):
+        raise ValueError(f"tables={tables!r}: expected 'auto', 'pandas' or 'dict'")
+    if tables == "dict":
+        return result
+    try:
+        import pandas
+    except ImportError:
+        if tables == "pandas":
+            raise
+        return result
+    for name in names:
+        result[name] = pandas.DataFrame(result[name])
+    return result
+
+
+def analyze_cells(labels, *, tables="auto", **options):
+    """Cell analysis of a label image (2-D array, row = y, column = x), a
+    stack (3-D array, frame first) or a path the command line accepts.
+
+    Keywords are the options of ``cellfield analyze cells`` (``--max-gap`` ->
+    ``max_gap``, ...): pixel_size, frame_interval (numbers or strings with a
+    unit such as "0.65um"), skeleton, max_pixels, every, max_gap,
+    merge_length, min_contact, min_exposed, rim_cells, kgamma_variable,
+    include_border, frame, snapshots.
+
+    Returns a dict: "cells", "vertices", "msd", "tracks", "contours" (tables)
+    and "summary" (dict).
+    """
+    return _convert(_cellfield.analyze_cells(labels, **options), _CELL_TABLES, tables)
+
+
+def analyze_defects(labels, *, tables="auto", **options):
+    """Nematic field, +-1/2 defects and their tracks, as ``cellfield analyze
+    defects``. Keywords: the input ones of analyze_cells, and coarse_length,
+    min_coverage, tensor, method, max_displacement, memory, pair_distance,
+    figure_frame.
+
+    Returns a dict: "defects", "tracks", "defect_steps", "defect_events",
+    "director", "contours" (tables), "summary" (dict) and "warnings" (list of
+    the messages the command line prints as warnings).
+    """
+    return _convert(_cellfield.analyze_defects(labels, **options), _DEFECT_TABLES, tables)
+
+
+def frame_fields(frame):
+    """Full-grid arrays of a trajectory frame (a dict from Trajectory.read):
+    ``phi_max`` (ny, nx), the largest phi of any cell at each point (-1 where
+    no patch reaches), and ``labels`` (ny, nx), the label of that cell where
+    phi_max > 0, else -1 (simulation cells are numbered from 0). Patches wrap on periodic grids; on bounded grids
+    points outside the grid are dropped."""
+    ny, nx = frame["ny"], frame["nx"]
+    phi_max = _np.full((ny, nx), -1.0)
+    labels = _np.full((ny, nx), -1, dtype=_np.int64)
+    for cell in frame["cells"]:
+        phi = cell["phi"]
+        h, w = phi.shape
+        ys = cell["oy"] + _np.arange(h)
+        xs = cell["ox"] + _np.arange(w)
+        if frame["periodic"]:
+            ys, xs = ys % ny, xs % nx
+            sub = phi
+        else:
+            ky = (ys >= 0) & (ys < ny)
+            kx = (xs >= 0) & (xs < nx)
+            ys, xs, sub = ys[ky], xs[kx], phi[_np.ix_(ky, kx)]
+        cur = phi_max[_np.ix_(ys, xs)]
+        better = sub > cur
+        cur = _np.where(better, sub, cur)
+        phi_max[_np.ix_(ys, xs)] = cur
+        lab = labels[_np.ix_(ys, xs)]
+        labels[_np.ix_(ys, xs)] = _np.where(better, cell["label"], lab)
+    labels[phi_max <= 0] = -1
+    return {"phi_max": phi_max, "labels": labels}

@@ -1,0 +1,496 @@
+// The extension module cellfield._cellfield: the analysis library of
+// `cellfield analyze cells` and `analyze defects`, and the trajectory reader,
+// on NumPy arrays (docs/python.md). Tables come back as dicts of NumPy columns
+// with the command line's column names; the package's __init__.py turns them
+// into pandas DataFrames when pandas is importable.
+#include <fmt/format.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/analysis/defect_flow.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/label_image.hpp"
+#include "cellfield/io/table.hpp"
+#include "cellfield/io/trajectory.hpp"
+#include "input_options.hpp"
+
+namespace py = pybind11;
+
+namespace cellfield::io::detail {
+// The label check of every image reader (io/src/image_readers.cpp).
+std::uint32_t to_label(double v, const std::string& where);
+}  // namespace cellfield::io::detail
+
+namespace cellfield::python {
+
+namespace {
+
+// ------------------------------------------------------------ conversions --
+
+// One column: int64 when every value is an integer, float64 when numbers
+// (integers among doubles become doubles), an object array of str otherwise.
+py::object column_array(const io::Table& t, std::size_t c) {
+  const std::size_t n = t.n_rows();
+  bool any_string = false, any_double = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& v = t.row(i)[c];
+    if (std::holds_alternative<std::string>(v)) any_string = true;
+    if (std::holds_alternative<double>(v)) any_double = true;
+  }
+  if (any_string) {
+    py::list out;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& v = t.row(i)[c];
+      if (const auto* s = std::get_if<std::string>(&v))
+        out.append(py::str(*s));
+      else if (const auto* d = std::get_if<double>(&v))
+        out.append(py::float_(*d));
+      else
+        out.append(py::int_(std::get<std::int64_t>(v)));
+    }
+    return py::module_::import("numpy").attr("array")(out, py::arg("dtype") = "object");
+  }
+  if (any_double || n == 0) {
+    py::array_t<double> a{static_cast<py::ssize_t>(n)};
+    auto w = a.mutable_unchecked<1>();
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& v = t.row(i)[c];
+      w(py::ssize_t(i)) = std::holds_alternative<double>(v) ? std::get<double>(v)
+                                                            : double(std::get<std::int64_t>(v));
+    }
+    return std::move(a);
+  }
+  py::array_t<std::int64_t> a{static_cast<py::ssize_t>(n)};
+  auto w = a.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < n; ++i) w(py::ssize_t(i)) = std::get<std::int64_t>(t.row(i)[c]);
+  return std::move(a);
+}
+
+// A table as {column: array}, in the CSV's column order.
+py::dict table_dict(const io::Table& t) {
+  py::dict d;
+  for (std::size_t c = 0; c < t.columns().size(); ++c) d[py::str(t.columns()[c])] = column_array(t, c);
+  return d;
+}
+
+// JSON -> Python objects; NaN stays NaN (the summary.json file writes null).
+py::object json_to_py(const nlohmann::json& j) {
+  switch (j.type()) {
+    case nlohmann::json::value_t::null: return py::none();
+    case nlohmann::json::value_t::boolean: return py::bool_(j.get<bool>());
+    case nlohmann::json::value_t::number_integer: return py::int_(j.get<std::int64_t>());
+    case nlohmann::json::value_t::number_unsigned: return py::int_(j.get<std::uint64_t>());
+    case nlohmann::json::value_t::number_float: return py::float_(j.get<double>());
+    case nlohmann::json::value_t::string: return py::str(j.get<std::string>());
+    case nlohmann::json::value_t::array: {
+      py::list l;
+      for (const auto& e : j) l.append(json_to_py(e));
+      return std::move(l);
+    }
+    case nlohmann::json::value_t::object: {
+      py::dict d;
+      for (auto it = j.begin(); it != j.end(); ++it) d[py::str(it.key())] = json_to_py(it.value());
+      return std::move(d);
+    }
+    default: return py::none();
+  }
+}
+
+// "0.65um" or 0.65 -> the text the command line would have been given.
+std::string quantity_text(const py::object& q) {
+  if (py::isinstance<py::str>(q)) return q.cast<std::string>();
+  if (py::isinstance<py::bool_>(q) || !(py::isinstance<py::int_>(q) || py::isinstance<py::float_>(q)))
+    throw Error(fmt::format("expected a number or a string such as '0.65um', got {}",
+                            py::str(q.get_type().attr("__name__")).cast<std::string>()));
+  return fmt::format("{}", q.cast<double>());
+}
+
+// ------------------------------------------------------------ array input --
+
+// Frames of a 2-D (row, column) or 3-D (frame, row, column) NumPy label array,
+// read in place (any strides, any integer, bool or float dtype); every pixel
+// value is checked like a label image's (non-negative integer below 2^32).
+class ArrayFrameSource final : public io::FrameSource {
+ public:
+  ArrayFrameSource(py::array a, const io::ImageOptions& opts, int every)
+      : array_(std::move(a)), opts_(opts), every_(every) {
+    if (array_.ndim() != 2 && array_.ndim() != 3)
+      throw InputError(fmt::format(
+        "labels: expected a 2-D (row, column) image or a 3-D (frame, row, column) stack, got a "
+        "{}-D array",
+        array_.ndim()));
+    const char kind = array_.dtype().kind();
+    if (kind != 'u' && kind != 'i' && kind != 'b' && kind != 'f')
+      throw InputError(fmt::format(
+        "labels: dtype {} is not a label type (integer, bool or float holding integers)",
+        py::str(array_.dtype()).cast<std::string>()));
+    nt_ = array_.ndim() == 3 ? int(array_.shape(0)) : 1;
+    ny_ = int(array_.shape(array_.ndim() - 2));
+    nx_ = int(array_.shape(array_.ndim() - 1));
+    if (nt_ < 1 || nx_ < 1 || ny_ < 1)
+      throw InputError(fmt::format("labels: empty array of shape ({})", shape_text()));
+    if (std::int64_t(nx_) * ny_ > opts.max_pixels)
+      throw InputError(fmt::format(
+        "labels: frames of {}x{} = {} pixels exceed max_pixels = {} (about {} MiB to analyse)", nx_,
+        ny_, std::int64_t(nx_) * ny_, opts.max_pixels,
+        std::int64_t(nx_) * ny_ * io::kImageBytesPerPixel >> 20));
+    if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
+      throw Error(fmt::format("pixel_size and frame_interval must be positive (got {} and {})",
+                              opts.pixel_size, opts.frame_interval));
+  }
+
+  int n_frames() const override { return (nt_ + every_ - 1) / every_; }
+
+  io::Frame read(int k) const override {
+    const int t = k * every_;
+    io::LabelImage img;
+    img.nx = nx_;
+    img.ny = ny_;
+    img.labels.resize(std::size_t(nx_) * ny_);
+    const std::string where = nt_ > 1 || array_.ndim() == 3 ? fmt::format("labels frame {}", t) : "labels";
+    const auto* base = static_cast<const char*>(array_.data());
+    const py::ssize_t st = array_.ndim() == 3 ? array_.strides(0) : 0;
+    const py::ssize_t sy = array_.strides(array_.ndim() - 2), sx = array_.strides(array_.ndim() - 1);
+    const char kind = array_.dtype().kind();
+    const py::ssize_t isz = array_.itemsize();
+    for (int y = 0; y < ny_; ++y)
+      for (int x = 0; x < nx_; ++x) {
+        const char* p = base + st * t + sy * y + sx * x;
+        img.labels[std::size_t(y) * nx_ + x] = io::detail::to_label(value(p, kind, isz), where);
+      }
+    if (opts_.skeleton || io::looks_like_skeleton(img)) img = io::skeleton_to_labels(img);
+    io::Frame f = io::frame_from_labels(img, opts_, t, "labels");
+    f.time = t * opts_.frame_interval;
+    return f;
+  }
+
+  bool is_simulation() const override { return false; }
+
+  std::string description() const override {
+    return fmt::format("NumPy label array ({} frame{}, {}x{} pixels, pixel size {})", nt_,
+                       nt_ == 1 ? "" : "s", nx_, ny_, opts_.pixel_size);
+  }
+
+ private:
+  std::string shape_text() const {
+    std::string s;
+    for (py::ssize_t d = 0; d < array_.ndim(); ++d) s += (d ? ", " : "") + std::to_string(array_.shape(d));
+    return s;
+  }
+
+  static double value(const char* p, char kind, py::ssize_t isz) {
+    switch (kind) {
+      case 'b': return *reinterpret_cast<const bool*>(p) ? 1.0 : 0.0;
+      case 'u':
+        switch (isz) {
+          case 1: return *reinterpret_cast<const std::uint8_t*>(p);
+          case 2: return *reinterpret_cast<const std::uint16_t*>(p);
+          case 4: return *reinterpret_cast<const std::uint32_t*>(p);
+          default: return double(*reinterpret_cast<const std::uint64_t*>(p));
+        }
+      case 'i':
+        switch (isz) {
+          case 1: return *reinterpret_cast<const std::int8_t*>(p);
+          case 2: return *reinterpret_cast<const std::int16_t*>(p);
+          case 4: return *reinterpret_cast<const std::int32_t*>(p);
+          default: return double(*reinterpret_cast<const std::int64_t*>(p));
+        }
+      default:
+        if (isz == 4) return *reinterpret_cast<const float*>(p);
+        return *reinterpret_cast<const double*>(p);
+    }
+  }
+
+  py::array array_;
+  io::ImageOptions opts_;
+  int every_ = 1;
+  int nt_ = 1, nx_ = 0, ny_ = 0;
+};
+
+// The common input arguments: an array, or a path the command line accepts
+// (then opened exactly as the command line opens it).
+struct Input {
+  std::unique_ptr<io::FrameSource> source;
+  nlohmann::json units;
+  std::string name;  // as in the command line's messages
+};
+
+Input open_input(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
+                 bool skeleton, std::int64_t max_pixels, int every) {
+  if (every < 1) throw Error(fmt::format("every must be at least 1, got {}", every));
+  if (max_pixels < 1) throw Error(fmt::format("max_pixels must be positive, got {}", max_pixels));
+  apps::input::InputOptions o;
+  o.pixel_size = quantity_text(pixel_size);
+  o.frame_interval = quantity_text(frame_interval);
+  o.skeleton = skeleton;
+  o.max_pixels = max_pixels;
+  o.every = every;
+  Input in;
+  if (py::isinstance<py::str>(data) || py::hasattr(data, "__fspath__")) {
+    o.input = py::str(py::module_::import("os").attr("fspath")(data)).cast<std::string>();
+    in.source = apps::input::open_input(o);
+    in.name = o.input;
+  } else {
+    // units_json checks both quantities (messages of --pixel-size / --frame-interval).
+    (void)apps::input::units_json(o, false);
+    io::ImageOptions img;
+    img.pixel_size = std::stod(o.pixel_size);
+    img.frame_interval = std::stod(o.frame_interval);
+    img.skeleton = skeleton;
+    img.max_pixels = max_pixels;
+    py::array a = py::array::ensure(data);
+    if (!a) throw InputError("labels: expected a NumPy array or a path");
+    in.source = std::make_unique<ArrayFrameSource>(std::move(a), img, every);
+    in.name = "labels";
+  }
+  in.units = apps::input::units_json(o, in.source->is_simulation());
+  return in;
+}
+
+double opt_length(const std::optional<double>& v, const char* name) {
+  if (!v) return io::kNaN;
+  if (!std::isfinite(*v) || *v < 0) throw Error(fmt::format("{} must be a finite non-negative number, got {}", name, *v));
+  return *v;
+}
+
+// -------------------------------------------------------------- analyses --
+
+py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
+                       const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
+                       int every, std::optional<double> max_gap, std::optional<double> merge_length,
+                       std::optional<double> min_contact, std::optional<double> min_exposed,
+                       const std::string& rim_cells, const std::string& kgamma_variable,
+                       bool include_border, std::optional<int> frame, std::vector<int> snapshots) {
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  analysis::CellAnalysisOptions opts;
+  opts.topology.max_gap = opt_length(max_gap, "max_gap");
+  opts.topology.merge_length = opt_length(merge_length, "merge_length");
+  opts.topology.min_contact = opt_length(min_contact, "min_contact");
+  opts.topology.min_exposed = opt_length(min_exposed, "min_exposed");
+  if (merge_length && !(*merge_length > 0)) throw Error(fmt::format("merge_length must be positive, got {}", *merge_length));
+  if (min_exposed && !(*min_exposed > 0)) throw Error(fmt::format("min_exposed must be positive, got {}", *min_exposed));
+  opts.rim = analysis::parse_rim_cells(rim_cells);
+  opts.kgamma = analysis::parse_kgamma_variable(kgamma_variable);
+  opts.include_border = include_border;
+  const int n = in.source->n_frames();
+  if (frame) {
+    if (*frame < 0 || *frame >= n)
+      throw Error(fmt::format("frame {} is beyond the {} frames of '{}'", *frame, n, in.name));
+    opts.contour_frame = *frame;
+  }
+  for (int k : snapshots)
+    if (k < 0 || k >= n)
+      throw Error(fmt::format("snapshots: frame {} is beyond the {} frames of '{}'", k, n, in.name));
+  opts.snapshot_frames = snapshots;
+
+  analysis::CellAnalysisResult res;
+  {
+    py::gil_scoped_release nogil;
+    res = analysis::analyze_cells(*in.source, opts);
+  }
+  res.summary["units"] = in.units;
+  py::dict out;
+  out["cells"] = table_dict(res.cells);
+  out["vertices"] = table_dict(res.vertices);
+  out["msd"] = table_dict(res.msd);
+  out["tracks"] = table_dict(res.tracks);
+  out["contours"] = table_dict(res.contours);
+  out["summary"] = json_to_py(res.summary);
+  return out;
+}
+
+py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
+                         const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
+                         int every, std::optional<double> coarse_length, double min_coverage,
+                         const std::string& tensor, const std::string& method,
+                         std::optional<double> max_displacement, int memory,
+                         std::optional<double> pair_distance, std::optional<int> figure_frame) {
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  analysis::DefectAnalysisOptions opts;
+  if (coarse_length && !std::isfinite(*coarse_length))
+    throw Error(fmt::format("coarse_length must be a finite number, got {}", *coarse_length));
+  opts.nematic.coarse_length = opt_length(coarse_length, "coarse_length");
+  if (!(min_coverage >= 0 && min_coverage <= 1))
+    throw Error(fmt::format("min_coverage must be in [0, 1], got {}", min_coverage));
+  opts.nematic.min_coverage = min_coverage;
+  opts.nematic.tensor = analysis::parse_cell_tensor(tensor);
+  if (method != "degenerate" && method != "winding")
+    throw Error(fmt::format("method '{}': expected degenerate or winding", method));
+  opts.method = method == "winding" ? analysis::DefectMethod::winding : analysis::DefectMethod::degenerate;
+  if (max_displacement && !(*max_displacement > 0))
+    throw Error(fmt::format("max_displacement must be positive, got {}", *max_displacement));
+  opts.max_displacement = max_displacement ? *max_displacement : io::kNaN;
+  if (memory < 0) throw Error(fmt::format("memory must be non-negative, got {}", memory));
+  opts.memory = memory;
+  if (pair_distance && !(*pair_distance > 0))
+    throw Error(fmt::format("pair_distance must be positive, got {}", *pair_distance));
+  opts.pair_distance = pair_distance ? *pair_distance : io::kNaN;
+  const int n = in.source->n_frames();
+  if (figure_frame) {
+    if (*figure_frame < 0 || *figure_frame >= n)
+      throw Error(fmt::format("figure_frame {} is beyond the {} frames of '{}'", *figure_frame, n, in.name));
+    opts.figure_frame = *figure_frame;
+  }
+  analysis::DefectAnalysisResult res;
+  {
+    py::gil_scoped_release nogil;
+    res = analysis::analyze_defects(*in.source, opts);
+  }
+  res.summary["units"] = in.units;
+  py::dict out;
+  out["defects"] = table_dict(res.defects);
+  out["tracks"] = table_dict(res.tracks);
+  out["defect_steps"] = table_dict(res.steps);
+  out["defect_events"] = table_dict(res.events);
+  out["director"] = table_dict(res.director);
+  out["contours"] = table_dict(res.contours);
+  out["summary"] = json_to_py(res.summary);
+  out["warnings"] = py::cast(res.warnings);
+  return out;
+}
+
+// -------------------------------------------------------------- trajectory --
+
+template <class T>
+py::array_t<T> array_2d(const std::vector<T>& v, int rows, int cols) {
+  py::array_t<T> a({py::ssize_t(rows), py::ssize_t(cols)});
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+py::dict frame_dict(const io::Frame& f) {
+  py::dict d;
+  d["index"] = f.index;
+  d["time"] = f.time;
+  d["step"] = f.step;
+  d["nx"] = f.grid.nx;
+  d["ny"] = f.grid.ny;
+  d["h"] = f.grid.h;
+  d["periodic"] = f.grid.periodic;
+  d["energy"] = py::cast(f.energy);
+  d["solver"] = py::cast(f.solver);
+  d["allowed"] = f.allowed.empty() ? py::object(py::none())
+                                   : py::object(array_2d(f.allowed, f.grid.ny, f.grid.nx));
+  py::list cells;
+  for (const auto& c : f.cells) {
+    py::dict cd;
+    cd["label"] = c.label;
+    cd["ox"] = c.patch.ox;
+    cd["oy"] = c.patch.oy;
+    cd["phi"] = array_2d(c.phi, c.patch.h, c.patch.w);
+    cd["com"] = py::make_tuple(c.com[0], c.com[1]);
+    cd["velocity"] = py::make_tuple(c.velocity[0], c.velocity[1]);
+    cd["polarity"] = py::make_tuple(c.polarity[0], c.polarity[1]);
+    cd["orientation"] = c.orientation;
+    py::dict fields;
+    for (const auto& [name, v] : c.fields) fields[py::str(name)] = array_2d(v, c.patch.h, c.patch.w);
+    cd["fields"] = fields;
+    cd["scalars"] = py::cast(c.scalars);
+    cells.append(cd);
+  }
+  d["cells"] = cells;
+  return d;
+}
+
+[[noreturn]] void raise(py::handle type, const Error& e) {
+  py::object exc = type(e.what());
+  exc.attr("exit_code") = int(e.code());
+  PyErr_SetObject(type.ptr(), exc.ptr());
+  throw py::error_already_set();
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_cellfield, m) {
+  m.doc() = "cellfield's analysis library on NumPy arrays (docs/python.md)";
+
+  static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  static py::exception<InputError> input_error(m, "InputError", error.ptr());
+  static py::exception<RuntimeFailure> runtime_failure(m, "RuntimeFailure", error.ptr());
+  error.attr("exit_code") = int(ExitCode::usage);
+  input_error.attr("exit_code") = int(ExitCode::input);
+  runtime_failure.attr("exit_code") = int(ExitCode::runtime);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const py::error_already_set&) {
+      throw;
+    } catch (const InputError& e) {
+      PyErr_SetString(input_error.ptr(), e.what());
+    } catch (const RuntimeFailure& e) {
+      PyErr_SetString(runtime_failure.ptr(), e.what());
+    } catch (const Error& e) {
+      // Any other exit code: the class Error with that code on the instance.
+      if (e.code() == ExitCode::usage) PyErr_SetString(error.ptr(), e.what());
+      else raise(error, e);
+    }
+  });
+
+  m.def("analyze_cells", &analyze_cells, py::arg("labels"), py::kw_only(),
+        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
+        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
+        py::arg("every") = 1, py::arg("max_gap") = py::none(), py::arg("merge_length") = py::none(),
+        py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
+        py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar",
+        py::arg("include_border") = false, py::arg("frame") = py::none(),
+        py::arg("snapshots") = std::vector<int>{});
+  m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(),
+        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
+        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
+        py::arg("every") = 1, py::arg("coarse_length") = py::none(),
+        py::arg("min_coverage") = analysis::kDefaultMinCoverage, py::arg("tensor") = "auto",
+        py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(),
+        py::arg("memory") = 3, py::arg("pair_distance") = py::none(),
+        py::arg("figure_frame") = py::none());
+
+  py::class_<io::TrajectoryReader>(m, "Trajectory")
+    .def(py::init([](const py::object& path) {
+           return std::make_unique<io::TrajectoryReader>(
+             py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>());
+         }),
+         py::arg("path"))
+    .def_property_readonly("n_frames", &io::TrajectoryReader::n_frames)
+    .def("__len__", &io::TrajectoryReader::n_frames)
+    .def("read", [](const io::TrajectoryReader& r, int k) {
+           if (k < 0) k += r.n_frames();
+           if (k < 0 || k >= r.n_frames())
+             throw py::index_error(fmt::format("frame {} is beyond the {} frames of the trajectory", k, r.n_frames()));
+           io::Frame f;
+           {
+             py::gil_scoped_release nogil;
+             f = r.read(k);
+           }
+           return frame_dict(f);
+         }, py::arg("k"))
+    .def_property_readonly("description", &io::TrajectoryReader::description)
+    .def_property_readonly("params_toml", &io::TrajectoryReader::params_toml)
+    .def_property_readonly("format_version", &io::TrajectoryReader::format_version)
+    .def_property_readonly("layout", [](const io::TrajectoryReader& r) {
+      const auto& l = r.layout();
+      py::dict d;
+      d["nx"] = l.grid.nx;
+      d["ny"] = l.grid.ny;
+      d["h"] = l.grid.h;
+      d["periodic"] = l.grid.periodic;
+      d["n_cells"] = l.n_cells;
+      d["patch_size"] = l.patch_size;
+      d["model"] = l.model;
+      d["energy_terms"] = l.energy_terms;
+      d["solver_stats"] = l.solver_stats;
+      d["cell_fields"] = l.cell_fields;
+      d["cell_scalars"] = l.cell_scalars;
+      return d;
+    });
+}
+
+}  // namespace cellfield::python

@@ -1,0 +1,258 @@
+"""The Python module against the command line on the same inputs: every table
+and summary of `cellfield analyze cells` / `analyze defects` must come back
+identical (CSV values parsed back are the doubles written, shortest round-trip;
+no tolerance), and errors must carry the command line's message.
+
+Run by ctest (tests/python.cmake) with PYTHONPATH=<build>/python and
+CELLFIELD_EXE=<the cellfield executable>."""
+import csv
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import cellfield
+
+EXE = os.environ.get("CELLFIELD_EXE", "cellfield")
+
+
+def voronoi_labels(nx, ny, n, seed, shift=(0.0, 0.0)):
+    """Labels 1..n of the nearest of n random seeds (x = column, y = row),
+    with 0 on the pixels whose two nearest seeds are within 1 pixel of
+    equidistant (1-2 pixel membranes, as a segmentation leaves)."""
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform([0, 0], [nx, ny], size=(n, 2)) + np.asarray(shift)
+    y, x = np.mgrid[0:ny, 0:nx]
+    d = np.hypot(x[..., None] - pts[:, 0], y[..., None] - pts[:, 1])
+    order = np.argsort(d, axis=-1)
+    d_sorted = np.take_along_axis(d, order[..., :2], axis=-1)
+    labels = (order[..., 0] + 1).astype(np.uint16)
+    labels[d_sorted[..., 1] - d_sorted[..., 0] < 1.0] = 0
+    return labels
+
+
+def run_cli(*args, expect=0):
+    r = subprocess.run([EXE, *map(str, args)], capture_output=True, text=True)
+    assert r.returncode == expect, r.stderr
+    return r
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    return {c: [r[i] for r in body] for i, c in enumerate(header)}
+
+
+def same_value(text, value):
+    """A CSV cell and the module's value: integers exactly, doubles exactly
+    (the CSV holds the shortest representation that round-trips), NaN as nan."""
+    if isinstance(value, str):
+        return text == value
+    if isinstance(value, (int, np.integer)):
+        return text == str(int(value))
+    if math.isnan(value):
+        return text == "nan"
+    return float(text) == float(value)
+
+
+def assert_table_equal(csv_path, table, min_rows=1):
+    ref = read_csv(csv_path)
+    assert list(ref) == list(table), f"{csv_path}: columns differ"
+    n = len(next(iter(ref.values()))) if ref else 0
+    assert n >= min_rows, f"{csv_path}: only {n} rows, the comparison would be empty"
+    for col, texts in ref.items():
+        values = table[col]
+        assert len(values) == len(texts), f"{csv_path}:{col}: {len(values)} rows, CLI {len(texts)}"
+        bad = [i for i, (t, v) in enumerate(zip(texts, values)) if not same_value(t, v)]
+        assert not bad, f"{csv_path}:{col}: row {bad[0]}: CLI {texts[bad[0]]}, module {values[bad[0]]}"
+
+
+def assert_summary_equal(path, summary, array_input=True):
+    """summary.json against the module's summary, key by key. From an array
+    the "input" key describes the array, not the file: it is not compared."""
+    with open(path) as f:
+        ref = json.load(f)
+    assert ref.keys() == summary.keys()
+    for k in ref:
+        if k == "input" and array_input:
+            assert summary[k].startswith("NumPy label array")
+            continue
+        assert same_json(ref[k], summary[k]), f"{path}: {k}: CLI {ref[k]}, module {summary[k]}"
+
+
+def same_json(a, b):
+    """summary.json (NaN written as null) against the module's summary."""
+    if a is None:
+        return b is None or (isinstance(b, float) and math.isnan(b))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(same_json(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(map(same_json, a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return float(a) == float(b)
+    return a == b
+
+
+@pytest.fixture(scope="module")
+def image(tmp_path_factory):
+    d = tmp_path_factory.mktemp("image")
+    labels = voronoi_labels(90, 70, 40, seed=3)
+    path = d / "labels.npy"
+    np.save(path, labels)
+    return labels, path
+
+
+@pytest.fixture(scope="module")
+def stack(tmp_path_factory):
+    d = tmp_path_factory.mktemp("stack")
+    # The same seeds drifting by 0.7 pixel per frame: tracks and MSD.
+    labels = np.stack([voronoi_labels(90, 70, 40, seed=5, shift=(0.7 * k, 0.3 * k)) for k in range(4)])
+    path = d / "stack.npy"
+    np.save(path, labels)
+    return labels, path
+
+
+def test_cells_of_an_image_match_the_cli(image, tmp_path):
+    labels, path = image
+    run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q",
+            "--pixel-size", "0.5um", "--frame-interval", "10min")
+    res = cellfield.analyze_cells(labels, pixel_size="0.5um", frame_interval="10min", tables="dict")
+    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=30)
+    assert_table_equal(tmp_path / "vertices.csv", res["vertices"], min_rows=30)
+    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=100)
+    assert_summary_equal(tmp_path / "summary.json", res["summary"])
+    assert res["summary"]["units"] == {"length": "um", "time": "min"}
+    # Integer columns come back as integers, numbers as float64.
+    assert res["cells"]["label"].dtype == np.int64
+    assert res["cells"]["area"].dtype == np.float64
+    # The array is read in place whatever its layout: a Fortran-order int32
+    # copy gives the same table.
+    res2 = cellfield.analyze_cells(np.asfortranarray(labels.astype(np.int32)),
+                                   pixel_size=0.5, frame_interval="10min", tables="dict")
+    for col, v in res["cells"].items():
+        np.testing.assert_array_equal(v, res2["cells"][col])
+
+
+def test_cells_of_a_stack_match_the_cli_with_options(stack, tmp_path):
+    labels, path = stack
+    run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q",
+            "--max-gap", "3", "--min-contact", "2", "--include-border", "--kgamma-variable", "atia",
+            "--frame", "1", "--snapshots", "0,2")
+    res = cellfield.analyze_cells(labels, max_gap=3, min_contact=2, include_border=True,
+                                  kgamma_variable="atia", frame=1, snapshots=[0, 2], tables="dict")
+    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=120)
+    assert_table_equal(tmp_path / "vertices.csv", res["vertices"], min_rows=100)
+    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=30)
+    assert_table_equal(tmp_path / "msd.csv", res["msd"], min_rows=3)
+    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=300)
+    assert_summary_equal(tmp_path / "summary.json", res["summary"])
+    assert res["summary"]["n_frames"] == 4
+    # A path goes through the command line's own input code.
+    res_path = cellfield.analyze_cells(path, max_gap=3, min_contact=2, include_border=True,
+                                       kgamma_variable="atia", frame=1, snapshots=[0, 2], tables="dict")
+    for col, v in res["cells"].items():
+        np.testing.assert_array_equal(v, res_path["cells"][col])
+    assert_summary_equal(tmp_path / "summary.json", res_path["summary"], array_input=False)
+
+
+def test_every_matches_the_cli(stack, tmp_path):
+    labels, path = stack
+    run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q", "--every", "2")
+    res = cellfield.analyze_cells(labels, every=2, tables="dict")
+    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=60)
+    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=30)
+    assert_summary_equal(tmp_path / "summary.json", res["summary"])
+
+
+def test_defects_match_the_cli(stack, tmp_path):
+    labels, path = stack
+    run_cli("analyze", "defects", path, "--out", tmp_path, "--no-figures", "-q",
+            "--coarse-length", "8", "--memory", "1")
+    res = cellfield.analyze_defects(labels, coarse_length=8, memory=1, tables="dict")
+    assert_table_equal(tmp_path / "defects.csv", res["defects"], min_rows=1)
+    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=1)
+    assert_table_equal(tmp_path / "director.csv", res["director"], min_rows=20)
+    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=100)
+    assert_table_equal(tmp_path / "defect_steps.csv", res["defect_steps"], min_rows=0)
+    assert_table_equal(tmp_path / "defect_events.csv", res["defect_events"], min_rows=0)
+    assert_summary_equal(tmp_path / "summary.json", res["summary"])
+    assert res["summary"]["n_frames"] == 4
+
+
+def cli_error(*args, expect):
+    r = run_cli(*args, expect=expect)
+    prefix = "cellfield: error: "
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith(prefix), r.stderr
+    return line[len(prefix):]
+
+
+def test_input_error_has_the_cli_message(tmp_path):
+    one = np.zeros((32, 32), np.uint8)
+    one[5:15, 5:15] = 7  # a single cell
+    path = tmp_path / "one.npy"
+    np.save(path, one)
+    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
+    with pytest.raises(cellfield.InputError) as e:
+        cellfield.analyze_cells(path)
+    assert str(e.value) == msg
+    assert e.value.exit_code == 3
+    assert isinstance(e.value, cellfield.Error)
+
+
+def test_intensity_image_is_refused_with_the_cli_wording(tmp_path):
+    img = np.full((32, 32), 0.5)
+    path = tmp_path / "grey.npy"
+    np.save(path, img)
+    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
+    with pytest.raises(cellfield.InputError) as e:
+        cellfield.analyze_cells(path)
+    assert str(e.value) == msg
+    # From an array: the same check and wording, the array named "labels".
+    with pytest.raises(cellfield.InputError, match=r"^labels: pixel value 0.5 is not a label"):
+        cellfield.analyze_cells(img)
+
+
+def test_usage_error_has_the_cli_message(image, tmp_path):
+    labels, path = image
+    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "--pixel-size", "3parsec",
+                    expect=2)
+    with pytest.raises(cellfield.Error) as e:
+        cellfield.analyze_cells(labels, pixel_size="3parsec")
+    assert str(e.value) == msg
+    assert e.value.exit_code == 2
+    with pytest.raises(cellfield.InputError, match="expected a 2-D"):
+        cellfield.analyze_cells(np.zeros(5, np.uint8))
+
+
+def test_trajectory_reader(tmp_path):
+    out = tmp_path / "run"
+    # 4 cells in a 16 x 16 box, 3 frames: about 4 s.
+    run_cli("run", "--set", "domain.lx=16", "--set", "domain.ly=16", "--set", "numerics.h=0.4",
+            "--set", "physics.eps=0.4", "--set", "numerics.patch_size=32", "--set", "init.n_cells=4",
+            "--set", "init.packing=0.7", "--set", "run.t_end=0.2", "--set", "output.dt=0.1",
+            "--set", "init.relax_time=0", "--out", out)
+    traj = cellfield.Trajectory(out / "trajectory.h5")
+    assert len(traj) == traj.n_frames == 3
+    lay = traj.layout
+    assert (lay["nx"], lay["ny"], lay["h"], lay["n_cells"]) == (40, 40, 0.4, 4)
+    f = traj.read(-1)
+    assert f["index"] == 2 and len(f["cells"]) == 4
+    assert f["cells"][0]["phi"].shape == (32, 32)
+    fields = cellfield.frame_fields(f)
+    assert fields["labels"].shape == (40, 40)
+    # Every cell owns some points, and only cells' labels appear.
+    assert set(np.unique(fields["labels"])) == {-1} | {c["label"] for c in f["cells"]}
+    assert np.all(fields["phi_max"][fields["labels"] >= 0] > 0)
+    assert np.all(fields["phi_max"][fields["labels"] < 0] <= 0)
+    with pytest.raises(IndexError):
+        traj.read(3)
+    # The module's cell analysis of the trajectory equals the command line's.
+    run_cli("analyze", "cells", out / "trajectory.h5", "--out", tmp_path / "a", "-q", "--no-figures")
+    res = cellfield.analyze_cells(out / "trajectory.h5", tables="dict")
+    assert_table_equal(tmp_path / "a" / "cells.csv", res["cells"], min_rows=12)
+    assert_summary_equal(tmp_path / "a" / "summary.json", res["summary"], array_input=False)
