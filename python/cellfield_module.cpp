@@ -359,6 +359,84 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
   return out;
 }
 
+template <class T>
+py::array_t<T> array_2d(const std::vector<T>& v, int rows, int cols);
+
+double opt_positive(const std::optional<double>& v, const char* name) {
+  if (!v) return io::kNaN;
+  if (!std::isfinite(*v) || !(*v > 0)) throw Error(fmt::format("{} must be a positive number, got {}", name, *v));
+  return *v;
+}
+
+py::dict analyze_flow(const py::object& data, const py::object& pixel_size,
+                      const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
+                      int every, std::optional<double> spacing, std::optional<double> dr,
+                      double strain_box, int strain_points, std::optional<double> coarse_length) {
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  analysis::FlowAnalysisOptions opts;
+  opts.spacing = opt_positive(spacing, "spacing");
+  opts.correlation_dr = opt_positive(dr, "dr");
+  opts.strain_box = opt_positive(strain_box, "strain_box");
+  if (strain_points < 2 || strain_points > 512)
+    throw Error(fmt::format("strain_points must be in [2, 512], got {}", strain_points));
+  opts.strain_n = strain_points;
+  opts.nematic.coarse_length = opt_length(coarse_length, "coarse_length");
+  analysis::FlowAnalysisResult res;
+  {
+    py::gil_scoped_release nogil;
+    res = analysis::analyze_flow(*in.source, opts);
+  }
+  res.summary["units"] = in.units;
+  // strain_map.csv: one row per point, xi fastest (as `analyze flow` writes it).
+  io::Table map({"xi", "eta", "E_xy", "E_yy", "E_xx"});
+  const auto& m = res.strain;
+  for (int j = 0; j < m.n; ++j)
+    for (int i = 0; i < m.n; ++i) {
+      const std::size_t k = std::size_t(j) * m.n + i;
+      map.add_row({m.coord[std::size_t(i)], m.coord[std::size_t(j)], m.exy[k], m.eyy[k], m.exx[k]});
+    }
+  py::dict strain;
+  strain["coord"] = py::array_t<double>(py::ssize_t(m.coord.size()), m.coord.data());
+  strain["E_xy"] = array_2d(m.exy, m.n, m.n);
+  strain["E_yy"] = array_2d(m.eyy, m.n, m.n);
+  strain["E_xx"] = array_2d(m.exx, m.n, m.n);
+  strain["n_defects"] = m.n_defects;
+  py::dict out;
+  out["vorticity_correlation"] = table_dict(res.correlation);
+  out["flow_frames"] = table_dict(res.frames);
+  out["strain_map"] = table_dict(map);
+  out["strain"] = strain;
+  out["summary"] = json_to_py(res.summary);
+  return out;
+}
+
+py::dict analyze_confinement(const py::object& data, const py::object& pixel_size,
+                             const py::object& frame_interval, bool skeleton,
+                             std::int64_t max_pixels, int every,
+                             std::optional<std::pair<double, double>> center, std::optional<double> dr,
+                             std::optional<double> spacing) {
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  analysis::ConfinementOptions opts;
+  if (center) {
+    if (!std::isfinite(center->first) || !std::isfinite(center->second))
+      throw Error(fmt::format("center ({}, {}): expected finite X, Y in length units", center->first, center->second));
+    opts.centre = {center->first, center->second};
+  }
+  opts.dr = opt_positive(dr, "dr");
+  opts.spacing = opt_positive(spacing, "spacing");
+  analysis::ConfinementResult res;
+  {
+    py::gil_scoped_release nogil;
+    res = analysis::analyze_confinement(*in.source, opts);
+  }
+  res.summary["units"] = in.units;
+  py::dict out;
+  out["kymograph"] = table_dict(res.kymograph);
+  out["angular_velocity"] = table_dict(res.rotation);
+  out["summary"] = json_to_py(res.summary);
+  return out;
+}
+
 // -------------------------------------------------------------- trajectory --
 
 template <class T>
@@ -452,6 +530,18 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(),
         py::arg("memory") = 3, py::arg("pair_distance") = py::none(),
         py::arg("figure_frame") = py::none());
+
+  m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(),
+        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
+        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
+        py::arg("every") = 1, py::arg("spacing") = py::none(), py::arg("dr") = py::none(),
+        py::arg("strain_box") = 8.0, py::arg("strain_points") = 16,
+        py::arg("coarse_length") = py::none());
+  m.def("analyze_confinement", &analyze_confinement, py::arg("data"), py::kw_only(),
+        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
+        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
+        py::arg("every") = 1, py::arg("center") = py::none(), py::arg("dr") = py::none(),
+        py::arg("spacing") = py::none());
 
   py::class_<io::TrajectoryReader>(m, "Trajectory")
     .def(py::init([](const py::object& path) {

@@ -12,7 +12,7 @@ import numpy as _np
 from . import _cellfield
 from ._cellfield import Error, InputError, RuntimeFailure, Trajectory
 
-__all__ = ["analyze_cells", "analyze_defects", "Trajectory", "frame_fields",
+__all__ = ["analyze_cells", "analyze_defects", "analyze_flow", "analyze_confinement", "Trajectory", "frame_fields",
            "Error", "InputError", "RuntimeFailure"]
 
 _CELL_TABLES = ("cells", "vertices", "msd", "tracks", "contours")
@@ -62,6 +62,30 @@ def analyze_defects(labels, *, tables="auto", **options):
     the messages the command line prints as warnings).
     """
     return _convert(_cellfield.analyze_defects(labels, **options), _DEFECT_TABLES, tables)
+
+
+def analyze_flow(data, *, tables="auto", **options):
+    """Velocity field, vorticity correlation and strain rate around +1/2
+    defects, as ``cellfield analyze flow`` (inputs with velocities: a
+    trajectory, or a label movie). Keywords: the input ones of analyze_cells,
+    and spacing, dr, strain_box, strain_points, coarse_length.
+
+    Returns a dict: "vorticity_correlation", "flow_frames", "strain_map"
+    (tables), "strain" (the map as 2-D arrays [eta, xi] and its coordinates)
+    and "summary"."""
+    return _convert(_cellfield.analyze_flow(data, **options),
+                    ("vorticity_correlation", "flow_frames", "strain_map"), tables)
+
+
+def analyze_confinement(data, *, tables="auto", **options):
+    """Radial kymograph of the velocity and the angular velocity of a
+    confined monolayer, as ``cellfield analyze confinement``. Keywords: the
+    input ones of analyze_cells, and center (an (x, y) pair, length units),
+    dr, spacing.
+
+    Returns a dict: "kymograph", "angular_velocity" (tables) and "summary"."""
+    return _convert(_cellfield.analyze_confinement(data, **options),
+                    ("kymograph", "angular_velocity"), tables)
 
 
 def frame_fields(frame):

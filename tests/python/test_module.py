@@ -229,14 +229,19 @@ def test_usage_error_has_the_cli_message(image, tmp_path):
         cellfield.analyze_cells(np.zeros(5, np.uint8))
 
 
-def test_trajectory_reader(tmp_path):
-    out = tmp_path / "run"
-    # 4 cells in a 16 x 16 box, 3 frames: about 4 s.
+@pytest.fixture(scope="module")
+def trajectory(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    # 4 cells in a 16 x 16 box, 3 frames: a few seconds.
     run_cli("run", "--set", "domain.lx=16", "--set", "domain.ly=16", "--set", "numerics.h=0.4",
             "--set", "physics.eps=0.4", "--set", "numerics.patch_size=32", "--set", "init.n_cells=4",
             "--set", "init.packing=0.7", "--set", "run.t_end=0.2", "--set", "output.dt=0.1",
             "--set", "init.relax_time=0", "--out", out)
-    traj = cellfield.Trajectory(out / "trajectory.h5")
+    return out / "trajectory.h5"
+
+
+def test_trajectory_reader(trajectory, tmp_path):
+    traj = cellfield.Trajectory(trajectory)
     assert len(traj) == traj.n_frames == 3
     lay = traj.layout
     assert (lay["nx"], lay["ny"], lay["h"], lay["n_cells"]) == (40, 40, 0.4, 4)
@@ -252,7 +257,27 @@ def test_trajectory_reader(tmp_path):
     with pytest.raises(IndexError):
         traj.read(3)
     # The module's cell analysis of the trajectory equals the command line's.
-    run_cli("analyze", "cells", out / "trajectory.h5", "--out", tmp_path / "a", "-q", "--no-figures")
-    res = cellfield.analyze_cells(out / "trajectory.h5", tables="dict")
+    run_cli("analyze", "cells", trajectory, "--out", tmp_path / "a", "-q", "--no-figures")
+    res = cellfield.analyze_cells(trajectory, tables="dict")
     assert_table_equal(tmp_path / "a" / "cells.csv", res["cells"], min_rows=12)
     assert_summary_equal(tmp_path / "a" / "summary.json", res["summary"], array_input=False)
+
+
+def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
+    run_cli("analyze", "flow", trajectory, "--out", tmp_path / "f", "-q", "--no-figures",
+            "--strain-box", "6", "--strain-points", "8")
+    res = cellfield.analyze_flow(trajectory, strain_box=6, strain_points=8, tables="dict")
+    assert_table_equal(tmp_path / "f" / "flow_frames.csv", res["flow_frames"], min_rows=2)
+    assert_table_equal(tmp_path / "f" / "vorticity_correlation.csv", res["vorticity_correlation"], min_rows=2)
+    assert_table_equal(tmp_path / "f" / "strain_map.csv", res["strain_map"], min_rows=64)
+    assert_summary_equal(tmp_path / "f" / "summary.json", res["summary"], array_input=False)
+    assert res["strain"]["E_xy"].shape == (8, 8)
+    np.testing.assert_array_equal(res["strain"]["E_xy"].ravel(), res["strain_map"]["E_xy"])
+
+    labels, path = stack
+    run_cli("analyze", "confinement", path, "--out", tmp_path / "c", "-q", "--no-figures",
+            "--center", "40,30")
+    res = cellfield.analyze_confinement(labels, center=(40, 30), tables="dict")
+    assert_table_equal(tmp_path / "c" / "kymograph.csv", res["kymograph"], min_rows=3)
+    assert_table_equal(tmp_path / "c" / "angular_velocity.csv", res["angular_velocity"], min_rows=3)
+    assert_summary_equal(tmp_path / "c" / "summary.json", res["summary"])
