@@ -437,6 +437,57 @@ py::dict analyze_confinement(const py::object& data, const py::object& pixel_siz
   return out;
 }
 
+// Defects of a nematic field given on a grid (S11, S12 row-major (y, x)): the
+// detectors of `analyze defects` on a user's own field.
+py::dict find_defects(py::array_t<double, py::array::c_style | py::array::forcecast> s11,
+                      py::array_t<double, py::array::c_style | py::array::forcecast> s12, double h,
+                      bool periodic, const std::string& method, std::optional<double> probe_radius,
+                      std::optional<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>> valid) {
+  if (s11.ndim() != 2 || s12.ndim() != 2 || s11.shape(0) != s12.shape(0) || s11.shape(1) != s12.shape(1))
+    throw InputError("s11, s12: expected two 2-D (row = y, column = x) arrays of the same shape");
+  if (s11.shape(0) < 2 || s11.shape(1) < 2) throw InputError("s11, s12: need at least 2 x 2 points");
+  if (!(h > 0) || !std::isfinite(h)) throw Error(fmt::format("h must be a positive number, got {}", h));
+  if (method != "degenerate" && method != "winding")
+    throw Error(fmt::format("method '{}': expected degenerate or winding", method));
+  analysis::NematicField f;
+  f.grid.ny = int(s11.shape(0));
+  f.grid.nx = int(s11.shape(1));
+  f.grid.h = h;
+  f.grid.periodic = periodic;
+  const std::size_t n = std::size_t(f.grid.size());
+  f.s11.assign(s11.data(), s11.data() + n);
+  f.s12.assign(s12.data(), s12.data() + n);
+  for (std::size_t k = 0; k < n; ++k)
+    if (!std::isfinite(f.s11[k]) || !std::isfinite(f.s12[k]))
+      throw InputError(fmt::format("s11, s12: non-finite value at row {}, column {} (mark such points "
+                                   "invalid with `valid` and give them any finite value)",
+                                   k / f.grid.nx, k % f.grid.nx));
+  f.coverage.assign(n, 1.0);
+  f.valid.assign(n, 1);
+  if (valid) {
+    if (valid->ndim() != 2 || valid->shape(0) != s11.shape(0) || valid->shape(1) != s11.shape(1))
+      throw InputError("valid: expected a 2-D array of the shape of s11");
+    for (std::size_t k = 0; k < n; ++k) f.valid[k] = valid->data()[k] != 0;
+  }
+  long nv = 0;
+  for (auto v : f.valid) nv += v;
+  f.valid_fraction = double(nv) / double(n);
+  f.covered_fraction = 1.0;
+  f.coarse_length = 0;
+  analysis::DefectOptions det;
+  det.probe_radius = opt_positive(probe_radius, "probe_radius");
+  std::vector<analysis::Defect> d;
+  {
+    py::gil_scoped_release nogil;
+    d = analysis::find_defects(f, method == "winding" ? analysis::DefectMethod::winding
+                                                      : analysis::DefectMethod::degenerate, det);
+  }
+  io::Table t({"x", "y", "charge", "axis", "delta", "ix", "iy"});
+  for (const auto& e : d)
+    t.add_row({e.position[0], e.position[1], e.charge, e.axis, e.delta, std::int64_t(e.ix), std::int64_t(e.iy)});
+  return table_dict(t);
+}
+
 // -------------------------------------------------------------- trajectory --
 
 template <class T>
@@ -542,6 +593,10 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
         py::arg("every") = 1, py::arg("center") = py::none(), py::arg("dr") = py::none(),
         py::arg("spacing") = py::none());
+
+  m.def("find_defects", &find_defects, py::arg("s11"), py::arg("s12"), py::kw_only(),
+        py::arg("h") = 1.0, py::arg("periodic") = false, py::arg("method") = "degenerate",
+        py::arg("probe_radius") = py::none(), py::arg("valid") = py::none());
 
   py::class_<io::TrajectoryReader>(m, "Trajectory")
     .def(py::init([](const py::object& path) {

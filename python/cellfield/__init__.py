@@ -12,7 +12,7 @@ import numpy as _np
 from . import _cellfield
 from ._cellfield import Error, InputError, RuntimeFailure, Trajectory
 
-__all__ = ["analyze_cells", "analyze_defects", "analyze_flow", "analyze_confinement", "Trajectory", "frame_fields",
+__all__ = ["analyze_cells", "analyze_defects", "analyze_flow", "analyze_confinement", "find_defects", "Trajectory", "frame_fields",
            "Error", "InputError", "RuntimeFailure"]
 
 _CELL_TABLES = ("cells", "vertices", "msd", "tracks", "contours")
@@ -86,6 +86,22 @@ def analyze_confinement(data, *, tables="auto", **options):
     Returns a dict: "kymograph", "angular_velocity" (tables) and "summary"."""
     return _convert(_cellfield.analyze_confinement(data, **options),
                     ("kymograph", "angular_velocity"), tables)
+
+
+def find_defects(s11, s12, *, tables="auto", **options):
+    """+-1/2 defects of a nematic field of your own (for instance from an
+    orientation analysis of an image): s11 = S cos(2 theta), s12 = S sin(2
+    theta) on a grid, row = y, column = x, theta from +x toward +y. The
+    detectors of ``cellfield analyze defects`` (docs/defects-and-flow.md).
+    Keywords: h (grid spacing, length units), periodic, method ("degenerate"
+    or "winding"), probe_radius (radius of the circle on which the axis is
+    measured, default 2 h), valid (mask: defects only in plaquettes whose
+    corners are valid).
+
+    Returns a table: x, y (length units), charge, axis (radians), delta,
+    ix, iy (lower-left corner of the plaquette)."""
+    t = _cellfield.find_defects(s11, s12, **options)
+    return _convert({"defects": t}, ("defects",), tables)["defects"]
 
 
 def frame_fields(frame):

@@ -281,3 +281,36 @@ def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
     assert_table_equal(tmp_path / "c" / "kymograph.csv", res["kymograph"], min_rows=3)
     assert_table_equal(tmp_path / "c" / "angular_velocity.csv", res["angular_velocity"], min_rows=3)
     assert_summary_equal(tmp_path / "c" / "summary.json", res["summary"])
+
+
+def test_find_defects_on_a_given_field():
+    # Director theta = +phi/2 around (20.3, 15.6) and -phi/2 around (9.4, 8.2)
+    # (phi: polar angle about the core): found in the plaquettes of the cores.
+    ny, nx = 40, 48
+    y, x = np.mgrid[0:ny, 0:nx] * 0.5
+    theta = 0.5 * np.arctan2(y - 15.6, x - 20.3) - 0.5 * np.arctan2(y - 8.2, x - 9.4)
+    s11, s12 = np.cos(2 * theta), np.sin(2 * theta)
+    for method in ("degenerate", "winding"):
+        d = cellfield.find_defects(s11, s12, h=0.5, method=method, probe_radius=2.0, tables="dict")
+        assert sorted(d["charge"]) == [-0.5, 0.5], method
+        p = d["charge"] == 0.5
+        m = ~p
+        # The plaquette holding the core (h = 0.5).
+        assert abs(d["x"][p][0] - 20.3) < 0.5 and abs(d["y"][p][0] - 15.6) < 0.5
+        assert abs(d["x"][m][0] - 9.4) < 0.5 and abs(d["y"][m][0] - 8.2) < 0.5
+    # Each alone, turned by alpha: theta = +-phi/2 + alpha gives f ~ e^{i(+-phi + 2 alpha)}:
+    # +1/2 head axis 2 alpha + pi, -1/2 arm axis 2 alpha / 3 (mod 2 pi / 3).
+    alpha = 0.4
+    for charge, expected in ((0.5, 2 * alpha + np.pi - 2 * np.pi), (-0.5, 2 * alpha / 3)):
+        th = charge * np.arctan2(y - 10.1, x - 12.3) + alpha
+        d = cellfield.find_defects(np.cos(2 * th), np.sin(2 * th), h=0.5, probe_radius=2.0, tables="dict")
+        assert list(d["charge"]) == [charge]
+        # 1e-4 rad: the axis comes from bilinear samples on the probe circle.
+        assert abs(d["axis"][0] - expected) < 1e-4, (charge, d["axis"][0], expected)
+    # A mask without the +1/2's surroundings leaves the -1/2 only.
+    valid = np.ones((ny, nx), bool)
+    valid[25:38, 34:48] = False
+    d = cellfield.find_defects(s11, s12, h=0.5, valid=valid, tables="dict")
+    assert list(d["charge"]) == [-0.5]
+    with pytest.raises(cellfield.InputError, match="same shape"):
+        cellfield.find_defects(s11, s12[:-1])
