@@ -101,13 +101,8 @@ void run(const FlowCliOptions& o) {
   io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.correlation, (dir / "vorticity_correlation.csv").string());
   io::write_csv(res.frames, (dir / "flow_frames.csv").string());
-  io::Table map({"xi", "eta", "E_xy", "E_yy", "E_xx"});
   const auto& m = res.strain;
-  for (int j = 0; j < m.n; ++j)
-    for (int i = 0; i < m.n; ++i) {
-      const std::size_t k = std::size_t(j) * m.n + i;
-      map.add_row({m.coord[std::size_t(i)], m.coord[std::size_t(j)], m.exy[k], m.eyy[k], m.exx[k]});
-    }
+  const io::Table map = analysis::strain_map_table(m);
   io::write_csv(map, (dir / "strain_map.csv").string());
   write_strain_h5(m, batch.stage((dir / "strain.h5").string()), (dir / "strain.h5").string());
   res.summary["units"] = input::units_json(o.in, source->is_simulation());

@@ -387,14 +387,8 @@ py::dict analyze_flow(const py::object& data, const py::object& pixel_size,
     res = analysis::analyze_flow(*in.source, opts);
   }
   res.summary["units"] = in.units;
-  // strain_map.csv: one row per point, xi fastest (as `analyze flow` writes it).
-  io::Table map({"xi", "eta", "E_xy", "E_yy", "E_xx"});
   const auto& m = res.strain;
-  for (int j = 0; j < m.n; ++j)
-    for (int i = 0; i < m.n; ++i) {
-      const std::size_t k = std::size_t(j) * m.n + i;
-      map.add_row({m.coord[std::size_t(i)], m.coord[std::size_t(j)], m.exy[k], m.eyy[k], m.exx[k]});
-    }
+  const io::Table map = analysis::strain_map_table(m);
   py::dict strain;
   strain["coord"] = py::array_t<double>(py::ssize_t(m.coord.size()), m.coord.data());
   strain["E_xy"] = array_2d(m.exy, m.n, m.n);

@@ -68,4 +68,14 @@ StrainMap StrainAverager::result() const {
   return m;
 }
 
+io::Table strain_map_table(const StrainMap& m) {
+  io::Table map({"xi", "eta", "E_xy", "E_yy", "E_xx"});
+  for (int j = 0; j < m.n; ++j)
+    for (int i = 0; i < m.n; ++i) {
+      const std::size_t k = std::size_t(j) * m.n + i;
+      map.add_row({m.coord[std::size_t(i)], m.coord[std::size_t(j)], m.exy[k], m.eyy[k], m.exx[k]});
+    }
+  return map;
+}
+
 }  // namespace cellfield::analysis

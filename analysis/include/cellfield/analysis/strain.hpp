@@ -11,6 +11,7 @@
 
 #include "cellfield/analysis/defects.hpp"
 #include "cellfield/analysis/velocity_field.hpp"
+#include "cellfield/io/table.hpp"
 
 namespace cellfield::analysis {
 
@@ -32,5 +33,9 @@ class StrainAverager {
  private:
   StrainMap sum_;
 };
+
+// The map as the table strain_map.csv: xi,eta,E_xy,E_yy,E_xx, one row per
+// point, xi fastest.
+io::Table strain_map_table(const StrainMap& m);
 
 }  // namespace cellfield::analysis
