@@ -144,13 +144,11 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
 
 void Simulation::anderson_mix(int iteration) {
   const int n = n_cells(), m = cfg_.implicit.anderson_depth;
-  const int nf = int(model_->field_names().size());
   if (m == 0) {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
     return;
   }
-  (void)nf;
   // New differences, then the per-cell Gram matrices of the residual differences.
   std::vector<Eigen::MatrixXd> gram(n);
   std::vector<Eigen::VectorXd> rhs(n);

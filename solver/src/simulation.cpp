@@ -409,7 +409,6 @@ void Simulation::relax(double duration, const std::function<void(double)>& progr
     history_ = 0;
     double t = 0;
     while (t < duration * (1 - 1e-12)) {
-      const double before = t_;
       const double remaining = duration - t;
       double proposal = tau_next_;
       if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);
@@ -420,7 +419,6 @@ void Simulation::relax(double duration, const std::function<void(double)>& progr
       } catch (const RuntimeFailure& e) {
         throw RuntimeFailure(std::string("during init.relax_time: ") + e.what());
       }
-      (void)before;
       t += tau_prev_;
       if (progress) progress(std::min(t, duration));
     }
