@@ -151,3 +151,26 @@ TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
     EXPECT_NE(std::string(e.what()).find("numerics.iteration_tol"), std::string::npos) << e.what();
   }
 }
+
+TEST(Implicit, SimConfigDefaultsAgreeWithTheDeclaredOnes) {
+  // SimConfig's initialisers repeat the declared defaults; a default-constructed
+  // one must agree with the one read from an empty configuration.
+  const auto p = io::load_params(solver::solver_parameters(), "", {});
+  const auto from = solver::SimConfig::from(p);
+  const solver::SimConfig def;
+  EXPECT_EQ(def.tau, from.tau);
+  EXPECT_EQ(def.t_end, from.t_end);
+  EXPECT_EQ(def.n_cells, from.n_cells);
+  EXPECT_EQ(def.relax_time, from.relax_time);
+  EXPECT_EQ(def.patch, from.patch);
+  EXPECT_EQ(def.stab, from.stab);
+  EXPECT_EQ(def.packing, from.packing);
+  EXPECT_EQ(def.scheme, from.scheme);
+  EXPECT_EQ(def.implicit.error_tol, from.implicit.error_tol);
+  EXPECT_EQ(def.implicit.iteration_tol, from.implicit.iteration_tol);
+  EXPECT_EQ(def.implicit.max_iterations, from.implicit.max_iterations);
+  EXPECT_EQ(def.implicit.anderson_depth, from.implicit.anderson_depth);
+  EXPECT_EQ(def.implicit.tau_start, from.implicit.tau_start);
+  EXPECT_EQ(def.output_dt, from.output_dt);
+  EXPECT_EQ(def.checkpoint_dt, from.checkpoint_dt);
+}

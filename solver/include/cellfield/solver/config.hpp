@@ -40,10 +40,12 @@ enum class AdvectionForm { Corrected, Conservative, Advective };
 // Every parameter the solver, its terms and its models understand.
 io::ParamRegistry solver_parameters();
 
+// The values come from SimConfig::from; the initialisers repeat the declared
+// defaults (config.cpp) only so that a default-constructed SimConfig agrees.
 struct SimConfig {
   io::Grid grid;
   int patch = 160;          // patch side in grid points
-  double tau = 0.001;       // time step
+  double tau = 0.05;        // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;     // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
   double Ar = 0.0;  // physics.Ar: area constraint number (0 = none)
@@ -55,19 +57,19 @@ struct SimConfig {
   int krylov_max_iter = 60;
   std::string model = "random";
   long seed = 1;
-  double t_end = 10.0;
+  double t_end = 100.0;
   long n_steps = 0, frame_every = 1, checkpoint_every = 0;  // fixed-step schemes only
   double output_dt = 1.0, checkpoint_dt = 50.0;
   int compression = 4;
   // Initial condition.
-  int n_cells = 1;
+  int n_cells = 100;
   double packing = 0.9;
   InitMethod init = InitMethod::Lattice;
   std::string init_file;
   double jitter = 0.1;
   bool clip_discs = true;  // init.shape = clipped
   double init_gap = 0.3;   // init.gap
-  double relax_time = 0.0;
+  double relax_time = 2.0;
   double radius = 0.0;      // derived from packing unless set
   Confinement confinement;  // none unless domain.confinement is set
 
