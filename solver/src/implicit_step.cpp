@@ -74,21 +74,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
 
   // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
   double* in = spectral_->buffer(t);
-  {
-    const double c = te / (h * h);
-    const double* g = s.g.data();
-    const double* b0 = work.base.data();
-    for (int b = 0; b < L; ++b) {
-      const double* r = g + b * L;
-      const double* up = g + ((b + 1) % L) * L;
-      const double* dn = g + ((b + L - 1) % L) * L;
-      const double* pr = b0 + b * L;
-      double* o = in + b * L;
-      o[0] = pr[0] + c * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
-      for (int a = 1; a < L - 1; ++a) o[a] = pr[a] + c * (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]);
-      o[L - 1] = pr[L - 1] + c * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
-    }
-  }
+  add_scaled_laplacian(work.base.data(), s.g.data(), L, te / (h * h), in);
   SpectralSolver::Coefficients co;
   co.a1 = te * (S + linear_);
   co.a2 = te * kappa_;
@@ -349,8 +335,7 @@ void Simulation::implicit_accept(double tau, bool passive) {
 
 void Simulation::implicit_step(bool passive, double tau_cap) {
   const auto& im = cfg_.implicit;
-  double proposal = tau_next_;
-  if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);  // BDF2 step ratio <= 2
+  double proposal = planned_tau();
   for (;;) {
     const double tau = std::min(proposal, tau_cap);
     const bool landing = tau_cap <= proposal;

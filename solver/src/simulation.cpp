@@ -260,19 +260,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     s.g = s.mu - cfg_.stab * phi;
     // Fused: the right-hand side goes straight into the FFT input buffer.
     double* in = solver_->buffer(omp_get_thread_num());
-    const double c = tau / (h * h);
-    const double* g = s.g.data();
-    const double* p = phi.data();
-    for (int b = 0; b < L; ++b) {
-      const double* r = g + b * L;
-      const double* up = g + ((b + 1) % L) * L;
-      const double* dn = g + ((b + L - 1) % L) * L;
-      const double* pr = p + b * L;
-      double* o = in + b * L;
-      o[0] = pr[0] + c * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
-      for (int a = 1; a < L - 1; ++a) o[a] = pr[a] + c * (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]);
-      o[L - 1] = pr[L - 1] + c * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
-    }
+    add_scaled_laplacian(phi.data(), s.g.data(), L, tau / (h * h), in);
     solver_->solve_buffer(omp_get_thread_num(), s.rhs);
   }
 
@@ -353,6 +341,18 @@ void Simulation::step() {
   }
 }
 
+double Simulation::planned_tau() const {
+  // BDF2's step ratio stays at most 2.
+  return history_ >= 1 ? std::min(tau_next_, 2.0 * tau_prev_) : tau_next_;
+}
+
+double Simulation::landing_cap(double remaining) const {
+  // Land on the target: the last step takes what is left; when less than two
+  // steps are left, two equal ones (no sliver of a step before the target).
+  const double proposal = planned_tau();
+  return remaining > proposal && remaining < 2.0 * proposal ? 0.5 * remaining : remaining;
+}
+
 long Simulation::advance_to(double t_target, long max_steps) {
   long taken = 0;
   const double slack = 1e-12 * std::max(1.0, std::abs(t_target));
@@ -363,12 +363,7 @@ long Simulation::advance_to(double t_target, long max_steps) {
   }
   while (t_ < t_target - slack && (max_steps < 0 || taken < max_steps)) {
     const double remaining = t_target - t_;
-    double proposal = tau_next_;
-    if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);
-    // Land on t_target: the last step takes what is left; when less than two
-    // steps are left, two equal ones (no sliver of a step before the target).
-    double cap = remaining;
-    if (remaining > proposal && remaining < 2.0 * proposal) cap = 0.5 * remaining;
+    const double cap = landing_cap(remaining);
     const double before = t_;
     implicit_step(false, cap);
     if (std::abs(t_ - t_target) <= slack || (cap == remaining && t_ - before >= remaining)) t_ = t_target;
@@ -410,10 +405,7 @@ void Simulation::relax(double duration, const std::function<void(double)>& progr
     double t = 0;
     while (t < duration * (1 - 1e-12)) {
       const double remaining = duration - t;
-      double proposal = tau_next_;
-      if (history_ >= 1) proposal = std::min(proposal, 2.0 * tau_prev_);
-      double cap = remaining;
-      if (remaining > proposal && remaining < 2.0 * proposal) cap = 0.5 * remaining;
+      const double cap = landing_cap(remaining);
       try {
         implicit_step(true, cap);
       } catch (const RuntimeFailure& e) {

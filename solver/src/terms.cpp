@@ -23,6 +23,19 @@ void laplacian(const Field& f, int L, double h, Field& out) {
   }
 }
 
+void add_scaled_laplacian(const double* base, const double* g, int L, double c, double* out) {
+  for (int b = 0; b < L; ++b) {
+    const double* r = g + b * L;
+    const double* up = g + ((b + 1) % L) * L;
+    const double* dn = g + ((b + L - 1) % L) * L;
+    const double* pr = base + b * L;
+    double* o = out + b * L;
+    o[0] = pr[0] + c * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
+    for (int a = 1; a < L - 1; ++a) o[a] = pr[a] + c * (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]);
+    o[L - 1] = pr[L - 1] + c * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
+  }
+}
+
 namespace {
 
 // F_CH = (1/Ca) sum_cells int eps/2 |grad phi|^2 + W(phi)/eps, W = (phi^2-1)^2/4.

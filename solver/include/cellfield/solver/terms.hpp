@@ -44,5 +44,9 @@ TermList make_terms(const io::Params& params, const SimConfig& cfg);
 
 // Discrete 5-point Laplacian on a periodic L x L patch (spacing h).
 void laplacian(const Field& f, int L, double h, Field& out);
+// out[k] = base[k] + c (the 5-point stencil sum of g at k), on a periodic L x L
+// patch: the right-hand side base + c h^2 Lap5(g) of the FFT steps, written
+// straight into their input buffer.
+void add_scaled_laplacian(const double* base, const double* g, int L, double c, double* out);
 
 }  // namespace cellfield::solver
