@@ -97,7 +97,7 @@ void register_analyze_defects(CLI::App& analyze) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--tensor", o->tensor,
-                  "per-cell tensor: shape (phase-field gradients, MODEL.md), moment (second "
+                  "per-cell tensor: shape (phase-field gradients, docs/models.md), moment (second "
                   "moments, traceless, normalised), auto (shape for simulations, moment for "
                   "images)")
       ->check(CLI::IsMember({"auto", "shape", "moment"}))

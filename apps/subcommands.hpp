@@ -11,7 +11,7 @@ void register_analyze_cells(CLI::App& analyze);
 void register_analyze_defects(CLI::App& analyze);
 void register_analyze_flow(CLI::App& analyze);
 void register_analyze_confinement(CLI::App& analyze);
-// VTK export (issue 6), compiled when present.
+// VTK export, compiled when present.
 void register_export_vtk(CLI::App& app);
 
 }  // namespace cellfield::apps

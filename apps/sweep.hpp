@@ -1,5 +1,5 @@
 #pragma once
-// `cellfield sweep` (issue 6), registered from register_export_vtk because
+// `cellfield sweep`, registered from register_export_vtk because
 // main.cpp has no registration point of its own for it.
 #include <CLI/CLI.hpp>
 

@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 7, docs/fuzzing.md). Off by default; needs clang:
+# libFuzzer targets (docs/fuzzing.md). Off by default; needs clang:
 #   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCELLFIELD_FUZZ=ON -DCELLFIELD_SANITIZE=ON ...
 # scripts/fuzz.sh does all of it.
 option(CELLFIELD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)

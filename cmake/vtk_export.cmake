@@ -1,4 +1,4 @@
-# VTK / ParaView export and parameter sweeps (issue 6). Included from the
+# VTK / ParaView export and parameter sweeps (docs/vtk.md, docs/sweeps.md). Included from the
 # top-level CMakeLists.txt after add_subdirectory(apps), so the `cellfield`
 # executable exists here.
 #

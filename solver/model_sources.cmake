@@ -1,4 +1,4 @@
-# Activity models and extra energy terms (issue 3), one file each.
+# Activity models and extra energy terms, one file each (docs/models.md).
 set(CELLFIELD_SOLVER_EXTRA_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/src/models/random.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/models/elongation.cpp

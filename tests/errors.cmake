@@ -1,4 +1,4 @@
-# The bad-input table of docs/errors.md through the executable (issue 7).
+# The bad-input table of docs/errors.md through the executable.
 # Included from tests/CMakeLists.txt. Builds its inputs with libtiff and HDF5.
 cellfield_add_test(test_errors ${CMAKE_CURRENT_LIST_DIR}/e2e/test_errors.cpp)
 add_dependencies(test_errors cellfield)

@@ -1,4 +1,4 @@
-# Tests of the VTK export, the sweeps and the figures (issue 6). Included from
+# Tests of the VTK export, the sweeps and the figures. Included from
 # tests/CMakeLists.txt.
 if(TARGET cellfield_vtk)
   cellfield_add_test(test_vtk_export ${CMAKE_CURRENT_LIST_DIR}/unit/vtk/test_vtk_export.cpp)

@@ -1,4 +1,4 @@
-# Tests of the activity models and the confinement (issue 3).
+# Tests of the activity models and the confinement (docs/models.md).
 cellfield_add_test(test_models
   unit/models/test_model_derivatives.cpp
   unit/models/test_polar.cpp

@@ -157,7 +157,7 @@ SimConfig SimConfig::from(const io::Params& p) {
     if (n < 4 || std::abs(n * h - L) > 1e-9 * L)
       p.fail(key, fmt::format("{} is not a whole number of grid spacings (h = {} from numerics.h and domain.lx)",
                               L, h));
-    // Robustness (issue 7): refuse grids that cannot be allocated before trying.
+    // Robustness: refuse grids that cannot be allocated before trying.
     if (n > 32768)
       p.fail(key, fmt::format("{} / h = {} grid points along one side; at most 32768 are supported (raise numerics.h)",
                               L, n));

@@ -201,7 +201,7 @@ void Simulation::advect_cell(int i) {
       for (int a = 0; a < L; ++a)
         o[b * L + a] -= 2.0 * c * (dx12h(s.g.data(), L, a, b) + dy12h(s.lap.data(), L, a, b));
   } else {
-    // A = v . grad phi with varying v, as the equation is written (MODEL.md).
+    // A = v . grad phi with varying v, as the equation is written (docs/models.md).
     const double* fx = work.vx.data();
     const double* fy = work.vy.data();
     for (int b = 0; b < L; ++b)

@@ -5,7 +5,7 @@
 //                          + gamma grad phi_i . Q_i grad phi_i,
 //
 // |grad Q|^2 = 2 (|grad q1|^2 + |grad q2|^2), tr Q^2 = 2 (q1^2 + q2^2).
-// Convention (MODEL.md): d_t Q = -dF/dQ taken as the symmetric traceless
+// Convention (docs/models.md, nematic): d_t Q = -dF/dQ taken as the symmetric traceless
 // derivative, i.e. d_t q_k = -(1/2) dF/dq_k. The active velocity is
 // v_i = div Q_i = (d_x q1 + d_y q2, d_x q2 - d_y q1) (central differences).
 // Time step as for the polar model: implicit Laplacian, explicit rest.

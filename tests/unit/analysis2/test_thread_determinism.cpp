@@ -1,4 +1,4 @@
-// Same input, same output, whatever the thread count (issue 7): the defect,
+// Same input, same output, whatever the thread count: the defect,
 // flow and confinement analyses of a small nematic movie give identical tables
 // and summaries with 1 and 2 OpenMP threads. (The cell analysis has the same
 // test in test_periodic_cells.cpp, the solver in test_determinism.cpp.)

@@ -117,7 +117,7 @@ TEST(ModelDerivatives, NematicWrtPhi) {
 }
 
 TEST(ModelDerivatives, NematicDynamicsIsHalfTheDerivative) {
-  // MODEL.md's convention d_t q_k = -(1/2) dF/dq_k: one explicit-part step of
+  // The convention of docs/models.md, d_t q_k = -(1/2) dF/dq_k: one explicit-part step of
   // a field with no Laplacian contribution (uniform q, uniform phi) moves q by
   // -(tau/2) dF/dq.
   auto p = test::small_params(

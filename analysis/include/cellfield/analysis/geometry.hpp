@@ -23,7 +23,7 @@ struct CellGeometry {
   Vec2 com{0, 0};        // phit-weighted centre of mass, wrapped into the box when periodic
   Vec2 com_unwrapped{0, 0};               // the same in the patch's unwrapped coordinates
   std::array<double, 3> moment{0, 0, 0};  // second moments (xx, xy, yy) about com, incl. h^2/12
-  std::array<double, 2> shape{0, 0};      // S11, S12 of the traceless shape tensor (MODEL.md)
+  std::array<double, 2> shape{0, 0};      // S11, S12 of the traceless shape tensor (docs/analysis.md)
   double aspect_ratio = 1;                // sqrt(lambda_max / lambda_min) of `moment`
   double orientation = 0;  // long axis of `moment`, radians in (-pi/2, pi/2], from +x toward +y
   bool on_border = false;  // touches the image border or a wall (see border_margin)

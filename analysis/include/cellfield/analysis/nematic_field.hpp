@@ -1,6 +1,6 @@
 #pragma once
 // The global nematic field S(x) = sum_i S_i phit_i(x) on the frame's grid
-// (MODEL.md section 4), optionally coarse-grained with a Gaussian and
+// (docs/defects-and-flow.md), optionally coarse-grained with a Gaussian and
 // normalised by the coarse-grained coverage (docs/defects-and-flow.md), and
 // small helpers for fields on a grid (bilinear sampling, periodic-aware).
 //
@@ -18,7 +18,7 @@ namespace cellfield::analysis {
 
 // Which per-cell tensor enters S.
 enum class CellTensor {
-  shape,   // S_i of MODEL.md (integral of phase-field gradients): simulations
+  shape,   // S_i of docs/models.md (integral of phase-field gradients): simulations
   moment,  // traceless part of the second-moment tensor M, divided by tr(M)/2: robust on pixel masks
   automatic,  // shape for simulations, moment for label images
 };
