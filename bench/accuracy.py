@@ -141,7 +141,14 @@ def main():
     ap.add_argument("--out", default="accuracy-output")
     ap.add_argument("--json", default="")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--reuse", action="store_true",
+                    help="reuse a run's trajectory when its folder holds one made with the same parameters")
+    ap.add_argument("--run", action="append", default=[], metavar="NAME:KEY=V;KEY=V",
+                    help="an extra run, e.g. 'depth 10:numerics.anderson_depth=10' (repeatable)")
     a = ap.parse_args()
+    for spec in a.run:
+        name, _, kv = spec.partition(":")
+        RUNS[name] = [x for x in kv.split(";") if x]
     os.makedirs(a.out, exist_ok=True)
     allc = cases(os.path.abspath(a.out))
     names = a.cases.split(",") if a.cases else list(allc)
@@ -160,9 +167,23 @@ def main():
             cmd = [a.cellfield, "run", "--out", out, "--force", "-q", "-j", str(a.threads)]
             for p in params:
                 cmd += ["--set", p]
-            t0 = time.time()
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            wall = time.time() - t0
+            stamp = os.path.join(out, "accuracy-params.json")
+            traj = os.path.join(out, "trajectory.h5")
+            reused = False
+            if a.reuse and os.path.exists(traj) and os.path.exists(stamp):
+                with open(stamp) as f:
+                    st = json.load(f)
+                reused = st.get("params") == params
+            if reused:
+                wall = st.get("wall", float("nan"))
+                r = subprocess.CompletedProcess(cmd, 0, "", "")
+            else:
+                t0 = time.time()
+                r = subprocess.run(cmd, capture_output=True, text=True)
+                wall = time.time() - t0
+                if r.returncode == 0:
+                    with open(stamp, "w") as f:
+                        json.dump({"params": params, "wall": wall}, f)
             if r.returncode != 0:
                 msg = (r.stderr.strip().splitlines() or ["?"])[-1]
                 print(f"{rname:<18} failed: {msg}")
