@@ -302,7 +302,7 @@ void Simulation::implicit_reject() {
 
 void Simulation::implicit_accept(double tau, bool passive) {
   const int n = n_cells();
-  const ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed)};
+  const ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed), passive ? 0.0 : t_};
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     auto& c = cells_[i];

@@ -273,7 +273,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     return;
   }
   if (!passive) {
-    ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed)};
+    const ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed), t_};
     model_->advance(i, cell, view, ctx);
   }
   phi.swap(s.rhs);

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "cellfield/solver/rng.hpp"
 #include "sim_helpers.hpp"
 
 using namespace cellfield;
@@ -173,4 +174,45 @@ TEST(Implicit, SimConfigDefaultsAgreeWithTheDeclaredOnes) {
   EXPECT_EQ(def.implicit.tau_start, from.implicit.tau_start);
   EXPECT_EQ(def.output_dt, from.output_dt);
   EXPECT_EQ(def.checkpoint_dt, from.checkpoint_dt);
+}
+
+TEST(Implicit, RandomNoiseIsAFunctionOfTimeNotOfTheSteps) {
+  // The default noise (docs/models.md, "Random model: the noise"): theta(T) is
+  // theta(0) plus the sum of the grid increments sqrt(2 D_r dt) N_k up to T,
+  // whatever steps the solver took to get there.
+  const double T = 0.5, dt = 0.01, dr = 1.0;
+  const std::vector<std::vector<std::string>> runs = {
+      {"numerics.scheme=\"implicit\""},
+      {"numerics.scheme=\"implicit\"", "numerics.adaptive=false", "numerics.tau=0.004"},
+      {"numerics.scheme=\"stabilized\"", "numerics.tau=0.001"}};
+  std::vector<double> theta;
+  long seed = 0;
+  for (auto set : runs) {
+    set.insert(set.end(), {"init.n_cells=1", "init.radius=2.6", "physics.v0=1", "random.D_r=1", "run.seed=7"});
+    auto p = test::small_params(set);
+    seed = p.integer("run.seed");
+    auto cells = test::discs(p, {{6.0, 6.0, 2.6}});
+    cells[0].theta = 0.0;
+    solver::Simulation sim(p, cells);
+    sim.advance_to(T);
+    theta.push_back(sim.cells()[0].theta);
+  }
+  double expected = 0.0;
+  for (int k = 0; k < int(std::lround(T / dt)); ++k)
+    expected += std::sqrt(2 * dr * dt) * solver::normal(std::uint64_t(seed), 0, std::uint64_t(k));
+  ASSERT_GT(std::abs(expected), 0.05);  // the path moved
+  for (std::size_t r = 0; r < theta.size(); ++r) EXPECT_NEAR(theta[r], expected, 1e-12) << "run " << r;
+
+  // The per-step option draws one increment per step: another step sequence, another path.
+  std::vector<double> per_step;
+  for (const char* tau : {"numerics.tau=0.004", "numerics.tau=0.002"}) {
+    auto p = test::small_params({"numerics.scheme=\"implicit\"", "numerics.adaptive=false", tau, "init.n_cells=1", "init.radius=2.6",
+                                 "physics.v0=1", "random.D_r=1", "run.seed=7", "random.noise=\"per-step\""});
+    auto cells = test::discs(p, {{6.0, 6.0, 2.6}});
+    cells[0].theta = 0.0;
+    solver::Simulation sim(p, cells);
+    sim.advance_to(T);
+    per_step.push_back(sim.cells()[0].theta);
+  }
+  EXPECT_GT(std::abs(per_step[0] - per_step[1]), 1e-3);
 }

@@ -18,6 +18,7 @@ struct ModelContext {
   double tau;
   long step;           // index of the step being taken (the RNG counter)
   std::uint64_t seed;
+  double t = 0.0;      // time at the start of the step
 };
 
 class ActivityModel {
