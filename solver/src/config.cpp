@@ -33,7 +33,7 @@ io::ParamRegistry solver_parameters() {
       .real("numerics.tau_start", 1e-3, 1e-7, 10.0, "time", "implicit scheme: the first step (at most numerics.tau)")
       .real("numerics.tau_min", 1e-6, 1e-12, 10.0, "time",
             "implicit scheme: smallest step; a step that needs less stops the run with an error")
-      .real("numerics.error_tol", 0.03, 1e-9, 1.0, "1",
+      .real("numerics.error_tol", 0.1, 1e-9, 1.0, "1",
             "implicit scheme: tolerated local error of phi per step (max-norm, estimated from the predictor)")
       .real("numerics.iteration_tol", 3e-4, 1e-13, 1.0, "1",
             "implicit scheme: the fixed-point iteration stops when no value of phi or of a model field changes by more")
@@ -41,7 +41,7 @@ io::ParamRegistry solver_parameters() {
                "implicit scheme: fixed-point iterations per try; a try that needs more is repeated with half the step")
       .integer("numerics.anderson_depth", 5, 0, 50, "1",
                "implicit scheme: iterates that Anderson mixing combines (0 = plain fixed-point iteration)")
-      .text("numerics.anderson", "cell", {"cell", "global"},
+      .text("numerics.anderson", "global", {"cell", "global"},
             "implicit scheme: Anderson mixing per cell (cell) or one combination for all cells (global)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",

@@ -12,7 +12,11 @@
 // therefore treats c_co phi implicitly (reported as implicit_linear) and
 // subtracts it explicitly, with c_co = max(0, cB/Co - S - 2/(eps Ca)): the
 // scheme is unchanged in its fixed points but damped like a larger S
-// (docs/models.md: this lowers the accurate time step).
+// (docs/models.md: this lowers the accurate time step). The implicit scheme
+// does not need it (its fixed-point iteration is stable without it) and is
+// harmed by it: the larger shift slows the iteration everywhere in the patch,
+// so that the same update tolerance leaves a larger error (measured, cell
+// against the wall: 5.2 % of R with it, 0.2 % without; docs/numerics.md).
 #include "confinement.hpp"
 
 #include <fmt/format.h>
@@ -102,7 +106,7 @@ class ConfinementTerm final : public EnergyTerm {
  public:
   explicit ConfinementTerm(const SimConfig& cfg) : grid_(cfg.grid), co_(cfg.confinement.Co) {
     const double cB = 3.0 / (cfg.eps * std::sqrt(2.0));
-    stab_ = std::max(0.0, cB / co_ - cfg.stab - 2.0 / (cfg.eps * cfg.Ca));
+    if (cfg.scheme != Scheme::Implicit) stab_ = std::max(0.0, cB / co_ - cfg.stab - 2.0 / (cfg.eps * cfg.Ca));
     const auto d = confinement_distance(cfg);
     wall_.resize(d.size());
     allowed_.resize(d.size());
