@@ -8,6 +8,10 @@
 // constant over the cell and not normalised. phit is stencil::weight(phi)
 // (docs/models.md); derivatives are central differences. The cell's own term
 // drops out of v_i exactly: sum phit D(phit) = 0 for the antisymmetric D.
+// By default S_i is built from the gradients of phi; elongation.shape_field =
+// "phit" builds it from phit = (1 + phi)/2 (a quarter of it). The default is
+// the one whose cell speeds match the paper's comparable states
+// (docs/models.md, "elongation": the scale, measured).
 #include <cmath>
 
 #include "builtin.hpp"
@@ -19,7 +23,8 @@ namespace {
 
 class ElongationModel final : public ActivityModel {
  public:
-  explicit ElongationModel(const SimConfig& cfg) : L_(cfg.patch), scratch_(3, cfg.patch) {}
+  ElongationModel(const io::Params& p, const SimConfig& cfg)
+      : L_(cfg.patch), scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0), scratch_(3, cfg.patch) {}
 
   std::string name() const override { return "elongation"; }
   std::vector<std::string> scalar_names() const override { return {"S11", "S12"}; }
@@ -65,19 +70,21 @@ class ElongationModel final : public ActivityModel {
     advance(i, cell, c, ctx);
   }
 
-  // (S11, S12) of the cell on its patch (central differences).
+  // (S11, S12) of the cell on its patch (central differences), times 1/4 when
+  // built from phit (its gradient is half phi's).
   std::array<double, 2> shape(const CellView& c) const {
     auto& s = scratch_.get();
     const double h = c.grid.h;
     stencil::dx(c.cell.patch.phi, L_, h, s[0]);
     stencil::dy(c.cell.patch.phi, L_, h, s[1]);
-    const double s11 = 0.5 * (s[1].square() - s[0].square()).sum() * h * h;
-    const double s12 = -(s[0] * s[1]).sum() * h * h;
+    const double s11 = scale_ * 0.5 * (s[1].square() - s[0].square()).sum() * h * h;
+    const double s12 = -scale_ * (s[0] * s[1]).sum() * h * h;
     return {s11, s12};
   }
 
  private:
   int L_;
+  double scale_;
   stencil::Scratch scratch_;
 };
 
@@ -85,9 +92,13 @@ class ElongationModel final : public ActivityModel {
 
 ModelEntry elongation_entry() {
   return {"elongation", "velocity along the cell's long axis from the interpolated shape tensor (Mueller et al. 2019)",
-          [](io::ParamRegistry&) {},
-          [](const io::Params&, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
-            return std::make_unique<ElongationModel>(cfg);
+          [](io::ParamRegistry& r) {
+            r.text("elongation.shape_field", "phi", {"phi", "phit"},
+                   "field whose gradients build the shape tensor S_i: phi, or phit = (1 + phi)/2 (a quarter of the "
+                   "tensor, so a quarter of the drive)");
+          },
+          [](const io::Params& p, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
+            return std::make_unique<ElongationModel>(p, cfg);
           }};
 }
 

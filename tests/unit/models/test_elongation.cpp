@@ -1,7 +1,9 @@
 // Elongation model: the shape tensor's positive-eigenvalue eigenvector is the
-// long axis; a mirror-symmetric arrangement gives zero velocity.
+// long axis; a mirror-symmetric arrangement gives zero velocity; the phit-built
+// tensor is a quarter of the phi-built one.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "model_helpers.hpp"
@@ -63,4 +65,29 @@ TEST(Elongation, MirrorSymmetricArrangementHasZeroVelocity) {
   solver::Simulation asym(elongation_params(2), std::move(two));
   asym.step();
   EXPECT_GT(std::abs(asym.cells()[0].polarity[0]), 1e-3 * scale);
+}
+
+TEST(Elongation, ShapeFieldPhitIsAQuarterOfPhi) {
+  // S_i built from phit = (1 + phi)/2 has half the gradients, so a quarter of
+  // the tensor, and the velocity (linear in the S of the neighbours) a quarter too.
+  auto run = [](const std::string& field, std::array<double, 2>& s, std::array<double, 2>& v) {
+    auto p = test::small_params({"init.n_cells=2", "init.radius=2.5", "model.name=\"elongation\"", "physics.v0=1",
+                                 "numerics.tau=0.001", "elongation.shape_field=\"" + field + "\""});
+    const auto cfg = solver::SimConfig::from(p);
+    const double h = cfg.grid.h;
+    solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h, 40 * h, 2.8, 1.8, M_PI / 2),
+                               test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
+    const auto f = sim.frame();
+    s = {f.cells[0].scalars.at("S11"), f.cells[0].scalars.at("S12")};
+    sim.step();
+    v = sim.cells()[0].polarity;
+  };
+  std::array<double, 2> s_phi{}, v_phi{}, s_phit{}, v_phit{};
+  run("phi", s_phi, v_phi);
+  run("phit", s_phit, v_phit);
+  ASSERT_GT(std::hypot(v_phi[0], v_phi[1]), 1e-3);  // the cell is driven
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(s_phit[k], 0.25 * s_phi[k], 1e-12 * std::abs(s_phi[k]) + 1e-15);
+    EXPECT_NEAR(v_phit[k], 0.25 * v_phi[k], 1e-12 * std::hypot(v_phi[0], v_phi[1]));
+  }
 }
