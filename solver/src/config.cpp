@@ -61,9 +61,10 @@ io::ParamRegistry solver_parameters() {
       .real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)")
       .real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
       .real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number (weights F_CO by 1/Co)")
-      .real("physics.Ar", 0.0, 0.0, 1e8, "1",
+      .real("physics.Ar", 1e-4, 0.0, 1e8, "1",
             "area constraint number: F_A = (1/Ar) sum_i (A_i - A_i0)^2 / (2 A_i0) keeps each cell's area near its "
-            "start (0 = none, the model as written; docs/models.md)")
+            "start (0 = none, the conserved model as written, whose cells lose area into their far field; "
+            "docs/models.md, \"Area\")")
       .real("physics.v0", 0.0, 0.0, 1e6, "length/time", "activity: scale of the self-propulsion velocity")
       .integer("init.n_cells", 100, 1, 1000000, "1", "number of cells")
       .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")

@@ -48,7 +48,7 @@ struct SimConfig {
   double tau = 0.05;        // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;     // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
-  double Ar = 0.0;  // physics.Ar: area constraint number (0 = none)
+  double Ar = 1e-4;  // physics.Ar: area constraint number (0 = none)
   InteractionForm interaction = InteractionForm::Full;
   Scheme scheme = Scheme::Implicit;
   ImplicitOptions implicit;
