@@ -1,7 +1,9 @@
 // Pixel readers and writers for label images: TIFF, PNG, HDF5 datasets and
-// folders of numbered images. Every frame is decoded into uint32 labels; any
-// value that is not a non-negative integer below 2^32 is refused, because a
-// label image carrying fractional values is an intensity image by mistake.
+// folders of numbered images. LabelStack::read decodes a frame into uint32
+// labels; any value that is not a non-negative integer below 2^32 is refused,
+// because a label image carrying fractional values is an intensity image by
+// mistake. LabelStack::read_values gives the same frame's values as doubles,
+// unchecked, for grey-level and angle images.
 #include <fmt/format.h>
 #include <hdf5.h>
 #include <png.h>
@@ -17,6 +19,7 @@
 #include <filesystem>
 #include <limits>
 #include <regex>
+#include <type_traits>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/label_image.hpp"
@@ -122,12 +125,27 @@ TiffPage tiff_page_info(TIFF* tif, const std::string& where) {
   return p;
 }
 
-// Decodes one scanline of `p`'s type into labels.
-void decode_row(const unsigned char* buf, const TiffPage& p, std::uint32_t* out,
-                const std::string& where) {
+// A decoded value of sample type T as pixel type P: labels (uint32) are
+// checked (exact for unsigned types up to 32 bits), doubles are taken as
+// they are.
+template <class P, class T>
+P to_pixel(T v, const std::string& where) {
+  if constexpr (std::is_same_v<P, double>) {
+    return double(v);
+  } else if constexpr (std::is_same_v<T, std::uint8_t> || std::is_same_v<T, std::uint16_t> ||
+                       std::is_same_v<T, std::uint32_t>) {
+    return v;
+  } else {
+    return to_label(double(v), where);
+  }
+}
+
+// Decodes one scanline of `p`'s type into pixels of type P.
+template <class P>
+void decode_row(const unsigned char* buf, const TiffPage& p, P* out, const std::string& where) {
   const std::uint32_t w = p.w;
   if (p.bits == 1) {
-    for (std::uint32_t x = 0; x < w; ++x) out[x] = (buf[x >> 3] >> (7 - (x & 7))) & 1u;
+    for (std::uint32_t x = 0; x < w; ++x) out[x] = P((buf[x >> 3] >> (7 - (x & 7))) & 1u);
     return;
   }
   auto run = [&](auto tag) {
@@ -135,12 +153,7 @@ void decode_row(const unsigned char* buf, const TiffPage& p, std::uint32_t* out,
     for (std::uint32_t x = 0; x < w; ++x) {
       T v;
       std::memcpy(&v, buf + std::size_t(x) * sizeof(T), sizeof(T));
-      if constexpr (std::is_same_v<T, std::uint8_t> || std::is_same_v<T, std::uint16_t> ||
-                    std::is_same_v<T, std::uint32_t>) {
-        out[x] = v;
-      } else {
-        out[x] = to_label(double(v), where);
-      }
+      out[x] = to_pixel<P>(v, where);
     }
   };
   if (p.format == SAMPLEFORMAT_IEEEFP) {
@@ -236,24 +249,24 @@ int tiff_count_pages(const std::string& path) {
   return n;
 }
 
-LabelImage tiff_read_page(TiffHandle& t, const std::string& path, int page, int n_pages) {
+template <class P>
+void tiff_read_page(TiffHandle& t, const std::string& path, int page, int n_pages, int* nx,
+                    int* ny, std::vector<P>* out) {
   const std::string where =
       n_pages > 1 ? fmt::format("'{}' page {}", path, page) : fmt::format("'{}'", path);
   if (!TIFFSetDirectory(t.tif, tdir_t(page)))
     throw InputError(fmt::format("{}: cannot select page", where));
   const TiffPage p = tiff_page_info(t.tif, where);
-  LabelImage img;
-  img.nx = int(p.w);
-  img.ny = int(p.h);
-  img.labels.resize(std::size_t(p.w) * p.h);
+  *nx = int(p.w);
+  *ny = int(p.h);
+  out->resize(std::size_t(p.w) * p.h);
   std::vector<unsigned char> buf(std::size_t(TIFFScanlineSize(t.tif)));
   for (std::uint32_t y = 0; y < p.h; ++y) {
     if (TIFFReadScanline(t.tif, buf.data(), y, 0) < 0)
       throw InputError(fmt::format("{}: corrupt data in row {}{}", where, y,
                                    tiff_last_error.empty() ? "" : ": " + tiff_last_error));
-    decode_row(buf.data(), p, img.labels.data() + std::size_t(y) * p.w, where);
+    decode_row(buf.data(), p, out->data() + std::size_t(y) * p.w, where);
   }
-  return img;
 }
 
 // ------------------------------------------------------------------- PNG ----
@@ -381,7 +394,8 @@ struct H5Dataset {
   ~H5Dataset() { close(); }
 };
 
-LabelImage hdf5_read_slice(const Entry& e) {
+template <class P>
+void hdf5_read_slice(const Entry& e, int* nx_out, int* ny_out, std::vector<P>* out) {
   H5Dataset d(e.file, e.dataset);
   H5Quiet quiet;
   const bool stack = d.dims.size() == 3;
@@ -396,25 +410,23 @@ LabelImage hdf5_read_slice(const Entry& e) {
   const hid_t mem = H5Screate_simple(2, mdims, nullptr);
   const std::string where = stack ? fmt::format("'{}:{}' frame {}", e.file, e.dataset, e.index)
                                   : fmt::format("'{}:{}'", e.file, e.dataset);
-  LabelImage img;
-  img.nx = int(nx);
-  img.ny = int(ny);
-  img.labels.resize(std::size_t(nx * ny));
+  *nx_out = int(nx);
+  *ny_out = int(ny);
+  out->resize(std::size_t(nx * ny));
   herr_t st;
   if (d.is_float) {
-    std::vector<double> buf(img.labels.size());
+    std::vector<double> buf(out->size());
     st = H5Dread(d.dset, H5T_NATIVE_DOUBLE, mem, d.space, H5P_DEFAULT, buf.data());
     if (st >= 0)
-      for (std::size_t i = 0; i < buf.size(); ++i) img.labels[i] = to_label(buf[i], where);
+      for (std::size_t i = 0; i < buf.size(); ++i) (*out)[i] = to_pixel<P>(buf[i], where);
   } else {
-    std::vector<std::int64_t> buf(img.labels.size());
+    std::vector<std::int64_t> buf(out->size());
     st = H5Dread(d.dset, H5T_NATIVE_INT64, mem, d.space, H5P_DEFAULT, buf.data());
     if (st >= 0)
-      for (std::size_t i = 0; i < buf.size(); ++i) img.labels[i] = to_label(double(buf[i]), where);
+      for (std::size_t i = 0; i < buf.size(); ++i) (*out)[i] = to_pixel<P>(buf[i], where);
   }
   H5Sclose(mem);
   if (st < 0) throw InputError(fmt::format("{}: cannot read dataset", where));
-  return img;
 }
 
 // Splits "file.h5:/path" when the part before the last ':' is an existing file.
@@ -602,12 +614,12 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
 
 LabelStack::~LabelStack() = default;
 
-LabelImage LabelStack::read(int k) const {
+template <class P>
+void LabelStack::read_pixels(int k, int* nx, int* ny, std::vector<P>* out) const {
   if (k < 0 || k >= info_.n_frames)
     throw InputError(fmt::format("frame {} out of range (0..{})", k, info_.n_frames - 1));
   Entry e = impl_->entries[impl_->hdf5_stack ? 0 : std::size_t(k)];
   if (impl_->hdf5_stack) e.index = k;
-  LabelImage img;
   switch (e.kind) {
     case Container::tiff:
       if (!impl_->tiff || impl_->tiff_file != e.file) {
@@ -615,21 +627,44 @@ LabelImage LabelStack::read(int k) const {
         impl_->tiff = std::make_unique<TiffHandle>(e.file);
         impl_->tiff_file = e.file;
       }
-      img = tiff_read_page(*impl_->tiff, e.file, e.index,
-                           info_.kind == "TIFF" ? impl_->tiff_pages : 1);
+      tiff_read_page(*impl_->tiff, e.file, e.index, info_.kind == "TIFF" ? impl_->tiff_pages : 1,
+                     nx, ny, out);
       break;
     case Container::png:
-      png_read(e.file, &img.nx, &img.ny, &img.labels);
+      if constexpr (std::is_same_v<P, std::uint32_t>) {
+        png_read(e.file, nx, ny, out);
+      } else {
+        std::vector<std::uint32_t> px;
+        png_read(e.file, nx, ny, &px);
+        out->assign(px.begin(), px.end());
+      }
       break;
     case Container::hdf5:
-      img = hdf5_read_slice(e);
+      hdf5_read_slice(e, nx, ny, out);
       break;
     case Container::npy:
-      img = npy::read_frame(e.file, impl_->npy, e.index);
+      if constexpr (std::is_same_v<P, std::uint32_t>) {
+        LabelImage img = npy::read_frame(e.file, impl_->npy, e.index);
+        *nx = img.nx, *ny = img.ny, *out = std::move(img.labels);
+      } else {
+        GreyImage img = npy::read_frame_values(e.file, impl_->npy, e.index);
+        *nx = img.nx, *ny = img.ny, *out = std::move(img.values);
+      }
       break;
   }
-  if (img.nx != info_.nx || img.ny != info_.ny)
+  if (*nx != info_.nx || *ny != info_.ny)
     throw InputError(fmt::format("frame {} of '{}' changed size while reading", k, e.file));
+}
+
+LabelImage LabelStack::read(int k) const {
+  LabelImage img;
+  read_pixels(k, &img.nx, &img.ny, &img.labels);
+  return img;
+}
+
+GreyImage LabelStack::read_values(int k) const {
+  GreyImage img;
+  read_pixels(k, &img.nx, &img.ny, &img.values);
   return img;
 }
 

@@ -129,16 +129,18 @@ Header read_header(const std::string &path) {
   return h;
 }
 
-LabelImage read_frame(const std::string &path, const Header &h, int k) {
+namespace {
+
+// Decodes frame k into `dst` (nx * ny values); `store(value, where)` converts.
+template <class P, class Store>
+void decode_frame(const std::string &path, const Header &h, int k, std::vector<P> &dst,
+                  Store store) {
   const bool stack = h.shape.size() == 3;
   const std::int64_t nt = stack ? h.shape[0] : 1, ny = h.shape[stack ? 1 : 0],
                      nx = h.shape[stack ? 2 : 1];
   const std::string where =
       stack ? fmt::format("'{}' frame {}", path, k) : fmt::format("'{}'", path);
-  LabelImage img;
-  img.nx = int(nx);
-  img.ny = int(ny);
-  img.labels.resize(std::size_t(nx * ny));
+  dst.resize(std::size_t(nx * ny));
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(fmt::format("cannot open NumPy file '{}'", path));
   const std::size_t isz = std::size_t(h.itemsize), n = std::size_t(nx * ny);
@@ -220,8 +222,29 @@ LabelImage read_frame(const std::string &path, const Header &h, int k) {
         break;
       }
     }
-    img.labels[i] = detail::to_label(v, where);
+    dst[i] = store(v, where);
   }
+}
+
+}  // namespace
+
+LabelImage read_frame(const std::string &path, const Header &h, int k) {
+  const bool stack = h.shape.size() == 3;
+  LabelImage img;
+  img.ny = int(h.shape[stack ? 1 : 0]);
+  img.nx = int(h.shape[stack ? 2 : 1]);
+  decode_frame(path, h, k, img.labels, [](double v, const std::string &where) {
+    return detail::to_label(v, where);
+  });
+  return img;
+}
+
+GreyImage read_frame_values(const std::string &path, const Header &h, int k) {
+  const bool stack = h.shape.size() == 3;
+  GreyImage img;
+  img.ny = int(h.shape[stack ? 1 : 0]);
+  img.nx = int(h.shape[stack ? 2 : 1]);
+  decode_frame(path, h, k, img.values, [](double v, const std::string &) { return v; });
   return img;
 }
 

@@ -37,5 +37,7 @@ Header read_header(const std::string &path);
 // Frame k (0 for a 2-D array) as labels; values are checked like every label
 // image.
 LabelImage read_frame(const std::string &path, const Header &h, int k);
+// Frame k as stored, unchecked.
+GreyImage read_frame_values(const std::string &path, const Header &h, int k);
 
 }  // namespace cellfield::io::npy

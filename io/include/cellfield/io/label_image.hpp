@@ -28,6 +28,16 @@ struct LabelImage {
   std::uint32_t at(int x, int y) const { return labels[std::size_t(y) * nx + x]; }
 };
 
+// Pixel values as stored, unchecked (grey-level, angle or weight images),
+// row-major like LabelImage.
+struct GreyImage {
+  int nx = 0;
+  int ny = 0;
+  std::vector<double> values;
+
+  double at(int x, int y) const { return values[std::size_t(y) * nx + x]; }
+};
+
 // Margin (pixels) of -1 around each label's bounding box in its Frame patch, so
 // that the phi = 0 contour closes inside the patch.
 inline constexpr int kLabelPatchMargin = 2;
@@ -59,8 +69,13 @@ class LabelStack {
   // Raw pixel values, no skeleton conversion. Not thread-safe (an open TIFF
   // stack is kept between calls): read from one thread.
   LabelImage read(int k) const;
+  // The same frame's pixel values as doubles, with no label check (the
+  // container, size and frame checks are the same).
+  GreyImage read_values(int k) const;
 
  private:
+  template <class P>
+  void read_pixels(int k, int* nx, int* ny, std::vector<P>* out) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   ImageStackInfo info_;
