@@ -24,5 +24,6 @@ target_sources(cellfield_analysis PRIVATE
   src/strain.cpp
   src/kymograph.cpp
   src/defect_flow.cpp
+  src/image_orientation.cpp
 )
 target_link_libraries(cellfield_analysis PRIVATE PkgConfig::FFTW3 fmt::fmt)

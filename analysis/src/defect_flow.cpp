@@ -79,93 +79,17 @@ double valid_area(const NematicField& nf) {
 
 }  // namespace
 
-DefectAnalysisResult analyze_defects(const io::FrameSource& source,
-                                     const DefectAnalysisOptions& opts) {
-  if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
-  DefectAnalysisResult res;
-  res.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
-  res.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration",
+TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<double>& times) {
+  TrackingTables out;
+  out.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
+  out.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration",
                           "mean_speed", "mean_vx", "mean_vy", "created", "annihilated"});
-  res.steps = io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
-  res.events =
+  out.steps = io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
+  out.events =
       io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
-  res.director = io::Table({"x", "y", "angle", "order"});
-  res.contours = io::Table({"frame", "label", "loop", "x", "y"});
-
-  CellStream stream(source);
-  const bool is_image = !source.is_simulation();
-  const int figure_frame = opts.figure_frame == kLastFrame ? stream.n() - 1 : opts.figure_frame;
-  std::vector<std::vector<Defect>> per_frame;
-  std::vector<double> times;
-  io::Grid grid;
-  double radius = 0, coarse = 0, area_sum = 0;
-  long unmatched = 0, n_other = 0;
-  double covered_sum = 0, valid_sum = 0, partial_valid_sum = 0;
-  std::vector<int> empty_frames, partial_frames;
-  DefectOptions det = opts.detect;
-  NematicOptions nopt = opts.nematic;
-  const DefectMethod other =
-      opts.method == DefectMethod::degenerate ? DefectMethod::winding : DefectMethod::degenerate;
-  for (int k = 0; k < stream.n(); ++k) {
-    FrameCells fc;
-    const io::Frame f = stream.frame(k, fc);
-    if (k == 0) {
-      grid = f.grid;
-      radius = mean_cell_radius(fc.shapes);
-      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
-      nopt.coarse_length = or_default(nopt.coarse_length, radius);
-      coarse = nopt.coarse_length;
-    }
-    const NematicField nf = nematic_field(f, fc.shapes, nopt, is_image);
-    area_sum += valid_area(nf);
-    covered_sum += nf.covered_fraction;
-    valid_sum += nf.valid_fraction;
-    if (nf.valid_fraction == 0) {
-      empty_frames.push_back(k);
-    } else if (nf.valid_fraction < kWarnValidFraction) {
-      partial_frames.push_back(k);
-      partial_valid_sum += nf.valid_fraction;
-    }
-    std::vector<Defect> d = find_defects(nf, opts.method, det);
-    const std::vector<Defect> d2 = find_defects(nf, other, det);
-    // Both methods see the same plaquettes; a half-diagonal apart is the same defect.
-    unmatched += count_unmatched(d, d2, f.grid, 0.75 * f.grid.h);
-    for (const Defect& x : d)
-      if (std::abs(x.charge) != 0.5) ++n_other;
-    per_frame.push_back(std::move(d));
-    times.push_back(f.time);
-
-    if (k == figure_frame) {
-      const int stride = std::max(
-          1, int(std::lround(or_default(opts.director_spacing, 0.5 * radius) / f.grid.h)));
-      for (int iy = stride / 2; iy < f.grid.ny; iy += stride)
-        for (int ix = stride / 2; ix < f.grid.nx; ix += stride) {
-          const std::size_t q = std::size_t(iy) * f.grid.nx + ix;
-          if (!nf.valid[q]) continue;
-          res.director.add_row({ix * f.grid.h, iy * f.grid.h, nf.director(ix, iy),
-                                std::hypot(nf.s11[q], nf.s12[q])});
-        }
-      for (std::size_t c = 0; c < fc.shapes.size(); ++c) {
-        int loop = 0;
-        for (const Contour& ct : fc.shapes[c].contours) {
-          for (const Vec2& p : ct)
-            res.contours.add_row({std::int64_t(k), std::int64_t(fc.shapes[c].geometry.label),
-                                  std::int64_t(loop), p[0], p[1]});
-          ++loop;
-        }
-      }
-    }
-  }
-
-  TrackingOptions topt;
-  topt.max_displacement = or_default(opts.max_displacement, radius);
-  topt.memory = opts.memory;
-  topt.pair_distance = or_default(opts.pair_distance, 2 * radius);
-  const DefectTracking tr = track_defects(per_frame, times, grid, topt);
-
   long n_plus = 0, n_minus = 0;
   for (const TrackedDefect& d : tr.defects) {
-    res.defects.add_row({std::int64_t(d.frame), d.defect.position[0], d.defect.position[1],
+    out.defects.add_row({std::int64_t(d.frame), d.defect.position[0], d.defect.position[1],
                          d.defect.charge, finite_or_nan(d.defect.axis), std::int64_t(d.track)});
     if (d.defect.charge == 0.5) ++n_plus;
     if (d.defect.charge == -0.5) ++n_minus;
@@ -175,7 +99,7 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
     const bool c = e.kind == DefectEvent::Kind::creation;
     (c ? created : annihilated)[std::size_t(e.track_plus)] = 1;
     (c ? created : annihilated)[std::size_t(e.track_minus)] = 1;
-    res.events.add_row({std::int64_t(e.frame), e.time, std::string(c ? "creation" : "annihilation"),
+    out.events.add_row({std::int64_t(e.frame), e.time, std::string(c ? "creation" : "annihilation"),
                         e.position[0], e.position[1], std::int64_t(e.track_plus),
                         std::int64_t(e.track_minus), e.distance});
   }
@@ -184,94 +108,320 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   std::vector<long> n_steps(tr.tracks.size(), 0);
   double sp_plus = 0, sp_minus = 0, cos_plus = 0;
   long ns_plus = 0, ns_minus = 0, n_angle_plus = 0, n_head_first = 0;
-  for (const DefectStep& s : tr.steps) {
-    const double sp = std::hypot(s.velocity[0], s.velocity[1]);
-    res.steps.add_row({std::int64_t(s.frame), s.time, std::int64_t(s.track), s.charge,
-                       s.velocity[0], s.velocity[1], sp, finite_or_nan(s.motion_angle)});
-    const std::size_t t = std::size_t(s.track);
-    speed_sum[t] += sp, vx_sum[t] += s.velocity[0], vy_sum[t] += s.velocity[1], n_steps[t]++;
-    if (s.charge == 0.5) {
+  for (const DefectStep& st : tr.steps) {
+    const double sp = std::hypot(st.velocity[0], st.velocity[1]);
+    out.steps.add_row({std::int64_t(st.frame), st.time, std::int64_t(st.track), st.charge,
+                       st.velocity[0], st.velocity[1], sp, finite_or_nan(st.motion_angle)});
+    const std::size_t t = std::size_t(st.track);
+    speed_sum[t] += sp, vx_sum[t] += st.velocity[0], vy_sum[t] += st.velocity[1], n_steps[t]++;
+    if (st.charge == 0.5) {
       sp_plus += sp, ++ns_plus;
-      if (std::isfinite(s.motion_angle)) {
-        const double c = std::cos(s.motion_angle);
+      if (std::isfinite(st.motion_angle)) {
+        const double c = std::cos(st.motion_angle);
         cos_plus += c, ++n_angle_plus;
         n_head_first += c > 0;
       }
     }
-    if (s.charge == -0.5) sp_minus += sp, ++ns_minus;
+    if (st.charge == -0.5) sp_minus += sp, ++ns_minus;
   }
   for (const DefectTrack& t : tr.tracks) {
     const std::size_t i = std::size_t(t.id);
     const double n = double(n_steps[i]);
-    res.tracks.add_row({std::int64_t(t.id), t.charge, std::int64_t(t.first_frame),
+    out.tracks.add_row({std::int64_t(t.id), t.charge, std::int64_t(t.first_frame),
                         std::int64_t(t.last_frame), std::int64_t(t.n_frames),
                         times[std::size_t(t.last_frame)] - times[std::size_t(t.first_frame)],
                         n > 0 ? speed_sum[i] / n : io::kNaN, n > 0 ? vx_sum[i] / n : io::kNaN,
                         n > 0 ? vy_sum[i] / n : io::kNaN, std::int64_t(created[i]),
                         std::int64_t(annihilated[i])});
   }
+  nlohmann::json& s = out.summary;
+  s["n_plus"] = n_plus;
+  s["n_minus"] = n_minus;
+  s["n_creations"] = tr.n_creations();
+  s["n_annihilations"] = tr.n_annihilations();
+  s["mean_speed_plus"] = ns_plus > 0 ? sp_plus / double(ns_plus) : io::kNaN;
+  s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
+  // Head-first (|motion_angle| < pi/2) against tail-first motion of the +1/2.
+  s["head_first_fraction_plus"] =
+      n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
+  s["mean_cos_motion_plus"] = n_angle_plus > 0 ? cos_plus / double(n_angle_plus) : io::kNaN;
+  s["n_steps_plus"] = ns_plus;
+  s["n_steps_minus"] = ns_minus;
+  s["n_tracks"] = tr.tracks.size();
+  return out;
+}
 
-  const int nf = int(per_frame.size());
-  const double area = area_sum / nf;
-  const double duration = times.back() - times.front();
-  if (!empty_frames.empty())
+namespace {
+
+// Detection on every frame's nematic field, then tracking, the tables and the
+// summary keys that do not depend on where the field came from.
+class DefectCollector {
+ public:
+  explicit DefectCollector(const DefectAnalysisOptions& opts) : opts_(opts) {
+    res.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
+    res.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames",
+                            "duration", "mean_speed", "mean_vx", "mean_vy", "created",
+                            "annihilated"});
+    res.steps =
+        io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
+    res.events =
+        io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
+    res.director = io::Table({"x", "y", "angle", "order"});
+    res.contours = io::Table({"frame", "label", "loop", "x", "y"});
+  }
+
+  void add(int k, const NematicField& nf, double time) {
+    if (k == 0) grid_ = nf.grid;
+    area_sum_ += valid_area(nf);
+    covered_sum_ += nf.covered_fraction;
+    valid_sum_ += nf.valid_fraction;
+    if (nf.valid_fraction == 0) {
+      empty_frames.push_back(k);
+    } else if (nf.valid_fraction < kWarnValidFraction) {
+      partial_frames.push_back(k);
+      partial_valid_sum += nf.valid_fraction;
+    }
+    const DefectMethod other = opts_.method == DefectMethod::degenerate ? DefectMethod::winding
+                                                                        : DefectMethod::degenerate;
+    std::vector<Defect> d = find_defects(nf, opts_.method, opts_.detect);
+    const std::vector<Defect> d2 = find_defects(nf, other, opts_.detect);
+    // Both methods see the same plaquettes; a half-diagonal apart is the same defect.
+    unmatched_ += count_unmatched(d, d2, nf.grid, 0.75 * nf.grid.h);
+    for (const Defect& x : d)
+      if (std::abs(x.charge) != 0.5) ++n_other_;
+    per_frame_.push_back(std::move(d));
+    times_.push_back(time);
+  }
+
+  // director.csv of the figure frame, sampled every `spacing`.
+  void director(const NematicField& nf, double spacing) {
+    const io::Grid& g = nf.grid;
+    const int stride = std::max(1, int(std::lround(spacing / g.h)));
+    for (int iy = stride / 2; iy < g.ny; iy += stride)
+      for (int ix = stride / 2; ix < g.nx; ix += stride) {
+        const std::size_t q = std::size_t(iy) * g.nx + ix;
+        if (!nf.valid[q]) continue;
+        res.director.add_row({ix * g.h, iy * g.h, nf.director(ix, iy),
+                              std::hypot(nf.s11[q], nf.s12[q])});
+      }
+  }
+
+  // Tracking with lengths defaulting to `scale` (R) and 2 scale; the tables
+  // and the common summary keys.
+  void finish(double scale, const std::string& input, int figure_frame) {
+    TrackingOptions topt;
+    topt.max_displacement = or_default(opts_.max_displacement, scale);
+    topt.memory = opts_.memory;
+    topt.pair_distance = or_default(opts_.pair_distance, 2 * scale);
+    const DefectTracking tr = track_defects(per_frame_, times_, grid_, topt);
+    TrackingTables tt = tracking_tables(tr, times_);
+    res.defects = std::move(tt.defects);
+    res.tracks = std::move(tt.tracks);
+    res.steps = std::move(tt.steps);
+    res.events = std::move(tt.events);
+
+    const int nf = n_frames();
+    const double area = area_sum_ / nf;
+    const double duration = times_.back() - times_.front();
+    nlohmann::json& s = res.summary;
+    s["schema"] = kDefectAnalysisSchema;
+    s["input"] = input;
+    s["n_frames"] = nf;
+    s["grid"] = grid_json(grid_);
+    s["method"] = opts_.method == DefectMethod::degenerate ? "degenerate" : "winding";
+    for (auto it = tt.summary.begin(); it != tt.summary.end(); ++it) s[it.key()] = it.value();
+    const long n_plus = tt.summary["n_plus"], n_minus = tt.summary["n_minus"];
+    s["n_other_charge"] = n_other_;
+    s["mean_n_plus"] = double(n_plus) / nf;
+    s["mean_n_minus"] = double(n_minus) / nf;
+    s["area"] = area;
+    s["defect_density"] = area > 0 ? double(n_plus + n_minus) / nf / area : io::kNaN;
+    s["defect_density_plus"] = area > 0 ? double(n_plus) / nf / area : io::kNaN;
+    s["defect_density_minus"] = area > 0 ? double(n_minus) / nf / area : io::kNaN;
+    s["duration"] = duration;
+    s["creation_rate"] =
+        duration > 0 && area > 0 ? tr.n_creations() / (area * duration) : io::kNaN;
+    s["annihilation_rate"] =
+        duration > 0 && area > 0 ? tr.n_annihilations() / (area * duration) : io::kNaN;
+    s["methods_unmatched"] = unmatched_;
+    s["covered_fraction"] = covered_sum_ / nf;
+    s["valid_fraction"] = valid_sum_ / nf;
+    s["max_displacement"] = topt.max_displacement;
+    s["memory"] = topt.memory;
+    s["pair_distance"] = topt.pair_distance;
+    s["figure_frame"] = figure_frame;
+    s["axis_convention"] =
+        "radians from +x toward +y in the frame of x, y; +1/2: toward the head (-div Q); "
+        "-1/2: one arm, in [0, 2pi/3)";
+  }
+
+  int n_frames() const { return int(per_frame_.size()); }
+  double covered_mean() const { return covered_sum_ / n_frames(); }
+
+  DefectAnalysisResult res;
+  std::vector<int> empty_frames, partial_frames;
+  double partial_valid_sum = 0;
+
+ private:
+  const DefectAnalysisOptions& opts_;
+  std::vector<std::vector<Defect>> per_frame_;
+  std::vector<double> times_;
+  io::Grid grid_;
+  double area_sum_ = 0, covered_sum_ = 0, valid_sum_ = 0;
+  long unmatched_ = 0, n_other_ = 0;
+};
+
+}  // namespace
+
+DefectAnalysisResult analyze_defects(const io::FrameSource& source,
+                                     const DefectAnalysisOptions& opts) {
+  if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
+  DefectCollector col(opts);
+  CellStream stream(source);
+  const bool is_image = !source.is_simulation();
+  const int figure_frame = opts.figure_frame == kLastFrame ? stream.n() - 1 : opts.figure_frame;
+  double radius = 0, coarse = 0;
+  NematicOptions nopt = opts.nematic;
+  for (int k = 0; k < stream.n(); ++k) {
+    FrameCells fc;
+    const io::Frame f = stream.frame(k, fc);
+    if (k == 0) {
+      radius = mean_cell_radius(fc.shapes);
+      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
+      nopt.coarse_length = or_default(nopt.coarse_length, radius);
+      coarse = nopt.coarse_length;
+    }
+    const NematicField nf = nematic_field(f, fc.shapes, nopt, is_image);
+    col.add(k, nf, f.time);
+    if (k == figure_frame) {
+      col.director(nf, or_default(opts.director_spacing, 0.5 * radius));
+      for (std::size_t c = 0; c < fc.shapes.size(); ++c) {
+        int loop = 0;
+        for (const Contour& ct : fc.shapes[c].contours) {
+          for (const Vec2& p : ct)
+            col.res.contours.add_row({std::int64_t(k), std::int64_t(fc.shapes[c].geometry.label),
+                                      std::int64_t(loop), p[0], p[1]});
+          ++loop;
+        }
+      }
+    }
+  }
+  col.finish(radius, source.description(), figure_frame);
+  DefectAnalysisResult& res = col.res;
+  const int nf = col.n_frames();
+  if (!col.empty_frames.empty())
     res.warnings.push_back(fmt::format(
         "frames {} ({} of {}): no point of the image has a coarse-grained cell coverage of at "
         "least {} (cells cover {:.1f} % of the image on average), so no defect could be "
         "detected there; the cells are too sparse for a nematic field at --coarse-length {} "
         "(a larger one, or a lower --min-coverage, may do)",
-        frame_list(empty_frames), empty_frames.size(), nf, nopt.min_coverage,
-        100 * covered_sum / nf, coarse));
-  if (!partial_frames.empty())
+        frame_list(col.empty_frames), col.empty_frames.size(), nf, nopt.min_coverage,
+        100 * col.covered_mean(), coarse));
+  if (!col.partial_frames.empty())
     res.warnings.push_back(fmt::format(
         "frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
         "rest has a coarse-grained cell coverage below {} (empty background or sparse cells)",
-        frame_list(partial_frames), partial_frames.size(), nf,
-        100 * partial_valid_sum / double(partial_frames.size()), nopt.min_coverage));
+        frame_list(col.partial_frames), col.partial_frames.size(), nf,
+        100 * col.partial_valid_sum / double(col.partial_frames.size()), nopt.min_coverage));
   nlohmann::json& s = res.summary;
-  s["schema"] = kDefectAnalysisSchema;
-  s["input"] = source.description();
-  s["n_frames"] = nf;
-  s["grid"] = grid_json(grid);
-  s["method"] = opts.method == DefectMethod::degenerate ? "degenerate" : "winding";
-  s["n_plus"] = n_plus;
-  s["n_minus"] = n_minus;
-  s["n_other_charge"] = n_other;
-  s["mean_n_plus"] = double(n_plus) / nf;
-  s["mean_n_minus"] = double(n_minus) / nf;
-  s["area"] = area;
-  s["defect_density"] = area > 0 ? double(n_plus + n_minus) / nf / area : io::kNaN;
-  s["defect_density_plus"] = area > 0 ? double(n_plus) / nf / area : io::kNaN;
-  s["defect_density_minus"] = area > 0 ? double(n_minus) / nf / area : io::kNaN;
-  s["duration"] = duration;
-  s["n_creations"] = tr.n_creations();
-  s["n_annihilations"] = tr.n_annihilations();
-  s["creation_rate"] = duration > 0 && area > 0 ? tr.n_creations() / (area * duration) : io::kNaN;
-  s["annihilation_rate"] =
-      duration > 0 && area > 0 ? tr.n_annihilations() / (area * duration) : io::kNaN;
-  s["mean_speed_plus"] = ns_plus > 0 ? sp_plus / double(ns_plus) : io::kNaN;
-  s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
-  // Head-first (|motion_angle| < pi/2) against tail-first motion of the +1/2.
-  s["head_first_fraction_plus"] = n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
-  s["mean_cos_motion_plus"] = n_angle_plus > 0 ? cos_plus / double(n_angle_plus) : io::kNaN;
-  s["n_steps_plus"] = ns_plus;
-  s["n_steps_minus"] = ns_minus;
-  s["n_tracks"] = tr.tracks.size();
-  s["methods_unmatched"] = unmatched;
+  s["orientation"] = orientation_name(OrientationMethod::cell_shape);
   s["mean_cell_radius"] = radius;
   s["coarse_length"] = coarse;
   s["min_coverage"] = nopt.min_coverage;
-  s["covered_fraction"] = covered_sum / nf;
-  s["valid_fraction"] = valid_sum / nf;
   s["warnings"] = res.warnings;
-  s["max_displacement"] = topt.max_displacement;
-  s["memory"] = topt.memory;
-  s["pair_distance"] = topt.pair_distance;
-  s["figure_frame"] = figure_frame;
-  s["axis_convention"] =
-      "radians from +x toward +y in the frame of x, y; +1/2: toward the head (-div Q); "
-      "-1/2: one arm, in [0, 2pi/3)";
-  return res;
+  return std::move(col.res);
+}
+
+DefectAnalysisResult analyze_image_defects(const io::GreySource& image,
+                                           const io::GreySource* weight,
+                                           const DefectAnalysisOptions& opts) {
+  const int n = image.n_frames();
+  if (n < 1) throw InputError("no frames in " + image.description());
+  const ImageOrientationOptions& io_opts = opts.image;
+  if (io_opts.method == OrientationMethod::cell_shape)
+    throw Error("analyze_image_defects: the orientation must come from the image",
+                ExitCode::internal);
+  const bool st = io_opts.method == OrientationMethod::structure_tensor;
+  if (weight && st)
+    throw Error("--weight is for --orientation angle-map (the structure tensor weighs every "
+                "point by its energy tr J)");
+  if (weight && weight->n_frames() != 1 && weight->n_frames() != n)
+    throw InputError(fmt::format("the weight image {} has {} frames, the angle map {} {}; give "
+                                 "one weight frame for all, or one per frame",
+                                 weight->name(), weight->n_frames(), image.name(), n));
+  const double h = image.pixel_size();
+  DefectCollector col(opts);
+  const int figure_frame = opts.figure_frame == kLastFrame ? n - 1 : opts.figure_frame;
+  ImageOrientationOptions r;
+  double angle_max = 0;  // largest |angle| of an angle map, for the unit check
+  io::GreyImage w0;
+  if (weight && weight->n_frames() == 1) w0 = weight->read(0);
+  for (int k = 0; k < n; ++k) {
+    const io::GreyImage img = image.read(k);
+    if (k == 0) r = resolve(io_opts, h, img.nx, img.ny);
+    const std::string where = n > 1 ? fmt::format("{} frame {}", image.name(), k) : image.name();
+    NematicField nf;
+    if (st) {
+      nf = structure_tensor_field(structure_tensor(img, h, r.gradient_sigma, r.sigma, where),
+                                  r.sigma, r.min_weight);
+    } else {
+      io::GreyImage wk;
+      const io::GreyImage* wp = nullptr;
+      std::string wwhere;
+      if (weight) {
+        if (weight->n_frames() == 1) {
+          wp = &w0;
+          wwhere = weight->name();
+        } else {
+          wk = weight->read(k);
+          wp = &wk;
+          wwhere = fmt::format("{} frame {}", weight->name(), k);
+        }
+      }
+      nf = angle_map_field(img, wp, h, r, where, wwhere);
+      for (double a : img.values)
+        if (std::isfinite(a)) angle_max = std::max(angle_max, std::abs(a));
+    }
+    col.add(k, nf, image.time(k));
+    if (k == figure_frame) col.director(nf, or_default(opts.director_spacing, 0.5 * r.sigma));
+  }
+  const double scale = r.sigma > 0 ? r.sigma : kDefaultSigmaPixels * h;
+  col.finish(scale, image.description(), figure_frame);
+  DefectAnalysisResult& res = col.res;
+  const std::string what = st ? "an energy tr J (structure tensor)"
+                              : "a coarse-grained weight (angle map)";
+  if (!col.empty_frames.empty())
+    res.warnings.push_back(fmt::format(
+        "frames {} ({} of {}): no point of the image has {} of at least {} times its mean "
+        "(a uniform image?), so no defect could be detected there",
+        frame_list(col.empty_frames), col.empty_frames.size(), n, what, r.min_weight));
+  if (!col.partial_frames.empty())
+    res.warnings.push_back(fmt::format(
+        "frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
+        "rest has {} below {} times its mean (--min-weight)",
+        frame_list(col.partial_frames), col.partial_frames.size(), n,
+        100 * col.partial_valid_sum / double(col.partial_frames.size()), what, r.min_weight));
+  if (!st && r.angle_unit == AngleUnit::degrees && angle_max > 0 && angle_max <= M_PI)
+    res.warnings.push_back(fmt::format(
+        "every angle of {} is within +-{:.3g} degrees although --angle-unit deg was given: is "
+        "the map in radians?",
+        image.name(), angle_max));
+  nlohmann::json& s = res.summary;
+  s["orientation"] = orientation_name(r.method);
+  s["sigma"] = r.sigma;
+  if (st) s["gradient_sigma"] = r.gradient_sigma;
+  if (!st) {
+    s["angle_unit"] = r.angle_unit == AngleUnit::degrees ? "deg" : "rad";
+    s["angle_direction"] = r.angle_direction == AngleDirection::counterclockwise ? "ccw" : "cw";
+    s["weight"] = weight ? weight->description() : std::string("none");
+  }
+  s["min_weight"] = r.min_weight;
+  // The keys of the cell-shape analysis: no cells here.
+  s["mean_cell_radius"] = io::kNaN;
+  s["coarse_length"] = r.sigma;
+  s["min_coverage"] = io::kNaN;
+  s["warnings"] = res.warnings;
+  return std::move(col.res);
 }
 
 FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysisOptions& opts) {

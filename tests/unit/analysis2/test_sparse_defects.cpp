@@ -10,6 +10,7 @@
 #include "cellfield/analysis/defect_flow.hpp"
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/label_image.hpp"
+#include "image_synth.hpp"
 #include "nematic_synth.hpp"
 #include "synthetic.hpp"
 
@@ -17,43 +18,8 @@ using namespace cellfield;
 
 namespace {
 
-struct SparseTissue {
-  io::LabelImage image;
-  double coverage = 0;  // labelled pixels / all pixels
-};
-
-// Ellipses (semi-axes a, b pixels) on a hexagonal lattice of spacing `d`, long
-// axes along theta of `put`; cells whose centre lies outside [x_lo, x_hi) are
-// left out (an empty region).
-SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
-                           const std::vector<synth::PointDefect> &put, double x_lo = -1e9,
-                           double x_hi = 1e9) {
-  SparseTissue t;
-  t.image.nx = nx;
-  t.image.ny = ny;
-  t.image.labels.assign(std::size_t(nx) * ny, 0);
-  const auto sites = synth::hex_sites(nx, ny, d, d / 2, d / 2);
-  std::uint32_t label = 0;
-  for (const auto &s : sites) {
-    if (s[0] < x_lo || s[0] >= x_hi) continue;
-    const double th = synth::director_angle(put, 0.0, s[0], s[1]);
-    ++label;
-    const int r = int(std::ceil(a)) + 1;
-    for (int y = int(s[1]) - r; y <= int(s[1]) + r; ++y)
-      for (int x = int(s[0]) - r; x <= int(s[0]) + r; ++x) {
-        if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
-        const double dx = x - s[0], dy = y - s[1];
-        const double u = dx * std::cos(th) + dy * std::sin(th);
-        const double v = -dx * std::sin(th) + dy * std::cos(th);
-        if ((u / a) * (u / a) + (v / b) * (v / b) <= 1)
-          t.image.labels[std::size_t(y) * nx + x] = label;
-      }
-  }
-  long n = 0;
-  for (auto l : t.image.labels) n += l != 0;
-  t.coverage = double(n) / double(t.image.labels.size());
-  return t;
-}
+using synth::SparseTissue;
+using synth::sparse_tissue;
 
 analysis::DefectAnalysisResult analyse(const io::LabelImage &img,
                                        analysis::DefectAnalysisOptions opts = {}) {

@@ -10,10 +10,12 @@
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/analysis/defect_tracks.hpp"
 #include "cellfield/analysis/defects.hpp"
+#include "cellfield/analysis/image_orientation.hpp"
 #include "cellfield/analysis/kymograph.hpp"
 #include "cellfield/analysis/nematic_field.hpp"
 #include "cellfield/analysis/strain.hpp"
 #include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/grey_source.hpp"
 #include "cellfield/io/table.hpp"
 
 namespace cellfield::analysis {
@@ -29,6 +31,9 @@ struct DefectAnalysisOptions {
   double pair_distance = io::kNaN;  // default 2 R
   int figure_frame = kLastFrame;    // frame of director.csv and contours.csv (-1: none)
   double director_spacing = io::kNaN;  // director.csv sampling, default R / 2
+  // analyze_image_defects only: the orientation of the image itself (R is
+  // then its sigma).
+  ImageOrientationOptions image;
 };
 
 struct DefectAnalysisResult {
@@ -45,12 +50,33 @@ struct DefectAnalysisResult {
   std::vector<std::string> warnings;
 };
 
+// The tables of a tracking (columns as in DefectAnalysisResult) and the
+// summary keys that depend on it alone: n_plus, n_minus, n_creations,
+// n_annihilations, mean_speed_plus, mean_speed_minus, head_first_fraction_plus,
+// mean_cos_motion_plus, n_steps_plus, n_steps_minus, n_tracks. `times` are the
+// frames' times given to track_defects.
+struct TrackingTables {
+  io::Table defects, tracks, steps, events;
+  nlohmann::json summary;
+};
+TrackingTables tracking_tables(const DefectTracking& tracking, const std::vector<double>& times);
+
 // Below this fraction of the domain searched (valid points), a frame is reported.
 inline constexpr double kWarnValidFraction = 0.9;
 
 inline constexpr const char* kDefectAnalysisSchema = "cellfield.analyze.defects/1";
 DefectAnalysisResult analyze_defects(const io::FrameSource& source,
                                      const DefectAnalysisOptions& opts);
+
+// The same detection, tracking, tables and summary on the director field of a
+// grey-level image or movie (opts.image.method structure_tensor) or of an angle
+// map with an optional weight (angle_map; one weight frame for all frames, or
+// one per frame), docs/image-orientation.md. The defaults in terms of R use
+// R = sigma; `contours` stays empty; the summary adds orientation, sigma,
+// gradient_sigma or angle_unit / angle_direction / weight, and min_weight.
+DefectAnalysisResult analyze_image_defects(const io::GreySource& image,
+                                           const io::GreySource* weight,
+                                           const DefectAnalysisOptions& opts);
 
 // Cell velocities of every frame: the producer's (simulations) where finite,
 // else centre-of-mass displacement from the previous frame (NaN on the first).
