@@ -106,12 +106,17 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
   }
 }
 
-std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
+io::ImageOptions image_options(const InputOptions& o) {
   io::ImageOptions img;
   img.pixel_size = parse_quantity("--pixel-size", o.pixel_size, kLengthUnits, "").value;
   img.frame_interval = parse_quantity("--frame-interval", o.frame_interval, kTimeUnits, "").value;
   img.skeleton = o.skeleton;
   img.max_pixels = o.max_pixels;
+  return img;
+}
+
+std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
+  const io::ImageOptions img = image_options(o);
   auto source = io::open_frame_source(o.input, img);
   if (o.every <= 1) return source;
   return std::make_unique<StrideSource>(std::move(source), o.every);

@@ -33,6 +33,9 @@ struct InputOptions {
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis = true);
 // The input, reduced to every o.every-th frame (frames 0, every, 2 every, ...).
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
+// Pixel size, frame interval, skeleton flag and frame-size limit as parsed
+// from the options (errors name --pixel-size / --frame-interval).
+io::ImageOptions image_options(const InputOptions& o);
 // {"length": ..., "time": ...}: the units of every length and time in the
 // outputs (for image input: those of --pixel-size / --frame-interval, or
 // "length units" / "time units" when none was given; simulations: "length

@@ -319,8 +319,10 @@ def plot_director(d, args):
     ax.set_aspect("equal")
     ax.set_xlabel(f"x ({L})")
     ax.set_ylabel(f"y ({L})")
+    orient = s.get("orientation", "cell-shape")
+    scale_name = "coarse-graining" if orient == "cell-shape" else f"{orient}, sigma"
     ax.set_title(f"Director field and defects, frame {frame}\n"
-                 f"coarse-graining {s.get('coarse_length', float('nan')):.3g}, "
+                 f"{scale_name} {s.get('coarse_length', float('nan')):.3g}, "
                  f"method {s.get('method', '?')}", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     save(fig, d, "director_defects.png")

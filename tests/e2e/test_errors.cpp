@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <iostream>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <map>
@@ -866,4 +867,66 @@ TEST(Errors, RelaxationShowsProgressAndFrameZeroVelocitiesAreUnknown) {
       EXPECT_EQ(row.at("vx"), "nan");
     }
   EXPECT_EQ(frame0, 9);
+}
+
+// ---- director fields from images (docs/image-orientation.md) ---------------
+
+namespace {
+
+// A 64 x 48 float image with value f(x, y), as a TIFF.
+std::string write_float_tiff(const TempDir& tmp, const std::string& name,
+                             const std::function<double(int, int)>& f, int nx = 64, int ny = 48) {
+  std::vector<double> v(std::size_t(nx) * ny);
+  for (int y = 0; y < ny; ++y)
+    for (int x = 0; x < nx; ++x) v[std::size_t(y) * nx + x] = f(x, y);
+  const auto path = tmp.file(name);
+  io::write_tiff_stack(path, nx, ny, {v}, io::TiffSample::f64);
+  return path;
+}
+
+}  // namespace
+
+TEST(Errors, ImageOrientationBadInput) {
+  TempDir tmp;
+  const std::string out = " --no-figures -q --out " + tmp.file("o");
+  const auto grey = write_float_tiff(tmp, "grey.tif", [](int x, int y) { return std::sin(0.4 * x + 0.1 * y); });
+  const auto rad = write_float_tiff(tmp, "rad.tif", [](int x, int) { return 0.01 * x; });
+  const auto deg = write_float_tiff(tmp, "deg.tif", [](int x, int) { return 1.5 * x; });
+  const auto small = write_float_tiff(tmp, "small.tif", [](int, int) { return 1.0; }, 20, 20);
+  const auto neg = write_float_tiff(tmp, "neg.tif", [](int x, int) { return x == 3 ? -2.0 : 1.0; });
+  const auto nan_img = write_float_tiff(tmp, "nan.tif", [](int x, int y) { return x == 5 && y == 2 ? std::nan("") : 1.0 * x; });
+  const auto flat = write_float_tiff(tmp, "flat.tif", [](int, int) { return 7.0; });
+  const std::string st = " --orientation structure-tensor";
+  const std::string am = " --orientation angle-map";
+  expect_failure("analyze defects " + rad + am + " --angle-direction ccw" + out, 2,
+                 {"--orientation angle-map needs --angle-unit rad or deg"});
+  expect_failure("analyze defects " + rad + am + " --angle-unit rad" + out, 2,
+                 {"--orientation angle-map needs --angle-direction ccw or cw", "flips every defect's charge"});
+  expect_failure("analyze defects " + deg + am + " --angle-unit rad --angle-direction cw" + out, 3,
+                 {"'" + deg + "': angle 7.5 at row 0, column 5 is outside [-2 pi, 2 pi] radians; is the map in degrees? (--angle-unit deg)"});
+  expect_failure("analyze defects " + rad + am + " --angle-unit rad --angle-direction cw --weight " + small + out, 3,
+                 {"'" + small + "' is 20x20 pixels but the angle map '" + rad + "' is 64x48"});
+  expect_failure("analyze defects " + rad + am + " --angle-unit rad --angle-direction cw --weight " + neg + out, 3,
+                 {"'" + neg + "': weight -2 at row 0, column 3 is not a finite non-negative number"});
+  expect_failure("analyze defects " + nan_img + st + out, 3,
+                 {"'" + nan_img + "': pixel value nan at row 2, column 5 is not a finite number"});
+  expect_failure("analyze defects " + grey + st + " --sigma 0" + out, 2,
+                 {"--sigma must be positive for the structure tensor"});
+  expect_failure("analyze defects " + grey + st + " --sigma 100" + out, 2,
+                 {"--sigma 100 is larger than the 64 x 48 image"});
+  expect_failure("analyze defects " + grey + st + " --tensor moment" + out, 2,
+                 {"--tensor applies to --orientation cell-shape only"});
+  expect_failure("analyze defects " + grey + st + " --weight " + rad + out, 2,
+                 {"--weight applies to --orientation angle-map only"});
+  expect_failure("analyze defects " + grey + " --sigma 3" + out, 2,
+                 {"--sigma applies to --orientation structure-tensor or angle-map"});
+  expect_failure("analyze defects " + write_trajectory(tmp, "t.h5", 1, false) + st + out, 3,
+                 {"is a cellfield trajectory, not an image"});
+  // A uniform image has no orientation anywhere: reported, not an error.
+  const Result r = run("analyze defects " + flat + st + out);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: frames 0 (1 of 1): no point of the image has an energy tr J (structure "
+                          "tensor) of at least 0.1 times its mean (a uniform image?)"),
+            std::string::npos)
+      << r.output;
 }
