@@ -8,6 +8,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -19,6 +20,7 @@
 #include "cellfield/analysis/defect_flow.hpp"
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/grey_source.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -117,68 +119,55 @@ std::string quantity_text(const py::object& q) {
 
 // ------------------------------------------------------------ array input --
 
-// Frames of a 2-D (row, column) or 3-D (frame, row, column) NumPy label array,
-// read in place (any strides, any integer, bool or float dtype); every pixel
-// value is checked like a label image's (non-negative integer below 2^32).
-class ArrayFrameSource final : public io::FrameSource {
+// A 2-D (row, column) or 3-D (frame, row, column) NumPy array of any integer,
+// bool or float dtype, read in place whatever its strides; `name` names it in
+// messages ("labels", "image", "angles", "weight"), `dtype_hint` says what the
+// dtype must be.
+class ArrayFrames {
  public:
-  ArrayFrameSource(py::array a, const io::ImageOptions& opts, int every)
-      : array_(std::move(a)), opts_(opts), every_(every) {
+  ArrayFrames(py::array a, std::string name, const io::ImageOptions& opts, const char* dtype_hint)
+      : array_(std::move(a)), name_(std::move(name)) {
     if (array_.ndim() != 2 && array_.ndim() != 3)
       throw InputError(fmt::format(
-        "labels: expected a 2-D (row, column) image or a 3-D (frame, row, column) stack, got a "
+        "{}: expected a 2-D (row, column) image or a 3-D (frame, row, column) stack, got a "
         "{}-D array",
-        array_.ndim()));
+        name_, array_.ndim()));
     const char kind = array_.dtype().kind();
     if (kind != 'u' && kind != 'i' && kind != 'b' && kind != 'f')
-      throw InputError(fmt::format(
-        "labels: dtype {} is not a label type (integer, bool or float holding integers)",
-        py::str(array_.dtype()).cast<std::string>()));
+      throw InputError(fmt::format("{}: dtype {} is not {}", name_,
+                                   py::str(array_.dtype()).cast<std::string>(), dtype_hint));
     nt_ = array_.ndim() == 3 ? int(array_.shape(0)) : 1;
     ny_ = int(array_.shape(array_.ndim() - 2));
     nx_ = int(array_.shape(array_.ndim() - 1));
     if (nt_ < 1 || nx_ < 1 || ny_ < 1)
-      throw InputError(fmt::format("labels: empty array of shape ({})", shape_text()));
+      throw InputError(fmt::format("{}: empty array of shape ({})", name_, shape_text()));
     if (std::int64_t(nx_) * ny_ > opts.max_pixels)
       throw InputError(fmt::format(
-        "labels: frames of {}x{} = {} pixels exceed max_pixels = {} (about {} MiB to analyse)", nx_,
-        ny_, std::int64_t(nx_) * ny_, opts.max_pixels,
+        "{}: frames of {}x{} = {} pixels exceed max_pixels = {} (about {} MiB to analyse)", name_,
+        nx_, ny_, std::int64_t(nx_) * ny_, opts.max_pixels,
         std::int64_t(nx_) * ny_ * io::kImageBytesPerPixel >> 20));
     if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
       throw Error(fmt::format("pixel_size and frame_interval must be positive (got {} and {})",
                               opts.pixel_size, opts.frame_interval));
   }
 
-  int n_frames() const override { return (nt_ + every_ - 1) / every_; }
+  int nt() const { return nt_; }
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  bool stack() const { return array_.ndim() == 3; }
+  const std::string& name() const { return name_; }
 
-  io::Frame read(int k) const override {
-    const int t = k * every_;
-    io::LabelImage img;
-    img.nx = nx_;
-    img.ny = ny_;
-    img.labels.resize(std::size_t(nx_) * ny_);
-    const std::string where = nt_ > 1 || array_.ndim() == 3 ? fmt::format("labels frame {}", t) : "labels";
+  // Frame t's values, row-major, through `store(index, value)`.
+  template <class Store>
+  void values(int t, Store store) const {
     const auto* base = static_cast<const char*>(array_.data());
     const py::ssize_t st = array_.ndim() == 3 ? array_.strides(0) : 0;
     const py::ssize_t sy = array_.strides(array_.ndim() - 2), sx = array_.strides(array_.ndim() - 1);
     const char kind = array_.dtype().kind();
     const py::ssize_t isz = array_.itemsize();
     for (int y = 0; y < ny_; ++y)
-      for (int x = 0; x < nx_; ++x) {
-        const char* p = base + st * t + sy * y + sx * x;
-        img.labels[std::size_t(y) * nx_ + x] = io::detail::to_label(value(p, kind, isz), where);
-      }
-    if (opts_.skeleton || io::looks_like_skeleton(img)) img = io::skeleton_to_labels(img);
-    io::Frame f = io::frame_from_labels(img, opts_, t, "labels");
-    f.time = t * opts_.frame_interval;
-    return f;
-  }
-
-  bool is_simulation() const override { return false; }
-
-  std::string description() const override {
-    return fmt::format("NumPy label array ({} frame{}, {}x{} pixels, pixel size {})", nt_,
-                       nt_ == 1 ? "" : "s", nx_, ny_, opts_.pixel_size);
+      for (int x = 0; x < nx_; ++x)
+        store(std::size_t(y) * nx_ + x, value(base + st * t + sy * y + sx * x, kind, isz));
   }
 
  private:
@@ -212,9 +201,75 @@ class ArrayFrameSource final : public io::FrameSource {
   }
 
   py::array array_;
+  std::string name_;
+  int nt_ = 1, nx_ = 0, ny_ = 0;
+};
+
+// Frames of a NumPy label array; every pixel value is checked like a label
+// image's (non-negative integer below 2^32).
+class ArrayFrameSource final : public io::FrameSource {
+ public:
+  ArrayFrameSource(py::array a, const io::ImageOptions& opts, int every)
+      : frames_(std::move(a), "labels", opts, "a label type (integer, bool or float holding integers)"),
+        opts_(opts), every_(every) {}
+
+  int n_frames() const override { return (frames_.nt() + every_ - 1) / every_; }
+
+  io::Frame read(int k) const override {
+    const int t = k * every_;
+    io::LabelImage img;
+    img.nx = frames_.nx();
+    img.ny = frames_.ny();
+    img.labels.resize(std::size_t(img.nx) * img.ny);
+    const std::string where = frames_.nt() > 1 || frames_.stack() ? fmt::format("labels frame {}", t) : "labels";
+    frames_.values(t, [&](std::size_t i, double v) { img.labels[i] = io::detail::to_label(v, where); });
+    if (opts_.skeleton || io::looks_like_skeleton(img)) img = io::skeleton_to_labels(img);
+    io::Frame f = io::frame_from_labels(img, opts_, t, "labels");
+    f.time = t * opts_.frame_interval;
+    return f;
+  }
+
+  bool is_simulation() const override { return false; }
+
+  std::string description() const override {
+    return fmt::format("NumPy label array ({} frame{}, {}x{} pixels, pixel size {})", frames_.nt(),
+                       frames_.nt() == 1 ? "" : "s", frames_.nx(), frames_.ny(), opts_.pixel_size);
+  }
+
+ private:
+  ArrayFrames frames_;
   io::ImageOptions opts_;
   int every_ = 1;
-  int nt_ = 1, nx_ = 0, ny_ = 0;
+};
+
+// Frames of a NumPy array of pixel values (grey levels, angles, weights),
+// taken as they are (the analysis checks them).
+class ArrayGreySource final : public io::GreySource {
+ public:
+  ArrayGreySource(py::array a, std::string name, const io::ImageOptions& opts, int every)
+      : frames_(std::move(a), std::move(name), opts, "a number type"), opts_(opts), every_(every) {}
+  int n_frames() const override { return (frames_.nt() + every_ - 1) / every_; }
+  io::GreyImage read(int k) const override {
+    io::GreyImage img;
+    img.nx = frames_.nx();
+    img.ny = frames_.ny();
+    img.values.resize(std::size_t(img.nx) * img.ny);
+    frames_.values(k * every_, [&](std::size_t i, double v) { img.values[i] = v; });
+    return img;
+  }
+  double time(int k) const override { return double(k) * every_ * opts_.frame_interval; }
+  double pixel_size() const override { return opts_.pixel_size; }
+  std::string name() const override { return frames_.name(); }
+  std::string description() const override {
+    return fmt::format("NumPy {} array ({} frame{}, {}x{} pixels, pixel size {})", frames_.name(),
+                       frames_.nt(), frames_.nt() == 1 ? "" : "s", frames_.nx(), frames_.ny(),
+                       opts_.pixel_size);
+  }
+
+ private:
+  ArrayFrames frames_;
+  io::ImageOptions opts_;
+  int every_ = 1;
 };
 
 // The common input arguments: an array, or a path the command line accepts
@@ -309,21 +364,23 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
   return out;
 }
 
-py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
-                         const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
-                         int every, std::optional<double> coarse_length, double min_coverage,
-                         const std::string& tensor, const std::string& method,
-                         std::optional<double> max_displacement, int memory,
-                         std::optional<double> pair_distance, std::optional<int> figure_frame) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
-  analysis::DefectAnalysisOptions opts;
-  if (coarse_length && !std::isfinite(*coarse_length))
-    throw Error(fmt::format("coarse_length must be a finite number, got {}", *coarse_length));
-  opts.nematic.coarse_length = opt_length(coarse_length, "coarse_length");
-  if (!(min_coverage >= 0 && min_coverage <= 1))
-    throw Error(fmt::format("min_coverage must be in [0, 1], got {}", min_coverage));
-  opts.nematic.min_coverage = min_coverage;
-  opts.nematic.tensor = analysis::parse_cell_tensor(tensor);
+py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json& units) {
+  res.summary["units"] = units;
+  py::dict out;
+  out["defects"] = table_dict(res.defects);
+  out["tracks"] = table_dict(res.tracks);
+  out["defect_steps"] = table_dict(res.steps);
+  out["defect_events"] = table_dict(res.events);
+  out["director"] = table_dict(res.director);
+  out["contours"] = table_dict(res.contours);
+  out["summary"] = json_to_py(res.summary);
+  out["warnings"] = py::cast(res.warnings);
+  return out;
+}
+
+void tracking_options(analysis::DefectAnalysisOptions& opts, const std::string& method,
+                      std::optional<double> max_displacement, int memory,
+                      std::optional<double> pair_distance) {
   if (method != "degenerate" && method != "winding")
     throw Error(fmt::format("method '{}': expected degenerate or winding", method));
   opts.method = method == "winding" ? analysis::DefectMethod::winding : analysis::DefectMethod::degenerate;
@@ -335,6 +392,113 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
   if (pair_distance && !(*pair_distance > 0))
     throw Error(fmt::format("pair_distance must be positive, got {}", *pair_distance));
   opts.pair_distance = pair_distance ? *pair_distance : io::kNaN;
+}
+
+// An image input: a path opened as the command line opens it, or an array.
+std::unique_ptr<io::GreySource> grey_input(const py::object& data, const std::string& name,
+                                           const io::ImageOptions& img, int every,
+                                           const std::string& what) {
+  if (py::isinstance<py::str>(data) || py::hasattr(data, "__fspath__"))
+    return io::open_grey_source(py::str(py::module_::import("os").attr("fspath")(data)).cast<std::string>(),
+                                img, every, what);
+  py::array a = py::array::ensure(data);
+  if (!a) throw InputError(name + ": expected a NumPy array or a path");
+  return std::make_unique<ArrayGreySource>(std::move(a), name, img, every);
+}
+
+py::dict image_defects(const py::object& data, const py::object& pixel_size,
+                       const py::object& frame_interval, std::int64_t max_pixels, int every,
+                       const std::string& method, std::optional<double> max_displacement,
+                       int memory, std::optional<double> pair_distance,
+                       std::optional<int> figure_frame, analysis::OrientationMethod om,
+                       std::optional<double> sigma, std::optional<double> gradient_sigma,
+                       std::optional<std::string> angle_unit,
+                       std::optional<std::string> angle_direction, const py::object& weight,
+                       double min_weight) {
+  if (every < 1) throw Error(fmt::format("every must be at least 1, got {}", every));
+  if (max_pixels < 1) throw Error(fmt::format("max_pixels must be positive, got {}", max_pixels));
+  const bool st = om == analysis::OrientationMethod::structure_tensor;
+  if (st && (angle_unit || angle_direction || !weight.is_none()))
+    throw Error("angle_unit, angle_direction and weight apply to orientation='angle-map' only");
+  if (!st && gradient_sigma)
+    throw Error("gradient_sigma applies to orientation='structure-tensor' only");
+  apps::input::InputOptions o;
+  o.pixel_size = quantity_text(pixel_size);
+  o.frame_interval = quantity_text(frame_interval);
+  o.max_pixels = max_pixels;
+  const nlohmann::json units = apps::input::units_json(o, false);
+  const io::ImageOptions img = apps::input::image_options(o);
+  analysis::DefectAnalysisOptions opts;
+  tracking_options(opts, method, max_displacement, memory, pair_distance);
+  opts.image.method = om;
+  if (sigma && !(std::isfinite(*sigma) && *sigma >= 0))
+    throw Error(fmt::format("sigma must be a finite non-negative number, got {}", *sigma));
+  if (gradient_sigma && !(std::isfinite(*gradient_sigma) && *gradient_sigma >= 0))
+    throw Error(fmt::format("gradient_sigma must be a finite non-negative number, got {}", *gradient_sigma));
+  opts.image.sigma = sigma ? *sigma : io::kNaN;
+  opts.image.gradient_sigma = gradient_sigma ? *gradient_sigma : io::kNaN;
+  if (angle_unit) opts.image.angle_unit = analysis::parse_angle_unit(*angle_unit);
+  if (angle_direction) opts.image.angle_direction = analysis::parse_angle_direction(*angle_direction);
+  if (!(min_weight >= 0 && min_weight < 1))
+    throw Error(fmt::format("min_weight must be in [0, 1), got {}", min_weight));
+  opts.image.min_weight = min_weight;
+  const auto image = grey_input(data, st ? "image" : "angles", img, every, st ? "grey-level image" : "angle map");
+  std::unique_ptr<io::GreySource> w;
+  if (!weight.is_none()) {
+    w = grey_input(weight, "weight", img, 1, "weight image");
+    if (w->n_frames() > 1 && every > 1) w = grey_input(weight, "weight", img, every, "weight image");
+  }
+  const int n = image->n_frames();
+  if (figure_frame) {
+    if (*figure_frame < 0 || *figure_frame >= n)
+      throw Error(fmt::format("figure_frame {} is beyond the {} frames of {}", *figure_frame, n, image->name()));
+    opts.figure_frame = *figure_frame;
+  }
+  analysis::DefectAnalysisResult res;
+  {
+    py::gil_scoped_release nogil;
+    res = analysis::analyze_image_defects(*image, w.get(), opts);
+  }
+  return defect_result(res, units);
+}
+
+py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
+                         const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
+                         int every, std::optional<double> coarse_length, double min_coverage,
+                         const std::string& tensor, const std::string& method,
+                         std::optional<double> max_displacement, int memory,
+                         std::optional<double> pair_distance, std::optional<int> figure_frame,
+                         const std::string& orientation, std::optional<double> sigma,
+                         std::optional<double> gradient_sigma,
+                         std::optional<std::string> angle_unit,
+                         std::optional<std::string> angle_direction, const py::object& weight,
+                         double min_weight) {
+  const analysis::OrientationMethod om = analysis::parse_orientation(orientation);
+  if (om != analysis::OrientationMethod::cell_shape) {
+    if (coarse_length || min_coverage != analysis::kDefaultMinCoverage || tensor != "auto" || skeleton)
+      throw Error(fmt::format("coarse_length, min_coverage, tensor and skeleton apply to "
+                              "orientation='cell-shape' only; with orientation='{}' the input is "
+                              "the image itself",
+                              orientation));
+    return image_defects(data, pixel_size, frame_interval, max_pixels, every, method,
+                         max_displacement, memory, pair_distance, figure_frame, om, sigma,
+                         gradient_sigma, angle_unit, angle_direction, weight, min_weight);
+  }
+  if (sigma || gradient_sigma || angle_unit || angle_direction || !weight.is_none() ||
+      min_weight != analysis::kDefaultMinWeight)
+    throw Error("sigma, gradient_sigma, angle_unit, angle_direction, weight and min_weight apply "
+                "to orientation='structure-tensor' or 'angle-map' (the director of the image "
+                "itself); for cell shapes the smoothing is coarse_length");
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  analysis::DefectAnalysisOptions opts;
+  if (coarse_length && !std::isfinite(*coarse_length))
+    throw Error(fmt::format("coarse_length must be a finite number, got {}", *coarse_length));
+  opts.nematic.coarse_length = opt_length(coarse_length, "coarse_length");
+  if (!(min_coverage >= 0 && min_coverage <= 1))
+    throw Error(fmt::format("min_coverage must be in [0, 1], got {}", min_coverage));
+  opts.nematic.min_coverage = min_coverage;
+  opts.nematic.tensor = analysis::parse_cell_tensor(tensor);
+  tracking_options(opts, method, max_displacement, memory, pair_distance);
   const int n = in.source->n_frames();
   if (figure_frame) {
     if (*figure_frame < 0 || *figure_frame >= n)
@@ -346,17 +510,7 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
     py::gil_scoped_release nogil;
     res = analysis::analyze_defects(*in.source, opts);
   }
-  res.summary["units"] = in.units;
-  py::dict out;
-  out["defects"] = table_dict(res.defects);
-  out["tracks"] = table_dict(res.tracks);
-  out["defect_steps"] = table_dict(res.steps);
-  out["defect_events"] = table_dict(res.events);
-  out["director"] = table_dict(res.director);
-  out["contours"] = table_dict(res.contours);
-  out["summary"] = json_to_py(res.summary);
-  out["warnings"] = py::cast(res.warnings);
-  return out;
+  return defect_result(res, in.units);
 }
 
 template <class T>
@@ -482,6 +636,109 @@ py::dict find_defects(py::array_t<double, py::array::c_style | py::array::forcec
   return table_dict(t);
 }
 
+// Tracking of detections given by the user (frame, x, y, charge, axis
+// columns): the tracker and the tables of `analyze defects`.
+py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> frame,
+                       py::array_t<double, py::array::c_style | py::array::forcecast> x,
+                       py::array_t<double, py::array::c_style | py::array::forcecast> y,
+                       py::array_t<double, py::array::c_style | py::array::forcecast> charge,
+                       std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>> axis,
+                       std::optional<std::vector<double>> times, double frame_interval,
+                       bool periodic, std::optional<std::pair<int, int>> shape, double h,
+                       double max_displacement,
+                       int memory, std::optional<double> pair_distance, std::optional<int> n_frames) {
+  const py::ssize_t n = frame.size();
+  if (frame.ndim() != 1 || x.ndim() != 1 || y.ndim() != 1 || charge.ndim() != 1 || x.size() != n ||
+      y.size() != n || charge.size() != n || (axis && (axis->ndim() != 1 || axis->size() != n)))
+    throw InputError("defects: frame, x, y, charge (and axis) must be 1-D columns of the same length");
+  if (!(std::isfinite(max_displacement) && max_displacement > 0))
+    throw Error(fmt::format("max_displacement must be a positive number, got {}", max_displacement));
+  if (memory < 0) throw Error(fmt::format("memory must be non-negative, got {}", memory));
+  const double pair = pair_distance ? *pair_distance : 2 * max_displacement;
+  if (!(std::isfinite(pair) && pair > 0))
+    throw Error(fmt::format("pair_distance must be a positive number, got {}", pair));
+  if (!(std::isfinite(frame_interval) && frame_interval > 0))
+    throw Error(fmt::format("frame_interval must be a positive number, got {}", frame_interval));
+  std::int64_t last = -1;
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const std::int64_t f = frame.data()[i];
+    if (f < 0) throw InputError(fmt::format("defects: row {}: frame {} is negative", i, f));
+    if (!std::isfinite(x.data()[i]) || !std::isfinite(y.data()[i]))
+      throw InputError(fmt::format("defects: row {}: position ({}, {}) is not finite", i, x.data()[i], y.data()[i]));
+    const double q = charge.data()[i];
+    if (q != 0.5 && q != -0.5 && q != 1 && q != -1)
+      throw InputError(fmt::format("defects: row {}: charge {} (expected +-0.5 or +-1)", i, q));
+    last = std::max(last, f);
+  }
+  int nf = int(last + 1);
+  if (n_frames) {
+    if (*n_frames < nf)
+      throw Error(fmt::format("n_frames {} is below the frames of the detections ({})", *n_frames, nf));
+    nf = *n_frames;
+  }
+  if (times && nf == 0) nf = int(times->size());
+  if (nf < 1) throw InputError("defects: no frames (give n_frames or times for an empty table)");
+  std::vector<double> t(static_cast<std::size_t>(nf));
+  if (times) {
+    if (int(times->size()) != nf)
+      throw Error(fmt::format("times: {} values for {} frames", times->size(), nf));
+    t = *times;
+    for (int k = 1; k < nf; ++k)
+      if (!(t[std::size_t(k)] > t[std::size_t(k) - 1]))
+        throw Error(fmt::format("times must increase: frame {} at {} after {}", k, t[std::size_t(k)], t[std::size_t(k) - 1]));
+  } else {
+    for (int k = 0; k < nf; ++k) t[std::size_t(k)] = k * frame_interval;
+  }
+  // The grid only matters on periodic domains (minimum-image displacements).
+  io::Grid g;
+  g.h = h;
+  g.nx = g.ny = 1;
+  g.periodic = periodic;
+  if (!(std::isfinite(h) && h > 0)) throw Error(fmt::format("h must be a positive number, got {}", h));
+  if (periodic) {
+    if (!shape || shape->first < 2 || shape->second < 2)
+      throw Error("periodic=True needs shape=(rows, columns) of the grid the defects were found on");
+    g.ny = shape->first;
+    g.nx = shape->second;
+  }
+  std::vector<std::vector<analysis::Defect>> per_frame(static_cast<std::size_t>(nf));
+  for (py::ssize_t i = 0; i < n; ++i) {
+    analysis::Defect d;
+    d.position = {x.data()[i], y.data()[i]};
+    d.charge = charge.data()[i];
+    d.axis = axis ? axis->data()[i] : io::kNaN;
+    per_frame[std::size_t(frame.data()[i])].push_back(d);
+  }
+  // The order of find_defects (y, then x; then charge), so that the rows' order
+  // does not matter.
+  for (auto& v : per_frame)
+    std::stable_sort(v.begin(), v.end(), [](const analysis::Defect& a, const analysis::Defect& b) {
+      if (a.position[1] != b.position[1]) return a.position[1] < b.position[1];
+      if (a.position[0] != b.position[0]) return a.position[0] < b.position[0];
+      return a.charge < b.charge;
+    });
+  analysis::TrackingOptions topt;
+  topt.max_displacement = max_displacement;
+  topt.memory = memory;
+  topt.pair_distance = pair;
+  analysis::TrackingTables tt;
+  {
+    py::gil_scoped_release nogil;
+    tt = analysis::tracking_tables(analysis::track_defects(per_frame, t, g, topt), t);
+  }
+  tt.summary["n_frames"] = nf;
+  tt.summary["max_displacement"] = max_displacement;
+  tt.summary["memory"] = memory;
+  tt.summary["pair_distance"] = pair;
+  py::dict out;
+  out["defects"] = table_dict(tt.defects);
+  out["tracks"] = table_dict(tt.tracks);
+  out["defect_steps"] = table_dict(tt.steps);
+  out["defect_events"] = table_dict(tt.events);
+  out["summary"] = json_to_py(tt.summary);
+  return out;
+}
+
 // -------------------------------------------------------------- trajectory --
 
 template <class T>
@@ -574,7 +831,10 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("min_coverage") = analysis::kDefaultMinCoverage, py::arg("tensor") = "auto",
         py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(),
         py::arg("memory") = 3, py::arg("pair_distance") = py::none(),
-        py::arg("figure_frame") = py::none());
+        py::arg("figure_frame") = py::none(), py::arg("orientation") = "cell-shape",
+        py::arg("sigma") = py::none(), py::arg("gradient_sigma") = py::none(),
+        py::arg("angle_unit") = py::none(), py::arg("angle_direction") = py::none(),
+        py::arg("weight") = py::none(), py::arg("min_weight") = analysis::kDefaultMinWeight);
 
   m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(),
         py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
@@ -591,6 +851,13 @@ PYBIND11_MODULE(_cellfield, m) {
   m.def("find_defects", &find_defects, py::arg("s11"), py::arg("s12"), py::kw_only(),
         py::arg("h") = 1.0, py::arg("periodic") = false, py::arg("method") = "degenerate",
         py::arg("probe_radius") = py::none(), py::arg("valid") = py::none());
+
+  m.def("track_defects", &track_defects, py::arg("frame"), py::arg("x"), py::arg("y"),
+        py::arg("charge"), py::kw_only(), py::arg("axis") = py::none(), py::arg("times") = py::none(),
+        py::arg("frame_interval") = 1.0, py::arg("periodic") = false,
+        py::arg("shape") = py::none(), py::arg("h") = 1.0,
+        py::arg("max_displacement"), py::arg("memory") = 3, py::arg("pair_distance") = py::none(),
+        py::arg("n_frames") = py::none());
 
   py::class_<io::TrajectoryReader>(m, "Trajectory")
     .def(py::init([](const py::object& path) {

@@ -12,7 +12,7 @@ import numpy as _np
 from . import _cellfield
 from ._cellfield import Error, InputError, RuntimeFailure, Trajectory
 
-__all__ = ["analyze_cells", "analyze_defects", "analyze_flow", "analyze_confinement", "find_defects", "Trajectory", "frame_fields",
+__all__ = ["analyze_cells", "analyze_defects", "analyze_flow", "analyze_confinement", "find_defects", "track_defects", "Trajectory", "frame_fields",
            "Error", "InputError", "RuntimeFailure"]
 
 _CELL_TABLES = ("cells", "vertices", "msd", "tracks", "contours")
@@ -56,6 +56,13 @@ def analyze_defects(labels, *, tables="auto", **options):
     defects``. Keywords: the input ones of analyze_cells, and coarse_length,
     min_coverage, tensor, method, max_displacement, memory, pair_distance,
     figure_frame.
+
+    With orientation="structure-tensor" the input is a grey-level image or
+    movie (array or path) and the director is its structure tensor (sigma,
+    gradient_sigma, min_weight); with orientation="angle-map" it is an image
+    of angles (angle_unit "rad" or "deg" and angle_direction "ccw" or "cw"
+    required; weight: an optional array or path of weights). See
+    docs/image-orientation.md.
 
     Returns a dict: "defects", "tracks", "defect_steps", "defect_events",
     "director", "contours" (tables), "summary" (dict) and "warnings" (list of
@@ -102,6 +109,31 @@ def find_defects(s11, s12, *, tables="auto", **options):
     ix, iy (lower-left corner of the plaquette)."""
     t = _cellfield.find_defects(s11, s12, **options)
     return _convert({"defects": t}, ("defects",), tables)["defects"]
+
+
+def track_defects(defects, *, tables="auto", **options):
+    """Tracks of defects detected by you (for instance find_defects on each
+    frame of your own field): the tracker of ``cellfield analyze defects``
+    (docs/defects-and-flow.md, "Tracking"), each charge separately.
+
+    ``defects``: a table (DataFrame or dict of columns) with columns frame
+    (integer index, 0 = first frame), x, y (length units), charge (+-0.5;
+    +-1 are tracked too) and optionally axis (radians, as find_defects
+    reports it; needed for motion_angle).
+    Keywords: max_displacement (required: the longest link, length units),
+    memory (default 3), pair_distance (default 2 max_displacement), times
+    (one per frame) or frame_interval (default 1), n_frames (default: the
+    last frame + 1), periodic with shape=(rows, columns) and h for
+    minimum-image displacements on a periodic grid.
+
+    Returns a dict: "defects" (the detections with their track), "tracks",
+    "defect_steps", "defect_events" (the command line's columns) and
+    "summary" (n_tracks, n_creations, mean speeds, ...)."""
+    cols = {c: _np.asarray(defects[c]) for c in ("frame", "x", "y", "charge")}
+    axis = _np.asarray(defects["axis"]) if "axis" in defects else None
+    res = _cellfield.track_defects(cols["frame"], cols["x"], cols["y"], cols["charge"],
+                                   axis=axis, **options)
+    return _convert(res, ("defects", "tracks", "defect_steps", "defect_events"), tables)
 
 
 def frame_fields(frame):

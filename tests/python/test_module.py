@@ -314,3 +314,157 @@ def test_find_defects_on_a_given_field():
     assert list(d["charge"]) == [-0.5]
     with pytest.raises(cellfield.InputError, match="same shape"):
         cellfield.find_defects(s11, s12[:-1])
+
+
+# ---- director fields from images (docs/image-orientation.md) ---------------
+
+def pair_theta(x, y, plus=(45.0, 48.0), minus=(85.0, 48.0)):
+    """Director angle of a +1/2 at `plus` and a -1/2 at `minus` (pixels)."""
+    return 0.5 * np.arctan2(y - plus[1], x - plus[0]) - 0.5 * np.arctan2(y - minus[1], x - minus[0])
+
+
+def streaks(nx=130, ny=96, seed=4, half_length=6.0):
+    """Line-integral convolution of white noise along pair_theta: streaks that
+    follow the director (as tests/unit/analysis2/image_synth.hpp)."""
+    rng = np.random.default_rng(seed)
+    noise = rng.uniform(size=(ny, nx))
+
+    def sample(x, y):
+        x = np.clip(x, 0, nx - 1.0)
+        y = np.clip(y, 0, ny - 1.0)
+        i = np.minimum(x.astype(int), nx - 2)
+        j = np.minimum(y.astype(int), ny - 2)
+        u, v = x - i, y - j
+        return ((1 - v) * ((1 - u) * noise[j, i] + u * noise[j, i + 1])
+                + v * ((1 - u) * noise[j + 1, i] + u * noise[j + 1, i + 1]))
+
+    y0, x0 = np.mgrid[0:ny, 0:nx].astype(float)
+    total, n = sample(x0, y0), 1
+    for sign in (1, -1):
+        x, y = x0.copy(), y0.copy()
+        t = pair_theta(x0, y0)
+        dx, dy = sign * np.cos(t), sign * np.sin(t)
+        for _ in range(int(round(half_length / 0.5))):
+            t = pair_theta(x, y)
+            ex, ey = np.cos(t), np.sin(t)
+            flip = ex * dx + ey * dy < 0
+            ex[flip], ey[flip] = -ex[flip], -ey[flip]
+            dx, dy = ex, ey
+            x, y = x + 0.5 * dx, y + 0.5 * dy
+            total, n = total + sample(x, y), n + 1
+    return total / n
+
+
+def assert_defects_match(tmp_path, res, array_input, min_defects=1):
+    assert_table_equal(tmp_path / "defects.csv", res["defects"], min_rows=min_defects)
+    for name, csv_name, rows in (("tracks", "tracks", 0), ("director", "director", 20),
+                                 ("defect_steps", "defect_steps", 0),
+                                 ("defect_events", "defect_events", 0), ("contours", "contours", 0)):
+        assert_table_equal(tmp_path / f"{csv_name}.csv", res[name], min_rows=rows)
+    with open(tmp_path / "summary.json") as f:
+        ref = json.load(f)
+    assert ref.keys() == res["summary"].keys()
+    for k in ref:
+        if k == "input" and array_input:
+            assert res["summary"][k].startswith("NumPy ")
+            continue
+        assert same_json(ref[k], res["summary"][k]), f"{k}: CLI {ref[k]}, module {res['summary'][k]}"
+
+
+def test_structure_tensor_defects_match_the_cli(tmp_path):
+    img = np.stack([streaks(seed=4), streaks(seed=5)])
+    path = tmp_path / "grey.npy"
+    np.save(path, img.astype(np.float32))
+    out = tmp_path / "cli"
+    # sigma 6 pixels, gradient scale 1.5 pixels, in um.
+    run_cli("analyze", "defects", path, "--orientation", "structure-tensor", "--sigma", "3",
+            "--gradient-sigma", "0.75", "--pixel-size", "0.5um", "--out", out, "--no-figures", "-q")
+    opts = dict(orientation="structure-tensor", sigma=3, gradient_sigma=0.75, pixel_size="0.5um",
+                tables="dict")
+    res = cellfield.analyze_defects(img.astype(np.float32), **opts)
+    assert_defects_match(out, res, array_input=True, min_defects=2)
+    assert res["summary"]["orientation"] == "structure-tensor"
+    assert res["summary"]["units"]["length"] == "um"
+    assert_defects_match(out, cellfield.analyze_defects(path, **opts), array_input=False, min_defects=2)
+    # The constructed +1/2 (45, 48) and -1/2 (85, 48) pixels, at 0.5 um per pixel.
+    d = res["defects"]
+    for q, (px, py) in ((0.5, (45, 48)), (-0.5, (85, 48))):
+        sel = d["charge"] == q
+        assert sel.sum() == 2, d  # one per frame
+        assert np.all(np.hypot(d["x"][sel] - 0.5 * px, d["y"][sel] - 0.5 * py) < 0.5 * 4), d
+
+
+def test_angle_map_in_degrees_and_radians_and_the_cli(tmp_path):
+    y, x = np.mgrid[0:96, 0:130].astype(float)
+    rad = np.remainder(pair_theta(x, y) + np.pi / 2, np.pi) - np.pi / 2
+    weight = 1.0 + 0.5 * np.cos(0.05 * x)
+    common = dict(orientation="angle-map", sigma=3, angle_direction="cw", tables="dict")
+    a = cellfield.analyze_defects(rad, angle_unit="rad", weight=weight, **common)
+    b = cellfield.analyze_defects(np.degrees(rad), angle_unit="deg", weight=weight, **common)
+    # OrientationJ's convention: counterclockwise on screen, i.e. the negated angles.
+    c = cellfield.analyze_defects(-np.degrees(rad), angle_unit="deg", weight=weight,
+                                  **{**common, "angle_direction": "ccw"})
+    assert len(a["defects"]["x"]) == 2
+    for other in (b, c):
+        for col in ("x", "y", "charge", "axis"):
+            np.testing.assert_allclose(other["defects"][col], a["defects"][col], rtol=0, atol=1e-9)
+    np.save(tmp_path / "deg.npy", np.degrees(rad))
+    np.save(tmp_path / "w.npy", weight)
+    out = tmp_path / "cli"
+    run_cli("analyze", "defects", tmp_path / "deg.npy", "--orientation", "angle-map", "--sigma", "3",
+            "--angle-unit", "deg", "--angle-direction", "cw", "--weight", tmp_path / "w.npy",
+            "--out", out, "--no-figures", "-q")
+    assert_defects_match(out, cellfield.analyze_defects(tmp_path / "deg.npy", angle_unit="deg",
+                                                        weight=tmp_path / "w.npy", **common),
+                         array_input=False, min_defects=2)
+
+
+def test_image_orientation_errors_have_the_cli_message(tmp_path):
+    y, x = np.mgrid[0:40, 0:50].astype(float)
+    path = tmp_path / "a.npy"
+    np.save(path, 0.01 * x)
+    msg = cli_error("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
+                    "--out", tmp_path / "o", "-q", "--no-figures", expect=2)
+    with pytest.raises(cellfield.Error) as e:
+        cellfield.analyze_defects(0.01 * x, orientation="angle-map", angle_unit="rad")
+    assert str(e.value) == msg
+    np.save(path, 1.5 * x)  # degrees read as radians
+    msg = cli_error("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
+                    "--angle-direction", "cw", "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
+    with pytest.raises(cellfield.InputError) as e:
+        cellfield.analyze_defects(path, orientation="angle-map", angle_unit="rad", angle_direction="cw")
+    assert str(e.value) == msg
+    with pytest.raises(cellfield.InputError, match=r"^angles: angle 7.5 at row 0, column 5 is outside"):
+        cellfield.analyze_defects(1.5 * x, orientation="angle-map", angle_unit="rad", angle_direction="cw")
+    with pytest.raises(cellfield.Error, match="coarse_length, min_coverage, tensor and skeleton apply"):
+        cellfield.analyze_defects(x, orientation="structure-tensor", coarse_length=4)
+
+
+def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
+    labels, path = stack
+    run_cli("analyze", "defects", path, "--out", tmp_path, "--no-figures", "-q",
+            "--coarse-length", "6", "--memory", "1", "--frame-interval", "0.5")
+    ref = cellfield.analyze_defects(labels, coarse_length=6, memory=1, frame_interval=0.5,
+                                    tables="dict")
+    s = ref["summary"]
+    det = {c: ref["defects"][c] for c in ("frame", "x", "y", "charge", "axis")}
+    t = cellfield.track_defects(det, max_displacement=s["max_displacement"], memory=1,
+                                pair_distance=s["pair_distance"], frame_interval=0.5,
+                                n_frames=s["n_frames"], tables="dict")
+    assert_table_equal(tmp_path / "defects.csv", t["defects"], min_rows=2)
+    assert_table_equal(tmp_path / "tracks.csv", t["tracks"], min_rows=1)
+    assert_table_equal(tmp_path / "defect_steps.csv", t["defect_steps"], min_rows=1)
+    assert_table_equal(tmp_path / "defect_events.csv", t["defect_events"], min_rows=0)
+    for k in ("n_tracks", "n_creations", "n_annihilations", "mean_speed_plus", "n_steps_plus"):
+        assert same_json(s[k], t["summary"][k]), k
+    # Rows in any order give the same tracks; a bad column is refused.
+    rev = {c: v[::-1] for c, v in det.items()}
+    t2 = cellfield.track_defects(rev, max_displacement=s["max_displacement"], memory=1,
+                                 pair_distance=s["pair_distance"], frame_interval=0.5,
+                                 n_frames=s["n_frames"], tables="dict")
+    for name in ("defects", "tracks", "defect_steps", "defect_events"):
+        for col in t[name]:
+            np.testing.assert_array_equal(t2[name][col], t[name][col], err_msg=f"{name}.{col}")
+    with pytest.raises(cellfield.InputError, match="charge 0.3"):
+        cellfield.track_defects({"frame": [0], "x": [1.0], "y": [1.0], "charge": [0.3]},
+                                max_displacement=2)
