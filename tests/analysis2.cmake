@@ -12,3 +12,4 @@ foreach(_t test_defects test_sparse_defects test_defect_tracks test_flow test_an
 endforeach()
 cellfield_add_test(test_image_orientation ${_cf_a2}/test_image_orientation.cpp)
 target_include_directories(test_image_orientation PRIVATE ${_cf_a2} ${CMAKE_CURRENT_LIST_DIR}/unit/analysis)
+add_dependencies(test_image_orientation cellfield)

@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <map>
 
 #include "cellfield/analysis/defect_flow.hpp"
@@ -16,6 +19,7 @@
 #include "image_synth.hpp"
 #include "nematic_synth.hpp"
 #include "synthetic.hpp"
+#include "temp_dir.hpp"
 
 using namespace cellfield;
 
@@ -413,6 +417,62 @@ TEST(ImageDefects, OutlinesAgreeWithCellShapesOnARealEpithelium) {
   const Agreement at_2r = epitools_agreement(2, 2);
   EXPECT_GT(at_2r.weighted_cos, 0.80);
   EXPECT_GT(at_2r.close, 0.69);
+}
+
+// Through the executable: the streak image as a 16-bit TIFF with a pixel size,
+// and the exact director as angle maps in degrees (ccw) and radians (cw).
+std::vector<std::vector<std::string>> read_rows(const std::string& path) {
+  std::ifstream f(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(f, line)) {
+    std::vector<std::string> row;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) row.push_back(cell);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(ImageDefects, ThroughTheApp) {
+  synth::TempDir tmp;
+  const io::GreyImage img = synth::streak_image(160, 128, pair_theta, 6.0, 2u);
+  std::vector<double> px(img.values.size());
+  for (std::size_t i = 0; i < px.size(); ++i) px[i] = std::round(65535 * img.values[i]);
+  io::write_tiff_stack(tmp.file("streaks.tif"), 160, 128, {px}, io::TiffSample::u16);
+  const std::string exe = std::string(CELLFIELD_EXE) + " analyze defects ";
+  ASSERT_EQ(std::system((exe + tmp.file("streaks.tif") +
+                         " --orientation structure-tensor --sigma 3 --pixel-size 0.5um "
+                         "--no-figures -q --out " + tmp.file("st") + " > /dev/null").c_str()),
+            0);
+  const auto rows = read_rows(tmp.file("st/defects.csv"));
+  ASSERT_EQ(rows.size(), 3u);  // header + the two defects
+  EXPECT_EQ(rows[0][0], "frame");
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const double x = std::stod(rows[r][1]), y = std::stod(rows[r][2]), q = std::stod(rows[r][3]);
+    const synth::PointDefect& p = q > 0 ? kPlus : kMinus;
+    EXPECT_LT(std::hypot(x - 0.5 * p.x, y - 0.5 * p.y), 0.5 * 4.0) << "charge " << q;
+  }
+  const io::GreyImage deg = angle_map(-180 / M_PI, 1), rad = angle_map(1, 1);
+  io::write_tiff_stack(tmp.file("deg.tif"), 160, 128, {deg.values}, io::TiffSample::f32);
+  io::write_tiff_stack(tmp.file("rad.tif"), 160, 128, {rad.values}, io::TiffSample::f64);
+  ASSERT_EQ(std::system((exe + tmp.file("deg.tif") +
+                         " --orientation angle-map --angle-unit deg --angle-direction ccw "
+                         "--no-figures -q --out " + tmp.file("deg") + " > /dev/null").c_str()),
+            0);
+  ASSERT_EQ(std::system((exe + tmp.file("rad.tif") +
+                         " --orientation angle-map --angle-unit rad --angle-direction cw "
+                         "--no-figures -q --out " + tmp.file("rad") + " > /dev/null").c_str()),
+            0);
+  const auto a = read_rows(tmp.file("deg/defects.csv")), b = read_rows(tmp.file("rad/defects.csv"));
+  ASSERT_EQ(a.size(), 3u);
+  ASSERT_EQ(b.size(), 3u);
+  // float32 degrees against float64 radians: the same defects to 1e-4 pixel.
+  for (std::size_t r = 1; r < 3; ++r) {
+    EXPECT_EQ(a[r][3], b[r][3]);
+    for (int c : {1, 2, 4}) EXPECT_NEAR(std::stod(a[r][std::size_t(c)]), std::stod(b[r][std::size_t(c)]), 1e-4);
+  }
 }
 
 }  // namespace
