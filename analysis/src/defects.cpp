@@ -122,7 +122,12 @@ std::vector<Defect> find_defects(const NematicField& nf, DefectMethod method,
           const double l1 = (-f0.real() * d2.imag() + d2.real() * f0.imag()) / det;
           const double l2 = (-d1.real() * f0.imag() + f0.real() * d1.imag()) / det;
           const double l0 = 1 - l1 - l2;
-          if (l0 < 0 || l1 < 0 || l2 < 0) continue;
+          // A zero on an edge shared by two triangles (a symmetry line of the
+          // field on a grid line) comes out with a barycentric coordinate of
+          // +-1e-17 in both: accept it within round-off (the merge below keeps
+          // it once), or it is lost in both.
+          constexpr double kRoundOff = 1e-12;
+          if (l0 < -kRoundOff || l1 < -kRoundOff || l2 < -kRoundOff) continue;
           const double u = l1 * (cx[t[1]] - cx[t[0]]) + l2 * (cx[t[2]] - cx[t[0]]);
           const double v = l1 * (cy[t[1]] - cy[t[0]]) + l2 * (cy[t[2]] - cy[t[0]]);
           Defect d;

@@ -247,6 +247,24 @@ TEST(AngleMap, DegreesAndRadiansGiveTheSameDefects) {
   }
 }
 
+// A -1/2 on the symmetry line y = 48, a grid row: its zero lies on an edge
+// shared by two triangles, where round-off once put it outside both (found by
+// the winding cross-check only; methods_unmatched 1).
+TEST(AngleMap, ZeroOnAGridLineIsFound) {
+  const std::vector<synth::PointDefect> put{{40, 48, 0.5}, {90, 48, -0.5}};
+  const io::GreyImage map = synth::grey_image(130, 96, [&](double x, double y) {
+    return std::remainder(synth::director_angle(put, 0.0, x, y), M_PI);
+  });
+  const io::GreyImage w =
+      synth::grey_image(130, 96, [](double x, double) { return 1.0 + 0.5 * std::cos(0.05 * x); });
+  const auto res = angle_defects(map, analysis::AngleUnit::radians,
+                                 analysis::AngleDirection::clockwise, 3.0, &w);
+  ASSERT_EQ(res.defects.n_rows(), 2u);
+  EXPECT_EQ(res.summary["methods_unmatched"], 0);
+  EXPECT_NEAR(res.defects.number(1, "x"), 90, 1.0);  // the weight gradient moves it by 0.51
+  EXPECT_EQ(res.defects.number(1, "y"), 48);
+}
+
 TEST(AngleMap, WeightRestrictsTheSearch) {
   // Zero weight on the left third: the +1/2 at x = 55 is not measured there.
   const io::GreyImage w = synth::grey_image(160, 128, [](double x, double) { return x < 70 ? 0.0 : 2.5; });
