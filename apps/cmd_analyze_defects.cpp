@@ -231,7 +231,7 @@ void register_analyze_defects(CLI::App& analyze) {
       ->check(CLI::IsMember({"rad", "deg"}));
   cmd->add_option("--angle-direction", o->angle_direction,
                   "angle map: ccw (angles turn counterclockwise on screen, row 0 at the top: "
-                  "OrientationJ, most polarisation software) or cw (clockwise: cellfield's "
+                  "the usual convention of image-analysis software) or cw (clockwise: cellfield's "
                   "director.csv); required with angle-map")
       ->check(CLI::IsMember({"ccw", "cw"}));
   cmd->add_option("--weight", o->weight,

@@ -101,8 +101,9 @@ ImageOrientationOptions resolve(const ImageOrientationOptions& o, double h, int 
     if (r.angle_direction == AngleDirection::unset)
       throw Error(
           "--orientation angle-map needs --angle-direction ccw or cw: the way the angles turn on "
-          "screen (row 0 at the top); ccw for OrientationJ and most polarisation software, cw "
-          "for cellfield's own director.csv. A wrong direction flips every defect's charge");
+          "screen (row 0 at the top); ccw is the usual convention of image-analysis and "
+          "polarisation software (check yours on an image of known orientation), cw that "
+          "of cellfield's own director.csv. A wrong direction flips every defect's charge");
   }
   return r;
 }

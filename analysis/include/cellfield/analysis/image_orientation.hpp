@@ -33,9 +33,10 @@ enum class AngleUnit { unset, radians, degrees };
 AngleUnit parse_angle_unit(const std::string& name);  // "rad" | "deg"
 
 // How the angles of an angle map turn, seen on screen with row 0 at the top:
-// counterclockwise (from +x toward the top row; OrientationJ, most
-// polarisation software, mathematics with y up) or clockwise (from +x toward
-// increasing row: cellfield's own frame, the `angle` of director.csv).
+// counterclockwise (from +x toward the top row; the usual convention of
+// image-analysis and polarisation software, mathematics with y up) or
+// clockwise (from +x toward increasing row: cellfield's own frame, the `angle`
+// of director.csv).
 enum class AngleDirection { unset, counterclockwise, clockwise };
 AngleDirection parse_angle_direction(const std::string& name);  // "ccw" | "cw"
 
