@@ -406,25 +406,41 @@ std::string Params::to_toml() const {
   return out;
 }
 
+namespace {
+// Parses checked TOML text; errors name `source`.
+toml::value parse_document(const std::string& toml_text, const std::string& source) {
+  check_toml_text(toml_text, source);
+  try {
+    std::istringstream is(toml_text);
+    return toml::parse(is, source);
+  } catch (const toml::syntax_error& e) {
+    throw Error(fmt::format("{}: malformed TOML: {}", source, one_line_toml_error(e.what())));
+  } catch (const std::exception& e) {
+    throw Error(fmt::format("{}: cannot parse TOML: {}", source, e.what()));
+  }
+}
+}  // namespace
+
+std::map<std::string, double> numeric_entries(const std::string& toml_text, const std::string& source) {
+  std::map<std::string, double> out;
+  if (toml_text.empty()) return out;
+  std::vector<std::pair<std::string, toml::value>> entries;
+  flatten(parse_document(toml_text, source), "", entries);
+  for (const auto& [key, v] : entries) {
+    if (v.is_floating()) out[key] = v.as_floating();
+    else if (v.is_integer()) out[key] = double(v.as_integer());
+    else if (v.is_boolean()) out[key] = v.as_boolean() ? 1.0 : 0.0;
+  }
+  return out;
+}
+
 Params parse_params(const ParamRegistry& reg, const std::string& toml_text, const std::string& source,
                     const std::vector<std::string>& overrides) {
   std::map<std::string, ParamValue> values;
   for (const auto& s : reg.specs()) values[s.key] = s.def;
 
   std::vector<std::pair<std::string, toml::value>> entries;
-  if (!toml_text.empty()) {
-    check_toml_text(toml_text, source);
-    toml::value doc;
-    try {
-      std::istringstream is(toml_text);
-      doc = toml::parse(is, source);
-    } catch (const toml::syntax_error& e) {
-      throw Error(fmt::format("{}: malformed TOML: {}", source, one_line_toml_error(e.what())));
-    } catch (const std::exception& e) {
-      throw Error(fmt::format("{}: cannot parse TOML: {}", source, e.what()));
-    }
-    flatten(doc, "", entries);
-  }
+  if (!toml_text.empty()) flatten(parse_document(toml_text, source), "", entries);
   std::vector<std::pair<std::string, std::string>> where;  // key -> origin for messages
   for (auto& e : entries) where.emplace_back(e.first, source);
   for (const auto& o : overrides) {

@@ -300,6 +300,7 @@ struct TrajectoryReader::Impl {
   Handle file;
   TrajectoryLayout layout;
   std::string toml;
+  std::map<std::string, double> parameters;  // numeric entries of `toml`
   int version = 0;
   int frames = 0;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
@@ -373,6 +374,13 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   if (m.version < 1) throw InputError(fmt::format("{}: invalid trajectory format version {}", path, m.version));
   Handle params(h5::check(H5Gopen2(m.file, "parameters", H5P_DEFAULT), path + ": missing /parameters"));
   m.toml = h5::read_attr_string(params, "toml", path);
+  try {
+    m.parameters = numeric_entries(m.toml, path + ": /parameters");
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    throw InputError(e.what());
+  }
   Handle grid(h5::check(H5Gopen2(m.file, "grid", H5P_DEFAULT), path + ": missing /grid"));
   auto& lay = m.layout;
   lay.grid.nx = int(h5::read_attr_long(grid, "nx", path));
@@ -468,6 +476,7 @@ Frame TrajectoryReader::read(int k) const {
   f.index = k;
   f.source = m.path;
   f.allowed = lay.allowed;
+  f.parameters = m.parameters;
   long long st = 0;
   h5::read_item(m.time, k, H5T_NATIVE_DOUBLE, &f.time, what);
   h5::read_item(m.step, k, H5T_NATIVE_LLONG, &st, what);

@@ -52,6 +52,11 @@ struct Frame {
   // Optional mask of the domain: 1 where cells may live, 0 for walls / outside a
   // confinement (empty = everywhere allowed). Row-major nx * ny.
   std::vector<unsigned char> allowed;
+  // Numeric parameters of the run that made the frame (simulations: every real
+  // and integer key of the trajectory's resolved parameter block, dotted, e.g.
+  // "physics.eps"; booleans as 0/1). Empty for images. The analysis computes the
+  // model's interaction functions from these (docs/analysis.md).
+  std::map<std::string, double> parameters;
 };
 
 }  // namespace cellfield::io

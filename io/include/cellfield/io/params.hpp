@@ -83,6 +83,12 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
 
 std::string format_value(const ParamValue& v);
 
+// The numeric entries (reals, integers; booleans as 0/1) of a TOML document as
+// dotted keys ("physics.eps"), without a registry: for readers of the resolved
+// parameter block stored in output files. Throws cellfield::Error naming
+// `source` when the text is not valid TOML.
+std::map<std::string, double> numeric_entries(const std::string& toml_text, const std::string& source);
+
 // Throws cellfield::Error (exit 2, "SOURCE: malformed TOML: line N: ...") when
 // `text` is not UTF-8, nests arrays / inline tables deeper than 64 levels or
 // (unless allowed) holds an empty array: on each of these toml11 3.7 can read
