@@ -3,6 +3,7 @@
 add_library(cellfield_analysis
   src/geometry.cpp
   src/topology.cpp
+  src/interaction.cpp
   src/statistics.cpp
   src/bond_order.cpp
   src/tracks.cpp

@@ -21,6 +21,8 @@ cellfield_add_test(test_analyze_cells ${_cf_ana}/test_analyze_cells.cpp)
 if(EXISTS ${PROJECT_SOURCE_DIR}/io/src/trajectory.cpp)
   cellfield_add_test(test_analyze_trajectory ${_cf_ana}/test_analyze_trajectory.cpp)
   target_include_directories(test_analyze_trajectory PRIVATE ${_cf_ana})
+  cellfield_add_test(test_interaction_neighbours ${_cf_ana}/test_interaction_neighbours.cpp)
+  target_include_directories(test_interaction_neighbours PRIVATE ${_cf_ana})
 endif()
 
 # Tests that need the real EpiTools image skip themselves when it is absent.

@@ -42,7 +42,7 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
                                      frame.source, frame.index, c.label));
   }
   FrameAnalysis fa;
-  const TopologyOptions topo = opts.topology.resolved(frame.grid.h);
+  const TopologyOptions topo = opts.topology.resolved(frame);
   fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));
   fa.topology = frame_topology(frame, fa.shapes, topo);
   bool rim = opts.rim == RimCells::on;
@@ -271,6 +271,10 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       s[key] = nullptr;
   }
   s["include_border"] = opts.include_border;
+  s["neighbour_relation"] = to_string(resolved.relation);
+  s["min_interaction"] = resolved.relation == NeighbourRelation::interaction
+                             ? nlohmann::json(resolved.min_interaction)
+                             : nlohmann::json();
   s["max_gap"] = resolved.max_gap;
   s["merge_length"] = resolved.merge_length;
   s["min_contact"] = resolved.min_contact;

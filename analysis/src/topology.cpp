@@ -10,6 +10,11 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <fmt/format.h>
+
+#include "cellfield/analysis/interaction.hpp"
+#include "cellfield/io/error.hpp"
+
 namespace cellfield::analysis {
 
 namespace {
@@ -38,6 +43,47 @@ struct DisjointSets {
 };
 
 }  // namespace
+
+NeighbourRelation parse_neighbour_relation(const std::string& name) {
+  if (name == "auto") return NeighbourRelation::automatic;
+  if (name == "interaction") return NeighbourRelation::interaction;
+  if (name == "membrane") return NeighbourRelation::membrane;
+  throw Error("unknown neighbour relation '" + name + "' (expected auto, interaction or membrane)");
+}
+
+const char* to_string(NeighbourRelation r) {
+  switch (r) {
+    case NeighbourRelation::automatic: return "auto";
+    case NeighbourRelation::interaction: return "interaction";
+    case NeighbourRelation::membrane: return "membrane";
+  }
+  return "?";
+}
+
+TopologyOptions TopologyOptions::resolved(const io::Frame& frame) const {
+  TopologyOptions o = *this;
+  const auto it = frame.parameters.find("physics.eps");
+  const bool has_eps = it != frame.parameters.end() && it->second > 0 && std::isfinite(it->second);
+  if (o.relation == NeighbourRelation::automatic)
+    o.relation = has_eps && std::isnan(o.max_gap) && std::isnan(o.min_contact) ? NeighbourRelation::interaction
+                                                                               : NeighbourRelation::membrane;
+  if (o.relation == NeighbourRelation::interaction) {
+    if (!has_eps)
+      throw InputError(fmt::format(
+          "'{}' frame {}: the interaction neighbour relation needs the run's physics.eps (a cellfield "
+          "trajectory); this input has none (use --neighbours membrane)",
+          frame.source, frame.index));
+    o.eps = it->second;
+    if (std::isnan(o.min_interaction)) o.min_interaction = kDefaultMinInteraction;
+    if (!(o.min_interaction > 0 && o.min_interaction < 1))
+      throw Error(fmt::format("min_interaction {} must lie strictly between 0 and 1", o.min_interaction));
+    if (std::isnan(o.max_gap)) o.max_gap = interaction_range(o.min_interaction) * o.eps;
+  } else {
+    o.min_interaction = io::kNaN;
+    o.eps = io::kNaN;
+  }
+  return o.resolved(frame.grid.h);
+}
 
 TopologyOptions TopologyOptions::resolved(double h) const {
   TopologyOptions o = *this;
@@ -87,8 +133,30 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
       original.push_back(int(original.size()));
     }
   }
+  // Interaction relation: the pairs of cells that interact as neighbours.
+  const bool by_interaction = o.relation == NeighbourRelation::interaction;
+  std::vector<std::vector<char>> interacting;
+  std::map<std::pair<int, int>, std::pair<double, double>> interaction;  // (length, threshold)
+  if (by_interaction) {
+    interacting.assign(std::size_t(n_cells), std::vector<char>(std::size_t(n_cells), 0));
+    const double c0 = flat_contact_interaction(0.0);
+    for (const PairInteraction& p : pair_interactions(frame, o.eps)) {
+      const double area = 0.5 * (shapes[std::size_t(p.a)].geometry.area + shapes[std::size_t(p.b)].geometry.area);
+      const double side = std::sqrt(2.0 * std::max(area, 0.0) / (3.0 * std::sqrt(3.0)));
+      const double threshold = o.min_interaction * side;
+      const double len = p.value / c0;
+      if (len >= 0.01 * threshold) interaction[{p.a, p.b}] = {len, threshold};
+      if (len >= threshold && threshold > 0) {
+        interacting[std::size_t(p.a)][std::size_t(p.b)] = interacting[std::size_t(p.b)][std::size_t(p.a)] = 1;
+        topo.neighbours[std::size_t(p.a)].push_back(p.b);
+        topo.neighbours[std::size_t(p.b)].push_back(p.a);
+      }
+    }
+  }
   // Do the boundaries at points i and j (indices into pts) bridge?
   auto bridges = [&](int i, int j) {
+    if (by_interaction && !interacting[std::size_t(cell_of[std::size_t(i)])][std::size_t(cell_of[std::size_t(j)])])
+      return false;
     if (CGAL::squared_distance(pts[std::size_t(i)].first, pts[std::size_t(j)].first) <= near * near)
       return true;
     const int ci = cell_of[std::size_t(i)], cj = cell_of[std::size_t(j)];
@@ -149,11 +217,19 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
       len = std::sqrt(CGAL::squared_distance(dt.circumcenter(f), dt.circumcenter(g2)));
     contact[{std::min(c1, c2), std::max(c1, c2)}] += len;
   }
-  for (const auto& [pair, len] : contact) {
-    topo.contacts.push_back({pair.first, pair.second, len});
-    if (len >= o.min_contact) {
-      topo.neighbours[std::size_t(pair.first)].push_back(pair.second);
-      topo.neighbours[std::size_t(pair.second)].push_back(pair.first);
+  if (by_interaction) {
+    for (const auto& [pair, lt] : interaction) contact.emplace(pair, 0.0);  // adds the pairs not bridged
+    for (const auto& [pair, len] : contact) {
+      const auto it = interaction.find(pair);
+      topo.contacts.push_back({pair.first, pair.second, len, it == interaction.end() ? 0.0 : it->second.first});
+    }
+  } else {
+    for (const auto& [pair, len] : contact) {
+      topo.contacts.push_back({pair.first, pair.second, len});
+      if (len >= o.min_contact) {
+        topo.neighbours[std::size_t(pair.first)].push_back(pair.second);
+        topo.neighbours[std::size_t(pair.second)].push_back(pair.first);
+      }
     }
   }
   for (auto& nb : topo.neighbours) std::sort(nb.begin(), nb.end());

@@ -2,7 +2,9 @@
 // Neighbour graph, vertices and rosettes from a Delaunay triangulation of the
 // cells' boundary samples (see docs/analysis.md, "Neighbours and vertices").
 //
-// Two cells are neighbours when they share a membrane: the Voronoi edges dual
+// Two relations (NeighbourRelation below): by the model's interaction integral
+// (simulations, the default there), or by a shared membrane (images):
+// two cells are neighbours when they share a membrane: the Voronoi edges dual
 // to the Delaunay edges that bridge the two cells' samples across at most
 // max_gap add up to at least min_contact. A corner contact of one pixel has a
 // membrane of (nearly) zero length and is not a neighbour. A vertex is a
@@ -11,6 +13,7 @@
 // sides bridge a gap; its degree is the number of distinct cells in the cluster.
 // A cell whose boundary has a stretch of at least min_exposed bridged to no
 // other cell faces unlabelled background (the rim of the tissue, a hole).
+#include <string>
 #include <vector>
 
 #include "cellfield/analysis/geometry.hpp"
@@ -18,21 +21,51 @@
 
 namespace cellfield::analysis {
 
+// Which relation makes two cells neighbours (docs/analysis.md):
+//  - interaction: the model's. Their interaction integral (1/2) int B(phi_i) w(phi_j)
+//    + B(phi_j) w(phi_i), divided by that of a flat touching contact per unit
+//    length (the pair's interaction length), is at least min_interaction times
+//    the side of a regular hexagon of the pair's mean area. Boundary samples
+//    bridge (membranes, vertices, rim cells) only between such neighbours and
+//    within the gap at which a flat contact's interaction falls to
+//    min_interaction of a touching one's. Needs the run's physics.eps.
+//  - membrane: a shared membrane (Voronoi measure of bridging Delaunay edges,
+//    within max_gap) of at least min_contact. For label images.
+//  - automatic: interaction for frames carrying physics.eps (simulations) unless
+//    max_gap or min_contact is given; membrane otherwise.
+enum class NeighbourRelation { automatic, interaction, membrane };
+NeighbourRelation parse_neighbour_relation(const std::string& name);  // "auto" | "interaction" | "membrane"
+const char* to_string(NeighbourRelation r);
+
+// Default of TopologyOptions::min_interaction.
+inline constexpr double kDefaultMinInteraction = 0.15;
+
 struct TopologyOptions {
+  NeighbourRelation relation = NeighbourRelation::automatic;
+  // Interaction relation: the fraction of a flat contact's interaction (see above).
+  double min_interaction = io::kNaN;  // default kDefaultMinInteraction
+  double eps = io::kNaN;              // interface width of the run (set from the frame)
   // All lengths in physical units; NaN = the default in terms of the grid spacing h.
-  double max_gap = io::kNaN;       // default 2 h
+  double max_gap = io::kNaN;       // default 2 h (interaction: the interaction range)
   double merge_length = io::kNaN;  // default max(1.5 h, (max_gap + h) / 2)
   double min_contact = io::kNaN;   // default 1.5 h
   // A stretch of a cell's boundary at least this long with no other cell
   // within max_gap makes the cell touch the background (a rim cell).
   double min_exposed = io::kNaN;   // default max_gap + 2 h
 
-  TopologyOptions resolved(double h) const;  // defaults filled in
+  TopologyOptions resolved(double h) const;  // defaults filled in (membrane relation)
+  // The relation chosen for this frame and every default filled in. Throws
+  // InputError when the interaction relation is asked for a frame without
+  // physics.eps.
+  TopologyOptions resolved(const io::Frame& frame) const;
 };
 
 struct Contact {
   int a = 0, b = 0;   // cell indices in frame order, a < b
   double length = 0;  // membrane length (Voronoi measure), length units
+  // Interaction relation: the pair's interaction integral over that of a flat
+  // touching contact per unit length (length units); NaN for the membrane relation.
+  double interaction = io::kNaN;
 };
 
 struct Vertex {
@@ -43,7 +76,9 @@ struct Vertex {
 
 struct Topology {
   std::vector<std::vector<int>> neighbours;  // per cell, sorted cell indices
-  std::vector<Contact> contacts;             // every bridged pair, also those below min_contact
+  // Every bridged pair, also those below min_contact; for the interaction
+  // relation also every pair whose interaction length is at least 1 % of its threshold.
+  std::vector<Contact> contacts;
   std::vector<Vertex> vertices;              // sorted by (y, x)
   // Per cell: the longest stretch of its boundary (length units, along its
   // contour) whose samples bridge to no other cell: it faces the background.

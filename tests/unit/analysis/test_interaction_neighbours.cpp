@@ -1,0 +1,272 @@
+// Neighbours as the model defines them: the interaction relation of the cell
+// analysis (docs/analysis.md) on constructed phase fields with known answers,
+// written as cellfield trajectories (with the run's physics.eps) through io.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/analysis/interaction.hpp"
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/frame_source.hpp"
+#include "cellfield/io/params.hpp"
+#include "cellfield/io/trajectory.hpp"
+#include "temp_dir.hpp"
+
+using namespace cellfield;
+
+namespace {
+
+constexpr double kEps = 0.15;  // interface width of the constructed fields (length units)
+constexpr double kH = 0.15;    // grid spacing
+
+using Sites = std::vector<std::array<double, 2>>;
+
+// Cell i: phi = tanh((d_i - gap/2) / (sqrt 2 eps)), d_i the signed distance
+// (positive inside) to the boundary of site i's periodic Voronoi cell, on a
+// square patch of 2 half + 1 points around the site. Physical coordinates.
+io::Frame voronoi_frame(int nx, int ny, const Sites& sites, int half, double gap) {
+  io::Frame f;
+  f.grid = {nx, ny, kH, true};
+  f.source = "constructed tiling";
+  const double lx = nx * kH, ly = ny * kH;
+  for (int i = 0; i < int(sites.size()); ++i) {
+    io::CellRecord c;
+    c.label = i;
+    const int cx = int(std::lround(sites[i][0] / kH)), cy = int(std::lround(sites[i][1] / kH));
+    c.patch = {cx - half, cy - half, 2 * half + 1, 2 * half + 1};
+    c.phi.resize(std::size_t(c.patch.w) * c.patch.h);
+    // The other sites (periodic images included) whose bisector can be the
+    // nearest one anywhere on the patch: within 3 patch diagonals.
+    const double reach = 3 * std::sqrt(2.0) * (half + 1) * kH;
+    std::vector<std::array<double, 2>> others;
+    for (int j = 0; j < int(sites.size()); ++j)
+      for (int ix = -1; ix <= 1; ++ix)
+        for (int iy = -1; iy <= 1; ++iy) {
+          if (j == i && ix == 0 && iy == 0) continue;
+          const double sx = sites[j][0] + ix * lx, sy = sites[j][1] + iy * ly;
+          if (std::hypot(sx - sites[i][0], sy - sites[i][1]) < reach) others.push_back({sx, sy});
+        }
+    for (int b = 0; b < c.patch.h; ++b)
+      for (int a = 0; a < c.patch.w; ++a) {
+        const double x = (c.patch.ox + a) * kH, y = (c.patch.oy + b) * kH;
+        const double di2 = (x - sites[i][0]) * (x - sites[i][0]) + (y - sites[i][1]) * (y - sites[i][1]);
+        double d = std::numeric_limits<double>::max();
+        for (const auto& o : others) {
+          const double sep = std::hypot(o[0] - sites[i][0], o[1] - sites[i][1]);
+          const double dj2 = (x - o[0]) * (x - o[0]) + (y - o[1]) * (y - o[1]);
+          d = std::min(d, (dj2 - di2) / (2 * sep));
+        }
+        c.phi[std::size_t(b) * c.patch.w + a] = float(std::tanh((d - gap / 2) / (std::sqrt(2.0) * kEps)));
+      }
+    f.cells.push_back(std::move(c));
+  }
+  return f;
+}
+
+// A hexagonal lattice of ncols x nrows sites (nrows even) in a periodic box of
+// nx x ny points: spacing nx h / ncols along x, rows ny h / nrows apart.
+Sites hex_sites(int ncols, int nrows, int nx, int ny, double x0, double y0) {
+  Sites s;
+  const double ax = nx * kH / ncols, ay = ny * kH / nrows;
+  for (int r = 0; r < nrows; ++r)
+    for (int c = 0; c < ncols; ++c)
+      s.push_back({x0 + (c + (r % 2 ? 0.5 : 0.0)) * ax, y0 + (r + 0.5) * ay});
+  return s;
+}
+
+io::Params run_params(double eps) {
+  io::ParamRegistry reg;
+  reg.real("physics.eps", 0.15, 0, 10, "length", "interface width");
+  return io::Params(reg, {{"physics.eps", eps}}, "test");
+}
+
+// Writes `frames` as a trajectory with physics.eps = eps and analyses it.
+analysis::CellAnalysisResult analyse_as_trajectory(const std::vector<io::Frame>& frames,
+                                                   const analysis::CellAnalysisOptions& opts = {},
+                                                   double eps = kEps) {
+  synth::TempDir tmp;
+  const std::string path = tmp.file("run.h5");
+  {
+    io::TrajectoryLayout layout;
+    layout.grid = frames.at(0).grid;
+    layout.n_cells = int(frames[0].cells.size());
+    layout.patch_size = frames[0].cells[0].patch.w;
+    layout.model = "random";
+    io::TrajectoryWriter w(path, layout, run_params(eps));
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      io::Frame f = frames[k];
+      f.index = int(k);
+      f.time = 0.1 * double(k);
+      w.append(f);
+    }
+    w.close();
+  }
+  const auto src = io::open_frame_source(path);
+  EXPECT_TRUE(src->is_simulation());
+  return analysis::analyze_cells(*src, opts);
+}
+
+// 8 x 8 cells of a hexagonal lattice with spacing 7.2 (area 44.9) in a
+// 57.6 x 49.95 box (384 x 333 points; rows 6.24 apart instead of 6.235).
+constexpr int kCols = 8, kRows = 8, kNx = 384, kNy = 333, kHalf = 34;
+
+std::vector<io::Frame> hex_frames(double gap) {
+  std::vector<io::Frame> frames;
+  // Two frames at different offsets: cells across the periodic boundary.
+  frames.push_back(voronoi_frame(kNx, kNy, hex_sites(kCols, kRows, kNx, kNy, 1.3, 0.7), kHalf, gap));
+  frames.push_back(voronoi_frame(kNx, kNy, hex_sites(kCols, kRows, kNx, kNy, 4.9, 3.1), kHalf, gap));
+  return frames;
+}
+
+}  // namespace
+
+TEST(FlatContact, AgreesWithAnIndependentQuadrature) {
+  // Trapezoid sum in physical units of B(tanh(-x/(sqrt2 eps))) w(tanh((x-g)/(sqrt2 eps)))
+  // with w written as the Gaussian of the distance, exp(-(x-g)^2/eps^2).
+  for (double g_eps : {0.0, 0.7, 1.5, 2.5, -1.0}) {
+    const double eps = 0.37, g = g_eps * eps, dx = eps / 2000;
+    double sum = 0;
+    for (double x = -20 * eps; x <= 20 * eps + g; x += dx) {
+      const double p = std::tanh(-x / (std::sqrt(2.0) * eps));
+      sum += 3 / (std::sqrt(2.0) * eps) * 0.25 * (p * p - 1) * (p * p - 1) *
+             std::exp(-(x - g) * (x - g) / (eps * eps)) * dx;
+    }
+    EXPECT_NEAR(analysis::flat_contact_interaction(g_eps), sum, 1e-7) << "gap/eps " << g_eps;
+  }
+  EXPECT_NEAR(analysis::flat_contact_interaction(0), 0.674327, 1e-6);
+  // The range is where the ratio equals the fraction.
+  for (double f : {0.05, 0.15, 0.5, 0.9}) {
+    const double r = analysis::interaction_range(f);
+    EXPECT_NEAR(analysis::flat_contact_interaction(r) / analysis::flat_contact_interaction(0), f, 1e-9);
+  }
+  EXPECT_NEAR(analysis::interaction_range(0.15), 2.051, 0.001);
+  EXPECT_THROW(analysis::interaction_range(1.0), Error);
+}
+
+TEST(PairInteraction, StripesGiveTheFlatContactPerUnitLength) {
+  // Two stripes filling a periodic box: two flat contacts of length Ly each.
+  const int nx = 120, ny = 40;
+  for (double g_eps : {0.0, 1.0, 2.0}) {
+    io::Frame f;
+    f.grid = {nx, ny, 0.05, true};
+    const double lx = nx * 0.05, ly = ny * 0.05, gap = g_eps * kEps;
+    for (int c = 0; c < 2; ++c) {
+      io::CellRecord cell;
+      cell.label = c;
+      cell.patch = {c * 17, 0, nx, ny};  // any origin: the whole periodic box
+      cell.phi.resize(std::size_t(nx) * ny);
+      for (int b = 0; b < ny; ++b)
+        for (int a = 0; a < nx; ++a) {
+          double x = std::fmod((cell.patch.ox + a) * 0.05, lx);
+          // Cell 0 holds [gap/2, lx/2 - gap/2), cell 1 the other half.
+          const double x0 = c == 0 ? 0.0 : lx / 2;
+          double u = std::fmod(x - x0 + lx, lx);  // position from the stripe's start
+          const double d = std::min(u, lx / 2 - u) - gap / 2;  // inside: distance to the nearer edge
+          const double dist = u < lx / 2 ? d : -std::min(u - lx / 2, lx - u) - gap / 2;
+          cell.phi[std::size_t(b) * nx + a] = float(std::tanh(dist / (std::sqrt(2.0) * kEps)));
+        }
+      f.cells.push_back(std::move(cell));
+    }
+    const auto pairs = analysis::pair_interactions(f, kEps);
+    ASSERT_EQ(pairs.size(), 1u);
+    EXPECT_NEAR(pairs[0].value / (2 * ly * analysis::flat_contact_interaction(g_eps)), 1.0, 2e-3)
+        << "gap/eps " << g_eps;
+  }
+}
+
+TEST(InteractionNeighbours, RelaxedHexagonalTilingGivesSixNeighboursAndTwoVerticesPerCell) {
+  const auto res = analyse_as_trajectory(hex_frames(0.0));
+  const auto& s = res.summary;
+  EXPECT_EQ(s["neighbour_relation"], "interaction");
+  EXPECT_DOUBLE_EQ(s["min_interaction"].get<double>(), analysis::kDefaultMinInteraction);
+  EXPECT_NEAR(s["max_gap"].get<double>(), analysis::interaction_range(0.15) * kEps, 1e-12);
+  EXPECT_EQ(s["n_cells_used"], 2 * kCols * kRows);
+  EXPECT_EQ(s["P_q"]["6"], 1.0);
+  for (std::size_t r = 0; r < res.cells.n_rows(); ++r) EXPECT_EQ(res.cells.number(r, "q"), 6);
+  // Two three-fold vertices per cell and frame, no rosette.
+  EXPECT_EQ(s["n_vertices"], 2 * 2 * kCols * kRows);
+  EXPECT_EQ(s["n_rosettes"], 0);
+  for (std::size_t r = 0; r < res.vertices.n_rows(); ++r) EXPECT_EQ(res.vertices.number(r, "degree"), 3);
+}
+
+TEST(InteractionNeighbours, GapsWithinAndBeyondTheInteractionRange) {
+  // A gap of 1.5 eps keeps 38 % of a touching contact's interaction (above the
+  // default 15 % along the cells' whole sides); one of 3 eps keeps 0.9 %.
+  const auto close = analyse_as_trajectory(hex_frames(1.5 * kEps));
+  EXPECT_EQ(close.summary["P_q"]["6"], 1.0);
+  EXPECT_EQ(close.summary["n_vertices"], 2 * 2 * kCols * kRows);
+  EXPECT_EQ(close.summary["n_rosettes"], 0);
+  const auto apart = analyse_as_trajectory(hex_frames(3.0 * kEps));
+  EXPECT_EQ(apart.summary["P_q"]["0"], 1.0);
+  EXPECT_EQ(apart.summary["n_vertices"], 0);
+  // The old relation, kept by name, bridges the same gap of 0.45 at --max-gap 0.5.
+  analysis::CellAnalysisOptions membrane;
+  membrane.topology.relation = analysis::NeighbourRelation::membrane;
+  membrane.topology.max_gap = 0.5;
+  const auto old = analyse_as_trajectory(hex_frames(3.0 * kEps), membrane);
+  EXPECT_EQ(old.summary["neighbour_relation"], "membrane");
+  EXPECT_EQ(old.summary["P_q"]["6"], 1.0);
+  EXPECT_TRUE(old.summary["min_interaction"].is_null());
+}
+
+TEST(InteractionNeighbours, CellsFarApartAreNoNeighbours) {
+  // Two discs of radius 3, centres 10 apart (a gap of 27 eps), patches that overlap.
+  io::Frame f;
+  f.grid = {200, 160, kH, true};
+  const std::array<std::array<double, 2>, 2> centres{{{10.0, 9.0}, {20.0, 9.0}}};
+  for (int c = 0; c < 2; ++c) {
+    io::CellRecord cell;
+    cell.label = c;
+    const int half = 60;
+    cell.patch = {int(centres[c][0] / kH) - half, int(centres[c][1] / kH) - half, 2 * half + 1, 2 * half + 1};
+    cell.phi.resize(std::size_t(cell.patch.w) * cell.patch.h);
+    for (int b = 0; b < cell.patch.h; ++b)
+      for (int a = 0; a < cell.patch.w; ++a) {
+        const double r = std::hypot((cell.patch.ox + a) * kH - centres[c][0], (cell.patch.oy + b) * kH - centres[c][1]);
+        cell.phi[std::size_t(b) * cell.patch.w + a] = float(std::tanh((3.0 - r) / (std::sqrt(2.0) * kEps)));
+      }
+    f.cells.push_back(std::move(cell));
+  }
+  const auto pairs = analysis::pair_interactions(f, kEps);
+  ASSERT_EQ(pairs.size(), 1u);  // the patches overlap, so the pair is measured
+  EXPECT_LT(pairs[0].value, 1e-12);
+  const auto res = analyse_as_trajectory({f});
+  EXPECT_EQ(res.summary["neighbour_relation"], "interaction");
+  EXPECT_EQ(res.summary["P_q"]["0"], 1.0);
+  EXPECT_EQ(res.summary["n_vertices"], 0);
+}
+
+TEST(InteractionNeighbours, FourFoldJunctionsAreRosettesWithoutDiagonalNeighbours) {
+  // A square tiling (side 6): the diagonal cells meet at a point only. Their
+  // interaction is that of a corner, 2.4 eps of a touching flat contact, below
+  // 0.15 times the hexagon side of the cells' area (3.72 * 0.15 = 0.56).
+  Sites sites;
+  const int n = 6, nx = 240;  // 36 length units
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) sites.push_back({(c + 0.5) * 6.0 + 0.31, (r + 0.5) * 6.0 + 0.17});
+  const auto res = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)});
+  EXPECT_EQ(res.summary["P_q"]["4"], 1.0);
+  EXPECT_EQ(res.summary["n_vertices"], n * n);
+  EXPECT_EQ(res.summary["rosette_ratio"], 1.0);
+}
+
+TEST(InteractionNeighbours, ImagesKeepTheMembraneRelationAndTheInteractionNeedsEps) {
+  io::Frame f = voronoi_frame(kNx, kNy, hex_sites(kCols, kRows, kNx, kNy, 1.3, 0.7), kHalf, 0.0);
+  analysis::CellAnalysisOptions opts;  // auto, and the frame has no physics.eps
+  const auto fa = analysis::analyze_frame(f, opts);
+  EXPECT_EQ(fa.topology.options.relation, analysis::NeighbourRelation::membrane);
+  opts.topology.relation = analysis::NeighbourRelation::interaction;
+  EXPECT_THROW(analysis::analyze_frame(f, opts), InputError);
+  // With the run's eps an explicit --max-gap selects the membrane relation under auto.
+  f.parameters["physics.eps"] = kEps;
+  analysis::CellAnalysisOptions gap;
+  gap.topology.max_gap = 0.3;
+  EXPECT_EQ(analysis::analyze_frame(f, gap).topology.options.relation, analysis::NeighbourRelation::membrane);
+  EXPECT_EQ(analysis::analyze_frame(f, {}).topology.options.relation, analysis::NeighbourRelation::interaction);
+}
