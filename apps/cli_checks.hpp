@@ -30,6 +30,16 @@ inline CLI::Validator number_check(bool allow_zero) {
 } // namespace detail
 
 inline const CLI::Validator positive = detail::number_check(false);
+// A fraction strictly between 0 and 1.
+inline const CLI::Validator open_fraction = CLI::Validator(
+    [](std::string &text) -> std::string {
+      char *end = nullptr;
+      const double x = std::strtod(text.c_str(), &end);
+      if (text.empty() || end == text.c_str() || *end != '\0' || !(x > 0 && x < 1))
+        return "must be a number strictly between 0 and 1, got '" + text + "'";
+      return {};
+    },
+    "FRACTION");
 inline const CLI::Validator non_negative = detail::number_check(true);
 
 } // namespace cellfield::apps::cli

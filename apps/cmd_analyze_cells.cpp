@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -24,6 +25,8 @@ namespace {
 
 struct AnalyzeCellsOptions {
   input::InputOptions in;
+  std::string neighbours = "auto";
+  double min_interaction = io::kNaN;
   double max_gap = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
@@ -39,6 +42,8 @@ void run(const AnalyzeCellsOptions& o) {
   const auto source = input::open_input(o.in);
 
   analysis::CellAnalysisOptions opts;
+  opts.topology.relation = analysis::parse_neighbour_relation(o.neighbours);
+  opts.topology.min_interaction = o.min_interaction;
   opts.topology.max_gap = o.max_gap;
   opts.topology.merge_length = o.merge_length;
   opts.topology.min_contact = o.min_contact;
@@ -66,6 +71,12 @@ void run(const AnalyzeCellsOptions& o) {
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   res.summary["units"] = input::units_json(o.in, source->is_simulation());
+  // Where the phase fields of a simulation are (the phase-field figure reads them).
+  if (source->is_simulation() && io::is_cellfield_trajectory(o.in.input))
+    res.summary["trajectory"] = {{"path", std::filesystem::absolute(o.in.input).string()},
+                                 {"every", std::max(1, o.in.every)}};
+  else
+    res.summary["trajectory"] = nullptr;
   io::write_json(res.summary, (dir / "summary.json").string());
   batch.commit();
 
@@ -88,9 +99,22 @@ void register_analyze_cells(CLI::App& analyze) {
       "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
       "or of label images (see docs/analysis.md)");
   input::add_input_options(cmd, o->in);
+  cmd->add_option("--neighbours", o->neighbours,
+                  "neighbour relation: interaction = the model's (the cells' interaction integral, "
+                  "needs a trajectory), membrane = a shared membrane within --max-gap; auto = "
+                  "interaction for trajectories unless --max-gap or --min-contact is given, "
+                  "membrane for images")
+      ->check(CLI::IsMember({"auto", "interaction", "membrane"}))
+      ->capture_default_str();
+  cmd->add_option("--min-interaction", o->min_interaction,
+                  "interaction relation: fraction of a flat touching contact's interaction along "
+                  "one side of a regular hexagon of the pair's mean area that makes two cells "
+                  "neighbours (default 0.15)")
+      ->check(cli::open_fraction);
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "
-                  "units (default: 2 pixels / grid spacings)")
+                  "units (default: 2 pixels / grid spacings; interaction relation: the "
+                  "interaction range)")
       ->check(cli::non_negative);
   cmd->add_option("--merge-length", o->merge_length,
                   "junctions closer than this are one vertex, length units (default: "

@@ -270,9 +270,16 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
                        int every, std::optional<double> max_gap, std::optional<double> merge_length,
                        std::optional<double> min_contact, std::optional<double> min_exposed,
                        const std::string& rim_cells, const std::string& kgamma_variable,
-                       bool include_border, std::optional<int> frame, std::vector<int> snapshots) {
+                       bool include_border, std::optional<int> frame, std::vector<int> snapshots,
+                       const std::string& neighbours, std::optional<double> min_interaction) {
   Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
   analysis::CellAnalysisOptions opts;
+  opts.topology.relation = analysis::parse_neighbour_relation(neighbours);
+  if (min_interaction) {
+    if (!(*min_interaction > 0 && *min_interaction < 1))
+      throw Error(fmt::format("min_interaction must lie strictly between 0 and 1, got {}", *min_interaction));
+    opts.topology.min_interaction = *min_interaction;
+  }
   opts.topology.max_gap = opt_length(max_gap, "max_gap");
   opts.topology.merge_length = opt_length(merge_length, "merge_length");
   opts.topology.min_contact = opt_length(min_contact, "min_contact");
@@ -566,7 +573,8 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
         py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar",
         py::arg("include_border") = false, py::arg("frame") = py::none(),
-        py::arg("snapshots") = std::vector<int>{});
+        py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
+        py::arg("min_interaction") = py::none());
   m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(),
         py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
         py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,

@@ -431,6 +431,22 @@ TEST(Errors, FramesOfDifferentSizes) {
                  {"different sizes", "t2.png", "22x15", "15x15"});
 }
 
+TEST(Errors, InteractionNeighboursNeedTheRunsEps) {
+  TempDir tmp;
+  io::write_label_png(tmp.file("cells.png"), block_grid(2, 2, 6, {1, 2, 3, 4}), 8);
+  expect_failure("analyze cells " + tmp.file("cells.png") + " --out " + tmp.file("o") +
+                     " --no-figures --neighbours interaction",
+                 3, {"cells.png", "frame 0", "the interaction neighbour relation needs the run's physics.eps"});
+  for (const std::string v : {"1.5", "0", "1", "x"}) {
+    const Result r = run("analyze cells " + tmp.file("cells.png") + " --out " + tmp.file("o") +
+                         " --no-figures --min-interaction " + v);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("--min-interaction: must be a number strictly between 0 and 1, got '" + v + "'"),
+              std::string::npos)
+        << r.output;
+  }
+}
+
 TEST(Errors, OnePixelCellIsKept) {
   TempDir tmp;
   io::LabelImage img = block_grid(2, 2, 8, {1, 2, 3, 4});
