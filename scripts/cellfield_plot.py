@@ -187,6 +187,96 @@ def plot_cellmap(d, args):
     save(fig, d, getattr(args, "cellmap_name", None) or "cellmap.png")
 
 
+def _read_phase_fields(path, frame):
+    """Grid and per-cell patches (phi, unwrapped origin) of one trajectory frame
+    (layout in docs/file-format.md), or None with a reason."""
+    try:
+        import h5py
+    except ImportError:
+        return None, "h5py is missing (install python3-h5py)"
+    try:
+        with h5py.File(path, "r", swmr=True) as f:
+            g = f["grid"].attrs
+            grid = (int(g["nx"]), int(g["ny"]), float(g["h"]), bool(g["periodic"]))
+            phi = f["frames/phi"][frame]
+            off = f["frames/offset"][frame]
+    except (OSError, KeyError, IndexError, ValueError) as exc:
+        return None, f"cannot read {path}: {exc}"
+    return (grid, phi, off), None
+
+
+@subcommand("phasefields", "phase fields of one simulation frame: cells coloured, zero level sets drawn")
+def plot_phasefields(d, args):
+    s = read_summary(d)
+    traj = s.get("trajectory")
+    if not traj:  # image input: no phase fields
+        return
+    frame = args.frame
+    if frame is None:
+        frame = int(s.get("figure_frame", 0))
+    # Analysed frame k is frame k * every of the file (`--every`).
+    data, why = _read_phase_fields(traj["path"], frame * int(traj.get("every", 1)))
+    if data is None:
+        print(f"cellfield_plot.py: no phasefields.png: {why}", file=sys.stderr)
+        return
+    (nx, ny, h, periodic), phi, off = data
+    lx, ly = nx * h, ny * h
+    # Each cell's weight phit = (1 + phi)/2 in [0, 1], its colour mixed in by that
+    # weight; white where no cell is (sum of weights < 1), normalised where
+    # cells overlap (sum > 1).
+    cmap = plt.get_cmap("tab20")
+    rgb = np.zeros((ny, nx, 3))
+    weight = np.zeros((ny, nx))
+    for i in range(phi.shape[0]):
+        p = np.asarray(phi[i], dtype=float)
+        w = np.clip(0.5 * (1.0 + p), 0.0, 1.0)
+        ph, pw = p.shape
+        ys = np.arange(ph) + int(off[i][1])
+        xs = np.arange(pw) + int(off[i][0])
+        if periodic:
+            ys, xs = ys % ny, xs % nx
+            keep_y, keep_x = np.ones(ph, bool), np.ones(pw, bool)
+        else:
+            keep_y, keep_x = (ys >= 0) & (ys < ny), (xs >= 0) & (xs < nx)
+        sub = w[np.ix_(keep_y, keep_x)]
+        yy, xx = np.ix_(ys[keep_y], xs[keep_x])
+        # tab20 pairs a dark and a light shade of each hue at 2k, 2k + 1: step
+        # by 7 so that cells of consecutive indices (often neighbours) differ in hue.
+        c = np.array(cmap((7 * i) % 20)[:3])
+        np.add.at(weight, (yy, xx), sub)
+        for k in range(3):
+            np.add.at(rgb[:, :, k], (yy, xx), sub * c[k])
+    img = rgb / np.maximum(weight, 1.0)[:, :, None] + np.clip(1.0 - weight, 0.0, 1.0)[:, :, None]
+    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    ax.imshow(np.clip(img, 0, 1), origin="lower", extent=(-h / 2, lx - h / 2, -h / 2, ly - h / 2),
+              interpolation="nearest")
+    # Zero level sets from the analysis' contours (unwrapped), with their
+    # periodic images so that cells across the boundary are drawn whole.
+    contours = read_csv(os.path.join(d, "contours.csv"))
+    loops = {}
+    for r in contours:
+        if int(r["frame"]) == frame:
+            loops.setdefault((int(r["label"]), int(r["loop"])), []).append((num(r["x"]), num(r["y"])))
+    shifts = [(a * lx, b * ly) for a in (-1, 0, 1) for b in (-1, 0, 1)] if periodic else [(0.0, 0.0)]
+    for pts in loops.values():
+        pts = np.array(pts + pts[:1])
+        for sx, sy in shifts:
+            ax.plot(pts[:, 0] + sx, pts[:, 1] + sy, "-", color="k", lw=0.6)
+    ax.set_xlim(-h / 2, lx - h / 2)
+    ax.set_ylim(-h / 2, ly - h / 2)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"x ({L})")
+    ax.set_ylabel(f"y ({L})")
+    cov = s.get("covered_fraction")
+    time = next((num(r["time"]) for r in read_csv(os.path.join(d, "cells.csv")) if int(r["frame"]) == frame),
+                math.nan)
+    title = f"Phase fields of frame {frame} (t = {time:.4g}): colour weighted by (1 + phi)/2, phi = 0 in black"
+    if cov is not None:
+        title += f"\nwhite: outside every cell; covered fraction {cov:.3f} (mean over frames)"
+    ax.set_title(title, fontsize=8)
+    save(fig, d, "phasefields.png")
+
+
 @subcommand("msd", "mean-square displacement of the cell centres")
 def plot_msd(d, args):
     rows = read_csv(os.path.join(d, "msd.csv"))
@@ -257,6 +347,7 @@ def plot_cells(d, args):
     plot_pq(d, args)
     plot_kgamma(d, args)
     plot_cellmap(d, args)
+    plot_phasefields(d, args)
     # Snapshots of further frames (`analyze cells --snapshots`).
     for k in read_summary(d).get("snapshot_frames") or []:
         snap = argparse.Namespace(**vars(args))

@@ -24,3 +24,4 @@ CF="$BUILD_DIR"/apps/cellfield
 echo "demo finished: trajectory in $OUT/run; tables and figures in $OUT/cells, $OUT/defects, $OUT/flow,"
 echo "and $OUT/confinement for the confined run in $OUT/circle;"
 echo "ParaView: open $OUT/vtk/cellfield.pvd"
+echo "the last frame's phase fields: $OUT/cells/phasefields.png"
