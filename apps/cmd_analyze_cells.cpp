@@ -109,7 +109,7 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--min-interaction", o->min_interaction,
                   "interaction relation: fraction of a flat touching contact's interaction along "
                   "one side of a regular hexagon of the pair's mean area that makes two cells "
-                  "neighbours (default 0.15)")
+                  "neighbours (default 0.01)")
       ->check(cli::open_fraction);
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "

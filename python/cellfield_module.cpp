@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -306,6 +307,11 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
     res = analysis::analyze_cells(*in.source, opts);
   }
   res.summary["units"] = in.units;
+  // As the command line writes it (where the phase fields of a simulation are).
+  if (in.source->is_simulation() && io::is_cellfield_trajectory(in.name))
+    res.summary["trajectory"] = {{"path", std::filesystem::absolute(in.name).string()}, {"every", every}};
+  else
+    res.summary["trajectory"] = nullptr;
   py::dict out;
   out["cells"] = table_dict(res.cells);
   out["vertices"] = table_dict(res.vertices);

@@ -101,6 +101,8 @@ TEST(Figures, DemoFiguresAreValidNonBlankImages) {
     expected[tmp.file("cells/") + f] = {750, 540};
   expected[tmp.file("cells/cellmap.png")] = {960, 840};
   expected[tmp.file("cells/tracks.png")] = {810, 750};
+  // The phase fields of the last frame (read from the trajectory with h5py).
+  if (sh(py + " -c 'import h5py' >/dev/null 2>&1").code == 0) expected[tmp.file("cells/phasefields.png")] = {960, 900};
 
   const std::string help = run("analyze --help").output;
   if (help.find("defects") != std::string::npos) {

@@ -146,6 +146,7 @@ TEST(FlatContact, AgreesWithAnIndependentQuadrature) {
     EXPECT_NEAR(analysis::flat_contact_interaction(r) / analysis::flat_contact_interaction(0), f, 1e-9);
   }
   EXPECT_NEAR(analysis::interaction_range(0.15), 2.051, 0.001);
+  EXPECT_NEAR(analysis::interaction_range(0.01), 3.31, 0.01);
   EXPECT_THROW(analysis::interaction_range(1.0), Error);
 }
 
@@ -185,7 +186,7 @@ TEST(InteractionNeighbours, RelaxedHexagonalTilingGivesSixNeighboursAndTwoVertic
   const auto& s = res.summary;
   EXPECT_EQ(s["neighbour_relation"], "interaction");
   EXPECT_DOUBLE_EQ(s["min_interaction"].get<double>(), analysis::kDefaultMinInteraction);
-  EXPECT_NEAR(s["max_gap"].get<double>(), analysis::interaction_range(0.15) * kEps, 1e-12);
+  EXPECT_NEAR(s["max_gap"].get<double>(), analysis::interaction_range(analysis::kDefaultMinInteraction) * kEps, 1e-12);
   EXPECT_EQ(s["n_cells_used"], 2 * kCols * kRows);
   EXPECT_EQ(s["P_q"]["6"], 1.0);
   for (std::size_t r = 0; r < res.cells.n_rows(); ++r) EXPECT_EQ(res.cells.number(r, "q"), 6);
@@ -196,20 +197,20 @@ TEST(InteractionNeighbours, RelaxedHexagonalTilingGivesSixNeighboursAndTwoVertic
 }
 
 TEST(InteractionNeighbours, GapsWithinAndBeyondTheInteractionRange) {
-  // A gap of 1.5 eps keeps 38 % of a touching contact's interaction (above the
-  // default 15 % along the cells' whole sides); one of 3 eps keeps 0.9 %.
-  const auto close = analyse_as_trajectory(hex_frames(1.5 * kEps));
+  // A gap of 3 eps keeps 2.1 % of a touching contact's interaction per length
+  // (above the default 1 % along the cells' whole sides); one of 4.5 eps keeps 0.045 %.
+  const auto close = analyse_as_trajectory(hex_frames(3.0 * kEps));
   EXPECT_EQ(close.summary["P_q"]["6"], 1.0);
   EXPECT_EQ(close.summary["n_vertices"], 2 * 2 * kCols * kRows);
   EXPECT_EQ(close.summary["n_rosettes"], 0);
-  const auto apart = analyse_as_trajectory(hex_frames(3.0 * kEps));
+  const auto apart = analyse_as_trajectory(hex_frames(4.5 * kEps));
   EXPECT_EQ(apart.summary["P_q"]["0"], 1.0);
   EXPECT_EQ(apart.summary["n_vertices"], 0);
-  // The old relation, kept by name, bridges the same gap of 0.45 at --max-gap 0.5.
+  // The old relation, kept by name, bridges the same gap of 0.675 at --max-gap 0.7.
   analysis::CellAnalysisOptions membrane;
   membrane.topology.relation = analysis::NeighbourRelation::membrane;
-  membrane.topology.max_gap = 0.5;
-  const auto old = analyse_as_trajectory(hex_frames(3.0 * kEps), membrane);
+  membrane.topology.max_gap = 0.7;
+  const auto old = analyse_as_trajectory(hex_frames(4.5 * kEps), membrane);
   EXPECT_EQ(old.summary["neighbour_relation"], "membrane");
   EXPECT_EQ(old.summary["P_q"]["6"], 1.0);
   EXPECT_TRUE(old.summary["min_interaction"].is_null());
@@ -243,17 +244,27 @@ TEST(InteractionNeighbours, CellsFarApartAreNoNeighbours) {
 }
 
 TEST(InteractionNeighbours, FourFoldJunctionsAreRosettesWithoutDiagonalNeighbours) {
-  // A square tiling (side 6): the diagonal cells meet at a point only. Their
-  // interaction is that of a corner, 2.4 eps of a touching flat contact, below
-  // 0.15 times the hexagon side of the cells' area (3.72 * 0.15 = 0.56).
+  // A square tiling (side 6) with gaps of 2 eps between the sides: the corners
+  // of diagonal cells are 2.8 eps apart and interact far less than 1 % of a
+  // flat contact along a hexagon side of the cells' area (3.72).
   Sites sites;
   const int n = 6, nx = 240;  // 36 length units
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c) sites.push_back({(c + 0.5) * 6.0 + 0.31, (r + 0.5) * 6.0 + 0.17});
-  const auto res = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)});
+  const auto res = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 2 * kEps)});
   EXPECT_EQ(res.summary["P_q"]["4"], 1.0);
   EXPECT_EQ(res.summary["n_vertices"], n * n);
   EXPECT_EQ(res.summary["rosette_ratio"], 1.0);
+  // Touching squares: the diagonal pair's corner contact interacts as 2.4 eps
+  // (0.37) of flat contact, above 1 % of a side (0.037), below 15 % (0.56).
+  const auto touching = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)});
+  EXPECT_EQ(touching.summary["P_q"]["8"], 1.0);
+  analysis::CellAnalysisOptions strict;
+  strict.topology.min_interaction = 0.15;
+  const auto touching_strict = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)}, strict);
+  EXPECT_EQ(touching_strict.summary["P_q"]["4"], 1.0);
+  EXPECT_EQ(touching_strict.summary["n_vertices"], n * n);
+  EXPECT_EQ(touching_strict.summary["rosette_ratio"], 1.0);
 }
 
 TEST(InteractionNeighbours, ImagesKeepTheMembraneRelationAndTheInteractionNeedsEps) {

@@ -38,7 +38,7 @@ NeighbourRelation parse_neighbour_relation(const std::string& name);  // "auto" 
 const char* to_string(NeighbourRelation r);
 
 // Default of TopologyOptions::min_interaction.
-inline constexpr double kDefaultMinInteraction = 0.15;
+inline constexpr double kDefaultMinInteraction = 0.01;
 
 struct TopologyOptions {
   NeighbourRelation relation = NeighbourRelation::automatic;
