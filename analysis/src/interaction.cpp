@@ -2,13 +2,13 @@
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>
-#include <gsl/gsl_roots.h>
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "cellfield/io/error.hpp"
+#include "roots.hpp"
 
 namespace cellfield::analysis {
 
@@ -67,24 +67,13 @@ double interaction_range(double fraction) {
   struct P {
     double c0, f;
   } p{c0, fraction};
-  gsl_function F;
-  F.function = [](double g, void* v) {
-    const P& q = *static_cast<const P*>(v);
-    return flat_contact_interaction(g) / q.c0 - q.f;
-  };
-  F.params = &p;
   // c(g) falls monotonically for g > 0; at 30 eps it is below 1e-150.
-  double lo = 0.0, hi = 30.0;
-  gsl_root_fsolver* s = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
-  gsl_root_fsolver_set(s, &F, lo, hi);
-  double r = 0.5 * (lo + hi);
-  for (int it = 0; it < 200; ++it) {
-    gsl_root_fsolver_iterate(s);
-    r = gsl_root_fsolver_root(s);
-    if (gsl_root_test_interval(gsl_root_fsolver_x_lower(s), gsl_root_fsolver_x_upper(s), 0, 1e-12) == GSL_SUCCESS)
-      break;
-  }
-  gsl_root_fsolver_free(s);
+  const double r = detail::brent(
+      [](double g, void* v) {
+        const P& q = *static_cast<const P*>(v);
+        return flat_contact_interaction(g) / q.c0 - q.f;
+      },
+      &p, 0.0, 30.0);
   return r;
 }
 

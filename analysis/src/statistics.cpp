@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <gsl/gsl_errno.h>
-#include <gsl/gsl_roots.h>
 #include <gsl/gsl_sf_gamma.h>
 #include <gsl/gsl_sf_psi.h>
 
@@ -10,6 +9,7 @@
 #include <limits>
 
 #include "cellfield/io/error.hpp"
+#include "roots.hpp"
 
 namespace cellfield::analysis {
 
@@ -74,20 +74,7 @@ struct Profile {
   }
 };
 
-double brent(double (*f)(double, void*), void* params, double lo, double hi) {
-  gsl_function F{f, params};
-  gsl_root_fsolver* s = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
-  gsl_root_fsolver_set(s, &F, lo, hi);
-  double r = 0.5 * (lo + hi);
-  for (int it = 0; it < 200; ++it) {
-    gsl_root_fsolver_iterate(s);
-    r = gsl_root_fsolver_root(s);
-    const double a = gsl_root_fsolver_x_lower(s), b = gsl_root_fsolver_x_upper(s);
-    if (gsl_root_test_interval(a, b, 0, 1e-13) == GSL_SUCCESS) break;
-  }
-  gsl_root_fsolver_free(s);
-  return r;
-}
+using detail::brent;
 
 double score(double k, void* p) {  // ln k - psi(k) + <ln x>
   return std::log(k) - gsl_sf_psi(k) + static_cast<Profile*>(p)->mean_log;
