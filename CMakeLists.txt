@@ -58,6 +58,7 @@ endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/vtk_export.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis2.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench/trajectory_size.cmake OPTIONAL)
 
 if(CELLFIELD_BUILD_TESTS)
   enable_testing()

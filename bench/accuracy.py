@@ -101,9 +101,15 @@ def observe(path, kind):
     f = h5py.File(path, "r")
     com = f["frames/com"][:]
     t = f["frames/time"][:]
-    phi = f["frames/phi"]
     h = f["grid"].attrs["h"]
-    area = np.array([[(phi[k, i] > 0).sum() * h * h for i in range(phi.shape[1])] for k in (0, phi.shape[0] - 1)])
+    n_cells, n_frames = f["cells"].attrs["n_cells"], len(t)
+    if "phi" in f["frames"]:  # full level sets
+        phi = f["frames/phi"]
+        inside = lambda k, i: int((phi[k, i] > 0).sum())
+    else:  # compact (docs/file-format.md): the box's int16 values, positive where phi is
+        box, start, vals = f["frames/box"], f["frames/start"], f["frames/phi_values"]
+        inside = lambda k, i: int((vals[start[k, i]:start[k, i] + box[k, i, 2] * box[k, i, 3]] > 0).sum())
+    area = np.array([[inside(k, i) * h * h for i in range(n_cells)] for k in (0, n_frames - 1)])
     out = dict(t=t, com=com, area0=area[0], area1=area[1])
     if "solver" in f["frames"]:
         s = f["frames/solver"]

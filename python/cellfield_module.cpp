@@ -628,6 +628,7 @@ PYBIND11_MODULE(_cellfield, m) {
       d["solver_stats"] = l.solver_stats;
       d["cell_fields"] = l.cell_fields;
       d["cell_scalars"] = l.cell_scalars;
+      d["level_sets"] = l.level_sets == io::LevelSetStorage::compact ? "compact" : "full";
       return d;
     });
 }

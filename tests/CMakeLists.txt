@@ -16,18 +16,21 @@ function(cellfield_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-cellfield_add_test(test_io unit/core/test_params.cpp unit/core/test_trajectory.cpp)
+cellfield_add_test(test_io unit/core/test_params.cpp unit/core/test_trajectory.cpp unit/core/test_level_sets.cpp)
 cellfield_add_test(test_solver
   unit/core/test_derivatives.cpp
   unit/core/test_dynamics.cpp
   unit/core/test_determinism.cpp
   unit/core/test_implicit.cpp
-  unit/core/test_run_loop.cpp)
+  unit/core/test_run_loop.cpp
+  unit/core/test_resume_patch.cpp)
 target_link_libraries(test_solver PRIVATE cellfield::solver)
 cellfield_add_test(test_cli e2e/test_cli.cpp)
 add_dependencies(test_cli cellfield)
 cellfield_add_test(test_crash e2e/test_crash.cpp)
 add_dependencies(test_crash cellfield)
+cellfield_add_test(test_level_sets_e2e e2e/test_level_sets.cpp)
+add_dependencies(test_level_sets_e2e cellfield)
 cellfield_add_test(test_model_pipelines e2e/test_model_pipelines.cpp)
 add_dependencies(test_model_pipelines cellfield)
 

@@ -270,6 +270,45 @@ void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::
   check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), what + ": cannot read (truncated or damaged file?)");
 }
 
+Handle create_ragged(hid_t loc, const std::string& name, hid_t type, hsize_t chunk, int deflate_level) {
+  hsize_t cur = 0, max = H5S_UNLIMITED;
+  Handle space(H5Screate_simple(1, &cur, &max));
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_chunk(dcpl, 1, &chunk);
+  if (deflate_level > 0) {
+    H5Pset_shuffle(dcpl);
+    H5Pset_deflate(dcpl, unsigned(deflate_level));
+  }
+  return Handle(check_write(H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), loc,
+                            "cannot create dataset " + name));
+}
+
+void write_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, const void* data) {
+  if (count == 0) return;
+  auto d = dims(dset);
+  if (d.size() != 1) dataset_write_failed(dset, "cannot write (not one-dimensional)");
+  if (d[0] < at + count) {
+    d[0] = at + count;
+    if (H5Dset_extent(dset, d.data()) < 0) dataset_write_failed(dset, "cannot extend");
+  }
+  Handle fspace(H5Dget_space(dset));
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &at, nullptr, &count, nullptr);
+  Handle mspace(H5Screate_simple(1, &count, nullptr));
+  if (H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data) < 0) dataset_write_failed(dset, "cannot write");
+}
+
+void read_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, void* data, const std::string& what) {
+  if (count == 0) return;
+  auto d = dims(dset);
+  if (d.size() != 1 || at > d[0] || count > d[0] - at)
+    throw InputError(what + ": values beyond the end of their dataset (truncated or damaged file?)");
+  Handle fspace(H5Dget_space(dset));
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &at, nullptr, &count, nullptr);
+  Handle mspace(H5Screate_simple(1, &count, nullptr));
+  if (compact_storage_too_small(dset)) throw InputError(what + ": cannot read (damaged file: dataset shorter than its size)");
+  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), what + ": cannot read (truncated or damaged file?)");
+}
+
 void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
                    const std::vector<hsize_t>& shape, const void* data) {
   Handle space(H5Screate_simple(int(shape.size()), shape.data(), nullptr));

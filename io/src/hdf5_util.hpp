@@ -88,6 +88,15 @@ void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data);
 // Reads item `index` (along dim 0) into `data`, which must hold one item.
 void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what);
 
+// One-dimensional extendible dataset of values appended in runs of any length
+// (the ragged arrays of compact level sets), chunks of `chunk` values, shuffle
+// + deflate when level > 0.
+Handle create_ragged(hid_t loc, const std::string& name, hid_t type, hsize_t chunk, int deflate_level);
+// Grows the dataset to `at + count` values and writes `data` there.
+void write_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, const void* data);
+// Reads `count` values from `at`; refused (InputError) when outside the dataset.
+void read_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, void* data, const std::string& what);
+
 // Whole-dataset helpers (checkpoints).
 void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
                    const std::vector<hsize_t>& shape, const void* data);

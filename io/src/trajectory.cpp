@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -53,7 +54,103 @@ void write_params(hid_t file, const Params& params) {
   }
 }
 
+// --- Compact level sets (docs/file-format.md) -------------------------------
+// Quantum of one patch: the smallest power of two >= kLevelSetQuantum with
+// every |value| <= 32767 quantum, so that values become int16 and decode as
+// q * quantum exactly.
+float patch_quantum(const float* v, std::size_t n) {
+  float m = 0;
+  for (std::size_t j = 0; j < n; ++j) m = std::max(m, std::abs(v[j]));
+  float s = kLevelSetQuantum;
+  while (m > 32767.0f * s) s *= 2;  // stops at the latest when 32767 s overflows to inf
+  return s;
+}
+std::int16_t quantise(float v, float s) { return std::int16_t(std::lrint(v / s)); }
+
+struct Box {
+  int a0 = 0, b0 = 0, w = 0, h = 0;
+  bool inside(int a, int b) const { return a >= a0 && a < a0 + w && b >= b0 && b < b0 + h; }
+};
+
+// Bounding box of the points whose quantised phi differs from the far-field
+// value `far` by more than `tol`. Decoding and encoding again gives the same
+// box and values as long as the box does not reach the patch's outer ring
+// (whose median is the far-field value).
+Box level_set_box(const float* phi, int L, float s, double tol, float far) {
+  int a0 = L, a1 = -1, b0 = L, b1 = -1;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a)
+      if (std::abs(double(quantise(phi[std::size_t(b) * L + a], s)) * s - double(far)) > tol) {
+        a0 = std::min(a0, a);
+        a1 = std::max(a1, a);
+        b0 = std::min(b0, b);
+        b1 = std::max(b1, b);
+      }
+  Box box;
+  if (a1 >= 0) box = {a0, b0, a1 - a0 + 1, b1 - b0 + 1};
+  return box;
+}
+
+// Mean of a patch outside the box (`fallback` when the box is the whole patch).
+float outside_mean(const float* v, int L, const Box& box, float fallback) {
+  double sum = 0;
+  long n = 0;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a)
+      if (!box.inside(a, b)) {
+        sum += v[std::size_t(b) * L + a];
+        ++n;
+      }
+  return n > 0 ? float(sum / double(n)) : fallback;
+}
+
+constexpr hsize_t kRaggedChunk = 1 << 13;
+
+const char* storage_name(LevelSetStorage s) { return s == LevelSetStorage::compact ? "compact" : "full"; }
+
 }  // namespace
+
+template <class T>
+static double median_ring(const T* v, int L) {
+  if (L <= 1) return L == 1 ? double(v[0]) : -1.0;
+  std::vector<double> ring;
+  ring.reserve(4 * L);
+  for (int k = 0; k < L; ++k) {
+    ring.push_back(v[k]);                          // bottom row
+    ring.push_back(v[std::size_t(L - 1) * L + k]); // top row
+  }
+  for (int k = 1; k < L - 1; ++k) {
+    ring.push_back(v[std::size_t(k) * L]);         // left column
+    ring.push_back(v[std::size_t(k) * L + L - 1]); // right column
+  }
+  const auto mid = ring.begin() + ring.size() / 2;
+  std::nth_element(ring.begin(), mid, ring.end());
+  return *mid;
+}
+double far_field_value(const double* v, int L) { return median_ring(v, L); }
+double far_field_value(const float* v, int L) { return median_ring(v, L); }
+
+CellRecord reembed_cell(const CellRecord& c, int L_new) {
+  const int L = c.patch.w;
+  if (c.patch.h != L || int(c.phi.size()) != L * L || (L_new - L) % 2 != 0 || L_new < 1)
+    throw Error(fmt::format("internal: cannot re-embed a {}x{} patch in {}x{}", c.patch.w, c.patch.h, L_new, L_new),
+                ExitCode::internal);
+  const int d = (L_new - L) / 2;  // new point (a, b) is old point (a - d, b - d)
+  auto embed = [&](const std::vector<float>& v) {
+    std::vector<float> out(std::size_t(L_new) * L_new, float(far_field_value(v.data(), L)));
+    for (int b = 0; b < L_new; ++b)
+      for (int a = 0; a < L_new; ++a) {
+        const int sa = a - d, sb = b - d;
+        if (sa >= 0 && sa < L && sb >= 0 && sb < L) out[std::size_t(b) * L_new + a] = v[std::size_t(sb) * L + sa];
+      }
+    return out;
+  };
+  CellRecord r = c;
+  r.patch = {c.patch.ox - d, c.patch.oy - d, L_new, L_new};
+  r.phi = embed(c.phi);
+  for (auto& [name, v] : r.fields) v = embed(c.fields.at(name));
+  return r;
+}
 
 // ---------------------------------------------------------------------------
 // Room on disk for the next frame, reserved before any of it is written. A
@@ -113,10 +210,19 @@ struct TrajectoryWriter::Impl {
   Handle file;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
   std::vector<Handle> energy, fields, scalars, solver;
+  // Compact form: per cell box and first value; per patch array (phi, then the
+  // fields) the int16 values, the quantum and the far-field value.
+  Handle box, start;
+  struct Ragged {
+    Handle values, quantum, far;
+  };
+  std::vector<Ragged> ragged;
+  hsize_t n_values = 0;  // where the next frame's values start
   int frames = 0;
   std::vector<float> patch_buf;
   SpaceReservation space;
   std::uint64_t frame_bytes = 0;  // upper bound of one frame on disk
+  void append_compact(const Frame& f, hsize_t k);
 };
 
 TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayout& layout, const Params& params)
@@ -129,7 +235,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl));
   if (!m.file.valid()) h5::write_failed(path, "cannot create trajectory file");
   h5::write_attr(m.file, "format", std::string(kTrajectoryFormatName));
-  h5::write_attr(m.file, "format_version", long(kTrajectoryFormatVersion));
+  const bool compact = layout.level_sets == LevelSetStorage::compact;
+  h5::write_attr(m.file, "format_version", long(compact ? 2 : 1));
   h5::write_attr(m.file, "producer", std::string("cellfield"));
   write_params(m.file, params);
 
@@ -154,6 +261,11 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   std::string snames;
   for (const auto& f : layout.cell_scalars) snames += (snames.empty() ? "" : ",") + f;
   h5::write_attr(cells, "scalars", snames);
+  h5::write_attr(cells, "level_sets", std::string(storage_name(layout.level_sets)));
+  if (compact) {
+    h5::write_attr(cells, "level_set_tolerance", layout.level_set_tolerance);
+    h5::write_attr(cells, "level_set_quantum", double(kLevelSetQuantum));
+  }
 
   Handle frames(h5::check_write(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group frames"));
   const hsize_t n = layout.n_cells, L = layout.patch_size;
@@ -161,7 +273,19 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.time = h5::create_extendible(frames, "time", H5T_IEEE_F64LE, {}, {}, 0);
   m.step = h5::create_extendible(frames, "step", H5T_STD_I64LE, {}, {}, 0);
   m.offset = h5::create_extendible(frames, "offset", H5T_STD_I32LE, {n, 2}, {n, 2}, 0);
-  m.phi = h5::create_extendible(frames, "phi", H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z);
+  // Chunks of 8192 values (16 kB of int16) for the ragged arrays; each frame
+  // starts on a chunk (append_compact).
+  if (compact) {
+    m.box = h5::create_extendible(frames, "box", H5T_STD_I32LE, {n, 4}, {n, 4}, z);
+    m.start = h5::create_extendible(frames, "start", H5T_STD_I64LE, {n}, {n}, z);
+    Impl::Ragged r;
+    r.values = h5::create_ragged(frames, "phi_values", H5T_STD_I16LE, kRaggedChunk, z);
+    r.quantum = h5::create_extendible(frames, "phi_quantum", H5T_IEEE_F32LE, {n}, {n}, z);
+    r.far = h5::create_extendible(frames, "phi_far", H5T_IEEE_F32LE, {n}, {n}, z);
+    m.ragged.push_back(std::move(r));
+  } else {
+    m.phi = h5::create_extendible(frames, "phi", H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z);
+  }
   m.com = h5::create_extendible(frames, "com", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.velocity = h5::create_extendible(frames, "velocity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.polarity = h5::create_extendible(frames, "polarity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
@@ -174,8 +298,17 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   }
   if (!layout.cell_fields.empty()) {
     Handle fg(h5::check_write(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group fields"));
-    for (const auto& f : layout.cell_fields)
-      m.fields.push_back(h5::create_extendible(fg, f, H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z));
+    for (const auto& f : layout.cell_fields) {
+      if (compact) {
+        Impl::Ragged r;
+        r.values = h5::create_ragged(fg, f + "_values", H5T_STD_I16LE, kRaggedChunk, z);
+        r.quantum = h5::create_extendible(fg, f + "_quantum", H5T_IEEE_F32LE, {n}, {n}, z);
+        r.far = h5::create_extendible(fg, f + "_far", H5T_IEEE_F32LE, {n}, {n}, z);
+        m.ragged.push_back(std::move(r));
+      } else {
+        m.fields.push_back(h5::create_extendible(fg, f, H5T_IEEE_F32LE, {n, L, L}, {1, L, L}, z));
+      }
+    }
   }
   if (!layout.cell_scalars.empty()) {
     Handle sg(h5::check_write(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group scalars"));
@@ -191,6 +324,10 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   const std::uint64_t per_cell = 8 * (2 + 2 + 2 + 1 + layout.cell_scalars.size()) + 4 * 2;
   m.frame_bytes = values * 4 + values * 4 / 512 + n * (per_cell + 64 * (1 + layout.cell_fields.size())) +
                   8 * (2 + layout.energy_terms.size()) + (64u << 10);
+  // Compact frames hold 2 bytes per stored value and 24 + 8 per array per
+  // cell; append() reserves for the boxes of each frame.
+  if (compact) m.frame_bytes = n * (per_cell + 24 + 8 * (1 + layout.cell_fields.size())) + 8 * (2 + layout.energy_terms.size()) +
+                               (128u << 10);
   m.space.open(path);
 }
 
@@ -215,6 +352,9 @@ void TrajectoryWriter::close() {
     impl_->step.reset();
     impl_->offset.reset();
     impl_->phi.reset();
+    impl_->ragged.clear();
+    impl_->box.reset();
+    impl_->start.reset();
     impl_->com.reset();
     impl_->velocity.reset();
     impl_->polarity.reset();
@@ -234,10 +374,11 @@ void TrajectoryWriter::append(const Frame& f) {
   if (int(f.cells.size()) != n)
     throw Error(fmt::format("internal: frame has {} cells, trajectory {}", f.cells.size(), n), ExitCode::internal);
   const hsize_t k = m.frames;
-  m.space.reserve(m.frame_bytes, int(k));
+  const bool compact = lay.level_sets == LevelSetStorage::compact;
+  if (!compact) m.space.reserve(m.frame_bytes, int(k));
   std::vector<int> off(2 * n);
   std::vector<double> com(2 * n), vel(2 * n), pol(2 * n), ori(n);
-  m.patch_buf.resize(std::size_t(n) * L * L);
+  if (!compact) m.patch_buf.resize(std::size_t(n) * L * L);
   for (int i = 0; i < n; ++i) {
     const auto& c = f.cells[i];
     if (c.patch.w != L || c.patch.h != L || int(c.phi.size()) != L * L)
@@ -250,10 +391,11 @@ void TrajectoryWriter::append(const Frame& f) {
       pol[2 * i + d] = c.polarity[d];
     }
     ori[i] = c.orientation;
-    std::copy(c.phi.begin(), c.phi.end(), m.patch_buf.begin() + std::size_t(i) * L * L);
+    if (!compact) std::copy(c.phi.begin(), c.phi.end(), m.patch_buf.begin() + std::size_t(i) * L * L);
   }
+  if (compact) m.append_compact(f, k);  // reserves the frame's room first
   h5::write_item(m.offset, k, H5T_NATIVE_INT, off.data());
-  h5::write_item(m.phi, k, H5T_NATIVE_FLOAT, m.patch_buf.data());
+  if (!compact) h5::write_item(m.phi, k, H5T_NATIVE_FLOAT, m.patch_buf.data());
   h5::write_item(m.com, k, H5T_NATIVE_DOUBLE, com.data());
   h5::write_item(m.velocity, k, H5T_NATIVE_DOUBLE, vel.data());
   h5::write_item(m.polarity, k, H5T_NATIVE_DOUBLE, pol.data());
@@ -268,7 +410,7 @@ void TrajectoryWriter::append(const Frame& f) {
     const double v = it == f.solver.end() ? kNaN : it->second;
     h5::write_item(m.solver[e], k, H5T_NATIVE_DOUBLE, &v);
   }
-  for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
+  for (std::size_t q = 0; !compact && q < lay.cell_fields.size(); ++q) {
     for (int i = 0; i < n; ++i) {
       auto it = f.cells[i].fields.find(lay.cell_fields[q]);
       if (it == f.cells[i].fields.end() || int(it->second.size()) != L * L)
@@ -294,6 +436,73 @@ void TrajectoryWriter::append(const Frame& f) {
   ++m.frames;
 }
 
+// Compact level sets: each cell's box where phi departs from its far-field
+// value (the median of the patch's outer ring), and for phi and every
+// field the int16 values of that box (rows of w values, cells one after the
+// other), the quantum and the far-field value (docs/file-format.md).
+void TrajectoryWriter::Impl::append_compact(const Frame& f, hsize_t k) {
+  const int n = layout.n_cells, L = layout.patch_size;
+  const std::size_t nq = 1 + layout.cell_fields.size();
+  std::vector<int> boxes(4 * std::size_t(n));
+  std::vector<long long> starts(n);
+  std::vector<std::vector<float>> quantum(nq, std::vector<float>(n)), far(nq, std::vector<float>(n));
+  std::vector<std::vector<std::int16_t>> values(nq);
+  hsize_t at = n_values;
+  auto check_finite = [&](const std::vector<float>& v, int i, const std::string& what) {
+    for (float x : v)
+      if (!std::isfinite(x))
+        throw Error(fmt::format("internal: cell {} has a non-finite {} (frame {})", i, what, k), ExitCode::internal);
+  };
+  for (int i = 0; i < n; ++i) {
+    const auto& c = f.cells[i];
+    check_finite(c.phi, i, "phi");
+    const float s = patch_quantum(c.phi.data(), c.phi.size());
+    // The far-field value: first the median of the patch's outer ring, then
+    // the mean of phi outside the box found with it (which keeps the patch's
+    // sum of phi, hence the analysis's area moment), and the box again with
+    // that value. Decoding gives the ring that value, so encoding again finds
+    // the same value and box (unless the box reaches the ring).
+    const float far0 = float(far_field_value(c.phi.data(), L));
+    const Box b0 = level_set_box(c.phi.data(), L, s, layout.level_set_tolerance, far0);
+    const float phi_far = outside_mean(c.phi.data(), L, b0, far0);
+    const Box bb = level_set_box(c.phi.data(), L, s, layout.level_set_tolerance, phi_far);
+    boxes[4 * i] = bb.a0;
+    boxes[4 * i + 1] = bb.b0;
+    boxes[4 * i + 2] = bb.w;
+    boxes[4 * i + 3] = bb.h;
+    starts[i] = (long long)at;
+    for (std::size_t q = 0; q < nq; ++q) {
+      const std::vector<float>* v = &c.phi;
+      if (q > 0) {
+        auto it = c.fields.find(layout.cell_fields[q - 1]);
+        if (it == c.fields.end() || int(it->second.size()) != L * L)
+          throw Error(fmt::format("internal: cell {} lacks field {}", i, layout.cell_fields[q - 1]), ExitCode::internal);
+        v = &it->second;
+        check_finite(*v, i, "field " + layout.cell_fields[q - 1]);
+      }
+      const float sq = q == 0 ? s : patch_quantum(v->data(), v->size());
+      quantum[q][i] = sq;
+      far[q][i] = q == 0 ? phi_far : float(far_field_value(v->data(), L));
+      for (int b = bb.b0; b < bb.b0 + bb.h; ++b)
+        for (int a = bb.a0; a < bb.a0 + bb.w; ++a) values[q].push_back(quantise((*v)[std::size_t(b) * L + a], sq));
+    }
+    at += hsize_t(bb.w) * hsize_t(bb.h);
+  }
+  const hsize_t count = at - n_values;
+  space.reserve(frame_bytes + 2 * nq * (count + kRaggedChunk) + 2 * nq * count / 512, int(k));
+  h5::write_item(box, k, H5T_NATIVE_INT, boxes.data());
+  h5::write_item(start, k, H5T_NATIVE_LLONG, starts.data());
+  for (std::size_t q = 0; q < nq; ++q) {
+    h5::write_range(ragged[q].values, n_values, count, H5T_NATIVE_SHORT, values[q].data());
+    h5::write_item(ragged[q].quantum, k, H5T_NATIVE_FLOAT, quantum[q].data());
+    h5::write_item(ragged[q].far, k, H5T_NATIVE_FLOAT, far[q].data());
+  }
+  // The next frame starts on a fresh chunk: a chunk written once is never
+  // rewritten (a rewritten compressed chunk would leave its old copy as dead
+  // space in the file). The gap holds the fill value 0, which deflate removes.
+  n_values = (at + kRaggedChunk - 1) / kRaggedChunk * kRaggedChunk;
+}
+
 // ---------------------------------------------------------------------------
 struct TrajectoryReader::Impl {
   std::string path;
@@ -304,6 +513,10 @@ struct TrajectoryReader::Impl {
   int frames = 0;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
   std::vector<Handle> energy, fields, scalars, solver;
+  Handle box, start;                      // compact form
+  std::vector<Handle> values, quantum, far;  // compact: phi, then the fields
+  // Decodes the compact patches of frame k into phi and the fields.
+  void read_compact(int k, const std::string& what, Frame& f) const;
 };
 
 namespace {
@@ -412,7 +625,31 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   m.time = open_dset(frames, "time", path, {});
   m.step = open_dset(frames, "step", path, {});
   m.offset = open_dset(frames, "offset", path, {n, 2});
-  m.phi = open_dset(frames, "phi", path, {n, L, L});
+  const std::string storage = h5::has_attr(cells, "level_sets") ? h5::read_attr_string(cells, "level_sets", path) : "full";
+  if (storage != "full" && storage != "compact")
+    throw InputError(fmt::format("{}: /cells attribute level_sets = \"{}\" (expected \"full\" or \"compact\")", path, storage));
+  lay.level_sets = storage == "compact" ? LevelSetStorage::compact : LevelSetStorage::full;
+  if (lay.level_sets == LevelSetStorage::compact) {
+    if (m.version < 2)
+      throw InputError(fmt::format("{}: compact level sets in a version {} file (damaged file?)", path, m.version));
+    lay.level_set_tolerance = h5::read_attr_double(cells, "level_set_tolerance", path);
+    m.box = open_dset(frames, "box", path, {n, 4});
+    m.start = open_dset(frames, "start", path, {n});
+    std::vector<std::string> names{"phi"};
+    for (const auto& f : lay.cell_fields) names.push_back("fields/" + f);
+    for (const auto& name : names) {
+      const std::string vname = name + "_values";
+      if (!h5::has_link(frames, vname))
+        throw InputError(fmt::format("{}: not a complete cellfield trajectory (missing {})", path, vname));
+      m.values.emplace_back(h5::check(H5Dopen2(frames, vname.c_str(), H5P_DEFAULT), path + ": cannot open " + vname));
+      if (h5::dims(m.values.back()).size() != 1)
+        throw InputError(fmt::format("{}: /frames/{} is not one-dimensional", path, vname));
+      m.quantum.push_back(open_dset(frames, name + "_quantum", path, {n}));
+      m.far.push_back(open_dset(frames, name + "_far", path, {n}));
+    }
+  } else {
+    m.phi = open_dset(frames, "phi", path, {n, L, L});
+  }
   m.com = open_dset(frames, "com", path, {n, 2});
   m.velocity = open_dset(frames, "velocity", path, {n, 2});
   m.polarity = open_dset(frames, "polarity", path, {n, 2});
@@ -436,11 +673,13 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
       m.solver.push_back(open_dset(sg, name, path, {}));
     }
   }
-  for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path, {n, L, L}));
+  if (lay.level_sets == LevelSetStorage::full)
+    for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path, {n, L, L}));
   for (const auto& f : lay.cell_scalars) m.scalars.push_back(open_dset(frames, "scalars/" + f, path, {n}));
   // A frame is complete once its time is written (the writer writes time last).
   m.frames = int(h5::dims(m.time)[0]);
-  for (const Handle* d : {&m.step, &m.offset, &m.phi, &m.com}) {
+  const Handle& patches = lay.level_sets == LevelSetStorage::compact ? m.box : m.phi;
+  for (const Handle* d : std::initializer_list<const Handle*>{&m.step, &m.offset, &patches, &m.com}) {
     m.frames = std::min<int>(m.frames, int(h5::dims(*d)[0]));
   }
 }
@@ -474,9 +713,10 @@ Frame TrajectoryReader::read(int k) const {
   f.step = long(st);
   std::vector<int> off(2 * n);
   std::vector<double> com(2 * n), vel(2 * n), pol(2 * n), ori(n);
-  std::vector<float> phi(std::size_t(n) * L * L);
+  const bool compact = lay.level_sets == LevelSetStorage::compact;
+  std::vector<float> phi(compact ? 0 : std::size_t(n) * L * L);
   h5::read_item(m.offset, k, H5T_NATIVE_INT, off.data(), what);
-  h5::read_item(m.phi, k, H5T_NATIVE_FLOAT, phi.data(), what);
+  if (!compact) h5::read_item(m.phi, k, H5T_NATIVE_FLOAT, phi.data(), what);
   h5::read_item(m.com, k, H5T_NATIVE_DOUBLE, com.data(), what);
   h5::read_item(m.velocity, k, H5T_NATIVE_DOUBLE, vel.data(), what);
   h5::read_item(m.polarity, k, H5T_NATIVE_DOUBLE, pol.data(), what);
@@ -486,7 +726,7 @@ Frame TrajectoryReader::read(int k) const {
     auto& c = f.cells[i];
     c.label = i;
     c.patch = {off[2 * i], off[2 * i + 1], L, L};
-    c.phi.assign(phi.begin() + std::size_t(i) * L * L, phi.begin() + std::size_t(i + 1) * L * L);
+    if (!compact) c.phi.assign(phi.begin() + std::size_t(i) * L * L, phi.begin() + std::size_t(i + 1) * L * L);
     c.com = {com[2 * i], com[2 * i + 1]};
     c.velocity = {vel[2 * i], vel[2 * i + 1]};
     c.polarity = {pol[2 * i], pol[2 * i + 1]};
@@ -500,7 +740,11 @@ Frame TrajectoryReader::read(int k) const {
         throw InputError(fmt::format("{}: cell {} has a non-finite {} ({} at patch point {})", what, j / (std::size_t(L) * L),
                                      field, v[j], j % (std::size_t(L) * L)));
   };
-  check_finite(phi, "phi");
+  if (compact) {
+    m.read_compact(k, what, f);
+  } else {
+    check_finite(phi, "phi");
+  }
   for (std::size_t e = 0; e < lay.energy_terms.size(); ++e) {
     double v = kNaN;
     if (h5::dims(m.energy[e])[0] > hsize_t(k)) h5::read_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v, what);
@@ -511,7 +755,7 @@ Frame TrajectoryReader::read(int k) const {
     if (h5::dims(m.solver[e])[0] > hsize_t(k)) h5::read_item(m.solver[e], k, H5T_NATIVE_DOUBLE, &v, what);
     f.solver[lay.solver_stats[e]] = v;
   }
-  for (std::size_t q = 0; q < lay.cell_fields.size(); ++q) {
+  for (std::size_t q = 0; !compact && q < lay.cell_fields.size(); ++q) {
     h5::read_item(m.fields[q], k, H5T_NATIVE_FLOAT, phi.data(), what);
     check_finite(phi, "field " + lay.cell_fields[q]);
     for (int i = 0; i < n; ++i)
@@ -526,6 +770,54 @@ Frame TrajectoryReader::read(int k) const {
   return f;
 }
 
+void TrajectoryReader::Impl::read_compact(int k, const std::string& what, Frame& f) const {
+  const int n = layout.n_cells, L = layout.patch_size;
+  std::vector<int> boxes(4 * std::size_t(n));
+  std::vector<long long> starts(n);
+  h5::read_item(box, k, H5T_NATIVE_INT, boxes.data(), what);
+  h5::read_item(start, k, H5T_NATIVE_LLONG, starts.data(), what);
+  // The boxes must lie in their patches and their values in one run of at most
+  // n L^2 values (a damaged file must not make the reader allocate more).
+  long long lo = 0, hi = 0;
+  for (int i = 0; i < n; ++i) {
+    const int a0 = boxes[4 * i], b0 = boxes[4 * i + 1], w = boxes[4 * i + 2], h = boxes[4 * i + 3];
+    if (a0 < 0 || b0 < 0 || w < 0 || h < 0 || a0 > L - w || b0 > L - h || starts[i] < 0)
+      throw InputError(fmt::format("{}: cell {} has an invalid level-set box ({}, {}, {}, {}) or start {} in its {}x{} "
+                                   "patch (damaged file?)",
+                                   what, i, a0, b0, w, h, starts[i], L, L));
+    const long long end = starts[i] + (long long)w * h;
+    lo = i == 0 ? starts[i] : std::min(lo, starts[i]);
+    hi = i == 0 ? end : std::max(hi, end);
+  }
+  if (double(hi - lo) > double(n) * L * L)
+    throw InputError(fmt::format("{}: level-set values spread over {} values, more than {} cells of {}x{} (damaged file?)",
+                                 what, hi - lo, n, L, L));
+  std::vector<std::int16_t> q(std::size_t(hi - lo));
+  std::vector<float> qs(n), fs(n);
+  for (std::size_t a = 0; a < values.size(); ++a) {
+    const std::string field = a == 0 ? "phi" : "field " + layout.cell_fields[a - 1];
+    h5::read_range(values[a], hsize_t(lo), hsize_t(hi - lo), H5T_NATIVE_SHORT, q.data(), what + " " + field);
+    h5::read_item(quantum[a], k, H5T_NATIVE_FLOAT, qs.data(), what);
+    h5::read_item(far[a], k, H5T_NATIVE_FLOAT, fs.data(), what);
+    for (int i = 0; i < n; ++i) {
+      if (!(qs[i] > 0) || !std::isfinite(qs[i]) || !std::isfinite(fs[i]))
+        throw InputError(fmt::format("{}: cell {} has an invalid {} quantum {} or far-field value {} (damaged file?)",
+                                     what, i, field, qs[i], fs[i]));
+      std::vector<float>& out = a == 0 ? f.cells[i].phi : f.cells[i].fields[layout.cell_fields[a - 1]];
+      out.assign(std::size_t(L) * L, fs[i]);
+      const int a0 = boxes[4 * i], b0 = boxes[4 * i + 1], w = boxes[4 * i + 2], h = boxes[4 * i + 3];
+      const std::int16_t* src = q.data() + (starts[i] - lo);
+      for (int b = 0; b < h; ++b)
+        for (int x = 0; x < w; ++x) {
+          const float v = float(src[std::size_t(b) * w + x]) * qs[i];
+          if (!std::isfinite(v))
+            throw InputError(fmt::format("{}: cell {} has a non-finite {} (damaged file?)", what, i, field));
+          out[std::size_t(b0 + b) * L + a0 + x] = v;
+        }
+    }
+  }
+}
+
 std::unique_ptr<FrameSource> open_trajectory_source(const std::string& path) {
   return std::make_unique<TrajectoryReader>(path);
 }
@@ -538,7 +830,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& cp) {
     Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
     if (!f.valid()) h5::write_failed(tmp, "cannot create checkpoint");
     h5::write_attr(f, "format", std::string("cellfield-checkpoint"));
-    h5::write_attr(f, "format_version", long(kTrajectoryFormatVersion));
+    h5::write_attr(f, "format_version", long(kCheckpointFormatVersion));
     h5::write_attr(f, "step", cp.step);
     h5::write_attr(f, "time", cp.time);
     h5::write_attr(f, "n_frames", cp.n_frames);
@@ -575,9 +867,9 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (!h5::has_attr(f, "format") || h5::read_attr_string(f, "format", path) != "cellfield-checkpoint")
     throw InputError(fmt::format("{}: not a cellfield checkpoint", path));
   const long version = h5::read_attr_long(f, "format_version", path);
-  if (version > kTrajectoryFormatVersion)
+  if (version > kCheckpointFormatVersion)
     throw InputError(fmt::format("{}: checkpoint format version {} is newer than supported ({})", path, version,
-                                 kTrajectoryFormatVersion));
+                                 kCheckpointFormatVersion));
   std::error_code size_ec;
   const auto file_size = std::filesystem::file_size(path, size_ec);
   Checkpoint cp;

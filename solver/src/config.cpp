@@ -81,6 +81,13 @@ io::ParamRegistry solver_parameters() {
       .real("output.dt", 1.0, 0.0, 1e9, "time", "interval between trajectory frames")
       .real("output.checkpoint_dt", 50.0, 0.0, 1e9, "time", "interval between checkpoints (0 = only at the end)")
       .integer("output.compression", 4, 0, 9, "1", "deflate level of the phase-field patches (0 = none)")
+      .text("output.level_sets", "compact", {"compact", "full"},
+            "trajectory patches: compact (the box where phi departs from the cell's far field by more than "
+            "output.level_set_tolerance, int16 in steps of 2^-14) or full (every patch point, float32); "
+            "docs/file-format.md")
+      .real("output.level_set_tolerance", 0.01, 0.0, 1.0, "1",
+            "output.level_sets = compact: phi within this of the cell's far-field value (outside the box) is stored "
+            "as that value")
       .text("model.name", "random", {}, "activity model (see docs/models.md)");
   (void)inf;
   for (const auto& m : model_registry()) m.declare(r);
@@ -145,6 +152,8 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.seed = p.integer("run.seed");
   c.t_end = p.real("run.t_end");
   c.compression = int(p.integer("output.compression"));
+  c.compact_level_sets = p.text("output.level_sets") == "compact";
+  c.level_set_tolerance = p.real("output.level_set_tolerance");
 
   // numerics.h is the largest spacing allowed: the grid takes the smallest
   // number of points along x with spacing <= numerics.h, and the box height must

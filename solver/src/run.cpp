@@ -24,12 +24,15 @@ namespace fs = std::filesystem;
 namespace {
 
 // Parameters of a resumed run must be those of the checkpoint, except the run
-// length, which may be extended.
+// length, which may be extended, the patch size (the patches are re-embedded,
+// Simulation::restore) and the storage of the level sets (the trajectory is
+// rewritten on resume).
 void check_resumable(const io::Params& now, const std::string& saved_toml, const std::string& cp_path) {
   const auto reg = solver_parameters();
   const io::Params saved = io::parse_params(reg, saved_toml, cp_path);
   for (const auto& [k, v] : now.values()) {
-    if (k == "run.t_end") continue;
+    if (k == "run.t_end" || k == "numerics.patch_size" || k == "output.level_sets" || k == "output.level_set_tolerance")
+      continue;
     auto it = saved.values().find(k);
     if (it == saved.values().end() || !(it->second == v))
       throw Error(fmt::format("--resume: parameter '{}' = {} differs from the checkpoint's {} ({})", k,
@@ -117,7 +120,14 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
         throw InputError(fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(),
                                      cp.n_frames));
       writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
-      for (int k = 0; k < cp.n_frames; ++k) writer->append(old.read(k));
+      for (int k = 0; k < cp.n_frames; ++k) {
+        io::Frame f = old.read(k);
+        // Frames of a run resumed with another numerics.patch_size take the new
+        // patch size, re-embedded as the state is.
+        if (old.layout().patch_size != cfg.patch)
+          for (auto& c : f.cells) c = io::reembed_cell(c, cfg.patch);
+        writer->append(f);
+      }
     } catch (const Error& e) {
       // A full disk while copying: the old trajectory stays as it was, the copy goes.
       writer.reset();

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/initial_conditions.hpp"
 #include "central4.hpp"
 #include "phase_timer.hpp"
@@ -508,6 +510,8 @@ io::TrajectoryLayout Simulation::layout() const {
   l.energy_terms = energy_names();
   l.cell_fields = model_->field_names();
   l.compression = cfg_.compression;
+  l.level_sets = cfg_.compact_level_sets ? io::LevelSetStorage::compact : io::LevelSetStorage::full;
+  l.level_set_tolerance = cfg_.level_set_tolerance;
   l.cell_scalars = model_->scalar_names();
   for (const auto& t : terms_) t->describe(l);
   if (cfg_.scheme == Scheme::Implicit)
@@ -596,8 +600,85 @@ io::Checkpoint Simulation::checkpoint(long n_frames) const {
   return cp;
 }
 
-void Simulation::restore(const io::Checkpoint& cp) {
+namespace {
+// A checkpoint written with patches of side L_old, its per-cell patch arrays
+// (phi, its history, the model fields and theirs) re-embedded in patches of
+// side L centred on the old ones (docs/file-format.md, "Resuming with another
+// patch size"). A larger patch pads each array with its own far-field value
+// (io::far_field_value); a smaller one keeps the centre, and is refused unless
+// every cell (where phi departs from its far field by more than 0.01, in phi
+// and its history) lies inside it.
+io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L) {
+  io::Checkpoint out = cp;
+  const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
+  const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
+  auto is_patch_array = [](const std::string& k) {
+    return k == "phi" || k == "phi_prev" || k == "phi_prev2" || k.rfind("field_", 0) == 0;
+  };
+  if (L < L_old) {
+    // Smallest centred patch that holds every cell: the points where phi (or
+    // its history) departs from its far-field value by more than 0.01.
+    int need = 0, worst = -1;
+    for (const char* key : {"phi", "phi_prev", "phi_prev2"}) {
+      auto it = cp.reals.find(key);
+      if (it == cp.reals.end() || it->second.size() != std::size_t(n) * LLo) continue;
+      for (int i = 0; i < n; ++i) {
+        const double* v = it->second.data() + std::size_t(i) * LLo;
+        const double far = io::far_field_value(v, L_old);
+        int margin = L_old / 2;
+        for (int b = 0; b < L_old; ++b)
+          for (int a = 0; a < L_old; ++a)
+            if (std::abs(v[std::size_t(b) * L_old + a] - far) > 0.01)
+              margin = std::min({margin, a, b, L_old - 1 - a, L_old - 1 - b});
+        const int size = L_old - 2 * margin;
+        if (size > need) {
+          need = size;
+          worst = i;
+        }
+      }
+    }
+    if (need > L)
+      throw Error(fmt::format(
+          "--resume: numerics.patch_size = {} is smaller than the checkpoint's {} and cell {} does not fit in it (where "
+          "its phi departs from its far field by more than 0.01 needs a centred patch of {} points); use "
+          "numerics.patch_size >= {}",
+          L, L_old, worst, need, need + need % 2));
+  }
+  for (auto& [key, v] : out.reals) {
+    if (!is_patch_array(key) || v.size() != std::size_t(n) * LLo) continue;
+    std::vector<double> w(std::size_t(n) * LL);
+    for (int i = 0; i < n; ++i) {
+      const double* src = cp.reals.at(key).data() + std::size_t(i) * LLo;
+      double* dst = w.data() + std::size_t(i) * LL;
+      std::fill(dst, dst + LL, io::far_field_value(src, L_old));
+      for (int b = std::max(0, d); b < std::min(L, L_old + d); ++b)
+        for (int a = std::max(0, d); a < std::min(L, L_old + d); ++a)
+          dst[std::size_t(b) * L + a] = src[std::size_t(b - d) * L_old + (a - d)];
+    }
+    v.swap(w);
+  }
+  auto& off = out.ints.at("offset");
+  for (auto& o : off) o -= d;
+  return out;
+}
+}  // namespace
+
+void Simulation::restore(const io::Checkpoint& cp_in) {
   const int n = n_cells(), LL = cfg_.patch * cfg_.patch;
+  // A checkpoint with another patch size (numerics.patch_size changed on
+  // resume): its patches are re-embedded first.
+  const io::Checkpoint* cpp = &cp_in;
+  io::Checkpoint reembedded;
+  if (auto it = cp_in.reals.find("phi"); it != cp_in.reals.end() && n > 0 && it->second.size() % std::size_t(n) == 0 &&
+                                         cp_in.ints.count("offset") && cp_in.ints.at("offset").size() == std::size_t(2 * n)) {
+    const std::size_t per_cell = it->second.size() / std::size_t(n);
+    const int L_old = int(std::lround(std::sqrt(double(per_cell))));
+    if (L_old != cfg_.patch && L_old > 0 && std::size_t(L_old) * L_old == per_cell && (cfg_.patch - L_old) % 2 == 0) {
+      reembedded = reembed_checkpoint(cp_in, n, L_old, cfg_.patch);
+      cpp = &reembedded;
+    }
+  }
+  const io::Checkpoint& cp = *cpp;
   auto need = [&](const std::string& key, std::size_t size) -> const std::vector<double>& {
     auto it = cp.reals.find(key);
     if (it == cp.reals.end() || it->second.size() != size)

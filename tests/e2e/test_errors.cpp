@@ -297,7 +297,7 @@ TEST(Errors, NewerTrajectoryFormat) {
   H5Aclose(a);
   H5Fclose(f);
   expect_failure("analyze cells " + path + " --out " + tmp.file("out") + " --no-figures", 3,
-                 {path, "format version 2 is newer"});
+                 {path, "format version 3 is newer than this cellfield supports (2)"});
 }
 
 TEST(Errors, NanPhaseFieldInTrajectory) {
@@ -611,7 +611,9 @@ TEST(Errors, SecondWriterRefusedNamingFolderAndPid) {
 TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
   TempDir tmp;
   const auto cfg = write_text(tmp, "small.toml", kSmall);
-  const std::string args = " --set run.t_end=2 --set output.dt=0.1 -q --threads 1";
+  // Full level sets, so that the frames are large (compact ones are a tenth).
+  const std::string full = " --set output.level_sets='\"full\"'";
+  const std::string args = " --set run.t_end=2 --set output.dt=0.1 -q --threads 1" + full;
   // The trajectory fills the disk (1 MiB tmpfs; a frame is about 90 KB).
   SmallTmpfs disk(tmp, 1024);
   if (disk.ok()) {
@@ -657,10 +659,10 @@ TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
   // trajectory and the checkpoint unchanged, so a later --resume works.
   {
     const std::string rs = tmp.file("rs");
-    ASSERT_EQ(run("run " + cfg + " --set run.t_end=0.04 --set output.dt=0.01 -q --threads 1 --out " + rs).code, 0);
+    ASSERT_EQ(run("run " + cfg + " --set run.t_end=0.04 --set output.dt=0.01 -q --threads 1 --out " + rs + full).code, 0);
     const auto size = fs::file_size(rs + "/trajectory.h5");
     const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 "
-                                         "--resume --out " + rs,
+                                         "--resume --out " + rs + full,
                                          100);
     EXPECT_EQ(r.code, 4) << r.output;
     EXPECT_NE(r.output.find("--resume: copying the first 5 frames of " + rs + "/trajectory.h5 failed"),
@@ -866,4 +868,28 @@ TEST(Errors, RelaxationShowsProgressAndFrameZeroVelocitiesAreUnknown) {
       EXPECT_EQ(row.at("vx"), "nan");
     }
   EXPECT_EQ(frame0, 9);
+}
+
+TEST(Errors, ResumeWithASmallerPatchRefusedUnlessTheCellsFit) {
+  TempDir tmp;
+  const auto cfg = write_text(tmp, "small.toml", kSmall);
+  const std::string out = tmp.file("o");
+  ASSERT_EQ(run("run " + cfg + " -q --threads 1 --out " + out).code, 0);
+  // Too small for the discs the parameters describe: refused by the
+  // configuration check before the checkpoint is read.
+  expect_failure("run " + cfg + " -q --threads 1 --resume --set run.t_end=0.02 --set numerics.patch_size=40 --out " + out,
+                 2, {"'numerics.patch_size'", "a patch of 40 points", "too small for cells of radius"});
+  // Another changed parameter is still refused, naming it.
+  expect_failure("run " + cfg + " -q --threads 1 --resume --set physics.v0=2 --out " + out, 2,
+                 {"--resume: parameter 'physics.v0' = 2", "differs from the checkpoint's 1"});
+  // (A patch that holds the discs but not the cells as they are now is refused
+  // by Simulation::restore naming numerics.patch_size and the smallest size
+  // that fits: ResumePatch.SmallerPatchRefusedUnlessEveryCellFits.)
+  // Larger: the run continues on the re-embedded patches.
+  const Result r =
+      run("run " + cfg + " -q --threads 1 --resume --set run.t_end=0.02 --set numerics.patch_size=72 --out " + out);
+  EXPECT_EQ(r.code, 0) << r.output;
+  io::TrajectoryReader t(out + "/trajectory.h5");
+  EXPECT_EQ(t.layout().patch_size, 72);
+  EXPECT_EQ(t.n_frames(), 3);
 }

@@ -105,7 +105,9 @@ int main(int argc, char** argv) {
   io::ParamRegistry reg;
   reg.real("physics.eps", 1.0, 0, 10, "length", "interface width");
   const io::Params params = io::parse_params(reg, "", "seed");
-  for (int z : {0, 1}) {
+  // traj0: full, uncompressed, no fields; traj1: full, deflate, one field;
+  // traj2: compact level sets (version 2), deflate, one field.
+  for (int z : {0, 1, 2}) {
     io::TrajectoryLayout lay;
     lay.grid = {16, 16, 1.0, true};
     lay.n_cells = 2;
@@ -114,7 +116,8 @@ int main(int argc, char** argv) {
     lay.energy_terms = {"cahn_hilliard"};
     lay.cell_fields = z ? std::vector<std::string>{"Px"} : std::vector<std::string>{};
     lay.cell_scalars = {"S11"};
-    lay.compression = z;
+    lay.compression = z ? 1 : 0;
+    lay.level_sets = z == 2 ? io::LevelSetStorage::compact : io::LevelSetStorage::full;
     io::TrajectoryWriter w(dir + "/trajectory/traj" + std::to_string(z) + ".h5", lay, params);
     for (int k = 0; k < 2; ++k) {
       io::Frame f;

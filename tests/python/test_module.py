@@ -229,15 +229,33 @@ def test_usage_error_has_the_cli_message(image, tmp_path):
         cellfield.analyze_cells(np.zeros(5, np.uint8))
 
 
-@pytest.fixture(scope="module")
-def trajectory(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
+def run_small(out, *extra):
     # 4 cells in a 16 x 16 box, 3 frames: a few seconds.
     run_cli("run", "--set", "domain.lx=16", "--set", "domain.ly=16", "--set", "numerics.h=0.4",
             "--set", "physics.eps=0.4", "--set", "numerics.patch_size=32", "--set", "init.n_cells=4",
             "--set", "init.packing=0.7", "--set", "run.t_end=0.2", "--set", "output.dt=0.1",
-            "--set", "init.relax_time=0", "--out", out)
+            "--set", "init.relax_time=0", *extra, "--out", out)
     return out / "trajectory.h5"
+
+
+@pytest.fixture(scope="module")
+def trajectory(tmp_path_factory):
+    return run_small(tmp_path_factory.mktemp("run"))  # compact level sets (the default)
+
+
+def test_trajectory_reader_reads_both_storages(trajectory, tmp_path):
+    # The same run stored with full level sets: the module hands out the same
+    # L x L patches, within half a quantum (2^-15) where phi is above the
+    # cutoff and within 1 + cutoff = 0.01 (the far field) elsewhere.
+    full = cellfield.Trajectory(run_small(tmp_path / "full", "--set", 'output.level_sets="full"'))
+    compact = cellfield.Trajectory(trajectory)
+    assert len(full) == len(compact) == 3
+    for k in range(3):
+        for a, b in zip(compact.read(k)["cells"], full.read(k)["cells"]):
+            assert a["phi"].shape == b["phi"].shape == (32, 32)
+            d = np.abs(a["phi"].astype(float) - b["phi"])
+            assert d.max() <= 0.0101
+            assert d[b["phi"] > -0.99 + 2.0 ** -15].max() <= 2.0 ** -15 + 1e-7
 
 
 def test_trajectory_reader(trajectory, tmp_path):

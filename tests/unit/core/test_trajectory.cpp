@@ -56,7 +56,7 @@ TEST(Trajectory, RoundTripEveryField) {
   ASSERT_TRUE(io::is_cellfield_trajectory(path));
   io::TrajectoryReader r(path);
   ASSERT_EQ(r.n_frames(), 3);
-  EXPECT_EQ(r.format_version(), io::kTrajectoryFormatVersion);
+  EXPECT_EQ(r.format_version(), 1);  // full level sets: version 1
   EXPECT_NE(r.params_toml().find("Ca = 0.018"), std::string::npos);
   for (int k = 0; k < 3; ++k) {
     const auto a = frame(k), b = r.read(k);

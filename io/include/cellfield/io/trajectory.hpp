@@ -1,5 +1,5 @@
 #pragma once
-// HDF5 trajectories (layout documented in docs/file-format.md, version 1) and
+// HDF5 trajectories (layout documented in docs/file-format.md, versions 1-2) and
 // checkpoints. Trajectory frames are flushed as they are written, in SWMR mode,
 // so that a run killed at any moment leaves a readable file holding every
 // completed frame.
@@ -14,8 +14,20 @@
 
 namespace cellfield::io {
 
-inline constexpr int kTrajectoryFormatVersion = 1;
+// Newest trajectory format this build reads. Files with full level sets are
+// written as version 1 (which older readers also read), compact ones as 2.
+inline constexpr int kTrajectoryFormatVersion = 2;
+inline constexpr int kCheckpointFormatVersion = 1;
 inline constexpr const char* kTrajectoryFormatName = "cellfield-trajectory";
+
+// How the per-cell patches (phi and the model's fields) are stored
+// (docs/file-format.md): every patch point in float32 (full), or only the
+// bounding box of the points where phi differs from the cell's far-field value
+// by more than level_set_tolerance, quantised to int16 (compact).
+enum class LevelSetStorage { full, compact };
+// Smallest quantum of the compact form: values are multiples of 2^-14 (patches
+// with |value| >= 2 get a larger power of two).
+inline constexpr float kLevelSetQuantum = 1.0f / 16384.0f;
 
 struct TrajectoryLayout {
   Grid grid;
@@ -28,7 +40,19 @@ struct TrajectoryLayout {
   std::vector<std::string> cell_scalars;    // extra per-cell numbers (e.g. "S11", "S12")
   std::vector<unsigned char> allowed;       // optional domain mask (confinement), nx*ny
   int compression = 4;                      // deflate level for patches, 0 = none
+  LevelSetStorage level_sets = LevelSetStorage::full;
+  double level_set_tolerance = 0.01;        // compact: |phi - far field| beyond this is stored
 };
+
+// A cell record with its patch (phi and fields) re-embedded in a patch of side
+// L_new centred on the old one (L_new - L_old even): new points take the
+// far-field value of each array (far_field_value), the offset moves by
+// (L_old - L_new) / 2. A smaller L_new crops the centre.
+CellRecord reembed_cell(const CellRecord& c, int L_new);
+// Far-field value of a square patch of side L: the median of its outermost
+// ring of points (robust to a cell touching part of the edge).
+double far_field_value(const double* v, int L);
+double far_field_value(const float* v, int L);
 
 class TrajectoryWriter {
  public:

@@ -61,6 +61,8 @@ struct SimConfig {
   long n_steps = 0, frame_every = 1, checkpoint_every = 0;  // fixed-step schemes only
   double output_dt = 1.0, checkpoint_dt = 50.0;
   int compression = 4;
+  bool compact_level_sets = true;   // output.level_sets = "compact"
+  double level_set_tolerance = 0.01;  // output.level_set_tolerance
   // Initial condition.
   int n_cells = 100;
   double packing = 0.9;
