@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
       for (std::size_t j = 0; j < a.cells[i].phi.size(); ++j) {
         const double e = std::abs(double(b.cells[i].phi[j]) - a.cells[i].phi[j]);
         err_phi = std::max(err_phi, e);
-        if (std::abs(a.cells[i].phi[j] - far) > tol + 1e-4) err_inside = std::max(err_inside, e);
+        if (std::abs(a.cells[i].phi[j] - far) > 2 * tol) err_inside = std::max(err_inside, e);
       }
       for (const auto& [name, v] : a.cells[i].fields)
         for (std::size_t j = 0; j < v.size(); ++j)
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   for (int s = 0; s < 2; ++s)
     std::printf("  %-8s %12.0f bytes  %10.1f bytes per cell per frame  -> 1e4 cells x 1000 frames: %8.1f GB\n",
                 s == 0 ? "full" : "compact", bytes[s], bytes[s] / (double(F) * N), bytes[s] / (double(F) * N) * 1e7 / 1e9);
-  std::printf("  compact round trip: max |phi error| %.3g (where |phi - far field| > tolerance + 1e-4: %.3g), max field error %.3g\n",
+  std::printf("  compact round trip: max |phi error| %.3g (bound: tolerance + 2^-15; where |phi - far field| > 2 tolerance: %.3g), max field error %.3g\n",
               err_phi, err_inside, err_field);
   return 0;
 }

@@ -245,8 +245,9 @@ def trajectory(tmp_path_factory):
 
 def test_trajectory_reader_reads_both_storages(trajectory, tmp_path):
     # The same run stored with full level sets: the module hands out the same
-    # L x L patches, within half a quantum (2^-15) where phi is above the
-    # cutoff and within 1 + cutoff = 0.01 (the far field) elsewhere.
+    # L x L patches, within half a quantum (2^-15) inside the cells (phi > 0,
+    # always in the stored box) and within output.level_set_tolerance = 0.01
+    # (plus half a quantum) everywhere.
     full = cellfield.Trajectory(run_small(tmp_path / "full", "--set", 'output.level_sets="full"'))
     compact = cellfield.Trajectory(trajectory)
     assert len(full) == len(compact) == 3
@@ -254,8 +255,8 @@ def test_trajectory_reader_reads_both_storages(trajectory, tmp_path):
         for a, b in zip(compact.read(k)["cells"], full.read(k)["cells"]):
             assert a["phi"].shape == b["phi"].shape == (32, 32)
             d = np.abs(a["phi"].astype(float) - b["phi"])
-            assert d.max() <= 0.0101
-            assert d[b["phi"] > -0.99 + 2.0 ** -15].max() <= 2.0 ** -15 + 1e-7
+            assert d.max() <= 0.01 + 2.0 ** -15 + 1e-7
+            assert d[b["phi"] > 0].max() <= 2.0 ** -15 + 1e-7
 
 
 def test_trajectory_reader(trajectory, tmp_path):
