@@ -154,10 +154,12 @@ TEST(LevelSets, CompactIsIdempotentAndSmaller) {
   for (const auto& p : {full, c1, c2}) fs::remove(p);
 }
 
-// A version-1 file written by cellfield before the compact form existed (the
-// fuzzer's seed, tests/fuzz/make_seeds.cpp: phi = sin(j + i + k), Px = phi).
+// A version-1 file written by cellfield before the compact form existed (a
+// copy of the fuzzer's seed traj1.h5 as tests/fuzz/make_seeds.cpp wrote it
+// then: phi = sin(j + i + k), Px = phi; kept apart so that re-seeding the
+// fuzzer does not replace it).
 TEST(LevelSets, VersionOneFileStillReads) {
-  io::TrajectoryReader r(std::string(CELLFIELD_SOURCE_DIR) + "/tests/fuzz/corpus/trajectory/traj1.h5");
+  io::TrajectoryReader r(std::string(CELLFIELD_SOURCE_DIR) + "/tests/unit/core/data/trajectory_v1.h5");
   EXPECT_EQ(r.format_version(), 1);
   EXPECT_EQ(r.layout().level_sets, io::LevelSetStorage::full);
   ASSERT_EQ(r.n_frames(), 2);
