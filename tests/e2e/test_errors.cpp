@@ -947,6 +947,8 @@ TEST(Errors, ImageOrientationBadInput) {
                           "tensor) of at least 0.1 times its mean (a uniform image?)"),
             std::string::npos)
       << r.output;
+}
+
 TEST(Errors, ResumeWithASmallerPatchRefusedUnlessTheCellsFit) {
   TempDir tmp;
   const auto cfg = write_text(tmp, "small.toml", kSmall);
