@@ -70,9 +70,17 @@ def cases(workdir):
                            obs="cells")
     c["nematic_cell"] = dict(params=single + ["model.name=\"nematic\"", "physics.v0=24", "nematic.init_magnitude=1"],
                              obs="cells")
-    c["elongation_16"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
-                                      "init.relax_time=0", "run.t_end=0.5", "output.dt=0.05", "physics.v0=1.0",
-                                      "model.name=\"elongation\"", "run.seed=3"], obs="cells")
+    dense = ["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16", "init.relax_time=0",
+             "run.t_end=1", "output.dt=0.1", "run.seed=3"]
+    # The other models' monolayers at the paper's high activity.
+    # (elongation at v0 = 1, t = 0.5: at its high activity 3.0 the fixed step 0.0025 of the
+    # reference does not converge; its cells are driven at up to 50 length units per time)
+    c["elongation_16"] = dict(params=dense[:-3] + ["run.t_end=0.5", "output.dt=0.05", "run.seed=3",
+                                                   "physics.v0=1.0", "model.name=\"elongation\""], obs="cells")
+    c["polar_16"] = dict(params=dense + ["physics.v0=3.6", "model.name=\"polar\"", "polar.init_magnitude=1"],
+                         obs="cells")
+    c["nematic_16"] = dict(params=dense + ["physics.v0=30", "model.name=\"nematic\"", "nematic.init_magnitude=1"],
+                           obs="cells")
     wall = os.path.join(workdir, "wall.csv")
     cells_csv(wall, [(10, 10, 2.8, 0.0)])
     c["circle_wall"] = dict(params=["domain.lx=20", "domain.ly=20", "numerics.patch_size=80", "init.n_cells=1",
@@ -80,6 +88,10 @@ def cases(workdir):
                                     "init.relax_time=0", "random.D_r=0", "run.t_end=3", "output.dt=0.1",
                                     "physics.v0=2.4", "domain.confinement=\"circle\"", "confinement.radius=8"],
                         obs="cells")
+    # The time integration is measured on the conserved model as written (no area
+    # term), so that the references stay valid whatever the model's defaults.
+    for case in c.values():
+        case["params"] = case["params"] + ["physics.Ar=0"]
     return c
 
 
@@ -90,8 +102,10 @@ RUNS = {
     "ref/2": ["numerics.scheme=\"implicit\"", "numerics.adaptive=false", "numerics.tau=0.00125",
               "numerics.iteration_tol=1e-9", "numerics.max_iterations=400"],
     "implicit default": ["numerics.scheme=\"implicit\""],
-    "implicit tol*3": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.1", "numerics.iteration_tol=1e-3"],
-    "implicit tol/3": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.01", "numerics.iteration_tol=1e-4"],
+    "error_tol 0.3": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.3"],
+    "error_tol 0.03": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.03"],
+    "error_tol 0.01": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.01", "numerics.iteration_tol=1e-4"],
+    "anderson cell": ["numerics.scheme=\"implicit\"", "numerics.anderson=\"cell\""],
     "stabilized 1e-3": ["numerics.scheme=\"stabilized\"", "numerics.tau=0.001"],
     "stabilized 1e-4": ["numerics.scheme=\"stabilized\"", "numerics.tau=0.0001"],
 }
@@ -148,7 +162,9 @@ def main():
     ap.add_argument("--json", default="")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--reuse", action="store_true",
-                    help="reuse a run's trajectory when its folder holds one made with the same parameters")
+                    help="reuse a reference run (ref, ref/2) whose folder holds a trajectory made with the same "
+                         "parameters (a converged fixed step does not depend on the solver's other defaults; other "
+                         "runs are always run again)")
     ap.add_argument("--run", action="append", default=[], metavar="NAME:KEY=V;KEY=V",
                     help="an extra run, e.g. 'depth 10:numerics.anderson_depth=10' (repeatable)")
     a = ap.parse_args()
@@ -176,7 +192,7 @@ def main():
             stamp = os.path.join(out, "accuracy-params.json")
             traj = os.path.join(out, "trajectory.h5")
             reused = False
-            if a.reuse and os.path.exists(traj) and os.path.exists(stamp):
+            if a.reuse and rname.startswith("ref") and os.path.exists(traj) and os.path.exists(stamp):
                 with open(stamp) as f:
                     st = json.load(f)
                 reused = st.get("params") == params
