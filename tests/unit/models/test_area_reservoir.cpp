@@ -21,7 +21,7 @@ struct HeadOn {
 
 HeadOn head_on(int patch, const std::string& ar) {
   std::vector<std::string> set = {"domain.lx=24", "domain.ly=24", fmt::format("numerics.patch_size={}", patch),
-                                  "init.n_cells=2", "init.relax_time=0", "random.D_r=0", "physics.v0=2.4",
+                                  "init.n_cells=2", "init.radius=2.8", "init.relax_time=0", "random.D_r=0", "physics.v0=2.4",
                                   "run.t_end=1.5"};
   if (!ar.empty()) set.push_back("physics.Ar=" + ar);
   const auto p = io::load_params(solver::solver_parameters(), "", set);  // defaults otherwise
