@@ -198,8 +198,20 @@ def _read_phase_fields(path, frame):
         with h5py.File(path, "r", swmr=True) as f:
             g = f["grid"].attrs
             grid = (int(g["nx"]), int(g["ny"]), float(g["h"]), bool(g["periodic"]))
-            phi = f["frames/phi"][frame]
-            off = f["frames/offset"][frame]
+            fr = f["frames"]
+            off = fr["offset"][frame]
+            if "phi" in fr:  # full level sets
+                phi = fr["phi"][frame]
+            else:  # compact level sets (docs/file-format.md): box values on the far field
+                L = int(f["cells"].attrs["patch_size"])
+                n = int(fr["box"].shape[1])
+                phi = np.empty((n, L, L), dtype=np.float32)
+                for i in range(n):
+                    a0, b0, w, hh = (int(v) for v in fr["box"][frame, i])
+                    st = int(fr["start"][frame, i])
+                    phi[i] = fr["phi_far"][frame, i]
+                    q = fr["phi_values"][st:st + w * hh].reshape(hh, w)
+                    phi[i, b0:b0 + hh, a0:a0 + w] = q * fr["phi_quantum"][frame, i]
     except (OSError, KeyError, IndexError, ValueError) as exc:
         return None, f"cannot read {path}: {exc}"
     return (grid, phi, off), None
