@@ -34,6 +34,11 @@ class FieldModel : public ActivityModel {
 // scalars are the phi-weighted means of the two fields.
 class TwoFieldModel : public FieldModel {
  public:
+  // Declares <prefix>.init ("direction" | "noise") and <prefix>.init_magnitude,
+  // the initial values read by the constructor; `direction` says what the
+  // "direction" mode makes of the cell's theta, `what` names the field(s).
+  static void declare_init(io::ParamRegistry& r, const std::string& prefix, const std::string& what,
+                           const std::string& direction);
   std::vector<double> scalar_values(const CellView& c) const override;
   void init_cell(int i, CellState& cell, const ModelContext& ctx) const override;
   void implicit_fields(const CellView& c, const std::vector<Field>& base, double te,

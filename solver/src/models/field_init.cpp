@@ -36,6 +36,14 @@ void init_two_fields(int i, CellState& cell, const ModelContext& ctx, const std:
 
 }  // namespace
 
+void TwoFieldModel::declare_init(io::ParamRegistry& r, const std::string& prefix, const std::string& what,
+                                 const std::string& direction) {
+  r.text(prefix + ".init", "direction", {"direction", "noise"},
+         "initial " + what + ": direction = " + direction + "; noise = N(0,1) per point")
+      .real(prefix + ".init_magnitude", 0.1, 0.0, 1e3, "1",
+            "scale of the initial " + what + " (times the cell weight (1 + phi)/2)");
+}
+
 TwoFieldModel::TwoFieldModel(const io::Params& p, const SimConfig& cfg, const std::string& prefix, double elastic,
                              double angle_factor)
     : tau_(cfg.tau),

@@ -129,11 +129,8 @@ ModelEntry nematic_entry() {
             r.real("nematic.Ne", 1.0, 1e-8, 1e8, "1", "elastic parameter Ne (weights F_Q by 1/Ne)")
                 .real("nematic.c_n", 1.0, 0.0, 1e8, "1", "c_n: tr Q^2 = phi inside, Q = 0 outside")
                 .real("nematic.gamma", 0.1, -1e8, 1e8, "1",
-                      "gamma: anchoring at the boundary (gamma > 0: director tangential)")
-                .text("nematic.init", "direction", {"direction", "noise"},
-                      "initial Q: direction = uniform director along the cell's theta; noise = N(0,1) per point")
-                .real("nematic.init_magnitude", 0.1, 0.0, 1e3, "1",
-                      "scale of the initial (q1, q2) (times the cell weight (1 + phi)/2)");
+                      "gamma: anchoring at the boundary (gamma > 0: director tangential)");
+            TwoFieldModel::declare_init(r, "nematic", "(q1, q2)", "uniform director along the cell's theta");
           },
           [](const io::Params& p, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
             return std::make_unique<NematicModel>(p, cfg);

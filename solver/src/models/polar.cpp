@@ -116,11 +116,8 @@ ModelEntry polar_entry() {
             r.real("polar.Pa", 1.0, 1e-8, 1e8, "1", "elastic parameter Pa (weights F_P by 1/Pa)")
                 .real("polar.c_p", 1.0, 0.0, 1e8, "1", "c_p: |P| = 1 inside (phi = 1), P = 0 outside")
                 .real("polar.beta", 0.01, -1e8, 1e8, "1/length",
-                      "beta: anchoring of P to grad phi at the boundary (beta > 0: P points outward)")
-                .text("polar.init", "direction", {"direction", "noise"},
-                      "initial P: direction = uniform along the cell's theta; noise = N(0,1) per point")
-                .real("polar.init_magnitude", 0.1, 0.0, 1e3, "1",
-                      "scale of the initial P (times the cell weight (1 + phi)/2)");
+                      "beta: anchoring of P to grad phi at the boundary (beta > 0: P points outward)");
+            TwoFieldModel::declare_init(r, "polar", "P", "uniform along the cell's theta");
           },
           [](const io::Params& p, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
             return std::make_unique<PolarModel>(p, cfg);
