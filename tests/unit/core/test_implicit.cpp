@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "cellfield/solver/rng.hpp"
 #include "sim_helpers.hpp"
@@ -93,9 +94,11 @@ TEST(Implicit, EnergyDoesNotIncreaseWithoutActivity) {
     if (set.size() == 4) {
       EXPECT_EQ(increases, 0) << "largest relative increase " << worst << " in " << steps << " steps";
     } else {
-      // Solved to the control's iteration tolerance (3e-4, 1e-3) with variable
-      // BDF2 steps, the energy is not monotone to round-off: measured increases
-      // up to 1.2e-6 (default) and 3.7e-5 (looser) of |F| in a step.
+      // Solved to the control's iteration tolerance (1e-3, 3e-4) with variable
+      // BDF2 steps, the energy is not monotone to round-off (docs/numerics.md
+      // gives the measured largest increases).
+      std::printf("adaptive (%s): %d increases in %d steps, largest %.3g of |F|\n",
+                  set.empty() ? "default" : "error_tol 0.1, iteration_tol 1e-3", increases, steps, worst);
       EXPECT_LT(worst, 1e-4) << increases << " increases in " << steps << " steps";
     }
     EXPECT_LT(e, e0 - 1e-3 * std::abs(e0));  // and it did relax
