@@ -78,6 +78,9 @@ io::ParamRegistry solver_parameters() {
             "(overlapped interfaces never separate); disc: plain discs")
       .real("init.gap", 0.3, 0.0, 1e6, "length", "init.shape = clipped: least distance between the phi = 0 lines of two "
             "neighbouring cells at the start")
+      .text("init.area_target", "start", {"start", "disc"},
+            "target area of the area constraint (physics.Ar): start = the cell's area as created (clipped); disc = "
+            "the uncut disc's, so that the cells fill init.packing of the box (slow: docs/models.md)")
       .real("init.relax_time", 2.0, 0.0, 1e6, "time", "passive relaxation (v0 = 0) before t = 0")
       .real("output.dt", 1.0, 0.0, 1e9, "time", "interval between trajectory frames")
       .real("output.checkpoint_dt", 50.0, 0.0, 1e9, "time", "interval between checkpoints (0 = only at the end)")
@@ -200,6 +203,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.jitter = p.real("init.jitter");
   c.clip_discs = p.text("init.shape") == "clipped";
   c.init_gap = p.real("init.gap");
+  c.area_target_disc = p.text("init.area_target") == "disc";
   c.relax_time = p.real("init.relax_time");
   c.radius = p.real("init.radius");
 

@@ -1,4 +1,5 @@
 #include "cellfield/solver/initial_conditions.hpp"
+#include "terms/area.hpp"
 
 #include <fmt/format.h>
 
@@ -285,6 +286,10 @@ std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const 
       cuts.push_back({dx / dist, dy / dist, dist / 2});
     }
     cells.push_back(profile_cell(d, cfg, cuts));
+    // init.area_target = disc: the area constraint's target is the uncut disc's
+    // smooth area, the packing's share of the box (docs/models.md, "Area");
+    // otherwise it is set from the cell as created.
+    if (cfg.area_target_disc && !cuts.empty()) cells.back().area0 = smooth_area(profile_cell(d, cfg, {}).patch.phi, cfg.grid.h);
   }
   return cells;
 }

@@ -9,7 +9,9 @@
 
 #include <cmath>
 
+#include "cellfield/solver/initial_conditions.hpp"
 #include "model_helpers.hpp"
+#include "terms/area.hpp"
 
 using namespace cellfield;
 
@@ -56,4 +58,33 @@ TEST(AreaReservoir, DefaultKeepsTheAreaWhateverThePatch) {
   const HeadOn bare = head_on(160, "0");
   std::printf("Ar = 0: d_min %.4f, worst area change %.4f\n", bare.d_min, bare.worst_area_change);
   EXPECT_GT(bare.worst_area_change, 0.10);  // measured 0.216
+}
+
+TEST(AreaReservoir, ClippedCellsTargetTheirDiscsArea) {
+  // init.area_target = disc: the target of a clipped lattice cell is its uncut
+  // disc's smooth area (about pi r^2), the packing's share of the box; "start"
+  // (default) keeps the clipped cell's own area.
+  for (const std::string target : {"disc", "start"}) {
+    const auto p = io::load_params(solver::solver_parameters(), "",
+                                   {"domain.lx=24", "domain.ly=24", "numerics.patch_size=96", "init.n_cells=9",
+                                    "init.packing=0.9", "init.relax_time=0", "init.area_target=\"" + target + "\""});
+    const auto cfg = solver::SimConfig::from(p);
+    const auto discs = solver::initial_discs(cfg);
+    solver::Simulation sim(p, solver::make_initial_cells(discs, cfg));
+    double sum0 = 0;
+    for (int i = 0; i < sim.n_cells(); ++i) {
+      const auto& c = sim.cells()[i];
+      const double clipped = solver::smooth_area(c.patch.phi, cfg.grid.h), disc = M_PI * discs[i].r * discs[i].r;
+      if (target == "disc") {
+        EXPECT_NEAR(c.area0, disc, 0.01 * disc) << "cell " << i;
+        EXPECT_GT(c.area0, clipped * 1.01) << "cell " << i;  // the clip took more than 1 %
+      } else {
+        EXPECT_DOUBLE_EQ(c.area0, clipped) << "cell " << i;
+      }
+      sum0 += c.area0;
+    }
+    if (target == "disc") {
+      EXPECT_NEAR(sum0 / (24.0 * 24.0), 0.9, 0.009);  // the packing
+    }
+  }
 }

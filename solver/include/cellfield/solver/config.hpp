@@ -71,6 +71,7 @@ struct SimConfig {
   double jitter = 0.1;
   bool clip_discs = true;  // init.shape = clipped
   double init_gap = 0.3;   // init.gap
+  bool area_target_disc = false;  // init.area_target = disc: the area constraint's target is the uncut disc's
   double relax_time = 2.0;
   double radius = 0.0;      // derived from packing unless set
   Confinement confinement;  // none unless domain.confinement is set
