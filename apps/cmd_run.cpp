@@ -21,6 +21,7 @@ struct RunArgs {
   bool force = false;
   bool help_params = false;
   bool quiet = false;
+  bool strict = false;
   int threads = 0;
   long stop_after = -1;
   std::string max_memory;
@@ -37,6 +38,9 @@ void register_run(CLI::App& app) {
   cmd->add_flag("--force", args->force, "replace an existing OUT/trajectory.h5 (a fresh run refuses otherwise)");
   cmd->add_flag("--help-params", args->help_params, "list every parameter with default, range, unit");
   cmd->add_flag("-q,--quiet", args->quiet, "no progress lines");
+  cmd->add_flag("--strict", args->strict,
+                "a key that is set but not used (it does not apply to the chosen model, scheme, confinement or "
+                "initial condition, or it is retired) is an error, not a warning");
   cmd->add_option("-j,--threads", args->threads, "OpenMP threads (default: all cores)");
   cmd->add_option("--stop-after-steps", args->stop_after, "stop after this many steps (checkpoint written)");
   cmd->add_option("--max-memory", args->max_memory,
@@ -50,6 +54,7 @@ void register_run(CLI::App& app) {
     }
     if (args->threads > 0) omp_set_num_threads(args->threads);
     const auto params = io::load_params(reg, args->config, args->set);
+    io::report_unused(params, args->strict);
     solver::RunOptions opts;
     opts.out_dir = args->out;
     opts.resume = args->resume;

@@ -343,6 +343,32 @@ ParamRegistry& ParamRegistry::text(const std::string& key, const std::string& de
   return *this;
 }
 
+ParamRegistry& ParamRegistry::when(const std::string& key, std::vector<std::string> values) {
+  if (specs_.empty()) throw Error("internal: when() before any declaration", ExitCode::internal);
+  applies_when(specs_.back().key, key, std::move(values));
+  return *this;
+}
+
+void ParamRegistry::applies_when(const std::string& of, const std::string& key, std::vector<std::string> values) {
+  const ParamSpec* cond = find(key);
+  if (!cond || cond->type != ParamType::String)
+    throw Error("internal: condition of '" + of + "' on '" + key + "', not a declared string key", ExitCode::internal);
+  for (auto& s : specs_)
+    if (s.key == of) {
+      s.when_key = key;
+      s.when_values = std::move(values);
+      return;
+    }
+  throw Error("internal: parameter '" + of + "' was never declared", ExitCode::internal);
+}
+
+ParamRegistry& ParamRegistry::retire(const std::string& why) {
+  if (specs_.empty()) throw Error("internal: retire() before any declaration", ExitCode::internal);
+  specs_.back().retired = true;
+  specs_.back().doc = why;
+  return *this;
+}
+
 void ParamRegistry::add(ParamSpec spec) {
   if (find(spec.key)) throw Error("internal: parameter '" + spec.key + "' declared twice", ExitCode::internal);
   specs_.push_back(std::move(spec));
@@ -367,14 +393,36 @@ std::string ParamRegistry::help() const {
       for (const auto& c : s->choices) range += (range.empty() ? "{" : "|") + c;
       range += "}";
     }
+    std::string doc = s->retired ? "retired, ignored: " + s->doc : s->doc;
+    if (!s->when_key.empty()) {
+      std::string vals;
+      for (const auto& v : s->when_values) vals += (vals.empty() ? "" : "|") + v;
+      doc += fmt::format(" (only with {} = {})", s->when_key, vals);
+    }
     out += fmt::format("{:<28} {:<8} default {:<12} {:<22} {:<10} {}\n", s->key, type_name(s->type),
-                       format_value(s->def), range, s->unit.empty() ? "" : "[" + s->unit + "]", s->doc);
+                       format_value(s->def), range, s->unit.empty() ? "" : "[" + s->unit + "]", doc);
   }
   return out;
 }
 
-Params::Params(const ParamRegistry& reg, std::map<std::string, ParamValue> values, std::string source)
-    : values_(std::move(values)), source_(std::move(source)) {}
+Params::Params(const ParamRegistry& reg, std::map<std::string, ParamValue> values, std::string source,
+               std::vector<UnusedKey> unused)
+    : values_(std::move(values)), source_(std::move(source)), unused_(std::move(unused)) {}
+
+void report_unused(const std::vector<UnusedKey>& unused, const std::string& source, bool strict) {
+  if (unused.empty()) return;
+  if (strict) {
+    std::string list;
+    for (const auto& u : unused) list += fmt::format("{}'{}' ({})", list.empty() ? "" : "; ", u.key, u.reason);
+    if (unused.size() == 1)
+      throw Error(fmt::format("{}: key {} is not used (--strict)", unused.front().origin, list));
+    throw Error(fmt::format("{}: {} keys are not used (--strict): {}", source, unused.size(), list));
+  }
+  for (const auto& u : unused)
+    fmt::print(stderr, "cellfield: warning: {}: key '{}' is not used: {}\n", u.origin, u.key, u.reason);
+}
+
+void report_unused(const Params& p, bool strict) { report_unused(p.unused(), p.source(), strict); }
 
 const ParamValue& Params::get(const std::string& key) const {
   auto it = values_.find(key);
@@ -409,7 +457,8 @@ std::string Params::to_toml() const {
 Params parse_params(const ParamRegistry& reg, const std::string& toml_text, const std::string& source,
                     const std::vector<std::string>& overrides) {
   std::map<std::string, ParamValue> values;
-  for (const auto& s : reg.specs()) values[s.key] = s.def;
+  for (const auto& s : reg.specs())
+    if (!s.retired) values[s.key] = s.def;
 
   std::vector<std::pair<std::string, toml::value>> entries;
   if (!toml_text.empty()) {
@@ -445,9 +494,39 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
     if (!spec) throw Error(fmt::format("{}: unknown key '{}'{}", origin, key, edit_hint(reg, key)));
     ParamValue val = convert(*spec, v, origin);
     check_range(*spec, val, origin);
-    values[key] = std::move(val);
+    if (!spec->retired) values[key] = std::move(val);
   }
-  return Params(reg, std::move(values), source);
+  // Keys set that do nothing here, each once (the last place that set it).
+  std::vector<UnusedKey> unused;
+  for (std::size_t i = entries.size(); i-- > 0;) {
+    const std::string& key = entries[i].first;
+    bool later = false;
+    for (const auto& u : unused) later = later || u.key == key;
+    if (later) continue;
+    const ParamSpec* spec = reg.find(key);
+    if (spec->retired) {
+      unused.push_back({key, where[i].second, spec->doc});
+    } else if (!spec->when_key.empty()) {
+      const std::string& now = std::get<std::string>(values.at(spec->when_key));
+      if (std::find(spec->when_values.begin(), spec->when_values.end(), now) == spec->when_values.end()) {
+        std::string vals;
+        for (std::size_t k = 0; k < spec->when_values.size(); ++k)
+          vals += (k == 0 ? "" : k + 1 == spec->when_values.size() ? " or " : ", ") +
+                  format_value(spec->when_values[k]);
+        unused.push_back({key, where[i].second,
+                          fmt::format("it applies only when {} is {} (it is {})", spec->when_key, vals,
+                                      format_value(now))});
+      }
+    }
+  }
+  // The file's keys by name (a TOML table has no order), then the --set ones as given.
+  std::reverse(unused.begin(), unused.end());
+  const auto from_set = [](const UnusedKey& u) { return u.origin.rfind("--set ", 0) == 0; };
+  std::stable_sort(unused.begin(), unused.end(), [&](const UnusedKey& a, const UnusedKey& b) {
+    if (from_set(a) != from_set(b)) return !from_set(a);
+    return !from_set(a) && a.key < b.key;
+  });
+  return Params(reg, std::move(values), source, std::move(unused));
 }
 
 void check_toml_text(const std::string& text, const std::string& source, bool allow_empty_arrays) {

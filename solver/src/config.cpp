@@ -18,13 +18,18 @@ io::ParamRegistry solver_parameters() {
       .real("domain.lx", 100.0, 1e-3, 1e6, "length", "box width")
       .real("domain.ly", 100.0, 1e-3, 1e6, "length", "box height")
       .text("domain.boundary", "periodic", {"periodic"}, "boundary condition of the box")
+      .retire("the box is always periodic; the key only had the value \"periodic\" and was never read")
       .text("domain.confinement", "none", {"none", "circle", "square", "mask"},
             "wall around the cells (energy F_CO): circle (2-norm), square (max-norm) or a mask image")
       .real("confinement.center_x", -1.0, -1.0, 1e6, "length", "wall centre x (-1 = box centre)")
+      .when("domain.confinement", {"circle", "square"})
       .real("confinement.center_y", -1.0, -1.0, 1e6, "length", "wall centre y (-1 = box centre)")
+      .when("domain.confinement", {"circle", "square"})
       .real("confinement.radius", 0.0, 0.0, 1e6, "length",
             "circle radius or square half side (0 = half the shorter box side)")
+      .when("domain.confinement", {"circle", "square"})
       .text("confinement.mask", "", {}, "mask image (TIFF/PNG, inside = nonzero) stretched over the box")
+      .when("domain.confinement", {"mask"})
       .real("numerics.h", 0.15, 1e-4, 10.0, "length", "grid spacing (default = eps: the interface spans ~4 points)")
       .real("numerics.tau", 0.05, 1e-7, 10.0, "time",
             "time step of the stabilized and linearized schemes; the implicit scheme's largest step (its fixed "
@@ -83,8 +88,38 @@ io::ParamRegistry solver_parameters() {
       .integer("output.compression", 4, 0, 9, "1", "deflate level of the phase-field patches (0 = none)")
       .text("model.name", "random", {}, "activity model (see docs/models.md)");
   (void)inf;
-  for (const auto& m : model_registry()) m.declare(r);
+  // A model's own keys apply to that model only.
+  for (const auto& m : model_registry()) {
+    const std::size_t first = r.specs().size();
+    m.declare(r);
+    std::vector<std::string> own;
+    for (std::size_t k = first; k < r.specs().size(); ++k) own.push_back(r.specs()[k].key);
+    for (const auto& k : own) r.applies_when(k, "model.name", {m.name});
+  }
+  // Keys that apply to one choice only: set under another, they are reported
+  // as unused (docs/models.md, "Parameters that do not apply").
+  for (const char* k : {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol",
+                        "numerics.iteration_tol", "numerics.max_iterations", "numerics.anderson_depth",
+                        "numerics.anderson"})
+    r.applies_when(k, "numerics.scheme", {"implicit"});
+  for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
+    r.applies_when(k, "numerics.scheme", {"linearized"});
+  r.applies_when("physics.Co", "domain.confinement", {"circle", "square", "mask"});
+  r.applies_when("init.file", "init.method", {"file"});
+  r.applies_when("init.jitter", "init.method", {"lattice"});
+  r.applies_when("init.gap", "init.shape", {"clipped"});
   return r;
+}
+
+ParamDifference resume_difference(const io::Params& now, const std::string& saved_toml, const std::string& source) {
+  const io::Params saved = io::parse_params(solver_parameters(), saved_toml, source);
+  for (const auto& [k, v] : now.values()) {
+    if (k == "run.t_end") continue;
+    const auto it = saved.values().find(k);
+    if (it == saved.values().end() || !(it->second == v))
+      return {k, io::format_value(v), it == saved.values().end() ? "(absent)" : io::format_value(it->second)};
+  }
+  return {};
 }
 
 namespace {

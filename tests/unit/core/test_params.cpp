@@ -141,3 +141,55 @@ TEST(Params, TomlRoundTrip) {
   const auto q = io::parse_params(registry(), p.to_toml(), "b");
   EXPECT_EQ(p.values(), q.values());
 }
+
+// A key declared for one choice of another key (ParamSpec::when_key) is
+// reported as unused when set under another choice, with where it was set.
+TEST(Params, KeysThatDoNotApplyAreReportedAsUnused) {
+  io::ParamRegistry r = registry();
+  r.real("polar.Pa", 1.0, 1e-8, 1e8, "1", "elastic parameter").when("model.name", {"polar"});
+  r.real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number");
+  const auto p = io::parse_params(r, "[polar]\nPa = 2.0\n[physics]\nCa = 0.5\n", "cfg.toml", {"physics.Co=0.01"});
+  ASSERT_EQ(p.unused().size(), 1u);
+  EXPECT_EQ(p.unused()[0].key, "polar.Pa");
+  EXPECT_EQ(p.unused()[0].origin, "cfg.toml");
+  EXPECT_EQ(p.unused()[0].reason, "it applies only when model.name is \"polar\" (it is \"random\")");
+  EXPECT_EQ(p.real("polar.Pa"), 2.0);  // still resolved and stored with the run
+  // Under the model it belongs to, nothing is unused; a --set is named as such.
+  EXPECT_TRUE(io::parse_params(r, "polar.Pa = 2.0\nmodel.name = \"polar\"\n", "cfg.toml").unused().empty());
+  const auto q = io::parse_params(r, "", "cfg.toml", {"polar.Pa=3"});
+  ASSERT_EQ(q.unused().size(), 1u);
+  EXPECT_EQ(q.unused()[0].origin, "--set polar.Pa");
+  // Defaults are never reported; the strict report is one error naming the key.
+  EXPECT_TRUE(io::parse_params(r, "", "cfg.toml").unused().empty());
+  try {
+    io::report_unused(p, /*strict=*/true);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::usage);
+    EXPECT_EQ(std::string(e.what()),
+              "cfg.toml: key 'polar.Pa' (it applies only when model.name is \"polar\" (it is \"random\")) is not "
+              "used (--strict)");
+  }
+}
+
+// A retired key still loads (old configs, the parameter blocks of old files)
+// with its old choices, has no value, and is reported as unused.
+TEST(Params, RetiredKeyLoadsAndIsReportedAsUnused) {
+  io::ParamRegistry r = registry();
+  r.text("domain.boundary", "periodic", {"periodic"}, "boundary").retire("the box is always periodic");
+  const auto p = io::parse_params(r, "[domain]\nboundary = \"periodic\"\n", "old.toml");
+  EXPECT_FALSE(p.has("domain.boundary"));
+  EXPECT_EQ(p.to_toml().find("boundary"), std::string::npos);
+  ASSERT_EQ(p.unused().size(), 1u);
+  EXPECT_EQ(p.unused()[0].key, "domain.boundary");
+  EXPECT_EQ(p.unused()[0].reason, "the box is always periodic");
+  EXPECT_NE(io::parse_params(r, "", "cfg.toml").to_toml().find("model"), std::string::npos);
+  // A value it never took is still refused.
+  try {
+    io::parse_params(r, "domain.boundary = \"open\"\n", "old.toml");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is not one of: periodic"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(r.help().find("retired, ignored: the box is always periodic"), std::string::npos);
+}

@@ -24,6 +24,22 @@ struct ParamSpec {
   std::vector<std::string> choices;                       // allowed strings (empty = any)
   std::string unit;                                       // "1" for dimensionless
   std::string doc;
+  // The key applies only when the string key `when_key` has one of
+  // `when_values` (e.g. polar.Pa only with model.name = "polar"); a key set
+  // where it does not apply is reported as unused (Params::unused).
+  std::string when_key;
+  std::vector<std::string> when_values;
+  // A retired key: still accepted (with its old type and choices) so that old
+  // configs and the parameter blocks of old files load, but it has no value in
+  // the resolved set, and setting it is reported as unused, `doc` saying why.
+  bool retired = false;
+};
+
+// A key that was set (in the file or with --set) but does nothing in this run.
+struct UnusedKey {
+  std::string key;
+  std::string origin;  // the config file, or "--set KEY"
+  std::string reason;  // e.g. "it applies only when model.name is \"polar\" (it is \"random\")"
 };
 
 class ParamRegistry {
@@ -37,6 +53,12 @@ class ParamRegistry {
   ParamRegistry& text(const std::string& key, const std::string& def,
                       std::vector<std::string> choices, const std::string& doc);
   void add(ParamSpec spec);
+  // The last declared key applies only when `key` (a string key) is one of `values`.
+  ParamRegistry& when(const std::string& key, std::vector<std::string> values);
+  // The same for an already declared key `of`.
+  void applies_when(const std::string& of, const std::string& key, std::vector<std::string> values);
+  // The last declared key is retired: accepted, ignored, reported as unused with `why`.
+  ParamRegistry& retire(const std::string& why);
 
   const ParamSpec* find(const std::string& key) const;
   const std::vector<ParamSpec>& specs() const { return specs_; }
@@ -51,13 +73,18 @@ class ParamRegistry {
 class Params {
  public:
   Params() = default;
-  Params(const ParamRegistry& reg, std::map<std::string, ParamValue> values, std::string source);
+  Params(const ParamRegistry& reg, std::map<std::string, ParamValue> values, std::string source,
+         std::vector<UnusedKey> unused = {});
 
   double real(const std::string& key) const;
   long integer(const std::string& key) const;
   bool flag(const std::string& key) const;
   const std::string& text(const std::string& key) const;
   bool has(const std::string& key) const { return values_.count(key) != 0; }
+  // The keys set in the file or with --set that do nothing here: retired keys
+  // and keys whose condition (ParamSpec::when_key) does not hold. In the
+  // order they were set.
+  const std::vector<UnusedKey>& unused() const { return unused_; }
 
   const std::map<std::string, ParamValue>& values() const { return values_; }
   const std::string& source() const { return source_; }
@@ -70,7 +97,15 @@ class Params {
   const ParamValue& get(const std::string& key) const;
   std::map<std::string, ParamValue> values_;
   std::string source_;
+  std::vector<UnusedKey> unused_;
 };
+
+// Reports p.unused(): one warning line per key on stderr ("cellfield: warning:
+// ORIGIN: key 'K' is not used: REASON"), or, when `strict`, a cellfield::Error
+// (exit 2) naming every such key.
+void report_unused(const Params& p, bool strict);
+// The same for a list of keys (`source` names them when there are several).
+void report_unused(const std::vector<UnusedKey>& unused, const std::string& source, bool strict);
 
 // Reads `path` (may be empty: defaults only), applies `overrides` ("key=value",
 // value in TOML syntax; bare words are taken as strings), validates every key

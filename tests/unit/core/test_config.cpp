@@ -1,0 +1,76 @@
+// The solver's parameter declarations (solver/src/config.cpp, docs/config.md):
+// a default-constructed SimConfig agrees with the declared defaults field by
+// field; every model's own keys apply to that model only; the configs shipped
+// in data/configs set no key that does not apply.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "cellfield/io/params.hpp"
+#include "cellfield/solver/config.hpp"
+#include "cellfield/solver/models.hpp"
+
+using namespace cellfield;
+
+TEST(Config, EveryDefaultOfSimConfigIsTheDeclaredOne) {
+  // The fields not compared in Implicit.SimConfigDefaultsAgreeWithTheDeclaredOnes.
+  const auto from = solver::SimConfig::from(io::load_params(solver::solver_parameters(), "", {}));
+  const solver::SimConfig def;
+  EXPECT_EQ(def.eps, from.eps);
+  EXPECT_EQ(def.Ca, from.Ca);
+  EXPECT_EQ(def.In, from.In);
+  EXPECT_EQ(def.v0, from.v0);
+  EXPECT_EQ(def.Ar, from.Ar);
+  EXPECT_EQ(def.interaction, from.interaction);
+  EXPECT_EQ(def.advection, from.advection);
+  EXPECT_EQ(def.krylov_tol, from.krylov_tol);
+  EXPECT_EQ(def.krylov_max_iter, from.krylov_max_iter);
+  EXPECT_EQ(def.model, from.model);
+  EXPECT_EQ(def.seed, from.seed);
+  EXPECT_EQ(def.compression, from.compression);
+  EXPECT_EQ(def.init, from.init);
+  EXPECT_EQ(def.init_file, from.init_file);
+  EXPECT_EQ(def.jitter, from.jitter);
+  EXPECT_EQ(def.clip_discs, from.clip_discs);
+  EXPECT_EQ(def.init_gap, from.init_gap);
+  EXPECT_EQ(def.confinement.kind, from.confinement.kind);
+  EXPECT_EQ(def.confinement.Co, from.confinement.Co);
+  EXPECT_EQ(def.confinement.mask, from.confinement.mask);
+  EXPECT_EQ(def.implicit.adaptive, from.implicit.adaptive);
+  EXPECT_EQ(def.implicit.tau_min, from.implicit.tau_min);
+  EXPECT_EQ(def.implicit.anderson_global, from.implicit.anderson_global);
+  EXPECT_EQ(def.implicit.shift, from.implicit.shift);
+}
+
+TEST(Config, ModelKeysApplyToTheirModelOnly) {
+  const auto reg = solver::solver_parameters();
+  int n = 0;
+  for (const auto& s : reg.specs()) {
+    for (const auto& m : solver::model_registry())
+      if (s.key.rfind(m.name + ".", 0) == 0) {
+        ++n;
+        EXPECT_EQ(s.when_key, "model.name") << s.key;
+        EXPECT_EQ(s.when_values, std::vector<std::string>{m.name}) << s.key;
+      }
+  }
+  EXPECT_GE(n, 4 * 1);  // every model declares at least one key
+  // Under another model each is reported; under its own, none.
+  const auto p = io::load_params(reg, "", {"model.name=random", "polar.Pa=2", "nematic.Ne=2", "random.D_r=0.2"});
+  ASSERT_EQ(p.unused().size(), 2u);
+  EXPECT_EQ(p.unused()[0].key, "polar.Pa");
+  EXPECT_EQ(p.unused()[1].key, "nematic.Ne");
+  EXPECT_FALSE(reg.find("domain.boundary") == nullptr);
+  EXPECT_TRUE(reg.find("domain.boundary")->retired);
+}
+
+TEST(Config, ShippedConfigsSetOnlyKeysThatApply) {
+  const auto reg = solver::solver_parameters();
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(CELLFIELD_SOURCE_DIR) + "/data/configs")) {
+    if (e.path().extension() != ".toml" || e.path().filename().string().rfind("sweep", 0) == 0) continue;
+    ++n;
+    const auto p = io::load_params(reg, e.path().string());
+    for (const auto& u : p.unused()) ADD_FAILURE() << e.path() << ": " << u.key << ": " << u.reason;
+  }
+  EXPECT_GT(n, 10);
+}
