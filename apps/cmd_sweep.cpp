@@ -1,7 +1,9 @@
 // `cellfield sweep SWEEP.toml --out DIR`: a grid of parameter values run as
 // child `cellfield run` processes (bounded parallelism), resumable, then
 // analysed with `cellfield analyze cells` into DIR/sweep.csv and a phase
-// diagram (docs/sweeps.md).
+// diagram (docs/sweeps.md). The sweep file's parsing and expansion are
+// io::parse_sweep / io::expand_sweep; the rule of resuming is
+// solver::resume_difference, the same as `run --resume`'s.
 //
 // Resumability rests on the run's own checkpoints: a run whose checkpoint is at
 // its final step is finished and skipped; one with an earlier checkpoint is
@@ -33,12 +35,12 @@
 #include <sstream>
 #include <string>
 #include <thread>
-#include <toml.hpp>
 #include <vector>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/folder_lock.hpp"
 #include "cellfield/io/params.hpp"
+#include "cellfield/io/sweep.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/config.hpp"
@@ -61,173 +63,11 @@ struct SweepArgs {
   bool print_commands = false;
   bool no_analysis = false;
   bool no_figures = false;
+  bool strict = false;
 };
 
-struct Axis {
-  std::string key;
-  std::vector<io::ParamValue> values;
-};
-
-// The sweep file, parsed and checked (docs/sweeps.md).
-struct SweepSpec {
-  fs::path file;
-  fs::path base;                   // absolute; empty = defaults only
-  std::vector<std::string> set;    // overrides common to every run
-  std::vector<Axis> axes;
-  std::vector<std::string> analysis_args;
-  int threads = 1;
-  int jobs = 0;
-};
-
-struct RunSpec {
-  std::string name;
-  std::vector<io::ParamValue> values;  // one per axis
-  std::vector<std::string> overrides;  // spec.set, then key=value per axis
-  io::Params params;
-  double t_end = 0;  // run.t_end (the implicit scheme's steps vary, so a run is done by its time)
-};
-
-[[noreturn]] void fail(const SweepSpec& s, const std::string& what) {
-  throw Error(fmt::format("{}: {}", s.file.string(), what));
-}
-
-io::ParamValue to_param(const toml::value& v, const SweepSpec& s, const std::string& where) {
-  if (v.is_boolean()) return v.as_boolean();
-  if (v.is_integer()) return long(v.as_integer());
-  if (v.is_floating()) return double(v.as_floating());
-  if (v.is_string()) return std::string(v.as_string());
-  fail(s, fmt::format("{}: values must be numbers, booleans or strings", where));
-}
-
-std::vector<std::string> string_array(const toml::value& v, const SweepSpec& s,
-                                      const std::string& key) {
-  if (!v.is_array()) fail(s, fmt::format("'{}' must be an array of strings", key));
-  std::vector<std::string> out;
-  for (const auto& e : v.as_array()) {
-    if (!e.is_string()) fail(s, fmt::format("'{}' must be an array of strings", key));
-    out.push_back(e.as_string());
-  }
-  return out;
-}
-
-SweepSpec parse_sweep(const std::string& path) {
-  SweepSpec s;
-  s.file = path;
-  if (!fs::exists(path)) throw Error(fmt::format("{}: cannot open sweep file", path));
-  toml::value doc;
-  try {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(fmt::format("{}: cannot open sweep file", path));
-    std::ostringstream text;
-    text << in.rdbuf();
-    // What toml11 cannot take safely; `args = []` is allowed here (so toml11's
-    // crash on `x = []` followed by `x.y = ...` remains, docs/fuzzing.md).
-    io::check_toml_text(text.str(), path, /*allow_empty_arrays=*/true);
-    std::istringstream is(text.str());
-    doc = toml::parse(is, path);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw Error(fmt::format("{}: malformed TOML: {}", path, e.what()));
-  }
-  const fs::path dir = fs::absolute(fs::path(path)).parent_path();
-  for (const auto& [key, v] : doc.as_table()) {
-    if (key == "base") {
-      if (!v.is_string()) fail(s, "'base' must be a string (a config file)");
-      const fs::path b = std::string(v.as_string());
-      s.base = b.is_absolute() ? b : dir / b;
-      if (!fs::exists(s.base)) fail(s, fmt::format("base config '{}' not found", s.base.string()));
-    } else if (key == "set") {
-      s.set = string_array(v, s, "set");
-    } else if (key == "threads" || key == "jobs") {
-      if (!v.is_integer() || v.as_integer() < 1) fail(s, fmt::format("'{}' must be a positive integer", key));
-      (key == "threads" ? s.threads : s.jobs) = int(v.as_integer());
-    } else if (key == "axis") {
-      if (!v.is_array()) fail(s, "'axis' must be an array of tables: [[axis]] key = ..., values = [...]");
-      for (const auto& a : v.as_array()) {
-        if (!a.is_table()) fail(s, "each [[axis]] must be a table with 'key' and 'values'");
-        Axis ax;
-        for (const auto& [k, e] : a.as_table()) {
-          if (k == "key" && e.is_string()) {
-            ax.key = e.as_string();
-          } else if (k == "values" && e.is_array()) {
-            for (const auto& x : e.as_array()) ax.values.push_back(to_param(x, s, "[[axis]] values"));
-          } else {
-            fail(s, fmt::format("[[axis]]: unknown or mistyped key '{}' (expected key = \"section.name\", "
-                                "values = [...])", k));
-          }
-        }
-        if (ax.key.empty()) fail(s, "an [[axis]] has no 'key'");
-        if (ax.values.empty()) fail(s, fmt::format("[[axis]] '{}' has no values", ax.key));
-        for (const Axis& o : s.axes)
-          if (o.key == ax.key) fail(s, fmt::format("[[axis]] '{}' appears twice", ax.key));
-        s.axes.push_back(std::move(ax));
-      }
-    } else if (key == "analysis") {
-      if (!v.is_table()) fail(s, "[analysis] must be a table");
-      for (const auto& [k, e] : v.as_table()) {
-        if (k != "args") fail(s, fmt::format("[analysis]: unknown key '{}' (expected args)", k));
-        s.analysis_args = string_array(e, s, "analysis.args");
-      }
-    } else {
-      fail(s, fmt::format("unknown key '{}' (expected base, set, threads, jobs, [[axis]], [analysis])",
-                          key));
-    }
-  }
-  if (s.axes.empty()) fail(s, "no [[axis]]: nothing to sweep");
-  return s;
-}
-
-// The part of a run's folder name for one value: numbers as written (shortest
-// form), strings with anything but [A-Za-z0-9.+-] replaced by '_'.
-std::string name_part(const io::ParamValue& v) {
-  std::string s = std::holds_alternative<std::string>(v) ? std::get<std::string>(v)
-                  : std::holds_alternative<double>(v)    ? fmt::format("{}", std::get<double>(v))
-                                                         : io::format_value(v);
-  for (char& c : s)
-    if (!(std::isalnum((unsigned char)c) || c == '.' || c == '-' || c == '+')) c = '_';
-  return s;
-}
-
-std::vector<RunSpec> expand(const SweepSpec& s) {
-  // Short axis names (the part after the last dot) unless two axes share one.
-  std::vector<std::string> label;
-  std::set<std::string> seen, dup;
-  for (const Axis& a : s.axes) {
-    const std::string l = a.key.substr(a.key.rfind('.') + 1);
-    if (!seen.insert(l).second) dup.insert(l);
-    label.push_back(l);
-  }
-  for (std::size_t i = 0; i < label.size(); ++i)
-    if (dup.count(label[i])) label[i] = s.axes[i].key;
-
-  const auto reg = solver::solver_parameters();
-  std::vector<RunSpec> runs;
-  std::vector<std::size_t> idx(s.axes.size(), 0);
-  while (true) {
-    RunSpec r;
-    r.overrides = s.set;
-    for (std::size_t i = 0; i < s.axes.size(); ++i) {
-      const io::ParamValue& v = s.axes[i].values[idx[i]];
-      r.values.push_back(v);
-      r.overrides.push_back(s.axes[i].key + "=" + io::format_value(v));
-      r.name += (i ? "_" : "") + label[i] + "=" + name_part(v);
-    }
-    // Every combination is validated before anything runs: a typo fails now.
-    try {
-      r.params = io::load_params(reg, s.base.string(), r.overrides);
-      r.t_end = solver::SimConfig::from(r.params).t_end;
-    } catch (const Error& e) {
-      throw Error(fmt::format("{}: run {}: {}", s.file.string(), r.name, e.what()), e.code());
-    }
-    runs.push_back(std::move(r));
-    // Odometer over the axes, the last one fastest.
-    std::size_t k = s.axes.size();
-    while (k > 0 && ++idx[k - 1] == s.axes[k - 1].values.size()) idx[--k] = 0;
-    if (k == 0) break;
-  }
-  return runs;
-}
+using io::SweepRun;
+using io::SweepSpec;
 
 enum class RunState { fresh, partial, finished };
 
@@ -236,26 +76,21 @@ struct RunStatus {
   double time = 0;  // of the checkpoint
 };
 
-// A run is finished when its checkpoint is at its final step. A checkpoint made
+// A run is finished when its checkpoint is at its final time. A checkpoint made
 // with other parameters (the sweep file was edited) is an error, not a resume.
-RunStatus run_status(const RunSpec& r, const fs::path& dir) {
+RunStatus run_status(const SweepRun& r, const fs::path& dir) {
   RunStatus st;
   const fs::path ckpt = dir / "checkpoint.h5";
   if (!fs::exists(ckpt) || !fs::exists(dir / "trajectory.h5")) return st;
   const io::Checkpoint cp = io::read_checkpoint(ckpt.string());
-  const io::Params saved = io::parse_params(solver::solver_parameters(), cp.params_toml, ckpt.string());
-  for (const auto& [k, v] : r.params.values()) {
-    if (k == "run.t_end") continue;
-    const auto it = saved.values().find(k);
-    if (it == saved.values().end() || !(it->second == v))
-      throw Error(fmt::format("{}: made with {} = {}, the sweep now asks for {}; remove the folder or "
-                              "use another --out",
-                              dir.string(), k,
-                              it == saved.values().end() ? "(absent)" : io::format_value(it->second),
-                              io::format_value(v)));
-  }
+  const solver::ParamDifference d = solver::resume_difference(r.params, cp.params_toml, ckpt.string());
+  if (!d.key.empty())
+    throw Error(fmt::format("{}: made with {} = {}, the sweep now asks for {}; remove the folder or use another --out",
+                            dir.string(), d.key, d.saved, d.now));
+  // The implicit scheme's steps vary, so a run is done by its time.
+  const double t_end = r.params.real("run.t_end");
   st.time = cp.time;
-  st.state = cp.time >= r.t_end * (1 - 1e-9) - 1e-12 ? RunState::finished : RunState::partial;
+  st.state = cp.time >= t_end * (1 - 1e-9) - 1e-12 ? RunState::finished : RunState::partial;
   return st;
 }
 
@@ -272,7 +107,7 @@ std::string self_exe() {
   return p.string();
 }
 
-std::vector<std::string> run_command(const std::string& exe, const SweepSpec& s, const RunSpec& r,
+std::vector<std::string> run_command(const std::string& exe, const SweepSpec& s, const SweepRun& r,
                                      const fs::path& dir, int threads, bool resume) {
   std::vector<std::string> argv = {exe, "run"};
   if (!s.base.empty()) argv.push_back(s.base.string());
@@ -389,8 +224,10 @@ io::TableValue table_value(const io::ParamValue& v) {
 void make_figure(const fs::path& out) { run_plot_script("sweep", out.string(), "sweep.csv is complete"); }
 
 void run(const SweepArgs& a) {
-  const SweepSpec spec = parse_sweep(a.file);
-  const std::vector<RunSpec> runs = expand(spec);
+  const SweepSpec spec = io::parse_sweep(a.file);
+  const std::vector<SweepRun> runs =
+      io::expand_sweep(spec, solver::solver_parameters(), [](const io::Params& p) { solver::SimConfig::from(p); });
+  io::report_unused(io::unused_in_every_run(runs), spec.file.string(), a.strict);
   const int threads = a.threads > 0 ? a.threads : spec.threads;
   const int hw = std::max(1, int(std::thread::hardware_concurrency()));
   const int jobs = a.jobs > 0 ? a.jobs : spec.jobs > 0 ? spec.jobs : std::max(1, hw / threads);
@@ -403,7 +240,7 @@ void run(const SweepArgs& a) {
   if (!a.print_commands) lock = std::make_unique<io::FolderLock>(out.string(), "sweep");
 
   std::vector<RunStatus> status;
-  for (const RunSpec& r : runs) status.push_back(run_status(r, out / "runs" / r.name));
+  for (const SweepRun& r : runs) status.push_back(run_status(r, out / "runs" / r.name));
 
   if (a.print_commands) {
     // The commands the sweep would run now: finished runs are left out,
@@ -428,14 +265,14 @@ void run(const SweepArgs& a) {
     j["set"] = spec.set;
     j["axes"] = nlohmann::json::array();
     const auto reg = solver::solver_parameters();
-    for (const Axis& ax : spec.axes) {
+    for (const io::SweepAxis& ax : spec.axes) {
       std::vector<std::string> vals;
       for (const auto& v : ax.values) vals.push_back(io::format_value(v));
       const io::ParamSpec* ps = reg.find(ax.key);
       j["axes"].push_back({{"key", ax.key}, {"unit", ps ? ps->unit : ""}, {"values", vals}});
     }
     j["runs"] = nlohmann::json::array();
-    for (const RunSpec& r : runs) j["runs"].push_back({{"name", r.name}, {"overrides", r.overrides}});
+    for (const SweepRun& r : runs) j["runs"].push_back({{"name", r.name}, {"overrides", r.overrides}});
     io::write_json(j, (out / "sweep.json").string());
   }
 
@@ -463,29 +300,47 @@ void run(const SweepArgs& a) {
   for (std::size_t t = 0; t < tasks.size(); ++t) ok[task_run[t]] = codes[t] == 0;
   if (a.no_analysis) return;
 
-  // Analysis of every finished run whose summary is missing or older than its trajectory.
+  // The analyses (cells, and defects for defect density and creation rate
+  // against the swept parameters) of every finished run whose summary is
+  // missing or older than its trajectory, each on its own.
   tasks.clear();
+  struct AnalysisTask {
+    std::size_t run;
+    bool defects;
+  };
+  std::vector<AnalysisTask> which;
+  auto stale = [](const fs::path& summary, const fs::path& traj) {
+    return !fs::exists(summary) || fs::last_write_time(summary) < fs::last_write_time(traj);
+  };
   for (std::size_t i = 0; i < runs.size(); ++i) {
     if (!ok[i]) continue;
     const fs::path dir = out / "runs" / runs[i].name;
-    const fs::path summary = dir / "cells" / "summary.json";
-    if (fs::exists(summary) && fs::last_write_time(summary) >= fs::last_write_time(dir / "trajectory.h5"))
-      continue;
-    std::vector<std::string> argv = {exe, "analyze", "cells", (dir / "trajectory.h5").string(),
-                                     "--out", (dir / "cells").string(), "--no-figures"};
-    argv.insert(argv.end(), spec.analysis_args.begin(), spec.analysis_args.end());
-    tasks.push_back({"analyze " + runs[i].name, argv, dir / "analyze.log", threads});
-    // Defects too, for defect density and creation rate against the swept parameters.
-    tasks.push_back({"analyze defects " + runs[i].name,
-                     {exe, "analyze", "defects", (dir / "trajectory.h5").string(), "--out",
-                      (dir / "defects").string(), "--no-figures"},
-                     dir / "analyze-defects.log",
-                     threads});
+    const fs::path traj = dir / "trajectory.h5";
+    if (stale(dir / "cells" / "summary.json", traj)) {
+      std::vector<std::string> argv = {exe, "analyze", "cells", traj.string(), "--out", (dir / "cells").string(),
+                                       "--no-figures"};
+      argv.insert(argv.end(), spec.analysis_args.begin(), spec.analysis_args.end());
+      tasks.push_back({"analyze " + runs[i].name, argv, dir / "analyze.log", threads});
+      which.push_back({i, false});
+    }
+    if (stale(dir / "defects" / "summary.json", traj)) {
+      tasks.push_back({"analyze defects " + runs[i].name,
+                       {exe, "analyze", "defects", traj.string(), "--out", (dir / "defects").string(),
+                        "--no-figures"},
+                       dir / "analyze-defects.log",
+                       threads});
+      which.push_back({i, true});
+    }
   }
+  // A failed analysis (non-zero exit code) leaves its run's columns empty, even
+  // where a summary of an earlier trajectory is still on disk.
   const std::vector<int> acodes = run_pool(tasks, jobs);
+  std::vector<int> cells_code(runs.size(), 0), defects_code(runs.size(), 0);
+  for (std::size_t t = 0; t < which.size(); ++t)
+    (which[t].defects ? defects_code : cells_code)[which[t].run] = acodes[t];
 
   std::vector<std::string> cols = {"name"};
-  for (const Axis& ax : spec.axes) cols.push_back(ax.key);
+  for (const io::SweepAxis& ax : spec.axes) cols.push_back(ax.key);
   for (const char* c : {"status", "t_end", "mu", "phase", "mean_q", "k_gamma", "k_gamma_low", "k_gamma_high",
                         "rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6",
                         "n_frames", "n_cells_used", "defect_density", "creation_rate", "mean_speed_plus",
@@ -496,8 +351,8 @@ void run(const SweepArgs& a) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const fs::path summary = out / "runs" / runs[i].name / "cells" / "summary.json";
     nlohmann::json s;
-    std::string st = ok[i] ? "ok" : "run_failed";
-    if (ok[i]) {
+    std::string st = !ok[i] ? "run_failed" : cells_code[i] != 0 ? "analysis_failed" : "ok";
+    if (st == "ok") {
       std::ifstream in(summary);
       try {
         if (in) in >> s;
@@ -506,7 +361,6 @@ void run(const SweepArgs& a) {
       }
       if (!s.is_object()) st = "analysis_failed";
     }
-    if (st != "ok") ++n_failed;
     std::vector<io::TableValue> row = {runs[i].name};
     for (const auto& v : runs[i].values) row.push_back(table_value(v));
     row.push_back(st);
@@ -524,7 +378,8 @@ void run(const SweepArgs& a) {
                           "n_frames", "n_cells_used"})
       row.push_back(json_number(s, k));
     nlohmann::json d;
-    if (ok[i]) {
+    if (ok[i] && defects_code[i] != 0 && st == "ok") st = "defects_failed";
+    if (ok[i] && defects_code[i] == 0) {
       std::ifstream din(out / "runs" / runs[i].name / "defects" / "summary.json");
       try {
         if (din) din >> d;
@@ -534,9 +389,10 @@ void run(const SweepArgs& a) {
     }
     for (const char* k : {"defect_density", "creation_rate", "mean_speed_plus", "mean_speed_minus"})
       row.push_back(json_number(d, k));
+    row[1 + spec.axes.size()] = st;
+    if (st != "ok") ++n_failed;
     table.add_row(std::move(row));
   }
-  (void)acodes;
   io::write_csv(table, (out / "sweep.csv").string());
   std::cout << fmt::format("sweep: {} runs, {} failed; wrote {}\n", runs.size(), n_failed,
                            (out / "sweep.csv").string());
@@ -566,6 +422,9 @@ void register_sweep(CLI::App& app) {
                 "(for Slurm arrays or GNU parallel)");
   cmd->add_flag("--no-analysis", a->no_analysis, "only run the simulations");
   cmd->add_flag("--no-figures", a->no_figures, "write sweep.csv but no phase diagram");
+  cmd->add_flag("--strict", a->strict,
+                "a key set in the sweep that no run uses (it does not apply to any run's model, scheme, "
+                "confinement or initial condition) is an error, not a warning");
   cmd->callback([a]() { run(*a); });
 }
 

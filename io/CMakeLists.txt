@@ -5,6 +5,8 @@ add_library(cellfield_io
   src/trajectory.cpp
   src/hdf5_util.cpp
   src/folder_lock.cpp
+  src/sweep.cpp
+  src/frame.cpp
 )
 include(${CMAKE_CURRENT_SOURCE_DIR}/image_sources.cmake OPTIONAL)
 target_sources(cellfield_io PRIVATE ${CELLFIELD_IO_IMAGE_SOURCES})

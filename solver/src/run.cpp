@@ -26,16 +26,10 @@ namespace {
 // Parameters of a resumed run must be those of the checkpoint, except the run
 // length, which may be extended.
 void check_resumable(const io::Params& now, const std::string& saved_toml, const std::string& cp_path) {
-  const auto reg = solver_parameters();
-  const io::Params saved = io::parse_params(reg, saved_toml, cp_path);
-  for (const auto& [k, v] : now.values()) {
-    if (k == "run.t_end") continue;
-    auto it = saved.values().find(k);
-    if (it == saved.values().end() || !(it->second == v))
-      throw Error(fmt::format("--resume: parameter '{}' = {} differs from the checkpoint's {} ({})", k,
-                              io::format_value(v),
-                              it == saved.values().end() ? "(absent)" : io::format_value(it->second), cp_path));
-  }
+  const ParamDifference d = resume_difference(now, saved_toml, cp_path);
+  if (!d.key.empty())
+    throw Error(fmt::format("--resume: parameter '{}' = {} differs from the checkpoint's {} ({})", d.key, d.now,
+                            d.saved, cp_path));
 }
 
 // The passive relaxation one step at a time, with a progress line every 2 s:

@@ -196,3 +196,66 @@ TEST(Sweep, RefusesARunMadeWithOtherParameters) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("output.dt"), std::string::npos) << r.output;
 }
+
+// An analysis that exits non-zero marks its run `analysis_failed` and makes
+// the sweep fail, even where a summary.json of an earlier pass is still on
+// disk (it belongs to another trajectory and is not read).
+TEST(Sweep, FailedAnalysisIsReportedNotReplacedByAnOldSummary) {
+  TempDir tmp;
+  const std::string axis = "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n";
+  const std::string out = tmp.file("out");
+  ASSERT_EQ(run("sweep " + write_sweep(tmp, 0.25, axis) + " --out " + out + " --no-figures").code, 0);
+  const fs::path rdir = fs::path(out) / "runs" / "v0=0.5";
+  ASSERT_TRUE(fs::exists(rdir / "cells" / "summary.json"));
+  // The trajectory is now newer than its summary, and the analysis is given a bad option.
+  fs::last_write_time(rdir / "trajectory.h5",
+                      fs::last_write_time(rdir / "cells" / "summary.json") + std::chrono::seconds(5));
+  const auto r = run("sweep " + write_sweep(tmp, 0.25, axis + "[analysis]\nargs = [\"--pixel-size\", \"-1\"]\n") +
+                     " --out " + out + " --no-figures");
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("analyze v0=0.5 FAILED with exit code "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 of 1 runs failed"), std::string::npos) << r.output;
+  std::ifstream in(fs::path(out) / "sweep.csv");
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  auto field = [](const std::string& line, std::size_t k) {
+    std::stringstream ss(line);
+    std::string f;
+    for (std::size_t i = 0; i <= k; ++i) std::getline(ss, f, ',');
+    return f;
+  };
+  auto col = [&](const std::string& name) {
+    for (std::size_t k = 0;; ++k) {
+      const std::string f = field(header, k);
+      if (f == name) return field(row, k);
+      if (f.empty()) return std::string("(no column ") + name + ")";
+    }
+  };
+  EXPECT_EQ(col("status"), "analysis_failed") << row;
+  EXPECT_EQ(col("mu"), "nan") << row;
+  EXPECT_NE(col("defect_density"), "nan") << row;  // the defect analysis is up to date and used
+}
+
+// Keys that no run uses are named; --strict refuses them before anything runs.
+TEST(Sweep, KeysUnusedInEveryRunAreReported) {
+  TempDir tmp;
+  const std::string sweep =
+      write_sweep(tmp, 0.25, "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5, 1.0]\n[[axis]]\nkey = \"polar.Pa\"\n"
+                             "values = [1.0]\n");
+  const auto r = run("sweep " + sweep + " --out " + tmp.file("o") + " --print-commands --strict");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--set polar.Pa: key 'polar.Pa' (it applies only when model.name is \"polar\" (it is "
+                          "\"random\")) is not used (--strict)"),
+            std::string::npos)
+      << r.output;
+  const auto w = run("sweep " + sweep + " --out " + tmp.file("o") + " --print-commands");
+  EXPECT_EQ(w.code, 0) << w.output;
+  EXPECT_NE(w.output.find("warning: --set polar.Pa: key 'polar.Pa' is not used"), std::string::npos) << w.output;
+  // An axis over model.name: polar.Pa is used in one run, so it is not reported.
+  const auto m = run("sweep " +
+                     write_sweep(tmp, 0.25, "[[axis]]\nkey = \"model.name\"\nvalues = [\"random\", \"polar\"]\n"
+                                            "[[axis]]\nkey = \"polar.Pa\"\nvalues = [1.0]\n") +
+                     " --out " + tmp.file("o2") + " --print-commands --strict");
+  EXPECT_EQ(m.code, 0) << m.output;
+}

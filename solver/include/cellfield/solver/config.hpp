@@ -40,6 +40,16 @@ enum class AdvectionForm { Corrected, Conservative, Advective };
 // Every parameter the solver, its terms and its models understand.
 io::ParamRegistry solver_parameters();
 
+// A key whose value differs between a run's parameters and those stored in its
+// checkpoint (`saved_toml`, from `source`).
+struct ParamDifference {
+  std::string key, now, saved;  // values in TOML syntax; saved = "(absent)" if not stored
+};
+// The one rule of resuming (`run --resume`, `sweep`): every parameter must be
+// the checkpoint's except run.t_end, which may be extended. Returns the first
+// key that differs, or an empty key.
+ParamDifference resume_difference(const io::Params& now, const std::string& saved_toml, const std::string& source);
+
 // The values come from SimConfig::from; the initialisers repeat the declared
 // defaults (config.cpp) only so that a default-constructed SimConfig agrees.
 struct SimConfig {
