@@ -2,12 +2,8 @@
 // correlation C_w(r) and its first minimum, strain rate around +1/2 defects
 // (docs/defects-and-flow.md).
 #include <fmt/format.h>
-#include <hdf5.h>
 
 #include <CLI/CLI.hpp>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -37,56 +33,6 @@ struct FlowCliOptions {
   double coarse_length = io::kNaN;
 };
 
-// strain.h5: /E_xy, /E_yy, /E_xx (n x n, row = eta, column = xi), /coord (n),
-// attributes n_defects, box. Written to `tmp` (the output batch's temporary
-// name); a failed write names `path` and the system's reason.
-void write_strain_h5(const analysis::StrainMap& m, const std::string& tmp, const std::string& path) {
-  H5E_auto2_t old_func = nullptr;
-  void* old_data = nullptr;
-  H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // cellfield reports its own message
-  bool ok = true;
-  int err = 0;
-  auto check = [&](long long st) {
-    if (st < 0 && ok) ok = false, err = errno;
-    return st;
-  };
-  const hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  check(f);
-  auto dataset = [&](const char* name, const std::vector<double>& v, int rank) {
-    hsize_t dims[2] = {hsize_t(m.n), hsize_t(m.n)};
-    const hid_t sp = H5Screate_simple(rank, dims, nullptr);
-    const hid_t d = check(H5Dcreate2(f, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()));
-    check(H5Dclose(d));
-    H5Sclose(sp);
-  };
-  auto attr = [&](const char* name, hid_t type, const void* v) {
-    const hid_t sp = H5Screate(H5S_SCALAR);
-    const hid_t a = check(H5Acreate2(f, name, type, sp, H5P_DEFAULT, H5P_DEFAULT));
-    check(H5Awrite(a, type, v));
-    check(H5Aclose(a));
-    H5Sclose(sp);
-  };
-  if (ok) {
-    dataset("E_xy", m.exy, 2);
-    dataset("E_yy", m.eyy, 2);
-    dataset("E_xx", m.exx, 2);
-    dataset("coord", m.coord, 1);
-    const long long nd = m.n_defects;
-    attr("n_defects", H5T_NATIVE_LLONG, &nd);
-    attr("box", H5T_NATIVE_DOUBLE, &m.box);
-    check(H5Fflush(f, H5F_SCOPE_GLOBAL));
-    check(H5Fclose(f));
-  }
-  H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
-  if (!ok) {
-    std::remove(tmp.c_str());
-    throw Error(fmt::format("{}: cannot write: {}", path, err ? std::strerror(err) : "HDF5 write failed"),
-                ExitCode::runtime);
-  }
-}
-
 void run(const FlowCliOptions& o) {
   const auto source = input::open_input(o.in);
   analysis::FlowAnalysisOptions opts;
@@ -104,7 +50,7 @@ void run(const FlowCliOptions& o) {
   const auto& m = res.strain;
   const io::Table map = analysis::strain_map_table(m);
   io::write_csv(map, (dir / "strain_map.csv").string());
-  write_strain_h5(m, batch.stage((dir / "strain.h5").string()), (dir / "strain.h5").string());
+  io::write_hdf5_arrays(analysis::strain_map_hdf5(m), (dir / "strain.h5").string());
   res.summary["units"] = input::units_json(o.in, source->is_simulation());
   io::write_json(res.summary, (dir / "summary.json").string());
   batch.commit();

@@ -103,26 +103,6 @@ std::vector<Array> cell_arrays(const io::Frame& f, const analysis::FrameAnalysis
   return out;
 }
 
-// Sum of phit = clamp((1 + phi)/2, 0, 1) over the cells, and the label of the
-// cell with the largest phit where it exceeds 1/2 (-1: no cell).
-void phase_fields(const io::Frame& f, Array& sum, Array& label) {
-  const io::Grid& g = f.grid;
-  sum.values.assign(std::size_t(g.size()), 0.0);
-  label.values.assign(std::size_t(g.size()), -1.0);
-  std::vector<double> best(std::size_t(g.size()), 0.5);
-  for (const io::CellRecord& c : f.cells) {
-    for (int b = 0; b < c.patch.h; ++b)
-      for (int a = 0; a < c.patch.w; ++a) {
-        if (!c.patch.inside(a, b, g)) continue;
-        const double pt = std::clamp((1.0 + double(c.at(a, b))) / 2.0, 0.0, 1.0);
-        if (pt <= 0) continue;
-        const std::size_t k = std::size_t(c.patch.global_y(b, g)) * g.nx + c.patch.global_x(a, g);
-        sum.values[k] += pt;
-        if (pt > best[k]) best[k] = pt, label.values[k] = c.label;
-      }
-  }
-}
-
 struct Written {
   std::string fields, cells, centres, defects;  // relative to DIR
 };
@@ -151,7 +131,9 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
   img.grid = f.grid;
   {
     Array sum = array("phi_sum"), label = array("label");
-    phase_fields(f, sum, label);
+    io::PhaseMaps maps = io::phase_maps(f);
+    sum.values = std::move(maps.phi_sum);
+    label.values.assign(maps.label.begin(), maps.label.end());
     img.point_data.push_back(std::move(sum));
     img.point_data.push_back(std::move(label));
   }

@@ -78,4 +78,13 @@ io::Table strain_map_table(const StrainMap& m) {
   return map;
 }
 
+io::Hdf5Arrays strain_map_hdf5(const StrainMap& m) {
+  const std::size_t n = std::size_t(m.n);
+  io::Hdf5Arrays doc;
+  doc.arrays = {{"E_xy", {n, n}, m.exy}, {"E_yy", {n, n}, m.eyy}, {"E_xx", {n, n}, m.exx}, {"coord", {n}, m.coord}};
+  doc.integer_attributes = {{"n_defects", m.n_defects}};
+  doc.real_attributes = {{"box", m.box}};
+  return doc;
+}
+
 }  // namespace cellfield::analysis

@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "cellfield/io/error.hpp"
+#include "hdf5_util.hpp"
 
 namespace cellfield::io {
 
@@ -125,6 +126,40 @@ void write_file_atomic(const std::string& path, const std::string& contents) {
   }
   // Network file systems may report a full disk only here.
   if (::close(fd) != 0) fail("cannot write", errno, -1);
+  if (t_batch)
+    t_batch->staged_.emplace_back(tmp, path);
+  else
+    rename_into_place(tmp, path);
+}
+
+void write_hdf5_arrays(const Hdf5Arrays& doc, const std::string& path) {
+  for (const auto& a : doc.arrays) {
+    std::size_t n = 1;
+    for (auto d : a.shape) n *= d;
+    if (n != a.values.size())
+      throw Error(fmt::format("internal: {}: array '{}' has {} values for its shape", path, a.name, a.values.size()),
+                  ExitCode::internal);
+  }
+  const std::string tmp = temporary_name(path);
+  try {
+    h5::QuietErrors quiet;
+    h5::Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    if (!f.valid()) h5::write_failed(path, "cannot create file");
+    for (const auto& a : doc.arrays) {
+      const std::vector<hsize_t> shape(a.shape.begin(), a.shape.end());
+      h5::write_dataset(f, a.name, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, shape, a.values.data());
+    }
+    for (const auto& [k, v] : doc.real_attributes) h5::write_attr(f, k, v);
+    for (const auto& [k, v] : doc.integer_attributes) h5::write_attr(f, k, v);
+    h5::check_write(H5Fflush(f, H5F_SCOPE_GLOBAL), f, "cannot write");
+    f.reset();
+  } catch (const Error& e) {
+    std::remove(tmp.c_str());
+    // The messages name the temporary file; the user knows the final one.
+    std::string msg = e.what();
+    for (auto at = msg.find(tmp); at != std::string::npos; at = msg.find(tmp)) msg.replace(at, tmp.size(), path);
+    throw Error(msg, e.code());
+  }
   if (t_batch)
     t_batch->staged_.emplace_back(tmp, path);
   else

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
 
 using namespace cellfield;
@@ -146,4 +147,91 @@ TEST(Checkpoint, RoundTripAndAtomicName) {
   EXPECT_EQ(b.reals, cp.reals);
   EXPECT_EQ(b.ints, cp.ints);
   fs::remove(path);
+}
+
+// io::write_hdf5_arrays (analyze flow's strain.h5): shapes, values and
+// attributes as given, read back with the HDF5 C API; staged while an
+// OutputBatch is open; a failed write names the file and leaves nothing.
+TEST(Hdf5Arrays, RoundTripStagedAndFailureNamesTheFile) {
+  const fs::path dir = fs::temp_directory_path() / ("cf_h5arrays_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "a.h5").string();
+  io::Hdf5Arrays doc;
+  doc.arrays = {{"m", {2, 3}, {1, 2, 3, 4, 5, 6.5}}, {"c", {3}, {-1, 0, 1}}};
+  doc.integer_attributes = {{"n", 7}};
+  doc.real_attributes = {{"box", 8.25}};
+  {
+    io::OutputBatch batch;
+    io::write_hdf5_arrays(doc, path);
+    EXPECT_FALSE(fs::exists(path)) << "renamed before the batch's commit";
+    batch.commit();
+  }
+  ASSERT_TRUE(fs::exists(path));
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t d = H5Dopen2(f, "m", H5P_DEFAULT);
+  const hid_t sp = H5Dget_space(d);
+  hsize_t dims[2] = {0, 0};
+  ASSERT_EQ(H5Sget_simple_extent_ndims(sp), 2);
+  H5Sget_simple_extent_dims(sp, dims, nullptr);
+  EXPECT_EQ(dims[0], 2u);
+  EXPECT_EQ(dims[1], 3u);
+  std::vector<double> m(6);
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data());
+  EXPECT_EQ(m, doc.arrays[0].values);
+  H5Sclose(sp);
+  H5Dclose(d);
+  long long n = 0;
+  double box = 0;
+  const hid_t an = H5Aopen(f, "n", H5P_DEFAULT), ab = H5Aopen(f, "box", H5P_DEFAULT);
+  H5Aread(an, H5T_NATIVE_LLONG, &n);
+  H5Aread(ab, H5T_NATIVE_DOUBLE, &box);
+  EXPECT_EQ(n, 7);
+  EXPECT_EQ(box, 8.25);
+  H5Aclose(an);
+  H5Aclose(ab);
+  H5Fclose(f);
+
+  const std::string bad = (dir / "missing" / "b.h5").string();
+  try {
+    io::write_hdf5_arrays(doc, bad);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::runtime);
+    EXPECT_EQ(std::string(e.what()).rfind(bad + ": cannot create file", 0), 0u) << e.what();
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+  fs::remove_all(dir);
+}
+
+// io::phase_maps (export-vtk's phi_sum and label images) on two constructed
+// cells on a periodic 8 x 6 grid: one wraps around the right edge, they
+// overlap on one column.
+TEST(PhaseMaps, SumAndLabelOfOverlappingAndWrappedCells) {
+  io::Frame f;
+  f.grid = {8, 6, 1.0, true};
+  io::CellRecord a, b;
+  a.label = 4;
+  a.patch = {6, 1, 3, 2};  // columns 6, 7, 0 (wrapped), rows 1-2
+  a.phi = {1, 1, 0.5, 1, 1, 0.5};
+  b.label = 9;
+  b.patch = {0, 1, 2, 1};  // columns 0-1, row 1
+  b.phi = {0.6, -1};       // phit 0.8 at (0, 1), 0 at (1, 1)
+  f.cells = {a, b};
+  const io::PhaseMaps m = io::phase_maps(f);
+  ASSERT_EQ(m.phi_sum.size(), 48u);
+  auto at = [&](int x, int y) { return std::size_t(y) * 8 + x; };
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(6, 1)], 1.0);
+  EXPECT_EQ(m.label[at(6, 1)], 4);
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 1)], 0.75 + 0.8);  // wrapped cell a, and b
+  EXPECT_EQ(m.label[at(0, 1)], 9);                     // b's phit 0.8 beats a's 0.75
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 2)], 0.75);
+  EXPECT_EQ(m.label[at(0, 2)], 4);
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(1, 1)], 0.0);
+  EXPECT_EQ(m.label[at(1, 1)], -1);
+  EXPECT_EQ(m.label[at(3, 3)], -1);
+  double total = 0;
+  for (double v : m.phi_sum) total += v;
+  EXPECT_DOUBLE_EQ(total, 4 * 1.0 + 2 * 0.75 + 0.8);
 }

@@ -37,5 +37,9 @@ class StrainAverager {
 // The map as the table strain_map.csv: xi,eta,E_xy,E_yy,E_xx, one row per
 // point, xi fastest.
 io::Table strain_map_table(const StrainMap& m);
+// The map as the file strain.h5 (docs/defects-and-flow.md): /E_xy, /E_yy,
+// /E_xx (n x n, row = eta, column = xi), /coord (n), root attributes
+// n_defects and box.
+io::Hdf5Arrays strain_map_hdf5(const StrainMap& m);
 
 }  // namespace cellfield::analysis

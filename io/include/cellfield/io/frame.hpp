@@ -54,4 +54,16 @@ struct Frame {
   std::vector<unsigned char> allowed;
 };
 
+// Two maps of a frame on its grid (row-major nx * ny), as `export-vtk` writes
+// them (docs/vtk.md): phi_sum, the sum over the cells of the cell weight
+// phit = clamp((1 + phi)/2, 0, 1); label, the label of the cell with the
+// largest phit where that exceeds 1/2, -1 where no cell's does (the first
+// cell in frame order wins a tie). Patches wrap on periodic grids and are cut
+// at the edges of others.
+struct PhaseMaps {
+  std::vector<double> phi_sum;
+  std::vector<long> label;
+};
+PhaseMaps phase_maps(const Frame& f);
+
 }  // namespace cellfield::io

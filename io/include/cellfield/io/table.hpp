@@ -44,6 +44,25 @@ void write_csv(const Table& table, const std::string& path);
 // NaN and infinities are written as null (JSON has no NaN).
 void write_json(const nlohmann::json& doc, const std::string& path, int indent = 2);
 
+// A small HDF5 file of named arrays of reals and scalar attributes on its root
+// group (e.g. `analyze flow`'s strain.h5), readable by h5py. Shapes are
+// row-major (C order), the last index fastest.
+struct Hdf5Array {
+  std::string name;
+  std::vector<std::size_t> shape;
+  std::vector<double> values;  // product of shape
+};
+struct Hdf5Arrays {
+  std::vector<Hdf5Array> arrays;
+  std::vector<std::pair<std::string, double>> real_attributes;
+  std::vector<std::pair<std::string, long>> integer_attributes;  // 64-bit
+};
+// Written like write_file_atomic (temporary name, rename; staged while an
+// OutputBatch is open); a failed write throws cellfield::Error (exit 4) naming
+// `path` and the system's reason. A shape that does not match the values is
+// an internal error.
+void write_hdf5_arrays(const Hdf5Arrays& doc, const std::string& path);
+
 // Writes `contents` to `path` via a temporary file and rename; a failed write
 // (disk full, ...) throws cellfield::Error with exit code 4 naming the path and
 // the system's reason, and leaves no temporary file. While an OutputBatch is
@@ -70,6 +89,7 @@ class OutputBatch {
 
  private:
   friend void write_file_atomic(const std::string&, const std::string&);
+  friend void write_hdf5_arrays(const Hdf5Arrays&, const std::string&);
   std::vector<std::pair<std::string, std::string>> staged_;  // temporary, final
   OutputBatch* outer_ = nullptr;
   bool committed_ = false;
