@@ -481,7 +481,32 @@ def _axis_label(ax_info):
     return ax_info["key"] + (f" ({unit})" if unit and unit != "1" else "")
 
 
-@subcommand("sweep", "phase diagram of a sweep: solid / liquid by mu with the 0.001 threshold")
+def sweep_solid_threshold(d, rows):
+    """The solid / liquid threshold on mu that `analyze cells` used for the runs
+    of the sweep in `d`: `solid_threshold` of their cells/summary.json (every
+    run has the same; runs without a summary are skipped). None when no run has
+    one."""
+    found = {}
+    for r in rows:
+        path = os.path.join(d, "runs", r["name"], "cells", "summary.json")
+        try:
+            with open(path) as f:
+                t = json.load(f).get("solid_threshold")
+        except (OSError, ValueError):
+            continue
+        if isinstance(t, (int, float)) and not isinstance(t, bool):
+            found.setdefault(float(t), path)
+    if len(found) > 1:
+        raise ValueError("runs analysed with different solid thresholds: " +
+                         ", ".join(f"{t:g} ({p})" for t, p in sorted(found.items())))
+    return next(iter(found)) if found else None
+
+
+# Statuses of sweep.csv whose cell columns hold the run's analysis (docs/sweeps.md).
+SWEEP_CELLS_OK = ("ok", "defects_failed")
+
+
+@subcommand("sweep", "phase diagram of a sweep: solid / liquid by mu with the threshold of the runs' summary.json")
 def plot_sweep(d, args):
     rows = read_csv(os.path.join(d, "sweep.csv"))
     path = os.path.join(d, "sweep.json")
@@ -491,9 +516,17 @@ def plot_sweep(d, args):
     with open(path) as f:
         sw = json.load(f)
     axes = sw.get("axes", [])
-    threshold = 0.001
+    try:
+        threshold = sweep_solid_threshold(d, rows)
+    except ValueError as exc:
+        print(f"cellfield_plot.py: {d}: {exc}", file=sys.stderr)
+        sys.exit(4)
+    if threshold is None:  # no run analysed: nothing to classify; the analysis's default line
+        threshold = 0.001
+        print(f"cellfield_plot.py: {d}: no run has a cells/summary.json; drawing the default threshold "
+              f"mu = {threshold:g}", file=sys.stderr)
     floor = 1e-5  # mu = 0 (a perfect hexagonal solid) drawn at this value on the log scale
-    ok = [r for r in rows if r["status"] == "ok" and math.isfinite(num(r["mu"]))]
+    ok = [r for r in rows if r["status"] in SWEEP_CELLS_OK and math.isfinite(num(r["mu"]))]
     bad = [r for r in rows if r not in ok]
     mu = np.array([max(num(r["mu"]), floor) for r in ok])
     solid = np.array([num(r["mu"]) <= threshold for r in ok], dtype=bool)
