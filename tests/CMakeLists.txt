@@ -22,7 +22,8 @@ cellfield_add_test(test_solver
   unit/core/test_dynamics.cpp
   unit/core/test_determinism.cpp
   unit/core/test_implicit.cpp
-  unit/core/test_run_loop.cpp)
+  unit/core/test_run_loop.cpp
+  unit/core/test_config.cpp)
 target_link_libraries(test_solver PRIVATE cellfield::solver)
 cellfield_add_test(test_cli e2e/test_cli.cpp)
 add_dependencies(test_cli cellfield)
@@ -34,7 +35,7 @@ add_dependencies(test_model_pipelines cellfield)
 include(${CMAKE_CURRENT_SOURCE_DIR}/analysis.cmake OPTIONAL)
 target_include_directories(test_io SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(test_io PRIVATE ${HDF5_C_LIBRARIES})
-include(${CMAKE_CURRENT_SOURCE_DIR}/analysis2.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/defects_flow.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/models.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/export.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/errors.cmake OPTIONAL)

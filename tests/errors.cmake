@@ -7,7 +7,7 @@ target_include_directories(test_errors SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(test_errors PRIVATE ${HDF5_C_LIBRARIES} TIFF::TIFF)
 
 # Thread-count independence of the defect and flow analyses.
-cellfield_add_test(test_thread_determinism ${CMAKE_CURRENT_LIST_DIR}/unit/analysis2/test_thread_determinism.cpp)
-target_include_directories(test_thread_determinism PRIVATE ${CMAKE_CURRENT_LIST_DIR}/unit/analysis2
+cellfield_add_test(test_thread_determinism ${CMAKE_CURRENT_LIST_DIR}/unit/defects_flow/test_thread_determinism.cpp)
+target_include_directories(test_thread_determinism PRIVATE ${CMAKE_CURRENT_LIST_DIR}/unit/defects_flow
   ${CMAKE_CURRENT_LIST_DIR}/unit/analysis)
 target_link_libraries(test_thread_determinism PRIVATE OpenMP::OpenMP_CXX)

@@ -14,32 +14,18 @@
 #include "cellfield/analysis/defect_flow.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "nematic_synth.hpp"
+#include "synthetic_runs.hpp"
 #include "synthetic.hpp"
 #include "temp_dir.hpp"
 
 using namespace cellfield;
+using synth::ellipse_cell;
+using synth::kDt;
+using synth::kFrames;
+using synth::kShift;
+using synth::write_periodic_run;
 
 namespace {
-
-// One cell: a tanh ellipse (semi-axes a, b, long axis at angle t) centred at
-// (x, y) in grid coordinates, on a patch of 2 half + 1 points.
-io::CellRecord ellipse_cell(int label, double x, double y, double t, double a, double b,
-                            int half, double h) {
-  io::CellRecord cell;
-  cell.label = label;
-  const int cx = int(std::floor(x)), cy = int(std::floor(y));
-  cell.patch = {cx - half, cy - half, 2 * half + 1, 2 * half + 1};
-  cell.phi.resize(std::size_t(cell.patch.w) * cell.patch.h);
-  for (int j = 0; j < cell.patch.h; ++j)
-    for (int i = 0; i < cell.patch.w; ++i) {
-      const double dx = cell.patch.ox + i - x, dy = cell.patch.oy + j - y;
-      const double u = dx * std::cos(t) + dy * std::sin(t), v = -dx * std::sin(t) + dy * std::cos(t);
-      const double r = std::hypot(u / a, v / b);
-      cell.phi[std::size_t(j) * cell.patch.w + i] = float(std::tanh((1 - r) * b));
-    }
-  cell.com = {x * h, y * h};
-  return cell;
-}
 
 nlohmann::json read_json(const std::string& path) {
   std::ifstream f(path);
@@ -67,44 +53,9 @@ int run_app(const std::string& args) {
   return std::system(cmd.c_str());
 }
 
-constexpr int kFrames = 6;
-constexpr double kDt = 0.5, kShift = 2.0;  // the +1/2 moves kShift grid points per frame
-
-std::string write_periodic_run(const synth::TempDir& tmp) {
-  const std::string path = tmp.file("nematic.h5");
-  const int nx = 200, ny = 200, half = 9;  // square: the vortex lattice is periodic
-  const double h = 1.0;
-  const auto sites = synth::periodic_hex_sites(20, 20, nx, ny, 2.0, 1.0);
-  io::TrajectoryLayout layout;
-  layout.grid = {nx, ny, h, true};
-  layout.n_cells = int(sites.size());
-  layout.patch_size = 2 * half + 1;
-  layout.model = "random";
-  io::TrajectoryWriter w(path, layout, io::Params{});
-  const double k = 2 * M_PI * 2 / (nx * h);
-  for (int f = 0; f < kFrames; ++f) {
-    std::vector<synth::PointDefect> put{{70 + kShift * f, 90, 0.5}, {130, 90, -0.5}};
-    io::Frame fr;
-    fr.grid = layout.grid;
-    fr.time = f * kDt;
-    fr.index = f;
-    fr.step = f;
-    for (std::size_t i = 0; i < sites.size(); ++i) {
-      const double t = synth::director_angle(put, 0.0, sites[i][0], sites[i][1]);
-      io::CellRecord c = ellipse_cell(int(i), sites[i][0], sites[i][1], t, 5.5, 3.5, half, h);
-      const double x = c.com[0], y = c.com[1];
-      c.velocity = {k * std::sin(k * x) * std::cos(k * y), -k * std::cos(k * x) * std::sin(k * y)};
-      fr.cells.push_back(std::move(c));
-    }
-    w.append(fr);
-  }
-  w.close();
-  return path;
-}
-
 }  // namespace
 
-TEST(Analysis2EndToEnd, DefectsOfAMovingPairThroughTheApp) {
+TEST(DefectsFlowEndToEnd, DefectsOfAMovingPairThroughTheApp) {
   synth::TempDir tmp;
   const std::string run = write_periodic_run(tmp);
   const std::string out = tmp.file("defects");
@@ -136,7 +87,7 @@ TEST(Analysis2EndToEnd, DefectsOfAMovingPairThroughTheApp) {
   EXPECT_GT(count_lines(out + "/contours.csv"), 400);
 }
 
-TEST(Analysis2EndToEnd, EveryNthFrameKeepsTimesAndSpeeds) {
+TEST(DefectsFlowEndToEnd, EveryNthFrameKeepsTimesAndSpeeds) {
   // Frames 0, 2, 4 of the moving pair: half the frames, the same +1/2 speed
   // (it moves uniformly), measured over twice the frame interval.
   synth::TempDir tmp;
@@ -153,7 +104,7 @@ TEST(Analysis2EndToEnd, EveryNthFrameKeepsTimesAndSpeeds) {
   EXPECT_NE(run_app("analyze defects " + run + " --out " + half + " --every 0 2> /dev/null"), 0);
 }
 
-TEST(Analysis2EndToEnd, FlowOfAVortexLatticeThroughTheApp) {
+TEST(DefectsFlowEndToEnd, FlowOfAVortexLatticeThroughTheApp) {
   synth::TempDir tmp;
   const std::string run = write_periodic_run(tmp);
   const std::string out = tmp.file("flow");
@@ -170,7 +121,7 @@ TEST(Analysis2EndToEnd, FlowOfAVortexLatticeThroughTheApp) {
   EXPECT_EQ(count_lines(out + "/strain_map.csv"), 1 + 16 * 16);
 }
 
-TEST(Analysis2EndToEnd, RigidRotationInAConfinementThroughTheApp) {
+TEST(DefectsFlowEndToEnd, RigidRotationInAConfinementThroughTheApp) {
   synth::TempDir tmp;
   const std::string path = tmp.file("disk.h5");
   const int nx = 120, ny = 120, half = 7;
