@@ -217,15 +217,15 @@ TEST(PhaseMaps, SumAndLabelOfOverlappingAndWrappedCells) {
   a.phi = {1, 1, 0.5, 1, 1, 0.5};
   b.label = 9;
   b.patch = {0, 1, 2, 1};  // columns 0-1, row 1
-  b.phi = {0.6, -1};       // phit 0.8 at (0, 1), 0 at (1, 1)
+  b.phi = {0.75, -1};      // phit 0.875 at (0, 1), 0 at (1, 1)
   f.cells = {a, b};
   const io::PhaseMaps m = io::phase_maps(f);
   ASSERT_EQ(m.phi_sum.size(), 48u);
   auto at = [&](int x, int y) { return std::size_t(y) * 8 + x; };
   EXPECT_DOUBLE_EQ(m.phi_sum[at(6, 1)], 1.0);
   EXPECT_EQ(m.label[at(6, 1)], 4);
-  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 1)], 0.75 + 0.8);  // wrapped cell a, and b
-  EXPECT_EQ(m.label[at(0, 1)], 9);                     // b's phit 0.8 beats a's 0.75
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 1)], 0.75 + 0.875);  // wrapped cell a, and b
+  EXPECT_EQ(m.label[at(0, 1)], 9);                       // b's phit 0.875 beats a's 0.75
   EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 2)], 0.75);
   EXPECT_EQ(m.label[at(0, 2)], 4);
   EXPECT_DOUBLE_EQ(m.phi_sum[at(1, 1)], 0.0);
@@ -233,5 +233,5 @@ TEST(PhaseMaps, SumAndLabelOfOverlappingAndWrappedCells) {
   EXPECT_EQ(m.label[at(3, 3)], -1);
   double total = 0;
   for (double v : m.phi_sum) total += v;
-  EXPECT_DOUBLE_EQ(total, 4 * 1.0 + 2 * 0.75 + 0.8);
+  EXPECT_DOUBLE_EQ(total, 4 * 1.0 + 2 * 0.75 + 0.875);
 }
