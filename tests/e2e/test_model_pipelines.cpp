@@ -1,6 +1,9 @@
-// Issue 5, test 5: a short simulation of each activity model goes through the
-// whole analysis pipeline (cells, defects, flow, VTK export) and every summary
-// number it reports is finite.
+// A short simulation of each activity model goes through the whole analysis
+// pipeline (cells, defects, flow, VTK export): every summary number it reports
+// is finite, and the cell and defect summaries agree with
+// tests/reference/data/pipelines/<model>.json (docs/testing.md). The runs use
+// the stabilized scheme (fixed steps), whose numbers do not move when the
+// default scheme is tuned.
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <sys/wait.h>
@@ -13,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "e2e/run_cli.hpp"
+#include "reference/reference.hpp"
 
 namespace fs = std::filesystem;
 
@@ -46,7 +50,8 @@ TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   const std::string set = " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"
                           " --set init.packing=0.9 --set init.relax_time=0.02 --set run.t_end=0.1"
                           " --set output.dt=0.02 --set output.checkpoint_dt=0 --set model.name=" +
-                          c.model + " --set numerics.tau=" + c.tau + " --set physics.v0=" + std::to_string(c.v0);
+                          c.model + " --set numerics.tau=" + c.tau + " --set physics.v0=" + std::to_string(c.v0) +
+                          " --set numerics.scheme=stabilized";
   ASSERT_EQ(run("run --quiet --out " + (dir / "run").string() + set, &log), 0) << log;
   const std::string traj = (dir / "run" / "trajectory.h5").string();
   ASSERT_EQ(run("analyze cells " + traj + " --no-figures --out " + (dir / "cells").string(), &log), 0) << log;
@@ -60,9 +65,21 @@ TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   const auto cells = load(dir / "cells" / "summary.json");
   expect_finite(cells, {"n_frames", "n_cells", "mean_q", "mu", "phase", "n_vertices", "mean_aspect_ratio"}, "cells");
   EXPECT_EQ(cells["n_frames"].get<int>(), 6);
-  EXPECT_GT(cells["mean_q"].get<double>(), 1.0);
   const auto defects = load(dir / "defects" / "summary.json");
   expect_finite(defects, {"n_plus", "n_minus", "defect_density"}, "defects");
+  cellfield::test::RefValues ref;
+  for (const auto& [what, j] : {std::pair<std::string, const nlohmann::json*>{"cells", &cells}, {"defects", &defects}})
+    cellfield::test::flatten_json(*j, what, ref);
+  for (auto it = ref.begin(); it != ref.end();) {  // drop the paths of this run's files
+    const auto* s = std::get_if<std::string>(&it->second);
+    it = s && s->find('/') != std::string::npos ? ref.erase(it) : std::next(it);
+  }
+  // Fixed steps on one thread; the tolerance leaves room for another
+  // compiler's rounding carried over the run and the analysis.
+  cellfield::test::check_reference("pipelines/" + c.model, ref, 1e-6,
+                                   "cellfield run (9 cells, 24 x 24 box, stabilized scheme, t = 0.1 after 0.02 of "
+                                   "relaxation), then analyze cells and analyze defects: their summary.json "
+                                   "(tests/e2e/test_model_pipelines.cpp)");
   const auto flow = load(dir / "flow" / "summary.json");
   ASSERT_TRUE(flow.contains("n_defects_in_strain_average"));
   EXPECT_TRUE(fs::exists(dir / "flow" / "vorticity_correlation.csv"));

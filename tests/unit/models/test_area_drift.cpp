@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "model_helpers.hpp"
+#include "reference/reference.hpp"
 
 using namespace cellfield;
 
@@ -56,15 +57,20 @@ TEST(AreaDrift, Elongation) { EXPECT_LT(measure("elongation", 2.0, 0.001).mass, 
 // of v . grad phi back at the interface, so int phi is kept to round-off.
 TEST(AreaDrift, Polar) { EXPECT_LT(measure("polar", 2.4, 0.001).mass, 1e-10); }
 TEST(AreaDrift, Nematic) { EXPECT_LT(measure("nematic", 24.0, 0.0005, 0.5).mass, 1e-10); }
-// The equation as written (numerics.advection = "advective") drifts: measured
-// and reported in docs/models.md, bounded here as a regression guard.
+// The equation as written (numerics.advection = "advective") drifts: more than
+// 1e-3 (the claim of docs/models.md), and by the measured amount, compared with
+// tests/reference/data/area_drift/*.json (docs/testing.md).
 TEST(AreaDrift, PolarAsWrittenDrifts) {
-  const double d = measure("polar", 2.4, 0.001, 1.0, "advective").mass;
-  EXPECT_GT(d, 1e-3);
-  EXPECT_LT(d, 0.3);
+  const Drift d = measure("polar", 2.4, 0.001, 1.0, "advective");
+  EXPECT_GT(d.mass, 1e-3);
+  test::check_reference("area_drift/polar_advective", {{"mass_drift", d.mass}, {"area_drift", d.area}}, 1e-6,
+                        "largest relative change of int (1 + phi)/2 and of the area phi > 0 over the cells: polar, "
+                        "v0 = 2.4, tau = 0.001, t = 1, numerics.advection = advective (test_area_drift.cpp)");
 }
 TEST(AreaDrift, NematicAsWrittenDrifts) {
-  const double d = measure("nematic", 24.0, 0.0005, 0.5, "advective").mass;
-  EXPECT_GT(d, 1e-3);
-  EXPECT_LT(d, 0.9);
+  const Drift d = measure("nematic", 24.0, 0.0005, 0.5, "advective");
+  EXPECT_GT(d.mass, 1e-3);
+  test::check_reference("area_drift/nematic_advective", {{"mass_drift", d.mass}, {"area_drift", d.area}}, 1e-6,
+                        "largest relative change of int (1 + phi)/2 and of the area phi > 0 over the cells: nematic, "
+                        "v0 = 24, tau = 0.0005, t = 0.5, numerics.advection = advective (test_area_drift.cpp)");
 }
