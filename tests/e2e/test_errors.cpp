@@ -813,24 +813,29 @@ TEST(Errors, UnknownKeysGetADidYouMeanHint) {
 // before anything is written.
 TEST(Errors, UnusedKeysWarnAndStrictRefuses) {
   TempDir tmp;
-  const auto cfg = write_text(tmp, "small.toml", std::string(kSmall) + "[polar]\nPa = 2.0\n[domain]\nboundary = \"periodic\"\n");
-  expect_failure("run " + cfg + " --strict --set numerics.krylov_tol=1e-6 -q --threads 1 --out " + tmp.file("s"), 2,
+  const auto cfg = write_text(tmp, "small.toml", std::string(kSmall) + "[polar]\nPa = 2.0\n");
+  const std::string boundary = " --set domain.boundary=periodic";
+  // The file's keys first, then the --set ones in their order.
+  expect_failure("run " + cfg + boundary + " --strict --set numerics.krylov_tol=1e-6 -q --threads 1 --out " +
+                     tmp.file("s"),
+                 2,
                  {cfg + ": 3 keys are not used (--strict): 'polar.Pa' (it applies only when model.name is \"polar\" "
                         "(it is \"random\")); 'domain.boundary' (the box is always periodic",
-                  "'numerics.krylov_tol' (it applies only when numerics.scheme is \"linearized\" (it is \"implicit\"))"});
+                  "; 'numerics.krylov_tol' (it applies only when numerics.scheme is \"linearized\" (it is "
+                  "\"implicit\"))"});
   EXPECT_FALSE(fs::exists(tmp.file("s")));
-  const Result r = run("run " + cfg + " -q --threads 1 --out " + tmp.file("o"));
+  const Result r = run("run " + cfg + boundary + " -q --threads 1 --out " + tmp.file("o"));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("cellfield: warning: " + cfg + ": key 'polar.Pa' is not used: it applies only when "
                           "model.name is \"polar\" (it is \"random\")"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("cellfield: warning: " + cfg + ": key 'domain.boundary' is not used: the box is always "
-                          "periodic"),
+  EXPECT_NE(r.output.find("cellfield: warning: --set domain.boundary: key 'domain.boundary' is not used: the box "
+                          "is always periodic"),
             std::string::npos)
       << r.output;
   // The same keys where they apply: no warning.
-  const Result q = run("run " + cfg + " --set model.name=polar -q --threads 1 --out " + tmp.file("p"));
+  const Result q = run("run " + cfg + boundary + " --set model.name=polar -q --threads 1 --out " + tmp.file("p"));
   EXPECT_EQ(q.code, 0) << q.output;
   EXPECT_EQ(q.output.find("'polar.Pa' is not used"), std::string::npos) << q.output;
   EXPECT_NE(q.output.find("'domain.boundary' is not used"), std::string::npos) << q.output;
