@@ -3,6 +3,7 @@
 add_library(cellfield_analysis
   src/geometry.cpp
   src/topology.cpp
+  src/interaction.cpp
   src/statistics.cpp
   src/bond_order.cpp
   src/tracks.cpp
@@ -24,5 +25,6 @@ target_sources(cellfield_analysis PRIVATE
   src/strain.cpp
   src/kymograph.cpp
   src/defect_flow.cpp
+  src/image_orientation.cpp
 )
 target_link_libraries(cellfield_analysis PRIVATE PkgConfig::FFTW3 fmt::fmt)

@@ -101,9 +101,15 @@ def observe(path, kind):
     f = h5py.File(path, "r")
     com = f["frames/com"][:]
     t = f["frames/time"][:]
-    phi = f["frames/phi"]
     h = f["grid"].attrs["h"]
-    area = np.array([[(phi[k, i] > 0).sum() * h * h for i in range(phi.shape[1])] for k in (0, phi.shape[0] - 1)])
+    n_cells, n_frames = f["cells"].attrs["n_cells"], len(t)
+    if "phi" in f["frames"]:  # full level sets
+        phi = f["frames/phi"]
+        inside = lambda k, i: int((phi[k, i] > 0).sum())
+    else:  # compact (docs/file-format.md): the box's int16 values, positive where phi is
+        box, start, vals = f["frames/box"], f["frames/start"], f["frames/phi_values"]
+        inside = lambda k, i: int((vals[start[k, i]:start[k, i] + box[k, i, 2] * box[k, i, 3]] > 0).sum())
+    area = np.array([[inside(k, i) * h * h for i in range(n_cells)] for k in (0, n_frames - 1)])
     out = dict(t=t, com=com, area0=area[0], area1=area[1])
     if "solver" in f["frames"]:
         s = f["frames/solver"]
@@ -141,7 +147,14 @@ def main():
     ap.add_argument("--out", default="accuracy-output")
     ap.add_argument("--json", default="")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--reuse", action="store_true",
+                    help="reuse a run's trajectory when its folder holds one made with the same parameters")
+    ap.add_argument("--run", action="append", default=[], metavar="NAME:KEY=V;KEY=V",
+                    help="an extra run, e.g. 'depth 10:numerics.anderson_depth=10' (repeatable)")
     a = ap.parse_args()
+    for spec in a.run:
+        name, _, kv = spec.partition(":")
+        RUNS[name] = [x for x in kv.split(";") if x]
     os.makedirs(a.out, exist_ok=True)
     allc = cases(os.path.abspath(a.out))
     names = a.cases.split(",") if a.cases else list(allc)
@@ -160,9 +173,23 @@ def main():
             cmd = [a.cellfield, "run", "--out", out, "--force", "-q", "-j", str(a.threads)]
             for p in params:
                 cmd += ["--set", p]
-            t0 = time.time()
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            wall = time.time() - t0
+            stamp = os.path.join(out, "accuracy-params.json")
+            traj = os.path.join(out, "trajectory.h5")
+            reused = False
+            if a.reuse and os.path.exists(traj) and os.path.exists(stamp):
+                with open(stamp) as f:
+                    st = json.load(f)
+                reused = st.get("params") == params
+            if reused:
+                wall = st.get("wall", float("nan"))
+                r = subprocess.CompletedProcess(cmd, 0, "", "")
+            else:
+                t0 = time.time()
+                r = subprocess.run(cmd, capture_output=True, text=True)
+                wall = time.time() - t0
+                if r.returncode == 0:
+                    with open(stamp, "w") as f:
+                        json.dump({"params": params, "wall": wall}, f)
             if r.returncode != 0:
                 msg = (r.stderr.strip().splitlines() or ["?"])[-1]
                 print(f"{rname:<18} failed: {msg}")

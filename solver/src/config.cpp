@@ -38,7 +38,7 @@ io::ParamRegistry solver_parameters() {
       .real("numerics.tau_start", 1e-3, 1e-7, 10.0, "time", "implicit scheme: the first step (at most numerics.tau)")
       .real("numerics.tau_min", 1e-6, 1e-12, 10.0, "time",
             "implicit scheme: smallest step; a step that needs less stops the run with an error")
-      .real("numerics.error_tol", 0.03, 1e-9, 1.0, "1",
+      .real("numerics.error_tol", 0.1, 1e-9, 1.0, "1",
             "implicit scheme: tolerated local error of phi per step (max-norm, estimated from the predictor)")
       .real("numerics.iteration_tol", 3e-4, 1e-13, 1.0, "1",
             "implicit scheme: the fixed-point iteration stops when no value of phi or of a model field changes by more")
@@ -46,7 +46,7 @@ io::ParamRegistry solver_parameters() {
                "implicit scheme: fixed-point iterations per try; a try that needs more is repeated with half the step")
       .integer("numerics.anderson_depth", 5, 0, 50, "1",
                "implicit scheme: iterates that Anderson mixing combines (0 = plain fixed-point iteration)")
-      .text("numerics.anderson", "cell", {"cell", "global"},
+      .text("numerics.anderson", "global", {"cell", "global"},
             "implicit scheme: Anderson mixing per cell (cell) or one combination for all cells (global)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
@@ -66,9 +66,10 @@ io::ParamRegistry solver_parameters() {
       .real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)")
       .real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
       .real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number (weights F_CO by 1/Co)")
-      .real("physics.Ar", 0.0, 0.0, 1e8, "1",
+      .real("physics.Ar", 1e-4, 0.0, 1e8, "1",
             "area constraint number: F_A = (1/Ar) sum_i (A_i - A_i0)^2 / (2 A_i0) keeps each cell's area near its "
-            "start (0 = none, the model as written; docs/models.md)")
+            "start (0 = none, the conserved model as written, whose cells lose area into their far field; "
+            "docs/models.md, \"Area\")")
       .real("physics.v0", 0.0, 0.0, 1e6, "length/time", "activity: scale of the self-propulsion velocity")
       .integer("init.n_cells", 100, 1, 1000000, "1", "number of cells")
       .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")
@@ -86,6 +87,13 @@ io::ParamRegistry solver_parameters() {
       .real("output.dt", 1.0, 0.0, 1e9, "time", "interval between trajectory frames")
       .real("output.checkpoint_dt", 50.0, 0.0, 1e9, "time", "interval between checkpoints (0 = only at the end)")
       .integer("output.compression", 4, 0, 9, "1", "deflate level of the phase-field patches (0 = none)")
+      .text("output.level_sets", "compact", {"compact", "full"},
+            "trajectory patches: compact (the box where phi departs from the cell's far field by more than "
+            "output.level_set_tolerance, int16 in steps of 2^-14) or full (every patch point, float32); "
+            "docs/file-format.md")
+      .real("output.level_set_tolerance", 0.01, 0.0, 1.0, "1",
+            "output.level_sets = compact: phi within this of the cell's far-field value (outside the box) is stored "
+            "as that value")
       .text("model.name", "random", {}, "activity model (see docs/models.md)");
   (void)inf;
   // A model's own keys apply to that model only.
@@ -108,13 +116,17 @@ io::ParamRegistry solver_parameters() {
   r.applies_when("init.file", "init.method", {"file"});
   r.applies_when("init.jitter", "init.method", {"lattice"});
   r.applies_when("init.gap", "init.shape", {"clipped"});
+  r.applies_when("output.level_set_tolerance", "output.level_sets", {"compact"});
   return r;
 }
 
 ParamDifference resume_difference(const io::Params& now, const std::string& saved_toml, const std::string& source) {
   const io::Params saved = io::parse_params(solver_parameters(), saved_toml, source);
   for (const auto& [k, v] : now.values()) {
-    if (k == "run.t_end") continue;
+    // The run may be extended; the patches are re-embedded on resume
+    // (Simulation::restore) and the trajectory's level sets rewritten.
+    if (k == "run.t_end" || k == "numerics.patch_size" || k == "output.level_sets" || k == "output.level_set_tolerance")
+      continue;
     const auto it = saved.values().find(k);
     if (it == saved.values().end() || !(it->second == v))
       return {k, io::format_value(v), it == saved.values().end() ? "(absent)" : io::format_value(it->second)};
@@ -180,6 +192,8 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.seed = p.integer("run.seed");
   c.t_end = p.real("run.t_end");
   c.compression = int(p.integer("output.compression"));
+  c.compact_level_sets = p.text("output.level_sets") == "compact";
+  c.level_set_tolerance = p.real("output.level_set_tolerance");
 
   // numerics.h is the largest spacing allowed: the grid takes the smallest
   // number of points along x with spacing <= numerics.h, and the box height must

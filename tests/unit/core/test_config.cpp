@@ -28,6 +28,8 @@ TEST(Config, EveryDefaultOfSimConfigIsTheDeclaredOne) {
   EXPECT_EQ(def.model, from.model);
   EXPECT_EQ(def.seed, from.seed);
   EXPECT_EQ(def.compression, from.compression);
+  EXPECT_EQ(def.compact_level_sets, from.compact_level_sets);
+  EXPECT_EQ(def.level_set_tolerance, from.level_set_tolerance);
   EXPECT_EQ(def.init, from.init);
   EXPECT_EQ(def.init_file, from.init_file);
   EXPECT_EQ(def.jitter, from.jitter);
@@ -73,4 +75,32 @@ TEST(Config, ShippedConfigsSetOnlyKeysThatApply) {
     for (const auto& u : p.unused()) ADD_FAILURE() << e.path() << ": " << u.key << ": " << u.reason;
   }
   EXPECT_GT(n, 10);
+}
+
+// The conditions of the noise, shape-field, area and level-set keys
+// (docs/config.md): each model's keys only under that model, the level-set
+// tolerance only with compact storage, the area constraint and the storage
+// choice in every run.
+TEST(Config, NoiseShapeAreaAndLevelSetKeysApplyWhereDocumented) {
+  const auto reg = solver::solver_parameters();
+  auto unused = [&](std::initializer_list<std::string> set) {
+    std::vector<std::string> keys;
+    for (const auto& u : io::load_params(reg, "", set).unused()) keys.push_back(u.key);
+    return keys;
+  };
+  using V = std::vector<std::string>;
+  EXPECT_EQ(unused({"model.name=elongation", "random.noise=per-step", "random.noise_dt=0.02",
+                    "elongation.shape_field=phit"}),
+            (V{"random.noise", "random.noise_dt"}));
+  EXPECT_EQ(unused({"model.name=random", "random.noise=per-step", "random.noise_dt=0.02",
+                    "elongation.shape_field=phit"}),
+            (V{"elongation.shape_field"}));
+  EXPECT_EQ(unused({"output.level_sets=full", "output.level_set_tolerance=0.02"}), (V{"output.level_set_tolerance"}));
+  EXPECT_EQ(unused({"output.level_sets=compact", "output.level_set_tolerance=0.02"}), V{});
+  for (const char* model : {"random", "polar", "nematic", "elongation"})
+    for (const char* scheme : {"implicit", "stabilized", "linearized"})
+      EXPECT_EQ(unused({std::string("model.name=") + model, std::string("numerics.scheme=") + scheme,
+                        "physics.Ar=0.001", "output.level_sets=full"}),
+                V{})
+          << model << ", " << scheme;
 }

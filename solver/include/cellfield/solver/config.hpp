@@ -28,11 +28,11 @@ struct ImplicitOptions {
   bool adaptive = true;        // numerics.adaptive: step size from the error estimate
   double tau_start = 1e-3;     // numerics.tau_start: the first step (never above numerics.tau)
   double tau_min = 1e-6;       // numerics.tau_min: below this the run stops with an error
-  double error_tol = 0.03;     // numerics.error_tol: local error per step, max-norm of phi
+  double error_tol = 0.1;      // numerics.error_tol: local error per step, max-norm of phi
   double iteration_tol = 3e-4; // numerics.iteration_tol: max-norm of the last fixed-point update
   int max_iterations = 40;     // numerics.max_iterations
   int anderson_depth = 5;      // numerics.anderson_depth (0 = plain fixed-point iteration)
-  bool anderson_global = false;  // numerics.anderson = "global": one least-squares problem for all cells
+  bool anderson_global = true;   // numerics.anderson = "global": one least-squares problem for all cells
   double shift = 1000.0;       // numerics.stabilization: the constant part of the map's operator
 };
 enum class AdvectionForm { Corrected, Conservative, Advective };
@@ -46,8 +46,10 @@ struct ParamDifference {
   std::string key, now, saved;  // values in TOML syntax; saved = "(absent)" if not stored
 };
 // The one rule of resuming (`run --resume`, `sweep`): every parameter must be
-// the checkpoint's except run.t_end, which may be extended. Returns the first
-// key that differs, or an empty key.
+// the checkpoint's except run.t_end, which may be extended, numerics.patch_size
+// (the patches are re-embedded) and output.level_sets /
+// output.level_set_tolerance (how the trajectory stores them). Returns the
+// first key that differs, or an empty key.
 ParamDifference resume_difference(const io::Params& now, const std::string& saved_toml, const std::string& source);
 
 // The values come from SimConfig::from; the initialisers repeat the declared
@@ -58,7 +60,7 @@ struct SimConfig {
   double tau = 0.05;        // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;     // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
-  double Ar = 0.0;  // physics.Ar: area constraint number (0 = none)
+  double Ar = 1e-4;  // physics.Ar: area constraint number (0 = none)
   InteractionForm interaction = InteractionForm::Full;
   Scheme scheme = Scheme::Implicit;
   ImplicitOptions implicit;
@@ -71,6 +73,8 @@ struct SimConfig {
   long n_steps = 0, frame_every = 1, checkpoint_every = 0;  // fixed-step schemes only
   double output_dt = 1.0, checkpoint_dt = 50.0;
   int compression = 4;
+  bool compact_level_sets = true;   // output.level_sets = "compact"
+  double level_set_tolerance = 0.01;  // output.level_set_tolerance
   // Initial condition.
   int n_cells = 100;
   double packing = 0.9;
