@@ -82,25 +82,30 @@ TEST(Config, ShippedConfigsSetOnlyKeysThatApply) {
 // tolerance only with compact storage, the area constraint and the storage
 // choice in every run.
 TEST(Config, NoiseShapeAreaAndLevelSetKeysApplyWhereDocumented) {
+  using V = std::vector<std::string>;
   const auto reg = solver::solver_parameters();
-  auto unused = [&](std::initializer_list<std::string> set) {
-    std::vector<std::string> keys;
-    for (const auto& u : io::load_params(reg, "", set).unused()) keys.push_back(u.key);
+  auto unused = [&](const V& set) {
+    const io::Params p = io::load_params(reg, "", set);
+    V keys;
+    for (const auto& u : p.unused()) keys.push_back(u.key);
     return keys;
   };
-  using V = std::vector<std::string>;
-  EXPECT_EQ(unused({"model.name=elongation", "random.noise=per-step", "random.noise_dt=0.02",
-                    "elongation.shape_field=phit"}),
-            (V{"random.noise", "random.noise_dt"}));
-  EXPECT_EQ(unused({"model.name=random", "random.noise=per-step", "random.noise_dt=0.02",
-                    "elongation.shape_field=phit"}),
-            (V{"elongation.shape_field"}));
-  EXPECT_EQ(unused({"output.level_sets=full", "output.level_set_tolerance=0.02"}), (V{"output.level_set_tolerance"}));
-  EXPECT_EQ(unused({"output.level_sets=compact", "output.level_set_tolerance=0.02"}), V{});
-  for (const char* model : {"random", "polar", "nematic", "elongation"})
-    for (const char* scheme : {"implicit", "stabilized", "linearized"})
-      EXPECT_EQ(unused({std::string("model.name=") + model, std::string("numerics.scheme=") + scheme,
-                        "physics.Ar=0.001", "output.level_sets=full"}),
+  const V random_keys = {"random.noise=per-step", "random.noise_dt=0.02"};
+  const V shape = {"elongation.shape_field=phit"};
+  auto with = [](V a, const V& b, const std::string& c) {
+    a.insert(a.end(), b.begin(), b.end());
+    a.push_back(c);
+    return a;
+  };
+  EXPECT_EQ(unused(with(random_keys, shape, "model.name=elongation")), (V{"random.noise", "random.noise_dt"}));
+  EXPECT_EQ(unused(with(random_keys, shape, "model.name=random")), V{"elongation.shape_field"});
+  const V tol = {"output.level_set_tolerance=0.02"};
+  EXPECT_EQ(unused(with(tol, {}, "output.level_sets=full")), V{"output.level_set_tolerance"});
+  EXPECT_EQ(unused(with(tol, {}, "output.level_sets=compact")), V{});
+  for (const std::string model : {"random", "polar", "nematic", "elongation"})
+    for (const std::string scheme : {"implicit", "stabilized", "linearized"})
+      EXPECT_EQ(unused(with({"physics.Ar=0.001", "output.level_sets=full"}, {"numerics.scheme=" + scheme},
+                            "model.name=" + model)),
                 V{})
           << model << ", " << scheme;
 }
