@@ -28,17 +28,10 @@ namespace {
 // Simulation::restore) and the storage of the level sets (the trajectory is
 // rewritten on resume).
 void check_resumable(const io::Params& now, const std::string& saved_toml, const std::string& cp_path) {
-  const auto reg = solver_parameters();
-  const io::Params saved = io::parse_params(reg, saved_toml, cp_path);
-  for (const auto& [k, v] : now.values()) {
-    if (k == "run.t_end" || k == "numerics.patch_size" || k == "output.level_sets" || k == "output.level_set_tolerance")
-      continue;
-    auto it = saved.values().find(k);
-    if (it == saved.values().end() || !(it->second == v))
-      throw Error(fmt::format("--resume: parameter '{}' = {} differs from the checkpoint's {} ({})", k,
-                              io::format_value(v),
-                              it == saved.values().end() ? "(absent)" : io::format_value(it->second), cp_path));
-  }
+  const ParamDifference d = resume_difference(now, saved_toml, cp_path);
+  if (!d.key.empty())
+    throw Error(fmt::format("--resume: parameter '{}' = {} differs from the checkpoint's {} ({})", d.key, d.now,
+                            d.saved, cp_path));
 }
 
 // The passive relaxation one step at a time, with a progress line every 2 s:

@@ -344,7 +344,7 @@ def pair_theta(x, y, plus=(40.0, 48.0), minus=(90.0, 48.0)):
 
 def streaks(nx=130, ny=96, seed=4, half_length=6.0):
     """Line-integral convolution of white noise along pair_theta: streaks that
-    follow the director (as tests/unit/analysis2/image_synth.hpp)."""
+    follow the director (as tests/unit/defects_flow/image_synth.hpp)."""
     rng = np.random.default_rng(seed)
     noise = rng.uniform(size=(ny, nx))
 
