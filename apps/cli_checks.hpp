@@ -12,28 +12,25 @@ namespace cellfield::apps::cli {
 namespace detail {
 inline CLI::Validator number_check(bool allow_zero) {
   return CLI::Validator(
-      [allow_zero](std::string &text) -> std::string {
-        const char *what =
-            allow_zero ? "a non-negative number" : "a positive number";
-        char *end = nullptr;
+      [allow_zero](std::string& text) -> std::string {
+        const char* what = allow_zero ? "a non-negative number" : "a positive number";
+        char* end = nullptr;
         const double x = std::strtod(text.c_str(), &end);
         if (text.empty() || end == text.c_str() || *end != '\0')
           return std::string("must be ") + what + ", got '" + text + "'";
-        if (!std::isfinite(x))
-          return std::string("must be a finite number, got ") + text;
-        if (allow_zero ? x < 0 : !(x > 0))
-          return std::string("must be ") + what + ", got " + text;
+        if (!std::isfinite(x)) return std::string("must be a finite number, got ") + text;
+        if (allow_zero ? x < 0 : !(x > 0)) return std::string("must be ") + what + ", got " + text;
         return {};
       },
       allow_zero ? "NONNEGATIVE" : "POSITIVE");
 }
-} // namespace detail
+}  // namespace detail
 
 inline const CLI::Validator positive = detail::number_check(false);
 // A fraction strictly between 0 and 1.
 inline const CLI::Validator open_fraction = CLI::Validator(
-    [](std::string &text) -> std::string {
-      char *end = nullptr;
+    [](std::string& text) -> std::string {
+      char* end = nullptr;
       const double x = std::strtod(text.c_str(), &end);
       if (text.empty() || end == text.c_str() || *end != '\0' || !(x > 0 && x < 1))
         return "must be a number strictly between 0 and 1, got '" + text + "'";
@@ -42,4 +39,4 @@ inline const CLI::Validator open_fraction = CLI::Validator(
     "FRACTION");
 inline const CLI::Validator non_negative = detail::number_check(true);
 
-} // namespace cellfield::apps::cli
+}  // namespace cellfield::apps::cli

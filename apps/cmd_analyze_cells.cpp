@@ -51,13 +51,12 @@ void run(const AnalyzeCellsOptions& o) {
   opts.rim = analysis::parse_rim_cells(o.rim);
   opts.include_border = o.include_border;
   if (o.frame != analysis::kLastFrame && o.frame >= source->n_frames())
-    throw Error(fmt::format("--frame {} is beyond the {} frames of '{}'", o.frame, source->n_frames(),
-                            o.in.input));
+    throw Error(fmt::format("--frame {} is beyond the {} frames of '{}'", o.frame, source->n_frames(), o.in.input));
   opts.contour_frame = o.frame;
   for (int k : o.snapshots)
     if (k >= source->n_frames())
-      throw Error(fmt::format("--snapshots: frame {} is beyond the {} frames of '{}'", k,
-                              source->n_frames(), o.in.input));
+      throw Error(
+          fmt::format("--snapshots: frame {} is beyond the {} frames of '{}'", k, source->n_frames(), o.in.input));
   opts.snapshot_frames = o.snapshots;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
 
@@ -82,10 +81,9 @@ void run(const AnalyzeCellsOptions& o) {
 
   const auto& s = res.summary;
   if (!o.in.quiet)
-    std::cout << fmt::format(
-      "{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
-      source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
-      s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
+    std::cout << fmt::format("{}: {} frames, {} cells ({} used), mean q {}, mu {}, {} vertices, {} rosettes\n",
+                             source->description(), s["n_frames"].dump(), s["n_cells"].dump(), s["n_cells_used"].dump(),
+                             s["mean_q"].dump(), s["mu"].dump(), s["n_vertices"].dump(), s["n_rosettes"].dump());
   std::cout.flush();
   if (!o.in.no_figures) run_plot_script("cells", o.in.out, "the tables are complete", o.in.quiet);
 }
@@ -94,10 +92,10 @@ void run(const AnalyzeCellsOptions& o) {
 
 void register_analyze_cells(CLI::App& analyze) {
   auto o = std::make_shared<AnalyzeCellsOptions>();
-  CLI::App* cmd = analyze.add_subcommand(
-      "cells",
-      "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
-      "or of label images (see docs/analysis.md)");
+  CLI::App* cmd =
+      analyze.add_subcommand("cells",
+                             "Cell shapes, neighbours, vertices, rosettes, P(q) and k-Gamma of a trajectory "
+                             "or of label images (see docs/analysis.md)");
   input::add_input_options(cmd, o->in);
   cmd->add_option("--neighbours", o->neighbours,
                   "neighbour relation: interaction = the model's (the cells' interaction integral, "
@@ -124,16 +122,14 @@ void register_analyze_cells(CLI::App& analyze) {
                   "shortest membrane that makes two cells neighbours, length units (default: "
                   "1.5 grid spacings; shorter contacts are corner contacts)")
       ->check(cli::non_negative);
-  cmd->add_option("--frame", o->frame,
-                  "frame of the cell map figure and of contours.csv (default: the last)")
+  cmd->add_option("--frame", o->frame, "frame of the cell map figure and of contours.csv (default: the last)")
       ->check(cli::non_negative);
   cmd->add_option("--snapshots", o->snapshots,
                   "frames (comma-separated) of which a snapshot figure cellmap_frameN.png is "
                   "made as well")
       ->delimiter(',')
       ->check(cli::non_negative);
-  cmd->add_option("--kgamma-variable", o->kgamma,
-                  "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
+  cmd->add_option("--kgamma-variable", o->kgamma, "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1)")
       ->check(CLI::IsMember({"ar", "atia"}))
       ->capture_default_str();
   cmd->add_option("--rim-cells", o->rim,

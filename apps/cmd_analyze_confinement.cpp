@@ -24,7 +24,6 @@
 
 namespace cellfield::apps {
 
-
 namespace {
 
 struct ConfinementCliOptions {
@@ -66,8 +65,8 @@ void run(const ConfinementCliOptions& o) {
   const auto& s = res.summary;
   if (!o.in.quiet)
     std::cout << fmt::format("{}: {} frames with velocities, centre {}, mean angular velocity {}\n",
-                           source->description(), s["n_frames_used"].dump(), s["centre"].dump(),
-                           s["mean_angular_velocity"].dump());
+                             source->description(), s["n_frames_used"].dump(), s["centre"].dump(),
+                             s["mean_angular_velocity"].dump());
   std::cout.flush();
   if (!o.in.no_figures) run_plot_script("confinement", o.in.out, "the tables are complete", o.in.quiet);
 }
@@ -76,10 +75,10 @@ void run(const ConfinementCliOptions& o) {
 
 void register_analyze_confinement(CLI::App& analyze) {
   auto o = std::make_shared<ConfinementCliOptions>();
-  CLI::App* cmd = analyze.add_subcommand(
-      "confinement",
-      "Kymographs of radial and orthoradial velocity, angular velocity, coordination without "
-      "wall cells (see docs/defects-and-flow.md)");
+  CLI::App* cmd =
+      analyze.add_subcommand("confinement",
+                             "Kymographs of radial and orthoradial velocity, angular velocity, coordination without "
+                             "wall cells (see docs/defects-and-flow.md)");
   input::add_input_options(cmd, o->in);
   cmd->add_option("--center", o->centre,
                   "centre X,Y in length units (default: centroid of the confinement mask, else "

@@ -51,41 +51,38 @@ void check_orientation_options(const DefectCliOptions& o, const CLI::App& cmd) {
   const bool st = o.orientation == "structure-tensor";
   auto given = [&](const char* name) { return cmd.count(name) > 0; };
   if (cells) {
-    for (const char* name : {"--sigma", "--gradient-sigma", "--angle-unit", "--angle-direction",
-                             "--weight", "--min-weight"})
+    for (const char* name :
+         {"--sigma", "--gradient-sigma", "--angle-unit", "--angle-direction", "--weight", "--min-weight"})
       if (given(name))
-        throw Error(fmt::format(
-            "{} applies to --orientation structure-tensor or angle-map (the director of the "
-            "image itself); for cell shapes the smoothing is --coarse-length",
-            name));
+        throw Error(
+            fmt::format("{} applies to --orientation structure-tensor or angle-map (the director of the "
+                        "image itself); for cell shapes the smoothing is --coarse-length",
+                        name));
     return;
   }
   for (const char* name : {"--coarse-length", "--min-coverage", "--tensor", "--skeleton"})
     if (given(name))
-      throw Error(fmt::format("{} applies to --orientation cell-shape only (INPUT is then a label "
-                              "image or a simulation); with --orientation {} INPUT is the image "
-                              "itself",
-                              name, o.orientation));
+      throw Error(
+          fmt::format("{} applies to --orientation cell-shape only (INPUT is then a label "
+                      "image or a simulation); with --orientation {} INPUT is the image "
+                      "itself",
+                      name, o.orientation));
   if (st)
     for (const char* name : {"--angle-unit", "--angle-direction", "--weight"})
-      if (given(name))
-        throw Error(fmt::format("{} applies to --orientation angle-map only", name));
-  if (!st && given("--gradient-sigma"))
-    throw Error("--gradient-sigma applies to --orientation structure-tensor only");
+      if (given(name)) throw Error(fmt::format("{} applies to --orientation angle-map only", name));
+  if (!st && given("--gradient-sigma")) throw Error("--gradient-sigma applies to --orientation structure-tensor only");
 }
 
 analysis::DefectAnalysisResult run_cells(const DefectCliOptions& o, const io::FrameSource& src,
                                          analysis::DefectAnalysisOptions& opts);
-void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& res,
-                   const std::string& description, bool is_simulation);
+void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& res, const std::string& description,
+                   bool is_simulation);
 
-analysis::DefectAnalysisResult run_image(const DefectCliOptions& o,
-                                         analysis::DefectAnalysisOptions& opts,
+analysis::DefectAnalysisResult run_image(const DefectCliOptions& o, analysis::DefectAnalysisOptions& opts,
                                          std::string* description) {
   const io::ImageOptions img = input::image_options(o.in);
   const bool st = o.orientation == "structure-tensor";
-  const auto image = io::open_grey_source(o.in.input, img, o.in.every,
-                                          st ? "grey-level image" : "angle map");
+  const auto image = io::open_grey_source(o.in.input, img, o.in.every, st ? "grey-level image" : "angle map");
   std::unique_ptr<io::GreySource> weight;
   if (!o.weight.empty()) weight = io::open_grey_source(o.weight, img, 1, "weight image");
   if (weight && weight->n_frames() > 1 && o.in.every > 1)
@@ -94,12 +91,11 @@ analysis::DefectAnalysisResult run_image(const DefectCliOptions& o,
   opts.image.sigma = o.sigma;
   opts.image.gradient_sigma = o.gradient_sigma;
   if (!o.angle_unit.empty()) opts.image.angle_unit = analysis::parse_angle_unit(o.angle_unit);
-  if (!o.angle_direction.empty())
-    opts.image.angle_direction = analysis::parse_angle_direction(o.angle_direction);
+  if (!o.angle_direction.empty()) opts.image.angle_direction = analysis::parse_angle_direction(o.angle_direction);
   opts.image.min_weight = o.min_weight;
   if (o.figure_frame != analysis::kLastFrame && o.figure_frame >= image->n_frames())
-    throw Error(fmt::format("--figure-frame {} is beyond the {} frames of '{}'", o.figure_frame,
-                            image->n_frames(), o.in.input));
+    throw Error(fmt::format("--figure-frame {} is beyond the {} frames of '{}'", o.figure_frame, image->n_frames(),
+                            o.in.input));
   opts.figure_frame = o.figure_frame;
   *description = image->description();
   return analysis::analyze_image_defects(*image, weight.get(), opts);
@@ -107,8 +103,7 @@ analysis::DefectAnalysisResult run_image(const DefectCliOptions& o,
 
 void run(const DefectCliOptions& o) {
   analysis::DefectAnalysisOptions opts;
-  opts.method = o.method == "winding" ? analysis::DefectMethod::winding
-                                      : analysis::DefectMethod::degenerate;
+  opts.method = o.method == "winding" ? analysis::DefectMethod::winding : analysis::DefectMethod::degenerate;
   opts.max_displacement = o.max_displacement;
   opts.memory = o.memory;
   opts.pair_distance = o.pair_distance;
@@ -133,14 +128,14 @@ analysis::DefectAnalysisResult run_cells(const DefectCliOptions& o, const io::Fr
   opts.nematic.min_coverage = o.min_coverage;
   opts.nematic.tensor = analysis::parse_cell_tensor(o.tensor);
   if (o.figure_frame != analysis::kLastFrame && o.figure_frame >= source->n_frames())
-    throw Error(fmt::format("--figure-frame {} is beyond the {} frames of '{}'", o.figure_frame,
-                            source->n_frames(), o.in.input));
+    throw Error(fmt::format("--figure-frame {} is beyond the {} frames of '{}'", o.figure_frame, source->n_frames(),
+                            o.in.input));
   opts.figure_frame = o.figure_frame;
   return analysis::analyze_defects(*source, opts);
 }
 
-void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& res,
-                   const std::string& description, bool is_simulation) {
+void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& res, const std::string& description,
+                   bool is_simulation) {
   const auto dir = input::output_dir(o.in.out);
   io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.defects, (dir / "defects.csv").string());
@@ -156,11 +151,10 @@ void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& re
   const auto& s = res.summary;
   if (!o.in.quiet)
     std::cout << fmt::format(
-      "{}: {} frames, {} +1/2 and {} -1/2 detections, {} tracks, {} creations, {} "
-      "annihilations, mean +1/2 speed {}\n",
-      description, s["n_frames"].dump(), s["n_plus"].dump(), s["n_minus"].dump(),
-      s["n_tracks"].dump(), s["n_creations"].dump(), s["n_annihilations"].dump(),
-      s["mean_speed_plus"].dump());
+        "{}: {} frames, {} +1/2 and {} -1/2 detections, {} tracks, {} creations, {} "
+        "annihilations, mean +1/2 speed {}\n",
+        description, s["n_frames"].dump(), s["n_plus"].dump(), s["n_minus"].dump(), s["n_tracks"].dump(),
+        s["n_creations"].dump(), s["n_annihilations"].dump(), s["mean_speed_plus"].dump());
   std::cout.flush();
   if (!o.in.no_figures) run_plot_script("defects", o.in.out, "the tables are complete", o.in.quiet);
 }
@@ -169,11 +163,11 @@ void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& re
 
 void register_analyze_defects(CLI::App& analyze) {
   auto o = std::make_shared<DefectCliOptions>();
-  CLI::App* cmd = analyze.add_subcommand(
-      "defects",
-      "Nematic field of the cell shapes (or of a grey-level or angle image, --orientation), "
-      "+-1/2 defects, their tracks, creation and annihilation (see docs/defects-and-flow.md, "
-      "docs/image-orientation.md)");
+  CLI::App* cmd =
+      analyze.add_subcommand("defects",
+                             "Nematic field of the cell shapes (or of a grey-level or angle image, --orientation), "
+                             "+-1/2 defects, their tracks, creation and annihilation (see docs/defects-and-flow.md, "
+                             "docs/image-orientation.md)");
   input::add_input_options(cmd, o->in);
   cmd->add_option("--coarse-length", o->coarse_length,
                   "standard deviation of the Gaussian coarse-graining of the nematic field, "
@@ -199,16 +193,14 @@ void register_analyze_defects(CLI::App& analyze) {
   cmd->add_option("--max-displacement", o->max_displacement,
                   "longest link of a defect track, length units (default: mean cell radius)")
       ->check(cli::positive);
-  cmd->add_option("--memory", o->memory,
-                  "frames a defect may go undetected and keep its track")
+  cmd->add_option("--memory", o->memory, "frames a defect may go undetected and keep its track")
       ->check(cli::non_negative)
       ->capture_default_str();
   cmd->add_option("--pair-distance", o->pair_distance,
                   "largest +1/2 to -1/2 distance of a creation or annihilation pair, length "
                   "units (default: twice the mean cell radius)")
       ->check(cli::positive);
-  cmd->add_option("--figure-frame,--frame", o->figure_frame,
-                  "frame of the director-field figure (default: the last)")
+  cmd->add_option("--figure-frame,--frame", o->figure_frame, "frame of the director-field figure (default: the last)")
       ->check(cli::non_negative);
   cmd->add_option("--orientation", o->orientation,
                   "where the director comes from: cell-shape (the cells of a label image or a "
@@ -226,8 +218,7 @@ void register_analyze_defects(CLI::App& analyze) {
                   "structure tensor: standard deviation of the Gaussian pre-smoothing before "
                   "the image is differentiated, length units (default 1 pixel; 0 = none)")
       ->check(cli::non_negative);
-  cmd->add_option("--angle-unit", o->angle_unit,
-                  "angle map: unit of its values, rad or deg (required with angle-map)")
+  cmd->add_option("--angle-unit", o->angle_unit, "angle map: unit of its values, rad or deg (required with angle-map)")
       ->check(CLI::IsMember({"rad", "deg"}));
   cmd->add_option("--angle-direction", o->angle_direction,
                   "angle map: ccw (angles turn counterclockwise on screen, row 0 at the top: "

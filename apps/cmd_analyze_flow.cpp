@@ -21,7 +21,6 @@
 
 namespace cellfield::apps {
 
-
 namespace {
 
 struct FlowCliOptions {
@@ -57,10 +56,10 @@ void run(const FlowCliOptions& o) {
   const auto& s = res.summary;
   if (!o.in.quiet)
     std::cout << fmt::format(
-      "{}: {} frames with velocities, first minimum of C_w at r = {}, {} +1/2 defects in the "
-      "strain average\n",
-      source->description(), s["n_frames_used"].dump(), s["vorticity_min_r"].dump(),
-      s["n_defects_in_strain_average"].dump());
+        "{}: {} frames with velocities, first minimum of C_w at r = {}, {} +1/2 defects in the "
+        "strain average\n",
+        source->description(), s["n_frames_used"].dump(), s["vorticity_min_r"].dump(),
+        s["n_defects_in_strain_average"].dump());
   std::cout.flush();
   if (!o.in.no_figures) run_plot_script("flow", o.in.out, "the tables are complete", o.in.quiet);
 }
@@ -69,17 +68,16 @@ void run(const FlowCliOptions& o) {
 
 void register_analyze_flow(CLI::App& analyze) {
   auto o = std::make_shared<FlowCliOptions>();
-  CLI::App* cmd = analyze.add_subcommand(
-      "flow",
-      "Velocity field, vorticity correlation C_w(r) and strain rate around +1/2 defects "
-      "(see docs/defects-and-flow.md)");
+  CLI::App* cmd =
+      analyze.add_subcommand("flow",
+                             "Velocity field, vorticity correlation C_w(r) and strain rate around +1/2 defects "
+                             "(see docs/defects-and-flow.md)");
   input::add_input_options(cmd, o->in);
   cmd->add_option("--spacing", o->spacing,
                   "spacing of the velocity grid, length units, rounded to a multiple of the "
                   "grid spacing (default: a quarter of the mean cell radius)")
       ->check(cli::positive);
-  cmd->add_option("--dr", o->dr, "radial step of C_w(r), length units (default: --spacing)")
-      ->check(cli::positive);
+  cmd->add_option("--dr", o->dr, "radial step of C_w(r), length units (default: --spacing)")->check(cli::positive);
   cmd->add_option("--strain-box", o->box, "side of the box around each +1/2, length units")
       ->check(cli::positive)
       ->capture_default_str();

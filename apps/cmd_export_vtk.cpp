@@ -72,13 +72,12 @@ struct CellData {
 };
 
 // The per-cell attributes, one tuple per entry of `cells` (cell indices).
-std::vector<Array> cell_arrays(const io::Frame& f, const analysis::FrameAnalysis& fa,
-                               const CellData& cd, const std::vector<int>& cells) {
-  std::vector<Array> out = {array("label"),        array("track"),       array("q"),
-                            array("area"),         array("perimeter"),   array("aspect_ratio"),
-                            array("orientation"),  array("S11"),         array("S12"),
-                            array("psi6"),         array("on_border"),   array("speed"),
-                            array("velocity", 3),  array("long_axis", 3), array("polarity", 3)};
+std::vector<Array> cell_arrays(const io::Frame& f, const analysis::FrameAnalysis& fa, const CellData& cd,
+                               const std::vector<int>& cells) {
+  std::vector<Array> out = {array("label"),       array("track"),        array("q"),           array("area"),
+                            array("perimeter"),   array("aspect_ratio"), array("orientation"), array("S11"),
+                            array("S12"),         array("psi6"),         array("on_border"),   array("speed"),
+                            array("velocity", 3), array("long_axis", 3), array("polarity", 3)};
   for (int i : cells) {
     const auto& g = fa.shapes[std::size_t(i)].geometry;
     const Vec2& v = cd.velocity[std::size_t(i)];
@@ -107,8 +106,8 @@ struct Written {
   std::string fields, cells, centres, defects;  // relative to DIR
 };
 
-Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
-                     analysis::CellTracker& tracker, const fs::path& dir, int k) {
+Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o, analysis::CellTracker& tracker,
+                     const fs::path& dir, int k) {
   analysis::CellAnalysisOptions copt;
   copt.contour_frame = -1;
   const analysis::FrameAnalysis fa = analysis::analyze_frame(f, copt);
@@ -118,8 +117,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
   cd.track = st.track;
   for (std::size_t i = 0; i < n; ++i) {
     const auto& v = f.cells[i].velocity;  // the producer's where known (as analyze flow)
-    cd.velocity.push_back(std::isfinite(v[0]) && std::isfinite(v[1]) ? Vec2{v[0], v[1]}
-                                                                      : st.velocity[i]);
+    cd.velocity.push_back(std::isfinite(v[0]) && std::isfinite(v[1]) ? Vec2{v[0], v[1]} : st.velocity[i]);
     cd.q.push_back(int(fa.topology.neighbours[i].size()));
   }
   Written w;
@@ -148,8 +146,8 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
     nopt.coarse_length = o.coarse_length;
     const analysis::NematicField nf = analysis::nematic_field(f, fa.shapes, nopt, is_image);
     if (!o.no_nematic) {
-      Array s11 = array("S11"), s12 = array("S12"), order = array("order"),
-            dir3 = array("director", 3), cov = array("coverage"), valid = array("valid");
+      Array s11 = array("S11"), s12 = array("S12"), order = array("order"), dir3 = array("director", 3),
+            cov = array("coverage"), valid = array("valid");
       s11.values = nf.s11;
       s12.values = nf.s12;
       cov.values = nf.coverage;
@@ -161,8 +159,7 @@ Written export_frame(const io::Frame& f, bool is_image, const ExportOptions& o,
           order.values.push_back(std::hypot(nf.s11[kk], nf.s12[kk]));
           push3(dir3, std::cos(th), std::sin(th));
         }
-      for (Array* a : {&s11, &s12, &order, &dir3, &cov, &valid})
-        img.point_data.push_back(std::move(*a));
+      for (Array* a : {&s11, &s12, &order, &dir3, &cov, &valid}) img.point_data.push_back(std::move(*a));
     }
     if (!o.no_defects) defects = analysis::find_defects(nf, analysis::DefectMethod::degenerate);
   }
@@ -282,8 +279,9 @@ void run(const ExportOptions& o) {
 #else
 
 void run(const ExportOptions&) {
-  throw Error("export-vtk: this cellfield was built without VTK 9 (install libvtk9-dev and "
-              "reconfigure)");
+  throw Error(
+      "export-vtk: this cellfield was built without VTK 9 (install libvtk9-dev and "
+      "reconfigure)");
 }
 
 #endif
@@ -295,16 +293,13 @@ void run(const ExportOptions&) {
 // own for it (both are defined in cmake/vtk_export.cmake).
 void register_export_vtk(CLI::App& app) {
   auto o = std::make_shared<ExportOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "export-vtk",
-      "Export a trajectory or label images as a ParaView time series (.pvd of .vti/.vtp; "
-      "see docs/vtk.md)");
+  CLI::App* cmd =
+      app.add_subcommand("export-vtk",
+                         "Export a trajectory or label images as a ParaView time series (.pvd of .vti/.vtp; "
+                         "see docs/vtk.md)");
   input::add_input_options(cmd, o->in, false);
-  cmd->add_option("--every", o->every, "export every N-th frame")
-      ->check(cli::positive)
-      ->capture_default_str();
-  cmd->add_option("--max-frames", o->max_frames, "export at most this many frames")
-      ->check(cli::non_negative);
+  cmd->add_option("--every", o->every, "export every N-th frame")->check(cli::positive)->capture_default_str();
+  cmd->add_option("--max-frames", o->max_frames, "export at most this many frames")->check(cli::non_negative);
   cmd->add_option("--coarse-length", o->coarse_length,
                   "Gaussian coarse-graining of the nematic field, length units (default: the "
                   "mean cell radius; 0 = none)")

@@ -63,8 +63,8 @@ void register_run(CLI::App& app) {
     opts.stop_after_steps = args->stop_after;
     if (!args->max_memory.empty()) opts.max_memory_bytes = solver::parse_memory_size(args->max_memory, "--max-memory");
     const auto s = solver::run_simulation(params, opts);
-    fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time,
-               s.frames, s.trajectory, s.wall_seconds);
+    fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time, s.frames,
+               s.trajectory, s.wall_seconds);
   });
 }
 

@@ -48,7 +48,6 @@
 #include "plot.hpp"
 #include "sweep.hpp"
 
-
 namespace cellfield::apps {
 
 namespace {
@@ -107,8 +106,8 @@ std::string self_exe() {
   return p.string();
 }
 
-std::vector<std::string> run_command(const std::string& exe, const SweepSpec& s, const SweepRun& r,
-                                     const fs::path& dir, int threads, bool resume) {
+std::vector<std::string> run_command(const std::string& exe, const SweepSpec& s, const SweepRun& r, const fs::path& dir,
+                                     int threads, bool resume) {
   std::vector<std::string> argv = {exe, "run"};
   if (!s.base.empty()) argv.push_back(s.base.string());
   argv.insert(argv.end(), {"--out", dir.string()});
@@ -163,7 +162,8 @@ std::vector<int> run_pool(const std::vector<Task>& tasks, int jobs) {
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: waitpid returns on a signal
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
 
@@ -203,8 +203,7 @@ std::vector<int> run_pool(const std::vector<Task>& tasks, int jobs) {
   }
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
-  if (g_interrupted)
-    throw Error("sweep: interrupted; run the same command again to continue", ExitCode::runtime);
+  if (g_interrupted) throw Error("sweep: interrupted; run the same command again to continue", ExitCode::runtime);
   return status;
 }
 
@@ -289,12 +288,12 @@ void run(const SweepArgs& a) {
     const bool resume = status[i].state == RunState::partial;
     std::cerr << fmt::format("sweep: run {}: {}\n", runs[i].name,
                              resume ? fmt::format("resume from t = {}", status[i].time) : "start");
-    tasks.push_back({"run " + runs[i].name, run_command(exe, spec, runs[i], dir, threads, resume),
-                     dir / "run.log", threads});
+    tasks.push_back(
+        {"run " + runs[i].name, run_command(exe, spec, runs[i], dir, threads, resume), dir / "run.log", threads});
     task_run.push_back(i);
   }
-  std::cerr << fmt::format("sweep: {} runs, {} finished, {} to run ({} at a time, {} thread(s) each)\n",
-                           runs.size(), n_finished, tasks.size(), jobs, threads);
+  std::cerr << fmt::format("sweep: {} runs, {} finished, {} to run ({} at a time, {} thread(s) each)\n", runs.size(),
+                           n_finished, tasks.size(), jobs, threads);
   std::vector<bool> ok(runs.size(), true);
   const std::vector<int> codes = run_pool(tasks, jobs);
   for (std::size_t t = 0; t < tasks.size(); ++t) ok[task_run[t]] = codes[t] == 0;
@@ -317,16 +316,15 @@ void run(const SweepArgs& a) {
     const fs::path dir = out / "runs" / runs[i].name;
     const fs::path traj = dir / "trajectory.h5";
     if (stale(dir / "cells" / "summary.json", traj)) {
-      std::vector<std::string> argv = {exe, "analyze", "cells", traj.string(), "--out", (dir / "cells").string(),
-                                       "--no-figures"};
+      std::vector<std::string> argv = {
+          exe, "analyze", "cells", traj.string(), "--out", (dir / "cells").string(), "--no-figures"};
       argv.insert(argv.end(), spec.analysis_args.begin(), spec.analysis_args.end());
       tasks.push_back({"analyze " + runs[i].name, argv, dir / "analyze.log", threads});
       which.push_back({i, false});
     }
     if (stale(dir / "defects" / "summary.json", traj)) {
       tasks.push_back({"analyze defects " + runs[i].name,
-                       {exe, "analyze", "defects", traj.string(), "--out", (dir / "defects").string(),
-                        "--no-figures"},
+                       {exe, "analyze", "defects", traj.string(), "--out", (dir / "defects").string(), "--no-figures"},
                        dir / "analyze-defects.log",
                        threads});
       which.push_back({i, true});
@@ -342,9 +340,8 @@ void run(const SweepArgs& a) {
   std::vector<std::string> cols = {"name"};
   for (const io::SweepAxis& ax : spec.axes) cols.push_back(ax.key);
   for (const char* c : {"status", "t_end", "mu", "phase", "mean_q", "k_gamma", "k_gamma_low", "k_gamma_high",
-                        "rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6",
-                        "n_frames", "n_cells_used", "defect_density", "creation_rate", "mean_speed_plus",
-                        "mean_speed_minus"})
+                        "rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6", "n_frames",
+                        "n_cells_used", "defect_density", "creation_rate", "mean_speed_plus", "mean_speed_minus"})
     cols.emplace_back(c);
   io::Table table(cols);
   int n_failed = 0;
@@ -367,15 +364,15 @@ void run(const SweepArgs& a) {
     row.push_back(runs[i].params.real("run.t_end"));
     row.push_back(json_number(s, "mu"));
     row.push_back(s.is_object() && s.contains("phase") && s["phase"].is_string() ? s["phase"].get<std::string>()
-                                                                                  : std::string());
+                                                                                 : std::string());
     row.push_back(json_number(s, "mean_q"));
     row.push_back(json_number(s, "k_gamma"));
-    const bool ci = s.is_object() && s.contains("k_gamma_ci") && s["k_gamma_ci"].is_array() &&
-                    s["k_gamma_ci"].size() == 2;
+    const bool ci =
+        s.is_object() && s.contains("k_gamma_ci") && s["k_gamma_ci"].is_array() && s["k_gamma_ci"].size() == 2;
     row.push_back(ci && s["k_gamma_ci"][0].is_number() ? s["k_gamma_ci"][0].get<double>() : io::kNaN);
     row.push_back(ci && s["k_gamma_ci"][1].is_number() ? s["k_gamma_ci"][1].get<double>() : io::kNaN);
-    for (const char* k : {"rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6",
-                          "n_frames", "n_cells_used"})
+    for (const char* k :
+         {"rosette_ratio", "n_rosettes", "n_vertices", "mean_aspect_ratio", "mean_psi6", "n_frames", "n_cells_used"})
       row.push_back(json_number(s, k));
     nlohmann::json d;
     if (ok[i] && defects_code[i] != 0 && st == "ok") st = "defects_failed";
@@ -407,10 +404,10 @@ void run(const SweepArgs& a) {
 
 void register_sweep(CLI::App& app) {
   auto a = std::make_shared<SweepArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "sweep",
-      "Run a grid of parameter values (resumable, bounded parallelism), analyse every run and draw "
-      "the phase diagram (see docs/sweeps.md)");
+  CLI::App* cmd =
+      app.add_subcommand("sweep",
+                         "Run a grid of parameter values (resumable, bounded parallelism), analyse every run and draw "
+                         "the phase diagram (see docs/sweeps.md)");
   cmd->add_option("SWEEP", a->file, "sweep file (TOML: base config and [[axis]] tables)")->required();
   cmd->add_option("--out", a->out, "output folder: runs/<name>/, sweep.csv, phase_diagram.png")->required();
   cmd->add_option("-j,--jobs", a->jobs, "runs at a time (default: the sweep file's, else cores / threads)")

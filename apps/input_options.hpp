@@ -25,7 +25,7 @@ struct InputOptions {
   bool skeleton = false;
   bool no_figures = false;
   bool quiet = false;  // analysis: no summary line, no "wrote" lines of the figures
-  int every = 1;  // analyse every N-th frame (1 = all)
+  int every = 1;       // analyse every N-th frame (1 = all)
 };
 
 // INPUT, --out, --pixel-size, --frame-interval, --max-pixels, --skeleton and,

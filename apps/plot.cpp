@@ -23,13 +23,11 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
-void run_plot_script(const std::string& subcommand, const std::string& dir, const std::string& complete,
-                     bool quiet) {
+void run_plot_script(const std::string& subcommand, const std::string& dir, const std::string& complete, bool quiet) {
   const char* env = std::getenv("CELLFIELD_PLOT_SCRIPT");
   const std::string script = env && *env ? env : std::string(CELLFIELD_SCRIPTS_DIR) + "/cellfield_plot.py";
   if (!std::filesystem::exists(script)) {
-    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures, {}\n", script,
-                             complete);
+    std::cerr << fmt::format("cellfield: warning: plotting script '{}' not found; no figures, {}\n", script, complete);
     return;
   }
   // The first python3 on PATH may lack matplotlib (virtualenvs, pyenv); the
@@ -42,9 +40,8 @@ void run_plot_script(const std::string& subcommand, const std::string& dir, cons
     const std::string probe = fmt::format("{} -c 'import matplotlib, numpy' >/dev/null 2>&1", shell_quote(py));
     const int ps = std::system(probe.c_str());
     if (ps == -1 || !WIFEXITED(ps) || WEXITSTATUS(ps) != 0) continue;
-    const std::string cmd =
-        fmt::format("{} {} {} {}{}", shell_quote(py), shell_quote(script), subcommand, shell_quote(dir),
-                    quiet ? " >/dev/null" : "");
+    const std::string cmd = fmt::format("{} {} {} {}{}", shell_quote(py), shell_quote(script), subcommand,
+                                        shell_quote(dir), quiet ? " >/dev/null" : "");
     const int status = std::system(cmd.c_str());
     if (status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
     std::cerr << fmt::format("cellfield: warning: `{}` failed; {}\n", cmd, complete);

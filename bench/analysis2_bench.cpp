@@ -42,8 +42,7 @@ io::Frame make_frame() {
       for (int a = 0; a < c.patch.w; ++a) {
         const double dx = c.patch.ox + a - x, dy = c.patch.oy + b - y;
         const double u = dx * std::cos(t) + dy * std::sin(t), v = -dx * std::sin(t) + dy * std::cos(t);
-        c.phi[std::size_t(b) * c.patch.w + a] =
-            float(std::tanh((1 - std::hypot(u / 12.0, v / 8.0)) * 8.0));
+        c.phi[std::size_t(b) * c.patch.w + a] = float(std::tanh((1 - std::hypot(u / 12.0, v / 8.0)) * 8.0));
       }
     const double px = x * h, py = y * h;
     c.velocity = {k * std::sin(k * px) * std::cos(k * py), -k * std::cos(k * px) * std::sin(k * py)};
@@ -110,8 +109,8 @@ int main(int argc, char** argv) {
     analysis::StrainAverager avg;
     n_strain += avg.add(analysis::strain_rate(vf), d);
   });
-  std::printf("analysis2_bench: 100 cells, grid %dx%d (h = %g), %zu defects per frame (both methods)\n",
-              frame.grid.nx, frame.grid.ny, frame.grid.h, found);
+  std::printf("analysis2_bench: 100 cells, grid %dx%d (h = %g), %zu defects per frame (both methods)\n", frame.grid.nx,
+              frame.grid.ny, frame.grid.h, found);
   std::printf("defect detection + tracking: %.1f frames/s (target >= 50)\n", det_fps);
   std::printf("flow analysis:               %.1f frames/s\n", flow_fps);
   return n_strain >= 0 ? 0 : 1;

@@ -40,8 +40,7 @@ void stage_split(const io::Frame& f, double* geo_ms, double* topo_ms) {
   const analysis::TopologyOptions topo = analysis::TopologyOptions{}.resolved(f.grid.h);
   std::vector<analysis::CellShape> shapes;
   auto t0 = clock::now();
-  for (int i = 0; i < n; ++i)
-    shapes = analysis::frame_shapes(f, analysis::border_margin(f.grid, topo));
+  for (int i = 0; i < n; ++i) shapes = analysis::frame_shapes(f, analysis::border_margin(f.grid, topo));
   auto t1 = clock::now();
   for (int i = 0; i < n; ++i) analysis::frame_topology(f, shapes, topo);
   auto t2 = clock::now();
@@ -54,8 +53,7 @@ void stage_split(const io::Frame& f, double* geo_ms, double* topo_ms) {
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 2.0;
   std::vector<std::pair<std::string, io::Frame>> cases;
-  const std::string epi =
-      std::string(CELLFIELD_SHARED_DATA) + "/epitools/test_image-projected-segmented.tif";
+  const std::string epi = std::string(CELLFIELD_SHARED_DATA) + "/epitools/test_image-projected-segmented.tif";
   if (std::filesystem::exists(epi)) {
     cases.emplace_back("EpiTools image (206x199 px, 94 cells)",
                        io::frame_from_labels(io::read_label_image(epi), {}, 0, epi));
@@ -66,8 +64,8 @@ int main(int argc, char** argv) {
   const auto sites = synth::periodic_hex_sites(10, 10, 200, 174, 4.5, 2.5);
   cases.emplace_back("periodic simulation frame (200x174, 100 cells)",
                      synth::periodic_voronoi_frame(200, 174, sites, 1.0, 1.5, 20));
-  std::printf("%-50s %8s %12s %9s %12s %12s\n", "case", "threads", "frames/s", "vertices",
-              "geometry_ms", "topology_ms");
+  std::printf("%-50s %8s %12s %9s %12s %12s\n", "case", "threads", "frames/s", "vertices", "geometry_ms",
+              "topology_ms");
   for (const auto& [name, frame] : cases)
     for (int threads : {1, 2}) {
       omp_set_num_threads(threads);
@@ -79,15 +77,15 @@ int main(int argc, char** argv) {
     }
   // A movie: analyze_cells analyses batches of frames in parallel.
   {
-    const synth::VectorSource movie(
-        synth::translated_lattice_movie(16, 200, 174, 10, 10, 1.0, 1.5, 20, 1.3, 1.0), true);
+    const synth::VectorSource movie(synth::translated_lattice_movie(16, 200, 174, 10, 10, 1.0, 1.5, 20, 1.3, 1.0),
+                                    true);
     for (int threads : {1, 2}) {
       omp_set_num_threads(threads);
       const auto t0 = std::chrono::steady_clock::now();
       const auto res = analysis::analyze_cells(movie, {});
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("%-50s %8d %12.1f %9s\n", "analyze_cells, 16-frame 100-cell periodic movie",
-                  threads, 16 / s, res.summary["n_vertices"].dump().c_str());
+      std::printf("%-50s %8d %12.1f %9s\n", "analyze_cells, 16-frame 100-cell periodic movie", threads, 16 / s,
+                  res.summary["n_vertices"].dump().c_str());
     }
   }
   return 0;

@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: trajectory_size TRAJ.h5 [OUT_PREFIX [TOLERANCE]]\n");
     return 2;
   }
-  const std::string in = argv[1], prefix = argc > 2 ? argv[2] : (fs::temp_directory_path() / "trajectory_size").string();
+  const std::string in = argv[1],
+                    prefix = argc > 2 ? argv[2] : (fs::temp_directory_path() / "trajectory_size").string();
   const double tol = argc > 3 ? std::stod(argv[3]) : io::TrajectoryLayout{}.level_set_tolerance;
   io::TrajectoryReader r(in);
   const int F = r.n_frames(), N = r.layout().n_cells, L = r.layout().patch_size;
@@ -59,8 +60,11 @@ int main(int argc, char** argv) {
               r.layout().cell_fields.size(), tol);
   for (int s = 0; s < 2; ++s)
     std::printf("  %-8s %12.0f bytes  %10.1f bytes per cell per frame  -> 1e4 cells x 1000 frames: %8.1f GB\n",
-                s == 0 ? "full" : "compact", bytes[s], bytes[s] / (double(F) * N), bytes[s] / (double(F) * N) * 1e7 / 1e9);
-  std::printf("  compact round trip: max |phi error| %.3g (bound: tolerance + 2^-15; where |phi - far field| > 2 tolerance: %.3g), max field error %.3g\n",
-              err_phi, err_inside, err_field);
+                s == 0 ? "full" : "compact", bytes[s], bytes[s] / (double(F) * N),
+                bytes[s] / (double(F) * N) * 1e7 / 1e9);
+  std::printf(
+      "  compact round trip: max |phi error| %.3g (bound: tolerance + 2^-15; where |phi - far field| > 2 tolerance: "
+      "%.3g), max field error %.3g\n",
+      err_phi, err_inside, err_field);
   return 0;
 }

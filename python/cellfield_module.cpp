@@ -68,8 +68,7 @@ py::object column_array(const io::Table& t, std::size_t c) {
     auto w = a.mutable_unchecked<1>();
     for (std::size_t i = 0; i < n; ++i) {
       const auto& v = t.row(i)[c];
-      w(py::ssize_t(i)) = std::holds_alternative<double>(v) ? std::get<double>(v)
-                                                            : double(std::get<std::int64_t>(v));
+      w(py::ssize_t(i)) = std::holds_alternative<double>(v) ? std::get<double>(v) : double(std::get<std::int64_t>(v));
     }
     return std::move(a);
   }
@@ -89,12 +88,18 @@ py::dict table_dict(const io::Table& t) {
 // JSON -> Python objects; NaN stays NaN (the summary.json file writes null).
 py::object json_to_py(const nlohmann::json& j) {
   switch (j.type()) {
-    case nlohmann::json::value_t::null: return py::none();
-    case nlohmann::json::value_t::boolean: return py::bool_(j.get<bool>());
-    case nlohmann::json::value_t::number_integer: return py::int_(j.get<std::int64_t>());
-    case nlohmann::json::value_t::number_unsigned: return py::int_(j.get<std::uint64_t>());
-    case nlohmann::json::value_t::number_float: return py::float_(j.get<double>());
-    case nlohmann::json::value_t::string: return py::str(j.get<std::string>());
+    case nlohmann::json::value_t::null:
+      return py::none();
+    case nlohmann::json::value_t::boolean:
+      return py::bool_(j.get<bool>());
+    case nlohmann::json::value_t::number_integer:
+      return py::int_(j.get<std::int64_t>());
+    case nlohmann::json::value_t::number_unsigned:
+      return py::int_(j.get<std::uint64_t>());
+    case nlohmann::json::value_t::number_float:
+      return py::float_(j.get<double>());
+    case nlohmann::json::value_t::string:
+      return py::str(j.get<std::string>());
     case nlohmann::json::value_t::array: {
       py::list l;
       for (const auto& e : j) l.append(json_to_py(e));
@@ -105,7 +110,8 @@ py::object json_to_py(const nlohmann::json& j) {
       for (auto it = j.begin(); it != j.end(); ++it) d[py::str(it.key())] = json_to_py(it.value());
       return std::move(d);
     }
-    default: return py::none();
+    default:
+      return py::none();
   }
 }
 
@@ -129,27 +135,26 @@ class ArrayFrames {
   ArrayFrames(py::array a, std::string name, const io::ImageOptions& opts, const char* dtype_hint)
       : array_(std::move(a)), name_(std::move(name)) {
     if (array_.ndim() != 2 && array_.ndim() != 3)
-      throw InputError(fmt::format(
-        "{}: expected a 2-D (row, column) image or a 3-D (frame, row, column) stack, got a "
-        "{}-D array",
-        name_, array_.ndim()));
+      throw InputError(
+          fmt::format("{}: expected a 2-D (row, column) image or a 3-D (frame, row, column) stack, got a "
+                      "{}-D array",
+                      name_, array_.ndim()));
     const char kind = array_.dtype().kind();
     if (kind != 'u' && kind != 'i' && kind != 'b' && kind != 'f')
-      throw InputError(fmt::format("{}: dtype {} is not {}", name_,
-                                   py::str(array_.dtype()).cast<std::string>(), dtype_hint));
+      throw InputError(
+          fmt::format("{}: dtype {} is not {}", name_, py::str(array_.dtype()).cast<std::string>(), dtype_hint));
     nt_ = array_.ndim() == 3 ? int(array_.shape(0)) : 1;
     ny_ = int(array_.shape(array_.ndim() - 2));
     nx_ = int(array_.shape(array_.ndim() - 1));
     if (nt_ < 1 || nx_ < 1 || ny_ < 1)
       throw InputError(fmt::format("{}: empty array of shape ({})", name_, shape_text()));
     if (std::int64_t(nx_) * ny_ > opts.max_pixels)
-      throw InputError(fmt::format(
-        "{}: frames of {}x{} = {} pixels exceed max_pixels = {} (about {} MiB to analyse)", name_,
-        nx_, ny_, std::int64_t(nx_) * ny_, opts.max_pixels,
-        std::int64_t(nx_) * ny_ * io::kImageBytesPerPixel >> 20));
+      throw InputError(fmt::format("{}: frames of {}x{} = {} pixels exceed max_pixels = {} (about {} MiB to analyse)",
+                                   name_, nx_, ny_, std::int64_t(nx_) * ny_, opts.max_pixels,
+                                   std::int64_t(nx_) * ny_ * io::kImageBytesPerPixel >> 20));
     if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
-      throw Error(fmt::format("pixel_size and frame_interval must be positive (got {} and {})",
-                              opts.pixel_size, opts.frame_interval));
+      throw Error(fmt::format("pixel_size and frame_interval must be positive (got {} and {})", opts.pixel_size,
+                              opts.frame_interval));
   }
 
   int nt() const { return nt_; }
@@ -167,8 +172,7 @@ class ArrayFrames {
     const char kind = array_.dtype().kind();
     const py::ssize_t isz = array_.itemsize();
     for (int y = 0; y < ny_; ++y)
-      for (int x = 0; x < nx_; ++x)
-        store(std::size_t(y) * nx_ + x, value(base + st * t + sy * y + sx * x, kind, isz));
+      for (int x = 0; x < nx_; ++x) store(std::size_t(y) * nx_ + x, value(base + st * t + sy * y + sx * x, kind, isz));
   }
 
  private:
@@ -180,20 +184,29 @@ class ArrayFrames {
 
   static double value(const char* p, char kind, py::ssize_t isz) {
     switch (kind) {
-      case 'b': return *reinterpret_cast<const bool*>(p) ? 1.0 : 0.0;
+      case 'b':
+        return *reinterpret_cast<const bool*>(p) ? 1.0 : 0.0;
       case 'u':
         switch (isz) {
-          case 1: return *reinterpret_cast<const std::uint8_t*>(p);
-          case 2: return *reinterpret_cast<const std::uint16_t*>(p);
-          case 4: return *reinterpret_cast<const std::uint32_t*>(p);
-          default: return double(*reinterpret_cast<const std::uint64_t*>(p));
+          case 1:
+            return *reinterpret_cast<const std::uint8_t*>(p);
+          case 2:
+            return *reinterpret_cast<const std::uint16_t*>(p);
+          case 4:
+            return *reinterpret_cast<const std::uint32_t*>(p);
+          default:
+            return double(*reinterpret_cast<const std::uint64_t*>(p));
         }
       case 'i':
         switch (isz) {
-          case 1: return *reinterpret_cast<const std::int8_t*>(p);
-          case 2: return *reinterpret_cast<const std::int16_t*>(p);
-          case 4: return *reinterpret_cast<const std::int32_t*>(p);
-          default: return double(*reinterpret_cast<const std::int64_t*>(p));
+          case 1:
+            return *reinterpret_cast<const std::int8_t*>(p);
+          case 2:
+            return *reinterpret_cast<const std::int16_t*>(p);
+          case 4:
+            return *reinterpret_cast<const std::int32_t*>(p);
+          default:
+            return double(*reinterpret_cast<const std::int64_t*>(p));
         }
       default:
         if (isz == 4) return *reinterpret_cast<const float*>(p);
@@ -212,7 +225,8 @@ class ArrayFrameSource final : public io::FrameSource {
  public:
   ArrayFrameSource(py::array a, const io::ImageOptions& opts, int every)
       : frames_(std::move(a), "labels", opts, "a label type (integer, bool or float holding integers)"),
-        opts_(opts), every_(every) {}
+        opts_(opts),
+        every_(every) {}
 
   int n_frames() const override { return (frames_.nt() + every_ - 1) / every_; }
 
@@ -262,9 +276,8 @@ class ArrayGreySource final : public io::GreySource {
   double pixel_size() const override { return opts_.pixel_size; }
   std::string name() const override { return frames_.name(); }
   std::string description() const override {
-    return fmt::format("NumPy {} array ({} frame{}, {}x{} pixels, pixel size {})", frames_.name(),
-                       frames_.nt(), frames_.nt() == 1 ? "" : "s", frames_.nx(), frames_.ny(),
-                       opts_.pixel_size);
+    return fmt::format("NumPy {} array ({} frame{}, {}x{} pixels, pixel size {})", frames_.name(), frames_.nt(),
+                       frames_.nt() == 1 ? "" : "s", frames_.nx(), frames_.ny(), opts_.pixel_size);
   }
 
  private:
@@ -281,8 +294,8 @@ struct Input {
   std::string name;  // as in the command line's messages
 };
 
-Input open_input(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
-                 bool skeleton, std::int64_t max_pixels, int every) {
+Input open_input(const py::object& data, const py::object& pixel_size, const py::object& frame_interval, bool skeleton,
+                 std::int64_t max_pixels, int every) {
   if (every < 1) throw Error(fmt::format("every must be at least 1, got {}", every));
   if (max_pixels < 1) throw Error(fmt::format("max_pixels must be positive, got {}", max_pixels));
   apps::input::InputOptions o;
@@ -315,19 +328,20 @@ Input open_input(const py::object& data, const py::object& pixel_size, const py:
 
 double opt_length(const std::optional<double>& v, const char* name) {
   if (!v) return io::kNaN;
-  if (!std::isfinite(*v) || *v < 0) throw Error(fmt::format("{} must be a finite non-negative number, got {}", name, *v));
+  if (!std::isfinite(*v) || *v < 0)
+    throw Error(fmt::format("{} must be a finite non-negative number, got {}", name, *v));
   return *v;
 }
 
 // -------------------------------------------------------------- analyses --
 
-py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
-                       const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
-                       int every, std::optional<double> max_gap, std::optional<double> merge_length,
-                       std::optional<double> min_contact, std::optional<double> min_exposed,
-                       const std::string& rim_cells, const std::string& kgamma_variable,
-                       bool include_border, std::optional<int> frame, std::vector<int> snapshots,
-                       const std::string& neighbours, std::optional<double> min_interaction) {
+py::dict analyze_cells(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
+                       bool skeleton, std::int64_t max_pixels, int every, std::optional<double> max_gap,
+                       std::optional<double> merge_length, std::optional<double> min_contact,
+                       std::optional<double> min_exposed, const std::string& rim_cells,
+                       const std::string& kgamma_variable, bool include_border, std::optional<int> frame,
+                       std::vector<int> snapshots, const std::string& neighbours,
+                       std::optional<double> min_interaction) {
   Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
   analysis::CellAnalysisOptions opts;
   opts.topology.relation = analysis::parse_neighbour_relation(neighbours);
@@ -340,8 +354,10 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
   opts.topology.merge_length = opt_length(merge_length, "merge_length");
   opts.topology.min_contact = opt_length(min_contact, "min_contact");
   opts.topology.min_exposed = opt_length(min_exposed, "min_exposed");
-  if (merge_length && !(*merge_length > 0)) throw Error(fmt::format("merge_length must be positive, got {}", *merge_length));
-  if (min_exposed && !(*min_exposed > 0)) throw Error(fmt::format("min_exposed must be positive, got {}", *min_exposed));
+  if (merge_length && !(*merge_length > 0))
+    throw Error(fmt::format("merge_length must be positive, got {}", *merge_length));
+  if (min_exposed && !(*min_exposed > 0))
+    throw Error(fmt::format("min_exposed must be positive, got {}", *min_exposed));
   opts.rim = analysis::parse_rim_cells(rim_cells);
   opts.kgamma = analysis::parse_kgamma_variable(kgamma_variable);
   opts.include_border = include_border;
@@ -352,8 +368,7 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size,
     opts.contour_frame = *frame;
   }
   for (int k : snapshots)
-    if (k < 0 || k >= n)
-      throw Error(fmt::format("snapshots: frame {} is beyond the {} frames of '{}'", k, n, in.name));
+    if (k < 0 || k >= n) throw Error(fmt::format("snapshots: frame {} is beyond the {} frames of '{}'", k, n, in.name));
   opts.snapshot_frames = snapshots;
 
   analysis::CellAnalysisResult res;
@@ -392,8 +407,7 @@ py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json
 }
 
 void tracking_options(analysis::DefectAnalysisOptions& opts, const std::string& method,
-                      std::optional<double> max_displacement, int memory,
-                      std::optional<double> pair_distance) {
+                      std::optional<double> max_displacement, int memory, std::optional<double> pair_distance) {
   if (method != "degenerate" && method != "winding")
     throw Error(fmt::format("method '{}': expected degenerate or winding", method));
   opts.method = method == "winding" ? analysis::DefectMethod::winding : analysis::DefectMethod::degenerate;
@@ -408,33 +422,28 @@ void tracking_options(analysis::DefectAnalysisOptions& opts, const std::string& 
 }
 
 // An image input: a path opened as the command line opens it, or an array.
-std::unique_ptr<io::GreySource> grey_input(const py::object& data, const std::string& name,
-                                           const io::ImageOptions& img, int every,
-                                           const std::string& what) {
+std::unique_ptr<io::GreySource> grey_input(const py::object& data, const std::string& name, const io::ImageOptions& img,
+                                           int every, const std::string& what) {
   if (py::isinstance<py::str>(data) || py::hasattr(data, "__fspath__"))
-    return io::open_grey_source(py::str(py::module_::import("os").attr("fspath")(data)).cast<std::string>(),
-                                img, every, what);
+    return io::open_grey_source(py::str(py::module_::import("os").attr("fspath")(data)).cast<std::string>(), img, every,
+                                what);
   py::array a = py::array::ensure(data);
   if (!a) throw InputError(name + ": expected a NumPy array or a path");
   return std::make_unique<ArrayGreySource>(std::move(a), name, img, every);
 }
 
-py::dict image_defects(const py::object& data, const py::object& pixel_size,
-                       const py::object& frame_interval, std::int64_t max_pixels, int every,
-                       const std::string& method, std::optional<double> max_displacement,
-                       int memory, std::optional<double> pair_distance,
-                       std::optional<int> figure_frame, analysis::OrientationMethod om,
-                       std::optional<double> sigma, std::optional<double> gradient_sigma,
-                       std::optional<std::string> angle_unit,
-                       std::optional<std::string> angle_direction, const py::object& weight,
-                       double min_weight) {
+py::dict image_defects(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
+                       std::int64_t max_pixels, int every, const std::string& method,
+                       std::optional<double> max_displacement, int memory, std::optional<double> pair_distance,
+                       std::optional<int> figure_frame, analysis::OrientationMethod om, std::optional<double> sigma,
+                       std::optional<double> gradient_sigma, std::optional<std::string> angle_unit,
+                       std::optional<std::string> angle_direction, const py::object& weight, double min_weight) {
   if (every < 1) throw Error(fmt::format("every must be at least 1, got {}", every));
   if (max_pixels < 1) throw Error(fmt::format("max_pixels must be positive, got {}", max_pixels));
   const bool st = om == analysis::OrientationMethod::structure_tensor;
   if (st && (angle_unit || angle_direction || !weight.is_none()))
     throw Error("angle_unit, angle_direction and weight apply to orientation='angle-map' only");
-  if (!st && gradient_sigma)
-    throw Error("gradient_sigma applies to orientation='structure-tensor' only");
+  if (!st && gradient_sigma) throw Error("gradient_sigma applies to orientation='structure-tensor' only");
   apps::input::InputOptions o;
   o.pixel_size = quantity_text(pixel_size);
   o.frame_interval = quantity_text(frame_interval);
@@ -475,33 +484,31 @@ py::dict image_defects(const py::object& data, const py::object& pixel_size,
   return defect_result(res, units);
 }
 
-py::dict analyze_defects(const py::object& data, const py::object& pixel_size,
-                         const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
-                         int every, std::optional<double> coarse_length, double min_coverage,
-                         const std::string& tensor, const std::string& method,
-                         std::optional<double> max_displacement, int memory,
-                         std::optional<double> pair_distance, std::optional<int> figure_frame,
-                         const std::string& orientation, std::optional<double> sigma,
-                         std::optional<double> gradient_sigma,
-                         std::optional<std::string> angle_unit,
-                         std::optional<std::string> angle_direction, const py::object& weight,
-                         double min_weight) {
+py::dict analyze_defects(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
+                         bool skeleton, std::int64_t max_pixels, int every, std::optional<double> coarse_length,
+                         double min_coverage, const std::string& tensor, const std::string& method,
+                         std::optional<double> max_displacement, int memory, std::optional<double> pair_distance,
+                         std::optional<int> figure_frame, const std::string& orientation, std::optional<double> sigma,
+                         std::optional<double> gradient_sigma, std::optional<std::string> angle_unit,
+                         std::optional<std::string> angle_direction, const py::object& weight, double min_weight) {
   const analysis::OrientationMethod om = analysis::parse_orientation(orientation);
   if (om != analysis::OrientationMethod::cell_shape) {
     if (coarse_length || min_coverage != analysis::kDefaultMinCoverage || tensor != "auto" || skeleton)
-      throw Error(fmt::format("coarse_length, min_coverage, tensor and skeleton apply to "
-                              "orientation='cell-shape' only; with orientation='{}' the input is "
-                              "the image itself",
-                              orientation));
-    return image_defects(data, pixel_size, frame_interval, max_pixels, every, method,
-                         max_displacement, memory, pair_distance, figure_frame, om, sigma,
-                         gradient_sigma, angle_unit, angle_direction, weight, min_weight);
+      throw Error(
+          fmt::format("coarse_length, min_coverage, tensor and skeleton apply to "
+                      "orientation='cell-shape' only; with orientation='{}' the input is "
+                      "the image itself",
+                      orientation));
+    return image_defects(data, pixel_size, frame_interval, max_pixels, every, method, max_displacement, memory,
+                         pair_distance, figure_frame, om, sigma, gradient_sigma, angle_unit, angle_direction, weight,
+                         min_weight);
   }
   if (sigma || gradient_sigma || angle_unit || angle_direction || !weight.is_none() ||
       min_weight != analysis::kDefaultMinWeight)
-    throw Error("sigma, gradient_sigma, angle_unit, angle_direction, weight and min_weight apply "
-                "to orientation='structure-tensor' or 'angle-map' (the director of the image "
-                "itself); for cell shapes the smoothing is coarse_length");
+    throw Error(
+        "sigma, gradient_sigma, angle_unit, angle_direction, weight and min_weight apply "
+        "to orientation='structure-tensor' or 'angle-map' (the director of the image "
+        "itself); for cell shapes the smoothing is coarse_length");
   Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
   analysis::DefectAnalysisOptions opts;
   if (coarse_length && !std::isfinite(*coarse_length))
@@ -535,10 +542,10 @@ double opt_positive(const std::optional<double>& v, const char* name) {
   return *v;
 }
 
-py::dict analyze_flow(const py::object& data, const py::object& pixel_size,
-                      const py::object& frame_interval, bool skeleton, std::int64_t max_pixels,
-                      int every, std::optional<double> spacing, std::optional<double> dr,
-                      double strain_box, int strain_points, std::optional<double> coarse_length) {
+py::dict analyze_flow(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
+                      bool skeleton, std::int64_t max_pixels, int every, std::optional<double> spacing,
+                      std::optional<double> dr, double strain_box, int strain_points,
+                      std::optional<double> coarse_length) {
   Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
   analysis::FlowAnalysisOptions opts;
   opts.spacing = opt_positive(spacing, "spacing");
@@ -571,9 +578,8 @@ py::dict analyze_flow(const py::object& data, const py::object& pixel_size,
   return out;
 }
 
-py::dict analyze_confinement(const py::object& data, const py::object& pixel_size,
-                             const py::object& frame_interval, bool skeleton,
-                             std::int64_t max_pixels, int every,
+py::dict analyze_confinement(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
+                             bool skeleton, std::int64_t max_pixels, int every,
                              std::optional<std::pair<double, double>> center, std::optional<double> dr,
                              std::optional<double> spacing) {
   Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
@@ -601,8 +607,8 @@ py::dict analyze_confinement(const py::object& data, const py::object& pixel_siz
 // Defects of a nematic field given on a grid (S11, S12 row-major (y, x)): the
 // detectors of `analyze defects` on a user's own field.
 py::dict find_defects(py::array_t<double, py::array::c_style | py::array::forcecast> s11,
-                      py::array_t<double, py::array::c_style | py::array::forcecast> s12, double h,
-                      bool periodic, const std::string& method, std::optional<double> probe_radius,
+                      py::array_t<double, py::array::c_style | py::array::forcecast> s12, double h, bool periodic,
+                      const std::string& method, std::optional<double> probe_radius,
                       std::optional<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>> valid) {
   if (s11.ndim() != 2 || s12.ndim() != 2 || s11.shape(0) != s12.shape(0) || s11.shape(1) != s12.shape(1))
     throw InputError("s11, s12: expected two 2-D (row = y, column = x) arrays of the same shape");
@@ -620,9 +626,10 @@ py::dict find_defects(py::array_t<double, py::array::c_style | py::array::forcec
   f.s12.assign(s12.data(), s12.data() + n);
   for (std::size_t k = 0; k < n; ++k)
     if (!std::isfinite(f.s11[k]) || !std::isfinite(f.s12[k]))
-      throw InputError(fmt::format("s11, s12: non-finite value at row {}, column {} (mark such points "
-                                   "invalid with `valid` and give them any finite value)",
-                                   k / f.grid.nx, k % f.grid.nx));
+      throw InputError(
+          fmt::format("s11, s12: non-finite value at row {}, column {} (mark such points "
+                      "invalid with `valid` and give them any finite value)",
+                      k / f.grid.nx, k % f.grid.nx));
   f.coverage.assign(n, 1.0);
   f.valid.assign(n, 1);
   if (valid) {
@@ -640,8 +647,8 @@ py::dict find_defects(py::array_t<double, py::array::c_style | py::array::forcec
   std::vector<analysis::Defect> d;
   {
     py::gil_scoped_release nogil;
-    d = analysis::find_defects(f, method == "winding" ? analysis::DefectMethod::winding
-                                                      : analysis::DefectMethod::degenerate, det);
+    d = analysis::find_defects(
+        f, method == "winding" ? analysis::DefectMethod::winding : analysis::DefectMethod::degenerate, det);
   }
   io::Table t({"x", "y", "charge", "axis", "delta", "ix", "iy"});
   for (const auto& e : d)
@@ -656,13 +663,12 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
                        py::array_t<double, py::array::c_style | py::array::forcecast> y,
                        py::array_t<double, py::array::c_style | py::array::forcecast> charge,
                        std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>> axis,
-                       std::optional<std::vector<double>> times, double frame_interval,
-                       bool periodic, std::optional<std::pair<int, int>> shape, double h,
-                       double max_displacement,
-                       int memory, std::optional<double> pair_distance, std::optional<int> n_frames) {
+                       std::optional<std::vector<double>> times, double frame_interval, bool periodic,
+                       std::optional<std::pair<int, int>> shape, double h, double max_displacement, int memory,
+                       std::optional<double> pair_distance, std::optional<int> n_frames) {
   const py::ssize_t n = frame.size();
-  if (frame.ndim() != 1 || x.ndim() != 1 || y.ndim() != 1 || charge.ndim() != 1 || x.size() != n ||
-      y.size() != n || charge.size() != n || (axis && (axis->ndim() != 1 || axis->size() != n)))
+  if (frame.ndim() != 1 || x.ndim() != 1 || y.ndim() != 1 || charge.ndim() != 1 || x.size() != n || y.size() != n ||
+      charge.size() != n || (axis && (axis->ndim() != 1 || axis->size() != n)))
     throw InputError("defects: frame, x, y, charge (and axis) must be 1-D columns of the same length");
   if (!(std::isfinite(max_displacement) && max_displacement > 0))
     throw Error(fmt::format("max_displacement must be a positive number, got {}", max_displacement));
@@ -693,12 +699,12 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
   if (nf < 1) throw InputError("defects: no frames (give n_frames or times for an empty table)");
   std::vector<double> t(static_cast<std::size_t>(nf));
   if (times) {
-    if (int(times->size()) != nf)
-      throw Error(fmt::format("times: {} values for {} frames", times->size(), nf));
+    if (int(times->size()) != nf) throw Error(fmt::format("times: {} values for {} frames", times->size(), nf));
     t = *times;
     for (int k = 1; k < nf; ++k)
       if (!(t[std::size_t(k)] > t[std::size_t(k) - 1]))
-        throw Error(fmt::format("times must increase: frame {} at {} after {}", k, t[std::size_t(k)], t[std::size_t(k) - 1]));
+        throw Error(
+            fmt::format("times must increase: frame {} at {} after {}", k, t[std::size_t(k)], t[std::size_t(k) - 1]));
   } else {
     for (int k = 0; k < nf; ++k) t[std::size_t(k)] = k * frame_interval;
   }
@@ -772,8 +778,7 @@ py::dict frame_dict(const io::Frame& f) {
   d["periodic"] = f.grid.periodic;
   d["energy"] = py::cast(f.energy);
   d["solver"] = py::cast(f.solver);
-  d["allowed"] = f.allowed.empty() ? py::object(py::none())
-                                   : py::object(array_2d(f.allowed, f.grid.ny, f.grid.nx));
+  d["allowed"] = f.allowed.empty() ? py::object(py::none()) : py::object(array_2d(f.allowed, f.grid.ny, f.grid.nx));
   py::list cells;
   for (const auto& c : f.cells) {
     py::dict cd;
@@ -824,94 +829,91 @@ PYBIND11_MODULE(_cellfield, m) {
       PyErr_SetString(runtime_failure.ptr(), e.what());
     } catch (const Error& e) {
       // Any other exit code: the class Error with that code on the instance.
-      if (e.code() == ExitCode::usage) PyErr_SetString(error.ptr(), e.what());
-      else raise(error, e);
+      if (e.code() == ExitCode::usage)
+        PyErr_SetString(error.ptr(), e.what());
+      else
+        raise(error, e);
     }
   });
 
-  m.def("analyze_cells", &analyze_cells, py::arg("labels"), py::kw_only(),
-        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
-        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
-        py::arg("every") = 1, py::arg("max_gap") = py::none(), py::arg("merge_length") = py::none(),
-        py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
-        py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar",
-        py::arg("include_border") = false, py::arg("frame") = py::none(),
-        py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
+  m.def("analyze_cells", &analyze_cells, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
+        py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("max_gap") = py::none(),
+        py::arg("merge_length") = py::none(), py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
+        py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar", py::arg("include_border") = false,
+        py::arg("frame") = py::none(), py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
         py::arg("min_interaction") = py::none());
-  m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(),
-        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
-        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
-        py::arg("every") = 1, py::arg("coarse_length") = py::none(),
+  m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
+        py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("coarse_length") = py::none(),
         py::arg("min_coverage") = analysis::kDefaultMinCoverage, py::arg("tensor") = "auto",
-        py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(),
-        py::arg("memory") = 3, py::arg("pair_distance") = py::none(),
-        py::arg("figure_frame") = py::none(), py::arg("orientation") = "cell-shape",
-        py::arg("sigma") = py::none(), py::arg("gradient_sigma") = py::none(),
-        py::arg("angle_unit") = py::none(), py::arg("angle_direction") = py::none(),
-        py::arg("weight") = py::none(), py::arg("min_weight") = analysis::kDefaultMinWeight);
+        py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(), py::arg("memory") = 3,
+        py::arg("pair_distance") = py::none(), py::arg("figure_frame") = py::none(),
+        py::arg("orientation") = "cell-shape", py::arg("sigma") = py::none(), py::arg("gradient_sigma") = py::none(),
+        py::arg("angle_unit") = py::none(), py::arg("angle_direction") = py::none(), py::arg("weight") = py::none(),
+        py::arg("min_weight") = analysis::kDefaultMinWeight);
 
-  m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(),
-        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
-        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
-        py::arg("every") = 1, py::arg("spacing") = py::none(), py::arg("dr") = py::none(),
-        py::arg("strain_box") = 8.0, py::arg("strain_points") = 16,
+  m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
+        py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("spacing") = py::none(),
+        py::arg("dr") = py::none(), py::arg("strain_box") = 8.0, py::arg("strain_points") = 16,
         py::arg("coarse_length") = py::none());
   m.def("analyze_confinement", &analyze_confinement, py::arg("data"), py::kw_only(),
-        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"),
-        py::arg("skeleton") = false, py::arg("max_pixels") = io::kDefaultMaxImagePixels,
-        py::arg("every") = 1, py::arg("center") = py::none(), py::arg("dr") = py::none(),
-        py::arg("spacing") = py::none());
+        py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("center") = py::none(),
+        py::arg("dr") = py::none(), py::arg("spacing") = py::none());
 
-  m.def("find_defects", &find_defects, py::arg("s11"), py::arg("s12"), py::kw_only(),
-        py::arg("h") = 1.0, py::arg("periodic") = false, py::arg("method") = "degenerate",
-        py::arg("probe_radius") = py::none(), py::arg("valid") = py::none());
+  m.def("find_defects", &find_defects, py::arg("s11"), py::arg("s12"), py::kw_only(), py::arg("h") = 1.0,
+        py::arg("periodic") = false, py::arg("method") = "degenerate", py::arg("probe_radius") = py::none(),
+        py::arg("valid") = py::none());
 
-  m.def("track_defects", &track_defects, py::arg("frame"), py::arg("x"), py::arg("y"),
-        py::arg("charge"), py::kw_only(), py::arg("axis") = py::none(), py::arg("times") = py::none(),
-        py::arg("frame_interval") = 1.0, py::arg("periodic") = false,
-        py::arg("shape") = py::none(), py::arg("h") = 1.0,
-        py::arg("max_displacement"), py::arg("memory") = 3, py::arg("pair_distance") = py::none(),
-        py::arg("n_frames") = py::none());
+  m.def("track_defects", &track_defects, py::arg("frame"), py::arg("x"), py::arg("y"), py::arg("charge"), py::kw_only(),
+        py::arg("axis") = py::none(), py::arg("times") = py::none(), py::arg("frame_interval") = 1.0,
+        py::arg("periodic") = false, py::arg("shape") = py::none(), py::arg("h") = 1.0, py::arg("max_displacement"),
+        py::arg("memory") = 3, py::arg("pair_distance") = py::none(), py::arg("n_frames") = py::none());
 
   py::class_<io::TrajectoryReader>(m, "Trajectory")
-    .def(py::init([](const py::object& path) {
-           return std::make_unique<io::TrajectoryReader>(
-             py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>());
-         }),
-         py::arg("path"))
-    .def_property_readonly("n_frames", &io::TrajectoryReader::n_frames)
-    .def("__len__", &io::TrajectoryReader::n_frames)
-    .def("read", [](const io::TrajectoryReader& r, int k) {
-           if (k < 0) k += r.n_frames();
-           if (k < 0 || k >= r.n_frames())
-             throw py::index_error(fmt::format("frame {} is beyond the {} frames of the trajectory", k, r.n_frames()));
-           io::Frame f;
-           {
-             py::gil_scoped_release nogil;
-             f = r.read(k);
-           }
-           return frame_dict(f);
-         }, py::arg("k"))
-    .def_property_readonly("description", &io::TrajectoryReader::description)
-    .def_property_readonly("params_toml", &io::TrajectoryReader::params_toml)
-    .def_property_readonly("format_version", &io::TrajectoryReader::format_version)
-    .def_property_readonly("layout", [](const io::TrajectoryReader& r) {
-      const auto& l = r.layout();
-      py::dict d;
-      d["nx"] = l.grid.nx;
-      d["ny"] = l.grid.ny;
-      d["h"] = l.grid.h;
-      d["periodic"] = l.grid.periodic;
-      d["n_cells"] = l.n_cells;
-      d["patch_size"] = l.patch_size;
-      d["model"] = l.model;
-      d["energy_terms"] = l.energy_terms;
-      d["solver_stats"] = l.solver_stats;
-      d["cell_fields"] = l.cell_fields;
-      d["cell_scalars"] = l.cell_scalars;
-      d["level_sets"] = l.level_sets == io::LevelSetStorage::compact ? "compact" : "full";
-      return d;
-    });
+      .def(py::init([](const py::object& path) {
+             return std::make_unique<io::TrajectoryReader>(
+                 py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>());
+           }),
+           py::arg("path"))
+      .def_property_readonly("n_frames", &io::TrajectoryReader::n_frames)
+      .def("__len__", &io::TrajectoryReader::n_frames)
+      .def(
+          "read",
+          [](const io::TrajectoryReader& r, int k) {
+            if (k < 0) k += r.n_frames();
+            if (k < 0 || k >= r.n_frames())
+              throw py::index_error(fmt::format("frame {} is beyond the {} frames of the trajectory", k, r.n_frames()));
+            io::Frame f;
+            {
+              py::gil_scoped_release nogil;
+              f = r.read(k);
+            }
+            return frame_dict(f);
+          },
+          py::arg("k"))
+      .def_property_readonly("description", &io::TrajectoryReader::description)
+      .def_property_readonly("params_toml", &io::TrajectoryReader::params_toml)
+      .def_property_readonly("format_version", &io::TrajectoryReader::format_version)
+      .def_property_readonly("layout", [](const io::TrajectoryReader& r) {
+        const auto& l = r.layout();
+        py::dict d;
+        d["nx"] = l.grid.nx;
+        d["ny"] = l.grid.ny;
+        d["h"] = l.grid.h;
+        d["periodic"] = l.grid.periodic;
+        d["n_cells"] = l.n_cells;
+        d["patch_size"] = l.patch_size;
+        d["model"] = l.model;
+        d["energy_terms"] = l.energy_terms;
+        d["solver_stats"] = l.solver_stats;
+        d["cell_fields"] = l.cell_fields;
+        d["cell_scalars"] = l.cell_scalars;
+        d["level_sets"] = l.level_sets == io::LevelSetStorage::compact ? "compact" : "full";
+        return d;
+      });
 }
 
 }  // namespace cellfield::python

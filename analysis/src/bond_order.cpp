@@ -5,8 +5,7 @@
 
 namespace cellfield::analysis {
 
-std::vector<double> bond_order_psi6(const std::vector<Vec2>& centres,
-                                    const std::vector<std::vector<int>>& neighbours,
+std::vector<double> bond_order_psi6(const std::vector<Vec2>& centres, const std::vector<std::vector<int>>& neighbours,
                                     const io::Grid& grid) {
   std::vector<double> out(centres.size(), 0.0);
   for (std::size_t i = 0; i < centres.size(); ++i) {

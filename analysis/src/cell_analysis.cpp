@@ -22,24 +22,21 @@ RimCells parse_rim_cells(const std::string& name) {
   throw Error("unknown rim-cell mode '" + name + "' (expected auto, on or off)");
 }
 
-double border_margin(const io::Grid& grid, const TopologyOptions& resolved) {
-  return grid.h + resolved.max_gap;
-}
+double border_margin(const io::Grid& grid, const TopologyOptions& resolved) { return grid.h + resolved.max_gap; }
 
 FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts) {
   // Checked here, before the parallel per-cell loop (which must not throw).
   if (!(frame.grid.h > 0) || frame.grid.nx <= 0 || frame.grid.ny <= 0)
-    throw InputError(fmt::format("'{}' frame {}: invalid grid {}x{} with spacing {}", frame.source,
-                                 frame.index, frame.grid.nx, frame.grid.ny, frame.grid.h));
+    throw InputError(fmt::format("'{}' frame {}: invalid grid {}x{} with spacing {}", frame.source, frame.index,
+                                 frame.grid.nx, frame.grid.ny, frame.grid.h));
   for (const auto& c : frame.cells) {
     if (c.patch.w <= 0 || c.patch.h <= 0 || c.phi.size() != std::size_t(c.patch.w) * c.patch.h)
-      throw InputError(fmt::format("'{}' frame {}: cell {} has a patch of {}x{} but {} values",
-                                   frame.source, frame.index, c.label, c.patch.w, c.patch.h,
-                                   c.phi.size()));
+      throw InputError(fmt::format("'{}' frame {}: cell {} has a patch of {}x{} but {} values", frame.source,
+                                   frame.index, c.label, c.patch.w, c.patch.h, c.phi.size()));
     for (float v : c.phi)
       if (!std::isfinite(v))
-        throw InputError(fmt::format("'{}' frame {}: cell {} has non-finite phase-field values",
-                                     frame.source, frame.index, c.label));
+        throw InputError(fmt::format("'{}' frame {}: cell {} has non-finite phase-field values", frame.source,
+                                     frame.index, c.label));
   }
   FrameAnalysis fa;
   const TopologyOptions topo = opts.topology.resolved(frame);
@@ -47,8 +44,7 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   fa.topology = frame_topology(frame, fa.shapes, topo);
   bool rim = opts.rim == RimCells::on;
   if (opts.rim == RimCells::automatic) {
-    const bool image = std::all_of(fa.shapes.begin(), fa.shapes.end(),
-                                   [](const CellShape& s) { return s.binary; });
+    const bool image = std::all_of(fa.shapes.begin(), fa.shapes.end(), [](const CellShape& s) { return s.binary; });
     rim = image || !frame.allowed.empty();
   }
   fa.rim.assign(fa.shapes.size(), 0);
@@ -67,8 +63,7 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   for (const auto& v : fa.topology.vertices) {
     const io::Grid& g = frame.grid;
     const bool near = !g.periodic && (v.position[0] < reach || v.position[1] < reach ||
-                                      v.position[0] > g.lx() - g.h - reach ||
-                                      v.position[1] > g.ly() - g.h - reach);
+                                      v.position[0] > g.lx() - g.h - reach || v.position[1] > g.ly() - g.h - reach);
     fa.vertex_on_border.push_back(near ? 1 : 0);
   }
   return fa;
@@ -167,25 +162,22 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     }
     for (std::size_t i = 0; i < fa.shapes.size(); ++i)
       rows.push_back({k, frame.time, frame.cells[i].label, step.track[i], fa.shapes[i].geometry,
-                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i],
-                      fa.rim[i] != 0});
+                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i], fa.rim[i] != 0});
     for (std::size_t v = 0; v < fa.topology.vertices.size(); ++v) {
       const Vertex& vx = fa.topology.vertices[v];
-      res.vertices.add_row({std::int64_t(k), vx.position[0], vx.position[1],
-                            std::int64_t(vx.degree()), std::int64_t(fa.vertex_on_border[v])});
+      res.vertices.add_row({std::int64_t(k), vx.position[0], vx.position[1], std::int64_t(vx.degree()),
+                            std::int64_t(fa.vertex_on_border[v])});
       ++n_vertices_all;
       if (fa.vertex_on_border[v] && !opts.include_border) continue;
       ++n_vertices;
       if (vx.degree() >= 4) ++n_rosettes;
     }
     if (k == (opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame) ||
-        std::find(opts.snapshot_frames.begin(), opts.snapshot_frames.end(), k) !=
-            opts.snapshot_frames.end())
+        std::find(opts.snapshot_frames.begin(), opts.snapshot_frames.end(), k) != opts.snapshot_frames.end())
       for (std::size_t i = 0; i < fa.shapes.size(); ++i)
         for (std::size_t l = 0; l < fa.shapes[i].contours.size(); ++l)
           for (const Vec2& p : fa.shapes[i].contours[l])
-            res.contours.add_row(
-                {std::int64_t(k), std::int64_t(frame.cells[i].label), std::int64_t(l), p[0], p[1]});
+            res.contours.add_row({std::int64_t(k), std::int64_t(frame.cells[i].label), std::int64_t(l), p[0], p[1]});
   }
 
   nlohmann::json& s = res.summary;
@@ -207,17 +199,14 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<double> x_row(rows.size(), io::kNaN);
   for (std::size_t u = 0; u < used_rows.size(); ++u) x_row[used_rows[u]] = x_used[u];
 
-  res.cells =
-      io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter", "aspect_ratio",
-                 "orientation", "S11", "S12", "q", "on_border", "psi6", "vx", "vy", "kgamma_x",
-                 "rim"});
+  res.cells = io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter", "aspect_ratio",
+                         "orientation", "S11", "S12", "q", "on_border", "psi6", "vx", "vy", "kgamma_x", "rim"});
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const Row& w = rows[r];
-    res.cells.add_row({std::int64_t(w.frame), w.time, std::int64_t(w.label), std::int64_t(w.track),
-                       w.geo.com[0], w.geo.com[1], w.geo.area, w.geo.perimeter, w.geo.aspect_ratio,
-                       w.geo.orientation, w.geo.shape[0], w.geo.shape[1], std::int64_t(w.q),
-                       std::int64_t(w.geo.on_border ? 1 : 0), w.psi6, w.v[0], w.v[1], x_row[r],
-                       std::int64_t(w.rim ? 1 : 0)});
+    res.cells.add_row({std::int64_t(w.frame), w.time, std::int64_t(w.label), std::int64_t(w.track), w.geo.com[0],
+                       w.geo.com[1], w.geo.area, w.geo.perimeter, w.geo.aspect_ratio, w.geo.orientation, w.geo.shape[0],
+                       w.geo.shape[1], std::int64_t(w.q), std::int64_t(w.geo.on_border ? 1 : 0), w.psi6, w.v[0], w.v[1],
+                       x_row[r], std::int64_t(w.rim ? 1 : 0)});
   }
   // Per track: the time average of psi6 and of the speed.
   struct TrackSum {
@@ -239,17 +228,15 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       ++t.n_speed;
     }
   }
-  res.tracks = io::Table({"track", "label", "first_frame", "last_frame", "n_frames", "mean_psi6",
-                          "mean_speed", "on_border"});
+  res.tracks =
+      io::Table({"track", "label", "first_frame", "last_frame", "n_frames", "mean_psi6", "mean_speed", "on_border"});
   for (const auto& [id, t] : ts)
-    res.tracks.add_row({std::int64_t(id), std::int64_t(t.label), std::int64_t(t.first),
-                        std::int64_t(t.last), std::int64_t(t.n), t.psi6 / t.n,
-                        t.n_speed ? t.speed / t.n_speed : io::kNaN,
+    res.tracks.add_row({std::int64_t(id), std::int64_t(t.label), std::int64_t(t.first), std::int64_t(t.last),
+                        std::int64_t(t.n), t.psi6 / t.n, t.n_speed ? t.speed / t.n_speed : io::kNaN,
                         std::int64_t(t.border ? 1 : 0)});
   s["n_tracks"] = ts.size();
 
-  for (const auto& m : tracker.msd())
-    res.msd.add_row({std::int64_t(m.lag), m.time, m.msd, std::int64_t(m.n)});
+  for (const auto& m : tracker.msd()) res.msd.add_row({std::int64_t(m.lag), m.time, m.msd, std::int64_t(m.n)});
 
   s["schema"] = kCellAnalysisSchema;
   s["input"] = source.description();
@@ -272,9 +259,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   }
   s["include_border"] = opts.include_border;
   s["neighbour_relation"] = to_string(resolved.relation);
-  s["min_interaction"] = resolved.relation == NeighbourRelation::interaction
-                             ? nlohmann::json(resolved.min_interaction)
-                             : nlohmann::json();
+  s["min_interaction"] =
+      resolved.relation == NeighbourRelation::interaction ? nlohmann::json(resolved.min_interaction) : nlohmann::json();
   s["max_gap"] = resolved.max_gap;
   s["merge_length"] = resolved.merge_length;
   s["min_contact"] = resolved.min_contact;
@@ -284,8 +270,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["n_vertices"] = n_vertices;
   s["n_vertices_all"] = n_vertices_all;
   s["n_rosettes"] = n_rosettes;
-  s["rosette_ratio"] =
-      n_vertices > 0 ? nlohmann::json(double(n_rosettes) / double(n_vertices)) : nlohmann::json();
+  s["rosette_ratio"] = n_vertices > 0 ? nlohmann::json(double(n_rosettes) / double(n_vertices)) : nlohmann::json();
   s["k_gamma_variable"] = to_string(opts.kgamma);
   s["P_q"] = nlohmann::json::object();
   s["q_counts"] = nlohmann::json::object();
@@ -302,8 +287,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     s["mean_aspect_ratio"] = ar / double(ar_used.size());
     s["mean_psi6"] = psi / double(psi_used.size());
   } else {
-    for (const char* key : {"mean_q", "mu", "phase", "mean_aspect_ratio", "mean_psi6"})
-      s[key] = nullptr;
+    for (const char* key : {"mean_q", "mu", "phase", "mean_aspect_ratio", "mean_psi6"}) s[key] = nullptr;
     s["note"] = "every cell touches the border; rerun with --include-border";
   }
   s["k_gamma"] = nullptr;

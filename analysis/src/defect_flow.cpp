@@ -28,8 +28,8 @@ class CellStream {
   io::Frame frame(int k, FrameCells& out) {
     io::Frame f = src_.read(k);
     if (!(f.grid.h > 0) || f.grid.nx < 2 || f.grid.ny < 2)
-      throw InputError(fmt::format("'{}' frame {}: invalid grid {}x{} with spacing {}", f.source,
-                                   k, f.grid.nx, f.grid.ny, f.grid.h));
+      throw InputError(fmt::format("'{}' frame {}: invalid grid {}x{} with spacing {}", f.source, k, f.grid.nx,
+                                   f.grid.ny, f.grid.h));
     const TopologyOptions topo = TopologyOptions{}.resolved(f.grid.h);
     out.shapes = frame_shapes(f, border_margin(f.grid, topo));
     const CellTracker::Step st = tracker_.add(f, out.shapes);
@@ -38,8 +38,7 @@ class CellStream {
     for (std::size_t i = 0; i < f.cells.size(); ++i) {
       out.centres.push_back(out.shapes[i].geometry.com);
       const auto& v = f.cells[i].velocity;
-      out.velocities.push_back(std::isfinite(v[0]) && std::isfinite(v[1]) ? Vec2{v[0], v[1]}
-                                                                          : st.velocity[i]);
+      out.velocities.push_back(std::isfinite(v[0]) && std::isfinite(v[1]) ? Vec2{v[0], v[1]} : st.velocity[i]);
     }
     return f;
   }
@@ -82,15 +81,14 @@ double valid_area(const NematicField& nf) {
 TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<double>& times) {
   TrackingTables out;
   out.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
-  out.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration",
-                          "mean_speed", "mean_vx", "mean_vy", "created", "annihilated"});
+  out.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration", "mean_speed",
+                          "mean_vx", "mean_vy", "created", "annihilated"});
   out.steps = io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
-  out.events =
-      io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
+  out.events = io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
   long n_plus = 0, n_minus = 0;
   for (const TrackedDefect& d : tr.defects) {
-    out.defects.add_row({std::int64_t(d.frame), d.defect.position[0], d.defect.position[1],
-                         d.defect.charge, finite_or_nan(d.defect.axis), std::int64_t(d.track)});
+    out.defects.add_row({std::int64_t(d.frame), d.defect.position[0], d.defect.position[1], d.defect.charge,
+                         finite_or_nan(d.defect.axis), std::int64_t(d.track)});
     if (d.defect.charge == 0.5) ++n_plus;
     if (d.defect.charge == -0.5) ++n_minus;
   }
@@ -99,19 +97,17 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
     const bool c = e.kind == DefectEvent::Kind::creation;
     (c ? created : annihilated)[std::size_t(e.track_plus)] = 1;
     (c ? created : annihilated)[std::size_t(e.track_minus)] = 1;
-    out.events.add_row({std::int64_t(e.frame), e.time, std::string(c ? "creation" : "annihilation"),
-                        e.position[0], e.position[1], std::int64_t(e.track_plus),
-                        std::int64_t(e.track_minus), e.distance});
+    out.events.add_row({std::int64_t(e.frame), e.time, std::string(c ? "creation" : "annihilation"), e.position[0],
+                        e.position[1], std::int64_t(e.track_plus), std::int64_t(e.track_minus), e.distance});
   }
-  std::vector<double> speed_sum(tr.tracks.size(), 0), vx_sum(tr.tracks.size(), 0),
-      vy_sum(tr.tracks.size(), 0);
+  std::vector<double> speed_sum(tr.tracks.size(), 0), vx_sum(tr.tracks.size(), 0), vy_sum(tr.tracks.size(), 0);
   std::vector<long> n_steps(tr.tracks.size(), 0);
   double sp_plus = 0, sp_minus = 0, cos_plus = 0;
   long ns_plus = 0, ns_minus = 0, n_angle_plus = 0, n_head_first = 0;
   for (const DefectStep& st : tr.steps) {
     const double sp = std::hypot(st.velocity[0], st.velocity[1]);
-    out.steps.add_row({std::int64_t(st.frame), st.time, std::int64_t(st.track), st.charge,
-                       st.velocity[0], st.velocity[1], sp, finite_or_nan(st.motion_angle)});
+    out.steps.add_row({std::int64_t(st.frame), st.time, std::int64_t(st.track), st.charge, st.velocity[0],
+                       st.velocity[1], sp, finite_or_nan(st.motion_angle)});
     const std::size_t t = std::size_t(st.track);
     speed_sum[t] += sp, vx_sum[t] += st.velocity[0], vy_sum[t] += st.velocity[1], n_steps[t]++;
     if (st.charge == 0.5) {
@@ -127,12 +123,10 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
   for (const DefectTrack& t : tr.tracks) {
     const std::size_t i = std::size_t(t.id);
     const double n = double(n_steps[i]);
-    out.tracks.add_row({std::int64_t(t.id), t.charge, std::int64_t(t.first_frame),
-                        std::int64_t(t.last_frame), std::int64_t(t.n_frames),
-                        times[std::size_t(t.last_frame)] - times[std::size_t(t.first_frame)],
+    out.tracks.add_row({std::int64_t(t.id), t.charge, std::int64_t(t.first_frame), std::int64_t(t.last_frame),
+                        std::int64_t(t.n_frames), times[std::size_t(t.last_frame)] - times[std::size_t(t.first_frame)],
                         n > 0 ? speed_sum[i] / n : io::kNaN, n > 0 ? vx_sum[i] / n : io::kNaN,
-                        n > 0 ? vy_sum[i] / n : io::kNaN, std::int64_t(created[i]),
-                        std::int64_t(annihilated[i])});
+                        n > 0 ? vy_sum[i] / n : io::kNaN, std::int64_t(created[i]), std::int64_t(annihilated[i])});
   }
   nlohmann::json& s = out.summary;
   s["n_plus"] = n_plus;
@@ -142,8 +136,7 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
   s["mean_speed_plus"] = ns_plus > 0 ? sp_plus / double(ns_plus) : io::kNaN;
   s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
   // Head-first (|motion_angle| < pi/2) against tail-first motion of the +1/2.
-  s["head_first_fraction_plus"] =
-      n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
+  s["head_first_fraction_plus"] = n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
   s["mean_cos_motion_plus"] = n_angle_plus > 0 ? cos_plus / double(n_angle_plus) : io::kNaN;
   s["n_steps_plus"] = ns_plus;
   s["n_steps_minus"] = ns_minus;
@@ -159,13 +152,10 @@ class DefectCollector {
  public:
   explicit DefectCollector(const DefectAnalysisOptions& opts) : opts_(opts) {
     res.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
-    res.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames",
-                            "duration", "mean_speed", "mean_vx", "mean_vy", "created",
-                            "annihilated"});
-    res.steps =
-        io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
-    res.events =
-        io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
+    res.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration", "mean_speed",
+                            "mean_vx", "mean_vy", "created", "annihilated"});
+    res.steps = io::Table({"frame", "time", "track", "charge", "vx", "vy", "speed", "motion_angle"});
+    res.events = io::Table({"frame", "time", "kind", "x", "y", "track_plus", "track_minus", "distance"});
     res.director = io::Table({"x", "y", "angle", "order"});
     res.contours = io::Table({"frame", "label", "loop", "x", "y"});
   }
@@ -181,8 +171,8 @@ class DefectCollector {
       partial_frames.push_back(k);
       partial_valid_sum += nf.valid_fraction;
     }
-    const DefectMethod other = opts_.method == DefectMethod::degenerate ? DefectMethod::winding
-                                                                        : DefectMethod::degenerate;
+    const DefectMethod other =
+        opts_.method == DefectMethod::degenerate ? DefectMethod::winding : DefectMethod::degenerate;
     std::vector<Defect> d = find_defects(nf, opts_.method, opts_.detect);
     const std::vector<Defect> d2 = find_defects(nf, other, opts_.detect);
     // Both methods see the same plaquettes; a half-diagonal apart is the same defect.
@@ -201,8 +191,7 @@ class DefectCollector {
       for (int ix = stride / 2; ix < g.nx; ix += stride) {
         const std::size_t q = std::size_t(iy) * g.nx + ix;
         if (!nf.valid[q]) continue;
-        res.director.add_row({ix * g.h, iy * g.h, nf.director(ix, iy),
-                              std::hypot(nf.s11[q], nf.s12[q])});
+        res.director.add_row({ix * g.h, iy * g.h, nf.director(ix, iy), std::hypot(nf.s11[q], nf.s12[q])});
       }
   }
 
@@ -239,10 +228,8 @@ class DefectCollector {
     s["defect_density_plus"] = area > 0 ? double(n_plus) / nf / area : io::kNaN;
     s["defect_density_minus"] = area > 0 ? double(n_minus) / nf / area : io::kNaN;
     s["duration"] = duration;
-    s["creation_rate"] =
-        duration > 0 && area > 0 ? tr.n_creations() / (area * duration) : io::kNaN;
-    s["annihilation_rate"] =
-        duration > 0 && area > 0 ? tr.n_annihilations() / (area * duration) : io::kNaN;
+    s["creation_rate"] = duration > 0 && area > 0 ? tr.n_creations() / (area * duration) : io::kNaN;
+    s["annihilation_rate"] = duration > 0 && area > 0 ? tr.n_annihilations() / (area * duration) : io::kNaN;
     s["methods_unmatched"] = unmatched_;
     s["covered_fraction"] = covered_sum_ / nf;
     s["valid_fraction"] = valid_sum_ / nf;
@@ -273,8 +260,7 @@ class DefectCollector {
 
 }  // namespace
 
-DefectAnalysisResult analyze_defects(const io::FrameSource& source,
-                                     const DefectAnalysisOptions& opts) {
+DefectAnalysisResult analyze_defects(const io::FrameSource& source, const DefectAnalysisOptions& opts) {
   if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
   DefectCollector col(opts);
   CellStream stream(source);
@@ -299,8 +285,8 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
         int loop = 0;
         for (const Contour& ct : fc.shapes[c].contours) {
           for (const Vec2& p : ct)
-            col.res.contours.add_row({std::int64_t(k), std::int64_t(fc.shapes[c].geometry.label),
-                                      std::int64_t(loop), p[0], p[1]});
+            col.res.contours.add_row(
+                {std::int64_t(k), std::int64_t(fc.shapes[c].geometry.label), std::int64_t(loop), p[0], p[1]});
           ++loop;
         }
       }
@@ -310,19 +296,19 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   DefectAnalysisResult& res = col.res;
   const int nf = col.n_frames();
   if (!col.empty_frames.empty())
-    res.warnings.push_back(fmt::format(
-        "frames {} ({} of {}): no point of the image has a coarse-grained cell coverage of at "
-        "least {} (cells cover {:.1f} % of the image on average), so no defect could be "
-        "detected there; the cells are too sparse for a nematic field at --coarse-length {} "
-        "(a larger one, or a lower --min-coverage, may do)",
-        frame_list(col.empty_frames), col.empty_frames.size(), nf, nopt.min_coverage,
-        100 * col.covered_mean(), coarse));
+    res.warnings.push_back(
+        fmt::format("frames {} ({} of {}): no point of the image has a coarse-grained cell coverage of at "
+                    "least {} (cells cover {:.1f} % of the image on average), so no defect could be "
+                    "detected there; the cells are too sparse for a nematic field at --coarse-length {} "
+                    "(a larger one, or a lower --min-coverage, may do)",
+                    frame_list(col.empty_frames), col.empty_frames.size(), nf, nopt.min_coverage,
+                    100 * col.covered_mean(), coarse));
   if (!col.partial_frames.empty())
-    res.warnings.push_back(fmt::format(
-        "frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
-        "rest has a coarse-grained cell coverage below {} (empty background or sparse cells)",
-        frame_list(col.partial_frames), col.partial_frames.size(), nf,
-        100 * col.partial_valid_sum / double(col.partial_frames.size()), nopt.min_coverage));
+    res.warnings.push_back(
+        fmt::format("frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
+                    "rest has a coarse-grained cell coverage below {} (empty background or sparse cells)",
+                    frame_list(col.partial_frames), col.partial_frames.size(), nf,
+                    100 * col.partial_valid_sum / double(col.partial_frames.size()), nopt.min_coverage));
   nlohmann::json& s = res.summary;
   s["orientation"] = orientation_name(OrientationMethod::cell_shape);
   s["mean_cell_radius"] = radius;
@@ -332,23 +318,23 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
   return std::move(col.res);
 }
 
-DefectAnalysisResult analyze_image_defects(const io::GreySource& image,
-                                           const io::GreySource* weight,
+DefectAnalysisResult analyze_image_defects(const io::GreySource& image, const io::GreySource* weight,
                                            const DefectAnalysisOptions& opts) {
   const int n = image.n_frames();
   if (n < 1) throw InputError("no frames in " + image.description());
   const ImageOrientationOptions& io_opts = opts.image;
   if (io_opts.method == OrientationMethod::cell_shape)
-    throw Error("analyze_image_defects: the orientation must come from the image",
-                ExitCode::internal);
+    throw Error("analyze_image_defects: the orientation must come from the image", ExitCode::internal);
   const bool st = io_opts.method == OrientationMethod::structure_tensor;
   if (weight && st)
-    throw Error("--weight is for --orientation angle-map (the structure tensor weighs every "
-                "point by its energy tr J)");
+    throw Error(
+        "--weight is for --orientation angle-map (the structure tensor weighs every "
+        "point by its energy tr J)");
   if (weight && weight->n_frames() != 1 && weight->n_frames() != n)
-    throw InputError(fmt::format("the weight image {} has {} frames, the angle map {} {}; give "
-                                 "one weight frame for all, or one per frame",
-                                 weight->name(), weight->n_frames(), image.name(), n));
+    throw InputError(
+        fmt::format("the weight image {} has {} frames, the angle map {} {}; give "
+                    "one weight frame for all, or one per frame",
+                    weight->name(), weight->n_frames(), image.name(), n));
   const double h = image.pixel_size();
   DefectCollector col(opts);
   const int figure_frame = opts.figure_frame == kLastFrame ? n - 1 : opts.figure_frame;
@@ -362,8 +348,7 @@ DefectAnalysisResult analyze_image_defects(const io::GreySource& image,
     const std::string where = n > 1 ? fmt::format("{} frame {}", image.name(), k) : image.name();
     NematicField nf;
     if (st) {
-      nf = structure_tensor_field(structure_tensor(img, h, r.gradient_sigma, r.sigma, where),
-                                  r.sigma, r.min_weight);
+      nf = structure_tensor_field(structure_tensor(img, h, r.gradient_sigma, r.sigma, where), r.sigma, r.min_weight);
     } else {
       io::GreyImage wk;
       const io::GreyImage* wp = nullptr;
@@ -388,24 +373,23 @@ DefectAnalysisResult analyze_image_defects(const io::GreySource& image,
   const double scale = r.sigma > 0 ? r.sigma : kDefaultSigmaPixels * h;
   col.finish(scale, image.description(), figure_frame);
   DefectAnalysisResult& res = col.res;
-  const std::string what = st ? "an energy tr J (structure tensor)"
-                              : "a coarse-grained weight (angle map)";
+  const std::string what = st ? "an energy tr J (structure tensor)" : "a coarse-grained weight (angle map)";
   if (!col.empty_frames.empty())
-    res.warnings.push_back(fmt::format(
-        "frames {} ({} of {}): no point of the image has {} of at least {} times its mean "
-        "(a uniform image?), so no defect could be detected there",
-        frame_list(col.empty_frames), col.empty_frames.size(), n, what, r.min_weight));
+    res.warnings.push_back(
+        fmt::format("frames {} ({} of {}): no point of the image has {} of at least {} times its mean "
+                    "(a uniform image?), so no defect could be detected there",
+                    frame_list(col.empty_frames), col.empty_frames.size(), n, what, r.min_weight));
   if (!col.partial_frames.empty())
-    res.warnings.push_back(fmt::format(
-        "frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
-        "rest has {} below {} times its mean (--min-weight)",
-        frame_list(col.partial_frames), col.partial_frames.size(), n,
-        100 * col.partial_valid_sum / double(col.partial_frames.size()), what, r.min_weight));
+    res.warnings.push_back(
+        fmt::format("frames {} ({} of {}): defects searched on only {:.1f} % of the image on average; the "
+                    "rest has {} below {} times its mean (--min-weight)",
+                    frame_list(col.partial_frames), col.partial_frames.size(), n,
+                    100 * col.partial_valid_sum / double(col.partial_frames.size()), what, r.min_weight));
   if (!st && r.angle_unit == AngleUnit::degrees && angle_max > 0 && angle_max <= M_PI)
-    res.warnings.push_back(fmt::format(
-        "every angle of {} is within +-{:.3g} degrees although --angle-unit deg was given: is "
-        "the map in radians?",
-        image.name(), angle_max));
+    res.warnings.push_back(
+        fmt::format("every angle of {} is within +-{:.3g} degrees although --angle-unit deg was given: is "
+                    "the map in radians?",
+                    image.name(), angle_max));
   nlohmann::json& s = res.summary;
   s["orientation"] = orientation_name(r.method);
   s["sigma"] = r.sigma;
@@ -458,12 +442,11 @@ FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysi
     double sv = 0, sw = 0;
     long nv = 0, nw = 0;
     for (std::size_t i = 0; i < v.vx.size(); ++i) {
-      if (std::isfinite(v.vx[i]) && std::isfinite(v.vy[i]))
-        sv += v.vx[i] * v.vx[i] + v.vy[i] * v.vy[i], ++nv;
+      if (std::isfinite(v.vx[i]) && std::isfinite(v.vy[i])) sv += v.vx[i] * v.vx[i] + v.vy[i] * v.vy[i], ++nv;
       if (std::isfinite(w[i])) sw += w[i] * w[i], ++nw;
     }
-    res.frames.add_row({std::int64_t(k), f.time, nv ? std::sqrt(sv / nv) : io::kNaN,
-                        nw ? std::sqrt(sw / nw) : io::kNaN, std::int64_t(n_plus)});
+    res.frames.add_row({std::int64_t(k), f.time, nv ? std::sqrt(sv / nv) : io::kNaN, nw ? std::sqrt(sw / nw) : io::kNaN,
+                        std::int64_t(n_plus)});
     ++used;
   }
   double rmin = io::kNaN;
@@ -500,8 +483,7 @@ FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysi
   return res;
 }
 
-ConfinementResult analyze_confinement(const io::FrameSource& source,
-                                      const ConfinementOptions& opts) {
+ConfinementResult analyze_confinement(const io::FrameSource& source, const ConfinementOptions& opts) {
   if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
   ConfinementResult res;
   res.kymograph = io::Table({"frame", "time", "r", "v_r", "v_theta", "n"});
@@ -541,8 +523,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source,
           const Vec2 d = displacement(centre, {ix * f.grid.h, iy * f.grid.h}, f.grid);
           rmax = std::max(rmax, std::hypot(d[0], d[1]));
         }
-      kymo = std::make_unique<KymographBuilder>(centre, or_default(opts.dr, 0.5 * radius),
-                                                rmax + 1e-9);
+      kymo = std::make_unique<KymographBuilder>(centre, or_default(opts.dr, 0.5 * radius), rmax + 1e-9);
     }
     // Coordination without the cells touching the wall (or the image border).
     const FrameAnalysis fa = analyze_frame(f, copts);
@@ -558,8 +539,8 @@ ConfinementResult analyze_confinement(const io::FrameSource& source,
     kymo->add(v, f.time);
     const KymographRow& row = kymo->result().rows.back();
     for (std::size_t b = 0; b < row.n.size(); ++b)
-      res.kymograph.add_row({std::int64_t(k), f.time, kymo->result().r[b], row.v_r[b],
-                             row.v_theta[b], std::int64_t(row.n[b])});
+      res.kymograph.add_row(
+          {std::int64_t(k), f.time, kymo->result().r[b], row.v_r[b], row.v_theta[b], std::int64_t(row.n[b])});
     const double om = angular_velocity(fc.centres, fc.velocities, centre, f.grid);
     res.rotation.add_row({std::int64_t(k), f.time, om});
     if (std::isfinite(om)) omega_sum += om, ++omega_n;
@@ -580,8 +561,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source,
     const CoordinationStats cs = coordination_stats(q_interior);
     nlohmann::json pq = nlohmann::json::object();
     for (const auto& [q, p] : cs.P_q) pq[std::to_string(q)] = p;
-    s["coordination_interior"] = {{"n", cs.n}, {"mean_q", cs.mean_q}, {"mu", cs.mu},
-                                  {"solid", cs.solid}, {"P_q", pq}};
+    s["coordination_interior"] = {{"n", cs.n}, {"mean_q", cs.mean_q}, {"mu", cs.mu}, {"solid", cs.solid}, {"P_q", pq}};
   } else {
     s["coordination_interior"] = nullptr;
   }

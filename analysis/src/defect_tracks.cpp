@@ -34,8 +34,10 @@ std::vector<int> linear_assignment(const std::vector<double>& a, int n, int m) {
           if (minv[j] < delta) delta = minv[j], j1 = j;
         }
       for (int j = 0; j <= m; ++j)
-        if (used[j]) u[p[j]] += delta, v[j] -= delta;
-        else minv[j] -= delta;
+        if (used[j])
+          u[p[j]] += delta, v[j] -= delta;
+        else
+          minv[j] -= delta;
       j0 = j1;
     } while (p[j0] != 0);
     do {
@@ -65,11 +67,9 @@ double dist2(const Vec2& a, const Vec2& b, const io::Grid& g) {
 
 }  // namespace
 
-DefectTracking track_defects(const std::vector<std::vector<Defect>>& frames,
-                             const std::vector<double>& times, const io::Grid& g,
-                             const TrackingOptions& o) {
-  if (times.size() != frames.size())
-    throw Error("track_defects: one time per frame expected", ExitCode::internal);
+DefectTracking track_defects(const std::vector<std::vector<Defect>>& frames, const std::vector<double>& times,
+                             const io::Grid& g, const TrackingOptions& o) {
+  if (times.size() != frames.size()) throw Error("track_defects: one time per frame expected", ExitCode::internal);
   if (!(o.max_displacement > 0)) throw Error("maximum defect displacement must be positive");
   if (o.memory < 0) throw Error("defect tracking memory must not be negative");
   DefectTracking res;
@@ -80,8 +80,7 @@ DefectTracking track_defects(const std::vector<std::vector<Defect>>& frames,
     for (const Defect& d : f) charges.insert(d.charge);
 
   for (int k = 0; k < int(frames.size()); ++k)
-    for (const Defect& d : frames[std::size_t(k)])
-      res.defects.push_back({k, times[std::size_t(k)], d, -1});
+    for (const Defect& d : frames[std::size_t(k)]) res.defects.push_back({k, times[std::size_t(k)], d, -1});
   // Index of each frame's first detection.
   std::vector<std::size_t> start(frames.size() + 1, 0);
   for (std::size_t k = 0; k < frames.size(); ++k) start[k + 1] = start[k] + frames[k].size();
@@ -94,8 +93,7 @@ DefectTracking track_defects(const std::vector<std::vector<Defect>>& frames,
         if (res.defects[i].defect.charge == q) det.push_back(i);
       // Forget tracks unseen for more than `memory` frames.
       active.erase(std::remove_if(active.begin(), active.end(),
-                                  [&](int t) { return k - res.tracks[std::size_t(t)].last_frame >
-                                                      o.memory + 1; }),
+                                  [&](int t) { return k - res.tracks[std::size_t(t)].last_frame > o.memory + 1; }),
                    active.end());
       const int n = int(active.size()), m = int(det.size());
       std::vector<int> link(std::size_t(m), -1);  // detection -> track

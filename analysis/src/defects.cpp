@@ -81,8 +81,7 @@ double defect_axis(const NematicField& nf, const Vec2& r, double charge, double 
   return io::kNaN;
 }
 
-std::vector<Defect> find_defects(const NematicField& nf, DefectMethod method,
-                                 const DefectOptions& opts) {
+std::vector<Defect> find_defects(const NematicField& nf, DefectMethod method, const DefectOptions& opts) {
   const io::Grid& g = nf.grid;
   const double h = g.h;
   const int px = g.periodic ? g.nx : g.nx - 1, py = g.periodic ? g.ny : g.ny - 1;
@@ -151,18 +150,15 @@ std::vector<Defect> find_defects(const NematicField& nf, DefectMethod method,
     }
     out.swap(merged);
   }
-  const double radius = std::isnan(opts.probe_radius) ? std::max(2 * h, 0.5 * nf.coarse_length)
-                                                      : opts.probe_radius;
+  const double radius = std::isnan(opts.probe_radius) ? std::max(2 * h, 0.5 * nf.coarse_length) : opts.probe_radius;
   for (Defect& d : out) d.axis = defect_axis(nf, d.position, d.charge, radius);
   std::sort(out.begin(), out.end(), [](const Defect& a, const Defect& b) {
-    return a.position[1] != b.position[1] ? a.position[1] < b.position[1]
-                                          : a.position[0] < b.position[0];
+    return a.position[1] != b.position[1] ? a.position[1] < b.position[1] : a.position[0] < b.position[0];
   });
   return out;
 }
 
-int count_unmatched(const std::vector<Defect>& a, const std::vector<Defect>& b,
-                    const io::Grid& g, double tol) {
+int count_unmatched(const std::vector<Defect>& a, const std::vector<Defect>& b, const io::Grid& g, double tol) {
   std::vector<char> used(b.size(), 0);
   int unmatched = 0;
   for (const Defect& d : a) {

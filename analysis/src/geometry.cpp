@@ -161,17 +161,14 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
       }
       // Shape tensor from central differences (one-sided at the patch edge,
       // where phi is already at its outside value).
-      const double fx =
-          (a > 0 && a + 1 < w) ? (cell.at(a + 1, b) - cell.at(a - 1, b)) / (2 * h) : 0;
-      const double fy =
-          (b > 0 && b + 1 < ph) ? (cell.at(a, b + 1) - cell.at(a, b - 1)) / (2 * h) : 0;
+      const double fx = (a > 0 && a + 1 < w) ? (cell.at(a + 1, b) - cell.at(a - 1, b)) / (2 * h) : 0;
+      const double fy = (b > 0 && b + 1 < ph) ? (cell.at(a, b + 1) - cell.at(a, b - 1)) / (2 * h) : 0;
       s11 += 0.5 * (fy * fy - fx * fx);
       s12 += -fx * fy;
       if (phi > 0 && !border) {
         if (!g.periodic) {
           const int x = cell.patch.ox + a, y = cell.patch.oy + b;
-          if (x < margin_px || y < margin_px || x >= g.nx - margin_px || y >= g.ny - margin_px)
-            border = true;
+          if (x < margin_px || y < margin_px || x >= g.nx - margin_px || y >= g.ny - margin_px) border = true;
         }
         if (!border && !frame.allowed.empty()) {
           // A wall within the margin (at least the 4-neighbours) flags the cell.
@@ -273,8 +270,7 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
   return out;
 }
 
-double boundary_gap(const CellShape& a, std::size_t i, const CellShape& b, std::size_t j,
-                    const io::Grid& g) {
+double boundary_gap(const CellShape& a, std::size_t i, const CellShape& b, std::size_t j, const io::Grid& g) {
   if (a.binary && b.binary) {
     const Vec2 d = displacement(a.inside_points[i], b.inside_points[j], g);
     const double dx = std::max(0.0, std::abs(d[0]) - g.h), dy = std::max(0.0, std::abs(d[1]) - g.h);

@@ -45,9 +45,10 @@ void check_length(double v, const char* option, const io::Grid& g) {
   if (v < 0) throw Error(fmt::format("{} must not be negative, got {}", option, v));
   const double extent = std::max(g.lx(), g.ly());
   if (v > extent)
-    throw Error(fmt::format("{} {} is larger than the {} x {} image: the smoothed field would be "
-                            "one average",
-                            option, v, g.lx(), g.ly()));
+    throw Error(
+        fmt::format("{} {} is larger than the {} x {} image: the smoothed field would be "
+                    "one average",
+                    option, v, g.lx(), g.ly()));
 }
 
 }  // namespace
@@ -56,15 +57,17 @@ OrientationMethod parse_orientation(const std::string& name) {
   if (name == "cell-shape") return OrientationMethod::cell_shape;
   if (name == "structure-tensor") return OrientationMethod::structure_tensor;
   if (name == "angle-map") return OrientationMethod::angle_map;
-  throw Error("unknown orientation '" + name +
-              "' (expected cell-shape, structure-tensor or angle-map)");
+  throw Error("unknown orientation '" + name + "' (expected cell-shape, structure-tensor or angle-map)");
 }
 
 std::string orientation_name(OrientationMethod m) {
   switch (m) {
-    case OrientationMethod::structure_tensor: return "structure-tensor";
-    case OrientationMethod::angle_map: return "angle-map";
-    default: return "cell-shape";
+    case OrientationMethod::structure_tensor:
+      return "structure-tensor";
+    case OrientationMethod::angle_map:
+      return "angle-map";
+    default:
+      return "cell-shape";
   }
 }
 
@@ -96,8 +99,7 @@ ImageOrientationOptions resolve(const ImageOrientationOptions& o, double h, int 
     throw Error(fmt::format("--min-weight must be in [0, 1), got {}", r.min_weight));
   if (r.method == OrientationMethod::angle_map) {
     if (r.angle_unit == AngleUnit::unset)
-      throw Error(
-          "--orientation angle-map needs --angle-unit rad or deg (the unit of the angle image)");
+      throw Error("--orientation angle-map needs --angle-unit rad or deg (the unit of the angle image)");
     if (r.angle_direction == AngleDirection::unset)
       throw Error(
           "--orientation angle-map needs --angle-direction ccw or cw: the way the angles turn on "
@@ -108,22 +110,21 @@ ImageOrientationOptions resolve(const ImageOrientationOptions& o, double h, int 
   return r;
 }
 
-StructureTensor structure_tensor(const io::GreyImage& image, double h, double gradient_sigma,
-                                 double sigma, const std::string& where) {
+StructureTensor structure_tensor(const io::GreyImage& image, double h, double gradient_sigma, double sigma,
+                                 const std::string& where) {
   const int nx = image.nx, ny = image.ny;
   if (nx < 2 || ny < 2)
-    throw InputError(fmt::format("{}: {}x{} pixels; the structure tensor needs at least 2x2",
-                                 where, nx, ny));
+    throw InputError(fmt::format("{}: {}x{} pixels; the structure tensor needs at least 2x2", where, nx, ny));
   StructureTensor st;
   st.grid = image_grid(nx, ny, h);
   const std::size_t n = std::size_t(nx) * std::size_t(ny);
   std::vector<double> img(image.values.begin(), image.values.end());
   for (std::size_t k = 0; k < n; ++k)
     if (!std::isfinite(img[k]))
-      throw InputError(fmt::format(
-          "{}: pixel value {} at row {}, column {} is not a finite number (a grey-level image "
-          "must be finite everywhere; crop or fill masked regions)",
-          where, img[k], k / std::size_t(nx), k % std::size_t(nx)));
+      throw InputError(
+          fmt::format("{}: pixel value {} at row {}, column {} is not a finite number (a grey-level image "
+                      "must be finite everywhere; crop or fill masked regions)",
+                      where, img[k], k / std::size_t(nx), k % std::size_t(nx)));
   double imax = 0;
   for (double v : img) imax = std::max(imax, std::abs(v));
   st.floor = (1e-12 * imax / h) * (1e-12 * imax / h);
@@ -183,11 +184,10 @@ NematicField angle_map_field(const io::GreyImage& angle, const io::GreyImage* we
                              const std::string& weight_where) {
   const int nx = angle.nx, ny = angle.ny;
   if (nx < 2 || ny < 2)
-    throw InputError(fmt::format("{}: {}x{} pixels; an angle map needs at least 2x2", where, nx,
-                                 ny));
+    throw InputError(fmt::format("{}: {}x{} pixels; an angle map needs at least 2x2", where, nx, ny));
   if (weight && (weight->nx != nx || weight->ny != ny))
-    throw InputError(fmt::format("{} is {}x{} pixels but the angle map {} is {}x{}", weight_where,
-                                 weight->nx, weight->ny, where, nx, ny));
+    throw InputError(fmt::format("{} is {}x{} pixels but the angle map {} is {}x{}", weight_where, weight->nx,
+                                 weight->ny, where, nx, ny));
   if (opts.angle_unit == AngleUnit::unset || opts.angle_direction == AngleDirection::unset)
     throw Error("angle_map_field: angle unit and direction must be set", ExitCode::internal);
   const bool deg = opts.angle_unit == AngleUnit::degrees;
@@ -206,9 +206,8 @@ NematicField angle_map_field(const io::GreyImage& angle, const io::GreyImage* we
     if (weight) {
       const double v = weight->values[k];
       if (!std::isfinite(v) || v < 0)
-        throw InputError(fmt::format(
-            "{}: weight {} at row {}, column {} is not a finite non-negative number", weight_where,
-            v, k / std::size_t(nx), k % std::size_t(nx)));
+        throw InputError(fmt::format("{}: weight {} at row {}, column {} is not a finite non-negative number",
+                                     weight_where, v, k / std::size_t(nx), k % std::size_t(nx)));
       w[k] = v;
     }
     if (std::isnan(a)) {
@@ -216,19 +215,17 @@ NematicField angle_map_field(const io::GreyImage& angle, const io::GreyImage* we
       continue;
     }
     if (!(std::abs(a) <= limit * (1 + 1e-12)))
-      throw InputError(fmt::format(
-          "{}: angle {} at row {}, column {} is outside [-{}, {}] {}{}", where, a,
-          k / std::size_t(nx), k % std::size_t(nx), deg ? "360" : "2 pi", deg ? "360" : "2 pi",
-          deg ? "degrees" : "radians",
-          deg ? "" : "; is the map in degrees? (--angle-unit deg)"));
+      throw InputError(fmt::format("{}: angle {} at row {}, column {} is outside [-{}, {}] {}{}", where, a,
+                                   k / std::size_t(nx), k % std::size_t(nx), deg ? "360" : "2 pi", deg ? "360" : "2 pi",
+                                   deg ? "degrees" : "radians",
+                                   deg ? "" : "; is the map in degrees? (--angle-unit deg)"));
     const double t = sign * a * to_rad;
     nf.s11[k] = w[k] * std::cos(2 * t);
     nf.s12[k] = w[k] * std::sin(2 * t);
     wsum += w[k];
   }
   if (!(wsum > 0))
-    throw InputError(fmt::format(
-        "{}: no pixel has a finite angle with a positive weight; nothing to analyse", where));
+    throw InputError(fmt::format("{}: no pixel has a finite angle with a positive weight; nothing to analyse", where));
   const double wmean = wsum / double(n);
   std::vector<double> ws = w;
   nf.coarse_length = opts.sigma;

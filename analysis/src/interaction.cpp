@@ -61,8 +61,7 @@ double flat_contact_interaction(double gap_over_eps) {
 }
 
 double interaction_range(double fraction) {
-  if (!(fraction > 0 && fraction < 1))
-    throw Error("the interaction fraction must lie strictly between 0 and 1");
+  if (!(fraction > 0 && fraction < 1)) throw Error("the interaction fraction must lie strictly between 0 and 1");
   const double c0 = flat_contact_interaction(0.0);
   struct P {
     double c0, f;

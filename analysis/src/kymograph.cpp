@@ -49,8 +49,7 @@ void KymographBuilder::add(const VectorField& v, double time) {
   k_.rows.push_back(std::move(row));
 }
 
-double angular_velocity(const std::vector<Vec2>& c, const std::vector<Vec2>& v, const Vec2& o,
-                        const io::Grid& g) {
+double angular_velocity(const std::vector<Vec2>& c, const std::vector<Vec2>& v, const Vec2& o, const io::Grid& g) {
   double num = 0, den = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!std::isfinite(v[i][0]) || !std::isfinite(v[i][1])) continue;

@@ -54,15 +54,13 @@ void gaussian_smooth(std::vector<std::vector<double>*> fields, const io::Grid& g
   for (std::vector<double>* f : fields) {
     double* r = fft.real();
     std::fill(r, r + std::size_t(nx) * ny, 0.0);
-    for (int y = 0; y < g.ny; ++y)
-      std::copy_n(f->data() + std::size_t(y) * g.nx, g.nx, r + std::size_t(y) * nx);
+    for (int y = 0; y < g.ny; ++y) std::copy_n(f->data() + std::size_t(y) * g.nx, g.nx, r + std::size_t(y) * nx);
     fft.forward();
     std::complex<double>* s = fft.spectrum();
     for (int y = 0; y < ny; ++y)
       for (int x = 0; x < nkx; ++x) s[std::size_t(y) * nkx + x] *= gx[x] * gy[y] * norm;
     fft.backward();
-    for (int y = 0; y < g.ny; ++y)
-      std::copy_n(r + std::size_t(y) * nx, g.nx, f->data() + std::size_t(y) * g.nx);
+    for (int y = 0; y < g.ny; ++y) std::copy_n(r + std::size_t(y) * nx, g.nx, f->data() + std::size_t(y) * g.nx);
   }
 }
 
@@ -86,29 +84,28 @@ double sample_bilinear(const std::vector<double>& f, const io::Grid& g, double x
     }
   }
   auto at = [&](int i, int j) { return f[std::size_t(j) * g.nx + i]; };
-  return (1 - fv) * ((1 - fu) * at(i0, j0) + fu * at(i1, j0)) +
-         fv * ((1 - fu) * at(i0, j1) + fu * at(i1, j1));
+  return (1 - fv) * ((1 - fu) * at(i0, j0) + fu * at(i1, j0)) + fv * ((1 - fu) * at(i0, j1) + fu * at(i1, j1));
 }
 
 void check_coarse_length(double length, const io::Grid& g, bool is_image) {
-  if (!std::isfinite(length))
-    throw Error(fmt::format("--coarse-length must be a finite number, got {}", length));
+  if (!std::isfinite(length)) throw Error(fmt::format("--coarse-length must be a finite number, got {}", length));
   if (length < 0) throw Error(fmt::format("--coarse-length must not be negative, got {}", length));
   const double extent = std::max(g.lx(), g.ly());
   if (length > extent)
-    throw Error(fmt::format("--coarse-length {} is larger than the {} x {} domain: the "
-                            "coarse-grained field would be one average",
-                            length, g.lx(), g.ly()));
+    throw Error(
+        fmt::format("--coarse-length {} is larger than the {} x {} domain: the "
+                    "coarse-grained field would be one average",
+                    length, g.lx(), g.ly()));
   if (is_image && length < g.h)
-    throw Error(fmt::format(
-        "--coarse-length {} is below one pixel ({}): label cells give a piecewise-constant "
-        "tensor with gaps between cells, and without smoothing every junction and gap makes "
-        "spurious defects; use about a cell radius (the default, when the option is left out)",
-        length, g.h));
+    throw Error(
+        fmt::format("--coarse-length {} is below one pixel ({}): label cells give a piecewise-constant "
+                    "tensor with gaps between cells, and without smoothing every junction and gap makes "
+                    "spurious defects; use about a cell radius (the default, when the option is left out)",
+                    length, g.h));
 }
 
-NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>& shapes,
-                           const NematicOptions& opts, bool is_image) {
+NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>& shapes, const NematicOptions& opts,
+                           bool is_image) {
   const io::Grid& g = frame.grid;
   if (shapes.size() != frame.cells.size())
     throw Error("nematic_field: one shape per cell expected", ExitCode::internal);
@@ -123,8 +120,7 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
   check_coarse_length(nf.coarse_length, g, is_image);
   if (!(opts.min_coverage > 0 && opts.min_coverage <= 1))
     throw Error(fmt::format("--min-coverage must be in (0, 1], got {}", opts.min_coverage));
-  const bool use_moment = opts.tensor == CellTensor::moment ||
-                          (opts.tensor == CellTensor::automatic && is_image);
+  const bool use_moment = opts.tensor == CellTensor::moment || (opts.tensor == CellTensor::automatic && is_image);
 
   for (std::size_t c = 0; c < frame.cells.size(); ++c) {
     const io::CellRecord& cell = frame.cells[c];
@@ -142,8 +138,7 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
       for (int a = 0; a < cell.patch.w; ++a) {
         const double wt = std::clamp(0.5 * (1.0 + cell.at(a, b)), 0.0, 1.0);
         if (wt <= 0 || !cell.patch.inside(a, b, g)) continue;
-        const std::size_t k =
-            std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        const std::size_t k = std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
         nf.s11[k] += t11 * wt;
         nf.s12[k] += t12 * wt;
         nf.coverage[k] += wt;

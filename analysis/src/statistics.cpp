@@ -69,9 +69,7 @@ namespace {
 struct Profile {
   double n, mean_log;
   // Per-sample log-likelihood at shape k for mean-one data: only <ln x> and <x> = 1 enter.
-  double ll(double k) const {
-    return n * (k * std::log(k) - gsl_sf_lngamma(k) + (k - 1) * mean_log - k);
-  }
+  double ll(double k) const { return n * (k * std::log(k) - gsl_sf_lngamma(k) + (k - 1) * mean_log - k); }
 };
 
 using detail::brent;
@@ -96,8 +94,7 @@ KGammaFit fit_k_gamma(const std::vector<double>& samples) {
   for (double v : samples)
     if (std::isfinite(v) && v > 0) x.push_back(v);
   if (x.size() < 2)
-    throw Error(fmt::format("k-Gamma fit needs at least two positive samples (got {})", x.size()),
-                ExitCode::input);
+    throw Error(fmt::format("k-Gamma fit needs at least two positive samples (got {})", x.size()), ExitCode::input);
   double mean = 0;
   for (double v : x) mean += v;
   mean /= double(x.size());
@@ -108,8 +105,7 @@ KGammaFit fit_k_gamma(const std::vector<double>& samples) {
   }
   mean_log /= double(x.size());
   // By Jensen <ln x> <= ln <x> = 0, with equality only for identical samples.
-  if (!(mean_log < -1e-14))
-    throw Error("k-Gamma fit: all samples are equal (no shape variability)", ExitCode::input);
+  if (!(mean_log < -1e-14)) throw Error("k-Gamma fit: all samples are equal (no shape variability)", ExitCode::input);
   gsl_set_error_handler_off();
   Profile prof{double(x.size()), mean_log};
   // ln k - psi(k) decreases from +inf to 0: bracket the root.

@@ -27,9 +27,7 @@ using Point = K::Point_2;
 
 struct DisjointSets {
   std::vector<int> parent;
-  explicit DisjointSets(int n) : parent(std::size_t(n)) {
-    std::iota(parent.begin(), parent.end(), 0);
-  }
+  explicit DisjointSets(int n) : parent(std::size_t(n)) { std::iota(parent.begin(), parent.end(), 0); }
   int find(int i) {
     while (parent[i] != i) i = parent[i] = parent[parent[i]];
     return i;
@@ -37,8 +35,7 @@ struct DisjointSets {
   void unite(int a, int b) {
     a = find(a);
     b = find(b);
-    if (a != b)
-      parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root: deterministic
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index is the root: deterministic
   }
 };
 
@@ -53,9 +50,12 @@ NeighbourRelation parse_neighbour_relation(const std::string& name) {
 
 const char* to_string(NeighbourRelation r) {
   switch (r) {
-    case NeighbourRelation::automatic: return "auto";
-    case NeighbourRelation::interaction: return "interaction";
-    case NeighbourRelation::membrane: return "membrane";
+    case NeighbourRelation::automatic:
+      return "auto";
+    case NeighbourRelation::interaction:
+      return "interaction";
+    case NeighbourRelation::membrane:
+      return "membrane";
   }
   return "?";
 }
@@ -69,10 +69,10 @@ TopologyOptions TopologyOptions::resolved(const io::Frame& frame) const {
                                                                                : NeighbourRelation::membrane;
   if (o.relation == NeighbourRelation::interaction) {
     if (!has_eps)
-      throw InputError(fmt::format(
-          "'{}' frame {}: the interaction neighbour relation needs the run's physics.eps (a cellfield "
-          "trajectory); this input has none (use --neighbours membrane)",
-          frame.source, frame.index));
+      throw InputError(
+          fmt::format("'{}' frame {}: the interaction neighbour relation needs the run's physics.eps (a cellfield "
+                      "trajectory); this input has none (use --neighbours membrane)",
+                      frame.source, frame.index));
     o.eps = it->second;
     if (std::isnan(o.min_interaction)) o.min_interaction = kDefaultMinInteraction;
     if (!(o.min_interaction > 0 && o.min_interaction < 1))
@@ -94,8 +94,7 @@ TopologyOptions TopologyOptions::resolved(double h) const {
   return o;
 }
 
-Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes,
-                        const TopologyOptions& options) {
+Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& options) {
   const io::Grid& g = frame.grid;
   const double h = g.h;
   Topology topo;
@@ -157,8 +156,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   auto bridges = [&](int i, int j) {
     if (by_interaction && !interacting[std::size_t(cell_of[std::size_t(i)])][std::size_t(cell_of[std::size_t(j)])])
       return false;
-    if (CGAL::squared_distance(pts[std::size_t(i)].first, pts[std::size_t(j)].first) <= near * near)
-      return true;
+    if (CGAL::squared_distance(pts[std::size_t(i)].first, pts[std::size_t(j)].first) <= near * near) return true;
     const int ci = cell_of[std::size_t(i)], cj = cell_of[std::size_t(j)];
     const double gap = boundary_gap(shapes[std::size_t(ci)], std::size_t(sample_of[std::size_t(i)]),
                                     shapes[std::size_t(cj)], std::size_t(sample_of[std::size_t(j)]), g);
@@ -190,9 +188,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
       if (sx && sy) add(sx, sy);
     }
   }
-  auto in_box = [&](double x, double y) {
-    return !g.periodic || (x >= 0 && x < g.lx() && y >= 0 && y < g.ly());
-  };
+  auto in_box = [&](double x, double y) { return !g.periodic || (x >= 0 && x < g.lx() && y >= 0 && y < g.ly()); };
 
   Delaunay dt;
   dt.insert(pts.begin(), pts.end());
@@ -313,8 +309,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   DisjointSets ds(nc);
   const double bs = o.merge_length;
   const double ml2 = o.merge_length * o.merge_length;
-  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))),
-             nby = std::max(1L, long(std::floor(g.ly() / bs)));
+  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))), nby = std::max(1L, long(std::floor(g.ly() / bs)));
   auto bucket_of = [&](const Vec2& p, long* bx, long* by) {
     *bx = long(std::floor(p[0] / bs));
     *by = long(std::floor(p[1] / bs));
@@ -324,9 +319,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     }
   };
   std::unordered_map<long long, std::vector<int>> buckets;
-  auto key = [](long bx, long by) {
-    return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL);
-  };
+  auto key = [](long bx, long by) { return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL); };
   for (int i = 0; i < nc; ++i) {
     long bx, by;
     bucket_of(cand[std::size_t(i)].p, &bx, &by);
@@ -373,8 +366,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     topo.vertices.push_back(std::move(v));
   }
   std::sort(topo.vertices.begin(), topo.vertices.end(), [](const Vertex& a, const Vertex& b) {
-    return a.position[1] != b.position[1] ? a.position[1] < b.position[1]
-                                          : a.position[0] < b.position[0];
+    return a.position[1] != b.position[1] ? a.position[1] < b.position[1] : a.position[0] < b.position[0];
   });
   return topo;
 }

@@ -22,8 +22,7 @@ std::vector<int> owner_map(const io::Frame& f, std::vector<long>* area) {
     for (int b = 0; b < cell.patch.h; ++b)
       for (int a = 0; a < cell.patch.w; ++a) {
         if (!(cell.at(a, b) > 0) || !cell.patch.inside(a, b, g)) continue;
-        const std::size_t i =
-            std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        const std::size_t i = std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
         ++(*area)[c];
         if (owner[i] < 0) owner[i] = int(c);
       }
@@ -33,11 +32,9 @@ std::vector<int> owner_map(const io::Frame& f, std::vector<long>* area) {
 
 }  // namespace
 
-std::vector<int> match_by_overlap(const io::Frame& prev, const io::Frame& next,
-                                  double min_fraction) {
+std::vector<int> match_by_overlap(const io::Frame& prev, const io::Frame& next, double min_fraction) {
   if (prev.grid.nx != next.grid.nx || prev.grid.ny != next.grid.ny)
-    throw InputError(fmt::format("'{}': frames {} and {} have different sizes", next.source,
-                                 prev.index, next.index));
+    throw InputError(fmt::format("'{}': frames {} and {} have different sizes", next.source, prev.index, next.index));
   std::vector<long> area_p, area_n;
   const std::vector<int> op = owner_map(prev, &area_p), on = owner_map(next, &area_n);
   std::map<std::pair<int, int>, long> overlap;

@@ -43,10 +43,8 @@ io::Grid sampling_grid(const io::Grid& g, double spacing) {
   return out;
 }
 
-VectorField interpolate_velocity(const io::Grid& fg, const io::Grid& sg,
-                                 const std::vector<Vec2>& centres,
-                                 const std::vector<Vec2>& vel,
-                                 const std::vector<unsigned char>& allowed) {
+VectorField interpolate_velocity(const io::Grid& fg, const io::Grid& sg, const std::vector<Vec2>& centres,
+                                 const std::vector<Vec2>& vel, const std::vector<unsigned char>& allowed) {
   if (centres.size() != vel.size())
     throw Error("interpolate_velocity: one velocity per centre expected", ExitCode::internal);
   VectorField out;
@@ -56,8 +54,7 @@ VectorField interpolate_velocity(const io::Grid& fg, const io::Grid& sg,
   out.vy.assign(n, io::kNaN);
   std::vector<std::pair<Point, int>> pts;
   for (std::size_t i = 0; i < centres.size(); ++i) {
-    if (!std::isfinite(vel[i][0]) || !std::isfinite(vel[i][1]) || !std::isfinite(centres[i][0]))
-      continue;
+    if (!std::isfinite(vel[i][0]) || !std::isfinite(vel[i][1]) || !std::isfinite(centres[i][0])) continue;
     Vec2 c = centres[i];
     if (fg.periodic) {
       c[0] -= fg.lx() * std::floor(c[0] / fg.lx());
@@ -91,24 +88,18 @@ VectorField interpolate_velocity(const io::Grid& fg, const io::Grid& sg,
     for (int jx = 0; jx < sg.nx; ++jx) {
       const int ix = (iy % 2) ? sg.nx - 1 - jx : jx;
       const std::size_t k = std::size_t(iy) * sg.nx + ix;
-      if (!allowed.empty() &&
-          !allowed[std::size_t(iy * stride) * fg.nx + std::size_t(ix * stride)])
-        continue;
+      if (!allowed.empty() && !allowed[std::size_t(iy * stride) * fg.nx + std::size_t(ix * stride)]) continue;
       const Point p(ix * sg.h, iy * sg.h);
       Delaunay::Locate_type lt;
       int li;
       const Delaunay::Face_handle f = dt.locate(p, lt, li, hint);
-      if (lt == Delaunay::OUTSIDE_CONVEX_HULL || lt == Delaunay::OUTSIDE_AFFINE_HULL ||
-          dt.is_infinite(f))
-        continue;
+      if (lt == Delaunay::OUTSIDE_CONVEX_HULL || lt == Delaunay::OUTSIDE_AFFINE_HULL || dt.is_infinite(f)) continue;
       hint = f;
       const Point a = f->vertex(0)->point(), b = f->vertex(1)->point(), c = f->vertex(2)->point();
       const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
       if (det == 0) continue;
-      const double l1 =
-          ((p.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (p.y() - a.y())) / det;
-      const double l2 =
-          ((b.x() - a.x()) * (p.y() - a.y()) - (p.x() - a.x()) * (b.y() - a.y())) / det;
+      const double l1 = ((p.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (p.y() - a.y())) / det;
+      const double l2 = ((b.x() - a.x()) * (p.y() - a.y()) - (p.x() - a.x()) * (b.y() - a.y())) / det;
       const double l0 = 1 - l1 - l2;
       const Vec2& va = vel[std::size_t(f->vertex(0)->info())];
       const Vec2& vb = vel[std::size_t(f->vertex(1)->info())];

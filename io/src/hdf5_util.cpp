@@ -15,14 +15,29 @@ void Handle::reset() {
   // again: the write that failed first was.
   QuietErrors quiet;
   switch (H5Iget_type(id_)) {
-    case H5I_FILE: H5Fclose(id_); break;
-    case H5I_GROUP: H5Gclose(id_); break;
-    case H5I_DATASET: H5Dclose(id_); break;
-    case H5I_DATASPACE: H5Sclose(id_); break;
-    case H5I_DATATYPE: H5Tclose(id_); break;
-    case H5I_ATTR: H5Aclose(id_); break;
-    case H5I_GENPROP_LST: H5Pclose(id_); break;
-    default: break;
+    case H5I_FILE:
+      H5Fclose(id_);
+      break;
+    case H5I_GROUP:
+      H5Gclose(id_);
+      break;
+    case H5I_DATASET:
+      H5Dclose(id_);
+      break;
+    case H5I_DATASPACE:
+      H5Sclose(id_);
+      break;
+    case H5I_DATATYPE:
+      H5Tclose(id_);
+      break;
+    case H5I_ATTR:
+      H5Aclose(id_);
+      break;
+    case H5I_GENPROP_LST:
+      H5Pclose(id_);
+      break;
+    default:
+      break;
   }
   id_ = H5I_INVALID_HID;
 }
@@ -154,7 +169,8 @@ void write_attr(hid_t obj, const std::string& name, long value) {
 std::string read_attr_string(hid_t obj, const std::string& name, const std::string& file) {
   Handle attr = open_scalar_attr(obj, name, file);
   Handle ftype(H5Aget_type(attr));
-  if (H5Tget_class(ftype) != H5T_STRING) throw InputError(fmt::format("{}: attribute '{}' is not a string", file, name));
+  if (H5Tget_class(ftype) != H5T_STRING)
+    throw InputError(fmt::format("{}: attribute '{}' is not a string", file, name));
   if (H5Tis_variable_str(ftype) > 0) {
     Handle mtype(H5Tcopy(H5T_C_S1));
     H5Tset_size(mtype, H5T_VARIABLE);
@@ -266,8 +282,10 @@ void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::
   count[0] = 1;
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   Handle mspace(H5Screate_simple(int(count.size()), count.data(), nullptr));
-  if (compact_storage_too_small(dset)) throw InputError(what + ": cannot read (damaged file: dataset shorter than its size)");
-  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), what + ": cannot read (truncated or damaged file?)");
+  if (compact_storage_too_small(dset))
+    throw InputError(what + ": cannot read (damaged file: dataset shorter than its size)");
+  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data),
+               what + ": cannot read (truncated or damaged file?)");
 }
 
 Handle create_ragged(hid_t loc, const std::string& name, hid_t type, hsize_t chunk, int deflate_level) {
@@ -305,15 +323,17 @@ void read_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, void* data
   Handle fspace(H5Dget_space(dset));
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &at, nullptr, &count, nullptr);
   Handle mspace(H5Screate_simple(1, &count, nullptr));
-  if (compact_storage_too_small(dset)) throw InputError(what + ": cannot read (damaged file: dataset shorter than its size)");
-  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), what + ": cannot read (truncated or damaged file?)");
+  if (compact_storage_too_small(dset))
+    throw InputError(what + ": cannot read (damaged file: dataset shorter than its size)");
+  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data),
+               what + ": cannot read (truncated or damaged file?)");
 }
 
-void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
-                   const std::vector<hsize_t>& shape, const void* data) {
+void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype, const std::vector<hsize_t>& shape,
+                   const void* data) {
   Handle space(H5Screate_simple(int(shape.size()), shape.data(), nullptr));
-  Handle dset(check_write(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                          loc, "cannot create dataset " + name));
+  Handle dset(check_write(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), loc,
+                          "cannot create dataset " + name));
   check_write(H5Dwrite(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), loc, "cannot write dataset " + name);
 }
 

@@ -98,8 +98,8 @@ void write_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, const voi
 void read_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, void* data, const std::string& what);
 
 // Whole-dataset helpers (checkpoints).
-void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype,
-                   const std::vector<hsize_t>& shape, const void* data);
+void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype, const std::vector<hsize_t>& shape,
+                   const void* data);
 void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t n_expected, void* data,
                   const std::string& file);
 

@@ -88,8 +88,8 @@ struct TiffHandle {
     tiff_last_error.clear();
     tif = TIFFOpen(path.c_str(), mode);
     if (!tif)
-      throw InputError(fmt::format("cannot read TIFF '{}'{}", path,
-                                   tiff_last_error.empty() ? "" : ": " + tiff_last_error));
+      throw InputError(
+          fmt::format("cannot read TIFF '{}'{}", path, tiff_last_error.empty() ? "" : ": " + tiff_last_error));
   }
   ~TiffHandle() {
     if (tif) TIFFClose(tif);
@@ -110,18 +110,17 @@ TiffPage tiff_page_info(TIFF* tif, const std::string& where) {
   TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLESPERPIXEL, &p.spp);
   if (p.w == 0 || p.h == 0) throw InputError(fmt::format("{}: empty image", where));
   if (p.spp != 1)
-    throw InputError(fmt::format(
-        "{}: {} samples per pixel (colour or multi-channel, i.e. 3-D data where a 2-D label "
-        "image is expected)",
-        where, p.spp));
+    throw InputError(
+        fmt::format("{}: {} samples per pixel (colour or multi-channel, i.e. 3-D data where a 2-D label "
+                    "image is expected)",
+                    where, p.spp));
   const bool ok_int = (p.format == SAMPLEFORMAT_UINT || p.format == SAMPLEFORMAT_INT) &&
                       (p.bits == 1 || p.bits == 8 || p.bits == 16 || p.bits == 32 || p.bits == 64);
   const bool ok_float = p.format == SAMPLEFORMAT_IEEEFP && (p.bits == 32 || p.bits == 64);
   if (!ok_int && !ok_float)
-    throw InputError(fmt::format("{}: unsupported TIFF pixel type ({} bits, sample format {})",
-                                 where, p.bits, p.format));
-  if (TIFFIsTiled(tif))
-    throw InputError(fmt::format("{}: tiled TIFF is not supported; save it with strips", where));
+    throw InputError(
+        fmt::format("{}: unsupported TIFF pixel type ({} bits, sample format {})", where, p.bits, p.format));
+  if (TIFFIsTiled(tif)) throw InputError(fmt::format("{}: tiled TIFF is not supported; save it with strips", where));
   return p;
 }
 
@@ -204,7 +203,8 @@ TiffAxes tiff_axes(TIFF* tif) {
     a.c = number(std::regex(R"((?:^|\n)channels=(\d+))"));
     a.z = number(std::regex(R"((?:^|\n)slices=(\d+))"));
     a.t = number(std::regex(R"((?:^|\n)frames=(\d+))"));
-  } else if (d.find("<OME") != std::string::npos && std::regex_search(d, m, std::regex(R"(<(?:\w+:)?Pixels\b[^>]*>)"))) {
+  } else if (d.find("<OME") != std::string::npos &&
+             std::regex_search(d, m, std::regex(R"(<(?:\w+:)?Pixels\b[^>]*>)"))) {
     a.kind = "OME";
     const std::string px = m[0];
     auto attr = [&](const char* name) {
@@ -225,19 +225,19 @@ TiffAxes tiff_axes(TIFF* tif) {
 void check_tiff_axes(const TiffAxes& a, const std::string& path, int pages) {
   if (a.kind.empty()) return;
   if (a.z > 1)
-    throw InputError(fmt::format(
-        "'{}' is a z-stack ({} metadata: {} z-slices{}): cellfield analyses 2-D label images, "
-        "one per time point; segment a projection (e.g. Fiji's Image > Stacks > Z Project) or "
-        "the slice you want, and save it, or a time series of them, as labels",
-        path, a.kind, a.z, a.t > 1 ? fmt::format(" x {} time points", a.t) : std::string()));
+    throw InputError(
+        fmt::format("'{}' is a z-stack ({} metadata: {} z-slices{}): cellfield analyses 2-D label images, "
+                    "one per time point; segment a projection (e.g. Fiji's Image > Stacks > Z Project) or "
+                    "the slice you want, and save it, or a time series of them, as labels",
+                    path, a.kind, a.z, a.t > 1 ? fmt::format(" x {} time points", a.t) : std::string()));
   if (a.c > 1)
-    throw InputError(fmt::format(
-        "'{}' has {} channels ({} metadata): a label image has one; save the label channel "
-        "alone",
-        path, a.c, a.kind));
+    throw InputError(
+        fmt::format("'{}' has {} channels ({} metadata): a label image has one; save the label channel "
+                    "alone",
+                    path, a.c, a.kind));
   if (a.t > 1 && a.t != pages)
-    throw InputError(fmt::format("'{}': {} metadata state {} time points but the file has {} pages",
-                                 path, a.kind, a.t, pages));
+    throw InputError(
+        fmt::format("'{}': {} metadata state {} time points but the file has {} pages", path, a.kind, a.t, pages));
 }
 
 int tiff_count_pages(const std::string& path) {
@@ -250,12 +250,10 @@ int tiff_count_pages(const std::string& path) {
 }
 
 template <class P>
-void tiff_read_page(TiffHandle& t, const std::string& path, int page, int n_pages, int* nx,
-                    int* ny, std::vector<P>* out) {
-  const std::string where =
-      n_pages > 1 ? fmt::format("'{}' page {}", path, page) : fmt::format("'{}'", path);
-  if (!TIFFSetDirectory(t.tif, tdir_t(page)))
-    throw InputError(fmt::format("{}: cannot select page", where));
+void tiff_read_page(TiffHandle& t, const std::string& path, int page, int n_pages, int* nx, int* ny,
+                    std::vector<P>* out) {
+  const std::string where = n_pages > 1 ? fmt::format("'{}' page {}", path, page) : fmt::format("'{}'", path);
+  if (!TIFFSetDirectory(t.tif, tdir_t(page))) throw InputError(fmt::format("{}: cannot select page", where));
   const TiffPage p = tiff_page_info(t.tif, where);
   *nx = int(p.w);
   *ny = int(p.h);
@@ -263,8 +261,8 @@ void tiff_read_page(TiffHandle& t, const std::string& path, int page, int n_page
   std::vector<unsigned char> buf(std::size_t(TIFFScanlineSize(t.tif)));
   for (std::uint32_t y = 0; y < p.h; ++y) {
     if (TIFFReadScanline(t.tif, buf.data(), y, 0) < 0)
-      throw InputError(fmt::format("{}: corrupt data in row {}{}", where, y,
-                                   tiff_last_error.empty() ? "" : ": " + tiff_last_error));
+      throw InputError(
+          fmt::format("{}: corrupt data in row {}{}", where, y, tiff_last_error.empty() ? "" : ": " + tiff_last_error));
     decode_row(buf.data(), p, out->data() + std::size_t(y) * p.w, where);
   }
 }
@@ -294,8 +292,7 @@ void png_read(const std::string& path, int* w, int* h, std::vector<std::uint32_t
     throw InputError(fmt::format("'{}' is not a PNG file", path));
   }
   PngError err;
-  png_structp png =
-      png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   // volatile: modified between setjmp and a possible longjmp.
   unsigned char* volatile data = nullptr;
@@ -375,14 +372,13 @@ struct H5Dataset {
     is_float = cls == H5T_FLOAT;
     if (h5::compact_storage_too_small(dset)) {
       close();
-      throw InputError(fmt::format(
-          "'{}:{}': dataset stores fewer bytes than its size needs (damaged file?)", path, name));
+      throw InputError(
+          fmt::format("'{}:{}': dataset stores fewer bytes than its size needs (damaged file?)", path, name));
     }
     if (rank != 2 && rank != 3) {
       close();
       throw InputError(fmt::format(
-          "'{}:{}': dataset has {} dimensions; expected 2 (one image) or 3 (time, row, column)",
-          path, name, rank));
+          "'{}:{}': dataset has {} dimensions; expected 2 (one image) or 3 (time, row, column)", path, name, rank));
     }
   }
   void close() {
@@ -408,8 +404,8 @@ void hdf5_read_slice(const Entry& e, int* nx_out, int* ny_out, std::vector<P>* o
   H5Sselect_hyperslab(d.space, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   const hsize_t mdims[2] = {ny, nx};
   const hid_t mem = H5Screate_simple(2, mdims, nullptr);
-  const std::string where = stack ? fmt::format("'{}:{}' frame {}", e.file, e.dataset, e.index)
-                                  : fmt::format("'{}:{}'", e.file, e.dataset);
+  const std::string where =
+      stack ? fmt::format("'{}:{}' frame {}", e.file, e.dataset, e.index) : fmt::format("'{}:{}'", e.file, e.dataset);
   *nx_out = int(nx);
   *ny_out = int(ny);
   out->resize(std::size_t(nx * ny));
@@ -447,11 +443,11 @@ bool split_hdf5(const std::string& input, std::string* file, std::string* datase
 void check_frame_size(std::int64_t w, std::int64_t h, std::int64_t max_pixels, const std::string& where) {
   if (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() || w * h > max_pixels) {
     const double gib = double(w) * double(h) * kImageBytesPerPixel / double(1 << 30);
-    throw InputError(fmt::format(
-        "{}: {} x {} pixels ({:.0f} Mpixel) exceed the limit of {} pixels per frame; reading and "
-        "analysing it would need about {:.1f} GiB of memory. Raise the limit with --max-pixels N "
-        "if the machine has that memory, or crop / downsample the image",
-        where, w, h, double(w) * double(h) / 1e6, max_pixels, gib));
+    throw InputError(
+        fmt::format("{}: {} x {} pixels ({:.0f} Mpixel) exceed the limit of {} pixels per frame; reading and "
+                    "analysing it would need about {:.1f} GiB of memory. Raise the limit with --max-pixels N "
+                    "if the machine has that memory, or crop / downsample the image",
+                    where, w, h, double(w) * double(h) / 1e6, max_pixels, gib));
   }
 }
 
@@ -461,8 +457,7 @@ void check_frame_size(std::int64_t w, std::int64_t h, std::int64_t max_pixels, c
 std::vector<fs::path> numbered_images(const fs::path& dir) {
   std::vector<fs::path> files;
   for (const auto& de : fs::directory_iterator(dir))
-    if (de.is_regular_file() && has_ext(de.path(), {".tif", ".tiff", ".png"}))
-      files.push_back(de.path());
+    if (de.is_regular_file() && has_ext(de.path(), {".tif", ".tiff", ".png"})) files.push_back(de.path());
   static const std::regex digits("([0-9]+)[^0-9]*$");
   auto number = [](const fs::path& p) -> long long {
     std::smatch m;
@@ -516,9 +511,8 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
       info_.nx = w;
       info_.ny = h;
     } else if (w != info_.nx || h != info_.ny) {
-      throw InputError(
-          fmt::format("frames of different sizes in '{}': {} is {}x{}, the first frame is {}x{}",
-                      input, where, w, h, info_.nx, info_.ny));
+      throw InputError(fmt::format("frames of different sizes in '{}': {} is {}x{}, the first frame is {}x{}", input,
+                                   where, w, h, info_.nx, info_.ny));
     }
   };
   if (fs::is_directory(input, ec)) {
@@ -527,15 +521,13 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
       Entry e{has_ext(p, {".png"}) ? Container::png : Container::tiff, p.string(), "", 0};
       if (e.kind == Container::tiff && tiff_count_pages(e.file) > 1)
         throw InputError(fmt::format(
-            "'{}' in folder '{}' is a multi-page TIFF (3-D data where a 2-D image is expected)",
-            e.file, input));
+            "'{}' in folder '{}' is a multi-page TIFF (3-D data where a 2-D image is expected)", e.file, input));
       int w = 0, h = 0;
       image_size(e, &w, &h);
       size_check(w, h, fmt::format("'{}'", e.file));
       entries.push_back(e);
     }
-    if (entries.empty())
-      throw InputError(fmt::format("folder '{}' holds no .tif/.tiff/.png images", input));
+    if (entries.empty()) throw InputError(fmt::format("folder '{}' holds no .tif/.tiff/.png images", input));
   } else if (split_hdf5(input, &h5file, &h5set)) {
     info_.kind = "HDF5";
     H5Dataset d(h5file, h5set);
@@ -592,19 +584,18 @@ LabelStack::LabelStack(const std::string& input, std::int64_t max_pixels) : impl
       {
         H5Quiet quiet;
         const hid_t f = H5Fopen(input.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-        if (f < 0)
-          throw InputError(fmt::format("'{}': cannot open HDF5 file (truncated, damaged or not HDF5)", input));
+        if (f < 0) throw InputError(fmt::format("'{}': cannot open HDF5 file (truncated, damaged or not HDF5)", input));
         H5Fclose(f);
       }
-      throw InputError(fmt::format(
-          "'{}' is an HDF5 file but not a cellfield trajectory; name the label dataset as "
-          "'{}:/path/to/dataset'",
-          input, input));
+      throw InputError(
+          fmt::format("'{}' is an HDF5 file but not a cellfield trajectory; name the label dataset as "
+                      "'{}:/path/to/dataset'",
+                      input, input));
     } else {
-      throw InputError(fmt::format(
-          "'{}': unknown image type (expected .tif, .tiff, .png, .npy, file.h5:/dataset or a "
-          "folder)",
-          input));
+      throw InputError(
+          fmt::format("'{}': unknown image type (expected .tif, .tiff, .png, .npy, file.h5:/dataset or a "
+                      "folder)",
+                      input));
     }
   } else {
     throw InputError(fmt::format("input '{}' does not exist", input));
@@ -627,8 +618,7 @@ void LabelStack::read_pixels(int k, int* nx, int* ny, std::vector<P>* out) const
         impl_->tiff = std::make_unique<TiffHandle>(e.file);
         impl_->tiff_file = e.file;
       }
-      tiff_read_page(*impl_->tiff, e.file, e.index, info_.kind == "TIFF" ? impl_->tiff_pages : 1,
-                     nx, ny, out);
+      tiff_read_page(*impl_->tiff, e.file, e.index, info_.kind == "TIFF" ? impl_->tiff_pages : 1, nx, ny, out);
       break;
     case Container::png:
       if constexpr (std::is_same_v<P, std::uint32_t>) {
@@ -679,8 +669,7 @@ LabelImage read_label_image(const std::string& input) {
   LabelStack s(input);
   if (s.info().n_frames != 1)
     throw InputError(
-        fmt::format("'{}' holds {} frames (3-D data) where a single 2-D image is expected", input,
-                    s.info().n_frames));
+        fmt::format("'{}' holds {} frames (3-D data) where a single 2-D image is expected", input, s.info().n_frames));
   return s.read(0);
 }
 
@@ -694,18 +683,13 @@ void write_tiff_pages(const std::string& path, const std::vector<std::pair<int, 
   TIFFSetErrorHandler(tiff_error_handler);
   TIFF* tif = TIFFOpen(path.c_str(), "w");
   if (!tif) throw Error(fmt::format("cannot write TIFF '{}'", path), ExitCode::runtime);
-  const int bits = sample == TiffSample::u8    ? 8
-                   : sample == TiffSample::u16 ? 16
-                   : sample == TiffSample::f64 ? 64
-                                               : 32;
-  const int format = (sample == TiffSample::f32 || sample == TiffSample::f64) ? SAMPLEFORMAT_IEEEFP
-                                                                              : SAMPLEFORMAT_UINT;
+  const int bits = sample == TiffSample::u8 ? 8 : sample == TiffSample::u16 ? 16 : sample == TiffSample::f64 ? 64 : 32;
+  const int format = (sample == TiffSample::f32 || sample == TiffSample::f64) ? SAMPLEFORMAT_IEEEFP : SAMPLEFORMAT_UINT;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const int nx = sizes[k].first, ny = sizes[k].second;
     if (frames[k].size() != std::size_t(nx) * std::size_t(ny)) {
       TIFFClose(tif);
-      throw Error(fmt::format("write TIFF '{}': page {} has {} values for {}x{}", path, k,
-                              frames[k].size(), nx, ny),
+      throw Error(fmt::format("write TIFF '{}': page {} has {} values for {}x{}", path, k, frames[k].size(), nx, ny),
                   ExitCode::internal);
     }
     std::vector<unsigned char> row(std::size_t(nx) * std::size_t(bits / 8));
@@ -763,8 +747,8 @@ void write_tiff_pages(const std::string& path, const std::vector<std::pair<int, 
 
 }  // namespace
 
-void write_tiff_stack(const std::string& path, int nx, int ny,
-                      const std::vector<std::vector<double>>& frames, TiffSample sample) {
+void write_tiff_stack(const std::string& path, int nx, int ny, const std::vector<std::vector<double>>& frames,
+                      TiffSample sample) {
   write_tiff_pages(path, std::vector<std::pair<int, int>>(frames.size(), {nx, ny}), frames, sample);
 }
 
@@ -783,8 +767,7 @@ void write_label_png(const std::string& path, const LabelImage& image, int bit_d
   FILE* fp = std::fopen(path.c_str(), "wb");
   if (!fp) throw Error(fmt::format("cannot write PNG '{}'", path), ExitCode::runtime);
   PngError err;
-  png_structp png =
-      png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
   png_infop info = png_create_info_struct(png);
   const std::size_t bpp = bit_depth == 16 ? 2 : 1;
   unsigned char* row = static_cast<unsigned char*>(std::malloc(bpp * std::size_t(image.nx)));
@@ -793,9 +776,8 @@ void write_label_png(const std::string& path, const LabelImage& image, int bit_d
     failed = true;
   } else {
     png_init_io(png, fp);
-    png_set_IHDR(png, info, png_uint_32(image.nx), png_uint_32(image.ny), bit_depth,
-                 PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-                 PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, png_uint_32(image.nx), png_uint_32(image.ny), bit_depth, PNG_COLOR_TYPE_GRAY,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
     for (int y = 0; y < image.ny; ++y) {
       for (int x = 0; x < image.nx; ++x) {
@@ -814,8 +796,7 @@ void write_label_png(const std::string& path, const LabelImage& image, int bit_d
   png_destroy_write_struct(&png, &info);
   std::free(row);
   std::fclose(fp);
-  if (failed)
-    throw Error(fmt::format("writing PNG '{}' failed: {}", path, err.msg), ExitCode::runtime);
+  if (failed) throw Error(fmt::format("writing PNG '{}' failed: {}", path, err.msg), ExitCode::runtime);
 }
 
 }  // namespace cellfield::io

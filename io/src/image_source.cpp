@@ -28,9 +28,8 @@ class ImageFrameSource final : public FrameSource {
 
   std::string description() const override {
     const auto& i = stack_.info();
-    return fmt::format("{} label images '{}' ({} frame{}, {}x{} pixels, pixel size {})", i.kind,
-                       input_, i.n_frames, i.n_frames == 1 ? "" : "s", i.nx, i.ny,
-                       opts_.pixel_size);
+    return fmt::format("{} label images '{}' ({} frame{}, {}x{} pixels, pixel size {})", i.kind, input_, i.n_frames,
+                       i.n_frames == 1 ? "" : "s", i.nx, i.ny, opts_.pixel_size);
   }
 
  private:
@@ -41,8 +40,7 @@ class ImageFrameSource final : public FrameSource {
 
 class ImageGreySource final : public GreySource {
  public:
-  ImageGreySource(const std::string& input, const ImageOptions& opts, int every,
-                  const std::string& what)
+  ImageGreySource(const std::string& input, const ImageOptions& opts, int every, const std::string& what)
       : input_(input), opts_(opts), every_(every), what_(what), stack_(input, opts.max_pixels) {}
 
   int n_frames() const override { return (stack_.info().n_frames + every_ - 1) / every_; }
@@ -53,9 +51,8 @@ class ImageGreySource final : public GreySource {
 
   std::string description() const override {
     const auto& i = stack_.info();
-    return fmt::format("{} {} '{}' ({} frame{}, {}x{} pixels, pixel size {}{})", i.kind, what_,
-                       input_, i.n_frames, i.n_frames == 1 ? "" : "s", i.nx, i.ny,
-                       opts_.pixel_size,
+    return fmt::format("{} {} '{}' ({} frame{}, {}x{} pixels, pixel size {}{})", i.kind, what_, input_, i.n_frames,
+                       i.n_frames == 1 ? "" : "s", i.nx, i.ny, opts_.pixel_size,
                        every_ > 1 ? fmt::format(", every {}th frame", every_) : std::string());
   }
 
@@ -69,24 +66,24 @@ class ImageGreySource final : public GreySource {
 
 }  // namespace
 
-std::unique_ptr<GreySource> open_grey_source(const std::string& input, const ImageOptions& opts,
-                                             int every, const std::string& what) {
+std::unique_ptr<GreySource> open_grey_source(const std::string& input, const ImageOptions& opts, int every,
+                                             const std::string& what) {
   if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
-    throw Error(fmt::format("--pixel-size and --frame-interval must be positive (got {} and {})",
-                            opts.pixel_size, opts.frame_interval));
+    throw Error(fmt::format("--pixel-size and --frame-interval must be positive (got {} and {})", opts.pixel_size,
+                            opts.frame_interval));
   if (every < 1) throw Error(fmt::format("--every must be at least 1, got {}", every));
   if (is_cellfield_trajectory(input))
-    throw InputError(fmt::format(
-        "'{}' is a cellfield trajectory, not an image: the orientation of a simulation comes from "
-        "its cells (leave out --orientation)",
-        input));
+    throw InputError(
+        fmt::format("'{}' is a cellfield trajectory, not an image: the orientation of a simulation comes from "
+                    "its cells (leave out --orientation)",
+                    input));
   return std::make_unique<ImageGreySource>(input, opts, every, what);
 }
 
 std::unique_ptr<FrameSource> open_image_source(const std::string& input, const ImageOptions& opts) {
   if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
-    throw Error(fmt::format("--pixel-size and --frame-interval must be positive (got {} and {})",
-                            opts.pixel_size, opts.frame_interval));
+    throw Error(fmt::format("--pixel-size and --frame-interval must be positive (got {} and {})", opts.pixel_size,
+                            opts.frame_interval));
   return std::make_unique<ImageFrameSource>(input, opts);
 }
 

@@ -26,8 +26,7 @@ bool looks_like_skeleton(const LabelImage& image) {
   std::size_t interior = 0;
   for (int y = 1; y + 1 < image.ny; ++y)
     for (int x = 1; x + 1 < image.nx; ++x)
-      if (image.at(x, y) && image.at(x - 1, y) && image.at(x + 1, y) && image.at(x, y - 1) &&
-          image.at(x, y + 1))
+      if (image.at(x, y) && image.at(x - 1, y) && image.at(x + 1, y) && image.at(x, y - 1) && image.at(x, y + 1))
         ++interior;
   if (interior * 5 > n_on) return false;
   // ... and they enclose at least two regions.
@@ -70,8 +69,7 @@ LabelImage skeleton_to_labels(const LabelImage& skeleton) {
   return out;
 }
 
-Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int index,
-                        const std::string& source) {
+Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int index, const std::string& source) {
   struct Box {
     int x0, y0, x1, y1;
   };
@@ -96,21 +94,21 @@ Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int i
       x = end;
     }
   }
-  if (boxes.empty())
-    throw InputError(fmt::format("'{}' frame {}: no cells (every pixel is 0)", source, index));
+  if (boxes.empty()) throw InputError(fmt::format("'{}' frame {}: no cells (every pixel is 0)", source, index));
   if (boxes.size() == 1)
-    throw InputError(fmt::format(
-        "'{}' frame {}: a single label ({}); a label image needs at least two cells (if this is "
-        "a membrane skeleton, pass --skeleton)",
-        source, index, boxes.begin()->first));
+    throw InputError(
+        fmt::format("'{}' frame {}: a single label ({}); a label image needs at least two cells (if this is "
+                    "a membrane skeleton, pass --skeleton)",
+                    source, index, boxes.begin()->first));
   // CellRecord::label is an int: a label of 2^31 or more would come out negative.
   if (const auto last = boxes.rbegin()->first; last > std::uint32_t(std::numeric_limits<int>::max()))
-    throw InputError(fmt::format("'{}' frame {}: label {} is above the largest supported label {}; renumber the "
-                                 "labels (they need not be contiguous)",
-                                 source, index, last, std::numeric_limits<int>::max()));
+    throw InputError(
+        fmt::format("'{}' frame {}: label {} is above the largest supported label {}; renumber the "
+                    "labels (they need not be contiguous)",
+                    source, index, last, std::numeric_limits<int>::max()));
   if (!(opts.pixel_size > 0) || !(opts.frame_interval > 0))
-    throw Error(fmt::format("pixel size and frame interval must be positive (got {} and {})",
-                            opts.pixel_size, opts.frame_interval));
+    throw Error(fmt::format("pixel size and frame interval must be positive (got {} and {})", opts.pixel_size,
+                            opts.frame_interval));
 
   Frame f;
   f.grid.nx = image.nx;
@@ -133,8 +131,7 @@ Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int i
     c.phi.assign(std::size_t(c.patch.w) * c.patch.h, -1.0f);
     for (int y = b.y0; y <= b.y1; ++y)
       for (int x = b.x0; x <= b.x1; ++x)
-        if (image.at(x, y) == label)
-          c.phi[std::size_t(y - c.patch.oy) * c.patch.w + (x - c.patch.ox)] = 1.0f;
+        if (image.at(x, y) == label) c.phi[std::size_t(y - c.patch.oy) * c.patch.w + (x - c.patch.ox)] = 1.0f;
     f.cells.push_back(std::move(c));
   }
   return f;

@@ -18,7 +18,7 @@ namespace cellfield::io::npy {
 
 namespace {
 
-std::string cellpose_hint(const std::string &path) {
+std::string cellpose_hint(const std::string& path) {
   return fmt::format(
       "'{}' is a pickled NumPy object array, not a label array "
       "(a Cellpose _seg.npy is a pickled "
@@ -40,7 +40,7 @@ bool host_big_endian() {
 
 }  // namespace
 
-Header read_header(const std::string &path) {
+Header read_header(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(fmt::format("cannot open NumPy file '{}'", path));
   char magic[8];
@@ -51,26 +51,20 @@ Header read_header(const std::string &path) {
   std::int64_t offset = 0;
   if (major == 1) {
     unsigned char b[2];
-    if (!f.read(reinterpret_cast<char *>(b), 2))
-      throw InputError(fmt::format("'{}': truncated .npy header", path));
+    if (!f.read(reinterpret_cast<char*>(b), 2)) throw InputError(fmt::format("'{}': truncated .npy header", path));
     hlen = std::uint32_t(b[0]) | (std::uint32_t(b[1]) << 8);
     offset = 10;
   } else if (major == 2 || major == 3) {
     unsigned char b[4];
-    if (!f.read(reinterpret_cast<char *>(b), 4))
-      throw InputError(fmt::format("'{}': truncated .npy header", path));
-    hlen = std::uint32_t(b[0]) | (std::uint32_t(b[1]) << 8) | (std::uint32_t(b[2]) << 16) |
-           (std::uint32_t(b[3]) << 24);
+    if (!f.read(reinterpret_cast<char*>(b), 4)) throw InputError(fmt::format("'{}': truncated .npy header", path));
+    hlen = std::uint32_t(b[0]) | (std::uint32_t(b[1]) << 8) | (std::uint32_t(b[2]) << 16) | (std::uint32_t(b[3]) << 24);
     offset = 12;
   } else {
-    throw InputError(
-        fmt::format("'{}': .npy format version {} is not supported (1 to 3 are)", path, major));
+    throw InputError(fmt::format("'{}': .npy format version {} is not supported (1 to 3 are)", path, major));
   }
-  if (hlen > (1u << 20))
-    throw InputError(fmt::format("'{}': .npy header of {} bytes (damaged file?)", path, hlen));
+  if (hlen > (1u << 20)) throw InputError(fmt::format("'{}': .npy header of {} bytes (damaged file?)", path, hlen));
   std::string text(hlen, '\0');
-  if (!f.read(text.data(), std::streamsize(hlen)))
-    throw InputError(fmt::format("'{}': truncated .npy header", path));
+  if (!f.read(text.data(), std::streamsize(hlen))) throw InputError(fmt::format("'{}': truncated .npy header", path));
   Header h;
   h.data_offset = offset + hlen;
 
@@ -80,8 +74,7 @@ Header read_header(const std::string &path) {
   static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
   if (!std::regex_search(text, m, descr_re)) {
     if (text.find("'descr'") != std::string::npos && text.find("[(") != std::string::npos)
-      throw InputError(
-          fmt::format("'{}': a structured NumPy array (record fields) is not a label array", path));
+      throw InputError(fmt::format("'{}': a structured NumPy array (record fields) is not a label array", path));
     throw InputError(fmt::format("'{}': .npy header without a readable 'descr' ({})", path, text));
   }
   const char order = m[1].str()[0];
@@ -89,11 +82,11 @@ Header read_header(const std::string &path) {
   if (h.kind == 'O') throw InputError(cellpose_hint(path));
   h.itemsize = m[3].str().empty() ? 0 : std::stoi(m[3].str());
   h.big_endian = order == '>' || (order == '=' && host_big_endian());
-  const bool ok_type = (h.kind == 'u' || h.kind == 'i') ? (h.itemsize == 1 || h.itemsize == 2 ||
-                                                           h.itemsize == 4 || h.itemsize == 8)
-                       : h.kind == 'f'                  ? (h.itemsize == 4 || h.itemsize == 8)
-                       : h.kind == 'b'                  ? h.itemsize == 1
-                                                        : false;
+  const bool ok_type = (h.kind == 'u' || h.kind == 'i')
+                           ? (h.itemsize == 1 || h.itemsize == 2 || h.itemsize == 4 || h.itemsize == 8)
+                       : h.kind == 'f' ? (h.itemsize == 4 || h.itemsize == 8)
+                       : h.kind == 'b' ? h.itemsize == 1
+                                       : false;
   if (!ok_type)
     throw InputError(
         fmt::format("'{}': NumPy dtype '{}{}' is not a label type (expected integers, "
@@ -106,8 +99,7 @@ Header read_header(const std::string &path) {
     throw InputError(fmt::format("'{}': .npy header without a readable 'shape' ({})", path, text));
   const std::string dims = m[1];
   static const std::regex num_re(R"(\d+)");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num_re);
-       it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num_re); it != std::sregex_iterator(); ++it) {
     const std::string d = it->str();
     if (d.size() > 12) throw InputError(fmt::format("'{}': dimension {} is too large", path, d));
     h.shape.push_back(std::stoll(d));
@@ -124,8 +116,7 @@ Header read_header(const std::string &path) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (ec || (long double)(size) < (long double)(h.data_offset) + bytes)
-    throw InputError(
-        fmt::format("'{}': the file holds fewer bytes than its shape needs (truncated?)", path));
+    throw InputError(fmt::format("'{}': the file holds fewer bytes than its shape needs (truncated?)", path));
   return h;
 }
 
@@ -133,13 +124,10 @@ namespace {
 
 // Decodes frame k into `dst` (nx * ny values); `store(value, where)` converts.
 template <class P, class Store>
-void decode_frame(const std::string &path, const Header &h, int k, std::vector<P> &dst,
-                  Store store) {
+void decode_frame(const std::string& path, const Header& h, int k, std::vector<P>& dst, Store store) {
   const bool stack = h.shape.size() == 3;
-  const std::int64_t nt = stack ? h.shape[0] : 1, ny = h.shape[stack ? 1 : 0],
-                     nx = h.shape[stack ? 2 : 1];
-  const std::string where =
-      stack ? fmt::format("'{}' frame {}", path, k) : fmt::format("'{}'", path);
+  const std::int64_t nt = stack ? h.shape[0] : 1, ny = h.shape[stack ? 1 : 0], nx = h.shape[stack ? 2 : 1];
+  const std::string where = stack ? fmt::format("'{}' frame {}", path, k) : fmt::format("'{}'", path);
   dst.resize(std::size_t(nx * ny));
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(fmt::format("cannot open NumPy file '{}'", path));
@@ -147,9 +135,9 @@ void decode_frame(const std::string &path, const Header &h, int k, std::vector<P
   std::vector<unsigned char> buf;
   // C order: frame k is one contiguous block. Fortran order (column-major,
   // first index fastest): element (t, y, x) sits at t + nt (y + ny x).
-  auto read_at = [&](std::int64_t element, unsigned char *out, std::size_t count) {
+  auto read_at = [&](std::int64_t element, unsigned char* out, std::size_t count) {
     f.seekg(std::streamoff(h.data_offset + element * std::int64_t(isz)));
-    if (!f.read(reinterpret_cast<char *>(out), std::streamsize(count * isz)))
+    if (!f.read(reinterpret_cast<char*>(out), std::streamsize(count * isz)))
       throw InputError(fmt::format("{}: cannot read array data (truncated?)", where));
   };
   if (!h.fortran) {
@@ -228,23 +216,21 @@ void decode_frame(const std::string &path, const Header &h, int k, std::vector<P
 
 }  // namespace
 
-LabelImage read_frame(const std::string &path, const Header &h, int k) {
+LabelImage read_frame(const std::string& path, const Header& h, int k) {
   const bool stack = h.shape.size() == 3;
   LabelImage img;
   img.ny = int(h.shape[stack ? 1 : 0]);
   img.nx = int(h.shape[stack ? 2 : 1]);
-  decode_frame(path, h, k, img.labels, [](double v, const std::string &where) {
-    return detail::to_label(v, where);
-  });
+  decode_frame(path, h, k, img.labels, [](double v, const std::string& where) { return detail::to_label(v, where); });
   return img;
 }
 
-GreyImage read_frame_values(const std::string &path, const Header &h, int k) {
+GreyImage read_frame_values(const std::string& path, const Header& h, int k) {
   const bool stack = h.shape.size() == 3;
   GreyImage img;
   img.ny = int(h.shape[stack ? 1 : 0]);
   img.nx = int(h.shape[stack ? 2 : 1]);
-  decode_frame(path, h, k, img.values, [](double v, const std::string &) { return v; });
+  decode_frame(path, h, k, img.values, [](double v, const std::string&) { return v; });
   return img;
 }
 

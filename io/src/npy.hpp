@@ -14,7 +14,7 @@ namespace cellfield::io {
 namespace detail {
 // Checks that a decoded pixel value is a label (a non-negative integer below
 // 2^32; image_readers.cpp) and converts it; `where` names file and frame.
-std::uint32_t to_label(double v, const std::string &where);
+std::uint32_t to_label(double v, const std::string& where);
 }  // namespace detail
 }  // namespace cellfield::io
 
@@ -32,12 +32,12 @@ struct Header {
 // Reads and checks the header: a 2-D or 3-D numeric array whose data fit in
 // the file. Throws InputError naming the file otherwise (with how to export
 // masks for a pickled object array).
-Header read_header(const std::string &path);
+Header read_header(const std::string& path);
 
 // Frame k (0 for a 2-D array) as labels; values are checked like every label
 // image.
-LabelImage read_frame(const std::string &path, const Header &h, int k);
+LabelImage read_frame(const std::string& path, const Header& h, int k);
 // Frame k as stored, unchecked.
-GreyImage read_frame_values(const std::string &path, const Header &h, int k);
+GreyImage read_frame_values(const std::string& path, const Header& h, int k);
 
 }  // namespace cellfield::io::npy

@@ -18,10 +18,14 @@ namespace {
 
 const char* type_name(ParamType t) {
   switch (t) {
-    case ParamType::Bool: return "bool";
-    case ParamType::Int: return "integer";
-    case ParamType::Real: return "real";
-    case ParamType::String: return "string";
+    case ParamType::Bool:
+      return "bool";
+    case ParamType::Int:
+      return "integer";
+    case ParamType::Real:
+      return "real";
+    case ParamType::String:
+      return "string";
   }
   return "?";
 }
@@ -52,7 +56,8 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   for (std::size_t i = 1; i <= n; ++i)
     for (std::size_t j = 1; j <= m; ++j) {
       d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
   return d[n][m];
 }
@@ -89,8 +94,8 @@ std::string edit_hint(const ParamRegistry& reg, const std::string& key) {
 
 ParamValue convert(const ParamSpec& spec, const toml::value& v, const std::string& where) {
   auto wrong = [&](const char* got) -> Error {
-    return Error(fmt::format("{}: key '{}' must be a {} ({}), got {}", where, spec.key, type_name(spec.type),
-                             spec.doc, got));
+    return Error(
+        fmt::format("{}: key '{}' must be a {} ({}), got {}", where, spec.key, type_name(spec.type), spec.doc, got));
   };
   const char* got = v.is_boolean()    ? "a bool"
                     : v.is_integer()  ? "an integer"
@@ -323,13 +328,13 @@ std::string format_value(const ParamValue& v) {
       v);
 }
 
-ParamRegistry& ParamRegistry::real(const std::string& key, double def, double min, double max,
-                                   const std::string& unit, const std::string& doc) {
+ParamRegistry& ParamRegistry::real(const std::string& key, double def, double min, double max, const std::string& unit,
+                                   const std::string& doc) {
   add({key, ParamType::Real, def, min, max, {}, unit, doc});
   return *this;
 }
-ParamRegistry& ParamRegistry::integer(const std::string& key, long def, long min, long max,
-                                      const std::string& unit, const std::string& doc) {
+ParamRegistry& ParamRegistry::integer(const std::string& key, long def, long min, long max, const std::string& unit,
+                                      const std::string& doc) {
   add({key, ParamType::Int, def, double(min), double(max), {}, unit, doc});
   return *this;
 }
@@ -337,8 +342,8 @@ ParamRegistry& ParamRegistry::flag(const std::string& key, bool def, const std::
   add({key, ParamType::Bool, def, 0, 1, {}, "", doc});
   return *this;
 }
-ParamRegistry& ParamRegistry::text(const std::string& key, const std::string& def,
-                                   std::vector<std::string> choices, const std::string& doc) {
+ParamRegistry& ParamRegistry::text(const std::string& key, const std::string& def, std::vector<std::string> choices,
+                                   const std::string& doc) {
   add({key, ParamType::String, def, 0, 0, std::move(choices), "", doc});
   return *this;
 }
@@ -414,8 +419,7 @@ void report_unused(const std::vector<UnusedKey>& unused, const std::string& sour
   if (strict) {
     std::string list;
     for (const auto& u : unused) list += fmt::format("{}'{}' ({})", list.empty() ? "" : "; ", u.key, u.reason);
-    if (unused.size() == 1)
-      throw Error(fmt::format("{}: key {} is not used (--strict)", unused.front().origin, list));
+    if (unused.size() == 1) throw Error(fmt::format("{}: key {} is not used (--strict)", unused.front().origin, list));
     throw Error(fmt::format("{}: {} keys are not used (--strict): {}", source, unused.size(), list));
   }
   for (const auto& u : unused)
@@ -475,9 +479,12 @@ std::map<std::string, double> numeric_entries(const std::string& toml_text, cons
   std::vector<std::pair<std::string, toml::value>> entries;
   flatten(parse_document(toml_text, source), "", entries);
   for (const auto& [key, v] : entries) {
-    if (v.is_floating()) out[key] = v.as_floating();
-    else if (v.is_integer()) out[key] = double(v.as_integer());
-    else if (v.is_boolean()) out[key] = v.as_boolean() ? 1.0 : 0.0;
+    if (v.is_floating())
+      out[key] = v.as_floating();
+    else if (v.is_integer())
+      out[key] = double(v.as_integer());
+    else if (v.is_boolean())
+      out[key] = v.as_boolean() ? 1.0 : 0.0;
   }
   return out;
 }
@@ -494,8 +501,7 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
   for (auto& e : entries) where.emplace_back(e.first, source);
   for (const auto& o : overrides) {
     const auto eq = o.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw Error(fmt::format("--set '{}': expected key=value", o));
+    if (eq == std::string::npos || eq == 0) throw Error(fmt::format("--set '{}': expected key=value", o));
     std::string key = o.substr(0, eq);
     key.erase(key.find_last_not_of(" \t") + 1);
     std::string val = o.substr(eq + 1);
@@ -527,11 +533,13 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
       if (std::find(spec->when_values.begin(), spec->when_values.end(), now) == spec->when_values.end()) {
         std::string vals;
         for (std::size_t k = 0; k < spec->when_values.size(); ++k)
-          vals += (k == 0 ? "" : k + 1 == spec->when_values.size() ? " or " : ", ") +
+          vals += (k == 0                              ? ""
+                   : k + 1 == spec->when_values.size() ? " or "
+                                                       : ", ") +
                   format_value(spec->when_values[k]);
-        unused.push_back({key, where[i].second,
-                          fmt::format("it applies only when {} is {} (it is {})", spec->when_key, vals,
-                                      format_value(now))});
+        unused.push_back(
+            {key, where[i].second,
+             fmt::format("it applies only when {} is {} (it is {})", spec->when_key, vals, format_value(now))});
       }
     }
   }
@@ -554,8 +562,8 @@ void check_toml_text(const std::string& text, const std::string& source, bool al
   const TomlHazards h = scan_toml_hazards(text);
   auto line_of = [&](std::size_t pos) { return 1 + std::count(text.begin(), text.begin() + long(pos), '\n'); };
   if (h.too_deep != std::string::npos)
-    throw Error(fmt::format("{}: malformed TOML: line {}: arrays or inline tables nested deeper than {} levels",
-                            source, line_of(h.too_deep), kMaxTomlNesting));
+    throw Error(fmt::format("{}: malformed TOML: line {}: arrays or inline tables nested deeper than {} levels", source,
+                            line_of(h.too_deep), kMaxTomlNesting));
   if (h.empty_array != std::string::npos && !allow_empty_arrays)
     throw Error(fmt::format("{}: malformed TOML: line {}: empty array (no cellfield setting takes one)", source,
                             line_of(h.empty_array)));

@@ -94,7 +94,8 @@ SweepSpec parse_sweep(const std::string& path) {
             for (const auto& x : e.as_array()) ax.values.push_back(to_param(x, s, "[[axis]] values"));
           } else {
             fail(s, fmt::format("[[axis]]: unknown or mistyped key '{}' (expected key = \"section.name\", "
-                                "values = [...])", k));
+                                "values = [...])",
+                                k));
           }
         }
         if (ax.key.empty()) fail(s, "an [[axis]] has no 'key'");

@@ -28,9 +28,8 @@ std::size_t Table::column(const std::string& name) const {
 
 void Table::add_row(std::vector<TableValue> values) {
   if (values.size() != columns_.size())
-    throw Error(
-        fmt::format("table row has {} values for {} columns", values.size(), columns_.size()),
-        ExitCode::internal);
+    throw Error(fmt::format("table row has {} values for {} columns", values.size(), columns_.size()),
+                ExitCode::internal);
   rows_.push_back(std::move(values));
 }
 
@@ -80,9 +79,7 @@ std::string to_csv(const Table& table) {
   return out;
 }
 
-void write_csv(const Table& table, const std::string& path) {
-  write_file_atomic(path, to_csv(table));
-}
+void write_csv(const Table& table, const std::string& path) { write_file_atomic(path, to_csv(table)); }
 
 void write_json(const nlohmann::json& doc, const std::string& path, int indent) {
   // nlohmann already serialises non-finite numbers as null.

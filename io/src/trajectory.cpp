@@ -116,12 +116,12 @@ static double median_ring(const T* v, int L) {
   std::vector<double> ring;
   ring.reserve(4 * L);
   for (int k = 0; k < L; ++k) {
-    ring.push_back(v[k]);                          // bottom row
-    ring.push_back(v[std::size_t(L - 1) * L + k]); // top row
+    ring.push_back(v[k]);                           // bottom row
+    ring.push_back(v[std::size_t(L - 1) * L + k]);  // top row
   }
   for (int k = 1; k < L - 1; ++k) {
-    ring.push_back(v[std::size_t(k) * L]);         // left column
-    ring.push_back(v[std::size_t(k) * L + L - 1]); // right column
+    ring.push_back(v[std::size_t(k) * L]);          // left column
+    ring.push_back(v[std::size_t(k) * L + L - 1]);  // right column
   }
   const auto mid = ring.begin() + ring.size() / 2;
   std::nth_element(ring.begin(), mid, ring.end());
@@ -174,9 +174,10 @@ class SpaceReservation {
     if (::fstat(fd_, &st) != 0) return;
     const std::uint64_t size = std::uint64_t(st.st_size);
     auto fail = [&](int err) {
-      throw RuntimeFailure(fmt::format("{}: cannot write frame {}: {} (reserving {} bytes for it; the {} complete "
-                                       "frames stay readable)",
-                                       path_, frame, std::strerror(err), bytes, frame));
+      throw RuntimeFailure(
+          fmt::format("{}: cannot write frame {}: {} (reserving {} bytes for it; the {} complete "
+                      "frames stay readable)",
+                      path_, frame, std::strerror(err), bytes, frame));
     };
     struct rlimit lim {};
     if (::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY && size + bytes > lim.rlim_cur)
@@ -240,7 +241,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   h5::write_attr(m.file, "producer", std::string("cellfield"));
   write_params(m.file, params);
 
-  Handle grid(h5::check_write(H5Gcreate2(m.file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group grid"));
+  Handle grid(h5::check_write(H5Gcreate2(m.file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file,
+                              "cannot create group grid"));
   h5::write_attr(grid, "nx", long(layout.grid.nx));
   h5::write_attr(grid, "ny", long(layout.grid.ny));
   h5::write_attr(grid, "h", layout.grid.h);
@@ -251,7 +253,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     h5::write_dataset(grid, "allowed", H5T_NATIVE_UCHAR, H5T_STD_U8LE,
                       {hsize_t(layout.grid.ny), hsize_t(layout.grid.nx)}, layout.allowed.data());
   }
-  Handle cells(h5::check_write(H5Gcreate2(m.file, "cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group cells"));
+  Handle cells(h5::check_write(H5Gcreate2(m.file, "cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file,
+                               "cannot create group cells"));
   h5::write_attr(cells, "n_cells", long(layout.n_cells));
   h5::write_attr(cells, "patch_size", long(layout.patch_size));
   h5::write_attr(cells, "model", layout.model);
@@ -267,7 +270,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     h5::write_attr(cells, "level_set_quantum", double(kLevelSetQuantum));
   }
 
-  Handle frames(h5::check_write(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file, "cannot create group frames"));
+  Handle frames(h5::check_write(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file,
+                                "cannot create group frames"));
   const hsize_t n = layout.n_cells, L = layout.patch_size;
   const int z = layout.compression;
   m.time = h5::create_extendible(frames, "time", H5T_IEEE_F64LE, {}, {}, 0);
@@ -290,14 +294,17 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.velocity = h5::create_extendible(frames, "velocity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.polarity = h5::create_extendible(frames, "polarity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.orientation = h5::create_extendible(frames, "orientation", H5T_IEEE_F64LE, {n}, {n}, 0);
-  Handle eg(h5::check_write(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group energy"));
+  Handle eg(h5::check_write(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames,
+                            "cannot create group energy"));
   for (const auto& e : layout.energy_terms) m.energy.push_back(h5::create_extendible(eg, e, H5T_IEEE_F64LE, {}, {}, 0));
   if (!layout.solver_stats.empty()) {
     Handle sg(H5Gcreate2(frames, "solver", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    for (const auto& e : layout.solver_stats) m.solver.push_back(h5::create_extendible(sg, e, H5T_IEEE_F64LE, {}, {}, 0));
+    for (const auto& e : layout.solver_stats)
+      m.solver.push_back(h5::create_extendible(sg, e, H5T_IEEE_F64LE, {}, {}, 0));
   }
   if (!layout.cell_fields.empty()) {
-    Handle fg(h5::check_write(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group fields"));
+    Handle fg(h5::check_write(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames,
+                              "cannot create group fields"));
     for (const auto& f : layout.cell_fields) {
       if (compact) {
         Impl::Ragged r;
@@ -311,7 +318,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     }
   }
   if (!layout.cell_scalars.empty()) {
-    Handle sg(h5::check_write(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames, "cannot create group scalars"));
+    Handle sg(h5::check_write(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames,
+                              "cannot create group scalars"));
     for (const auto& f : layout.cell_scalars)
       m.scalars.push_back(h5::create_extendible(sg, f, H5T_IEEE_F64LE, {n}, {n}, 0));
   }
@@ -326,8 +334,9 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
                   8 * (2 + layout.energy_terms.size()) + (64u << 10);
   // Compact frames hold 2 bytes per stored value and 24 + 8 per array per
   // cell; append() reserves for the boxes of each frame.
-  if (compact) m.frame_bytes = n * (per_cell + 24 + 8 * (1 + layout.cell_fields.size())) + 8 * (2 + layout.energy_terms.size()) +
-                               (128u << 10);
+  if (compact)
+    m.frame_bytes =
+        n * (per_cell + 24 + 8 * (1 + layout.cell_fields.size())) + 8 * (2 + layout.energy_terms.size()) + (128u << 10);
   m.space.open(path);
 }
 
@@ -476,7 +485,8 @@ void TrajectoryWriter::Impl::append_compact(const Frame& f, hsize_t k) {
       if (q > 0) {
         auto it = c.fields.find(layout.cell_fields[q - 1]);
         if (it == c.fields.end() || int(it->second.size()) != L * L)
-          throw Error(fmt::format("internal: cell {} lacks field {}", i, layout.cell_fields[q - 1]), ExitCode::internal);
+          throw Error(fmt::format("internal: cell {} lacks field {}", i, layout.cell_fields[q - 1]),
+                      ExitCode::internal);
         v = &it->second;
         check_finite(*v, i, "field " + layout.cell_fields[q - 1]);
       }
@@ -514,7 +524,7 @@ struct TrajectoryReader::Impl {
   int frames = 0;
   Handle time, step, offset, phi, com, velocity, polarity, orientation;
   std::vector<Handle> energy, fields, scalars, solver;
-  Handle box, start;                      // compact form
+  Handle box, start;                         // compact form
   std::vector<Handle> values, quantum, far;  // compact: phi, then the fields
   // Decodes the compact patches of frame k into phi and the fields.
   void read_compact(int k, const std::string& what, Frame& f) const;
@@ -537,7 +547,8 @@ Handle open_ro(const std::string& path) {
 // `item`: reads copy one item into a buffer of exactly that size, so a foreign
 // or damaged file with other dimensions must be refused here.
 Handle open_dset(hid_t loc, const std::string& name, const std::string& path, const std::vector<hsize_t>& item) {
-  if (!h5::has_link(loc, name)) throw InputError(fmt::format("{}: not a complete cellfield trajectory (missing {})", path, name));
+  if (!h5::has_link(loc, name))
+    throw InputError(fmt::format("{}: not a complete cellfield trajectory (missing {})", path, name));
   Handle d(h5::check(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), path + ": cannot open " + name));
   const auto dd = h5::dims(d);
   bool ok = dd.size() == item.size() + 1;
@@ -579,11 +590,13 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   m.file = open_ro(path);
   if (!m.file.valid()) throw InputError(fmt::format("{}: cannot open HDF5 file (damaged or truncated?)", path));
   if (!h5::has_attr(m.file, "format") || h5::read_attr_string(m.file, "format", path) != kTrajectoryFormatName)
-    throw InputError(fmt::format("{}: HDF5 file is not a cellfield trajectory (no format = \"{}\")", path, kTrajectoryFormatName));
+    throw InputError(
+        fmt::format("{}: HDF5 file is not a cellfield trajectory (no format = \"{}\")", path, kTrajectoryFormatName));
   m.version = int(h5::read_attr_long(m.file, "format_version", path));
   if (m.version > kTrajectoryFormatVersion)
-    throw InputError(fmt::format("{}: trajectory format version {} is newer than this cellfield supports ({}); upgrade cellfield",
-                                 path, m.version, kTrajectoryFormatVersion));
+    throw InputError(
+        fmt::format("{}: trajectory format version {} is newer than this cellfield supports ({}); upgrade cellfield",
+                    path, m.version, kTrajectoryFormatVersion));
   if (m.version < 1) throw InputError(fmt::format("{}: invalid trajectory format version {}", path, m.version));
   Handle params(h5::check(H5Gopen2(m.file, "parameters", H5P_DEFAULT), path + ": missing /parameters"));
   m.toml = h5::read_attr_string(params, "toml", path);
@@ -628,14 +641,17 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   if (h5::has_attr(cells, "scalars")) lay.cell_scalars = split(h5::read_attr_string(cells, "scalars", path));
   Handle frames(h5::check(H5Gopen2(m.file, "frames", H5P_DEFAULT), path + ": missing /frames"));
   if (lay.n_cells < 1 || lay.patch_size < 1 || double(lay.n_cells) * lay.patch_size * lay.patch_size > kMaxPatchValues)
-    throw InputError(fmt::format("{}: invalid /cells: n_cells = {}, patch_size = {}", path, lay.n_cells, lay.patch_size));
+    throw InputError(
+        fmt::format("{}: invalid /cells: n_cells = {}, patch_size = {}", path, lay.n_cells, lay.patch_size));
   const hsize_t n = hsize_t(lay.n_cells), L = hsize_t(lay.patch_size);
   m.time = open_dset(frames, "time", path, {});
   m.step = open_dset(frames, "step", path, {});
   m.offset = open_dset(frames, "offset", path, {n, 2});
-  const std::string storage = h5::has_attr(cells, "level_sets") ? h5::read_attr_string(cells, "level_sets", path) : "full";
+  const std::string storage =
+      h5::has_attr(cells, "level_sets") ? h5::read_attr_string(cells, "level_sets", path) : "full";
   if (storage != "full" && storage != "compact")
-    throw InputError(fmt::format("{}: /cells attribute level_sets = \"{}\" (expected \"full\" or \"compact\")", path, storage));
+    throw InputError(
+        fmt::format("{}: /cells attribute level_sets = \"{}\" (expected \"full\" or \"compact\")", path, storage));
   lay.level_sets = storage == "compact" ? LevelSetStorage::compact : LevelSetStorage::full;
   if (lay.level_sets == LevelSetStorage::compact) {
     if (m.version < 2)
@@ -746,8 +762,8 @@ Frame TrajectoryReader::read(int k) const {
   auto check_finite = [&](const std::vector<float>& v, const std::string& field) {
     for (std::size_t j = 0; j < v.size(); ++j)
       if (!std::isfinite(v[j]))
-        throw InputError(fmt::format("{}: cell {} has a non-finite {} ({} at patch point {})", what, j / (std::size_t(L) * L),
-                                     field, v[j], j % (std::size_t(L) * L)));
+        throw InputError(fmt::format("{}: cell {} has a non-finite {} ({} at patch point {})", what,
+                                     j / (std::size_t(L) * L), field, v[j], j % (std::size_t(L) * L)));
   };
   if (compact) {
     m.read_compact(k, what, f);
@@ -791,16 +807,18 @@ void TrajectoryReader::Impl::read_compact(int k, const std::string& what, Frame&
   for (int i = 0; i < n; ++i) {
     const int a0 = boxes[4 * i], b0 = boxes[4 * i + 1], w = boxes[4 * i + 2], h = boxes[4 * i + 3];
     if (a0 < 0 || b0 < 0 || w < 0 || h < 0 || a0 > L - w || b0 > L - h || starts[i] < 0)
-      throw InputError(fmt::format("{}: cell {} has an invalid level-set box ({}, {}, {}, {}) or start {} in its {}x{} "
-                                   "patch (damaged file?)",
-                                   what, i, a0, b0, w, h, starts[i], L, L));
+      throw InputError(
+          fmt::format("{}: cell {} has an invalid level-set box ({}, {}, {}, {}) or start {} in its {}x{} "
+                      "patch (damaged file?)",
+                      what, i, a0, b0, w, h, starts[i], L, L));
     const long long end = starts[i] + (long long)w * h;
     lo = i == 0 ? starts[i] : std::min(lo, starts[i]);
     hi = i == 0 ? end : std::max(hi, end);
   }
   if (double(hi - lo) > double(n) * L * L)
-    throw InputError(fmt::format("{}: level-set values spread over {} values, more than {} cells of {}x{} (damaged file?)",
-                                 what, hi - lo, n, L, L));
+    throw InputError(
+        fmt::format("{}: level-set values spread over {} values, more than {} cells of {}x{} (damaged file?)", what,
+                    hi - lo, n, L, L));
   std::vector<std::int16_t> q(std::size_t(hi - lo));
   std::vector<float> qs(n), fs(n);
   for (std::size_t a = 0; a < values.size(); ++a) {
@@ -844,7 +862,8 @@ void write_checkpoint(const std::string& path, const Checkpoint& cp) {
     h5::write_attr(f, "time", cp.time);
     h5::write_attr(f, "n_frames", cp.n_frames);
     h5::write_attr(f, "toml", cp.params_toml);
-    Handle gr(h5::check_write(H5Gcreate2(f, "reals", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /reals"));
+    Handle gr(
+        h5::check_write(H5Gcreate2(f, "reals", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /reals"));
     for (const auto& [k, v] : cp.reals)
       h5::write_dataset(gr, k, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {hsize_t(v.size())}, v.data());
     Handle gi(h5::check_write(H5Gcreate2(f, "ints", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /ints"));
@@ -898,8 +917,8 @@ Checkpoint read_checkpoint(const std::string& path) {
       // values than the file has bytes (a damaged header asked for 2^45; found
       // by fuzz_trajectory).
       if (dd.size() > 1 || double(n) * 8 > double(file_size))
-        throw InputError(fmt::format("{}: checkpoint dataset '{}/{}' has an impossible size (damaged file?)", path,
-                                     group, name));
+        throw InputError(
+            fmt::format("{}: checkpoint dataset '{}/{}' has an impossible size (damaged file?)", path, group, name));
       if (std::string(group) == "reals") {
         auto& v = cp.reals[name];
         v.resize(n);

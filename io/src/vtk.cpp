@@ -37,12 +37,11 @@ void silence_vtk() {
   (void)once;
 }
 
-vtkSmartPointer<vtkDataArray> to_vtk(const Array& a, std::size_t n_tuples, const std::string& path,
-                                     const char* where, Precision precision) {
-  if (a.name.empty() || a.components < 1 ||
-      a.values.size() != n_tuples * std::size_t(a.components))
-    throw Error(fmt::format("{}: {} array '{}' has {} values, expected {} tuples x {} components",
-                            path, where, a.name, a.values.size(), n_tuples, a.components),
+vtkSmartPointer<vtkDataArray> to_vtk(const Array& a, std::size_t n_tuples, const std::string& path, const char* where,
+                                     Precision precision) {
+  if (a.name.empty() || a.components < 1 || a.values.size() != n_tuples * std::size_t(a.components))
+    throw Error(fmt::format("{}: {} array '{}' has {} values, expected {} tuples x {} components", path, where, a.name,
+                            a.values.size(), n_tuples, a.components),
                 ExitCode::internal);
   vtkSmartPointer<vtkDataArray> v;
   if (precision == Precision::float64) {
@@ -80,11 +79,20 @@ std::string xml_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -96,8 +104,7 @@ void write_image_data(const ImageData& image, const std::string& path, Precision
   silence_vtk();
   const Grid& g = image.grid;
   if (g.nx < 1 || g.ny < 1 || !(g.h > 0))
-    throw Error(fmt::format("{}: invalid grid {}x{} h = {}", path, g.nx, g.ny, g.h),
-                ExitCode::internal);
+    throw Error(fmt::format("{}: invalid grid {}x{} h = {}", path, g.nx, g.ny, g.h), ExitCode::internal);
   vtkNew<vtkImageData> img;
   img->SetDimensions(g.nx, g.ny, 1);
   img->SetSpacing(g.h, g.h, g.h);
@@ -122,8 +129,7 @@ void write_poly_data(const PolyData& poly, const std::string& path, Precision pr
     pts->SetPoint(vtkIdType(i), poly.points[i][0], poly.points[i][1], 0.0);
   const auto check = [&](long id) {
     if (id < 0 || std::size_t(id) >= poly.points.size())
-      throw Error(fmt::format("{}: point index {} out of {} points", path, id, poly.points.size()),
-                  ExitCode::internal);
+      throw Error(fmt::format("{}: point index {} out of {} points", path, id, poly.points.size()), ExitCode::internal);
   };
   vtkNew<vtkCellArray> polys, verts;
   for (const auto& loop : poly.polygons) {
@@ -142,8 +148,7 @@ void write_poly_data(const PolyData& poly, const std::string& path, Precision pr
   for (const Array& a : poly.point_data)
     pd->GetPointData()->AddArray(to_vtk(a, poly.points.size(), path, "point", precision));
   const std::size_t n_cells = poly.polygons.size() + poly.vertices.size();
-  for (const Array& a : poly.cell_data)
-    pd->GetCellData()->AddArray(to_vtk(a, n_cells, path, "cell", precision));
+  for (const Array& a : poly.cell_data) pd->GetCellData()->AddArray(to_vtk(a, n_cells, path, "cell", precision));
   vtkNew<vtkXMLPolyDataWriter> w;
   w->SetInputData(pd);
   vtkXMLPolyDataWriter* wp = w;
@@ -156,8 +161,8 @@ void write_collection(const std::vector<CollectionEntry>& entries, const std::st
       "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       "  <Collection>\n";
   for (const CollectionEntry& e : entries)
-    s += fmt::format("    <DataSet timestep=\"{}\" group=\"\" part=\"{}\" name=\"{}\" file=\"{}\"/>\n",
-                     e.time, e.part, xml_escape(e.name), xml_escape(e.file));
+    s += fmt::format("    <DataSet timestep=\"{}\" group=\"\" part=\"{}\" name=\"{}\" file=\"{}\"/>\n", e.time, e.part,
+                     xml_escape(e.name), xml_escape(e.file));
   s += "  </Collection>\n</VTKFile>\n";
   write_file_atomic(path, s);
 }

@@ -81,7 +81,8 @@ io::ParamRegistry solver_parameters() {
       .text("init.shape", "clipped", {"clipped", "disc"},
             "clipped: each disc cut back to its Voronoi cell less init.gap, so that no two cells start overlapped "
             "(overlapped interfaces never separate); disc: plain discs")
-      .real("init.gap", 0.3, 0.0, 1e6, "length", "init.shape = clipped: least distance between the phi = 0 lines of two "
+      .real("init.gap", 0.3, 0.0, 1e6, "length",
+            "init.shape = clipped: least distance between the phi = 0 lines of two "
             "neighbouring cells at the start")
       .text("init.area_target", "start", {"start", "disc"},
             "target area of the area constraint (physics.Ar): start = the cell's area as created (clipped); disc = "
@@ -109,9 +110,9 @@ io::ParamRegistry solver_parameters() {
   }
   // Keys that apply to one choice only: set under another, they are reported
   // as unused (docs/models.md, "Parameters that do not apply").
-  for (const char* k : {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol",
-                        "numerics.iteration_tol", "numerics.max_iterations", "numerics.anderson_depth",
-                        "numerics.anderson"})
+  for (const char* k :
+       {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
+        "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -160,7 +161,9 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.patch = int(p.integer("numerics.patch_size"));
   c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
   const std::string scheme = p.text("numerics.scheme");
-  c.scheme = scheme == "linearized" ? Scheme::Linearized : scheme == "stabilized" ? Scheme::Stabilized : Scheme::Implicit;
+  c.scheme = scheme == "linearized"   ? Scheme::Linearized
+             : scheme == "stabilized" ? Scheme::Stabilized
+                                      : Scheme::Implicit;
   auto& im = c.implicit;
   im.adaptive = p.flag("numerics.adaptive");
   im.tau_start = std::min(p.real("numerics.tau_start"), c.tau);
@@ -207,8 +210,8 @@ SimConfig SimConfig::from(const io::Params& p) {
     const double L = p.real(key);
     const long n = std::lround(L / h);
     if (n < 4 || std::abs(n * h - L) > 1e-9 * L)
-      p.fail(key, fmt::format("{} is not a whole number of grid spacings (h = {} from numerics.h and domain.lx)",
-                              L, h));
+      p.fail(key,
+             fmt::format("{} is not a whole number of grid spacings (h = {} from numerics.h and domain.lx)", L, h));
     // Robustness: refuse grids that cannot be allocated before trying.
     if (n > 32768)
       p.fail(key, fmt::format("{} / h = {} grid points along one side; at most 32768 are supported (raise numerics.h)",
@@ -256,8 +259,8 @@ SimConfig SimConfig::from(const io::Params& p) {
   cf.Co = p.real("physics.Co");
   cf.cx = p.real("confinement.center_x") < 0 ? 0.5 * c.grid.lx() : p.real("confinement.center_x");
   cf.cy = p.real("confinement.center_y") < 0 ? 0.5 * c.grid.ly() : p.real("confinement.center_y");
-  cf.radius = p.real("confinement.radius") > 0 ? p.real("confinement.radius")
-                                               : 0.5 * std::min(c.grid.lx(), c.grid.ly());
+  cf.radius =
+      p.real("confinement.radius") > 0 ? p.real("confinement.radius") : 0.5 * std::min(c.grid.lx(), c.grid.ly());
   cf.mask = p.text("confinement.mask");
   double free_area = c.grid.lx() * c.grid.ly();
   if (cf.kind == ConfinementKind::Mask && cf.mask.empty())
@@ -279,7 +282,8 @@ SimConfig SimConfig::from(const io::Params& p) {
                        "need at least {:.3g} length units",
                        c.patch, c.patch * h, c.radius, 2 * c.radius + margin));
   if (h > c.eps * 1.0000001)
-    p.fail("numerics.h", fmt::format("{} exceeds physics.eps = {}: the diffuse interface would not be resolved", h, c.eps));
+    p.fail("numerics.h",
+           fmt::format("{} exceeds physics.eps = {}: the diffuse interface would not be resolved", h, c.eps));
   return c;
 }
 

@@ -132,7 +132,8 @@ void Simulation::anderson_mix(int iteration) {
   const int n = n_cells(), m = cfg_.implicit.anderson_depth;
   if (m == 0) {
 #pragma omp parallel for schedule(dynamic, 1)
-    for (int i = 0; i < n; ++i) unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
+    for (int i = 0; i < n; ++i)
+      unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
     return;
   }
   // New differences, then the per-cell Gram matrices of the residual differences.
@@ -216,7 +217,8 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     w.fields_n = c.fields;
     w.base = bdf2 ? (cn * c.patch.phi + cp * c.phi_prev).eval() : c.patch.phi;
     w.field_base.resize(nf);
-    for (int q = 0; q < nf; ++q) w.field_base[q] = bdf2 ? (cn * c.fields[q] + cp * c.fields_prev[q]).eval() : c.fields[q];
+    for (int q = 0; q < nf; ++q)
+      w.field_base[q] = bdf2 ? (cn * c.fields[q] + cp * c.fields_prev[q]).eval() : c.fields[q];
     w.pred = w0 * c.patch.phi;
     if (w1 != 0) w.pred += w1 * c.phi_prev;
     if (w2 != 0) w.pred += w2 * c.phi_prev2;
@@ -270,12 +272,12 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     }
     const int L = c.patch.size();
     double edge = -1.0;
-    for (int q = 0; q < L; ++q)
-      edge = std::max({edge, phi[q], phi[(L - 1) * L + q], phi[q * L], phi[q * L + L - 1]});
+    for (int q = 0; q < L; ++q) edge = std::max({edge, phi[q], phi[(L - 1) * L + q], phi[q * L], phi[q * L + L - 1]});
     if (edge > 0.0)
-      cell_failure_[i] = fmt::format("cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
-                                     "increase numerics.patch_size",
-                                     i, L, L, step_, time());
+      cell_failure_[i] = fmt::format(
+          "cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
+          "increase numerics.patch_size",
+          i, L, L, step_, time());
   }
   error = 0;
   for (int i = 0; i < n; ++i) {
@@ -351,10 +353,11 @@ void Simulation::implicit_step(bool passive, double tau_cap) {
       if (too_large) implicit_reject();  // (a failed try has restored the state itself)
       ++stats_.rejected;
       if (!im.adaptive)
-        throw RuntimeFailure(fmt::format("implicit step: the fixed-point iteration did not converge in {} iterations "
-                                         "at step {} (t = {:.6g}, tau = {:.3g}); lower numerics.tau or set "
-                                         "numerics.adaptive = true",
-                                         its, step_, time(), tau));
+        throw RuntimeFailure(
+            fmt::format("implicit step: the fixed-point iteration did not converge in {} iterations "
+                        "at step {} (t = {:.6g}, tau = {:.3g}); lower numerics.tau or set "
+                        "numerics.adaptive = true",
+                        its, step_, time(), tau));
       proposal = !ok ? 0.5 * tau : tau * std::max(0.2, 0.9 * std::cbrt(im.error_tol / error));
       if (proposal < im.tau_min)
         throw RuntimeFailure(fmt::format(

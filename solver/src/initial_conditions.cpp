@@ -40,8 +40,8 @@ std::vector<Disc> lattice(const SimConfig& c) {
   for (int rr = 1; rr <= n; ++rr) {
     const int cc = (n + rr - 1) / rr;
     const double ratio = (lx / cc) / (ly / rr);
-    const double score = std::abs(std::log(ratio * std::sqrt(3.0) / 2.0)) + (rr % 2 ? 0.05 : 0.0) +
-                         (rr * cc != n ? 0.3 : 0.0);
+    const double score =
+        std::abs(std::log(ratio * std::sqrt(3.0) / 2.0)) + (rr % 2 ? 0.05 : 0.0) + (rr * cc != n ? 0.3 : 0.0);
     if (score < best) {
       best = score;
       nrow = rr;
@@ -64,9 +64,10 @@ std::vector<Disc> lattice(const SimConfig& c) {
   // requested packing does not fit this many cells.
   const double spacing = std::min(dx, dy);
   if (spacing < c.radius * 1.2)
-    throw Error(fmt::format("init.n_cells = {} discs of radius {:.3g} do not fit a {:.3g} x {:.3g} box "
-                            "(lattice spacing {:.3g}); lower init.packing or init.n_cells",
-                            n, c.radius, lx, ly, spacing));
+    throw Error(
+        fmt::format("init.n_cells = {} discs of radius {:.3g} do not fit a {:.3g} x {:.3g} box "
+                    "(lattice spacing {:.3g}); lower init.packing or init.n_cells",
+                    n, c.radius, lx, ly, spacing));
   return out;
 }
 
@@ -84,9 +85,10 @@ std::vector<Disc> random_placement(const SimConfig& c) {
     if (ok) out.push_back({x, y, c.radius});
   }
   if (int(out.size()) < c.n_cells)
-    throw Error(fmt::format("init.method = \"random\": placed only {} of {} cells of radius {:.3g}; "
-                            "lower init.packing or use init.method = \"lattice\"",
-                            out.size(), c.n_cells, c.radius));
+    throw Error(
+        fmt::format("init.method = \"random\": placed only {} of {} cells of radius {:.3g}; "
+                    "lower init.packing or use init.method = \"lattice\"",
+                    out.size(), c.n_cells, c.radius));
   return out;
 }
 
@@ -153,7 +155,8 @@ struct WallDistance {
   std::vector<double> d;
   const io::Grid& g;
   double at(double x, double y) const {
-    const int ix = io::wrap_index(int(std::lround(x / g.h)), g.nx), iy = io::wrap_index(int(std::lround(y / g.h)), g.ny);
+    const int ix = io::wrap_index(int(std::lround(x / g.h)), g.nx),
+              iy = io::wrap_index(int(std::lround(y / g.h)), g.ny);
     return d[std::size_t(iy) * g.nx + ix];
   }
 };
@@ -194,9 +197,10 @@ std::vector<Disc> confined_lattice(const SimConfig& c, const WallDistance& wd) {
     for (int k = 0; k < c.n_cells; ++k) out.push_back({sites[k].x, sites[k].y, r});
     return out;
   }
-  throw Error(fmt::format("init.n_cells = {} discs of radius {:.3g} do not fit inside the confinement "
-                          "(area {:.4g}); lower init.packing or init.n_cells",
-                          c.n_cells, r, c.confinement.area));
+  throw Error(
+      fmt::format("init.n_cells = {} discs of radius {:.3g} do not fit inside the confinement "
+                  "(area {:.4g}); lower init.packing or init.n_cells",
+                  c.n_cells, r, c.confinement.area));
 }
 
 std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
@@ -214,9 +218,10 @@ std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
     if (ok) out.push_back({x, y, c.radius});
   }
   if (int(out.size()) < c.n_cells)
-    throw Error(fmt::format("init.method = \"random\": placed only {} of {} cells of radius {:.3g} inside the "
-                            "confinement; lower init.packing or use init.method = \"lattice\"",
-                            out.size(), c.n_cells, c.radius));
+    throw Error(
+        fmt::format("init.method = \"random\": placed only {} of {} cells of radius {:.3g} inside the "
+                    "confinement; lower init.packing or use init.method = \"lattice\"",
+                    out.size(), c.n_cells, c.radius));
   return out;
 }
 
@@ -228,9 +233,12 @@ std::vector<Disc> initial_discs(const SimConfig& cfg) {
     return cfg.init == InitMethod::Lattice ? confined_lattice(cfg, wd) : confined_random(cfg, wd);
   }
   switch (cfg.init) {
-    case InitMethod::Lattice: return lattice(cfg);
-    case InitMethod::Random: return random_placement(cfg);
-    case InitMethod::File: return from_file(cfg);
+    case InitMethod::Lattice:
+      return lattice(cfg);
+    case InitMethod::Random:
+      return random_placement(cfg);
+    case InitMethod::File:
+      return from_file(cfg);
   }
   return {};
 }
@@ -289,7 +297,8 @@ std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const 
     // init.area_target = disc: the area constraint's target is the uncut disc's
     // smooth area, the packing's share of the box (docs/models.md, "Area");
     // otherwise it is set from the cell as created.
-    if (cfg.area_target_disc && !cuts.empty()) cells.back().area0 = smooth_area(profile_cell(d, cfg, {}).patch.phi, cfg.grid.h);
+    if (cfg.area_target_disc && !cuts.empty())
+      cells.back().area0 = smooth_area(profile_cell(d, cfg, {}).patch.phi, cfg.grid.h);
   }
   return cells;
 }

@@ -4,9 +4,8 @@
 
 namespace cellfield::solver::kernels {
 
-void interaction_functions(const double* __restrict phi, int n, double cB, double* __restrict w,
-                           double* __restrict dw, double* __restrict B, double* __restrict dB,
-                           double* __restrict d2w) {
+void interaction_functions(const double* __restrict phi, int n, double cB, double* __restrict w, double* __restrict dw,
+                           double* __restrict B, double* __restrict dB, double* __restrict d2w) {
   constexpr double lo = -1.0 + 1e-12, hi = 1.0 - 1e-12;
 #pragma omp simd
   for (int i = 0; i < n; ++i) {

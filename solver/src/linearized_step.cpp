@@ -35,10 +35,10 @@ class LinearizedOperator : public Eigen::EigenBase<LinearizedOperator> {
 
   void apply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
     t1_ = x.array();
-    laplacian(t1_, L_, h_, t2_);        // Lap x
-    laplacian(t2_, L_, h_, t3_);        // Lap^2 x
+    laplacian(t1_, L_, h_, t2_);  // Lap x
+    laplacian(t2_, L_, h_, t3_);  // Lap^2 x
     t1_ = A_ * t1_;
-    laplacian(t1_, L_, h_, t2_);        // Lap(A x)
+    laplacian(t1_, L_, h_, t2_);  // Lap(A x)
     y = (x.array() + tau_ * kappa_ * t3_ - tau_ * t2_).matrix();
   }
 
@@ -60,11 +60,17 @@ class FftPreconditioner {
     t_ = t;
   }
   template <typename M>
-  FftPreconditioner& analyzePattern(const M&) { return *this; }
+  FftPreconditioner& analyzePattern(const M&) {
+    return *this;
+  }
   template <typename M>
-  FftPreconditioner& factorize(const M&) { return *this; }
+  FftPreconditioner& factorize(const M&) {
+    return *this;
+  }
   template <typename M>
-  FftPreconditioner& compute(const M&) { return *this; }
+  FftPreconditioner& compute(const M&) {
+    return *this;
+  }
   template <typename Rhs>
   Eigen::VectorXd solve(const Rhs& b) const {
     buf_ = b.array();

@@ -110,8 +110,8 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     try {
       io::TrajectoryReader old(traj.string());
       if (old.n_frames() < cp.n_frames)
-        throw InputError(fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(),
-                                     cp.n_frames));
+        throw InputError(
+            fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(), cp.n_frames));
       writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
       for (int k = 0; k < cp.n_frames; ++k) {
         io::Frame f = old.read(k);
@@ -126,9 +126,9 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       writer.reset();
       fs::remove(tmp, ec);
       if (e.code() != ExitCode::runtime) throw;
-      throw RuntimeFailure(fmt::format("--resume: copying the first {} frames of {} failed, {} and {} are unchanged: {}",
-                                       cp.n_frames, traj.string(), traj.filename().string(),
-                                       ckpt.filename().string(), e.what()));
+      throw RuntimeFailure(
+          fmt::format("--resume: copying the first {} frames of {} failed, {} and {} are unchanged: {}", cp.n_frames,
+                      traj.string(), traj.filename().string(), ckpt.filename().string(), e.what()));
     }
     fs::rename(tmp, traj, ec);
     if (ec)
@@ -191,12 +191,14 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       const double el = std::chrono::duration<double>(now - t0).count();
       const double rate = (sim.time() - start_time) / std::max(el, 1e-9);
       if (cfg.scheme == Scheme::Implicit) {
-        fmt::print(stderr, "t = {:<10.4g}/{:<8g} step {:>7}  tau {:<9.3g} {:5.1f} it/step  {:8.3g} time/s  ETA {:.0f} s\n",
-                   sim.time(), t_end, sim.step_index(), sim.next_tau(),
-                   steps_seen > 0 ? double(iterations) / steps_seen : 0.0, rate, (t_end - sim.time()) / std::max(rate, 1e-12));
+        fmt::print(
+            stderr, "t = {:<10.4g}/{:<8g} step {:>7}  tau {:<9.3g} {:5.1f} it/step  {:8.3g} time/s  ETA {:.0f} s\n",
+            sim.time(), t_end, sim.step_index(), sim.next_tau(), steps_seen > 0 ? double(iterations) / steps_seen : 0.0,
+            rate, (t_end - sim.time()) / std::max(rate, 1e-12));
       } else {
-        fmt::print(stderr, "step {:>8}/{}  t = {:<10.4g} {:8.1f} steps/s  ETA {:.0f} s\n", sim.step_index(), cfg.n_steps,
-                   sim.time(), (sim.step_index() - start_step) / std::max(el, 1e-9), (t_end - sim.time()) / std::max(rate, 1e-12));
+        fmt::print(stderr, "step {:>8}/{}  t = {:<10.4g} {:8.1f} steps/s  ETA {:.0f} s\n", sim.step_index(),
+                   cfg.n_steps, sim.time(), (sim.step_index() - start_step) / std::max(el, 1e-9),
+                   (t_end - sim.time()) / std::max(rate, 1e-12));
       }
       t_last = now;
     }

@@ -189,9 +189,10 @@ void Simulation::advect_cell(int i) {
       double* orow = o + b * L;
       for (int a = 0; a < 2; ++a) orow[a] -= vx * dx12h(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
       for (int a = 2; a < L - 2; ++a)
-        orow[a] -= vx * (8.0 * (r[a + 1] - r[a - 1]) - (r[a + 2] - r[a - 2])) +
-                   vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
-      for (int a = L - 2; a < L; ++a) orow[a] -= vx * dx12h(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+        orow[a] -=
+            vx * (8.0 * (r[a + 1] - r[a - 1]) - (r[a + 2] - r[a - 2])) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
+      for (int a = L - 2; a < L; ++a)
+        orow[a] -= vx * dx12h(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
     }
   } else if (cfg_.advection == AdvectionForm::Conservative) {
     // A = 2 div(phit v), phit = (1 + phi)/2: the flux form, which keeps int phi
@@ -200,8 +201,7 @@ void Simulation::advect_cell(int i) {
     s.g = 0.5 * (1.0 + phi) * work.vx;
     s.lap = 0.5 * (1.0 + phi) * work.vy;
     for (int b = 0; b < L; ++b)
-      for (int a = 0; a < L; ++a)
-        o[b * L + a] -= 2.0 * c * (dx12h(s.g.data(), L, a, b) + dy12h(s.lap.data(), L, a, b));
+      for (int a = 0; a < L; ++a) o[b * L + a] -= 2.0 * c * (dx12h(s.g.data(), L, a, b) + dy12h(s.lap.data(), L, a, b));
   } else {
     // A = v . grad phi with varying v, as the equation is written (docs/models.md).
     const double* fx = work.vx.data();
@@ -249,9 +249,10 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     const auto st = solve_linearized(L, h, tau, kappa_, s.tmp, *precond_, omp_get_thread_num(), cfg_.krylov_tol,
                                      cfg_.krylov_max_iter, s.rhs);
     if (!(st.error <= cfg_.krylov_tol * 100)) {
-      failure = fmt::format("linearized step: BiCGSTAB did not converge for cell {} at step {} ({} iterations, "
-                            "relative residual {:.3g}); lower numerics.tau",
-                            i, step_, st.iterations, st.error);
+      failure = fmt::format(
+          "linearized step: BiCGSTAB did not converge for cell {} at step {} ({} iterations, "
+          "relative residual {:.3g}); lower numerics.tau",
+          i, step_, st.iterations, st.error);
       return;
     }
     krylov_iterations_[i] = st.iterations;
@@ -269,9 +270,10 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
   // Blow-up check before the state changes.
   const double amax = s.rhs.abs().maxCoeff();
   if (!std::isfinite(amax) || amax > 2.0) {
-    failure = fmt::format("blow-up at step {} (t = {:.6g}) in cell {}: max |phi| = {:.3g}; "
-                          "lower numerics.tau or raise numerics.stabilization",
-                          step_, time(), i, amax);
+    failure = fmt::format(
+        "blow-up at step {} (t = {:.6g}) in cell {}: max |phi| = {:.3g}; "
+        "lower numerics.tau or raise numerics.stabilization",
+        step_, time(), i, amax);
     return;
   }
   if (!passive) {
@@ -282,12 +284,12 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
 
   // The cell must stay clear of its patch edge, or the patch is too small.
   double edge = -1.0;
-  for (int k = 0; k < L; ++k)
-    edge = std::max({edge, phi[k], phi[(L - 1) * L + k], phi[k * L], phi[k * L + L - 1]});
+  for (int k = 0; k < L; ++k) edge = std::max({edge, phi[k], phi[(L - 1) * L + k], phi[k * L], phi[k * L + L - 1]});
   if (edge > 0.0) {
-    failure = fmt::format("cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
-                          "increase numerics.patch_size",
-                          i, L, L, step_, time());
+    failure = fmt::format(
+        "cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
+        "increase numerics.patch_size",
+        i, L, L, step_, time());
     return;
   }
   const auto old = cell.com;
@@ -575,7 +577,8 @@ io::Checkpoint Simulation::checkpoint(long n_frames) const {
     off.push_back(c.patch.placement().ox);
     off.push_back(c.patch.placement().oy);
     for (std::size_t q = 0; q < names.size(); ++q)
-      std::copy(c.fields[q].data(), c.fields[q].data() + LL, cp.reals["field_" + names[q]].begin() + std::size_t(i) * LL);
+      std::copy(c.fields[q].data(), c.fields[q].data() + LL,
+                cp.reals["field_" + names[q]].begin() + std::size_t(i) * LL);
   }
   auto& area0 = cp.reals["area0"];
   for (const auto& c : cells_) area0.push_back(c.area0);
@@ -638,11 +641,12 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
       }
     }
     if (need > L)
-      throw Error(fmt::format(
-          "--resume: numerics.patch_size = {} is smaller than the checkpoint's {} and cell {} does not fit in it (where "
-          "its phi departs from its far field by more than 0.01 needs a centred patch of {} points); use "
-          "numerics.patch_size >= {}",
-          L, L_old, worst, need, need + need % 2));
+      throw Error(
+          fmt::format("--resume: numerics.patch_size = {} is smaller than the checkpoint's {} and cell {} does not fit "
+                      "in it (where "
+                      "its phi departs from its far field by more than 0.01 needs a centred patch of {} points); use "
+                      "numerics.patch_size >= {}",
+                      L, L_old, worst, need, need + need % 2));
   }
   for (auto& [key, v] : out.reals) {
     if (!is_patch_array(key) || v.size() != std::size_t(n) * LLo) continue;
@@ -670,7 +674,8 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
   const io::Checkpoint* cpp = &cp_in;
   io::Checkpoint reembedded;
   if (auto it = cp_in.reals.find("phi"); it != cp_in.reals.end() && n > 0 && it->second.size() % std::size_t(n) == 0 &&
-                                         cp_in.ints.count("offset") && cp_in.ints.at("offset").size() == std::size_t(2 * n)) {
+                                         cp_in.ints.count("offset") &&
+                                         cp_in.ints.at("offset").size() == std::size_t(2 * n)) {
     const std::size_t per_cell = it->second.size() / std::size_t(n);
     const int L_old = int(std::lround(std::sqrt(double(per_cell))));
     if (L_old != cfg_.patch && L_old > 0 && std::size_t(L_old) * L_old == per_cell && (cfg_.patch - L_old) % 2 == 0) {
@@ -716,7 +721,8 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
   if (cfg_.scheme == Scheme::Implicit) {
     const auto& ctl = need("implicit_control", 4);
     history_ = int(ctl[0]);
-    if (history_ < 0 || history_ > 2) throw InputError("checkpoint: 'implicit_control' holds a history depth outside 0-2");
+    if (history_ < 0 || history_ > 2)
+      throw InputError("checkpoint: 'implicit_control' holds a history depth outside 0-2");
     tau_prev_ = ctl[1];
     tau_prev2_ = ctl[2];
     tau_next_ = ctl[3];

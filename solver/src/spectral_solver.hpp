@@ -38,7 +38,7 @@ class SpectralSolver {
 
  private:
   int L_;
-  std::vector<double> K_;       // symbol of -Lap5, half spectrum, row m (y) major
+  std::vector<double> K_;        // symbol of -Lap5, half spectrum, row m (y) major
   std::vector<double> sx_, sy_;  // symbols of the central differences (imaginary parts)
   fftw_plan fwd_ = nullptr, bwd_ = nullptr;
   struct Buffers {

@@ -64,7 +64,8 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
   const fs::path out = base / "crash";
   auto frames_on_disk = [&] {
     try {
-      if (fs::exists(out / "trajectory.h5")) return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
+      if (fs::exists(out / "trajectory.h5"))
+        return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
     } catch (...) {
     }
     return 0;
@@ -77,9 +78,12 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
     int st = 0;
     bool exited = false;
     for (int w = 0; w < 6000 && !exited; ++w) {
-      if (waitpid(pid, &st, WNOHANG) == pid) exited = true;
-      else if (frames_on_disk() >= target) break;
-      else std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (waitpid(pid, &st, WNOHANG) == pid)
+        exited = true;
+      else if (frames_on_disk() >= target)
+        break;
+      else
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     if (!exited) {
       std::this_thread::sleep_for(std::chrono::duration<double>(extra(gen)));

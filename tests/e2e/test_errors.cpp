@@ -63,7 +63,8 @@ Result run(const std::string& args) { return run_shell(std::string(CELLFIELD_EXE
 void expect_failure(const std::string& args, int code, std::initializer_list<std::string> fragments) {
   const Result r = run(args);
   EXPECT_EQ(r.code, code) << args << "\n" << r.output;
-  for (const auto& f : fragments) EXPECT_NE(r.output.find(f), std::string::npos) << "'" << f << "' not in:\n" << r.output;
+  for (const auto& f : fragments)
+    EXPECT_NE(r.output.find(f), std::string::npos) << "'" << f << "' not in:\n" << r.output;
   // One line, no HDF5 / libtiff diagnostics on the way.
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
   EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
@@ -201,12 +202,13 @@ TEST(Errors, DeeplyNestedTomlRefused) {
   // 10000 nested arrays overflowed toml11's recursive parser: SIGSEGV (found
   // by fuzz_params). Refused before parsing.
   TempDir tmp;
-  const auto cfg = write_text(tmp, "deep.toml",
-                              "[physics]\nCa = " + std::string(10000, '[') + std::string(10000, ']') + "\n");
+  const auto cfg =
+      write_text(tmp, "deep.toml", "[physics]\nCa = " + std::string(10000, '[') + std::string(10000, ']') + "\n");
   expect_failure("run " + cfg + " --out " + tmp.file("out"), 2, {cfg, "line 2", "nested deeper than 64 levels"});
   // Sweep files go through toml11 too.
-  const auto sweep = write_text(tmp, "deep_sweep.toml",
-                                "base = \"deep.toml\"\nset = " + std::string(10000, '[') + std::string(10000, ']') + "\n");
+  const auto sweep =
+      write_text(tmp, "deep_sweep.toml",
+                 "base = \"deep.toml\"\nset = " + std::string(10000, '[') + std::string(10000, ']') + "\n");
   expect_failure("sweep " + sweep + " --out " + tmp.file("sw"), 2, {sweep, "line 2", "nested deeper than 64 levels"});
 }
 
@@ -331,8 +333,8 @@ TEST(Errors, NonContiguousLabelsAreAnalysedLikeContiguousOnes) {
   io::write_label_tiff(tmp.file("sparse.tif"), {block_grid(3, 3, 9, sparse)});
   io::write_label_tiff(tmp.file("dense.tif"), {block_grid(3, 3, 9, dense)});
   for (const char* n : {"sparse", "dense"}) {
-    const auto r = run(std::string("analyze cells ") + tmp.file(std::string(n) + ".tif") + " --out " +
-                       tmp.file(n) + " --no-figures");
+    const auto r = run(std::string("analyze cells ") + tmp.file(std::string(n) + ".tif") + " --out " + tmp.file(n) +
+                       " --no-figures");
     ASSERT_EQ(r.code, 0) << r.output;
   }
   const auto a = read_csv(tmp.file("sparse") + "/cells.csv");
@@ -435,9 +437,9 @@ TEST(Errors, FramesOfDifferentSizes) {
 TEST(Errors, InteractionNeighboursNeedTheRunsEps) {
   TempDir tmp;
   io::write_label_png(tmp.file("cells.png"), block_grid(2, 2, 6, {1, 2, 3, 4}), 8);
-  expect_failure("analyze cells " + tmp.file("cells.png") + " --out " + tmp.file("o") +
-                     " --no-figures --neighbours interaction",
-                 3, {"cells.png", "frame 0", "the interaction neighbour relation needs the run's physics.eps"});
+  expect_failure(
+      "analyze cells " + tmp.file("cells.png") + " --out " + tmp.file("o") + " --no-figures --neighbours interaction",
+      3, {"cells.png", "frame 0", "the interaction neighbour relation needs the run's physics.eps"});
   for (const std::string v : {"1.5", "0", "1", "x"}) {
     const Result r = run("analyze cells " + tmp.file("cells.png") + " --out " + tmp.file("o") +
                          " --no-figures --min-interaction " + v);
@@ -491,9 +493,9 @@ TEST(Errors, HugeImageRefusedFromItsHeader) {
                  {path, "20000 x 20000 pixels", "exceed the limit of 67108864 pixels", "GiB", "--max-pixels"});
   // The limit is an option: a lower one refuses a small image, which is read by default.
   io::write_label_tiff(tmp.file("small.tif"), {block_grid(2, 2, 8, {1, 2, 3, 4})});
-  expect_failure("analyze cells " + tmp.file("small.tif") + " --max-pixels 100 --out " + tmp.file("o") +
-                     " --no-figures",
-                 3, {"19 x 19 pixels", "limit of 100 pixels"});
+  expect_failure(
+      "analyze cells " + tmp.file("small.tif") + " --max-pixels 100 --out " + tmp.file("o") + " --no-figures", 3,
+      {"19 x 19 pixels", "limit of 100 pixels"});
   EXPECT_EQ(run("analyze cells " + tmp.file("small.tif") + " --out " + tmp.file("o") + " --no-figures").code, 0);
 }
 
@@ -505,7 +507,8 @@ TEST(Errors, BlowUpExitsWithCode4AndKeepsFrames) {
   // interaction: unstable at step 1.
   const auto cfg = write_text(tmp, "unstable.toml", kSmall);
   const auto r = run("run " + cfg +
-                     " --set numerics.scheme='\"stabilized\"' --set numerics.stabilization=0 --set numerics.tau=0.01 --set physics.In=0.008"
+                     " --set numerics.scheme='\"stabilized\"' --set numerics.stabilization=0 --set numerics.tau=0.01 "
+                     "--set physics.In=0.008"
                      " --set run.t_end=5 --set output.dt=0.01 --set output.checkpoint_dt=0 -q --threads 1 --out " +
                      tmp.file("out"));
   EXPECT_EQ(r.code, 4) << r.output;
@@ -601,8 +604,8 @@ TEST(Errors, SecondWriterRefusedNamingFolderAndPid) {
   // A fresh run, --force, --resume and a sweep into the same folder: refused.
   for (const std::string extra : {"", " --force", " --resume"})
     expect_failure("run " + cfg + " -q --out " + out + extra, 2, {"output folder '" + out + "'", "in use", pid});
-  const auto sweep = write_text(tmp, "sweep.toml",
-                                "base = \"long.toml\"\n[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n");
+  const auto sweep =
+      write_text(tmp, "sweep.toml", "base = \"long.toml\"\n[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n");
   const pid_t sweeper = spawn_cellfield({"sweep", sweep, "--out", tmp.file("sw"), "--no-figures", "--no-analysis"});
   ASSERT_TRUE(wait_for_lock(tmp.file("sw"), sweeper));
   expect_failure("sweep " + sweep + " --out " + tmp.file("sw"), 2,
@@ -617,8 +620,10 @@ TEST(Errors, SecondWriterRefusedNamingFolderAndPid) {
   kill(first, SIGKILL);
   waitpid(first, nullptr, 0);
   EXPECT_TRUE(fs::exists(out + "/.cellfield.lock"));  // the file stays; the lock is gone
-  const auto r = run("run " + cfg + " --set run.t_end=1000 --set output.checkpoint_dt=0.05 -q --threads 1"
-                     " --stop-after-steps 20 --resume --out " + out);
+  const auto r = run("run " + cfg +
+                     " --set run.t_end=1000 --set output.checkpoint_dt=0.05 -q --threads 1"
+                     " --stop-after-steps 20 --resume --out " +
+                     out);
   EXPECT_EQ(r.code, 0) << r.output;
   io::TrajectoryReader traj(out + "/trajectory.h5");
   ASSERT_GE(traj.n_frames(), 1);
@@ -663,9 +668,8 @@ TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
   // ... and the checkpoint (9 cells x 64^2 doubles = 295 KB > 200 KiB; no
   // frames, so that the trajectory fits): no checkpoint.h5.tmp left behind.
   {
-    const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.02 --set output.dt=0 -q --threads 1 --out " +
-                                             tmp.file("cp"),
-                                         200);
+    const Result r = run_with_file_limit(
+        "run " + cfg + " --set run.t_end=0.02 --set output.dt=0 -q --threads 1 --out " + tmp.file("cp"), 200);
     EXPECT_EQ(r.code, 4) << r.output;
     EXPECT_NE(r.output.find(tmp.file("cp/checkpoint.h5") + ": cannot write dataset"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("File too large"), std::string::npos) << r.output;
@@ -676,10 +680,13 @@ TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
   // trajectory and the checkpoint unchanged, so a later --resume works.
   {
     const std::string rs = tmp.file("rs");
-    ASSERT_EQ(run("run " + cfg + " --set run.t_end=0.04 --set output.dt=0.01 -q --threads 1 --out " + rs + full).code, 0);
+    ASSERT_EQ(run("run " + cfg + " --set run.t_end=0.04 --set output.dt=0.01 -q --threads 1 --out " + rs + full).code,
+              0);
     const auto size = fs::file_size(rs + "/trajectory.h5");
-    const Result r = run_with_file_limit("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 "
-                                         "--resume --out " + rs + full,
+    const Result r = run_with_file_limit("run " + cfg +
+                                             " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 "
+                                             "--resume --out " +
+                                             rs + full,
                                          100);
     EXPECT_EQ(r.code, 4) << r.output;
     EXPECT_NE(r.output.find("--resume: copying the first 5 frames of " + rs + "/trajectory.h5 failed"),
@@ -687,7 +694,8 @@ TEST(Errors, FullDiskStopsTheRunWithExitCode4) {
         << r.output;
     EXPECT_FALSE(fs::exists(rs + "/trajectory.h5.resume"));
     EXPECT_EQ(fs::file_size(rs + "/trajectory.h5"), size);
-    const Result again = run("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 --resume --out " + rs);
+    const Result again =
+        run("run " + cfg + " --set run.t_end=0.08 --set output.dt=0.01 -q --threads 1 --resume --out " + rs);
     EXPECT_EQ(again.code, 0) << again.output;
     EXPECT_EQ(io::TrajectoryReader(rs + "/trajectory.h5").n_frames(), 9);
   }
@@ -776,10 +784,28 @@ TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
   TempDir tmp;
   // Printed before the run; within 15 % of the measured peak (measured: 61
   // MiB estimated, 60 MiB peak for these 100 cells of 64^2 points).
-  const Measured m = run_measured({"run", "--set", "domain.lx=30", "--set", "domain.ly=30", "--set",
-                                   "numerics.patch_size=64", "--set", "init.n_cells=100", "--set", "init.radius=1.2",
-                                   "--set", "init.packing=0.3", "--set", "init.relax_time=0", "--set",
-                                   "run.t_end=0.002", "--set", "output.dt=0.001", "--threads", "1", "--out",
+  const Measured m = run_measured({"run",
+                                   "--set",
+                                   "domain.lx=30",
+                                   "--set",
+                                   "domain.ly=30",
+                                   "--set",
+                                   "numerics.patch_size=64",
+                                   "--set",
+                                   "init.n_cells=100",
+                                   "--set",
+                                   "init.radius=1.2",
+                                   "--set",
+                                   "init.packing=0.3",
+                                   "--set",
+                                   "init.relax_time=0",
+                                   "--set",
+                                   "run.t_end=0.002",
+                                   "--set",
+                                   "output.dt=0.001",
+                                   "--threads",
+                                   "1",
+                                   "--out",
                                    tmp.file("m")},
                                   tmp);
   ASSERT_EQ(m.code, 0) << m.output;
@@ -819,12 +845,15 @@ TEST(Errors, CellsTooSmallForTheBoxRefusedBeforeAllocation) {
 
 TEST(Errors, UnknownKeysGetADidYouMeanHint) {
   TempDir tmp;
-  expect_failure("run --set physics.Caa=1 --out " + tmp.file("o"), 2, {"unknown key 'physics.Caa' (did you mean 'physics.Ca'?)"});
+  expect_failure("run --set physics.Caa=1 --out " + tmp.file("o"), 2,
+                 {"unknown key 'physics.Caa' (did you mean 'physics.Ca'?)"});
   expect_failure("run --set physics.vo=1 --out " + tmp.file("o"), 2, {"(did you mean 'physics.v0'?)"});
   expect_failure("run --set numerics.Ca=1 --out " + tmp.file("o"), 2, {"(did you mean 'physics.Ca'?)"});
   const auto cfg = write_text(tmp, "typo.toml", "[init]\nncells = 4\n");
-  expect_failure("run " + cfg + " --out " + tmp.file("o"), 2, {cfg, "unknown key 'init.ncells' (did you mean 'init.n_cells'?)"});
-  expect_failure("run --set foo.bar=1 --out " + tmp.file("o"), 2, {"unknown key 'foo.bar' (see `cellfield run --help-params`)"});
+  expect_failure("run " + cfg + " --out " + tmp.file("o"), 2,
+                 {cfg, "unknown key 'init.ncells' (did you mean 'init.n_cells'?)"});
+  expect_failure("run --set foo.bar=1 --out " + tmp.file("o"), 2,
+                 {"unknown key 'foo.bar' (see `cellfield run --help-params`)"});
 }
 
 // Keys that do nothing in this run (another model's, another scheme's, a
@@ -835,17 +864,17 @@ TEST(Errors, UnusedKeysWarnAndStrictRefuses) {
   const auto cfg = write_text(tmp, "small.toml", std::string(kSmall) + "[polar]\nPa = 2.0\n");
   const std::string boundary = " --set domain.boundary=periodic";
   // The file's keys first, then the --set ones in their order.
-  expect_failure("run " + cfg + boundary + " --strict --set numerics.krylov_tol=1e-6 -q --threads 1 --out " +
-                     tmp.file("s"),
-                 2,
-                 {cfg + ": 3 keys are not used (--strict): 'polar.Pa' (it applies only when model.name is \"polar\" "
-                        "(it is \"random\")); 'domain.boundary' (the box is always periodic",
-                  "; 'numerics.krylov_tol' (it applies only when numerics.scheme is \"linearized\" (it is "
-                  "\"implicit\"))"});
+  expect_failure(
+      "run " + cfg + boundary + " --strict --set numerics.krylov_tol=1e-6 -q --threads 1 --out " + tmp.file("s"), 2,
+      {cfg + ": 3 keys are not used (--strict): 'polar.Pa' (it applies only when model.name is \"polar\" "
+             "(it is \"random\")); 'domain.boundary' (the box is always periodic",
+       "; 'numerics.krylov_tol' (it applies only when numerics.scheme is \"linearized\" (it is "
+       "\"implicit\"))"});
   EXPECT_FALSE(fs::exists(tmp.file("s")));
   const Result r = run("run " + cfg + boundary + " -q --threads 1 --out " + tmp.file("o"));
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("cellfield: warning: " + cfg + ": key 'polar.Pa' is not used: it applies only when "
+  EXPECT_NE(r.output.find("cellfield: warning: " + cfg +
+                          ": key 'polar.Pa' is not used: it applies only when "
                           "model.name is \"polar\" (it is \"random\")"),
             std::string::npos)
       << r.output;
@@ -898,8 +927,8 @@ TEST(Errors, OutputDtZeroWarnsThatNoFramesWillBeWritten) {
 TEST(Errors, RelaxationShowsProgressAndFrameZeroVelocitiesAreUnknown) {
   TempDir tmp;
   const auto cfg = write_text(tmp, "small.toml", kSmall);
-  const Result r = run("run " + cfg + " --set init.relax_time=0.01 --set run.t_end=0.02 --threads 1 --out " +
-                       tmp.file("o"));
+  const Result r =
+      run("run " + cfg + " --set init.relax_time=0.01 --set run.t_end=0.02 --threads 1 --out " + tmp.file("o"));
   ASSERT_EQ(r.code, 0) << r.output;
   // The implicit scheme's relaxation reports the relaxed time.
   EXPECT_NE(r.output.find("relax t = 0.01    /0.01   (init.relax_time, passive, before t = 0)"), std::string::npos)
@@ -925,8 +954,8 @@ TEST(Errors, RelaxationShowsProgressAndFrameZeroVelocitiesAreUnknown) {
 namespace {
 
 // A 64 x 48 float image with value f(x, y), as a TIFF.
-std::string write_float_tiff(const TempDir& tmp, const std::string& name,
-                             const std::function<double(int, int)>& f, int nx = 64, int ny = 48) {
+std::string write_float_tiff(const TempDir& tmp, const std::string& name, const std::function<double(int, int)>& f,
+                             int nx = 64, int ny = 48) {
   std::vector<double> v(std::size_t(nx) * ny);
   for (int y = 0; y < ny; ++y)
     for (int x = 0; x < nx; ++x) v[std::size_t(y) * nx + x] = f(x, y);
@@ -943,9 +972,11 @@ TEST(Errors, ImageOrientationBadInput) {
   const auto grey = write_float_tiff(tmp, "grey.tif", [](int x, int y) { return std::sin(0.4 * x + 0.1 * y); });
   const auto rad = write_float_tiff(tmp, "rad.tif", [](int x, int) { return 0.01 * x; });
   const auto deg = write_float_tiff(tmp, "deg.tif", [](int x, int) { return 1.5 * x; });
-  const auto small = write_float_tiff(tmp, "small.tif", [](int, int) { return 1.0; }, 20, 20);
+  const auto small = write_float_tiff(
+      tmp, "small.tif", [](int, int) { return 1.0; }, 20, 20);
   const auto neg = write_float_tiff(tmp, "neg.tif", [](int x, int) { return x == 3 ? -2.0 : 1.0; });
-  const auto nan_img = write_float_tiff(tmp, "nan.tif", [](int x, int y) { return x == 5 && y == 2 ? std::nan("") : 1.0 * x; });
+  const auto nan_img =
+      write_float_tiff(tmp, "nan.tif", [](int x, int y) { return x == 5 && y == 2 ? std::nan("") : 1.0 * x; });
   const auto flat = write_float_tiff(tmp, "flat.tif", [](int, int) { return 7.0; });
   const std::string st = " --orientation structure-tensor";
   const std::string am = " --orientation angle-map";
@@ -953,8 +984,10 @@ TEST(Errors, ImageOrientationBadInput) {
                  {"--orientation angle-map needs --angle-unit rad or deg"});
   expect_failure("analyze defects " + rad + am + " --angle-unit rad" + out, 2,
                  {"--orientation angle-map needs --angle-direction ccw or cw", "flips every defect's charge"});
-  expect_failure("analyze defects " + deg + am + " --angle-unit rad --angle-direction cw" + out, 3,
-                 {"'" + deg + "': angle 7.5 at row 0, column 5 is outside [-2 pi, 2 pi] radians; is the map in degrees? (--angle-unit deg)"});
+  expect_failure(
+      "analyze defects " + deg + am + " --angle-unit rad --angle-direction cw" + out, 3,
+      {"'" + deg +
+       "': angle 7.5 at row 0, column 5 is outside [-2 pi, 2 pi] radians; is the map in degrees? (--angle-unit deg)"});
   expect_failure("analyze defects " + rad + am + " --angle-unit rad --angle-direction cw --weight " + small + out, 3,
                  {"'" + small + "' is 20x20 pixels but the angle map '" + rad + "' is 64x48"});
   expect_failure("analyze defects " + rad + am + " --angle-unit rad --angle-direction cw --weight " + neg + out, 3,
@@ -989,8 +1022,9 @@ TEST(Errors, ResumeWithASmallerPatchRefusedUnlessTheCellsFit) {
   ASSERT_EQ(run("run " + cfg + " -q --threads 1 --out " + out).code, 0);
   // Too small for the discs the parameters describe: refused by the
   // configuration check before the checkpoint is read.
-  expect_failure("run " + cfg + " -q --threads 1 --resume --set run.t_end=0.02 --set numerics.patch_size=40 --out " + out,
-                 2, {"'numerics.patch_size'", "a patch of 40 points", "too small for cells of radius"});
+  expect_failure(
+      "run " + cfg + " -q --threads 1 --resume --set run.t_end=0.02 --set numerics.patch_size=40 --out " + out, 2,
+      {"'numerics.patch_size'", "a patch of 40 points", "too small for cells of radius"});
   // Another changed parameter is still refused, naming it.
   expect_failure("run " + cfg + " -q --threads 1 --resume --set physics.v0=2 --out " + out, 2,
                  {"--resume: parameter 'physics.v0' = 2", "differs from the checkpoint's 1"});

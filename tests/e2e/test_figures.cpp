@@ -49,24 +49,22 @@ std::string find_python() {
 
 struct Image {
   int width = 0, height = 0;
-  double ink = 0;     // fraction of pixels that are not (nearly) white
-  int colours = 0;    // distinct colours (capped)
+  double ink = 0;   // fraction of pixels that are not (nearly) white
+  int colours = 0;  // distinct colours (capped)
 };
 
 // Reads every PNG with matplotlib; one line per file: path width height ink colours.
-std::map<std::string, Image> read_pngs(const std::string& py, const std::vector<fs::path>& files,
-                                       const TempDir& tmp) {
+std::map<std::string, Image> read_pngs(const std::string& py, const std::vector<fs::path>& files, const TempDir& tmp) {
   const std::string script = tmp.file("read_pngs.py");
-  std::ofstream(script)
-      << "import sys\nimport numpy as np\nimport matplotlib.image as mpimg\n"
-         "for p in sys.argv[1:]:\n"
-         "    a = mpimg.imread(p)\n"  // raises on an invalid PNG
-         "    assert a.ndim == 3 and a.shape[2] in (3, 4), a.shape\n"
-         "    rgb = a[:, :, :3]\n"
-         "    ink = float(np.mean(np.any(rgb < 0.95, axis=2)))\n"
-         "    q = np.round(rgb * 255).astype(np.int64)\n"
-         "    key = q[:, :, 0] * 65536 + q[:, :, 1] * 256 + q[:, :, 2]\n"
-         "    print(p, a.shape[1], a.shape[0], ink, min(len(np.unique(key)), 1000))\n";
+  std::ofstream(script) << "import sys\nimport numpy as np\nimport matplotlib.image as mpimg\n"
+                           "for p in sys.argv[1:]:\n"
+                           "    a = mpimg.imread(p)\n"  // raises on an invalid PNG
+                           "    assert a.ndim == 3 and a.shape[2] in (3, 4), a.shape\n"
+                           "    rgb = a[:, :, :3]\n"
+                           "    ink = float(np.mean(np.any(rgb < 0.95, axis=2)))\n"
+                           "    q = np.round(rgb * 255).astype(np.int64)\n"
+                           "    key = q[:, :, 0] * 65536 + q[:, :, 1] * 256 + q[:, :, 2]\n"
+                           "    print(p, a.shape[1], a.shape[0], ink, min(len(np.unique(key)), 1000))\n";
   std::string cmd = py + " " + script;
   for (const auto& f : files) cmd += " '" + f.string() + "'";
   const Result r = sh(cmd);
@@ -97,8 +95,7 @@ TEST(Figures, DemoFiguresAreValidNonBlankImages) {
   std::map<std::string, std::pair<int, int>> expected;
   const Result cells = run("analyze cells " + traj + " --out " + tmp.file("cells"));
   ASSERT_EQ(cells.code, 0) << cells.output;
-  for (const char* f : {"pq.png", "kgamma.png", "msd.png"})
-    expected[tmp.file("cells/") + f] = {750, 540};
+  for (const char* f : {"pq.png", "kgamma.png", "msd.png"}) expected[tmp.file("cells/") + f] = {750, 540};
   expected[tmp.file("cells/cellmap.png")] = {960, 840};
   expected[tmp.file("cells/tracks.png")] = {810, 750};
   // The phase fields of the last frame (read from the trajectory with h5py).

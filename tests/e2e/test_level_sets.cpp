@@ -106,8 +106,9 @@ TEST(LevelSetsE2E, CompactByDefaultAndAnalysesAgreeWithFull) {
   };
   const double shape_scale = std::max(scale_of("S11"), scale_of("S12"));
   const std::vector<std::pair<std::string, double>> tolerance = {
-      {"x", 1e-4},    {"y", 1e-4},    {"area", 1e-4}, {"perimeter", 1e-5}, {"aspect_ratio", 1e-3}, {"S11", 3e-3},
-      {"S12", 3e-3},  {"q", 1e-4},    {"psi6", 1e-4}, {"vx", 5e-3},        {"vy", 5e-3}};
+      {"x", 1e-4},   {"y", 1e-4},   {"area", 1e-4}, {"perimeter", 1e-5}, {"aspect_ratio", 1e-3},
+      {"S11", 3e-3}, {"S12", 3e-3}, {"q", 1e-4},    {"psi6", 1e-4},      {"vx", 5e-3},
+      {"vy", 5e-3}};
   for (const auto& [col, rel] : tolerance) {
     const double scale = (col == "S11" || col == "S12") ? shape_scale : scale_of(col);
     double diff = 0;

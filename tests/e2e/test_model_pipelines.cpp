@@ -47,11 +47,12 @@ TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   const fs::path dir = fs::temp_directory_path() / ("cf_pipeline_" + c.model + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   std::string log;
-  const std::string set = " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"
-                          " --set init.packing=0.9 --set init.relax_time=0.02 --set run.t_end=0.1"
-                          " --set output.dt=0.02 --set output.checkpoint_dt=0 --set model.name=" +
-                          c.model + " --set numerics.tau=" + c.tau + " --set physics.v0=" + std::to_string(c.v0) +
-                          " --set numerics.scheme=stabilized";
+  const std::string set =
+      " --set domain.lx=24 --set domain.ly=24 --set numerics.patch_size=96 --set init.n_cells=9"
+      " --set init.packing=0.9 --set init.relax_time=0.02 --set run.t_end=0.1"
+      " --set output.dt=0.02 --set output.checkpoint_dt=0 --set model.name=" +
+      c.model + " --set numerics.tau=" + c.tau + " --set physics.v0=" + std::to_string(c.v0) +
+      " --set numerics.scheme=stabilized";
   ASSERT_EQ(run("run --quiet --out " + (dir / "run").string() + set, &log), 0) << log;
   const std::string traj = (dir / "run" / "trajectory.h5").string();
   ASSERT_EQ(run("analyze cells " + traj + " --no-figures --out " + (dir / "cells").string(), &log), 0) << log;
@@ -71,7 +72,11 @@ TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   // geometric relation is the one that must see their membranes.
   EXPECT_EQ(cells["neighbour_relation"], "interaction");
   EXPECT_GE(cells["mean_q"].get<double>(), 0.0);
-  ASSERT_EQ(run("analyze cells " + traj + " --no-figures --neighbours membrane --out " + (dir / "cells_membrane").string(), &log), 0) << log;
+  ASSERT_EQ(
+      run("analyze cells " + traj + " --no-figures --neighbours membrane --out " + (dir / "cells_membrane").string(),
+          &log),
+      0)
+      << log;
   const auto membrane = load(dir / "cells_membrane" / "summary.json");
   EXPECT_EQ(membrane["neighbour_relation"], "membrane");
   EXPECT_GT(membrane["mean_q"].get<double>(), 1.0);

@@ -90,8 +90,8 @@ TEST(Sweep, RunsAnalysesAndSkipsFinishedRuns) {
   std::ifstream in(csv);
   std::string header;
   std::getline(in, header);
-  for (const char* col : {"name", "physics.v0", "random.D_r", "status", "mu", "phase", "mean_q",
-                          "k_gamma", "rosette_ratio"})
+  for (const char* col :
+       {"name", "physics.v0", "random.D_r", "status", "mu", "phase", "mean_q", "k_gamma", "rosette_ratio"})
     EXPECT_NE(header.find(col), std::string::npos) << col << " in " << header;
   int rows = 0;
   for (std::string l; std::getline(in, l);) {
@@ -117,8 +117,7 @@ TEST(Sweep, RunsAnalysesAndSkipsFinishedRuns) {
 
 TEST(Sweep, KilledSweepContinuesWithResume) {
   TempDir tmp;
-  const std::string sweep =
-      write_sweep(tmp, 3.0, "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n");
+  const std::string sweep = write_sweep(tmp, 3.0, "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n");
   const std::string out = tmp.file("out");
   const fs::path rdir = fs::path(out) / "runs" / "v0=0.5";
   const pid_t pid = fork();
@@ -126,15 +125,13 @@ TEST(Sweep, KilledSweepContinuesWithResume) {
   if (pid == 0) {
     freopen("/dev/null", "w", stdout);
     freopen("/dev/null", "w", stderr);
-    execl(CELLFIELD_EXE, CELLFIELD_EXE, "sweep", sweep.c_str(), "--out", out.c_str(), "--no-figures",
-          (char*)nullptr);
+    execl(CELLFIELD_EXE, CELLFIELD_EXE, "sweep", sweep.c_str(), "--out", out.c_str(), "--no-figures", (char*)nullptr);
     _exit(127);
   }
   // Kill the sweep (SIGKILL: no clean-up) once the run has a checkpoint.
   const auto start = std::chrono::steady_clock::now();
   int st = 0;
-  while (!fs::exists(rdir / "checkpoint.h5") &&
-         std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+  while (!fs::exists(rdir / "checkpoint.h5") && std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
     ASSERT_EQ(waitpid(pid, &st, WNOHANG), 0) << "the sweep ended before its first checkpoint";
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -161,8 +158,8 @@ TEST(Sweep, ErrorsInTheSweepFileNameTheKey) {
   EXPECT_EQ(bad_axis.code, 2) << bad_axis.output;
   EXPECT_NE(bad_axis.output.find("unknown key 'physics.Caa'"), std::string::npos) << bad_axis.output;
 
-  const auto bad_key = run("sweep " + write_sweep(tmp, 0.25, std::string("jobz = 2\n") + kAxes2x2) +
-                           " --out " + tmp.file("o2"));
+  const auto bad_key =
+      run("sweep " + write_sweep(tmp, 0.25, std::string("jobz = 2\n") + kAxes2x2) + " --out " + tmp.file("o2"));
   EXPECT_EQ(bad_key.code, 2) << bad_key.output;
   EXPECT_NE(bad_key.output.find("unknown key 'jobz'"), std::string::npos) << bad_key.output;
 
@@ -179,8 +176,10 @@ TEST(Sweep, ErrorsInTheSweepFileNameTheKey) {
 TEST(Sweep, RefusesARunMadeWithOtherParameters) {
   TempDir tmp;
   const std::string out = tmp.file("out");
-  ASSERT_EQ(run("sweep " + write_sweep(tmp, 0.25, "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n") +
-                " --out " + out + " --no-analysis").code, 0);
+  ASSERT_EQ(run("sweep " + write_sweep(tmp, 0.25, "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5]\n") + " --out " +
+                out + " --no-analysis")
+                .code,
+            0);
   // The same run name, another fixed parameter.
   std::ofstream(tmp.file("sweep.toml"), std::ios::app) << "";
   std::string text;
@@ -241,8 +240,9 @@ TEST(Sweep, FailedAnalysisIsReportedNotReplacedByAnOldSummary) {
 TEST(Sweep, KeysUnusedInEveryRunAreReported) {
   TempDir tmp;
   const std::string sweep =
-      write_sweep(tmp, 0.25, "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5, 1.0]\n[[axis]]\nkey = \"polar.Pa\"\n"
-                             "values = [1.0]\n");
+      write_sweep(tmp, 0.25,
+                  "[[axis]]\nkey = \"physics.v0\"\nvalues = [0.5, 1.0]\n[[axis]]\nkey = \"polar.Pa\"\n"
+                  "values = [1.0]\n");
   const auto r = run("sweep " + sweep + " --out " + tmp.file("o") + " --print-commands --strict");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("--set polar.Pa: key 'polar.Pa' (it applies only when model.name is \"polar\" (it is "
@@ -254,8 +254,9 @@ TEST(Sweep, KeysUnusedInEveryRunAreReported) {
   EXPECT_NE(w.output.find("warning: --set polar.Pa: key 'polar.Pa' is not used"), std::string::npos) << w.output;
   // An axis over model.name: polar.Pa is used in one run, so it is not reported.
   const auto m = run("sweep " +
-                     write_sweep(tmp, 0.25, "[[axis]]\nkey = \"model.name\"\nvalues = [\"random\", \"polar\"]\n"
-                                            "[[axis]]\nkey = \"polar.Pa\"\nvalues = [1.0]\n") +
+                     write_sweep(tmp, 0.25,
+                                 "[[axis]]\nkey = \"model.name\"\nvalues = [\"random\", \"polar\"]\n"
+                                 "[[axis]]\nkey = \"polar.Pa\"\nvalues = [1.0]\n") +
                      " --out " + tmp.file("o2") + " --print-commands --strict");
   EXPECT_EQ(m.code, 0) << m.output;
 }

@@ -14,8 +14,7 @@
 #include "label_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::string path =
-      "/tmp/cellfield-fuzz-h5label-" + std::to_string(::getpid()) + ".h5";
+  static const std::string path = "/tmp/cellfield-fuzz-h5label-" + std::to_string(::getpid()) + ".h5";
   if (FILE* f = std::fopen(path.c_str(), "wb")) {
     std::fwrite(data, 1, size, f);
     std::fclose(f);

@@ -83,8 +83,7 @@ int main(int argc, char** argv) {
   write_h5_labels(dir + "/label_hdf5/u8.h5", {7, 9}, H5T_STD_U8LE, px, false);
   write_h5_labels(dir + "/label_hdf5/i64_deflate.h5", {7, 9}, H5T_STD_I64LE, px, true);
   write_h5_labels(dir + "/label_hdf5/f32_stack.h5", {2, 7, 9}, H5T_IEEE_F32LE, stack2, false);
-  write_h5_labels(dir + "/label_hdf5/u16be_stack_deflate.h5", {2, 7, 9}, H5T_STD_U16BE, stack2,
-                  true);
+  write_h5_labels(dir + "/label_hdf5/u16be_stack_deflate.h5", {2, 7, 9}, H5T_STD_U16BE, stack2, true);
 
   // Folders (fuzz_label_folder): two or three images of the same size, and a
   // pair of different sizes.
@@ -96,10 +95,8 @@ int main(int argc, char** argv) {
   io::write_label_png(dir + "/label_folder/narrow.png.tmp", narrow, 8);
   const std::string li = dir + "/label_image/";
   write_folder_seed(dir + "/label_folder/tif_tif", {li + "u8.tif", li + "u32.tif"});
-  write_folder_seed(dir + "/label_folder/png_tif_png",
-                    {li + "g8.png", li + "u8.tif", li + "g16.png"});
-  write_folder_seed(dir + "/label_folder/sizes_differ",
-                    {li + "g8.png", dir + "/label_folder/narrow.png.tmp"});
+  write_folder_seed(dir + "/label_folder/png_tif_png", {li + "g8.png", li + "u8.tif", li + "g16.png"});
+  write_folder_seed(dir + "/label_folder/sizes_differ", {li + "g8.png", dir + "/label_folder/narrow.png.tmp"});
   std::remove((dir + "/label_folder/narrow.png.tmp").c_str());
 
   io::ParamRegistry reg;

@@ -97,8 +97,8 @@ inline void check_reference(const std::string& name, const RefValues& values, do
     }
     const auto& r = ref[k];
     if (const auto* s = std::get_if<std::string>(&v)) {
-      EXPECT_TRUE(r.is_string() && r.get<std::string>() == *s) << name << ": " << k << " = \"" << *s
-                                                                << "\", reference " << r.dump();
+      EXPECT_TRUE(r.is_string() && r.get<std::string>() == *s)
+          << name << ": " << k << " = \"" << *s << "\", reference " << r.dump();
       continue;
     }
     if (const auto* n = std::get_if<long long>(&v)) {

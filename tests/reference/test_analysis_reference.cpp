@@ -56,7 +56,8 @@ std::string write_voronoi_run(const synth::TempDir& tmp) {
   auto u = [&] { return double(rng()) / 4294967296.0 - 0.5; };
   std::vector<std::array<double, 2>> base;
   for (int r = 0; r < 8; ++r)
-    for (int c = 0; c < 8; ++c) base.push_back({(c + 0.5 + 0.5 * (r % 2)) * a + 0.6 * a * u(), (r + 0.5) * a + 0.6 * a * u()});
+    for (int c = 0; c < 8; ++c)
+      base.push_back({(c + 0.5 + 0.5 * (r % 2)) * a + 0.6 * a * u(), (r + 0.5) * a + 0.6 * a * u()});
   io::TrajectoryLayout layout;
   layout.grid = {nx, ny, h, true};
   layout.n_cells = int(base.size());

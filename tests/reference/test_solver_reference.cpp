@@ -43,8 +43,8 @@ void check_model(const Case& c) {
   for (int i = 0; i < sim.n_cells(); ++i) {
     const auto& phi = sim.cells()[i].patch.phi;
     const std::string k = "cell" + std::to_string(i) + ".";
-    v[k + "area"] = double((phi > 0).count()) * h2;     // area of phi > 0
-    v[k + "mass"] = 0.5 * (1.0 + phi).sum() * h2;       // int (1 + phi)/2
+    v[k + "area"] = double((phi > 0).count()) * h2;  // area of phi > 0
+    v[k + "mass"] = 0.5 * (1.0 + phi).sum() * h2;    // int (1 + phi)/2
     v[k + "x"] = f.cells[i].com[0];
     v[k + "y"] = f.cells[i].com[1];
     v[k + "speed"] = std::hypot(f.cells[i].velocity[0], f.cells[i].velocity[1]);

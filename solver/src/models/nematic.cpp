@@ -69,9 +69,8 @@ class NematicModel final : public TwoFieldModel {
     stencil::dy(phi, L_, h, s[1]);
     const double grad = stencil::forward_grad_sq(q1, L_) + stencil::forward_grad_sq(q2, L_);
     const Field q = q1.square() + q2.square();  // tr Q^2 = 2 q
-    const double bulk = (cn_ * q * (q - phi) +
-                         gamma_ * (q1 * (s[0].square() - s[1].square()) + 2.0 * q2 * s[0] * s[1]))
-                            .sum();
+    const double bulk =
+        (cn_ * q * (q - phi) + gamma_ * (q1 * (s[0].square() - s[1].square()) + 2.0 * q2 * s[0] * s[1])).sum();
     return (1.0 / ne_) * (grad + h * h * bulk);
   }
 

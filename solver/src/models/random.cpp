@@ -63,8 +63,8 @@ ModelEntry random_entry() {
           [](io::ParamRegistry& r) {
             r.real("random.D_r", 0.1, 0.0, 1e6, "1/time", "rotational diffusion coefficient of the direction theta");
             r.text("random.noise", "time-grid", {"time-grid", "per-step"},
-                     "how the Wiener path of theta is drawn: on a fixed time grid (random.noise_dt), the same "
-                     "whatever steps the solver takes, or one increment per step");
+                   "how the Wiener path of theta is drawn: on a fixed time grid (random.noise_dt), the same "
+                   "whatever steps the solver takes, or one increment per step");
             r.real("random.noise_dt", 0.01, 1e-6, 1e3, "time", "time grid of the rotational noise (time-grid)");
           },
           [](const io::Params& p, const SimConfig&) -> std::unique_ptr<ActivityModel> {

@@ -153,7 +153,8 @@ std::vector<double> confinement_distance(const SimConfig& cfg) {
   const double h = cfg.grid.h;
   std::vector<double> d;
   switch (cf.kind) {
-    case ConfinementKind::None: return d;
+    case ConfinementKind::None:
+      return d;
     case ConfinementKind::Circle:
     case ConfinementKind::Square: {
       d.resize(std::size_t(nx) * ny);
@@ -186,7 +187,8 @@ std::vector<double> confinement_distance(const SimConfig& cfg) {
         any_out = any_out || out[k];
         d[k] = in[k] ? -(std::sqrt(to_out[k]) - 0.5) * h : (std::sqrt(to_in[k]) - 0.5) * h;
       }
-      if (!any_in) throw InputError(fmt::format("{}: the mask has no inside (nonzero) pixel (confinement.mask)", cf.mask));
+      if (!any_in)
+        throw InputError(fmt::format("{}: the mask has no inside (nonzero) pixel (confinement.mask)", cf.mask));
       if (!any_out)
         for (auto& x : d) x = -1e30;  // all inside: no wall
       return d;

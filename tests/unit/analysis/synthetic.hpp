@@ -15,21 +15,18 @@ namespace cellfield::synth {
 
 // Sites of a hexagonal lattice with spacing a filling [0, nx) x [0, ny) plus one
 // ring outside, so that every pixel's nearest site is a true lattice site.
-inline std::vector<std::array<double, 2>> hex_sites(int nx, int ny, double a, double x0 = 0,
-                                                    double y0 = 0) {
+inline std::vector<std::array<double, 2>> hex_sites(int nx, int ny, double a, double x0 = 0, double y0 = 0) {
   std::vector<std::array<double, 2>> s;
   const double dy = a * std::sqrt(3.0) / 2;
   for (int r = -2; r * dy < ny + 2 * a; ++r)
-    for (int c = -2; c * a < nx + 2 * a; ++c)
-      s.push_back({x0 + c * a + (r % 2 != 0 ? a / 2 : 0), y0 + r * dy});
+    for (int c = -2; c * a < nx + 2 * a; ++c) s.push_back({x0 + c * a + (r % 2 != 0 ? a / 2 : 0), y0 + r * dy});
   return s;
 }
 
 // Sites of a (nearly) hexagonal lattice commensurate with a periodic box of
 // nx x ny grid points: ncols x nrows sites, nrows even, odd rows shifted by half
 // a column. Only sites inside the box (one per cell).
-inline std::vector<std::array<double, 2>> periodic_hex_sites(int ncols, int nrows, double nx,
-                                                             double ny, double x0 = 0,
+inline std::vector<std::array<double, 2>> periodic_hex_sites(int ncols, int nrows, double nx, double ny, double x0 = 0,
                                                              double y0 = 0) {
   std::vector<std::array<double, 2>> s;
   const double ax = nx / ncols, ay = ny / nrows;
@@ -44,9 +41,7 @@ inline std::vector<std::array<double, 2>> periodic_hex_sites(int ncols, int nrow
 // Voronoi label image of `sites` (label = site index + 1). Pixels closer than
 // gap/2 to the bisector of their two nearest sites become 0, leaving a gap of
 // `gap` pixels between cells.
-inline io::LabelImage voronoi_labels(int nx, int ny,
-                                     const std::vector<std::array<double, 2>>& sites,
-                                     double gap = 0) {
+inline io::LabelImage voronoi_labels(int nx, int ny, const std::vector<std::array<double, 2>>& sites, double gap = 0) {
   io::LabelImage img;
   img.nx = nx;
   img.ny = ny;
@@ -93,8 +88,7 @@ inline io::LabelImage square_grid(int n, int m, int side, int gap, int offset = 
 // phi = tanh((r_cell - dist to its Voronoi boundary ...)): here simply
 // phi = tanh(d / eps) with d the signed distance to the bisector of the nearest
 // other site (positive inside), on a patch around each site (unwrapped origin).
-inline io::Frame periodic_voronoi_frame(int nx, int ny,
-                                        const std::vector<std::array<double, 2>>& sites, double h,
+inline io::Frame periodic_voronoi_frame(int nx, int ny, const std::vector<std::array<double, 2>>& sites, double h,
                                         double eps, int patch_half, double gap = 0) {
   io::Frame f;
   f.grid = {nx, ny, h, true};
@@ -112,8 +106,7 @@ inline io::Frame periodic_voronoi_frame(int nx, int ny,
         // Signed distance to the Voronoi boundary of site i (min over other sites,
         // periodic images included).
         double dmin = std::numeric_limits<double>::max();
-        const double di2 =
-            (x - sites[i][0]) * (x - sites[i][0]) + (y - sites[i][1]) * (y - sites[i][1]);
+        const double di2 = (x - sites[i][0]) * (x - sites[i][0]) + (y - sites[i][1]) * (y - sites[i][1]);
         for (int j = 0; j < int(sites.size()); ++j)
           for (int ix = -1; ix <= 1; ++ix)
             for (int iy = -1; iy <= 1; ++iy) {
@@ -133,8 +126,7 @@ inline io::Frame periodic_voronoi_frame(int nx, int ny,
 // Frames held in memory, as a FrameSource.
 class VectorSource final : public io::FrameSource {
  public:
-  VectorSource(std::vector<io::Frame> frames, bool simulation)
-      : frames_(std::move(frames)), simulation_(simulation) {}
+  VectorSource(std::vector<io::Frame> frames, bool simulation) : frames_(std::move(frames)), simulation_(simulation) {}
   int n_frames() const override { return int(frames_.size()); }
   io::Frame read(int k) const override { return frames_.at(std::size_t(k)); }
   bool is_simulation() const override { return simulation_; }
@@ -146,9 +138,8 @@ class VectorSource final : public io::FrameSource {
 };
 
 // A periodic lattice translated by `shift` grid points per frame.
-inline std::vector<io::Frame> translated_lattice_movie(int n_frames, int nx, int ny, int cols,
-                                                       int rows, double h, double eps,
-                                                       int patch_half, double shift, double dt) {
+inline std::vector<io::Frame> translated_lattice_movie(int n_frames, int nx, int ny, int cols, int rows, double h,
+                                                       double eps, int patch_half, double shift, double dt) {
   std::vector<io::Frame> out;
   for (int k = 0; k < n_frames; ++k) {
     const auto sites = periodic_hex_sites(cols, rows, nx, ny, 2.5 + k * shift, 1.5 + 0.3 * k);

@@ -35,8 +35,8 @@ TEST(AnalyzeCells, SquareGridStackSummary) {
   EXPECT_TRUE(s["k_gamma"].is_null());
   EXPECT_TRUE(s.contains("k_gamma_ci"));
   // Columns named by the issue, in physical units.
-  for (const char* c : {"frame", "label", "x", "y", "area", "perimeter", "aspect_ratio",
-                        "orientation", "q", "on_border", "psi6"})
+  for (const char* c :
+       {"frame", "label", "x", "y", "area", "perimeter", "aspect_ratio", "orientation", "q", "on_border", "psi6"})
     EXPECT_NO_THROW(res.cells.column(c)) << c;
   EXPECT_EQ(res.vertices.columns()[0], "frame");
   EXPECT_DOUBLE_EQ(res.cells.number(0, "area"), 144 * 0.0625);
@@ -82,8 +82,6 @@ TEST(AnalyzeCells, RefusesNonFinitePhaseFields) {
     analysis::analyze_frame(f, {});
     FAIL() << "no InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("broken.h5' frame 3: cell 2 has non-finite"),
-              std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("broken.h5' frame 3: cell 2 has non-finite"), std::string::npos) << e.what();
   }
 }

@@ -93,8 +93,7 @@ TEST(CellTopology, GapsWiderThanMaxGapSeparateCells) {
   EXPECT_TRUE(r.fa.topology.vertices.empty());
   // ... and a larger max_gap joins them again.
   const Result wide = analyse(synth::square_grid(4, 4, 12, 5), 5.0);
-  for (std::size_t i = 0; i < wide.fa.shapes.size(); ++i)
-    EXPECT_GE(wide.fa.topology.neighbours[i].size(), 2u);
+  for (std::size_t i = 0; i < wide.fa.shapes.size(); ++i) EXPECT_GE(wide.fa.topology.neighbours[i].size(), 2u);
 }
 
 TEST(CellTopology, OnePixelContactIsNotAMembrane) {
@@ -132,13 +131,11 @@ TEST(BondOrder, PerfectHexagonalLatticeGivesOne) {
   const double a = 1.7;
   std::vector<analysis::Vec2> pos;
   for (int r = 0; r < 7; ++r)
-    for (int c = 0; c < 7; ++c)
-      pos.push_back({c * a + (r % 2) * a / 2, r * a * std::sqrt(3.0) / 2});
+    for (int c = 0; c < 7; ++c) pos.push_back({c * a + (r % 2) * a / 2, r * a * std::sqrt(3.0) / 2});
   std::vector<std::vector<int>> nbs(pos.size());
   for (std::size_t i = 0; i < pos.size(); ++i)
     for (std::size_t j = 0; j < pos.size(); ++j)
-      if (i != j && std::hypot(pos[i][0] - pos[j][0], pos[i][1] - pos[j][1]) < 1.01 * a)
-        nbs[i].push_back(int(j));
+      if (i != j && std::hypot(pos[i][0] - pos[j][0], pos[i][1] - pos[j][1]) < 1.01 * a) nbs[i].push_back(int(j));
   const io::Grid g{100, 100, 1.0, false};
   const auto psi = analysis::bond_order_psi6(pos, nbs, g);
   int full = 0;
@@ -164,8 +161,7 @@ TEST(BondOrder, PixelHexagonalTilingIsNearlyOne) {
   int judged = 0;
   for (std::size_t i = 0; i < r.fa.shapes.size(); ++i) {
     bool inner = !r.fa.shapes[i].geometry.on_border;
-    for (int j : r.fa.topology.neighbours[i])
-      inner = inner && !r.fa.shapes[std::size_t(j)].geometry.on_border;
+    for (int j : r.fa.topology.neighbours[i]) inner = inner && !r.fa.shapes[std::size_t(j)].geometry.on_border;
     if (!inner) continue;
     ++judged;
     EXPECT_GT(r.fa.psi6[i], 0.99) << "cell " << r.frame.cells[i].label;
@@ -211,8 +207,8 @@ TEST(CellTopology, SkeletonOfAHexagonalTiling) {
   io::LabelImage sk = lab;
   for (int y = 0; y < lab.ny; ++y)
     for (int x = 0; x < lab.nx; ++x) {
-      const bool edge = (x + 1 < lab.nx && lab.at(x + 1, y) != lab.at(x, y)) ||
-                        (y + 1 < lab.ny && lab.at(x, y + 1) != lab.at(x, y));
+      const bool edge =
+          (x + 1 < lab.nx && lab.at(x + 1, y) != lab.at(x, y)) || (y + 1 < lab.ny && lab.at(x, y + 1) != lab.at(x, y));
       sk.labels[std::size_t(y) * lab.nx + x] = edge ? 255 : 0;
     }
   ASSERT_TRUE(io::looks_like_skeleton(sk));

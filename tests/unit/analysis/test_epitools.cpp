@@ -91,8 +91,7 @@ TEST_F(EpiTools, NeighboursAgreeWithFourConnectivityExceptCornerContacts) {
 
   std::map<int, std::set<int>> ours;
   for (std::size_t i = 0; i < frame.cells.size(); ++i)
-    for (int j : fa.topology.neighbours[i])
-      ours[frame.cells[i].label].insert(frame.cells[std::size_t(j)].label);
+    for (int j : fa.topology.neighbours[i]) ours[frame.cells[i].label].insert(frame.cells[std::size_t(j)].label);
   int explained = 0;
   for (const auto& [label, r] : ref) {
     const int q = int(ours[label].size());
@@ -111,8 +110,7 @@ TEST_F(EpiTools, NeighboursAgreeWithFourConnectivityExceptCornerContacts) {
   }
   // No diagonal-only (8-connected) contact is a neighbour either.
   for (const auto& [label, set] : ours)
-    for (int other : set)
-      EXPECT_TRUE(shared.count({std::min(label, other), std::max(label, other)}));
+    for (int other : set) EXPECT_TRUE(shared.count({std::min(label, other), std::max(label, other)}));
   EXPECT_GT(explained, 0) << "the image is known to contain one-pixel contacts";
 }
 
@@ -139,8 +137,7 @@ TEST_F(EpiTools, VerticesAreJunctionsOfThreeOrMoreCells) {
       for (int b = 0; b < cell.patch.h; ++b)
         for (int a = 0; a < cell.patch.w; ++a)
           if (cell.at(a, b) > 0)
-            dmin = std::min(dmin, std::hypot(cell.patch.ox + a - v.position[0],
-                                             cell.patch.oy + b - v.position[1]));
+            dmin = std::min(dmin, std::hypot(cell.patch.ox + a - v.position[0], cell.patch.oy + b - v.position[1]));
       EXPECT_LT(dmin, 3.0);
     }
   }

@@ -21,15 +21,14 @@ std::vector<io::Frame> movie() {
     const io::LabelImage g = synth::square_grid(4, 4, 10, 1, 3);
     io::LabelImage img = g;
     for (int y = 0; y < g.ny; ++y)
-      for (int x = 0; x < g.nx; ++x)
-        img.labels[std::size_t(y) * g.nx + x] = x >= k ? g.at(x - k, y) : 0;
+      for (int x = 0; x < g.nx; ++x) img.labels[std::size_t(y) * g.nx + x] = x >= k ? g.at(x - k, y) : 0;
     io::Frame fr = io::frame_from_labels(img, {}, k, "movie");
     f.push_back(std::move(fr));
   }
   return f;
 }
 
-std::set<double> frames_in(const io::Table &t) {
+std::set<double> frames_in(const io::Table& t) {
   std::set<double> s;
   for (std::size_t r = 0; r < t.n_rows(); ++r) s.insert(t.number(r, "frame"));
   return s;

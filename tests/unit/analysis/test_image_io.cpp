@@ -37,9 +37,7 @@ io::LabelImage small_labels(std::uint32_t base = 0) {
   return img;
 }
 
-std::vector<double> as_double(const io::LabelImage& img) {
-  return {img.labels.begin(), img.labels.end()};
-}
+std::vector<double> as_double(const io::LabelImage& img) { return {img.labels.begin(), img.labels.end()}; }
 
 void write_h5(const std::string& path, const std::string& name, const std::vector<hsize_t>& dims,
               const std::vector<double>& data, hid_t file_type) {
@@ -68,10 +66,9 @@ void expect_input_error(F fn, std::initializer_list<const char*> fragments) {
 TEST(ImageIo, TiffRoundTripAllIntegerDepths) {
   TempDir tmp;
   const io::LabelImage img = small_labels(200);  // labels up to 203 fit 8 bits
-  for (auto [sample, name] :
-       {std::pair{io::TiffSample::u8, "u8.tif"}, std::pair{io::TiffSample::u16, "u16.tif"},
-        std::pair{io::TiffSample::u32, "u32.tif"}, std::pair{io::TiffSample::f32, "f32.tif"},
-        std::pair{io::TiffSample::f64, "f64.tif"}}) {
+  for (auto [sample, name] : {std::pair{io::TiffSample::u8, "u8.tif"}, std::pair{io::TiffSample::u16, "u16.tif"},
+                              std::pair{io::TiffSample::u32, "u32.tif"}, std::pair{io::TiffSample::f32, "f32.tif"},
+                              std::pair{io::TiffSample::f64, "f64.tif"}}) {
     io::write_tiff_stack(tmp.file(name), img.nx, img.ny, {as_double(img)}, sample);
     const io::LabelImage back = io::read_label_image(tmp.file(name));
     EXPECT_EQ(back.nx, img.nx) << name;
@@ -105,8 +102,7 @@ TEST(ImageIo, MultiPageTiffIsATimeSeries) {
     ASSERT_EQ(f.cells.size(), 3u);
     EXPECT_EQ(f.cells[0].label, 1 + 10 * k);
   }
-  expect_input_error([&] { io::read_label_image(tmp.file("stack.tif")); },
-                     {"3 frames", "2-D image is expected"});
+  expect_input_error([&] { io::read_label_image(tmp.file("stack.tif")); }, {"3 frames", "2-D image is expected"});
 }
 
 TEST(ImageIo, PngGrey8And16Bit) {
@@ -133,13 +129,10 @@ TEST(ImageIo, Hdf5Datasets2DAnd3D) {
   std::vector<double> frac = as_double(a);
   frac[1] = 1.25;
   write_h5(tmp.file("frac.h5"), "/seg", {hsize_t(a.ny), hsize_t(a.nx)}, frac, H5T_IEEE_F32LE);
-  expect_input_error([&] { io::read_label_image(tmp.file("frac.h5") + ":/seg"); },
-                     {"frac.h5", "1.25", "not a label"});
-  write_h5(tmp.file("four.h5"), "/x", {1, 1, hsize_t(a.ny), hsize_t(a.nx)}, as_double(a),
-           H5T_STD_U8LE);
+  expect_input_error([&] { io::read_label_image(tmp.file("frac.h5") + ":/seg"); }, {"frac.h5", "1.25", "not a label"});
+  write_h5(tmp.file("four.h5"), "/x", {1, 1, hsize_t(a.ny), hsize_t(a.nx)}, as_double(a), H5T_STD_U8LE);
   expect_input_error([&] { io::read_label_stack(tmp.file("four.h5") + ":/x"); }, {"4 dimensions"});
-  expect_input_error([&] { io::read_label_stack(tmp.file("one.h5") + ":/nope"); },
-                     {"no dataset", "/nope"});
+  expect_input_error([&] { io::read_label_stack(tmp.file("one.h5") + ":/nope"); }, {"no dataset", "/nope"});
 }
 
 // A chunked 3-D dataset may claim 2^31 - 1 frames in a file of a few kB
@@ -205,8 +198,8 @@ TEST(ImageIo, LabelImageBecomesIndicatorPatches) {
         EXPECT_EQ(v > 0, in_img && img.at(x, y) == std::uint32_t(c.label));
         inside += v > 0;
         // The margin ring is outside.
-        if (a < io::kLabelPatchMargin || b < io::kLabelPatchMargin ||
-            a >= c.patch.w - io::kLabelPatchMargin || b >= c.patch.h - io::kLabelPatchMargin) {
+        if (a < io::kLabelPatchMargin || b < io::kLabelPatchMargin || a >= c.patch.w - io::kLabelPatchMargin ||
+            b >= c.patch.h - io::kLabelPatchMargin) {
           EXPECT_LT(v, 0);
         }
       }
@@ -250,8 +243,7 @@ TEST(ImageIoErrors, NoCells) {
   empty.nx = 8;
   empty.ny = 6;
   empty.labels.assign(48, 0);
-  expect_input_error([&] { io::frame_from_labels(empty, {}, 4, "empty.tif"); },
-                     {"empty.tif", "frame 4", "no cells"});
+  expect_input_error([&] { io::frame_from_labels(empty, {}, 4, "empty.tif"); }, {"empty.tif", "frame 4", "no cells"});
 }
 
 TEST(ImageIoErrors, SingleLabel) {
@@ -270,14 +262,12 @@ TEST(ImageIoErrors, MismatchedFrameSizes) {
   TempDir tmp;
   io::write_label_png(tmp.file("f1.png"), small_labels(), 8);
   io::write_label_png(tmp.file("f2.png"), synth::square_grid(2, 2, 4, 1), 8);
-  expect_input_error([&] { io::LabelStack s(tmp.path().string()); },
-                     {"different sizes", "f2.png", "7x5"});
+  expect_input_error([&] { io::LabelStack s(tmp.path().string()); }, {"different sizes", "f2.png", "7x5"});
 }
 
 TEST(ImageIoErrors, MismatchedPagesOfATiffStack) {
   TempDir tmp;
-  io::write_label_tiff(tmp.file("stack.tif"),
-                       {small_labels(), small_labels(), synth::square_grid(3, 2, 5, 1)});
+  io::write_label_tiff(tmp.file("stack.tif"), {small_labels(), small_labels(), synth::square_grid(3, 2, 5, 1)});
   expect_input_error([&] { io::open_frame_source(tmp.file("stack.tif")); },
                      {"stack.tif", "different sizes", "page 2", "17x11", "7x5"});
 }
@@ -287,12 +277,10 @@ TEST(ImageIoErrors, FloatImageWithNonIntegralValues) {
   std::vector<double> px = as_double(small_labels());
   px[10] = 2.5;  // an intensity, not a label
   io::write_tiff_stack(tmp.file("intensity.tif"), 7, 5, {px}, io::TiffSample::f32);
-  expect_input_error([&] { io::read_label_image(tmp.file("intensity.tif")); },
-                     {"intensity.tif", "2.5", "not a label"});
+  expect_input_error([&] { io::read_label_image(tmp.file("intensity.tif")); }, {"intensity.tif", "2.5", "not a label"});
   px[10] = -3;
   io::write_tiff_stack(tmp.file("negative.tif"), 7, 5, {px}, io::TiffSample::f64);
-  expect_input_error([&] { io::read_label_image(tmp.file("negative.tif")); },
-                     {"-3", "not a label"});
+  expect_input_error([&] { io::read_label_image(tmp.file("negative.tif")); }, {"-3", "not a label"});
 }
 
 TEST(ImageIoErrors, UnreadableAndUnknownFiles) {
@@ -301,12 +289,9 @@ TEST(ImageIoErrors, UnreadableAndUnknownFiles) {
   { std::ofstream(tmp.file("broken.png")) << "nor a PNG"; }
   { std::ofstream(tmp.file("table.csv")) << "a,b\n"; }
   expect_input_error([&] { io::read_label_image(tmp.file("broken.tif")); }, {"broken.tif"});
-  expect_input_error([&] { io::read_label_image(tmp.file("broken.png")); },
-                     {"broken.png", "not a PNG"});
-  expect_input_error([&] { io::read_label_image(tmp.file("table.csv")); },
-                     {"table.csv", "unknown image type"});
-  expect_input_error([&] { io::read_label_image(tmp.file("missing.tif")); },
-                     {"missing.tif", "does not exist"});
+  expect_input_error([&] { io::read_label_image(tmp.file("broken.png")); }, {"broken.png", "not a PNG"});
+  expect_input_error([&] { io::read_label_image(tmp.file("table.csv")); }, {"table.csv", "unknown image type"});
+  expect_input_error([&] { io::read_label_image(tmp.file("missing.tif")); }, {"missing.tif", "does not exist"});
 }
 
 TEST(ImageIoErrors, ThreeDWhereTwoDExpected) {

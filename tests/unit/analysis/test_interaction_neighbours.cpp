@@ -75,8 +75,7 @@ Sites hex_sites(int ncols, int nrows, int nx, int ny, double x0, double y0) {
   Sites s;
   const double ax = nx * kH / ncols, ay = ny * kH / nrows;
   for (int r = 0; r < nrows; ++r)
-    for (int c = 0; c < ncols; ++c)
-      s.push_back({x0 + (c + (r % 2 ? 0.5 : 0.0)) * ax, y0 + (r + 0.5) * ay});
+    for (int c = 0; c < ncols; ++c) s.push_back({x0 + (c + (r % 2 ? 0.5 : 0.0)) * ax, y0 + (r + 0.5) * ay});
   return s;
 }
 
@@ -88,8 +87,7 @@ io::Params run_params(double eps) {
 
 // Writes `frames` as a trajectory with physics.eps = eps and analyses it.
 analysis::CellAnalysisResult analyse_as_trajectory(const std::vector<io::Frame>& frames,
-                                                   const analysis::CellAnalysisOptions& opts = {},
-                                                   double eps = kEps) {
+                                                   const analysis::CellAnalysisOptions& opts = {}, double eps = kEps) {
   synth::TempDir tmp;
   const std::string path = tmp.file("run.h5");
   {
@@ -167,7 +165,7 @@ TEST(PairInteraction, StripesGiveTheFlatContactPerUnitLength) {
           double x = std::fmod((cell.patch.ox + a) * 0.05, lx);
           // Cell 0 holds [gap/2, lx/2 - gap/2), cell 1 the other half.
           const double x0 = c == 0 ? 0.0 : lx / 2;
-          double u = std::fmod(x - x0 + lx, lx);  // position from the stripe's start
+          double u = std::fmod(x - x0 + lx, lx);               // position from the stripe's start
           const double d = std::min(u, lx / 2 - u) - gap / 2;  // inside: distance to the nearer edge
           const double dist = u < lx / 2 ? d : -std::min(u - lx / 2, lx - u) - gap / 2;
           cell.phi[std::size_t(b) * nx + a] = float(std::tanh(dist / (std::sqrt(2.0) * kEps)));

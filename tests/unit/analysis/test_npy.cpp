@@ -23,10 +23,10 @@ namespace {
 
 // A version-1 .npy file: magic, header dict padded to a multiple of 64 bytes,
 // data.
-void write_npy(const std::string &path, const std::string &descr, bool fortran,
-               const std::string &shape, const std::string &data) {
-  std::string dict = "{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") +
-                     ", 'shape': " + shape + ", }";
+void write_npy(const std::string& path, const std::string& descr, bool fortran, const std::string& shape,
+               const std::string& data) {
+  std::string dict =
+      "{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") + ", 'shape': " + shape + ", }";
   const std::size_t total = 10 + dict.size() + 1;
   dict += std::string((64 - total % 64) % 64, ' ') + "\n";
   std::ofstream f(path, std::ios::binary);
@@ -38,7 +38,7 @@ void write_npy(const std::string &path, const std::string &descr, bool fortran,
 }
 
 template <class T>
-std::string bytes(const std::vector<T> &v, bool big_endian = false) {
+std::string bytes(const std::vector<T>& v, bool big_endian = false) {
   std::string s;
   for (T x : v) {
     char b[sizeof(T)];
@@ -53,11 +53,11 @@ std::string bytes(const std::vector<T> &v, bool big_endian = false) {
 const std::vector<std::uint16_t> kImg{0, 1, 1, 0, 2, 0, 1, 1, 2, 2, 0, 3, 3, 3, 0, 0, 7, 7, 0, 1};
 constexpr int kNx = 5, kNy = 4;
 
-std::string error_of(const std::string &path) {
+std::string error_of(const std::string& path) {
   try {
     io::LabelStack s(path);
     for (int k = 0; k < s.info().n_frames; ++k) s.read(k);
-  } catch (const InputError &e) {
+  } catch (const InputError& e) {
     return e.what();
   }
   return "";
@@ -110,20 +110,17 @@ TEST(NpyLabels, BigEndianFloatAndFortranOrder) {
   for (int t = 0; t < 2; ++t)
     for (int y = 0; y < kNy; ++y)
       for (int x = 0; x < kNx; ++x)
-        f3[std::size_t(t + 2 * (y + kNy * x))] =
-            std::uint16_t(kImg[std::size_t(y * kNx + x)] * (t + 1));
+        f3[std::size_t(t + 2 * (y + kNy * x))] = std::uint16_t(kImg[std::size_t(y * kNx + x)] * (t + 1));
   write_npy(tmp.file("fortran3.npy"), "<u2", true, "(2, 4, 5)", bytes(f3));
-  for (const char *name : {"be.npy", "fortran.npy"}) {
+  for (const char* name : {"be.npy", "fortran.npy"}) {
     const auto img = io::read_label_image(tmp.file(name));
-    for (std::size_t i = 0; i < kImg.size(); ++i)
-      EXPECT_EQ(img.labels[i], kImg[i]) << name << " " << i;
+    for (std::size_t i = 0; i < kImg.size(); ++i) EXPECT_EQ(img.labels[i], kImg[i]) << name << " " << i;
   }
   io::LabelStack s(tmp.file("fortran3.npy"));
   ASSERT_EQ(s.info().n_frames, 2);
   for (int t = 0; t < 2; ++t) {
     const auto img = s.read(t);
-    for (std::size_t i = 0; i < kImg.size(); ++i)
-      EXPECT_EQ(img.labels[i], kImg[i] * (t + 1u)) << t << " " << i;
+    for (std::size_t i = 0; i < kImg.size(); ++i) EXPECT_EQ(img.labels[i], kImg[i] * (t + 1u)) << t << " " << i;
   }
 }
 
@@ -179,7 +176,7 @@ TEST(NpyLabels, AgreesWithNumpySave) {
   ASSERT_EQ(std::system(("/usr/bin/python3 " + tmp.file("make.py")).c_str()), 0);
   std::vector<std::uint32_t> raw(3 * 40 * 50);
   std::ifstream(tmp.file("raw.u32"), std::ios::binary)
-      .read(reinterpret_cast<char *>(raw.data()), std::streamsize(raw.size() * 4));
+      .read(reinterpret_cast<char*>(raw.data()), std::streamsize(raw.size() * 4));
   io::LabelStack s(tmp.file("stack.npy"));
   ASSERT_EQ(s.info().n_frames, 3);
   for (int t = 0; t < 3; ++t) {

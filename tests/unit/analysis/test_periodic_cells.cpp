@@ -59,8 +59,7 @@ TEST_P(PeriodicFrame, NeighboursAcrossThePeriodicBoundary) {
     EXPECT_FALSE(fa.shapes[std::size_t(i)].geometry.on_border);
     // Periodic-aware centre of mass: the site, wrapped, in length units.
     analysis::Vec2 site{sites[std::size_t(i)][0] * h, sites[std::size_t(i)][1] * h};
-    const analysis::Vec2 d =
-        analysis::displacement(site, fa.shapes[std::size_t(i)].geometry.com, f.grid);
+    const analysis::Vec2 d = analysis::displacement(site, fa.shapes[std::size_t(i)].geometry.com, f.grid);
     EXPECT_LT(std::hypot(d[0], d[1]), 0.1 * h) << "cell " << i;
     EXPECT_GE(fa.shapes[std::size_t(i)].geometry.com[0], 0);
     EXPECT_LT(fa.shapes[std::size_t(i)].geometry.com[0], f.grid.lx());
@@ -112,8 +111,7 @@ TEST(PeriodicFrame, ResultsDoNotDependOnTheThreadCount) {
 
 TEST(PeriodicFrame, WholeAnalysisOfAMovieDoesNotDependOnTheThreadCount) {
   // Several frames: analyze_cells then analyses a batch of frames in parallel.
-  const synth::VectorSource src(
-      synth::translated_lattice_movie(5, 60, 52, 5, 4, 1.0, 1.0, 12, 1.7, 0.5), true);
+  const synth::VectorSource src(synth::translated_lattice_movie(5, 60, 52, 5, 4, 1.0, 1.0, 12, 1.7, 0.5), true);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(1);
   const auto one = analysis::analyze_cells(src, {});

@@ -41,14 +41,13 @@ Island island(int n, double a, double gap, double radius, bool hole) {
     if (hole && dh < best) best = dh, hole_site = i;
   }
   if (hole_site < sites.size()) keep[hole_site] = 0;
-  for (auto &l : t.image.labels)
+  for (auto& l : t.image.labels)
     if (l && !keep[l - 1]) l = 0;
   for (std::size_t i = 0; i < sites.size(); ++i) {
     if (!keep[i]) continue;
     bool dropped_neighbour = false;
     for (std::size_t j = 0; j < sites.size(); ++j)
-      if (j != i && std::hypot(sites[i][0] - sites[j][0], sites[i][1] - sites[j][1]) < 1.1 * a &&
-          !keep[j])
+      if (j != i && std::hypot(sites[i][0] - sites[j][0], sites[i][1] - sites[j][1]) < 1.1 * a && !keep[j])
         dropped_neighbour = true;
     (dropped_neighbour ? t.rim : t.interior).insert(std::uint32_t(i + 1));
   }
@@ -70,8 +69,7 @@ TEST(RimCells, IslandAndHoleInAHexagonalTissue) {
       for (std::size_t i = 0; i < frame.cells.size(); ++i) {
         const auto label = std::uint32_t(frame.cells[i].label);
         const bool rim = t.rim.count(label) > 0;
-        EXPECT_EQ(fa.rim[i] != 0, rim)
-            << "cell " << label << ", exposed " << fa.topology.exposed_length[i];
+        EXPECT_EQ(fa.rim[i] != 0, rim) << "cell " << label << ", exposed " << fa.topology.exposed_length[i];
         EXPECT_EQ(fa.shapes[i].geometry.on_border, rim) << "cell " << label;
         if (!rim) EXPECT_EQ(fa.topology.neighbours[i].size(), 6u) << "cell " << label;
       }
@@ -100,11 +98,9 @@ TEST(RimCells, ConfluentTilingHasNoRim) {
   // the image-edge rule flags cells, the rim rule none.
   for (double gap : {0.0, 2.0}) {
     const auto sites = synth::hex_sites(200, 180, 20.0, 3.3, 2.1);
-    const io::Frame frame =
-        io::frame_from_labels(synth::voronoi_labels(200, 180, sites, gap), {}, 0, "tiling");
+    const io::Frame frame = io::frame_from_labels(synth::voronoi_labels(200, 180, sites, gap), {}, 0, "tiling");
     const analysis::FrameAnalysis fa = analysis::analyze_frame(frame, {});
-    for (std::size_t i = 0; i < frame.cells.size(); ++i)
-      EXPECT_EQ(fa.rim[i], 0) << gap << " cell " << i;
+    for (std::size_t i = 0; i < frame.cells.size(); ++i) EXPECT_EQ(fa.rim[i], 0) << gap << " cell " << i;
   }
 }
 
@@ -124,7 +120,7 @@ TEST(RimCells, ConfinementLeavesWallCellsOutOfTheInteriorCoordination) {
       f.allowed[std::size_t(y) * t.image.nx + x] = std::hypot(x - 120.0, y - 120.0) <= rmax + 8;
   std::vector<io::Frame> frames{f};
   const auto res = analysis::analyze_confinement(synth::VectorSource(frames, true), {});
-  const auto &ci = res.summary["coordination_interior"];
+  const auto& ci = res.summary["coordination_interior"];
   ASSERT_TRUE(ci.is_object()) << res.summary.dump();
   EXPECT_EQ(ci["n"].get<std::size_t>(), t.interior.size());
   EXPECT_DOUBLE_EQ(ci["mean_q"].get<double>(), 6.0);

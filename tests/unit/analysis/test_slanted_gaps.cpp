@@ -44,8 +44,7 @@ RotatedTiling rotated_tiling(int n, double side, double gap, double angle) {
         const int i = int(std::floor(u / P)), j = int(std::floor(v / P));
         const double lu = u - i * P, lv = v - j * P;
         if (k == 0) ci = i, cj = j;
-        inside = i == ci && j == cj && lu >= gap / 2 && lu <= P - gap / 2 && lv >= gap / 2 &&
-                 lv <= P - gap / 2;
+        inside = i == ci && j == cj && lu >= gap / 2 && lu <= P - gap / 2 && lv >= gap / 2 && lv <= P - gap / 2;
       }
       if (!inside) continue;
       auto [it, fresh] = label_of.try_emplace({ci, cj}, std::uint32_t(label_of.size() + 1));
@@ -56,7 +55,7 @@ RotatedTiling rotated_tiling(int n, double side, double gap, double angle) {
 }
 
 // Smallest Euclidean distance between the pixel squares of labels a and b.
-double pixel_set_distance(const io::LabelImage &img, std::uint32_t a, std::uint32_t b) {
+double pixel_set_distance(const io::LabelImage& img, std::uint32_t a, std::uint32_t b) {
   std::vector<std::pair<int, int>> pa, pb;
   for (int y = 0; y < img.ny; ++y)
     for (int x = 0; x < img.nx; ++x) {
@@ -64,8 +63,8 @@ double pixel_set_distance(const io::LabelImage &img, std::uint32_t a, std::uint3
       if (img.at(x, y) == b) pb.emplace_back(x, y);
     }
   double best = 1e300;
-  for (const auto &p : pa)
-    for (const auto &q : pb) {
+  for (const auto& p : pa)
+    for (const auto& q : pb) {
       const double dx = std::max(0, std::abs(p.first - q.first) - 1);
       const double dy = std::max(0, std::abs(p.second - q.second) - 1);
       best = std::min(best, std::hypot(dx, dy));
@@ -83,13 +82,12 @@ TEST(SlantedGaps, GapIsBridgedAtEveryAngle) {
       const RotatedTiling t = rotated_tiling(160, 22, gap, deg * kDeg);
       const io::Frame frame = io::frame_from_labels(t.image, {}, 0, "rotated tiling");
       std::map<std::uint32_t, std::size_t> index;
-      for (std::size_t k = 0; k < frame.cells.size(); ++k)
-        index[std::uint32_t(frame.cells[k].label)] = k;
+      for (std::size_t k = 0; k < frame.cells.size(); ++k) index[std::uint32_t(frame.cells[k].label)] = k;
       // Cells fully inside the image: none of their pixels on the image edge.
       std::set<std::uint32_t> cut;
       for (int k = 0; k < t.image.nx; ++k)
-        for (std::uint32_t l : {t.image.at(k, 0), t.image.at(k, t.image.ny - 1), t.image.at(0, k),
-                                t.image.at(t.image.nx - 1, k)})
+        for (std::uint32_t l :
+             {t.image.at(k, 0), t.image.at(k, t.image.ny - 1), t.image.at(0, k), t.image.at(t.image.nx - 1, k)})
           cut.insert(l);
       auto whole = [&](std::uint32_t l) { return cut.count(l) == 0; };
       // The gaps as built: the Euclidean distance between the pixel squares of
@@ -101,8 +99,8 @@ TEST(SlantedGaps, GapIsBridgedAtEveryAngle) {
       };
       std::vector<Pair> pairs;
       double gmin = 1e300, gmax = 0;
-      for (const auto &[la, ija] : t.cell)
-        for (const auto &[lb, ijb] : t.cell) {
+      for (const auto& [la, ija] : t.cell)
+        for (const auto& [lb, ijb] : t.cell) {
           if (la >= lb || !whole(la) || !whole(lb)) continue;
           const int d = std::abs(ija.first - ijb.first) + std::abs(ija.second - ijb.second);
           Pair p{la, lb, d == 1, 0};
@@ -112,8 +110,7 @@ TEST(SlantedGaps, GapIsBridgedAtEveryAngle) {
           }
           pairs.push_back(p);
         }
-      ASSERT_GE(std::count_if(pairs.begin(), pairs.end(), [](const Pair &p) { return p.adjacent; }),
-                12);
+      ASSERT_GE(std::count_if(pairs.begin(), pairs.end(), [](const Pair& p) { return p.adjacent; }), 12);
       // The construction: gaps of g up to the pixel lattice, in every
       // direction.
       EXPECT_GE(gmin, gap - 1e-12);
@@ -124,17 +121,16 @@ TEST(SlantedGaps, GapIsBridgedAtEveryAngle) {
         o.topology.max_gap = max_gap;
         return analysis::analyze_frame(frame, o).topology.neighbours;
       };
-      auto is_nb = [&](const std::vector<std::vector<int>> &nb, const Pair &p) {
-        const auto &v = nb[index.at(p.a)];
+      auto is_nb = [&](const std::vector<std::vector<int>>& nb, const Pair& p) {
+        const auto& v = nb[index.at(p.a)];
         return std::binary_search(v.begin(), v.end(), int(index.at(p.b)));
       };
       // At --max-gap = the widest gap: every adjacent pair, and no other pair.
       const auto wide = neighbours(gmax);
-      for (const Pair &p : pairs)
-        EXPECT_EQ(is_nb(wide, p), p.adjacent) << p.a << " and " << p.b << ", gap " << p.gap;
+      for (const Pair& p : pairs) EXPECT_EQ(is_nb(wide, p), p.adjacent) << p.a << " and " << p.b << ", gap " << p.gap;
       // A pixel below the narrowest gap: no two cells are neighbours.
       const auto narrow = neighbours(gmin - 1);
-      for (const auto &nb : narrow) EXPECT_TRUE(nb.empty());
+      for (const auto& nb : narrow) EXPECT_TRUE(nb.empty());
     }
   }
 }

@@ -20,9 +20,9 @@ using namespace cellfield;
 namespace {
 
 // `pages` copies of a 4 x 3 square grid (16-bit), `description` on page 0.
-void write_stack(const std::string &path, int pages, const std::string &description) {
+void write_stack(const std::string& path, int pages, const std::string& description) {
   const io::LabelImage img = synth::square_grid(4, 3, 8, 1);
-  TIFF *t = TIFFOpen(path.c_str(), "w");
+  TIFF* t = TIFFOpen(path.c_str(), "w");
   ASSERT_NE(t, nullptr);
   for (int p = 0; p < pages; ++p) {
     TIFFSetField(t, TIFFTAG_IMAGEWIDTH, std::uint32_t(img.nx));
@@ -33,16 +33,14 @@ void write_stack(const std::string &path, int pages, const std::string &descript
     TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
     TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
     TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, std::uint32_t(img.ny));
-    if (p == 0 && !description.empty())
-      TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description.c_str());
+    if (p == 0 && !description.empty()) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description.c_str());
     if (pages > 1) {
       TIFFSetField(t, TIFFTAG_SUBFILETYPE, FILETYPE_PAGE);
       TIFFSetField(t, TIFFTAG_PAGENUMBER, std::uint16_t(p), std::uint16_t(pages));
     }
     std::vector<std::uint16_t> row(std::size_t(img.nx));
     for (int y = 0; y < img.ny; ++y) {
-      for (int x = 0; x < img.nx; ++x)
-        row[std::size_t(x)] = std::uint16_t(img.at(x, y) ? img.at(x, y) + p : 0);
+      for (int x = 0; x < img.nx; ++x) row[std::size_t(x)] = std::uint16_t(img.at(x, y) ? img.at(x, y) + p : 0);
       TIFFWriteScanline(t, row.data(), std::uint32_t(y), 0);
     }
     TIFFWriteDirectory(t);
@@ -50,7 +48,7 @@ void write_stack(const std::string &path, int pages, const std::string &descript
   TIFFClose(t);
 }
 
-std::string imagej(const std::string &axes) {
+std::string imagej(const std::string& axes) {
   return "ImageJ=1.54f\nimages=6\n" + axes + "\nhyperstack=true\nunit=micron\nloop=false\n";
 }
 
@@ -64,10 +62,10 @@ std::string ome(int c, int z, int t) {
          "\" PhysicalSizeX=\"0.65\"></Pixels></Image></OME>";
 }
 
-std::string error_of(const std::string &path) {
+std::string error_of(const std::string& path) {
   try {
     io::LabelStack s(path);
-  } catch (const InputError &e) {
+  } catch (const InputError& e) {
     return e.what();
   }
   return "";
@@ -103,8 +101,7 @@ TEST(TiffAxes, ImageJTimeSeriesIsFrames) {
             4);  // labels shifted by the page index
   // Metadata that contradict the page count are refused.
   write_stack(tmp.file("short.tif"), 3, imagej("frames=4"));
-  EXPECT_NE(error_of(tmp.file("short.tif")).find("4 time points but the file has 3 pages"),
-            std::string::npos);
+  EXPECT_NE(error_of(tmp.file("short.tif")).find("4 time points but the file has 3 pages"), std::string::npos);
 }
 
 TEST(TiffAxes, OmeZStackIsRefusedAndTimeSeriesRead) {
@@ -122,7 +119,7 @@ TEST(TiffAxes, NoMetadataPagesAreFrames) {
   synth::TempDir tmp;
   write_stack(tmp.file("plain.tif"), 3, "");
   write_stack(tmp.file("other.tif"), 3, "acquired with a microscope");
-  for (const char *f : {"plain.tif", "other.tif"}) {
+  for (const char* f : {"plain.tif", "other.tif"}) {
     io::LabelStack s(tmp.file(f));
     EXPECT_EQ(s.info().n_frames, 3) << f;
     EXPECT_EQ(s.info().axes, "") << f;

@@ -18,9 +18,9 @@ using namespace cellfield;
 namespace {
 
 using Result = test::CliResult;
-Result run(const std::string &args) { return test::run_cli(args); }
+Result run(const std::string& args) { return test::run_cli(args); }
 
-std::vector<std::string> lines(const std::string &path) {
+std::vector<std::string> lines(const std::string& path) {
   std::ifstream f(path);
   std::vector<std::string> v;
   for (std::string l; std::getline(f, l);) v.push_back(l);
@@ -33,13 +33,11 @@ TEST(Units, PixelSizeAndFrameIntervalWithUnits) {
   synth::TempDir tmp;
   const io::LabelImage img = synth::square_grid(3, 3, 10, 0, 0);
   io::write_label_tiff(tmp.file("movie.tif"), {img, img});
-  const Result plain =
-      run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("plain") +
-          " --no-figures --pixel-size 0.65 --frame-interval 10");
+  const Result plain = run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("plain") +
+                           " --no-figures --pixel-size 0.65 --frame-interval 10");
   ASSERT_EQ(plain.code, 0) << plain.output;
-  const Result units =
-      run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("units") +
-          " --no-figures --pixel-size 0.65um --frame-interval 10min");
+  const Result units = run("analyze cells " + tmp.file("movie.tif") + " --out " + tmp.file("units") +
+                           " --no-figures --pixel-size 0.65um --frame-interval 10min");
   ASSERT_EQ(units.code, 0) << units.output;
   // Same tables, same column names, same numbers.
   EXPECT_EQ(lines(tmp.file("plain/cells.csv")), lines(tmp.file("units/cells.csv")));
@@ -70,12 +68,10 @@ TEST(Units, PixelSizeAndFrameIntervalWithUnits) {
 TEST(Units, BadValuesRefused) {
   synth::TempDir tmp;
   io::write_label_tiff(tmp.file("a.tif"), {synth::square_grid(2, 2, 6, 0)});
-  const std::string base =
-      "analyze cells " + tmp.file("a.tif") + " --out " + tmp.file("o") + " --no-figures ";
+  const std::string base = "analyze cells " + tmp.file("a.tif") + " --out " + tmp.file("o") + " --no-figures ";
   Result r = run(base + "--pixel-size 0.65furlong");
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("--pixel-size '0.65furlong': unknown unit 'furlong'"), std::string::npos)
-      << r.output;
+  EXPECT_NE(r.output.find("--pixel-size '0.65furlong': unknown unit 'furlong'"), std::string::npos) << r.output;
   r = run(base + "--frame-interval -3min");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("must be a positive number"), std::string::npos) << r.output;

@@ -14,8 +14,8 @@ namespace cellfield::test {
 // scheme) start from it, with the conserved model as written (physics.Ar = 0);
 // the implicit scheme's tests set numerics.scheme, the area tests physics.Ar.
 inline io::Params small_params(std::vector<std::string> set) {
-  std::vector<std::string> base = {"domain.lx=12", "domain.ly=12", "numerics.patch_size=64",
-                                   "init.relax_time=0", "run.t_end=1", "numerics.scheme=\"stabilized\"",
+  std::vector<std::string> base = {"domain.lx=12",      "domain.ly=12", "numerics.patch_size=64",
+                                   "init.relax_time=0", "run.t_end=1",  "numerics.scheme=\"stabilized\"",
                                    "physics.Ar=0"};
   base.insert(base.end(), set.begin(), set.end());
   return io::load_params(solver::solver_parameters(), "", base);

@@ -13,8 +13,8 @@ namespace {
 // Three overlapping cells, one straddling the periodic boundary, with random
 // values in (-0.95, 0.95) on top of their discs.
 solver::Simulation random_state(const std::string& interaction, double Ar = 0.0) {
-  auto p = test::small_params({"init.n_cells=3", "numerics.interaction=\"" + interaction + "\"",
-                               "physics.Ar=" + std::to_string(Ar)});
+  auto p = test::small_params(
+      {"init.n_cells=3", "numerics.interaction=\"" + interaction + "\"", "physics.Ar=" + std::to_string(Ar)});
   auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
   std::mt19937_64 gen(42);
   std::uniform_real_distribution<double> u(-0.95, 0.95);

@@ -95,8 +95,7 @@ namespace {
 // D_r = 0, facing directions) for 1.5 time units; returns the final centre
 // distance and the largest overlap int phit_0 phit_1.
 std::pair<double, double> head_on(const std::vector<std::string>& set) {
-  std::vector<std::string> all = {"init.n_cells=2", "init.radius=2.8", "random.D_r=0", "domain.lx=24",
-                                  "domain.ly=12"};
+  std::vector<std::string> all = {"init.n_cells=2", "init.radius=2.8", "random.D_r=0", "domain.lx=24", "domain.ly=12"};
   all.insert(all.end(), set.begin(), set.end());
   auto p = test::small_params(all);
   solver::Simulation sim(p, test::discs(p, {{9.0, 6.0, 2.8}, {15.0, 6.0, 2.8}}));

@@ -22,8 +22,8 @@ io::Params implicit_params(std::vector<std::string> set) {
 // 24 x 12 box with 80-point patches; the closest centre distance sampled every
 // 0.05 over 1.5 time units.
 double head_on_distance(std::vector<std::string> set) {
-  set.insert(set.end(), {"domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2",
-                         "init.radius=2.8", "physics.v0=2.4", "random.D_r=0", "run.t_end=1.5"});
+  set.insert(set.end(), {"domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2", "init.radius=2.8",
+                         "physics.v0=2.4", "random.D_r=0", "run.t_end=1.5"});
   auto p = test::small_params(set);
   auto cells = test::discs(p, {{9.0, 6.0, 2.8}, {15.0, 6.0, 2.8}});
   cells[0].theta = 0.0;
@@ -41,8 +41,8 @@ double head_on_distance(std::vector<std::string> set) {
 
 TEST(Implicit, ConservesEachCellsIntegralExactly) {
   for (const std::string model : {"random", "polar"}) {
-    auto p = implicit_params({"init.n_cells=3", "physics.v0=2.4", "model.name=\"" + model + "\"",
-                              "polar.init_magnitude=1"});
+    auto p =
+        implicit_params({"init.n_cells=3", "physics.v0=2.4", "model.name=\"" + model + "\"", "polar.init_magnitude=1"});
     solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
     std::vector<double> m0;
     for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
@@ -135,11 +135,11 @@ TEST(Implicit, LandsExactlyOnRequestedTimesAndControlsTheStep) {
   }
   const auto st = sim.step_stats();
   EXPECT_GT(st.steps, 0);
-  EXPECT_LE(st.tau_max, 0.05 * (1 + 1e-12));   // never above numerics.tau
-  EXPECT_LE(st.tau_min, 1e-3 * (1 + 1e-12));   // started at numerics.tau_start
+  EXPECT_LE(st.tau_max, 0.05 * (1 + 1e-12));  // never above numerics.tau
+  EXPECT_LE(st.tau_min, 1e-3 * (1 + 1e-12));  // started at numerics.tau_start
   // A tighter tolerance takes more, smaller steps over the same interval.
-  auto pt = implicit_params({"init.n_cells=2", "init.radius=2.6", "physics.v0=2.4", "numerics.tau=0.05", "numerics.error_tol=0.003",
-                             "numerics.iteration_tol=3e-5"});
+  auto pt = implicit_params({"init.n_cells=2", "init.radius=2.6", "physics.v0=2.4", "numerics.tau=0.05",
+                             "numerics.error_tol=0.003", "numerics.iteration_tol=3e-5"});
   solver::Simulation st2(pt, test::discs(pt, {{3.5, 6.0, 2.6}, {8.5, 6.0, 2.6}}));
   st2.advance_to(1.0);
   EXPECT_GT(st2.step_stats().steps, 1.5 * st.steps);
@@ -209,8 +209,9 @@ TEST(Implicit, RandomNoiseIsAFunctionOfTimeNotOfTheSteps) {
   // The per-step option draws one increment per step: another step sequence, another path.
   std::vector<double> per_step;
   for (const char* tau : {"numerics.tau=0.004", "numerics.tau=0.002"}) {
-    auto p = test::small_params({"numerics.scheme=\"implicit\"", "numerics.adaptive=false", tau, "init.n_cells=1", "init.radius=2.6",
-                                 "physics.v0=1", "random.D_r=1", "run.seed=7", "random.noise=\"per-step\""});
+    auto p = test::small_params({"numerics.scheme=\"implicit\"", "numerics.adaptive=false", tau, "init.n_cells=1",
+                                 "init.radius=2.6", "physics.v0=1", "random.D_r=1", "run.seed=7",
+                                 "random.noise=\"per-step\""});
     auto cells = test::discs(p, {{6.0, 6.0, 2.6}});
     cells[0].theta = 0.0;
     solver::Simulation sim(p, cells);

@@ -111,7 +111,8 @@ TEST(LevelSets, CompactRoundTripWithinTheStatedPrecision) {
         max_err_phi = std::max(max_err_phi, e);
         // Where phi departs from the far field by more than the tolerance
         // (and half a quantum) the value is stored: within half a quantum.
-        if (std::abs(pa[j] - far) > tol + q / 2) EXPECT_LE(e, q / 2 + 1e-7) << "k " << k << " cell " << i << " point " << j;
+        if (std::abs(pa[j] - far) > tol + q / 2)
+          EXPECT_LE(e, q / 2 + 1e-7) << "k " << k << " cell " << i << " point " << j;
         // Everywhere else it is the far-field value: within the tolerance.
         EXPECT_LE(e, tol + q / 2 + 1e-7) << "k " << k << " cell " << i << " point " << j;
       }
@@ -121,7 +122,8 @@ TEST(LevelSets, CompactRoundTripWithinTheStatedPrecision) {
         // Inside the box: half the field's quantum (2^-14, or 2^-13 for |Py| up to 3).
         const double qf = (i == 2 && std::string(fld) == "Py") ? 2 * q : q;
         for (std::size_t j = 0; j < fa.size(); ++j)
-          if (std::abs(pa[j] - far) > tol + q / 2) EXPECT_LE(std::abs(double(fb[j]) - fa[j]), qf / 2 + 1e-7) << fld << " " << j;
+          if (std::abs(pa[j] - far) > tol + q / 2)
+            EXPECT_LE(std::abs(double(fb[j]) - fa[j]), qf / 2 + 1e-7) << fld << " " << j;
       }
     }
   }
@@ -212,8 +214,10 @@ TEST(LevelSets, ReembedKeepsValuesAndPadsWithTheFarField) {
     for (int a = 0; a < kL + 16; ++a) {
       const bool old = a >= 8 && a < kL + 8 && b >= 8 && b < kL + 8;
       const float v = big.phi[std::size_t(b) * (kL + 16) + a];
-      if (old) EXPECT_EQ(v, c.phi[std::size_t(b - 8) * kL + a - 8]);
-      else EXPECT_EQ(v, float(far));
+      if (old)
+        EXPECT_EQ(v, c.phi[std::size_t(b - 8) * kL + a - 8]);
+      else
+        EXPECT_EQ(v, float(far));
     }
   const auto back = io::reembed_cell(big, kL);
   EXPECT_EQ(back.phi, c.phi);

@@ -82,8 +82,7 @@ TEST(Params, DeepNestingRefusedBeforeParsing) {
   EXPECT_NE(m.find("cfg.toml"), std::string::npos) << m;
   EXPECT_NE(m.find("line 2"), std::string::npos) << m;
   EXPECT_NE(m.find("nested deeper than 64 levels"), std::string::npos) << m;
-  EXPECT_NE(message_of("physics.Ca = {a = " + std::string(65, '[') + "]}\n").find("nested deeper"),
-            std::string::npos);
+  EXPECT_NE(message_of("physics.Ca = {a = " + std::string(65, '[') + "]}\n").find("nested deeper"), std::string::npos);
   // 64 levels reach toml11 (and are refused as the wrong type).
   m = message_of("physics.Ca = " + std::string(64, '[') + "1" + std::string(64, ']') + "\n");
   EXPECT_EQ(m.find("nested deeper"), std::string::npos) << m;
@@ -92,8 +91,8 @@ TEST(Params, DeepNestingRefusedBeforeParsing) {
   const std::string b(100, '[');
   const auto p = io::parse_params(registry(), "# " + b + "\n[physics] # {{{" + b + "\nCa = 0.5\n", "cfg.toml");
   EXPECT_DOUBLE_EQ(p.real("physics.Ca"), 0.5);
-  for (const std::string& str : {"'" + b + "'", "\"\\\"" + b + "\"", "\"\"\"" + b + "\"\"\"\"\"",
-                                 "\'\'\'" + b + "\'\'\'\'"}) {
+  for (const std::string& str :
+       {"'" + b + "'", "\"\\\"" + b + "\"", "\"\"\"" + b + "\"\"\"\"\"", "\'\'\'" + b + "\'\'\'\'"}) {
     m = message_of("physics.x = " + str + "\n");
     EXPECT_NE(m.find("unknown key"), std::string::npos) << str << ": " << m;
   }
@@ -107,8 +106,7 @@ TEST(Params, DeepNestingRefusedBeforeParsing) {
 // fuzz_params). No setting takes an array: empty ones are refused before
 // parsing, also with blanks and comments inside; "[]" in a string is text.
 TEST(Params, EmptyArrayRefusedBeforeParsing) {
-  for (const std::string& toml : {std::string("a = []\na.b = 1\n"),
-                                  std::string("[x]\na = [ # c\n ]\n[x.a.b]\nc = 1\n"),
+  for (const std::string& toml : {std::string("a = []\na.b = 1\n"), std::string("[x]\na = [ # c\n ]\n[x.a.b]\nc = 1\n"),
                                   std::string("physics.Ca = [\t]\n")}) {
     const auto m = message_of(toml);
     EXPECT_NE(m.find("cfg.toml"), std::string::npos) << toml << ": " << m;

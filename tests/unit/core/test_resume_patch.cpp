@@ -15,8 +15,14 @@ namespace {
 // Implicit scheme (phi_prev, phi_prev2 in the checkpoint), polar model (two
 // fields and their history), 4 active cells.
 std::vector<std::string> base(int L) {
-  return {"domain.lx=16", "domain.ly=16", "init.n_cells=4", "init.packing=0.5", "numerics.scheme=\"implicit\"",
-          "model.name=\"polar\"", "physics.v0=1.0", "numerics.patch_size=" + std::to_string(L)};
+  return {"domain.lx=16",
+          "domain.ly=16",
+          "init.n_cells=4",
+          "init.packing=0.5",
+          "numerics.scheme=\"implicit\"",
+          "model.name=\"polar\"",
+          "physics.v0=1.0",
+          "numerics.patch_size=" + std::to_string(L)};
 }
 // Sum over a cell's patch of (v - far) h^2 for each of the n cells.
 std::vector<double> integrals(const std::vector<double>& v, int n, int L, double h) {
@@ -92,8 +98,8 @@ TEST(ResumePatch, SmallerPatchRefusedUnlessEveryCellFits) {
   // points across at h = 0.15 with the interface): 26 points cannot hold them
   // (the configuration check passes for the discs of radius 1 given here).
   solver::Simulation tiny(test::small_params({"domain.lx=16", "domain.ly=16", "init.n_cells=4", "init.radius=1.0",
-                                              "numerics.scheme=\"implicit\"", "model.name=\"polar\"",
-                                              "physics.v0=1.0", "numerics.patch_size=26"}));
+                                              "numerics.scheme=\"implicit\"", "model.name=\"polar\"", "physics.v0=1.0",
+                                              "numerics.patch_size=26"}));
   try {
     tiny.restore(cp);
     FAIL() << "a patch too small for the cells was accepted";

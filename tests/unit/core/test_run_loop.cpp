@@ -14,24 +14,19 @@
 using namespace cellfield;
 
 TEST(Run, RelaxationInStepsIsBitwiseTheSame) {
-  const auto p = test::small_params(
-      {"domain.lx=24", "domain.ly=24", "init.n_cells=12", "init.packing=0.8"});
+  const auto p = test::small_params({"domain.lx=24", "domain.ly=24", "init.n_cells=12", "init.packing=0.8"});
   solver::Simulation whole(p), steps(p);
   const double tau = whole.config().tau;
   whole.relax(40 * tau);
-  for (int k = 0; k < 40; ++k)
-    steps.relax(tau);
+  for (int k = 0; k < 40; ++k) steps.relax(tau);
   ASSERT_EQ(whole.n_cells(), steps.n_cells());
   for (int i = 0; i < whole.n_cells(); ++i) {
-    const auto &a = whole.cells()[i].patch;
-    const auto &b = steps.cells()[i].patch;
+    const auto& a = whole.cells()[i].patch;
+    const auto& b = steps.cells()[i].patch;
     EXPECT_EQ(a.placement().ox, b.placement().ox);
     EXPECT_EQ(a.placement().oy, b.placement().oy);
     ASSERT_EQ(a.phi.size(), b.phi.size());
-    EXPECT_EQ(
-        std::memcmp(a.phi.data(), b.phi.data(), sizeof(double) * a.phi.size()),
-        0)
-        << "cell " << i;
+    EXPECT_EQ(std::memcmp(a.phi.data(), b.phi.data(), sizeof(double) * a.phi.size()), 0) << "cell " << i;
   }
 }
 
@@ -45,8 +40,7 @@ TEST(MemoryEstimate, CountsThePerCellArraysOfEachModelAndScheme) {
   const auto r = bytes({"init.n_cells=4"});
   EXPECT_DOUBLE_EQ(r.per_cell_bytes, 4 * L2 * 8 * solver::kPerCellArrays);
   EXPECT_DOUBLE_EQ(r.grid_bytes,
-                   80.0 * 80.0 * 8 *
-                       2); // 12 / 0.15 = 80 points a side, w and B sums
+                   80.0 * 80.0 * 8 * 2);  // 12 / 0.15 = 80 points a side, w and B sums
   // Twice the cells, twice the per-cell part; the grid part stays.
   const auto r8 = bytes({"init.n_cells=8"});
   EXPECT_DOUBLE_EQ(r8.per_cell_bytes, 2 * r.per_cell_bytes);
@@ -56,19 +50,15 @@ TEST(MemoryEstimate, CountsThePerCellArraysOfEachModelAndScheme) {
   EXPECT_GE(pol.per_cell_bytes, 4 * L2 * 8 * (solver::kPerCellArrays + 4));
   // Linearized scheme: w'' on top.
   const auto lin = bytes({"init.n_cells=4", "numerics.scheme=linearized"});
-  EXPECT_DOUBLE_EQ(lin.per_cell_bytes,
-                   4 * L2 * 8 * (solver::kPerCellArrays + 1));
+  EXPECT_DOUBLE_EQ(lin.per_cell_bytes, 4 * L2 * 8 * (solver::kPerCellArrays + 1));
 }
 
 TEST(MemoryEstimate, SizesParseAndPrint) {
-  EXPECT_DOUBLE_EQ(solver::parse_memory_size("8G", "--max-memory"),
-                   8.0 * (1 << 30));
-  EXPECT_DOUBLE_EQ(solver::parse_memory_size("512MiB", "--max-memory"),
-                   512.0 * (1 << 20));
-  EXPECT_DOUBLE_EQ(solver::parse_memory_size("2.5g", "--max-memory"),
-                   2.5 * (1 << 30));
+  EXPECT_DOUBLE_EQ(solver::parse_memory_size("8G", "--max-memory"), 8.0 * (1 << 30));
+  EXPECT_DOUBLE_EQ(solver::parse_memory_size("512MiB", "--max-memory"), 512.0 * (1 << 20));
+  EXPECT_DOUBLE_EQ(solver::parse_memory_size("2.5g", "--max-memory"), 2.5 * (1 << 30));
   EXPECT_DOUBLE_EQ(solver::parse_memory_size("1e9", "--max-memory"), 1e9);
-  for (const char *bad : {"", "G", "-1G", "8X", "nan", "0"})
+  for (const char* bad : {"", "G", "-1G", "8X", "nan", "0"})
     EXPECT_THROW(solver::parse_memory_size(bad, "--max-memory"), Error) << bad;
   EXPECT_EQ(solver::format_bytes(1536.0 * (1 << 20)), "1.5 GiB");
   EXPECT_EQ(solver::format_bytes(320.0 * (1 << 20)), "320 MiB");

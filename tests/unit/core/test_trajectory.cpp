@@ -45,7 +45,9 @@ io::Params params() {
   r.real("physics.Ca", 0.018, 0, 1, "1", "capillary number");
   return io::parse_params(r, "", "test");
 }
-std::string tmp(const std::string& name) { return (fs::temp_directory_path() / (std::to_string(getpid()) + "_" + name)).string(); }
+std::string tmp(const std::string& name) {
+  return (fs::temp_directory_path() / (std::to_string(getpid()) + "_" + name)).string();
+}
 }  // namespace
 
 TEST(Trajectory, RoundTripEveryField) {
@@ -225,7 +227,7 @@ TEST(PhaseMaps, SumAndLabelOfOverlappingAndWrappedCells) {
   EXPECT_DOUBLE_EQ(m.phi_sum[at(6, 1)], 1.0);
   EXPECT_EQ(m.label[at(6, 1)], 4);
   EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 1)], 0.75 + 0.875);  // wrapped cell a, and b
-  EXPECT_EQ(m.label[at(0, 1)], 9);                       // b's phit 0.875 beats a's 0.75
+  EXPECT_EQ(m.label[at(0, 1)], 9);                      // b's phit 0.875 beats a's 0.75
   EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 2)], 0.75);
   EXPECT_EQ(m.label[at(0, 2)], 4);
   EXPECT_DOUBLE_EQ(m.phi_sum[at(1, 1)], 0.0);

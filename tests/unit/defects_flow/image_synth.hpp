@@ -20,8 +20,7 @@ namespace cellfield::synth {
 // Frames held in memory.
 class VectorGreySource final : public io::GreySource {
  public:
-  VectorGreySource(std::vector<io::GreyImage> frames, double h = 1, double dt = 1,
-                   std::string name = "image")
+  VectorGreySource(std::vector<io::GreyImage> frames, double h = 1, double dt = 1, std::string name = "image")
       : frames_(std::move(frames)), h_(h), dt_(dt), name_(std::move(name)) {}
   int n_frames() const override { return int(frames_.size()); }
   io::GreyImage read(int k) const override { return frames_.at(std::size_t(k)); }
@@ -62,8 +61,7 @@ inline io::GreyImage streak_image(int nx, int ny, const std::function<double(dou
     const int i = std::min(int(x), nx - 2), j = std::min(int(y), ny - 2);
     const double u = x - i, v = y - j;
     auto at = [&](int a, int b) { return noise[std::size_t(b) * nx + a]; };
-    return (1 - v) * ((1 - u) * at(i, j) + u * at(i + 1, j)) +
-           v * ((1 - u) * at(i, j + 1) + u * at(i + 1, j + 1));
+    return (1 - v) * ((1 - u) * at(i, j) + u * at(i + 1, j)) + v * ((1 - u) * at(i, j + 1) + u * at(i + 1, j + 1));
   };
   const double step = 0.5;
   const int n_steps = int(std::lround(half_length / step));
@@ -99,8 +97,7 @@ inline io::GreyImage outline_image(const io::LabelImage& labels) {
     if (l == 0) return 0.0;
     const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
     for (const auto& q : nb)
-      if (q[0] >= 0 && q[1] >= 0 && q[0] < nx && q[1] < ny && labels.at(q[0], q[1]) != l)
-        return 1.0;
+      if (q[0] >= 0 && q[1] >= 0 && q[0] < nx && q[1] < ny && labels.at(q[0], q[1]) != l) return 1.0;
     return 0.0;
   });
 }
@@ -113,9 +110,8 @@ struct SparseTissue {
 // Ellipses (semi-axes a, b pixels) on a hexagonal lattice of spacing `d`, long
 // axes along theta of `put`; cells whose centre lies outside [x_lo, x_hi) are
 // left out (an empty region).
-inline SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
-                                  const std::vector<PointDefect>& put, double x_lo = -1e9,
-                                  double x_hi = 1e9) {
+inline SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b, const std::vector<PointDefect>& put,
+                                  double x_lo = -1e9, double x_hi = 1e9) {
   SparseTissue t;
   t.image.nx = nx;
   t.image.ny = ny;
@@ -133,8 +129,7 @@ inline SparseTissue sparse_tissue(int nx, int ny, double d, double a, double b,
         const double dx = x - s[0], dy = y - s[1];
         const double u = dx * std::cos(th) + dy * std::sin(th);
         const double v = -dx * std::sin(th) + dy * std::cos(th);
-        if ((u / a) * (u / a) + (v / b) * (v / b) <= 1)
-          t.image.labels[std::size_t(y) * nx + x] = label;
+        if ((u / a) * (u / a) + (v / b) * (v / b) <= 1) t.image.labels[std::size_t(y) * nx + x] = label;
       }
   }
   long n = 0;

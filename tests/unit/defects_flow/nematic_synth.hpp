@@ -23,8 +23,7 @@ inline double director_angle(const std::vector<PointDefect>& d, double c, double
   return t;
 }
 
-inline analysis::NematicField director_field(const io::Grid& g,
-                                             const std::function<double(double, double)>& theta,
+inline analysis::NematicField director_field(const io::Grid& g, const std::function<double(double, double)>& theta,
                                              analysis::Vec2 centre = {0, 0}) {
   analysis::NematicField nf;
   nf.grid = g;

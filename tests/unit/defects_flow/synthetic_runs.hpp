@@ -14,8 +14,7 @@ namespace cellfield::synth {
 
 // One cell: a tanh ellipse (semi-axes a, b, long axis at angle t) centred at
 // (x, y) in grid coordinates, on a patch of 2 half + 1 points.
-inline io::CellRecord ellipse_cell(int label, double x, double y, double t, double a, double b,
-                            int half, double h) {
+inline io::CellRecord ellipse_cell(int label, double x, double y, double t, double a, double b, int half, double h) {
   io::CellRecord cell;
   cell.label = label;
   const int cx = int(std::floor(x)), cy = int(std::floor(y));

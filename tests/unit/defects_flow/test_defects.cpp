@@ -33,9 +33,8 @@ double expected_axis(double charge, double c) {
   return a < 0 ? a + 2 * M_PI / 3 : a;
 }
 
-void expect_found(const std::vector<analysis::Defect>& found,
-                  const std::vector<synth::PointDefect>& put, double c, const io::Grid& g,
-                  const char* method) {
+void expect_found(const std::vector<analysis::Defect>& found, const std::vector<synth::PointDefect>& put, double c,
+                  const io::Grid& g, const char* method) {
   ASSERT_EQ(found.size(), put.size()) << method;
   for (std::size_t k = 0; k < put.size(); ++k) {
     const analysis::Defect* best = nullptr;
@@ -53,8 +52,7 @@ void expect_found(const std::vector<analysis::Defect>& found,
     const double want = expected_axis(put[k].charge, local_constant(put, c, k));
     const double period = put[k].charge > 0 ? 2 * M_PI : 2 * M_PI / 3;
     const double err = std::remainder(best->axis - want, period);
-    EXPECT_LT(std::abs(err), 3 * kDeg) << method << " defect " << k << " axis " << best->axis
-                                       << " expected " << want;
+    EXPECT_LT(std::abs(err), 3 * kDeg) << method << " defect " << k << " axis " << best->axis << " expected " << want;
   }
 }
 
@@ -67,8 +65,7 @@ TEST(Defects, PlusAndMinusHalfInABoundedField) {
   const double head = 0.6;
   // Choose c so that the +1/2 head is at `head`: pi + 2 c_0 = head.
   const double c = (head - M_PI) / 2 - (local_constant(put, 0, 0));
-  const auto nf =
-      synth::director_field(g, [&](double x, double y) { return synth::director_angle(put, c, x, y); });
+  const auto nf = synth::director_field(g, [&](double x, double y) { return synth::director_angle(put, c, x, y); });
   for (DefectMethod m : {DefectMethod::degenerate, DefectMethod::winding}) {
     const auto found = analysis::find_defects(nf, m);
     expect_found(found, put, c, g, m == DefectMethod::degenerate ? "degenerate" : "winding");
@@ -89,8 +86,7 @@ TEST(Defects, HeadDirectionOfALoneDefectForManyRotations) {
   for (double head : {-3.0, -2.0, -0.7, 0.0, 0.4, 1.57, 2.9}) {
     std::vector<synth::PointDefect> put{{15.2, 16.9, 0.5}};
     const double c = (head - M_PI) / 2;
-    const auto nf = synth::director_field(
-        g, [&](double x, double y) { return synth::director_angle(put, c, x, y); });
+    const auto nf = synth::director_field(g, [&](double x, double y) { return synth::director_angle(put, c, x, y); });
     const auto found = analysis::find_defects(nf, DefectMethod::degenerate);
     ASSERT_EQ(found.size(), 1u);
     EXPECT_NEAR(std::abs(synth::angle_diff(found[0].axis, head)), 0, 2 * kDeg) << head;
@@ -108,9 +104,8 @@ TEST(Defects, PairsAcrossThePeriodicBoundary) {
   const io::Grid g{80, 60, 1.0, true};
   // Pair straddling x = 0 (the -1/2 at unwrapped x = -3.6), and pair
   // straddling the corner.
-  for (const auto& put : std::vector<std::vector<synth::PointDefect>>{
-           {{2.4, 20.3, 0.5}, {-3.6, 27.7, -0.5}},
-           {{-2.2, -1.7, -0.5}, {3.3, 4.6, 0.5}}}) {
+  for (const auto& put : std::vector<std::vector<synth::PointDefect>>{{{2.4, 20.3, 0.5}, {-3.6, 27.7, -0.5}},
+                                                                      {{-2.2, -1.7, -0.5}, {3.3, 4.6, 0.5}}}) {
     analysis::Vec2 mid{0.5 * (put[0].x + put[1].x), 0.5 * (put[0].y + put[1].y)};
     const double c = 0.35;
     const auto nf = synth::director_field(

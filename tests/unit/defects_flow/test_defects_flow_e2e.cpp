@@ -62,8 +62,8 @@ TEST(DefectsFlowEndToEnd, DefectsOfAMovingPairThroughTheApp) {
   ASSERT_EQ(run_app("analyze defects " + run + " --out " + out + " --no-figures"), 0);
   EXPECT_EQ(first_line(out + "/defects.csv"), "frame,x,y,charge,axis,track");
   const auto s = read_json(out + "/summary.json");
-  for (const char* key : {"n_plus", "n_minus", "defect_density", "creation_rate",
-                          "mean_speed_plus", "mean_speed_minus"})
+  for (const char* key :
+       {"n_plus", "n_minus", "defect_density", "creation_rate", "mean_speed_plus", "mean_speed_minus"})
     ASSERT_TRUE(s.contains(key)) << key;
   EXPECT_EQ(s["n_plus"], kFrames);
   EXPECT_EQ(s["n_minus"], kFrames);
@@ -188,12 +188,10 @@ TEST(DefectsFlowEndToEnd, RigidRotationInAConfinementThroughTheApp) {
   }
   EXPECT_GT(rows, 10);
   // An explicit centre is used as given.
-  ASSERT_EQ(run_app("analyze confinement " + path + " --out " + out +
-                    " --no-figures --center 30,30"),
-            0);
+  ASSERT_EQ(run_app("analyze confinement " + path + " --out " + out + " --no-figures --center 30,30"), 0);
   EXPECT_NEAR(read_json(out + "/summary.json")["centre"][0].get<double>(), 30.0, 1e-12);
   // A malformed centre is a usage error (exit 2) naming the option.
-  EXPECT_EQ(WEXITSTATUS(run_app("analyze confinement " + path + " --out " + out +
-                                " --no-figures --center 30 2>/dev/null")),
-            2);
+  EXPECT_EQ(
+      WEXITSTATUS(run_app("analyze confinement " + path + " --out " + out + " --no-figures --center 30 2>/dev/null")),
+      2);
 }

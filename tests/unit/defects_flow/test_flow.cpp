@@ -123,8 +123,8 @@ TEST(Strain, ExtensileAndContractileSignatureAtTheHead) {
   const double cst = (head - M_PI) / 2;
   // (A lone +1/2 needs a bounded grid: on a torus the charges sum to zero.)
   const io::Grid bounded{fg.nx, fg.ny, fg.h, false};
-  const auto nf = synth::director_field(
-      bounded, [&](double x, double y) { return synth::director_angle(put, cst, x, y); });
+  const auto nf =
+      synth::director_field(bounded, [&](double x, double y) { return synth::director_angle(put, cst, x, y); });
   const auto defects = analysis::find_defects(nf, analysis::DefectMethod::degenerate);
   ASSERT_EQ(defects.size(), 1u);
   ASSERT_NEAR(std::abs(synth::angle_diff(defects[0].axis, head)), 0, 0.05);
@@ -155,8 +155,7 @@ TEST(Strain, ExtensileAndContractileSignatureAtTheHead) {
     int n = 0;
     for (int j = 0; j < m.n; ++j)
       for (int i = 0; i < m.n; ++i)
-        if (std::abs(m.coord[std::size_t(i)]) < 0.5 && m.coord[std::size_t(j)] > 1 &&
-            m.coord[std::size_t(j)] < 3) {
+        if (std::abs(m.coord[std::size_t(i)]) < 0.5 && m.coord[std::size_t(j)] > 1 && m.coord[std::size_t(j)] < 3) {
           sum += m.eyy[std::size_t(j) * m.n + i];
           sxy += m.exy[std::size_t(j) * m.n + i];
           ++n;

@@ -46,13 +46,11 @@ void for_interior(int nx, int ny, int margin, F f) {
 TEST(StructureTensor, RampGivesTheOuterProductOfItsGradient) {
   const double h = 0.5, a = 0.7, b = -1.3;
   const int nx = 96, ny = 80;
-  const io::GreyImage img =
-      synth::grey_image(nx, ny, [&](double x, double y) { return a * x * h + b * y * h + 5; });
+  const io::GreyImage img = synth::grey_image(nx, ny, [&](double x, double y) { return a * x * h + b * y * h + 5; });
   const analysis::StructureTensor j = analysis::structure_tensor(img, h, 1.0 * h, 3.0 * h);
   double worst = 0;
   for_interior(nx, ny, 24, [&](int, int, std::size_t k) {
-    worst = std::max({worst, std::abs(j.jxx[k] - a * a), std::abs(j.jxy[k] - a * b),
-                      std::abs(j.jyy[k] - b * b)});
+    worst = std::max({worst, std::abs(j.jxx[k] - a * a), std::abs(j.jxy[k] - a * b), std::abs(j.jyy[k] - b * b)});
   });
   std::printf("ramp: largest error of J at interior points %.3g (|J| ~ %.3g)\n", worst, a * a + b * b);
   EXPECT_LT(worst, 1e-9 * (a * a + b * b));
@@ -68,8 +66,8 @@ TEST(StructureTensor, PlaneWaveGivesCoherenceOneAndTheDirectorAlongTheCrests) {
   const double h = 1, k = 2 * M_PI / 16;
   for (double alpha : {0.0, 0.3, 1.1, -0.7, M_PI / 2, 2.5}) {
     const double kx = k * std::cos(alpha), ky = k * std::sin(alpha);
-    const io::GreyImage img = synth::grey_image(
-        nx, ny, [&](double x, double y) { return std::cos(kx * x + ky * y + 0.4); });
+    const io::GreyImage img =
+        synth::grey_image(nx, ny, [&](double x, double y) { return std::cos(kx * x + ky * y + 0.4); });
     const analysis::StructureTensor j = analysis::structure_tensor(img, h, 1.0, 4.0);
     const analysis::NematicField nf = analysis::structure_tensor_field(j, 4.0, 0.0);
     const double expect = std::atan2(std::sin(ky * h), std::sin(kx * h)) + M_PI / 2;
@@ -79,8 +77,8 @@ TEST(StructureTensor, PlaneWaveGivesCoherenceOneAndTheDirectorAlongTheCrests) {
       worst_cont = std::max(worst_cont, std::abs(director_diff(nf.director(x, y), alpha + M_PI / 2)));
       worst_coh = std::max(worst_coh, std::abs(std::hypot(nf.s11[q], nf.s12[q]) - 1));
     });
-    std::printf("plane wave alpha %.2f: angle error %.3g (vs continuum %.3g), coherence error %.3g\n",
-                alpha, worst_angle, worst_cont, worst_coh);
+    std::printf("plane wave alpha %.2f: angle error %.3g (vs continuum %.3g), coherence error %.3g\n", alpha,
+                worst_angle, worst_cont, worst_coh);
     EXPECT_LT(worst_angle, 1e-9) << alpha;
     EXPECT_LT(worst_coh, 1e-9) << alpha;
     EXPECT_LT(worst_cont, 0.012) << alpha;
@@ -92,14 +90,11 @@ TEST(StructureTensor, PlaneWaveGivesCoherenceOneAndTheDirectorAlongTheCrests) {
 TEST(StructureTensor, CrossedWavesHaveNoCoherence) {
   const int nx = 128, ny = 128;
   const double k = 2 * M_PI / 8;
-  const io::GreyImage img = synth::grey_image(
-      nx, ny, [&](double x, double y) { return std::cos(k * x) + std::cos(k * y); });
-  const analysis::NematicField nf =
-      analysis::structure_tensor_field(analysis::structure_tensor(img, 1, 1, 6), 6, 0);
+  const io::GreyImage img =
+      synth::grey_image(nx, ny, [&](double x, double y) { return std::cos(k * x) + std::cos(k * y); });
+  const analysis::NematicField nf = analysis::structure_tensor_field(analysis::structure_tensor(img, 1, 1, 6), 6, 0);
   double worst = 0;
-  for_interior(nx, ny, 40, [&](int, int, std::size_t q) {
-    worst = std::max(worst, std::hypot(nf.s11[q], nf.s12[q]));
-  });
+  for_interior(nx, ny, 40, [&](int, int, std::size_t q) { worst = std::max(worst, std::hypot(nf.s11[q], nf.s12[q])); });
   std::printf("crossed waves: largest coherence %.3g\n", worst);
   EXPECT_LT(worst, 1e-8);
 }
@@ -111,8 +106,7 @@ TEST(StructureTensor, RefusesNonFinitePixels) {
     analysis::structure_tensor(img, 1, 1, 2, "'cells.tif'");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("'cells.tif': pixel value nan at row 3, column 5"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("'cells.tif': pixel value nan at row 3, column 5"), std::string::npos)
         << e.what();
   }
 }
@@ -121,12 +115,9 @@ TEST(StructureTensor, RefusesNonFinitePixels) {
 
 const synth::PointDefect kPlus{55, 64, 0.5}, kMinus{105, 64, -0.5};
 
-double pair_theta(double x, double y) {
-  return synth::director_angle({kPlus, kMinus}, 0.0, x, y);
-}
+double pair_theta(double x, double y) { return synth::director_angle({kPlus, kMinus}, 0.0, x, y); }
 
-void expect_pair(const analysis::DefectAnalysisResult& res, double pos_tol, double axis_tol,
-                 const std::string& what) {
+void expect_pair(const analysis::DefectAnalysisResult& res, double pos_tol, double axis_tol, const std::string& what) {
   ASSERT_EQ(res.defects.n_rows(), 2u) << what;
   for (std::size_t r = 0; r < 2; ++r) {
     const double q = res.defects.number(r, "charge");
@@ -136,10 +127,9 @@ void expect_pair(const analysis::DefectAnalysisResult& res, double pos_tol, doub
     // By the mirror symmetry about y = 64 the +1/2 head points along +x, to
     // the -1/2 (the director is perpendicular to the line between them), and
     // one -1/2 arm along +x (the director is radial there): both axes are 0.
-    const double axis_err = q > 0 ? std::abs(analysis::wrap_angle(axis))
-                                  : std::abs(std::remainder(axis, 2 * M_PI / 3));
-    std::printf("%s: charge %+.1f at (%.2f, %.2f), %.2f px from (%.0f, %.0f), axis %.3f (error %.3f)\n",
-                what.c_str(), q, x, y, std::hypot(x - p.x, y - p.y), p.x, p.y, axis, axis_err);
+    const double axis_err = q > 0 ? std::abs(analysis::wrap_angle(axis)) : std::abs(std::remainder(axis, 2 * M_PI / 3));
+    std::printf("%s: charge %+.1f at (%.2f, %.2f), %.2f px from (%.0f, %.0f), axis %.3f (error %.3f)\n", what.c_str(),
+                q, x, y, std::hypot(x - p.x, y - p.y), p.x, p.y, axis, axis_err);
     EXPECT_LT(std::hypot(x - p.x, y - p.y), pos_tol) << what << " charge " << q;
     EXPECT_LT(axis_err, axis_tol) << what << " charge " << q;
   }
@@ -165,8 +155,7 @@ TEST(ImageDefects, StreaksAlongADirectorGiveItsDefectsAndAxes) {
     long n = 0;
     for (std::size_t r = 0; r < d.n_rows(); ++r) {
       const double x = d.number(r, "x"), y = d.number(r, "y");
-      if (std::hypot(x - kPlus.x, y - kPlus.y) < 15 || std::hypot(x - kMinus.x, y - kMinus.y) < 15)
-        continue;
+      if (std::hypot(x - kPlus.x, y - kPlus.y) < 15 || std::hypot(x - kMinus.x, y - kMinus.y) < 15) continue;
       sum += std::abs(director_diff(d.number(r, "angle"), pair_theta(x, y)));
       ++n;
     }
@@ -184,8 +173,8 @@ TEST(ImageDefects, MovieIsTracked) {
       nx + shift * n, ny, [](double x, double y) { return pair_theta(x - 4, y); }, 6.0, 11u);
   std::vector<io::GreyImage> frames;
   for (int k = 0; k < n; ++k)
-    frames.push_back(synth::grey_image(
-        nx, ny, [&](double x, double y) { return wide.at(int(x) + shift * k, int(y)); }));
+    frames.push_back(
+        synth::grey_image(nx, ny, [&](double x, double y) { return wide.at(int(x) + shift * k, int(y)); }));
   synth::VectorGreySource src(frames, 1.0, 0.5);
   analysis::DefectAnalysisOptions opts;
   opts.image.method = analysis::OrientationMethod::structure_tensor;
@@ -214,8 +203,7 @@ io::GreyImage angle_map(double scale, double sign) {
 analysis::DefectAnalysisResult angle_defects(const io::GreyImage& map, analysis::AngleUnit unit,
                                              analysis::AngleDirection dir, double sigma,
                                              const io::GreyImage* weight = nullptr) {
-  synth::VectorGreySource src({map}), w(weight ? std::vector<io::GreyImage>{*weight}
-                                               : std::vector<io::GreyImage>{});
+  synth::VectorGreySource src({map}), w(weight ? std::vector<io::GreyImage>{*weight} : std::vector<io::GreyImage>{});
   analysis::DefectAnalysisOptions opts;
   opts.image.method = analysis::OrientationMethod::angle_map;
   opts.image.sigma = sigma;
@@ -229,11 +217,10 @@ TEST(AngleMap, DegreesAndRadiansGiveTheSameDefects) {
   using analysis::AngleUnit;
   for (double sigma : {0.0, 4.0}) {
     const auto rad = angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::clockwise, sigma);
-    const auto deg = angle_defects(angle_map(180 / M_PI, 1), AngleUnit::degrees,
-                                   AngleDirection::clockwise, sigma);
+    const auto deg = angle_defects(angle_map(180 / M_PI, 1), AngleUnit::degrees, AngleDirection::clockwise, sigma);
     // Counterclockwise angles are the negated ones.
-    const auto ccw = angle_defects(angle_map(180 / M_PI, -1), AngleUnit::degrees,
-                                   AngleDirection::counterclockwise, sigma);
+    const auto ccw =
+        angle_defects(angle_map(180 / M_PI, -1), AngleUnit::degrees, AngleDirection::counterclockwise, sigma);
     const std::string what = "angle map sigma " + std::to_string(sigma);
     expect_pair(rad, sigma > 0 ? 1.0 : 0.75, 0.05, what);
     for (const auto* other : {&deg, &ccw}) {
@@ -252,13 +239,10 @@ TEST(AngleMap, DegreesAndRadiansGiveTheSameDefects) {
 // the winding cross-check only; methods_unmatched 1).
 TEST(AngleMap, ZeroOnAGridLineIsFound) {
   const std::vector<synth::PointDefect> put{{40, 48, 0.5}, {90, 48, -0.5}};
-  const io::GreyImage map = synth::grey_image(130, 96, [&](double x, double y) {
-    return std::remainder(synth::director_angle(put, 0.0, x, y), M_PI);
-  });
-  const io::GreyImage w =
-      synth::grey_image(130, 96, [](double x, double) { return 1.0 + 0.5 * std::cos(0.05 * x); });
-  const auto res = angle_defects(map, analysis::AngleUnit::radians,
-                                 analysis::AngleDirection::clockwise, 3.0, &w);
+  const io::GreyImage map = synth::grey_image(
+      130, 96, [&](double x, double y) { return std::remainder(synth::director_angle(put, 0.0, x, y), M_PI); });
+  const io::GreyImage w = synth::grey_image(130, 96, [](double x, double) { return 1.0 + 0.5 * std::cos(0.05 * x); });
+  const auto res = angle_defects(map, analysis::AngleUnit::radians, analysis::AngleDirection::clockwise, 3.0, &w);
   ASSERT_EQ(res.defects.n_rows(), 2u);
   EXPECT_EQ(res.summary["methods_unmatched"], 0);
   EXPECT_NEAR(res.defects.number(1, "x"), 90, 1.0);  // the weight gradient moves it by 0.51
@@ -268,8 +252,8 @@ TEST(AngleMap, ZeroOnAGridLineIsFound) {
 TEST(AngleMap, WeightRestrictsTheSearch) {
   // Zero weight on the left third: the +1/2 at x = 55 is not measured there.
   const io::GreyImage w = synth::grey_image(160, 128, [](double x, double) { return x < 70 ? 0.0 : 2.5; });
-  const auto res = angle_defects(angle_map(1, 1), analysis::AngleUnit::radians,
-                                 analysis::AngleDirection::clockwise, 3.0, &w);
+  const auto res =
+      angle_defects(angle_map(1, 1), analysis::AngleUnit::radians, analysis::AngleDirection::clockwise, 3.0, &w);
   ASSERT_EQ(res.defects.n_rows(), 1u);
   EXPECT_EQ(res.defects.number(0, "charge"), -0.5);
   EXPECT_LT(std::hypot(res.defects.number(0, "x") - kMinus.x, res.defects.number(0, "y") - kMinus.y), 1.0);
@@ -289,23 +273,28 @@ TEST(AngleMap, RefusesBadInput) {
     return std::string("no error");
   };
   // Degrees read as radians.
-  EXPECT_NE(message([] { angle_defects(angle_map(180 / M_PI, 1), AngleUnit::radians, AngleDirection::clockwise, 2); })
-                .find("is the map in degrees?"),
+  EXPECT_NE(message([] {
+              angle_defects(angle_map(180 / M_PI, 1), AngleUnit::radians, AngleDirection::clockwise, 2);
+            }).find("is the map in degrees?"),
             std::string::npos);
   // Unit or direction not stated.
-  EXPECT_NE(message([] { angle_defects(angle_map(1, 1), AngleUnit::unset, AngleDirection::clockwise, 2); })
-                .find("--angle-unit"),
+  EXPECT_NE(message([] {
+              angle_defects(angle_map(1, 1), AngleUnit::unset, AngleDirection::clockwise, 2);
+            }).find("--angle-unit"),
             std::string::npos);
-  EXPECT_NE(message([] { angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::unset, 2); })
-                .find("--angle-direction"),
+  EXPECT_NE(message([] {
+              angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::unset, 2);
+            }).find("--angle-direction"),
             std::string::npos);
   const io::GreyImage small = synth::grey_image(10, 10, [](double, double) { return 1.0; });
-  EXPECT_NE(message([&] { angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::clockwise, 2, &small); })
-                .find("is 10x10 pixels but the angle map"),
+  EXPECT_NE(message([&] {
+              angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::clockwise, 2, &small);
+            }).find("is 10x10 pixels but the angle map"),
             std::string::npos);
   const io::GreyImage neg = synth::grey_image(160, 128, [](double x, double) { return x < 3 ? -1.0 : 1.0; });
-  EXPECT_NE(message([&] { angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::clockwise, 2, &neg); })
-                .find("is not a finite non-negative number"),
+  EXPECT_NE(message([&] {
+              angle_defects(angle_map(1, 1), AngleUnit::radians, AngleDirection::clockwise, 2, &neg);
+            }).find("is not a finite non-negative number"),
             std::string::npos);
   // Radians given as degrees: warned, not refused.
   const auto res = angle_defects(angle_map(1, 1), AngleUnit::degrees, AngleDirection::clockwise, 2);
@@ -342,17 +331,16 @@ TEST(ImageDefects, OutlinesAgreeWithCellShapesOnConstructedTissue) {
     const std::size_t j = by_cells.defects.number(0, "charge") == q ? 0 : 1;
     const double dx = by_image.defects.number(i, "x") - by_cells.defects.number(j, "x");
     const double dy = by_image.defects.number(i, "y") - by_cells.defects.number(j, "y");
-    const double da = q > 0 ? analysis::wrap_angle(by_image.defects.number(i, "axis") -
-                                                   by_cells.defects.number(j, "axis"))
-                            : std::remainder(by_image.defects.number(i, "axis") -
-                                                 by_cells.defects.number(j, "axis"),
-                                             2 * M_PI / 3);
+    const double da =
+        q > 0 ? analysis::wrap_angle(by_image.defects.number(i, "axis") - by_cells.defects.number(j, "axis"))
+              : std::remainder(by_image.defects.number(i, "axis") - by_cells.defects.number(j, "axis"), 2 * M_PI / 3);
     const synth::PointDefect& p = q > 0 ? put[0] : put[1];
-    std::printf("  charge %+.1f: %.2f px apart, axes %.3f rad apart; image %.2f px, cells %.2f px "
-                "from where it was put\n",
-                q, std::hypot(dx, dy), da,
-                std::hypot(by_image.defects.number(i, "x") - p.x, by_image.defects.number(i, "y") - p.y),
-                std::hypot(by_cells.defects.number(j, "x") - p.x, by_cells.defects.number(j, "y") - p.y));
+    std::printf(
+        "  charge %+.1f: %.2f px apart, axes %.3f rad apart; image %.2f px, cells %.2f px "
+        "from where it was put\n",
+        q, std::hypot(dx, dy), da,
+        std::hypot(by_image.defects.number(i, "x") - p.x, by_image.defects.number(i, "y") - p.y),
+        std::hypot(by_cells.defects.number(j, "x") - p.x, by_cells.defects.number(j, "y") - p.y));
     EXPECT_LT(std::hypot(dx, dy), r);
     EXPECT_LT(std::abs(da), 0.3);
   }
@@ -370,8 +358,8 @@ struct Agreement {
 };
 
 Agreement epitools_agreement(double coarse_factor, double sigma_factor) {
-  const io::LabelImage labels = io::read_label_image(std::string(CELLFIELD_SHARED_DATA) +
-                                                     "/epitools/test_image-projected-segmented.tif");
+  const io::LabelImage labels =
+      io::read_label_image(std::string(CELLFIELD_SHARED_DATA) + "/epitools/test_image-projected-segmented.tif");
   std::vector<io::Frame> frames{io::frame_from_labels(labels, {}, 0, "epitools")};
   synth::VectorSource cells(std::move(frames), false);
   // R of this image (docs/analysis.md), to set both scales.
@@ -389,15 +377,14 @@ Agreement epitools_agreement(double coarse_factor, double sigma_factor) {
   // Both director tables sample every pixel; compare where both are valid.
   std::map<std::pair<long, long>, std::pair<double, double>> cell_dir;
   for (std::size_t i = 0; i < by_cells.director.n_rows(); ++i)
-    cell_dir[{std::lround(by_cells.director.number(i, "x")),
-              std::lround(by_cells.director.number(i, "y"))}] = {
+    cell_dir[{std::lround(by_cells.director.number(i, "x")), std::lround(by_cells.director.number(i, "y"))}] = {
         by_cells.director.number(i, "angle"), by_cells.director.number(i, "order")};
   double wsum = 0, csum = 0;
   long n_close = 0, n_ordered = 0;
   Agreement a;
   for (std::size_t i = 0; i < by_image.director.n_rows(); ++i) {
-    const auto it = cell_dir.find({std::lround(by_image.director.number(i, "x")),
-                                   std::lround(by_image.director.number(i, "y"))});
+    const auto it =
+        cell_dir.find({std::lround(by_image.director.number(i, "x")), std::lround(by_image.director.number(i, "y"))});
     if (it == cell_dir.end()) continue;
     const double d = director_diff(by_image.director.number(i, "angle"), it->second.first);
     const double w = by_image.director.number(i, "order") * it->second.second;
@@ -413,11 +400,11 @@ Agreement epitools_agreement(double coarse_factor, double sigma_factor) {
   a.close = double(n_close) / double(std::max(1L, n_ordered));
   a.n_cells = by_cells.defects.n_rows();
   a.n_image = by_image.defects.n_rows();
-  std::printf("epitools, cells at %.0f R, outlines at sigma %.0f R (R = %.2f px): %ld common points, "
-              "order-weighted <cos 2 dtheta> = %.3f, %.1f %% within 15 degrees where the cell "
-              "order >= 0.2 (%ld points); defects: cells %zu, outlines %zu\n",
-              coarse_factor, sigma_factor, r, a.n, a.weighted_cos, 100 * a.close, n_ordered,
-              a.n_cells, a.n_image);
+  std::printf(
+      "epitools, cells at %.0f R, outlines at sigma %.0f R (R = %.2f px): %ld common points, "
+      "order-weighted <cos 2 dtheta> = %.3f, %.1f %% within 15 degrees where the cell "
+      "order >= 0.2 (%ld points); defects: cells %zu, outlines %zu\n",
+      coarse_factor, sigma_factor, r, a.n, a.weighted_cos, 100 * a.close, n_ordered, a.n_cells, a.n_image);
   return a;
 }
 
@@ -462,7 +449,9 @@ TEST(ImageDefects, ThroughTheApp) {
   const std::string exe = std::string(CELLFIELD_EXE) + " analyze defects ";
   ASSERT_EQ(std::system((exe + tmp.file("streaks.tif") +
                          " --orientation structure-tensor --sigma 3 --pixel-size 0.5um "
-                         "--no-figures -q --out " + tmp.file("st") + " > /dev/null").c_str()),
+                         "--no-figures -q --out " +
+                         tmp.file("st") + " > /dev/null")
+                            .c_str()),
             0);
   const auto rows = read_rows(tmp.file("st/defects.csv"));
   ASSERT_EQ(rows.size(), 3u);  // header + the two defects
@@ -477,11 +466,15 @@ TEST(ImageDefects, ThroughTheApp) {
   io::write_tiff_stack(tmp.file("rad.tif"), 160, 128, {rad.values}, io::TiffSample::f64);
   ASSERT_EQ(std::system((exe + tmp.file("deg.tif") +
                          " --orientation angle-map --angle-unit deg --angle-direction ccw "
-                         "--no-figures -q --out " + tmp.file("deg") + " > /dev/null").c_str()),
+                         "--no-figures -q --out " +
+                         tmp.file("deg") + " > /dev/null")
+                            .c_str()),
             0);
   ASSERT_EQ(std::system((exe + tmp.file("rad.tif") +
                          " --orientation angle-map --angle-unit rad --angle-direction cw "
-                         "--no-figures -q --out " + tmp.file("rad") + " > /dev/null").c_str()),
+                         "--no-figures -q --out " +
+                         tmp.file("rad") + " > /dev/null")
+                            .c_str()),
             0);
   const auto a = read_rows(tmp.file("deg/defects.csv")), b = read_rows(tmp.file("rad/defects.csv"));
   ASSERT_EQ(a.size(), 3u);

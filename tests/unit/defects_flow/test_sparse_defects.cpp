@@ -18,11 +18,10 @@ using namespace cellfield;
 
 namespace {
 
-using synth::SparseTissue;
 using synth::sparse_tissue;
+using synth::SparseTissue;
 
-analysis::DefectAnalysisResult analyse(const io::LabelImage &img,
-                                       analysis::DefectAnalysisOptions opts = {}) {
+analysis::DefectAnalysisResult analyse(const io::LabelImage& img, analysis::DefectAnalysisOptions opts = {}) {
   std::vector<io::Frame> frames{io::frame_from_labels(img, {}, 0, "sparse.tif")};
   synth::VectorSource src(std::move(frames), false);
   return analysis::analyze_defects(src, opts);
@@ -31,14 +30,13 @@ analysis::DefectAnalysisResult analyse(const io::LabelImage &img,
 const std::vector<synth::PointDefect> kPut{{90, 120, 0.5}, {170, 120, -0.5}};
 
 // Exactly one +1/2 and one -1/2, each within `tol` pixels of where it was put.
-void expect_two(const analysis::DefectAnalysisResult &res, double tol, const std::string &what) {
+void expect_two(const analysis::DefectAnalysisResult& res, double tol, const std::string& what) {
   ASSERT_EQ(res.defects.n_rows(), 2u) << what;
   for (std::size_t r = 0; r < 2; ++r) {
     const double x = res.defects.number(r, "x"), y = res.defects.number(r, "y");
     const double q = res.defects.number(r, "charge");
-    const synth::PointDefect &p = q > 0 ? kPut[0] : kPut[1];
-    EXPECT_LT(std::hypot(x - p.x, y - p.y), tol)
-        << what << ": charge " << q << " at " << x << ", " << y;
+    const synth::PointDefect& p = q > 0 ? kPut[0] : kPut[1];
+    EXPECT_LT(std::hypot(x - p.x, y - p.y), tol) << what << ": charge " << q << " at " << x << ", " << y;
   }
   EXPECT_EQ(res.summary["n_plus"], 1) << what;
   EXPECT_EQ(res.summary["n_minus"], 1) << what;
@@ -95,7 +93,7 @@ TEST(SparseDefects, InvalidCoarseLengthIsRefused) {
     try {
       analyse(t.image, o);
       ADD_FAILURE() << "coarse length " << bad << " accepted";
-    } catch (const Error &e) {
+    } catch (const Error& e) {
       EXPECT_EQ(e.code(), ExitCode::usage) << bad;
       EXPECT_NE(std::string(e.what()).find("--coarse-length"), std::string::npos) << e.what();
     }

@@ -24,9 +24,9 @@ struct Drift {
 Drift measure(const std::string& model, double v0, double tau, double t = 1.0,
               const std::string& advection = "corrected") {
   auto p = test::small_params({"init.n_cells=3", "model.name=\"" + model + "\"", fmt::format("physics.v0={}", v0),
-                               "numerics.advection=\"" + advection + "\"",
-                               fmt::format("numerics.tau={}", tau), "polar.init_magnitude=1",
-                               "nematic.init_magnitude=0.7", "nematic.init=\"noise\"", "run.seed=2"});
+                               "numerics.advection=\"" + advection + "\"", fmt::format("numerics.tau={}", tau),
+                               "polar.init_magnitude=1", "nematic.init_magnitude=0.7", "nematic.init=\"noise\"",
+                               "run.seed=2"});
   solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
   sim.relax(0.5);
   const double h2 = sim.config().grid.h * sim.config().grid.h;
@@ -44,8 +44,8 @@ Drift measure(const std::string& model, double v0, double tau, double t = 1.0,
     d.mass = std::max(d.mass, std::abs(mass(sim.cells()[i]) / m0[i] - 1));
     d.area = std::max(d.area, std::abs(area(sim.cells()[i]) / a0[i] - 1));
   }
-  std::printf("area drift %-10s v0 = %5.1f tau = %.4g t = %g: int (1+phi)/2: %.2e, area(phi > 0): %.2e\n", model.c_str(), v0,
-              tau, t, d.mass, d.area);
+  std::printf("area drift %-10s v0 = %5.1f tau = %.4g t = %g: int (1+phi)/2: %.2e, area(phi > 0): %.2e\n",
+              model.c_str(), v0, tau, t, d.mass, d.area);
   return d;
 }
 

@@ -22,9 +22,9 @@ struct HeadOn {
 };
 
 HeadOn head_on(int patch, const std::string& ar) {
-  std::vector<std::string> set = {"domain.lx=24", "domain.ly=24", fmt::format("numerics.patch_size={}", patch),
-                                  "init.n_cells=2", "init.radius=2.8", "init.relax_time=0", "random.D_r=0", "physics.v0=2.4",
-                                  "run.t_end=1.5"};
+  std::vector<std::string> set = {"domain.lx=24",   "domain.ly=24",    fmt::format("numerics.patch_size={}", patch),
+                                  "init.n_cells=2", "init.radius=2.8", "init.relax_time=0",
+                                  "random.D_r=0",   "physics.v0=2.4",  "run.t_end=1.5"};
   if (!ar.empty()) set.push_back("physics.Ar=" + ar);
   const auto p = io::load_params(solver::solver_parameters(), "", set);  // defaults otherwise
   auto cells = test::discs(p, {{9.0, 12.0, 2.8}, {15.0, 12.0, 2.8}});
@@ -39,7 +39,8 @@ HeadOn head_on(int patch, const std::string& ar) {
     sim.advance_to(0.05 * k);
     const auto &a = sim.cells()[0].com, &b = sim.cells()[1].com;
     r.d_min = std::min(r.d_min, std::hypot(a[0] - b[0], a[1] - b[1]));
-    for (int i = 0; i < 2; ++i) r.worst_area_change = std::max(r.worst_area_change, std::abs(area(sim.cells()[i]) / a0[i] - 1));
+    for (int i = 0; i < 2; ++i)
+      r.worst_area_change = std::max(r.worst_area_change, std::abs(area(sim.cells()[i]) / a0[i] - 1));
   }
   return r;
 }
@@ -50,8 +51,8 @@ TEST(AreaReservoir, DefaultKeepsTheAreaWhateverThePatch) {
   const HeadOn whole = head_on(160, ""), part = head_on(112, "");
   std::printf("default: d_min %.4f (whole box) %.4f (112); worst area change %.4f %.4f\n", whole.d_min, part.d_min,
               whole.worst_area_change, part.worst_area_change);
-  EXPECT_LT(whole.worst_area_change, 0.02);  // measured 0.0101
-  EXPECT_LT(part.worst_area_change, 0.02);   // measured 0.0091
+  EXPECT_LT(whole.worst_area_change, 0.02);                            // measured 0.0101
+  EXPECT_LT(part.worst_area_change, 0.02);                             // measured 0.0091
   EXPECT_LT(std::abs(part.d_min - whole.d_min) / whole.d_min, 0.015);  // measured 0.6 %
 
   // The model as written (no area term): the whole-domain cells lose ~20 %.

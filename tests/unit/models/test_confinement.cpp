@@ -34,8 +34,9 @@ void run_confined(const std::string& model, double v0, const std::string& shape,
                                fmt::format("physics.v0={}", v0), fmt::format("numerics.tau={}", tau),
                                "domain.confinement=\"" + shape + "\"", "confinement.radius=8",
                                // At most 2000 relaxation steps (the smallest steps would make it the cost).
-                               fmt::format("init.relax_time={}", std::min(0.2, 2000 * tau)),
-                               "polar.init_magnitude=1", fmt::format("init.packing={}", packing), "nematic.init_magnitude=0.7", "nematic.init=\"noise\""});
+                               fmt::format("init.relax_time={}", std::min(0.2, 2000 * tau)), "polar.init_magnitude=1",
+                               fmt::format("init.packing={}", packing), "nematic.init_magnitude=0.7",
+                               "nematic.init=\"noise\""});
   solver::Simulation sim(p);
   const auto allowed = sim.layout().allowed;
   ASSERT_EQ(allowed.size(), std::size_t(sim.config().grid.size()));
@@ -49,8 +50,9 @@ void run_confined(const std::string& model, double v0, const std::string& shape,
   }
   double speed = 0;
   for (const auto& c : sim.cells()) speed += std::hypot(c.velocity[0], c.velocity[1]) / sim.n_cells();
-  std::printf("%s in a %s, v0 = %g, tau = %g, t = %g: max phi outside the wall = %.3f, mean cell speed at the end %.3f\n",
-              model.c_str(), shape.c_str(), v0, tau, t, worst, speed);
+  std::printf(
+      "%s in a %s, v0 = %g, tau = %g, t = %g: max phi outside the wall = %.3f, mean cell speed at the end %.3f\n",
+      model.c_str(), shape.c_str(), v0, tau, t, worst, speed);
   EXPECT_LT(worst, 0.0) << model;
 }
 
@@ -78,8 +80,8 @@ TEST(Confinement, MaskImageGivesTheSignedDistanceOfItsShape) {
   // A disc of radius 7 rasterised into a PNG (at twice the grid's resolution)
   // against the analytic circle: the distance transform agrees within a grid
   // spacing wherever it matters (|d| < 3).
-  auto pc = test::small_params({"domain.lx=21", "domain.ly=21", "domain.confinement=\"circle\"",
-                                "confinement.radius=7", "init.n_cells=2", "init.radius=3"});
+  auto pc = test::small_params({"domain.lx=21", "domain.ly=21", "domain.confinement=\"circle\"", "confinement.radius=7",
+                                "init.n_cells=2", "init.radius=3"});
   const auto cfg_c = solver::SimConfig::from(pc);
   io::LabelImage img;
   img.nx = img.ny = 2 * cfg_c.grid.nx;

@@ -13,8 +13,8 @@ using namespace cellfield;
 namespace {
 
 io::Params elongation_params(int n) {
-  return test::small_params({fmt::format("init.n_cells={}", n), "init.radius=2.5", "model.name=\"elongation\"", "physics.v0=1",
-                             "numerics.tau=0.001"});
+  return test::small_params({fmt::format("init.n_cells={}", n), "init.radius=2.5", "model.name=\"elongation\"",
+                             "physics.v0=1", "numerics.tau=0.001"});
 }
 
 }  // namespace

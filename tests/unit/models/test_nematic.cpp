@@ -16,8 +16,7 @@ solver::Simulation nematic_cell(double gamma, const std::string& init) {
   // Radius 5 (the paper's r ~ 5.4), well above Q's coherence length sqrt(1/c_n) = 1.
   auto p = test::small_params({"domain.lx=16", "domain.ly=16", "numerics.patch_size=96", "init.n_cells=1",
                                "init.radius=5", "model.name=\"nematic\"", "physics.v0=0", "numerics.tau=0.005",
-                               fmt::format("nematic.gamma={}", gamma), "nematic.init=\"" + init + "\"",
-                               "run.seed=5"});
+                               fmt::format("nematic.gamma={}", gamma), "nematic.init=\"" + init + "\"", "run.seed=5"});
   return solver::Simulation(p, test::discs(p, {{8.0, 8.0, 5.0}}));
 }
 

@@ -37,7 +37,8 @@ TEST(Polar, MagnitudeRelaxesToOneInsideZeroOutside) {
   long n_in = 0;
   for (int b = 0; b < L; ++b)
     for (int a = 0; a < L; ++a) {
-      const double r = std::hypot(c.patch.x(a, sim.config().grid) - c.com[0], c.patch.y(b, sim.config().grid) - c.com[1]);
+      const double r =
+          std::hypot(c.patch.x(a, sim.config().grid) - c.com[0], c.patch.y(b, sim.config().grid) - c.com[1]);
       if (r > 5.0 + 4.0) out_max = std::max(out_max, norm[b * L + a]);
       if (r < 2.5) {
         in += norm[b * L + a];

@@ -64,8 +64,8 @@ vtkSmartPointer<vtkPolyData> read_vtp(const std::string& path) {
 }
 
 // Exactly these arrays (name -> components), each with n tuples.
-void expect_arrays(vtkDataSetAttributes* attrs, const std::map<std::string, int>& expected,
-                   vtkIdType n, const std::string& what) {
+void expect_arrays(vtkDataSetAttributes* attrs, const std::map<std::string, int>& expected, vtkIdType n,
+                   const std::string& what) {
   ASSERT_NE(attrs, nullptr) << what;
   std::set<std::string> names;
   for (int i = 0; i < attrs->GetNumberOfArrays(); ++i) names.insert(attrs->GetArrayName(i));
@@ -102,19 +102,18 @@ std::vector<PvdEntry> read_pvd(const std::string& path) {
   return out;
 }
 
-const std::map<std::string, int> kFieldArrays = {
-    {"phi_sum", 1}, {"label", 1},    {"S11", 1},      {"S12", 1},   {"order", 1},    {"director", 3},
-    {"coverage", 1}, {"valid", 1},   {"velocity", 3}, {"speed", 1}, {"vorticity", 1}};
-const std::map<std::string, int> kCellArrays = {
-    {"label", 1},       {"track", 1},     {"q", 1},        {"area", 1},         {"perimeter", 1},
-    {"aspect_ratio", 1}, {"orientation", 1}, {"S11", 1},    {"S12", 1},          {"psi6", 1},
-    {"on_border", 1},   {"speed", 1},     {"velocity", 3}, {"long_axis", 3},    {"polarity", 3}};
+const std::map<std::string, int> kFieldArrays = {{"phi_sum", 1},  {"label", 1},    {"S11", 1},      {"S12", 1},
+                                                 {"order", 1},    {"director", 3}, {"coverage", 1}, {"valid", 1},
+                                                 {"velocity", 3}, {"speed", 1},    {"vorticity", 1}};
+const std::map<std::string, int> kCellArrays = {{"label", 1},     {"track", 1},        {"q", 1},           {"area", 1},
+                                                {"perimeter", 1}, {"aspect_ratio", 1}, {"orientation", 1}, {"S11", 1},
+                                                {"S12", 1},       {"psi6", 1},         {"on_border", 1},   {"speed", 1},
+                                                {"velocity", 3},  {"long_axis", 3},    {"polarity", 3}};
 const std::map<std::string, int> kDefectArrays = {{"charge", 1}, {"axis", 1}, {"axis_vector", 3}};
 
 // Checks one exported frame against the frame it came from; returns the number
 // of defects.
-void check_frame(const cellfield::io::Frame& f, const fs::path& dir, const std::string& stem,
-                 bool simulation) {
+void check_frame(const cellfield::io::Frame& f, const fs::path& dir, const std::string& stem, bool simulation) {
   const std::size_t n = f.cells.size();
   // Image data.
   auto img = read_vti((dir / ("frames/fields_" + stem + ".vti")).string());
@@ -282,8 +281,8 @@ TEST(ExportVtk, SimulationTrajectory) {
   const auto r = run("run " + tmp.file("small.toml") + " --out " + tmp.file("run") + " -q --threads 1");
   ASSERT_EQ(r.code, 0) << r.output;
   // float64, so that the velocities compare exactly with the trajectory's.
-  const auto e = run("export-vtk " + tmp.file("run/trajectory.h5") + " --out " + tmp.file("vtk") +
-                     " --precision double");
+  const auto e =
+      run("export-vtk " + tmp.file("run/trajectory.h5") + " --out " + tmp.file("vtk") + " --precision double");
   ASSERT_EQ(e.code, 0) << e.output;
   const auto src = cellfield::io::open_frame_source(tmp.file("run/trajectory.h5"));
   ASSERT_EQ(src->n_frames(), 3);
@@ -299,7 +298,8 @@ TEST(ExportVtk, SimulationTrajectory) {
   for (int k = 0; k < src->n_frames(); ++k) {
     const std::string stem = fmt::format("{:05d}", k);
     for (const char* kind : {"fields", "cells", "centres", "defects"}) {
-      const std::string name = fmt::format("frames/{}_{}.{}", kind, stem, kind == std::string("fields") ? "vti" : "vtp");
+      const std::string name =
+          fmt::format("frames/{}_{}.{}", kind, stem, kind == std::string("fields") ? "vti" : "vtp");
       bytes64 += fs::file_size(tmp.path() / "vtk" / name);
       bytes32 += fs::file_size(tmp.path() / "vtk32" / name);
       std::ifstream in(tmp.path() / "vtk32" / name);

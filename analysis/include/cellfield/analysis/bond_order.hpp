@@ -10,8 +10,7 @@
 
 namespace cellfield::analysis {
 
-std::vector<double> bond_order_psi6(const std::vector<Vec2>& centres,
-                                    const std::vector<std::vector<int>>& neighbours,
+std::vector<double> bond_order_psi6(const std::vector<Vec2>& centres, const std::vector<std::vector<int>>& neighbours,
                                     const io::Grid& grid);
 
 }  // namespace cellfield::analysis

@@ -27,7 +27,7 @@ enum class RimCells { automatic, on, off };
 RimCells parse_rim_cells(const std::string& name);  // "auto" | "on" | "off"
 
 struct CellAnalysisOptions {
-  TopologyOptions topology;     // relation, min_interaction, max_gap, merge_length, min_contact, min_exposed
+  TopologyOptions topology;  // relation, min_interaction, max_gap, merge_length, min_contact, min_exposed
   RimCells rim = RimCells::automatic;
   bool include_border = false;  // count border / wall / rim cells in the statistics
   KGammaVariable kgamma = KGammaVariable::ar;

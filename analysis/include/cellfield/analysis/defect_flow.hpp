@@ -23,13 +23,13 @@ namespace cellfield::analysis {
 // Lengths in physical units; NaN = a default in terms of the mean cell radius
 // R = sqrt(<A>/pi) of the first frame.
 struct DefectAnalysisOptions {
-  NematicOptions nematic;        // coarse_length default R
-  DefectOptions detect;          // probe radius default max(2 h, coarse_length / 2)
+  NematicOptions nematic;                          // coarse_length default R
+  DefectOptions detect;                            // probe radius default max(2 h, coarse_length / 2)
   DefectMethod method = DefectMethod::degenerate;  // the reported one; the other cross-checks
-  double max_displacement = io::kNaN;  // default R
+  double max_displacement = io::kNaN;              // default R
   int memory = 3;
-  double pair_distance = io::kNaN;  // default 2 R
-  int figure_frame = kLastFrame;    // frame of director.csv and contours.csv (-1: none)
+  double pair_distance = io::kNaN;     // default 2 R
+  int figure_frame = kLastFrame;       // frame of director.csv and contours.csv (-1: none)
   double director_spacing = io::kNaN;  // director.csv sampling, default R / 2
   // analyze_image_defects only: the orientation of the image itself (R is
   // then its sigma).
@@ -65,8 +65,7 @@ TrackingTables tracking_tables(const DefectTracking& tracking, const std::vector
 inline constexpr double kWarnValidFraction = 0.9;
 
 inline constexpr const char* kDefectAnalysisSchema = "cellfield.analyze.defects/1";
-DefectAnalysisResult analyze_defects(const io::FrameSource& source,
-                                     const DefectAnalysisOptions& opts);
+DefectAnalysisResult analyze_defects(const io::FrameSource& source, const DefectAnalysisOptions& opts);
 
 // The same detection, tracking, tables and summary on the director field of a
 // grey-level image or movie (opts.image.method structure_tensor) or of an angle
@@ -74,8 +73,7 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source,
 // one per frame), docs/image-orientation.md. The defaults in terms of R use
 // R = sigma; `contours` stays empty; the summary adds orientation, sigma,
 // gradient_sigma or angle_unit / angle_direction / weight, and min_weight.
-DefectAnalysisResult analyze_image_defects(const io::GreySource& image,
-                                           const io::GreySource* weight,
+DefectAnalysisResult analyze_image_defects(const io::GreySource& image, const io::GreySource* weight,
                                            const DefectAnalysisOptions& opts);
 
 // Cell velocities of every frame: the producer's (simulations) where finite,
@@ -87,11 +85,11 @@ struct FrameCells {
 };
 
 struct FlowAnalysisOptions {
-  double spacing = io::kNaN;        // velocity grid spacing, default R / 4 (a multiple of h)
+  double spacing = io::kNaN;         // velocity grid spacing, default R / 4 (a multiple of h)
   double correlation_dr = io::kNaN;  // default: the velocity grid spacing
-  double strain_box = 8;            // side of the box around each +1/2, length units
-  int strain_n = 16;                // points per side of the strain map
-  NematicOptions nematic;           // defects for the strain average
+  double strain_box = 8;             // side of the box around each +1/2, length units
+  int strain_n = 16;                 // points per side of the strain map
+  NematicOptions nematic;            // defects for the strain average
   DefectOptions detect;
 };
 
@@ -118,7 +116,6 @@ struct ConfinementResult {
 };
 
 inline constexpr const char* kConfinementAnalysisSchema = "cellfield.analyze.confinement/1";
-ConfinementResult analyze_confinement(const io::FrameSource& source,
-                                      const ConfinementOptions& opts);
+ConfinementResult analyze_confinement(const io::FrameSource& source, const ConfinementOptions& opts);
 
 }  // namespace cellfield::analysis

@@ -26,7 +26,7 @@ struct TrackingOptions {
 };
 
 struct TrackedDefect {
-  int frame = 0;     // index in the sequence given to track_defects
+  int frame = 0;  // index in the sequence given to track_defects
   double time = 0;
   Defect defect;
   int track = -1;
@@ -46,7 +46,7 @@ struct DefectStep {
   double charge = 0;
   int frame = 0;  // frame of the later detection
   double time = 0;
-  Vec2 velocity{0, 0};   // minimum-image displacement / time difference
+  Vec2 velocity{0, 0};      // minimum-image displacement / time difference
   double motion_angle = 0;  // direction of velocity relative to the axis at the earlier
                             // detection: (-pi, pi] for +1/2, (-pi/3, pi/3] for -1/2, NaN else
 };
@@ -64,13 +64,12 @@ struct DefectTracking {
   std::vector<TrackedDefect> defects;  // every detection, frame order then (y, x)
   std::vector<DefectTrack> tracks;     // by id
   std::vector<DefectStep> steps;
-  std::vector<DefectEvent> events;     // by frame, creations first
+  std::vector<DefectEvent> events;  // by frame, creations first
   int n_creations() const;
   int n_annihilations() const;
 };
 
-DefectTracking track_defects(const std::vector<std::vector<Defect>>& frames,
-                             const std::vector<double>& times, const io::Grid& grid,
-                             const TrackingOptions& opts);
+DefectTracking track_defects(const std::vector<std::vector<Defect>>& frames, const std::vector<double>& times,
+                             const io::Grid& grid, const TrackingOptions& opts);
 
 }  // namespace cellfield::analysis

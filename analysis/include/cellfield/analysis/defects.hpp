@@ -40,8 +40,7 @@ struct DefectOptions {
   double probe_radius = io::kNaN;
 };
 
-std::vector<Defect> find_defects(const NematicField& field, DefectMethod method,
-                                 const DefectOptions& opts = {});
+std::vector<Defect> find_defects(const NematicField& field, DefectMethod method, const DefectOptions& opts = {});
 
 // Orientation of a defect of the given charge at `r` (see above), NaN when the
 // circle leaves the valid region of a bounded grid.
@@ -49,8 +48,7 @@ double defect_axis(const NematicField& field, const Vec2& r, double charge, doub
 
 // Pairs a's defects with b's (same charge, within `tolerance`); the number of
 // defects of either list without a partner.
-int count_unmatched(const std::vector<Defect>& a, const std::vector<Defect>& b,
-                    const io::Grid& grid, double tolerance);
+int count_unmatched(const std::vector<Defect>& a, const std::vector<Defect>& b, const io::Grid& grid, double tolerance);
 
 // Wraps an angle into (-pi, pi].
 double wrap_angle(double a);

@@ -18,15 +18,15 @@ using Contour = std::vector<Vec2>;
 
 struct CellGeometry {
   int label = 0;
-  double area = 0;       // h^2 * sum phit, phit = clamp((1 + phi)/2, 0, 1): pixel count for labels
-  double perimeter = 0;  // total length of the phi = 0 contours
-  Vec2 com{0, 0};        // phit-weighted centre of mass, wrapped into the box when periodic
+  double area = 0;                        // h^2 * sum phit, phit = clamp((1 + phi)/2, 0, 1): pixel count for labels
+  double perimeter = 0;                   // total length of the phi = 0 contours
+  Vec2 com{0, 0};                         // phit-weighted centre of mass, wrapped into the box when periodic
   Vec2 com_unwrapped{0, 0};               // the same in the patch's unwrapped coordinates
   std::array<double, 3> moment{0, 0, 0};  // second moments (xx, xy, yy) about com, incl. h^2/12
   std::array<double, 2> shape{0, 0};      // S11, S12 of the traceless shape tensor (docs/analysis.md)
   double aspect_ratio = 1;                // sqrt(lambda_max / lambda_min) of `moment`
-  double orientation = 0;  // long axis of `moment`, radians in (-pi/2, pi/2], from +x toward +y
-  bool on_border = false;  // touches the image border or a wall (see border_margin)
+  double orientation = 0;                 // long axis of `moment`, radians in (-pi/2, pi/2], from +x toward +y
+  bool on_border = false;                 // touches the image border or a wall (see border_margin)
 };
 
 struct CellShape {
@@ -52,8 +52,7 @@ struct CellShape {
 // squares the samples belong to (sqrt(max(|dx| - h, 0)^2 + max(|dy| - h, 0)^2)
 // of the pixel centres, so a gap of g empty pixels measures g in any
 // direction); otherwise the distance between the phi = 0 crossings.
-double boundary_gap(const CellShape& a, std::size_t i, const CellShape& b, std::size_t j,
-                    const io::Grid& grid);
+double boundary_gap(const CellShape& a, std::size_t i, const CellShape& b, std::size_t j, const io::Grid& grid);
 
 // Marching squares on phi = 0; values outside the patch count as outside, so
 // every contour closes. Saddles are resolved by the mean of the four corners.

@@ -54,7 +54,7 @@ struct ImageOrientationOptions {
   // differentiation, length units. NaN = kDefaultGradientSigmaPixels pixels;
   // 0 = none (central differences of the raw image).
   double gradient_sigma = io::kNaN;
-  AngleUnit angle_unit = AngleUnit::unset;              // angle maps: required
+  AngleUnit angle_unit = AngleUnit::unset;                 // angle maps: required
   AngleDirection angle_direction = AngleDirection::unset;  // angle maps: required
   // Points whose local weight, relative to its mean over the frame, is below
   // this are not searched for defects. The weight is the energy tr J for the
@@ -82,8 +82,8 @@ struct StructureTensor {
 // convolutions (divided by the smoothed image domain), so the edge of the
 // image does not bias them. Lengths in the units of h. Refuses (InputError
 // naming `where` and the pixel) non-finite pixel values.
-StructureTensor structure_tensor(const io::GreyImage& image, double h, double gradient_sigma,
-                                 double sigma, const std::string& where = "image");
+StructureTensor structure_tensor(const io::GreyImage& image, double h, double gradient_sigma, double sigma,
+                                 const std::string& where = "image");
 
 // The nematic field of a structure tensor: S11 = (Jyy - Jxx) / tr J,
 // S12 = -2 Jxy / tr J (|S| = coherence); coverage = tr J / <tr J> (the

@@ -28,8 +28,8 @@ double interaction_range(double fraction);
 
 // One pair of cells whose patches overlap.
 struct PairInteraction {
-  int a = 0, b = 0;    // cell indices in frame order, a < b
-  double value = 0;    // (h^2/2) sum [B(phi_a) w(phi_b) + B(phi_b) w(phi_a)], length units
+  int a = 0, b = 0;  // cell indices in frame order, a < b
+  double value = 0;  // (h^2/2) sum [B(phi_a) w(phi_b) + B(phi_b) w(phi_a)], length units
 };
 
 // Every pair of cells whose patches share a grid point (minimum image on

@@ -37,7 +37,7 @@ class KymographBuilder {
 
 // Least-squares rigid rotation about `centre`: Omega = sum r x v / sum |r|^2 over
 // the cells with finite velocity (minimum-image r on periodic grids); NaN without any.
-double angular_velocity(const std::vector<Vec2>& centres, const std::vector<Vec2>& velocities,
-                        const Vec2& centre, const io::Grid& grid);
+double angular_velocity(const std::vector<Vec2>& centres, const std::vector<Vec2>& velocities, const Vec2& centre,
+                        const io::Grid& grid);
 
 }  // namespace cellfield::analysis

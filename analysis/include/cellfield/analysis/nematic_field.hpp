@@ -18,8 +18,8 @@ namespace cellfield::analysis {
 
 // Which per-cell tensor enters S.
 enum class CellTensor {
-  shape,   // S_i of docs/models.md (integral of phase-field gradients): simulations
-  moment,  // traceless part of the second-moment tensor M, divided by tr(M)/2: robust on pixel masks
+  shape,      // S_i of docs/models.md (integral of phase-field gradients): simulations
+  moment,     // traceless part of the second-moment tensor M, divided by tr(M)/2: robust on pixel masks
   automatic,  // shape for simulations, moment for label images
 };
 CellTensor parse_cell_tensor(const std::string& name);  // "shape" | "moment" | "auto"
@@ -38,7 +38,7 @@ struct NematicOptions {
 };
 
 struct NematicField {
-  io::Grid grid;                     // the frame's grid
+  io::Grid grid;  // the frame's grid
   // Row-major nx * ny. With smoothing: G*(sum_i S_i phit_i) / G*(sum_i phit_i),
   // the coverage-weighted mean of the cells' tensors near each point (0 where
   // no cell is near); without: the raw sum_i S_i phit_i of the paper.
@@ -71,8 +71,8 @@ void check_coarse_length(double length, const io::Grid& grid, bool is_image);
 
 // `is_image`: the frame comes from label images (selects the tensor under
 // CellTensor::automatic). Checks the coarse length as above.
-NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>& shapes,
-                           const NematicOptions& opts, bool is_image);
+NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>& shapes, const NematicOptions& opts,
+                           bool is_image);
 
 // Gaussian smoothing of several fields of the same grid at once (FFTW; the
 // analytic Gaussian transfer function). Periodic grids wrap; bounded grids are

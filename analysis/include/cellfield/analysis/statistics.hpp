@@ -20,7 +20,7 @@ inline constexpr double kSolidThreshold = 0.001;
 // Throws cellfield::Error when q is empty.
 CoordinationStats coordination_stats(const std::vector<int>& q);
 
-enum class KGammaVariable { ar, atia };  // x = AR/<AR>  |  x = (AR-1)/(<AR>-1)
+enum class KGammaVariable { ar, atia };                         // x = AR/<AR>  |  x = (AR-1)/(<AR>-1)
 KGammaVariable parse_kgamma_variable(const std::string& name);  // "ar" | "atia"
 std::string to_string(KGammaVariable v);
 

@@ -17,8 +17,8 @@ namespace cellfield::analysis {
 
 struct StrainMap {
   double box = 8;
-  int n = 16;                 // points per side, at cell centres of an n x n division
-  std::vector<double> coord;  // n coordinates (same for xi and eta), length units
+  int n = 16;                         // points per side, at cell centres of an n x n division
+  std::vector<double> coord;          // n coordinates (same for xi and eta), length units
   std::vector<double> exy, eyy, exx;  // row-major n x n: [i_eta * n + i_xi], means over defects
   long n_defects = 0;
 };

@@ -51,7 +51,7 @@ struct TopologyOptions {
   double min_contact = io::kNaN;   // default 1.5 h
   // A stretch of a cell's boundary at least this long with no other cell
   // within max_gap makes the cell touch the background (a rim cell).
-  double min_exposed = io::kNaN;   // default max_gap + 2 h
+  double min_exposed = io::kNaN;  // default max_gap + 2 h
 
   TopologyOptions resolved(double h) const;  // defaults filled in (membrane relation)
   // The relation chosen for this frame and every default filled in. Throws
@@ -79,14 +79,13 @@ struct Topology {
   // Every bridged pair, also those below min_contact; for the interaction
   // relation also every pair whose interaction length is at least 1 % of its threshold.
   std::vector<Contact> contacts;
-  std::vector<Vertex> vertices;              // sorted by (y, x)
+  std::vector<Vertex> vertices;  // sorted by (y, x)
   // Per cell: the longest stretch of its boundary (length units, along its
   // contour) whose samples bridge to no other cell: it faces the background.
   std::vector<double> exposed_length;
-  TopologyOptions options;                   // as resolved
+  TopologyOptions options;  // as resolved
 };
 
-Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes,
-                        const TopologyOptions& opts = {});
+Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& opts = {});
 
 }  // namespace cellfield::analysis

@@ -14,8 +14,7 @@ namespace cellfield::analysis {
 // taken greedily by decreasing overlap (pixels inside both), each cell at most
 // once, and only when the overlap is at least `min_fraction` of the smaller of
 // the two cells. Both frames must have the same grid.
-std::vector<int> match_by_overlap(const io::Frame& prev, const io::Frame& next,
-                                  double min_fraction = 0.5);
+std::vector<int> match_by_overlap(const io::Frame& prev, const io::Frame& next, double min_fraction = 0.5);
 
 // Streaming tracker: feed frames in order; each call returns one track id per
 // cell. Simulations keep their identities (track = label); label movies are

@@ -16,7 +16,7 @@
 namespace cellfield::analysis {
 
 struct VectorField {
-  io::Grid grid;  // the sampling grid (its spacing h, its periodicity)
+  io::Grid grid;               // the sampling grid (its spacing h, its periodicity)
   std::vector<double> vx, vy;  // row-major
 };
 
@@ -27,10 +27,8 @@ struct VectorField {
 io::Grid sampling_grid(const io::Grid& frame_grid, double spacing);
 
 // `allowed`: optional mask on the *frame* grid (row-major, empty = all).
-VectorField interpolate_velocity(const io::Grid& frame_grid, const io::Grid& sampling,
-                                 const std::vector<Vec2>& centres,
-                                 const std::vector<Vec2>& velocities,
-                                 const std::vector<unsigned char>& allowed = {});
+VectorField interpolate_velocity(const io::Grid& frame_grid, const io::Grid& sampling, const std::vector<Vec2>& centres,
+                                 const std::vector<Vec2>& velocities, const std::vector<unsigned char>& allowed = {});
 
 std::vector<double> vorticity(const VectorField& v);
 

@@ -10,19 +10,19 @@
 namespace cellfield::io {
 
 class FolderLock {
-public:
+ public:
   // Creates `dir` if needed and locks it, or throws cellfield::Error (exit
   // code 2) naming the folder and the holder's pid; `what` names the command
   // for the holder's record ("run", "sweep").
-  FolderLock(const std::string &dir, const std::string &what);
+  FolderLock(const std::string& dir, const std::string& what);
   ~FolderLock();
-  FolderLock(const FolderLock &) = delete;
-  FolderLock &operator=(const FolderLock &) = delete;
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
 
-  static constexpr const char *kFileName = ".cellfield.lock";
+  static constexpr const char* kFileName = ".cellfield.lock";
 
-private:
+ private:
   int fd_ = -1;
 };
 
-} // namespace cellfield::io
+}  // namespace cellfield::io

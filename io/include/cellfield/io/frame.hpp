@@ -20,15 +20,15 @@ namespace cellfield::io {
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct CellRecord {
-  int label = 0;             // cell index (simulation) or image label
-  PatchPlacement patch;      // where `phi` sits on the grid (unwrapped origin)
-  std::vector<float> phi;    // patch.h rows of patch.w values: phi[b * patch.w + a]
+  int label = 0;           // cell index (simulation) or image label
+  PatchPlacement patch;    // where `phi` sits on the grid (unwrapped origin)
+  std::vector<float> phi;  // patch.h rows of patch.w values: phi[b * patch.w + a]
 
   // Optional per-cell data (NaN where the producer does not know it).
-  std::array<double, 2> com{kNaN, kNaN};        // unwrapped centre of mass, length units
-  std::array<double, 2> velocity{kNaN, kNaN};   // centre-of-mass velocity, length/time
-  std::array<double, 2> polarity{kNaN, kNaN};   // active direction (model dependent)
-  double orientation = kNaN;                    // radians, model dependent (random: theta)
+  std::array<double, 2> com{kNaN, kNaN};       // unwrapped centre of mass, length units
+  std::array<double, 2> velocity{kNaN, kNaN};  // centre-of-mass velocity, length/time
+  std::array<double, 2> polarity{kNaN, kNaN};  // active direction (model dependent)
+  double orientation = kNaN;                   // radians, model dependent (random: theta)
 
   // Further fields on the same patch (e.g. "Px", "Py" or "q1", "q2").
   std::map<std::string, std::vector<float>> fields;
@@ -42,10 +42,10 @@ struct Frame {
   Grid grid;
   double time = 0.0;
   long step = 0;
-  int index = 0;                 // frame number in its source
-  std::string source;            // file name (for error messages)
+  int index = 0;       // frame number in its source
+  std::string source;  // file name (for error messages)
   std::vector<CellRecord> cells;
-  std::map<std::string, double> energy;   // energy of each term (simulations)
+  std::map<std::string, double> energy;  // energy of each term (simulations)
   // What the time stepping did since the previous frame (simulations; e.g.
   // "steps", "mean_tau", "mean_iterations"; docs/file-format.md).
   std::map<std::string, double> solver;

@@ -29,8 +29,8 @@ class FrameSource {
  public:
   virtual ~FrameSource() = default;
   virtual int n_frames() const = 0;
-  virtual Frame read(int k) const = 0;        // throws InputError naming the file and frame
-  virtual bool is_simulation() const = 0;     // identities are kept across frames
+  virtual Frame read(int k) const = 0;     // throws InputError naming the file and frame
+  virtual bool is_simulation() const = 0;  // identities are kept across frames
   virtual std::string description() const = 0;
 };
 

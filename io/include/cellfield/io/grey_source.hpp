@@ -19,7 +19,7 @@ class GreySource {
   // Frame k's pixel values as stored (no range check); throws InputError
   // naming the file and frame when it cannot be read.
   virtual GreyImage read(int k) const = 0;
-  virtual double time(int k) const = 0;  // time units
+  virtual double time(int k) const = 0;   // time units
   virtual double pixel_size() const = 0;  // length units per pixel
   // Names the input in messages, e.g. "'movie.tif'" or "angles".
   virtual std::string name() const = 0;
@@ -30,8 +30,7 @@ class GreySource {
 // times are the original frames' times), pixel size, frame interval and the
 // frame-size limit from `opts` (its skeleton flag is ignored). `what` names
 // the kind of image in the description ("grey-level image").
-std::unique_ptr<GreySource> open_grey_source(const std::string& input, const ImageOptions& opts,
-                                             int every = 1,
+std::unique_ptr<GreySource> open_grey_source(const std::string& input, const ImageOptions& opts, int every = 1,
                                              const std::string& what = "grey-level image");
 
 }  // namespace cellfield::io

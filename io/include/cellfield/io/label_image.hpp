@@ -99,18 +99,16 @@ LabelImage skeleton_to_labels(const LabelImage& skeleton);
 // Throws InputError (naming `source` and the frame) when the image holds no
 // cell, a single label, or a label above 2^31 - 1. Labels need not be
 // contiguous: each distinct value is one cell, cells sorted by label.
-Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int index,
-                        const std::string& source);
+Frame frame_from_labels(const LabelImage& image, const ImageOptions& opts, int index, const std::string& source);
 
 // FrameSource over a label container (skeletons converted per options).
-std::unique_ptr<FrameSource> open_image_source(const std::string& input,
-                                               const ImageOptions& opts = {});
+std::unique_ptr<FrameSource> open_image_source(const std::string& input, const ImageOptions& opts = {});
 
 // Writers, for exporting labels and building test inputs. Pixel values are
 // written as given (doubles converted to the sample type).
 enum class TiffSample { u8, u16, u32, f32, f64 };
-void write_tiff_stack(const std::string& path, int nx, int ny,
-                      const std::vector<std::vector<double>>& frames, TiffSample sample);
+void write_tiff_stack(const std::string& path, int nx, int ny, const std::vector<std::vector<double>>& frames,
+                      TiffSample sample);
 // One page per frame, each with its own size.
 void write_label_tiff(const std::string& path, const std::vector<LabelImage>& frames);
 void write_label_png(const std::string& path, const LabelImage& image, int bit_depth = 16);

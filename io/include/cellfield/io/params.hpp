@@ -16,13 +16,13 @@ enum class ParamType { Bool, Int, Real, String };
 using ParamValue = std::variant<bool, long, double, std::string>;
 
 struct ParamSpec {
-  std::string key;   // dotted: "physics.Ca" is key Ca in table [physics]
+  std::string key;  // dotted: "physics.Ca" is key Ca in table [physics]
   ParamType type = ParamType::Real;
   ParamValue def;
   double min = -std::numeric_limits<double>::infinity();  // inclusive, numeric types
   double max = std::numeric_limits<double>::infinity();
-  std::vector<std::string> choices;                       // allowed strings (empty = any)
-  std::string unit;                                       // "1" for dimensionless
+  std::vector<std::string> choices;  // allowed strings (empty = any)
+  std::string unit;                  // "1" for dimensionless
   std::string doc;
   // The key applies only when the string key `when_key` has one of
   // `when_values` (e.g. polar.Pa only with model.name = "polar"); a key set
@@ -45,13 +45,13 @@ struct UnusedKey {
 class ParamRegistry {
  public:
   // Declaration helpers; each returns *this so that declarations chain.
-  ParamRegistry& real(const std::string& key, double def, double min, double max,
-                      const std::string& unit, const std::string& doc);
-  ParamRegistry& integer(const std::string& key, long def, long min, long max,
-                         const std::string& unit, const std::string& doc);
+  ParamRegistry& real(const std::string& key, double def, double min, double max, const std::string& unit,
+                      const std::string& doc);
+  ParamRegistry& integer(const std::string& key, long def, long min, long max, const std::string& unit,
+                         const std::string& doc);
   ParamRegistry& flag(const std::string& key, bool def, const std::string& doc);
-  ParamRegistry& text(const std::string& key, const std::string& def,
-                      std::vector<std::string> choices, const std::string& doc);
+  ParamRegistry& text(const std::string& key, const std::string& def, std::vector<std::string> choices,
+                      const std::string& doc);
   void add(ParamSpec spec);
   // The last declared key applies only when `key` (a string key) is one of `values`.
   ParamRegistry& when(const std::string& key, std::vector<std::string> values);
@@ -110,8 +110,7 @@ void report_unused(const std::vector<UnusedKey>& unused, const std::string& sour
 // Reads `path` (may be empty: defaults only), applies `overrides` ("key=value",
 // value in TOML syntax; bare words are taken as strings), validates every key
 // against the registry. Throws cellfield::Error naming the file and key.
-Params load_params(const ParamRegistry& reg, const std::string& path,
-                   const std::vector<std::string>& overrides = {});
+Params load_params(const ParamRegistry& reg, const std::string& path, const std::vector<std::string>& overrides = {});
 // The same from TOML text (`source` names it in messages).
 Params parse_params(const ParamRegistry& reg, const std::string& toml_text, const std::string& source,
                     const std::vector<std::string>& overrides = {});

@@ -19,12 +19,12 @@ struct SweepAxis {
 // The sweep file, parsed and checked.
 struct SweepSpec {
   std::filesystem::path file;
-  std::filesystem::path base;          // absolute; empty = defaults only
-  std::vector<std::string> set;        // overrides common to every run
+  std::filesystem::path base;    // absolute; empty = defaults only
+  std::vector<std::string> set;  // overrides common to every run
   std::vector<SweepAxis> axes;
   std::vector<std::string> analysis_args;
   int threads = 1;
-  int jobs = 0;                        // 0 = not given
+  int jobs = 0;  // 0 = not given
 };
 
 // One combination of axis values.

@@ -32,16 +32,16 @@ inline constexpr float kLevelSetQuantum = 1.0f / 16384.0f;
 struct TrajectoryLayout {
   Grid grid;
   int n_cells = 0;
-  int patch_size = 0;                       // every cell's patch is patch_size^2 points
-  std::string model;                        // activity model name
-  std::vector<std::string> energy_terms;    // one scalar per frame each
-  std::vector<std::string> solver_stats;    // /frames/solver/<name>: one scalar per frame each (optional)
-  std::vector<std::string> cell_fields;     // extra per-cell patch fields (e.g. "Px", "Py")
-  std::vector<std::string> cell_scalars;    // extra per-cell numbers (e.g. "S11", "S12")
-  std::vector<unsigned char> allowed;       // optional domain mask (confinement), nx*ny
-  int compression = 4;                      // deflate level for patches, 0 = none
+  int patch_size = 0;                     // every cell's patch is patch_size^2 points
+  std::string model;                      // activity model name
+  std::vector<std::string> energy_terms;  // one scalar per frame each
+  std::vector<std::string> solver_stats;  // /frames/solver/<name>: one scalar per frame each (optional)
+  std::vector<std::string> cell_fields;   // extra per-cell patch fields (e.g. "Px", "Py")
+  std::vector<std::string> cell_scalars;  // extra per-cell numbers (e.g. "S11", "S12")
+  std::vector<unsigned char> allowed;     // optional domain mask (confinement), nx*ny
+  int compression = 4;                    // deflate level for patches, 0 = none
   LevelSetStorage level_sets = LevelSetStorage::full;
-  double level_set_tolerance = 0.01;        // compact: |phi - far field| beyond this is stored
+  double level_set_tolerance = 0.01;  // compact: |phi - far field| beyond this is stored
 };
 
 // A cell record with its patch (phi and fields) re-embedded in a patch of side
@@ -95,8 +95,8 @@ class TrajectoryReader final : public FrameSource {
 struct Checkpoint {
   long step = 0;
   double time = 0.0;
-  long n_frames = 0;                  // trajectory frames written up to this state
-  std::string params_toml;            // resolved parameters of the run
+  long n_frames = 0;        // trajectory frames written up to this state
+  std::string params_toml;  // resolved parameters of the run
   std::map<std::string, std::vector<double>> reals;
   std::map<std::string, std::vector<long long>> ints;
 };

@@ -10,13 +10,13 @@
 namespace cellfield::solver {
 
 struct CellState {
-  CellPatch patch;                    // placement + phi
-  std::vector<Field> fields;          // model fields on the patch (e.g. Px, Py)
-  double theta = std::nan("");        // direction angle (random model; NaN = not set yet)
-  std::array<double, 2> com{0, 0};    // unwrapped centre of mass
+  CellPatch patch;                       // placement + phi
+  std::vector<Field> fields;             // model fields on the patch (e.g. Px, Py)
+  double theta = std::nan("");           // direction angle (random model; NaN = not set yet)
+  std::array<double, 2> com{0, 0};       // unwrapped centre of mass
   std::array<double, 2> velocity{0, 0};  // centre-of-mass velocity over the last step
   std::array<double, 2> polarity{0, 0};  // the model's v_i at the last step (before v0)
-  double area0 = std::nan("");        // target of the area constraint (its smooth area at the start)
+  double area0 = std::nan("");           // target of the area constraint (its smooth area at the start)
   // The implicit scheme's history (empty otherwise): phi at the last two
   // accepted steps and the model fields at the last one, on the same patch.
   Field phi_prev, phi_prev2;
@@ -26,10 +26,10 @@ struct CellState {
 // Arrays recomputed every step; `own_*` are this cell's contributions to the
 // sum fields, `others_*` the sums over all other cells on this patch.
 struct CellWork {
-  Field w, dw, B, dB;          // w(phi), w'(phi), B(phi), B'(phi)
-  Field d2w;                   // w''(phi) (linearized scheme only)
-  Field others_w, others_B;    // sum_{j != i} w(phi_j), sum_{j != i} B(phi_j)
-  Field vx, vy;                // advection velocity field (models with varying v)
+  Field w, dw, B, dB;                       // w(phi), w'(phi), B(phi), B'(phi)
+  Field d2w;                                // w''(phi) (linearized scheme only)
+  Field others_w, others_B;                 // sum_{j != i} w(phi_j), sum_{j != i} B(phi_j)
+  Field vx, vy;                             // advection velocity field (models with varying v)
   std::vector<Field> model_own, model_sum;  // model sum-field channels: own part, totals
   bool uniform_velocity = true;
   std::array<double, 2> v{0, 0};  // uniform advection velocity v_i (multiplied by v0)

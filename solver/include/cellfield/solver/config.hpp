@@ -17,23 +17,23 @@ enum class ConfinementKind { None, Circle, Square, Mask };
 struct Confinement {
   ConfinementKind kind = ConfinementKind::None;
   double cx = 0.0, cy = 0.0, radius = 0.0;
-  std::string mask;     // image file (inside = nonzero), kind == Mask
-  double Co = 0.004;    // confinement number (weights F_CO by 1/Co)
-  double area = 0.0;    // area inside the wall (grid points inside times h^2)
+  std::string mask;   // image file (inside = nonzero), kind == Mask
+  double Co = 0.004;  // confinement number (weights F_CO by 1/Co)
+  double area = 0.0;  // area inside the wall (grid points inside times h^2)
 };
 enum class Scheme { Implicit, Stabilized, Linearized };
 
 // The implicit scheme's controls (docs/numerics.md, "The implicit step").
 struct ImplicitOptions {
-  bool adaptive = true;        // numerics.adaptive: step size from the error estimate
-  double tau_start = 1e-3;     // numerics.tau_start: the first step (never above numerics.tau)
-  double tau_min = 1e-6;       // numerics.tau_min: below this the run stops with an error
-  double error_tol = 0.1;      // numerics.error_tol: local error per step, max-norm of phi
-  double iteration_tol = 3e-4; // numerics.iteration_tol: max-norm of the last fixed-point update
-  int max_iterations = 40;     // numerics.max_iterations
-  int anderson_depth = 5;      // numerics.anderson_depth (0 = plain fixed-point iteration)
-  bool anderson_global = true;   // numerics.anderson = "global": one least-squares problem for all cells
-  double shift = 1000.0;       // numerics.stabilization: the constant part of the map's operator
+  bool adaptive = true;         // numerics.adaptive: step size from the error estimate
+  double tau_start = 1e-3;      // numerics.tau_start: the first step (never above numerics.tau)
+  double tau_min = 1e-6;        // numerics.tau_min: below this the run stops with an error
+  double error_tol = 0.1;       // numerics.error_tol: local error per step, max-norm of phi
+  double iteration_tol = 3e-4;  // numerics.iteration_tol: max-norm of the last fixed-point update
+  int max_iterations = 40;      // numerics.max_iterations
+  int anderson_depth = 5;       // numerics.anderson_depth (0 = plain fixed-point iteration)
+  bool anderson_global = true;  // numerics.anderson = "global": one least-squares problem for all cells
+  double shift = 1000.0;        // numerics.stabilization: the constant part of the map's operator
 };
 enum class AdvectionForm { Corrected, Conservative, Advective };
 
@@ -56,9 +56,9 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
 // defaults (config.cpp) only so that a default-constructed SimConfig agrees.
 struct SimConfig {
   io::Grid grid;
-  int patch = 160;          // patch side in grid points
-  double tau = 0.05;        // numerics.tau (implicit scheme: the largest step)
-  double stab = 1000.0;     // stabilisation S of the semi-implicit step
+  int patch = 160;       // patch side in grid points
+  double tau = 0.05;     // numerics.tau (implicit scheme: the largest step)
+  double stab = 1000.0;  // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;
   double Ar = 1e-4;  // physics.Ar: area constraint number (0 = none)
   InteractionForm interaction = InteractionForm::Full;
@@ -73,7 +73,7 @@ struct SimConfig {
   long n_steps = 0, frame_every = 1, checkpoint_every = 0;  // fixed-step schemes only
   double output_dt = 1.0, checkpoint_dt = 50.0;
   int compression = 4;
-  bool compact_level_sets = true;   // output.level_sets = "compact"
+  bool compact_level_sets = true;     // output.level_sets = "compact"
   double level_set_tolerance = 0.01;  // output.level_set_tolerance
   // Initial condition.
   int n_cells = 100;
@@ -81,8 +81,8 @@ struct SimConfig {
   InitMethod init = InitMethod::Lattice;
   std::string init_file;
   double jitter = 0.1;
-  bool clip_discs = true;  // init.shape = clipped
-  double init_gap = 0.3;   // init.gap
+  bool clip_discs = true;         // init.shape = clipped
+  double init_gap = 0.3;          // init.gap
   bool area_target_disc = false;  // init.area_target = disc: the area constraint's target is the uncut disc's
   double relax_time = 2.0;
   double radius = 0.0;      // derived from packing unless set

@@ -20,11 +20,10 @@ namespace cellfield::solver {
 inline constexpr int kPerCellArrays = 7;
 
 struct MemoryEstimate {
-  double per_cell_bytes = 0; // persistent state and work arrays of one cell
-  double grid_bytes = 0;     // global sum fields and wall fields
-  double transient_bytes =
-      0; // largest temporary: a checkpoint or frame being written
-  double fixed_bytes = 0; // per-thread buffers and the program itself
+  double per_cell_bytes = 0;   // persistent state and work arrays of one cell
+  double grid_bytes = 0;       // global sum fields and wall fields
+  double transient_bytes = 0;  // largest temporary: a checkpoint or frame being written
+  double fixed_bytes = 0;      // per-thread buffers and the program itself
   double total() const;
   // "about 1.2 GiB (10000 cells x 160^2 points: 1.1 GiB; grid 667 x 667: 10
   // MiB; ...)"
@@ -32,8 +31,7 @@ struct MemoryEstimate {
 };
 
 // `n_threads` is the OpenMP thread count of the run.
-MemoryEstimate estimate_memory(const io::Params &params, const SimConfig &cfg,
-                               int n_threads);
+MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, int n_threads);
 
 // Memory available to this process, bytes: MemAvailable of /proc/meminfo,
 // lowered to the cgroup's limit minus its use when there is one; 0 = unknown.
@@ -44,12 +42,11 @@ std::string format_bytes(double bytes);
 
 // Parses "8G", "512M", "2.5GiB", "1e9" (bytes); throws cellfield::Error
 // naming the option on anything else.
-double parse_memory_size(const std::string &text, const std::string &option);
+double parse_memory_size(const std::string& text, const std::string& option);
 
 // Refuses (exit code 2) a run whose estimate exceeds `limit_bytes` (> 0) or,
 // when it is 0, the available memory; returns the estimate.
-MemoryEstimate check_memory(const io::Params &params, const SimConfig &cfg,
-                            int n_threads, double limit_bytes);
+MemoryEstimate check_memory(const io::Params& params, const SimConfig& cfg, int n_threads, double limit_bytes);
 
 // Smallest start radius accepted, in units of physics.eps (docs/errors.md):
 // smaller cells vanish in the first relaxation steps. Measured at the default
@@ -61,6 +58,6 @@ inline constexpr double kMinStartRadiusInEps = 7.0;
 
 // Refuses (exit code 2), before any allocation, a cell count whose discs at
 // init.packing are too small to survive (lattice and random starts).
-void check_cells_fit(const io::Params &params, const SimConfig &cfg);
+void check_cells_fit(const io::Params& params, const SimConfig& cfg);
 
-} // namespace cellfield::solver
+}  // namespace cellfield::solver

@@ -16,9 +16,9 @@ namespace cellfield::solver {
 struct ModelContext {
   const io::Grid& grid;
   double tau;
-  long step;           // index of the step being taken (the RNG counter)
+  long step;  // index of the step being taken (the RNG counter)
   std::uint64_t seed;
-  double t = 0.0;      // time at the start of the step
+  double t = 0.0;  // time at the start of the step
 };
 
 class ActivityModel {
@@ -66,7 +66,7 @@ class ActivityModel {
 struct ModelEntry {
   std::string name;
   std::string doc;
-  std::function<void(io::ParamRegistry&)> declare;   // the model's own parameters
+  std::function<void(io::ParamRegistry&)> declare;  // the model's own parameters
   std::function<std::unique_ptr<ActivityModel>(const io::Params&, const SimConfig&)> make;
 };
 

@@ -39,7 +39,7 @@ class PatchSolver {
  private:
   PatchSolver(int L, double h, double a1, double a2, int n_threads, bool);
   int L_;
-  std::vector<double> denom_;    // 1 / ((1 + tau (S + c) K + tau kappa K^2) L^2), half spectrum
+  std::vector<double> denom_;  // 1 / ((1 + tau (S + c) K + tau kappa K^2) L^2), half spectrum
   fftw_plan fwd_ = nullptr, bwd_ = nullptr;
   struct Buffers {
     double* real = nullptr;

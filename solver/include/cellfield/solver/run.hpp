@@ -8,11 +8,11 @@
 namespace cellfield::solver {
 
 struct RunOptions {
-  std::string out_dir;        // trajectory.h5, checkpoint.h5, config.toml
-  bool resume = false;        // continue from out_dir/checkpoint.h5
-  bool progress = true;       // progress lines on stderr
-  long stop_after_steps = -1; // stop early (tests): checkpoint then return
-  bool force = false;         // replace an existing trajectory (otherwise refused)
+  std::string out_dir;          // trajectory.h5, checkpoint.h5, config.toml
+  bool resume = false;          // continue from out_dir/checkpoint.h5
+  bool progress = true;         // progress lines on stderr
+  long stop_after_steps = -1;   // stop early (tests): checkpoint then return
+  bool force = false;           // replace an existing trajectory (otherwise refused)
   double max_memory_bytes = 0;  // refuse runs estimated above this (0 = the available memory)
 };
 

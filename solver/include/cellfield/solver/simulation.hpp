@@ -87,7 +87,6 @@ class Simulation {
   // copy), parallel as in step(), without the rest of the step.
   void fft_only_pass();
 
-
   // The current state as an io::Frame (level sets in single precision).
   io::Frame frame();
   io::TrajectoryLayout layout() const;
@@ -112,8 +111,8 @@ class Simulation {
   void implicit_accept(double tau, bool passive);
   void implicit_reject();
   void implicit_step(bool passive, double tau_cap);
-  double planned_tau() const;                    // the next try: tau_next_ within BDF2's step ratio
-  double landing_cap(double remaining) const;    // the step that lands on a target `remaining` away
+  double planned_tau() const;                  // the next try: tau_next_ within BDF2's step ratio
+  double landing_cap(double remaining) const;  // the step that lands on a target `remaining` away
   void stabilized_step();
 
   io::Params params_;
@@ -123,12 +122,12 @@ class Simulation {
   TermList terms_;
   std::unique_ptr<ActivityModel> model_;
   std::unique_ptr<PatchSolver> solver_;
-  std::unique_ptr<PatchSolver> precond_;  // linearized scheme's preconditioner
+  std::unique_ptr<PatchSolver> precond_;      // linearized scheme's preconditioner
   std::unique_ptr<SpectralSolver> spectral_;  // implicit scheme's solves
-  double t_ = 0.0;          // simulated time
-  int history_ = 0;         // accepted implicit steps held in phi_prev (1) and phi_prev2 (2)
-  double tau_prev_ = 0.0, tau_prev2_ = 0.0;  // the last two accepted steps
-  double tau_next_ = 0.0;   // the step control's proposal
+  double t_ = 0.0;                            // simulated time
+  int history_ = 0;                           // accepted implicit steps held in phi_prev (1) and phi_prev2 (2)
+  double tau_prev_ = 0.0, tau_prev2_ = 0.0;   // the last two accepted steps
+  double tau_next_ = 0.0;                     // the step control's proposal
   StepStats stats_;
   std::vector<double> cell_residual_, cell_error_;
   std::vector<std::string> cell_failure_;
