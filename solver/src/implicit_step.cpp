@@ -83,32 +83,16 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     co.ax = te * cfg_.v0 * work.v[0];
     co.ay = te * cfg_.v0 * work.v[1];
   } else if (advect) {
-    // A velocity field stays on the right-hand side, at the iterate.
-    const double* p = phi.data();
-    const double c = 1.0 / (12.0 * h);
+    // A velocity field stays on the right-hand side, at the iterate
+    // (conservative: 2 div(phit v) = div((1 + phi) v), exact in int phi).
     Field& A = s.tmp;
-    A.resize(phi.size());
-    if (cfg_.advection == AdvectionForm::Conservative) {
-      // 2 div(phit v) = div((1 + phi) v): exact in int phi.
-      s.lap = (1.0 + phi) * work.vx;
-      s.rhs = (1.0 + phi) * work.vy;
-      for (int b = 0; b < L; ++b)
-        for (int a = 0; a < L; ++a)
-          A[b * L + a] = c * (central4::dx12h(s.lap.data(), L, a, b) + central4::dy12h(s.rhs.data(), L, a, b));
-    } else {
-      const double* fx = work.vx.data();
-      const double* fy = work.vy.data();
-      for (int b = 0; b < L; ++b)
-        for (int a = 0; a < L; ++a) {
-          const int k = b * L + a;
-          A[k] = c * (fx[k] * central4::dx12h(p, L, a, b) + fy[k] * central4::dy12h(p, L, a, b));
-        }
-      if (cfg_.advection == AdvectionForm::Corrected) {
-        // Give back the change of int phi at the interface: A -= lambda (1 - phi^2).
-        s.lap = (1.0 - phi.square()).max(0.0);
-        const double weight = s.lap.sum();
-        if (weight > 0) A -= (A.sum() / weight) * s.lap;
-      }
+    central4::advection12h(phi, work.vx, work.vy, cfg_.advection == AdvectionForm::Conservative, L, s.lap, s.rhs, A);
+    A *= 1.0 / (12.0 * h);
+    if (cfg_.advection == AdvectionForm::Corrected) {
+      // Give back the change of int phi at the interface: A -= lambda (1 - phi^2).
+      s.lap = (1.0 - phi.square()).max(0.0);
+      const double weight = s.lap.sum();
+      if (weight > 0) A -= (A.sum() / weight) * s.lap;
     }
     const double k = te * cfg_.v0;
     for (Eigen::Index q = 0; q < A.size(); ++q) in[q] -= k * A[q];

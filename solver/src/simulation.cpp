@@ -194,23 +194,14 @@ void Simulation::advect_cell(int i) {
       for (int a = L - 2; a < L; ++a)
         orow[a] -= vx * dx12h(p, L, a, b) + vy * (8.0 * (u1[a] - d1[a]) - (u2[a] - d2[a]));
     }
-  } else if (cfg_.advection == AdvectionForm::Conservative) {
-    // A = 2 div(phit v), phit = (1 + phi)/2: the flux form, which keeps int phi
-    // exact when v varies over the cell (the sum of a central difference over
-    // the periodic patch vanishes).
-    s.g = 0.5 * (1.0 + phi) * work.vx;
-    s.lap = 0.5 * (1.0 + phi) * work.vy;
-    for (int b = 0; b < L; ++b)
-      for (int a = 0; a < L; ++a) o[b * L + a] -= 2.0 * c * (dx12h(s.g.data(), L, a, b) + dy12h(s.lap.data(), L, a, b));
   } else {
-    // A = v . grad phi with varying v, as the equation is written (docs/models.md).
-    const double* fx = work.vx.data();
-    const double* fy = work.vy.data();
-    for (int b = 0; b < L; ++b)
-      for (int a = 0; a < L; ++a) {
-        const int k = b * L + a;
-        o[k] -= c * (fx[k] * dx12h(p, L, a, b) + fy[k] * dy12h(p, L, a, b));
-      }
+    // A varying v: A = 2 div(phit v), phit = (1 + phi)/2 (conservative: the flux
+    // form, which keeps int phi exact, the sum of a central difference over the
+    // periodic patch vanishing), or v . grad phi as the equation is written
+    // (docs/models.md).
+    central4::advection12h(phi, work.vx, work.vy, cfg_.advection == AdvectionForm::Conservative, L, s.g, s.lap,
+                           s.tmp);
+    s.rhs -= c * s.tmp;
     if (cfg_.advection == AdvectionForm::Corrected) {
       // This form changes int phi; give back the difference at the interface,
       // phi* += lambda (1 - phi*^2), lambda chosen so int phi* = int phi^n.
