@@ -186,7 +186,11 @@ def main():
         for rname in runs:
             out = os.path.join(a.out, cname.replace(".", "_"), rname.replace(" ", "_").replace("/", "_"))
             params = case["params"] + RUNS[rname]
-            cmd = [a.cellfield, "run", "--out", out, "--force", "-q", "-j", str(a.threads)]
+            # Full level sets: the compact form quantises phi, and values within half
+            # a quantum of 0 (points of a disc start exactly on its circle) lose their
+            # sign, which moved the start's area by 0.4 % in the polar case.
+            cmd = [a.cellfield, "run", "--out", out, "--force", "-q", "-j", str(a.threads),
+                   "--set", "output.level_sets=\"full\""]
             for p in params:
                 cmd += ["--set", p]
             stamp = os.path.join(out, "accuracy-params.json")
