@@ -7,6 +7,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/config.hpp"
 #include "cellfield/solver/memory_estimate.hpp"
+#include "cellfield/solver/comm.hpp"
 #include "cellfield/solver/run.hpp"
 #include "subcommands.hpp"
 
@@ -54,7 +55,9 @@ void register_run(CLI::App& app) {
     }
     if (args->threads > 0) omp_set_num_threads(args->threads);
     const auto params = io::load_params(reg, args->config, args->set);
-    io::report_unused(params, args->strict);
+    // Several processes (mpirun): process 0 alone reports.
+    const bool root = solver::world_comm()->rank() == 0;
+    if (root || args->strict) io::report_unused(params, args->strict);
     solver::RunOptions opts;
     opts.out_dir = args->out;
     opts.resume = args->resume;
@@ -63,8 +66,9 @@ void register_run(CLI::App& app) {
     opts.stop_after_steps = args->stop_after;
     if (!args->max_memory.empty()) opts.max_memory_bytes = solver::parse_memory_size(args->max_memory, "--max-memory");
     const auto s = solver::run_simulation(params, opts);
-    fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time, s.frames,
-               s.trajectory, s.wall_seconds);
+    if (root)
+      fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time,
+                 s.frames, s.trajectory, s.wall_seconds);
   });
 }
 

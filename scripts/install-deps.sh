@@ -12,6 +12,7 @@ PKGS=(
   libcli11-dev libtoml11-dev nlohmann-json3-dev libfmt-dev
   python3 python3-numpy python3-matplotlib python3-h5py
   pybind11-dev python3-dev python3-pytest
+  libopenmpi-dev openmpi-bin
 )
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update

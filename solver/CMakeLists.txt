@@ -14,6 +14,10 @@ add_library(cellfield_solver
   src/memory_estimate.cpp
   src/linearized_step.cpp
   src/kernels.cpp
+  src/parallel/comm.cpp
+  src/parallel/decomposition.cpp
+  src/parallel/halo.cpp
+  src/parallel/output.cpp
 )
 # The hot loops only: -ffast-math lets GCC use glibc's vectorised log/exp.
 set_source_files_properties(src/kernels.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fopenmp-simd")
@@ -24,3 +28,11 @@ target_include_directories(cellfield_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(cellfield_solver
   PUBLIC cellfield::io Eigen3::Eigen PkgConfig::FFTW3 OpenMP::OpenMP_CXX
   PRIVATE cellfield_options)
+
+# MPI (docs/parallel.md): on when found, unless -DCELLFIELD_MPI=OFF. Only
+# src/parallel/comm_mpi.cpp includes mpi.h; without it the build is serial.
+if(CELLFIELD_MPI AND MPI_CXX_FOUND)
+  target_sources(cellfield_solver PRIVATE src/parallel/comm_mpi.cpp)
+  target_link_libraries(cellfield_solver PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(cellfield_solver PUBLIC CELLFIELD_HAVE_MPI=1)
+endif()

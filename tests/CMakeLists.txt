@@ -44,3 +44,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/export.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/errors.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/python.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/reference.cmake)
+
+# Runs under mpirun (MPI builds with an mpiexec): bitwise equality with the
+# serial run, migration, resume on another process count, a failure.
+if(TARGET MPI::MPI_CXX AND MPIEXEC_EXECUTABLE)
+  cellfield_add_test(test_mpi mpi/test_mpi.cpp)
+  add_dependencies(test_mpi cellfield)
+  target_compile_definitions(test_mpi PRIVATE CELLFIELD_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()

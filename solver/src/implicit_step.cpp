@@ -47,9 +47,6 @@ constexpr double kMilne = 2.0 / 11.0;
 void Simulation::implicit_setup() {
   spectral_ = std::make_unique<SpectralSolver>(cfg_.patch, cfg_.grid.h, n_threads_);
   tau_next_ = cfg_.implicit.adaptive ? cfg_.implicit.tau_start : cfg_.tau;
-  cell_residual_.assign(cells_.size(), 0.0);
-  cell_error_.assign(cells_.size(), 0.0);
-  cell_failure_.assign(cells_.size(), "");
 }
 
 void Simulation::implicit_map(int i, double te, bool passive, double& residual) {
@@ -64,7 +61,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
 
   const bool advect = !passive && cfg_.v0 != 0.0;
   if (advect || (!passive && nf > 0)) {
-    model_->velocity(i, view, work);
+    model_->velocity(cell.id, view, work);
     if (work.uniform_velocity) cell.polarity = work.v;
   }
   s.mu.setZero();
@@ -113,7 +110,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
 }
 
 void Simulation::anderson_mix(int iteration) {
-  const int n = n_cells(), m = cfg_.implicit.anderson_depth;
+  const int n = n_local(), m = cfg_.implicit.anderson_depth;
   if (m == 0) {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i)
@@ -121,6 +118,7 @@ void Simulation::anderson_mix(int iteration) {
     return;
   }
   // New differences, then the per-cell Gram matrices of the residual differences.
+  if (iteration > 0) anderson_k_ = std::min(anderson_k_ + 1, m);
   std::vector<Eigen::MatrixXd> gram(n);
   std::vector<Eigen::VectorXd> rhs(n);
 #pragma omp parallel for schedule(dynamic, 1)
@@ -144,7 +142,7 @@ void Simulation::anderson_mix(int iteration) {
       for (int b = 0; b <= a; ++b) gram[i](a, b) = gram[i](b, a) = (w.dF[a] * w.dF[b]).sum();
     }
   }
-  const int k = n > 0 ? work_[0].n_diff : 0;
+  const int k = anderson_k_;
   auto solve = [](const Eigen::MatrixXd& G, const Eigen::VectorXd& b) -> Eigen::VectorXd {
     if (G.rows() == 0) return Eigen::VectorXd();
     Eigen::VectorXd gamma = G.completeOrthogonalDecomposition().solve(b);
@@ -153,9 +151,25 @@ void Simulation::anderson_mix(int iteration) {
   };
   std::vector<Eigen::VectorXd> gamma(n);
   if (cfg_.implicit.anderson_global) {
-    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(k, k);
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(k);
-    for (int i = 0; i < n; ++i) G += gram[i], b += rhs[i];  // fixed order: cell index
+    // One least-squares problem for all cells of all processes: the sums of
+    // the cells' Gram matrices, exact (the same for any split of the cells).
+    const int ne = k * (k + 1) / 2 + k;
+    std::vector<double> parts(std::size_t(n) * ne);
+    for (int i = 0; i < n; ++i) {
+      double* p = parts.data() + std::size_t(i) * ne;
+      for (int a = 0; a < k; ++a) {
+        *p++ = rhs[i][a];
+        for (int b = 0; b <= a; ++b) *p++ = gram[i](a, b);
+      }
+    }
+    const auto tot = exact_sums(*comm_, parts.data(), n, ne, n_cells());
+    Eigen::MatrixXd G(k, k);
+    Eigen::VectorXd b(k);
+    const double* p = tot.data();
+    for (int a = 0; a < k; ++a) {
+      b[a] = *p++;
+      for (int c = 0; c <= a; ++c) G(a, c) = G(c, a) = *p++;
+    }
     const Eigen::VectorXd g = solve(G, b);
     for (int i = 0; i < n; ++i) gamma[i] = g;
   } else {
@@ -173,7 +187,8 @@ void Simulation::anderson_mix(int iteration) {
 }
 
 bool Simulation::implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations) {
-  const int n = n_cells();
+  const int n = n_local();
+  anderson_k_ = 0;
   const bool bdf2 = history_ >= 1;
   const double r = bdf2 ? tau / tau_prev_ : 0.0;
   // BDF2 with variable steps: U - base = te F(U).
@@ -225,6 +240,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     iterations = k + 1;
     double res = 0;
     for (double v : cell_residual_) res = std::max(res, v);
+    res = global_max(res);
     if (!std::isfinite(res)) break;
     if (res <= cfg_.implicit.iteration_tol) {
       converged = true;
@@ -261,13 +277,12 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
       cell_failure_[i] = fmt::format(
           "cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
           "increase numerics.patch_size",
-          i, L, L, step_, time());
+          c.id, L, L, step_, time());
   }
   error = 0;
-  for (int i = 0; i < n; ++i) {
-    error = std::max(error, cell_error_[i]);
-    if (failure.empty() && !cell_failure_[i].empty()) failure = cell_failure_[i];
-  }
+  for (int i = 0; i < n; ++i) error = std::max(error, cell_error_[i]);
+  error = global_max(error);
+  failure = agree_failure(cell_failure_);
   error *= history_ >= 2 ? kMilne : 1.0;
   if (!failure.empty() || !std::isfinite(error)) {
     implicit_reject();
@@ -277,7 +292,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
 }
 
 void Simulation::implicit_reject() {
-  const int n = n_cells();
+  const int n = n_local();
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     cells_[i].patch.phi.swap(work_[i].phi_n);
@@ -287,7 +302,7 @@ void Simulation::implicit_reject() {
 }
 
 void Simulation::implicit_accept(double tau, bool passive) {
-  const int n = n_cells();
+  const int n = n_local();
   const ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed), passive ? 0.0 : t_};
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
@@ -299,13 +314,13 @@ void Simulation::implicit_accept(double tau, bool passive) {
     if (!passive) c.fields_prev.swap(w.fields_n);
     if (!passive) {
       const CellView view{c, w, cfg_.grid};
-      model_->finish_step(i, c, view, ctx);
+      model_->finish_step(c.id, c, view, ctx);
     }
     const auto old = c.com;
     measure_com(i, c.com);
     cell_failure_[i].clear();
     if (!std::isfinite(c.com[0])) {
-      cell_failure_[i] = fmt::format("cell {} vanished (no phi > 0 left) at step {}", i, step_);
+      cell_failure_[i] = fmt::format("cell {} vanished (no phi > 0 left) at step {}", c.id, step_);
       continue;
     }
     c.velocity = {(c.com[0] - old[0]) / tau, (c.com[1] - old[1]) / tau};
@@ -315,8 +330,8 @@ void Simulation::implicit_accept(double tau, bool passive) {
   tau_prev2_ = tau_prev_;
   tau_prev_ = tau;
   sums_current_ = false;
-  for (const auto& f : cell_failure_)
-    if (!f.empty()) throw RuntimeFailure(f);
+  if (const auto f = agree_failure(cell_failure_); !f.empty()) throw RuntimeFailure(f);
+  migrate();
 }
 
 void Simulation::implicit_step(bool passive, double tau_cap) {

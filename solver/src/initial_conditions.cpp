@@ -277,11 +277,13 @@ CellState profile_cell(const Disc& d, const SimConfig& cfg, const std::vector<Cu
 
 CellState make_disc_cell(const Disc& d, const SimConfig& cfg) { return profile_cell(d, cfg, {}); }
 
-std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg) {
+std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg,
+                                          const std::function<bool(int)>& keep) {
   std::vector<CellState> cells;
   cells.reserve(discs.size());
   const double lx = cfg.grid.lx(), ly = cfg.grid.ly();
   for (std::size_t i = 0; i < discs.size(); ++i) {
+    if (keep && !keep(int(i))) continue;
     const Disc& d = discs[i];
     // Other centres (minimum image relative to this one) whose bisector can cut the disc.
     std::vector<Cut> cuts;
@@ -294,6 +296,7 @@ std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const 
       cuts.push_back({dx / dist, dy / dist, dist / 2});
     }
     cells.push_back(profile_cell(d, cfg, cuts));
+    cells.back().id = int(i);
     // init.area_target = disc: the area constraint's target is the uncut disc's
     // smooth area, the packing's share of the box (docs/models.md, "Area");
     // otherwise it is set from the cell as created.

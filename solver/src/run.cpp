@@ -16,6 +16,7 @@
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/memory_estimate.hpp"
 #include "cellfield/solver/simulation.hpp"
+#include "parallel/output.hpp"
 
 namespace cellfield::solver {
 
@@ -68,100 +69,126 @@ void relax_with_progress(Simulation& sim, double duration, bool progress) {
   }
 }
 
-// Frame 0 has no previous step: its cell velocities are unknown (NaN), as the
-// analysis has them (docs/file-format.md).
-io::Frame frame_for_output(Simulation& sim) {
-  io::Frame f = sim.frame();
-  if (f.step == 0)
-    for (auto& c : f.cells) c.velocity = {io::kNaN, io::kNaN};
-  return f;
-}
-
 }  // namespace
 
 RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (opts.out_dir.empty()) throw Error("run: an output folder is required (--out DIR)");
+  // Several processes (mpirun): each holds the cells of its block; process 0
+  // writes the files and reports (docs/parallel.md).
+  const auto comm = world_comm();
+  const bool root = comm->rank() == 0;
+  const bool progress = opts.progress && root;
+  std::unique_ptr<io::FolderLock> lock;
   const fs::path dir(opts.out_dir);
-  std::error_code ec;
-  // Parameters checked and memory estimated before anything is allocated.
-  const SimConfig checked = SimConfig::from(params);
-  check_cells_fit(params, checked);
-  const MemoryEstimate mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes);
-
-  // One writer per folder, held to the end of the run (creates the folder).
-  const io::FolderLock lock(opts.out_dir, opts.resume ? "run --resume" : "run");
   const fs::path traj = dir / "trajectory.h5", ckpt = dir / "checkpoint.h5";
+  std::error_code ec;
+  MemoryEstimate mem;
+  try {
+    if (opts.out_dir.empty()) throw Error("run: an output folder is required (--out DIR)");
+    // Parameters checked and memory estimated before anything is allocated
+    // (alike on every process).
+    const SimConfig checked = SimConfig::from(params);
+    check_cells_fit(params, checked);
+    mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes);
+    if (comm->size() > 1) Decomposition(checked.grid, checked.patch, comm->size());
+  } catch (const Error&) {
+    mark_agreed();
+    throw;
+  }
+  // One writer per folder, held to the end of the run (creates the folder).
+  on_root(*comm, [&] { lock = std::make_unique<io::FolderLock>(opts.out_dir, opts.resume ? "run --resume" : "run"); });
 
-  Simulation sim(params);
+  Simulation sim(params, comm);
   const auto& cfg = sim.config();
-  if (opts.progress)  // after the initial condition, whose own checks come first
-    fmt::print(stderr, "cellfield run: memory {}\n", mem.describe(cfg.n_cells, cfg.patch));
-  if (cfg.output_dt <= 0)
+  if (progress)  // after the initial condition, whose own checks come first
+    fmt::print(stderr, "cellfield run: memory {}{}\n", mem.describe(cfg.n_cells, cfg.patch),
+               comm->size() > 1 ? fmt::format(" (whole run; {} processes, {} x {} blocks)", comm->size(),
+                                              sim.decomposition().px(), sim.decomposition().py())
+                                : "");
+  if (cfg.output_dt <= 0 && root)
     fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
   std::unique_ptr<io::TrajectoryWriter> writer;
   if (opts.resume) {
-    const io::Checkpoint cp = io::read_checkpoint(ckpt.string());
-    check_resumable(params, cp.params_toml, ckpt.string());
-    sim.restore(cp);
-    // Rebuild the trajectory from the frames the checkpoint vouches for, so
-    // frames written after it (by the interrupted run) are dropped.
-    const fs::path tmp = dir / "trajectory.h5.resume";
+    io::Checkpoint cp;
     try {
-      io::TrajectoryReader old(traj.string());
-      if (old.n_frames() < cp.n_frames)
-        throw InputError(
-            fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(), cp.n_frames));
-      writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
-      for (int k = 0; k < cp.n_frames; ++k) {
-        io::Frame f = old.read(k);
-        // Frames of a run resumed with another numerics.patch_size take the new
-        // patch size, re-embedded as the state is.
-        if (old.layout().patch_size != cfg.patch)
-          for (auto& c : f.cells) c = io::reembed_cell(c, cfg.patch);
-        writer->append(f);
-      }
-    } catch (const Error& e) {
-      // A full disk while copying: the old trajectory stays as it was, the copy goes.
-      writer.reset();
-      fs::remove(tmp, ec);
-      if (e.code() != ExitCode::runtime) throw;
-      throw RuntimeFailure(
-          fmt::format("--resume: copying the first {} frames of {} failed, {} and {} are unchanged: {}", cp.n_frames,
-                      traj.string(), traj.filename().string(), ckpt.filename().string(), e.what()));
+      cp = io::read_checkpoint(ckpt.string());
+      check_resumable(params, cp.params_toml, ckpt.string());
+    } catch (const Error&) {
+      mark_agreed();
+      throw;
     }
-    fs::rename(tmp, traj, ec);
-    if (ec)
-      throw Error(fmt::format("{}: cannot rename the rebuilt trajectory into place: {}", traj.string(), ec.message()),
-                  ExitCode::runtime);
+    sim.restore(cp);
+    on_root(*comm, [&] {
+      // Rebuild the trajectory from the frames the checkpoint vouches for, so
+      // frames written after it (by the interrupted run) are dropped.
+      const fs::path tmp = dir / "trajectory.h5.resume";
+      try {
+        io::TrajectoryReader old(traj.string());
+        if (old.n_frames() < cp.n_frames)
+          throw InputError(
+              fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(), cp.n_frames));
+        writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
+        for (int k = 0; k < cp.n_frames; ++k) {
+          io::Frame f = old.read(k);
+          // Frames of a run resumed with another numerics.patch_size take the new
+          // patch size, re-embedded as the state is.
+          if (old.layout().patch_size != cfg.patch)
+            for (auto& c : f.cells) c = io::reembed_cell(c, cfg.patch);
+          writer->append(f);
+        }
+      } catch (const Error& e) {
+        // A full disk while copying: the old trajectory stays as it was, the copy goes.
+        writer.reset();
+        fs::remove(tmp, ec);
+        if (e.code() != ExitCode::runtime) throw;
+        throw RuntimeFailure(
+            fmt::format("--resume: copying the first {} frames of {} failed, {} and {} are unchanged: {}", cp.n_frames,
+                        traj.string(), traj.filename().string(), ckpt.filename().string(), e.what()));
+      }
+      fs::rename(tmp, traj, ec);
+      if (ec)
+        throw Error(fmt::format("{}: cannot rename the rebuilt trajectory into place: {}", traj.string(), ec.message()),
+                    ExitCode::runtime);
+    });
   } else {
-    // A fresh run never silently destroys a trajectory already written.
-    if (fs::exists(traj) && !opts.force)
-      throw Error(fmt::format("{} exists: continue it with --resume, choose another --out, or replace it with --force",
-                              traj.string()));
-    io::write_file_atomic((dir / "config.toml").string(), params.to_toml());
-    relax_with_progress(sim, cfg.relax_time, opts.progress);
-    writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params);
+    on_root(*comm, [&] {
+      // A fresh run never silently destroys a trajectory already written.
+      if (fs::exists(traj) && !opts.force)
+        throw Error(fmt::format(
+            "{} exists: continue it with --resume, choose another --out, or replace it with --force", traj.string()));
+      io::write_file_atomic((dir / "config.toml").string(), params.to_toml());
+    });
+    relax_with_progress(sim, cfg.relax_time, progress);
+    on_root(*comm, [&] { writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params); });
   }
 
   // Frames at t = k output.dt, checkpoints at t = k output.checkpoint_dt; the
   // implicit scheme lands its steps on these times exactly.
   const double dt_out = cfg.output_dt, dt_cp = cfg.checkpoint_dt, t_end = cfg.t_end;
   const double slack = 1e-9 * std::max(1.0, t_end);
+  // Frames in the trajectory (process 0's writer; the same count everywhere).
+  long frames_written = 0;
+  on_root(*comm, [&] { frames_written = writer->n_frames(); });
+  {
+    std::string s = std::to_string(frames_written);
+    comm->broadcast(s, 0);
+    frames_written = std::stol(s);
+  }
   auto write_frame_if_due = [&] {
     if (dt_out <= 0) return;
-    const long k = writer->n_frames();
+    const long k = frames_written;
     if (std::abs(sim.time() - k * dt_out) <= slack && k * dt_out <= t_end + slack) {
-      io::Frame f = frame_for_output(sim);
       const auto& st = sim.step_stats();
-      f.solver["steps"] = double(st.steps);
-      f.solver["rejected_steps"] = double(st.rejected);
-      f.solver["mean_tau"] = st.steps > 0 ? st.tau_sum / st.steps : io::kNaN;
-      f.solver["min_tau"] = st.steps > 0 ? st.tau_min : io::kNaN;
-      f.solver["max_tau"] = st.steps > 0 ? st.tau_max : io::kNaN;
-      f.solver["mean_iterations"] = st.steps > 0 ? double(st.iterations) / double(st.steps + st.rejected) : io::kNaN;
-      f.solver["max_iterations"] = double(st.max_iterations);
-      writer->append(f);
+      std::map<std::string, double> stats;
+      stats["steps"] = double(st.steps);
+      stats["rejected_steps"] = double(st.rejected);
+      stats["mean_tau"] = st.steps > 0 ? st.tau_sum / st.steps : io::kNaN;
+      stats["min_tau"] = st.steps > 0 ? st.tau_min : io::kNaN;
+      stats["max_tau"] = st.steps > 0 ? st.tau_max : io::kNaN;
+      stats["mean_iterations"] = st.steps > 0 ? double(st.iterations) / double(st.steps + st.rejected) : io::kNaN;
+      stats["max_iterations"] = double(st.max_iterations);
+      write_frame(sim, writer.get(), stats);
+      frames_written = k + 1;
       sim.reset_step_stats();
     }
   };
@@ -185,9 +212,9 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     steps_seen += sim.step_stats().steps - before_st;
     if (steps_left > 0) steps_left -= taken;
     if (dt_cp > 0 && std::abs(sim.time() - t_cp) <= slack && sim.time() < t_end - slack)
-      io::write_checkpoint(ckpt.string(), sim.checkpoint(writer->n_frames()));
+      write_checkpoint(sim, ckpt.string(), frames_written);
     const auto now = std::chrono::steady_clock::now();
-    if (opts.progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || sim.time() >= t_end - slack)) {
+    if (progress && (std::chrono::duration<double>(now - t_last).count() > 2.0 || sim.time() >= t_end - slack)) {
       const double el = std::chrono::duration<double>(now - t0).count();
       const double rate = (sim.time() - start_time) / std::max(el, 1e-9);
       if (cfg.scheme == Scheme::Implicit) {
@@ -203,13 +230,13 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       t_last = now;
     }
   }
-  io::write_checkpoint(ckpt.string(), sim.checkpoint(writer->n_frames()));
+  write_checkpoint(sim, ckpt.string(), frames_written);
   RunSummary out;
   out.steps = sim.step_index();
   out.time = sim.time();
-  out.frames = writer->n_frames();
+  out.frames = int(frames_written);
   out.trajectory = traj.string();
-  writer->close();
+  on_root(*comm, [&] { writer->close(); });
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

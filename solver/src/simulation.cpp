@@ -17,6 +17,8 @@
 #include "spectral_solver.hpp"
 #include "terms/area.hpp"
 #include "linearized_step.hpp"
+#include "parallel/cell_bytes.hpp"
+#include "parallel/halo.hpp"
 
 namespace cellfield::solver {
 
@@ -25,14 +27,21 @@ constexpr double kClamp = 1.0 - 1e-12;  // |phi| bound before artanh
 
 }  // namespace
 
-Simulation::Simulation(const io::Params& params) : params_(params), cfg_(SimConfig::from(params)) {
-  cells_ = make_initial_cells(initial_discs(cfg_), cfg_);
+Simulation::Simulation(const io::Params& params, std::shared_ptr<const Comm> comm)
+    : params_(params), cfg_(SimConfig::from(params)), comm_(std::move(comm)) {
+  if (comm_->size() > 1) decomp_ = Decomposition(cfg_.grid, cfg_.patch, comm_->size());
+  // Every process places every disc (cheap) and builds the cells of its block.
+  const auto discs = initial_discs(cfg_);
+  const int me = comm_->rank();
+  cells_ = make_initial_cells(discs, cfg_, [&](int i) { return decomp_.owner(discs[i].x, discs[i].y) == me; });
   init_common();
 }
 
 Simulation::Simulation(const io::Params& params, std::vector<CellState> cells)
-    : params_(params), cfg_(SimConfig::from(params)), cells_(std::move(cells)) {
+    : params_(params), cfg_(SimConfig::from(params)), comm_(serial_comm()), cells_(std::move(cells)) {
   cfg_.n_cells = int(cells_.size());
+  for (int i = 0; i < int(cells_.size()); ++i)
+    if (cells_[i].id < 0) cells_[i].id = i;
   init_common();
 }
 
@@ -54,36 +63,113 @@ void Simulation::init_common() {
   linear_ = linear;
   if (cfg_.scheme == Scheme::Linearized)
     precond_ = PatchSolver::linear_operator(L, cfg_.grid.h, cfg_.tau * linear, cfg_.tau * kappa, n_threads_);
-  sums_ = SumFields(cfg_.grid, 2);
-  work_.resize(cells_.size());
-  krylov_iterations_.assign(cells_.size(), 0);
-  for (auto& w : work_) {
-    for (Field* f : {&w.w, &w.dw, &w.B, &w.dB, &w.others_w, &w.others_B}) f->setZero(L * L);
-  }
+  if (comm_->size() == 1) decomp_ = Decomposition(cfg_.grid, cfg_.patch, 1);
+  const Window win = decomp_.window(comm_->rank());
+  sums_ = SumFields(cfg_.grid, 2, win);
+  if (comm_->size() > 1) sums_.complete = make_halo_exchange(comm_, decomp_);
   scratch_.resize(n_threads_);
   for (auto& s : scratch_)
     for (Field* f : {&s.mu, &s.g, &s.lap, &s.rhs, &s.tmp}) f->setZero(L * L);
   const auto names = model_->field_names();
   ModelContext ctx{cfg_.grid, cfg_.tau, step_, std::uint64_t(cfg_.seed)};
-  for (int i = 0; i < n_cells(); ++i) {
+  for (int i = 0; i < n_local(); ++i) {
     auto& c = cells_[i];
-    if (c.patch.size() != L) throw Error(fmt::format("internal: cell {} patch is not {}", i, L), ExitCode::internal);
+    if (c.patch.size() != L) throw Error(fmt::format("internal: cell {} patch is not {}", c.id, L), ExitCode::internal);
     // The model fills what is not set yet (fields, a NaN direction).
     if (c.fields.size() != names.size()) c.fields.assign(names.size(), Field::Constant(L * L, std::nan("")));
-    model_->init_cell(i, c, ctx);
+    model_->init_cell(c.id, c, ctx);
     measure_com(i, c.com);
     if (!std::isfinite(c.area0)) c.area0 = smooth_area(c.patch.phi, cfg_.grid.h);
+    // A patch more than a point off the cell's centre of mass is centred on it
+    // (a cell cut back to its Voronoi polygon), so that the window of the
+    // process owning the centre holds the patch (docs/parallel.md).
+    if (std::isfinite(c.com[0])) recentre(i, 1.0);
   }
   const int nch = model_->n_sum_channels();
   if (nch > 0) {
-    model_sums_ = SumFields(cfg_.grid, nch);
-    for (auto& w : work_) {
+    model_sums_ = SumFields(cfg_.grid, nch, win);
+    if (comm_->size() > 1) model_sums_.complete = make_halo_exchange(comm_, decomp_);
+  }
+  if (cfg_.scheme == Scheme::Implicit) implicit_setup();
+  init_work();
+  // A cell whose centre of mass is not in the block of its disc's centre.
+  migrate();
+  sums_current_ = false;
+}
+
+void Simulation::init_work() {
+  const int L = cfg_.patch, n = n_local(), nch = model_->n_sum_channels();
+  work_.assign(n, CellWork{});
+  for (auto& w : work_) {
+    for (Field* f : {&w.w, &w.dw, &w.B, &w.dB, &w.others_w, &w.others_B}) f->setZero(L * L);
+    if (nch > 0) {
       w.model_own.assign(nch, Field::Zero(L * L));
       w.model_sum.assign(nch, Field::Zero(L * L));
     }
   }
-  if (cfg_.scheme == Scheme::Implicit) implicit_setup();
+  krylov_iterations_.assign(n, 0);
+  cell_residual_.assign(n, 0.0);
+  cell_error_.assign(n, 0.0);
+  cell_failure_.assign(n, "");
+}
+
+void Simulation::migrate() {
+  if (comm_->size() == 1) return;
+  const int me = comm_->rank();
+  const auto adj = decomp_.adjacent(me);
+  std::vector<Message> out(adj.size()), in(adj.size());
+  for (std::size_t k = 0; k < adj.size(); ++k) {
+    out[k].peer = in[k].peer = adj[k];
+    out[k].tag = in[k].tag = 200;
+  }
+  std::vector<CellState> keep;
+  keep.reserve(cells_.size());
+  bool changed = false;
+  for (auto& c : cells_) {
+    const int owner = decomp_.owner(c.com[0], c.com[1]);
+    if (owner == me) {
+      keep.push_back(std::move(c));
+      continue;
+    }
+    const auto it = std::find(adj.begin(), adj.end(), owner);
+    if (it == adj.end())
+      throw Error(fmt::format("internal: cell {} moved from process {} to {}, not a neighbour", c.id, me, owner),
+                  ExitCode::internal);
+    append_cell_bytes(c, out[std::size_t(it - adj.begin())].bytes);
+    changed = true;
+  }
+  comm_->exchange(out, in);
+  for (const auto& m : in) {
+    std::size_t pos = 0;
+    while (pos < m.bytes.size()) {
+      keep.push_back(read_cell_bytes(m.bytes, pos));
+      changed = true;
+    }
+  }
+  std::sort(keep.begin(), keep.end(), [](const CellState& a, const CellState& b) { return a.id < b.id; });
+  cells_ = std::move(keep);
+  if (changed) init_work();
   sums_current_ = false;
+}
+
+std::string Simulation::agree_failure(const std::vector<std::string>& local) const {
+  long long best = std::numeric_limits<long long>::max();
+  std::string msg;
+  for (std::size_t i = 0; i < local.size(); ++i)
+    if (!local[i].empty() && cells_[i].id < best) best = cells_[i].id, msg = local[i];
+  if (comm_->size() == 1) return msg;
+  const long long none = std::numeric_limits<long long>::max();
+  long long key = best == none ? none : best * comm_->size() + comm_->rank();
+  comm_->min(&key, 1);
+  if (key == none) return "";
+  comm_->broadcast(msg, int(key % comm_->size()));
+  mark_agreed();  // every process throws it
+  return msg;
+}
+
+double Simulation::global_max(double v) const {
+  comm_->max(&v, 1);
+  return v;
 }
 
 std::vector<std::string> Simulation::energy_names() const {
@@ -111,7 +197,7 @@ void Simulation::gather_others(int i) {
 
 void Simulation::ensure_sums() {
   if (sums_current_) return;
-  const int n = n_cells();
+  const int n = n_local();
   {
     PhaseTimer t(phase_["own w, B"]);
 #pragma omp parallel for schedule(dynamic, 1)
@@ -171,7 +257,7 @@ void Simulation::advect_cell(int i) {
   const double h = cfg_.grid.h, tau = cfg_.tau;
   const CellView view{cell, work, cfg_.grid};
   Field& phi = cell.patch.phi;
-  model_->velocity(i, view, work);
+  model_->velocity(cell.id, view, work);
   if (work.uniform_velocity) cell.polarity = work.v;
   const double v0 = cfg_.v0;
   if (v0 == 0.0) return;
@@ -199,8 +285,7 @@ void Simulation::advect_cell(int i) {
     // form, which keeps int phi exact, the sum of a central difference over the
     // periodic patch vanishing), or v . grad phi as the equation is written
     // (docs/models.md).
-    central4::advection12h(phi, work.vx, work.vy, cfg_.advection == AdvectionForm::Conservative, L, s.g, s.lap,
-                           s.tmp);
+    central4::advection12h(phi, work.vx, work.vy, cfg_.advection == AdvectionForm::Conservative, L, s.g, s.lap, s.tmp);
     s.rhs -= c * s.tmp;
     if (cfg_.advection == AdvectionForm::Corrected) {
       // This form changes int phi; give back the difference at the interface,
@@ -243,7 +328,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
       failure = fmt::format(
           "linearized step: BiCGSTAB did not converge for cell {} at step {} ({} iterations, "
           "relative residual {:.3g}); lower numerics.tau",
-          i, step_, st.iterations, st.error);
+          cell.id, step_, st.iterations, st.error);
       return;
     }
     krylov_iterations_[i] = st.iterations;
@@ -264,12 +349,12 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     failure = fmt::format(
         "blow-up at step {} (t = {:.6g}) in cell {}: max |phi| = {:.3g}; "
         "lower numerics.tau or raise numerics.stabilization",
-        step_, time(), i, amax);
+        step_, time(), cell.id, amax);
     return;
   }
   if (!passive) {
     const ModelContext ctx{cfg_.grid, tau, step_, std::uint64_t(cfg_.seed), t_};
-    model_->advance(i, cell, view, ctx);
+    model_->advance(cell.id, cell, view, ctx);
   }
   phi.swap(s.rhs);
 
@@ -280,25 +365,26 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     failure = fmt::format(
         "cell {} reached the edge of its {}x{} patch at step {} (t = {:.6g}); "
         "increase numerics.patch_size",
-        i, L, L, step_, time());
+        cell.id, L, L, step_, time());
     return;
   }
   const auto old = cell.com;
   measure_com(i, cell.com);
   if (!std::isfinite(cell.com[0])) {
-    failure = fmt::format("cell {} vanished (no phi > 0 left) at step {}", i, step_);
+    failure = fmt::format("cell {} vanished (no phi > 0 left) at step {}", cell.id, step_);
     return;
   }
   cell.velocity = {(cell.com[0] - old[0]) / tau, (cell.com[1] - old[1]) / tau};
   recentre(i);
 }
 
-void Simulation::recentre(int i) {
+void Simulation::recentre(int i, double tolerance) {
   auto& c = cells_[i];
   const int L = c.patch.size();
   const double h = cfg_.grid.h;
-  const int dx = int(std::lround(c.com[0] / h - c.patch.placement().ox - L / 2));
-  const int dy = int(std::lround(c.com[1] / h - c.patch.placement().oy - L / 2));
+  const double ex = c.com[0] / h - c.patch.placement().ox - L / 2, ey = c.com[1] / h - c.patch.placement().oy - L / 2;
+  if (std::abs(ex) <= tolerance && std::abs(ey) <= tolerance) return;
+  const int dx = int(std::lround(ex)), dy = int(std::lround(ey));
   if (dx == 0 && dy == 0) return;
   std::vector<Field*> f;
   for (auto& x : c.fields) f.push_back(&x);
@@ -310,11 +396,11 @@ void Simulation::recentre(int i) {
 }
 
 void Simulation::assemble_model_sums() {
-  const int n = n_cells(), nch = model_->n_sum_channels();
+  const int n = n_local(), nch = model_->n_sum_channels();
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     const CellView v{cells_[i], work_[i], cfg_.grid};
-    model_->sum_contributions(i, v, work_[i].model_own);
+    model_->sum_contributions(cells_[i].id, v, work_[i].model_own);
   }
   std::vector<io::PatchPlacement> pl(n);
   std::vector<std::vector<const double*>> contrib(nch, std::vector<const double*>(n));
@@ -368,7 +454,7 @@ long Simulation::advance_to(double t_target, long max_steps) {
 }
 
 void Simulation::stabilized_step() {
-  const int n = n_cells();
+  const int n = n_local();
   if (model_->n_sum_channels() > 0) assemble_model_sums();
   if (cfg_.v0 != 0.0 || !model_->field_names().empty()) {
     PhaseTimer t(phase_["advect"]);
@@ -384,10 +470,10 @@ void Simulation::stabilized_step() {
     for (int i = 0; i < n; ++i) update_cell(i, false, fail[i]);
   }
   sums_current_ = false;
-  for (const auto& f : fail)
-    if (!f.empty()) throw RuntimeFailure(f);
+  if (const auto f = agree_failure(fail); !f.empty()) throw RuntimeFailure(f);
   ++step_;
   t_ = step_ * cfg_.tau;
+  migrate();
 }
 
 void Simulation::relax(double duration, const std::function<void(double)>& progress) {
@@ -417,15 +503,15 @@ void Simulation::relax(double duration, const std::function<void(double)>& progr
     return;
   }
   const long steps = std::lround(duration / cfg_.tau);
-  const int n = n_cells();
   for (long k = 0; k < steps; ++k) {
     ensure_sums();
+    const int n = n_local();
     std::vector<std::string> fail(n);
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) update_cell(i, true, fail[i]);
     sums_current_ = false;
-    for (const auto& f : fail)
-      if (!f.empty()) throw RuntimeFailure("during init.relax_time: " + f);
+    if (const auto f = agree_failure(fail); !f.empty()) throw RuntimeFailure("during init.relax_time: " + f);
+    migrate();
   }
   for (auto& c : cells_) c.velocity = {0, 0};
 }
@@ -437,7 +523,7 @@ double Simulation::mean_krylov_iterations() const {
 }
 
 void Simulation::fft_only_pass() {
-  const int n = n_cells();
+  const int n = n_local();
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     auto& s = scratch_[omp_get_thread_num()];
@@ -448,7 +534,7 @@ void Simulation::fft_only_pass() {
 
 std::map<std::string, double> Simulation::energies() {
   ensure_sums();
-  const int n = n_cells();
+  const int n = n_local();
   const auto names = energy_names();
   const int nt = int(terms_.size());
   std::vector<double> e(std::size_t(n) * names.size(), 0.0);
@@ -458,12 +544,10 @@ std::map<std::string, double> Simulation::energies() {
     for (int k = 0; k < nt; ++k) e[std::size_t(i) * names.size() + k] = terms_[k]->energy(v);
     if (int(names.size()) > nt) e[std::size_t(i) * names.size() + nt] = model_->energy(v);
   }
+  // Exact sums: the same whatever the split of the cells between processes.
+  const auto sums = exact_sums(*comm_, e.data(), n, int(names.size()), n_cells());
   std::map<std::string, double> out;
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    double sum = 0;  // fixed order: cell index
-    for (int i = 0; i < n; ++i) sum += e[std::size_t(i) * names.size() + k];
-    out[names[k]] = sum;
-  }
+  for (std::size_t k = 0; k < names.size(); ++k) out[names[k]] = sums[k];
   return out;
 }
 
@@ -512,18 +596,24 @@ io::TrajectoryLayout Simulation::layout() const {
   return l;
 }
 
-io::Frame Simulation::frame() {
+io::Frame Simulation::frame_header() {
   io::Frame f;
   f.grid = cfg_.grid;
   f.time = time();
   f.step = step_;
   f.energy = energies();
+  return f;
+}
+
+std::vector<io::CellRecord> Simulation::frame_cells(int first, int last) const {
   const auto names = model_->field_names();
-  f.cells.resize(cells_.size());
-  for (int i = 0; i < n_cells(); ++i) {
+  const auto sn = model_->scalar_names();
+  std::vector<io::CellRecord> out;
+  for (int i = 0; i < n_local(); ++i) {
     const auto& c = cells_[i];
-    auto& r = f.cells[i];
-    r.label = i;
+    if (c.id < first || c.id >= last) continue;
+    auto& r = out.emplace_back();
+    r.label = c.id;
     r.patch = c.patch.placement();
     r.phi.assign(c.patch.phi.data(), c.patch.phi.data() + c.patch.phi.size());
     r.com = c.com;
@@ -534,63 +624,84 @@ io::Frame Simulation::frame() {
       r.fields[names[q]].assign(c.fields[q].data(), c.fields[q].data() + c.fields[q].size());
     const CellView v{c, work_[i], cfg_.grid};
     const auto sv = model_->scalar_values(v);
-    const auto sn = model_->scalar_names();
     for (std::size_t q = 0; q < sn.size() && q < sv.size(); ++q) r.scalars[sn[q]] = sv[q];
   }
+  return out;
+}
+
+io::Frame Simulation::frame() {
+  io::Frame f = frame_header();
+  f.cells = frame_cells(0, n_cells());
   return f;
 }
 
-io::Checkpoint Simulation::checkpoint(long n_frames) const {
+std::map<std::string, std::size_t> Simulation::checkpoint_cell_sizes() const {
+  const std::size_t LL = std::size_t(cfg_.patch) * cfg_.patch;
+  std::map<std::string, std::size_t> m{{"phi", LL},     {"theta", 1},    {"com", 2},
+                                       {"velocity", 2}, {"polarity", 2}, {"area0", 1}};
+  const auto names = model_->field_names();
+  for (const auto& nm : names) m["field_" + nm] = LL;
+  if (cfg_.scheme == Scheme::Implicit) {
+    if (history_ >= 1) m["phi_prev"] = LL;
+    if (history_ >= 2) m["phi_prev2"] = LL;
+    if (history_ >= 1)
+      for (const auto& nm : names) m["field_prev_" + nm] = LL;
+  }
+  return m;
+}
+
+io::Checkpoint Simulation::checkpoint_header(long n_frames) const {
   io::Checkpoint cp;
   cp.step = step_;
   cp.time = time();
   cp.n_frames = n_frames;
   cp.params_toml = params_.to_toml();
-  const int n = n_cells(), LL = cfg_.patch * cfg_.patch;
-  auto& phi = cp.reals["phi"];
-  phi.resize(std::size_t(n) * LL);
-  auto& theta = cp.reals["theta"];
-  auto& com = cp.reals["com"];
-  auto& vel = cp.reals["velocity"];
-  auto& pol = cp.reals["polarity"];
-  auto& off = cp.ints["offset"];
-  const auto names = model_->field_names();
-  for (const auto& nm : names) cp.reals["field_" + nm].resize(std::size_t(n) * LL);
-  for (int i = 0; i < n; ++i) {
-    const auto& c = cells_[i];
-    std::copy(c.patch.phi.data(), c.patch.phi.data() + LL, phi.begin() + std::size_t(i) * LL);
-    theta.push_back(c.theta);
-    for (int d = 0; d < 2; ++d) {
-      com.push_back(c.com[d]);
-      vel.push_back(c.velocity[d]);
-      pol.push_back(c.polarity[d]);
-    }
-    off.push_back(c.patch.placement().ox);
-    off.push_back(c.patch.placement().oy);
-    for (std::size_t q = 0; q < names.size(); ++q)
-      std::copy(c.fields[q].data(), c.fields[q].data() + LL,
-                cp.reals["field_" + names[q]].begin() + std::size_t(i) * LL);
-  }
-  auto& area0 = cp.reals["area0"];
-  for (const auto& c : cells_) area0.push_back(c.area0);
-  if (cfg_.scheme == Scheme::Implicit) {
-    // What the next step needs besides the state: the history of the BDF2
-    // formula and the step control (docs/file-format.md).
+  // What the next step needs besides the state: the history of the BDF2
+  // formula and the step control (docs/file-format.md).
+  if (cfg_.scheme == Scheme::Implicit)
     cp.reals["implicit_control"] = {double(history_), tau_prev_, tau_prev2_, tau_next_};
-    auto save = [&](const std::string& key, auto get) {
-      auto& out = cp.reals[key];
-      out.resize(std::size_t(n) * LL);
-      for (int i = 0; i < n; ++i) {
-        const Field& f = get(cells_[i]);
-        std::copy(f.data(), f.data() + LL, out.begin() + std::size_t(i) * LL);
-      }
-    };
-    if (history_ >= 1) save("phi_prev", [](const CellState& c) -> const Field& { return c.phi_prev; });
-    if (history_ >= 2) save("phi_prev2", [](const CellState& c) -> const Field& { return c.phi_prev2; });
-    if (history_ >= 1)
-      for (std::size_t q = 0; q < names.size(); ++q)
-        save("field_prev_" + names[q], [q](const CellState& c) -> const Field& { return c.fields_prev[q]; });
+  return cp;
+}
+
+io::Checkpoint Simulation::checkpoint_part(int first, int last, std::vector<int>& ids) const {
+  io::Checkpoint cp;
+  ids.clear();
+  const auto sizes = checkpoint_cell_sizes();
+  for (const auto& [k, n] : sizes) cp.reals[k];
+  cp.ints["offset"];
+  const auto names = model_->field_names();
+  auto put = [](std::vector<double>& out, const Field& f) { out.insert(out.end(), f.data(), f.data() + f.size()); };
+  for (const auto& c : cells_) {
+    if (c.id < first || c.id >= last) continue;
+    ids.push_back(c.id);
+    put(cp.reals["phi"], c.patch.phi);
+    cp.reals["theta"].push_back(c.theta);
+    for (int d = 0; d < 2; ++d) {
+      cp.reals["com"].push_back(c.com[d]);
+      cp.reals["velocity"].push_back(c.velocity[d]);
+      cp.reals["polarity"].push_back(c.polarity[d]);
+    }
+    cp.reals["area0"].push_back(c.area0);
+    cp.ints["offset"].push_back(c.patch.placement().ox);
+    cp.ints["offset"].push_back(c.patch.placement().oy);
+    for (std::size_t q = 0; q < names.size(); ++q) put(cp.reals["field_" + names[q]], c.fields[q]);
+    if (sizes.count("phi_prev")) put(cp.reals["phi_prev"], c.phi_prev);
+    if (sizes.count("phi_prev2")) put(cp.reals["phi_prev2"], c.phi_prev2);
+    if (sizes.count("phi_prev"))
+      for (std::size_t q = 0; q < names.size(); ++q) put(cp.reals["field_prev_" + names[q]], c.fields_prev[q]);
   }
+  return cp;
+}
+
+io::Checkpoint Simulation::checkpoint(long n_frames) const {
+  if (comm_->size() > 1)
+    throw Error("internal: Simulation::checkpoint on several processes (write it with write_checkpoint_parallel)",
+                ExitCode::internal);
+  io::Checkpoint cp = checkpoint_header(n_frames);
+  std::vector<int> ids;
+  io::Checkpoint part = checkpoint_part(0, n_cells(), ids);
+  for (auto& [k, v] : part.reals) cp.reals[k] = std::move(v);
+  for (auto& [k, v] : part.ints) cp.ints[k] = std::move(v);
   return cp;
 }
 
@@ -689,26 +800,6 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
   auto oit = cp.ints.find("offset");
   if (oit == cp.ints.end() || oit->second.size() != std::size_t(2 * n))
     throw InputError("checkpoint: 'offset' missing or of the wrong size");
-  const auto names = model_->field_names();
-  for (int i = 0; i < n; ++i) {
-    auto& c = cells_[i];
-    std::copy(phi.begin() + std::size_t(i) * LL, phi.begin() + std::size_t(i + 1) * LL, c.patch.phi.data());
-    c.patch.set_origin(int(oit->second[2 * i]), int(oit->second[2 * i + 1]));
-    c.theta = theta[i];
-    c.com = {com[2 * i], com[2 * i + 1]};
-    c.velocity = {vel[2 * i], vel[2 * i + 1]};
-    c.polarity = {pol[2 * i], pol[2 * i + 1]};
-    for (std::size_t q = 0; q < names.size(); ++q) {
-      const auto& f = need("field_" + names[q], std::size_t(n) * LL);
-      std::copy(f.begin() + std::size_t(i) * LL, f.begin() + std::size_t(i + 1) * LL, c.fields[q].data());
-    }
-  }
-  if (cp.reals.count("area0")) {
-    const auto& a0 = need("area0", n);
-    for (int i = 0; i < n; ++i) cells_[i].area0 = a0[i];
-  }
-  step_ = cp.step;
-  t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
   if (cfg_.scheme == Scheme::Implicit) {
     const auto& ctl = need("implicit_control", 4);
     history_ = int(ctl[0]);
@@ -717,24 +808,52 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
     tau_prev_ = ctl[1];
     tau_prev2_ = ctl[2];
     tau_next_ = ctl[3];
-    auto load = [&](const std::string& key, auto get) {
-      const auto& f = need(key, std::size_t(n) * LL);
-      for (int i = 0; i < n; ++i) {
-        Field& out = get(cells_[i]);
-        out.resize(LL);
-        std::copy(f.begin() + std::size_t(i) * LL, f.begin() + std::size_t(i + 1) * LL, out.data());
-      }
-    };
-    if (history_ >= 1) load("phi_prev", [](CellState& c) -> Field& { return c.phi_prev; });
-    if (history_ >= 2) load("phi_prev2", [](CellState& c) -> Field& { return c.phi_prev2; });
-    if (history_ >= 1)
-      for (std::size_t q = 0; q < names.size(); ++q) {
-        load("field_prev_" + names[q], [q, &names](CellState& c) -> Field& {
-          c.fields_prev.resize(names.size());
-          return c.fields_prev[q];
-        });
-      }
   }
+  const auto names = model_->field_names();
+  // The cells of this process: those whose saved centre of mass lies in its
+  // block, whatever the number of processes that wrote the checkpoint.
+  std::vector<CellState> mine;
+  const int me = comm_->rank();
+  auto slice = [&](const std::vector<double>& v, int i, Field& out) {
+    out.resize(LL);
+    std::copy(v.begin() + std::size_t(i) * LL, v.begin() + std::size_t(i + 1) * LL, out.data());
+  };
+  for (int i = 0; i < n; ++i) {
+    if (decomp_.owner(com[2 * i], com[2 * i + 1]) != me) continue;
+    CellState c;
+    c.id = i;
+    c.patch = CellPatch(cfg_.patch, int(oit->second[2 * i]), int(oit->second[2 * i + 1]));
+    slice(phi, i, c.patch.phi);
+    c.theta = theta[i];
+    c.com = {com[2 * i], com[2 * i + 1]};
+    c.velocity = {vel[2 * i], vel[2 * i + 1]};
+    c.polarity = {pol[2 * i], pol[2 * i + 1]};
+    c.fields.resize(names.size());
+    for (std::size_t q = 0; q < names.size(); ++q)
+      slice(need("field_" + names[q], std::size_t(n) * LL), i, c.fields[q]);
+    if (cp.reals.count("area0")) {
+      c.area0 = need("area0", n)[i];
+    } else {
+      // Checkpoints before the area constraint: the target of the cell as built.
+      for (const auto& old : cells_)
+        if (old.id == i) c.area0 = old.area0;
+      if (!std::isfinite(c.area0)) c.area0 = smooth_area(c.patch.phi, cfg_.grid.h);
+    }
+    if (cfg_.scheme == Scheme::Implicit) {
+      if (history_ >= 1) slice(need("phi_prev", std::size_t(n) * LL), i, c.phi_prev);
+      if (history_ >= 2) slice(need("phi_prev2", std::size_t(n) * LL), i, c.phi_prev2);
+      if (history_ >= 1) {
+        c.fields_prev.resize(names.size());
+        for (std::size_t q = 0; q < names.size(); ++q)
+          slice(need("field_prev_" + names[q], std::size_t(n) * LL), i, c.fields_prev[q]);
+      }
+    }
+    mine.push_back(std::move(c));
+  }
+  cells_ = std::move(mine);
+  init_work();
+  step_ = cp.step;
+  t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
   sums_current_ = false;
 }
 

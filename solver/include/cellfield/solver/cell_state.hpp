@@ -10,6 +10,7 @@
 namespace cellfield::solver {
 
 struct CellState {
+  int id = -1;                           // global cell index (frames' label, RNG stream, output order)
   CellPatch patch;                       // placement + phi
   std::vector<Field> fields;             // model fields on the patch (e.g. Px, Py)
   double theta = std::nan("");           // direction angle (random model; NaN = not set yet)

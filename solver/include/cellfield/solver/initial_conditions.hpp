@@ -3,6 +3,7 @@
 // phase fields on patches.
 #include <array>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "cellfield/solver/cell_state.hpp"
@@ -28,7 +29,9 @@ CellState make_disc_cell(const Disc& d, const SimConfig& cfg);
 // image): the profile is tanh(min(r - |x - c_i|, d_V(x) - gap/2) / (sqrt 2 eps))
 // with d_V the distance to the nearest bisector between c_i and another centre,
 // so that no two cells start with phi > 0 at the same point. Otherwise plain
-// discs (make_disc_cell).
-std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg);
+// discs (make_disc_cell). Cell i gets id i; with `keep` set, only the cells it
+// accepts are built (a process's own cells; the cuts still see every disc).
+std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const SimConfig& cfg,
+                                          const std::function<bool(int)>& keep = {});
 
 }  // namespace cellfield::solver

@@ -11,6 +11,8 @@
 #include "cellfield/io/params.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/cell_state.hpp"
+#include "cellfield/solver/comm.hpp"
+#include "cellfield/solver/decomposition.hpp"
 #include "cellfield/solver/config.hpp"
 #include "cellfield/solver/models.hpp"
 #include "cellfield/solver/patch_solver.hpp"
@@ -25,9 +27,12 @@ namespace cellfield::solver {
 
 class Simulation {
  public:
-  // Builds the initial condition from the parameters (no relaxation yet).
-  explicit Simulation(const io::Params& params);
-  // Builds from given cells (tests); the model initialises its state.
+  // Builds the initial condition from the parameters (no relaxation yet). With
+  // a communicator of several processes, each builds and keeps the cells its
+  // block owns (docs/parallel.md); every public call is then collective
+  // unless it says otherwise.
+  explicit Simulation(const io::Params& params, std::shared_ptr<const Comm> comm = serial_comm());
+  // Builds from given cells (tests, one process); the model initialises its state.
   Simulation(const io::Params& params, std::vector<CellState> cells);
   ~Simulation();
   Simulation(Simulation&&) noexcept;
@@ -67,7 +72,12 @@ class Simulation {
   const SimConfig& config() const { return cfg_; }
   const io::Params& params() const { return params_; }
   const ActivityModel& model() const { return *model_; }
-  int n_cells() const { return int(cells_.size()); }
+  // Cells of the run (all processes) and those held here (all of them on one
+  // process), in the order of their global ids (CellState::id).
+  int n_cells() const { return cfg_.n_cells; }
+  int n_local() const { return int(cells_.size()); }
+  const Comm& comm() const { return *comm_; }
+  const Decomposition& decomposition() const { return decomp_; }
   const std::vector<CellState>& cells() const { return cells_; }
   std::vector<CellState>& cells_mut() {
     sums_current_ = false;
@@ -87,21 +97,43 @@ class Simulation {
   // copy), parallel as in step(), without the rest of the step.
   void fft_only_pass();
 
-  // The current state as an io::Frame (level sets in single precision).
+  // The current state as an io::Frame (level sets in single precision); on
+  // several processes the frame holds the cells of this process only and
+  // frame_header() the rest (collective: the energies are summed).
   io::Frame frame();
+  io::Frame frame_header();
+  // This process's cells with ids in [first, last) as frame records.
+  std::vector<io::CellRecord> frame_cells(int first, int last) const;
   io::TrajectoryLayout layout() const;
+  // The whole state (one process only: see checkpoint_part for several).
   io::Checkpoint checkpoint(long n_frames) const;
+  // The checkpoint arrays of this process's cells with ids in [first, last):
+  // per-cell keys, the cells' values one after the other in id order, and the
+  // ids they belong to in `ids`; checkpoint_header() the arrays of the run.
+  io::Checkpoint checkpoint_part(int first, int last, std::vector<int>& ids) const;
+  io::Checkpoint checkpoint_header(long n_frames) const;
+  // Values per cell of each per-cell checkpoint array.
+  std::map<std::string, std::size_t> checkpoint_cell_sizes() const;
+  // Restores a checkpoint; on several processes each keeps the cells it owns
+  // (by the checkpoint's centres of mass), whatever the process count that wrote it.
   void restore(const io::Checkpoint& cp);
 
  private:
   void init_common();
+  void init_work();
+  // Cells whose centre left this process's block go to its owner (several processes).
+  void migrate();
+  // The failure of the cell with the lowest id among all processes ("" = none).
+  std::string agree_failure(const std::vector<std::string>& local) const;
+  double global_max(double v) const;
   void ensure_sums();
   void own_contributions(int i);
   void gather_others(int i);
   void advect_cell(int i);
   void assemble_model_sums();
   void update_cell(int i, bool passive, std::string& failure);
-  void recentre(int i);
+  // Moves cell i's patch onto its centre of mass when it is more than `tolerance` points off.
+  void recentre(int i, double tolerance = 0.5);
   void measure_com(int i, std::array<double, 2>& com) const;
   // The implicit scheme (implicit_step.cpp).
   void implicit_setup();
@@ -117,6 +149,9 @@ class Simulation {
 
   io::Params params_;
   SimConfig cfg_;
+  std::shared_ptr<const Comm> comm_;
+  Decomposition decomp_;
+  int anderson_k_ = 0;  // differences held by every cell's Anderson history
   std::vector<CellState> cells_;
   std::vector<CellWork> work_;
   TermList terms_;

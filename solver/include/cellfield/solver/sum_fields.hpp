@@ -1,41 +1,72 @@
 #pragma once
-// Global sum fields (e.g. sum_j w(phi_j), sum_j B(phi_j)) on the whole grid,
-// scattered from the cells' patches each step; each cell then reads
-// "sum minus own" on its patch.
+// Sum fields (e.g. sum_j w(phi_j), sum_j B(phi_j)) scattered from the cells'
+// patches each step; each cell then reads "sum minus own" on its patch.
 //
-// Assembly is deterministic: the grid rows are split between threads and each
-// row sums the cells in index order, so the result does not depend on the
-// thread count. For a distributed run each rank assembles its own cells and the
-// `reduce` hook (e.g. an MPI_Allreduce) completes the sum.
+// The sums are kept in 64-bit fixed point (units of 2^-36), so that adding the
+// contributions is exact: the result depends neither on the order of the cells
+// nor on how they are split between threads or processes (docs/parallel.md,
+// "Determinism"). A cell's own contribution is taken out in the same units, so
+// "sum minus own" is exactly zero where no other cell is. A value that is not
+// finite or exceeds 2^20 in magnitude poisons the assembly: every value read
+// from it is then NaN (as a NaN would have spread in floating point).
+//
+// On one process the fields cover the whole grid. On several, each covers its
+// process's window (solver/decomposition.hpp) and `complete` adds the halos
+// into the neighbours' blocks and fills the halos back (HaloExchange).
+#include <cstdint>
 #include <functional>
 #include <vector>
 
 #include "cellfield/io/grid.hpp"
+#include "cellfield/solver/decomposition.hpp"
 
 namespace cellfield::solver {
 
 class SumFields {
  public:
+  static constexpr int kFractionBits = 36;
+  static constexpr double kLimit = 1048576.0;  // 2^20
+
   SumFields() = default;
-  SumFields(const io::Grid& g, int n_channels);
+  SumFields(const io::Grid& g, int n_channels);                   // the whole grid
+  SumFields(const io::Grid& g, int n_channels, const Window& w);  // a process's window
 
   int n_channels() const { return int(data_.size()); }
-  const std::vector<double>& channel(int c) const { return data_[c]; }
+  const Window& window() const { return win_; }
+  // Raw fixed-point values of channel c on the window (row-major w x h).
+  std::vector<std::int64_t>& raw(int c) { return data_[c]; }
+  bool poisoned() const { return poisoned_; }
+  void set_poisoned(bool p) { poisoned_ = p; }
 
   // contributions[c][i]: cell i's patch array (L*L, row-major) for channel c.
   void assemble(const std::vector<io::PatchPlacement>& patches,
                 const std::vector<std::vector<const double*>>& contributions);
+  // Channel c as a double at grid point (gx, gy) (must lie in the window).
+  double value(int c, int gx, int gy) const;
   // out[b*w + a] = channel c at the global position of patch point (a, b).
   void gather(int c, const io::PatchPlacement& p, double* out) const;
   // out = channel c on the patch minus `own` (the "sum minus own" of a cell).
   void gather_minus(int c, const io::PatchPlacement& p, const double* own, double* out) const;
 
-  // Completes a distributed sum in place (no-op for a single process).
-  std::function<void(double* data, std::size_t n)> reduce;
+  // Completes a distributed sum in place (unset for a single process).
+  std::function<void(SumFields&)> complete;
 
  private:
+  // Window-local column of the patch's first column and row of its row b.
+  int local_x0(const io::PatchPlacement& p) const;
+  int local_y(const io::PatchPlacement& p, int b) const;
   io::Grid grid_;
-  std::vector<std::vector<double>> data_;
+  Window win_;
+  std::vector<std::vector<std::int64_t>> data_;
+  bool poisoned_ = false;
 };
+
+// Fixed point of a sum-field value (round to nearest).
+inline std::int64_t to_fixed(double v) {
+  return std::int64_t(__builtin_llrint(v * double(std::int64_t(1) << SumFields::kFractionBits)));
+}
+inline double from_fixed(std::int64_t q) {
+  return double(q) * (1.0 / double(std::int64_t(1) << SumFields::kFractionBits));
+}
 
 }  // namespace cellfield::solver
