@@ -2,6 +2,7 @@
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <memory>
 
 #include "cellfield/io/error.hpp"
@@ -24,6 +25,7 @@ struct RunArgs {
   bool quiet = false;
   bool strict = false;
   int threads = 0;
+  std::string blocks;
   long stop_after = -1;
   std::string max_memory;
 };
@@ -43,6 +45,9 @@ void register_run(CLI::App& app) {
                 "a key that is set but not used (it does not apply to the chosen model, scheme, confinement or "
                 "initial condition, or it is retired) is an error, not a warning");
   cmd->add_option("-j,--threads", args->threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--blocks", args->blocks,
+                  "under mpirun: split the box into PXxPY blocks, one per process (default: the split with the "
+                  "smallest halos, docs/parallel.md)");
   cmd->add_option("--stop-after-steps", args->stop_after, "stop after this many steps (checkpoint written)");
   cmd->add_option("--max-memory", args->max_memory,
                   "refuse a run whose estimated memory exceeds this (8G, 512M, bytes; default: the memory "
@@ -64,6 +69,15 @@ void register_run(CLI::App& app) {
     opts.force = args->force;
     opts.progress = !args->quiet;
     opts.stop_after_steps = args->stop_after;
+    if (!args->blocks.empty()) {
+      int px = 0, py = 0;
+      char x = 0, extra = 0;
+      if (std::sscanf(args->blocks.c_str(), "%d%c%d%c", &px, &x, &py, &extra) != 3 || (x != 'x' && x != 'X') ||
+          px < 1 || py < 1)
+        throw Error(fmt::format("--blocks {}: expected PXxPY with positive integers, e.g. 2x2", args->blocks),
+                    ExitCode::usage);
+      opts.blocks = {px, py};
+    }
     if (!args->max_memory.empty()) opts.max_memory_bytes = solver::parse_memory_size(args->max_memory, "--max-memory");
     const auto s = solver::run_simulation(params, opts);
     if (root)

@@ -24,7 +24,8 @@ cellfield_add_test(test_solver
   unit/core/test_implicit.cpp
   unit/core/test_run_loop.cpp
   unit/core/test_config.cpp
-  unit/core/test_resume_patch.cpp)
+  unit/core/test_resume_patch.cpp
+  unit/core/test_parallel.cpp)
 target_link_libraries(test_solver PRIVATE cellfield::solver)
 cellfield_add_test(test_cli e2e/test_cli.cpp)
 add_dependencies(test_cli cellfield)

@@ -90,7 +90,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     const SimConfig checked = SimConfig::from(params);
     check_cells_fit(params, checked);
     mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes);
-    if (comm->size() > 1) Decomposition(checked.grid, checked.patch, comm->size());
+    if (comm->size() > 1 || opts.blocks[0] > 0) Decomposition(checked.grid, checked.patch, comm->size(), opts.blocks);
   } catch (const Error&) {
     mark_agreed();
     throw;
@@ -98,7 +98,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   // One writer per folder, held to the end of the run (creates the folder).
   on_root(*comm, [&] { lock = std::make_unique<io::FolderLock>(opts.out_dir, opts.resume ? "run --resume" : "run"); });
 
-  Simulation sim(params, comm);
+  Simulation sim(params, comm, opts.blocks);
   const auto& cfg = sim.config();
   if (progress)  // after the initial condition, whose own checks come first
     fmt::print(stderr, "cellfield run: memory {}{}\n", mem.describe(cfg.n_cells, cfg.patch),

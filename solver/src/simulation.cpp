@@ -27,9 +27,9 @@ constexpr double kClamp = 1.0 - 1e-12;  // |phi| bound before artanh
 
 }  // namespace
 
-Simulation::Simulation(const io::Params& params, std::shared_ptr<const Comm> comm)
+Simulation::Simulation(const io::Params& params, std::shared_ptr<const Comm> comm, std::array<int, 2> blocks)
     : params_(params), cfg_(SimConfig::from(params)), comm_(std::move(comm)) {
-  if (comm_->size() > 1) decomp_ = Decomposition(cfg_.grid, cfg_.patch, comm_->size());
+  if (comm_->size() > 1) decomp_ = Decomposition(cfg_.grid, cfg_.patch, comm_->size(), blocks);
   // Every process places every disc (cheap) and builds the cells of its block.
   const auto discs = initial_discs(cfg_);
   const int me = comm_->rank();

@@ -129,6 +129,22 @@ TEST(Mpi, TwoAndThreeProcessesWriteTheSerialTrajectoryBitwise) {
   }
 }
 
+TEST(Mpi, TwoByTwoBlocksWriteTheSerialTrajectoryBitwise) {
+  // A square box split in both directions: the halos' corners travel in two hops.
+  TempDir d;
+  const std::string cfg = small_config(d);
+  const std::string set = " --set domain.ly=24 --set init.n_cells=12";
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial") + set).code, 0);
+  const auto r = run(4, "run " + cfg + " --out " + d.file("np4") + set + " --blocks 2x2");
+  ASSERT_EQ(r.code, 0) << r.output;
+  expect_same_trajectory(d.file("serial/trajectory.h5"), d.file("np4/trajectory.h5"));
+  expect_same_checkpoint(d.file("serial/checkpoint.h5"), d.file("np4/checkpoint.h5"));
+  // Blocks that do not number the processes.
+  const auto bad = run(0, "run " + cfg + " --out " + d.file("bad") + set + " --blocks 2x2");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--blocks 2x2: the blocks must number the 1 processes"), std::string::npos) << bad.output;
+}
+
 TEST(Mpi, ACellDrivenAcrossTheBoxMovesBetweenProcesses) {
   // Cell 0 driven along +x at v0 = 3.6 (no rotational noise) crosses from the
   // first of three 8-unit blocks into the third; cell 1 points along y and

@@ -26,8 +26,26 @@ bool fits(int n, int parts, int halo) {
 }
 }  // namespace
 
-Decomposition::Decomposition(const io::Grid& g, int patch, int n_ranks) : grid_(g), halo_(halo_for(patch)) {
+Decomposition::Decomposition(const io::Grid& g, int patch, int n_ranks, std::array<int, 2> blocks)
+    : grid_(g), halo_(halo_for(patch)) {
   if (n_ranks < 1) throw Error("internal: fewer than one process", ExitCode::internal);
+  if (blocks[0] > 0 || blocks[1] > 0) {
+    const int px = blocks[0], py = blocks[1];
+    if (px < 1 || py < 1 || px * py != n_ranks)
+      throw Error(fmt::format("--blocks {}x{}: the blocks must number the {} processes", px, py, n_ranks),
+                  ExitCode::usage);
+    if (!fits(g.nx, px, halo_) || !fits(g.ny, py, halo_))
+      throw Error(fmt::format("--blocks {}x{}: the {}x{} grid does not split into blocks of at least {} points (half "
+                              "a numerics.patch_size = {} plus 2) whose windows fit in the box",
+                              px, py, g.nx, g.ny, halo_, patch),
+                  ExitCode::usage);
+    px_ = px;
+    py_ = py;
+    xs_ = cuts(g.nx, px_);
+    ys_ = cuts(g.ny, py_);
+    if (n_ranks == 1) halo_ = 0;
+    return;
+  }
   long best_cost = std::numeric_limits<long>::max();
   int best = 0;
   for (int px = 1; px <= n_ranks; ++px) {

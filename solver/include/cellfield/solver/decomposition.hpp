@@ -24,7 +24,8 @@ class Decomposition {
   // factorisation px * py = n_ranks whose halos are smallest among those where
   // every block is at least a halo wide and a window never wraps onto itself.
   // Throws cellfield::Error (naming the largest usable count) when none is.
-  Decomposition(const io::Grid& g, int patch, int n_ranks);
+  // blocks = {px, py} imposes the split (0 = chosen as above).
+  Decomposition(const io::Grid& g, int patch, int n_ranks, std::array<int, 2> blocks = {0, 0});
 
   int px() const { return px_; }
   int py() const { return py_; }

@@ -1,6 +1,7 @@
 #pragma once
 // Running a simulation to its end: trajectory output, checkpoints, resume,
 // progress reporting.
+#include <array>
 #include <string>
 
 #include "cellfield/io/params.hpp"
@@ -14,6 +15,7 @@ struct RunOptions {
   long stop_after_steps = -1;   // stop early (tests): checkpoint then return
   bool force = false;           // replace an existing trajectory (otherwise refused)
   double max_memory_bytes = 0;  // refuse runs estimated above this (0 = the available memory)
+  std::array<int, 2> blocks{0, 0};  // split of the box between processes, px x py (0 = chosen)
 };
 
 struct RunSummary {

@@ -31,7 +31,9 @@ class Simulation {
   // a communicator of several processes, each builds and keeps the cells its
   // block owns (docs/parallel.md); every public call is then collective
   // unless it says otherwise.
-  explicit Simulation(const io::Params& params, std::shared_ptr<const Comm> comm = serial_comm());
+  // `blocks` = {px, py} imposes the split of the box (0: chosen, Decomposition).
+  explicit Simulation(const io::Params& params, std::shared_ptr<const Comm> comm = serial_comm(),
+                      std::array<int, 2> blocks = {0, 0});
   // Builds from given cells (tests, one process); the model initialises its state.
   Simulation(const io::Params& params, std::vector<CellState> cells);
   ~Simulation();
