@@ -108,7 +108,9 @@ std::string self_exe() {
 
 std::vector<std::string> run_command(const std::string& exe, const SweepSpec& s, const SweepRun& r, const fs::path& dir,
                                      int threads, bool resume) {
-  std::vector<std::string> argv = {exe, "run"};
+  // Under a launcher (e.g. mpirun -np 4) the run is its last arguments.
+  std::vector<std::string> argv = s.launcher;
+  argv.insert(argv.end(), {exe, "run"});
   if (!s.base.empty()) argv.push_back(s.base.string());
   argv.insert(argv.end(), {"--out", dir.string()});
   for (const auto& o : r.overrides) argv.insert(argv.end(), {"--set", o});
@@ -150,7 +152,7 @@ pid_t spawn(const Task& t) {
   std::vector<char*> argv;
   for (const auto& a : t.argv) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
-  execv(argv[0], argv.data());
+  execvp(argv[0], argv.data());  // a launcher is found on the PATH
   std::fprintf(stderr, "exec %s failed: %s\n", argv[0], std::strerror(errno));
   _exit(127);
 }

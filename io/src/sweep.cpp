@@ -79,6 +79,10 @@ SweepSpec parse_sweep(const std::string& path) {
       if (!fs::exists(s.base)) fail(s, fmt::format("base config '{}' not found", s.base.string()));
     } else if (key == "set") {
       s.set = string_array(v, s, "set");
+    } else if (key == "launcher") {
+      s.launcher = string_array(v, s, "launcher");
+      if (s.launcher.empty() || s.launcher.front().empty())
+        fail(s, "'launcher' must name a program, e.g. launcher = [\"mpirun\", \"-np\", \"4\"]");
     } else if (key == "threads" || key == "jobs") {
       if (!v.is_integer() || v.as_integer() < 1) fail(s, fmt::format("'{}' must be a positive integer", key));
       (key == "threads" ? s.threads : s.jobs) = int(v.as_integer());
@@ -111,7 +115,7 @@ SweepSpec parse_sweep(const std::string& path) {
         s.analysis_args = string_array(e, s, "analysis.args");
       }
     } else {
-      fail(s, fmt::format("unknown key '{}' (expected base, set, threads, jobs, [[axis]], [analysis])", key));
+      fail(s, fmt::format("unknown key '{}' (expected base, set, threads, jobs, launcher, [[axis]], [analysis])", key));
     }
   }
   if (s.axes.empty()) fail(s, "no [[axis]]: nothing to sweep");

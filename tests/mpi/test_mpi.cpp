@@ -208,3 +208,28 @@ TEST(Mpi, TooManyProcessesForTheBoxIsAUsageError) {
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("use at most 4 processes"), std::string::npos) << r.output;
 }
+
+TEST(Mpi, ASweepLaunchesEachRunUnderMpirun) {
+  // launcher = mpirun -np 2: each run's command starts with it, and the runs'
+  // trajectories are those of serial runs of the same parameters.
+  TempDir d;
+  const std::string cfg = small_config(d);
+  std::string launcher = std::string("\"") + CELLFIELD_MPIEXEC + "\", \"--oversubscribe\", ";
+  if (::geteuid() == 0) launcher += "\"--allow-run-as-root\", ";
+  launcher += "\"-np\", \"2\"";
+  std::ofstream(d.file("sweep.toml")) << "base = \"" << cfg << "\"\nset = [\"run.t_end=0.2\"]\nthreads = 1\njobs = 1\n"
+                                      << "launcher = [" << launcher << "]\n"
+                                      << "[[axis]]\nkey = \"physics.v0\"\nvalues = [1.0, 2.0]\n";
+  const auto listed = test::run_cli("sweep " + d.file("sweep.toml") + " --out " + d.file("sw") + " --print-commands");
+  ASSERT_EQ(listed.code, 0) << listed.output;
+  EXPECT_EQ(listed.output.rfind(std::string(CELLFIELD_MPIEXEC) + " --oversubscribe", 0), 0u) << listed.output;
+  const auto r = test::run_cli("sweep " + d.file("sweep.toml") + " --out " + d.file("sw") + " --no-figures");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* v0 : {"1", "2"}) {
+    const std::string name = std::string("v0=") + v0;
+    ASSERT_EQ(
+        run(0, "run " + cfg + " --out " + d.file("serial" + name) + " --set run.t_end=0.2 --set physics.v0=" + v0).code,
+        0);
+    expect_same_trajectory(d.file("serial" + name + "/trajectory.h5"), d.file("sw/runs/" + name + "/trajectory.h5"));
+  }
+}

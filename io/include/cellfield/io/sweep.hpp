@@ -25,6 +25,9 @@ struct SweepSpec {
   std::vector<std::string> analysis_args;
   int threads = 1;
   int jobs = 0;  // 0 = not given
+  // Command put before each `cellfield run` (e.g. {"mpirun", "-np", "4"}: each
+  // run on 4 MPI processes); empty = the run is started directly.
+  std::vector<std::string> launcher;
 };
 
 // One combination of axis values.
