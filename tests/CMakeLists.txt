@@ -16,7 +16,8 @@ function(cellfield_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-cellfield_add_test(test_io unit/core/test_params.cpp unit/core/test_trajectory.cpp unit/core/test_level_sets.cpp)
+cellfield_add_test(test_io unit/core/test_params.cpp unit/core/test_trajectory.cpp unit/core/test_level_sets.cpp
+  unit/io/test_streaming.cpp)
 cellfield_add_test(test_solver
   unit/core/test_derivatives.cpp
   unit/core/test_dynamics.cpp

@@ -273,6 +273,25 @@ void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data) {
   if (H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data) < 0) dataset_write_failed(dset, "cannot write");
 }
 
+void write_item_part(hid_t dset, hsize_t index, hsize_t first, hsize_t count, hid_t memtype, const void* data) {
+  if (count == 0) return;
+  auto d = dims(dset);
+  if (d.size() < 2 || first + count > d[1]) dataset_write_failed(dset, "cannot write (entries out of range)");
+  if (d[0] < index + 1) {
+    d[0] = index + 1;
+    if (H5Dset_extent(dset, d.data()) < 0) dataset_write_failed(dset, "cannot extend");
+  }
+  Handle fspace(H5Dget_space(dset));
+  std::vector<hsize_t> start(d.size(), 0), n = d;
+  start[0] = index;
+  start[1] = first;
+  n[0] = 1;
+  n[1] = count;
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, n.data(), nullptr);
+  Handle mspace(H5Screate_simple(int(n.size()), n.data(), nullptr));
+  if (H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data) < 0) dataset_write_failed(dset, "cannot write");
+}
+
 void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what) {
   auto d = dims(dset);
   if (d.empty() || index >= d[0]) throw InputError(what + ": frame out of range");
@@ -335,6 +354,34 @@ void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t file
   Handle dset(check_write(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), loc,
                           "cannot create dataset " + name));
   check_write(H5Dwrite(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), loc, "cannot write dataset " + name);
+}
+
+void write_part(hid_t dset, const std::string& name, hsize_t first, hsize_t count, hid_t memtype, const void* data) {
+  if (count == 0) return;
+  Handle fspace(H5Dget_space(dset));
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &first, nullptr, &count, nullptr);
+  Handle mspace(H5Screate_simple(1, &count, nullptr));
+  check_write(H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data), dset, "cannot write dataset " + name);
+}
+
+void read_part(hid_t dset, const std::string& name, hsize_t first, hsize_t count, hid_t memtype, void* data,
+               const std::string& file) {
+  const auto d = dims(dset);
+  const hsize_t n = d.empty() ? 1 : d[0];
+  if (d.size() > 1 || first > n || count > n - first)
+    throw InputError(
+        fmt::format("{}: values [{}, {}) of dataset '{}' asked for, it has {}", file, first, first + count, name, n));
+  if (count == 0) return;
+  if (compact_storage_too_small(dset))
+    throw InputError(fmt::format("{}: dataset '{}' is shorter than its size (damaged file?)", file, name));
+  if (d.empty()) {  // a scalar dataset: its one value
+    check_status(H5Dread(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), file + ": cannot read " + name);
+    return;
+  }
+  Handle fspace(H5Dget_space(dset));
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &first, nullptr, &count, nullptr);
+  Handle mspace(H5Screate_simple(1, &count, nullptr));
+  check_status(H5Dread(dset, memtype, mspace, fspace, H5P_DEFAULT, data), file + ": cannot read " + name);
 }
 
 void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t n_expected, void* data,

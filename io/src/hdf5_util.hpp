@@ -85,6 +85,9 @@ Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::ve
                          std::vector<hsize_t> chunk_item_dims, int deflate_level);
 // Grows dimension 0 to `index + 1` and writes `data` (one item) at `index`.
 void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data);
+// The same for entries [first, first + count) of dimension 1 of item `index`
+// (`data` holds those entries).
+void write_item_part(hid_t dset, hsize_t index, hsize_t first, hsize_t count, hid_t memtype, const void* data);
 // Reads item `index` (along dim 0) into `data`, which must hold one item.
 void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what);
 
@@ -100,6 +103,12 @@ void read_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, void* data
 // Whole-dataset helpers (checkpoints).
 void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype, const std::vector<hsize_t>& shape,
                    const void* data);
+// Values [first, first + count) of a one-dimensional dataset (checkpoints
+// written and read in pieces); read_part refuses (InputError naming `file` and
+// `name`) a range beyond the dataset.
+void write_part(hid_t dset, const std::string& name, hsize_t first, hsize_t count, hid_t memtype, const void* data);
+void read_part(hid_t dset, const std::string& name, hsize_t first, hsize_t count, hid_t memtype, void* data,
+               const std::string& file);
 void read_dataset(hid_t loc, const std::string& name, hid_t memtype, std::size_t n_expected, void* data,
                   const std::string& file);
 

@@ -220,10 +220,31 @@ struct TrajectoryWriter::Impl {
   std::vector<Ragged> ragged;
   hsize_t n_values = 0;  // where the next frame's values start
   int frames = 0;
-  std::vector<float> patch_buf;
+  std::vector<float> patch_buf;  // one batch of patches (full form)
   SpaceReservation space;
   std::uint64_t frame_bytes = 0;  // upper bound of one frame on disk
-  void append_compact(const Frame& f, hsize_t k);
+  // The frame being written (begin_frame .. end_frame): its header and the
+  // small per-cell numbers, written whole by end_frame.
+  bool in_frame = false, frame_failed = false;
+  int cells_done = 0;
+  double time_value = 0;
+  long step_value = 0;
+  std::vector<double> energy_values, solver_values;  // in layout order
+  std::vector<int> off_v;
+  std::vector<double> com_v, vel_v, pol_v, ori_v;
+  std::vector<std::vector<double>> scalar_values;
+  // Compact form: boxes, starts, quantum and far-field value of every cell;
+  // the values from `written` to `at` not yet on disk (less than a chunk plus
+  // one batch), per array.
+  std::vector<int> boxes;
+  std::vector<long long> starts;
+  std::vector<std::vector<float>> quantum, far;
+  std::vector<std::vector<std::int16_t>> pending;
+  hsize_t at = 0, written = 0;
+  void require_frame(const char* call) const;
+  void write_cells(const std::vector<CellRecord>& cells);
+  void compact_cells(const std::vector<CellRecord>& cells, int first, hsize_t k);
+  void finish_frame();
 };
 
 TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayout& layout, const Params& params)
@@ -376,95 +397,171 @@ void TrajectoryWriter::close() {
 int TrajectoryWriter::n_frames() const { return impl_->frames; }
 
 void TrajectoryWriter::append(const Frame& f) {
+  begin_frame(f);
+  append_cells(f.cells);
+  end_frame();
+}
+
+void TrajectoryWriter::Impl::require_frame(const char* call) const {
+  if (!file.valid())
+    throw Error(fmt::format("internal: {}: {} on a closed trajectory writer", path, call), ExitCode::internal);
+  if (!in_frame || frame_failed)
+    throw Error(
+        fmt::format("internal: {}: {} without begin_frame (or after a failed call) for frame {}", path, call, frames),
+        ExitCode::internal);
+}
+
+void TrajectoryWriter::begin_frame(const Frame& f) {
   h5::QuietErrors quiet;
   auto& m = *impl_;
   const auto& lay = m.layout;
-  const int n = lay.n_cells, L = lay.patch_size;
-  if (int(f.cells.size()) != n)
-    throw Error(fmt::format("internal: frame has {} cells, trajectory {}", f.cells.size(), n), ExitCode::internal);
-  const hsize_t k = m.frames;
+  if (!m.file.valid())
+    throw Error(fmt::format("internal: {}: begin_frame on a closed trajectory writer", m.path), ExitCode::internal);
+  if (m.in_frame && !m.frame_failed)
+    throw Error(fmt::format("internal: {}: begin_frame while frame {} is not ended", m.path, m.frames),
+                ExitCode::internal);
+  const std::size_t n = std::size_t(lay.n_cells), nq = 1 + lay.cell_fields.size();
+  m.in_frame = true;
+  m.frame_failed = false;
+  m.cells_done = 0;
+  m.time_value = f.time;
+  m.step_value = f.step;
+  auto values_of = [](const std::vector<std::string>& names, const std::map<std::string, double>& given) {
+    std::vector<double> v(names.size(), kNaN);
+    for (std::size_t e = 0; e < names.size(); ++e)
+      if (auto it = given.find(names[e]); it != given.end()) v[e] = it->second;
+    return v;
+  };
+  m.energy_values = values_of(lay.energy_terms, f.energy);
+  m.solver_values = values_of(lay.solver_stats, f.solver);
+  m.off_v.assign(2 * n, 0);
+  m.com_v.assign(2 * n, kNaN);
+  m.vel_v.assign(2 * n, kNaN);
+  m.pol_v.assign(2 * n, kNaN);
+  m.ori_v.assign(n, kNaN);
+  m.scalar_values.assign(lay.cell_scalars.size(), std::vector<double>(n, kNaN));
   const bool compact = lay.level_sets == LevelSetStorage::compact;
-  if (!compact) m.space.reserve(m.frame_bytes, int(k));
-  std::vector<int> off(2 * n);
-  std::vector<double> com(2 * n), vel(2 * n), pol(2 * n), ori(n);
-  if (!compact) m.patch_buf.resize(std::size_t(n) * L * L);
-  for (int i = 0; i < n; ++i) {
-    const auto& c = f.cells[i];
+  if (compact) {
+    m.boxes.assign(4 * n, 0);
+    m.starts.assign(n, 0);
+    m.quantum.assign(nq, std::vector<float>(n));
+    m.far.assign(nq, std::vector<float>(n));
+    m.pending.resize(nq);
+    for (auto& p : m.pending) p.clear();
+    m.at = m.written = m.n_values;
+  }
+  try {
+    if (!compact) m.space.reserve(m.frame_bytes, m.frames);
+  } catch (...) {
+    m.frame_failed = true;
+    throw;
+  }
+}
+
+void TrajectoryWriter::append_cells(const std::vector<CellRecord>& cells) {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  m.require_frame("append_cells");
+  try {
+    m.write_cells(cells);
+  } catch (...) {
+    m.frame_failed = true;
+    throw;
+  }
+}
+
+void TrajectoryWriter::end_frame() {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  m.require_frame("end_frame");
+  try {
+    m.finish_frame();
+  } catch (...) {
+    m.frame_failed = true;
+    throw;
+  }
+  m.in_frame = false;
+  ++m.frames;
+}
+
+// Cells [cells_done, cells_done + cells.size()) of the current frame: their
+// patches are written now (full: one chunk per cell and array; compact: every
+// whole chunk of values), their small per-cell numbers kept for end_frame.
+void TrajectoryWriter::Impl::write_cells(const std::vector<CellRecord>& cells) {
+  const int n = layout.n_cells, L = layout.patch_size;
+  const int first = cells_done;
+  if (cells.size() > std::size_t(n - first))
+    throw Error(fmt::format("internal: {}: frame {} gets {} cells, the trajectory has {}", path, frames,
+                            std::size_t(first) + cells.size(), n),
+                ExitCode::internal);
+  const int count = int(cells.size());
+  if (count == 0) return;
+  for (int j = 0; j < count; ++j) {
+    const auto& c = cells[j];
+    const int i = first + j;
     if (c.patch.w != L || c.patch.h != L || int(c.phi.size()) != L * L)
       throw Error(fmt::format("internal: cell {} patch is not {}x{}", i, L, L), ExitCode::internal);
-    off[2 * i] = c.patch.ox;
-    off[2 * i + 1] = c.patch.oy;
+    for (const auto& name : layout.cell_fields) {
+      auto it = c.fields.find(name);
+      if (it == c.fields.end() || int(it->second.size()) != L * L)
+        throw Error(fmt::format("internal: cell {} lacks field {}", i, name), ExitCode::internal);
+    }
+    off_v[2 * i] = c.patch.ox;
+    off_v[2 * i + 1] = c.patch.oy;
     for (int d = 0; d < 2; ++d) {
-      com[2 * i + d] = c.com[d];
-      vel[2 * i + d] = c.velocity[d];
-      pol[2 * i + d] = c.polarity[d];
+      com_v[2 * i + d] = c.com[d];
+      vel_v[2 * i + d] = c.velocity[d];
+      pol_v[2 * i + d] = c.polarity[d];
     }
-    ori[i] = c.orientation;
-    if (!compact) std::copy(c.phi.begin(), c.phi.end(), m.patch_buf.begin() + std::size_t(i) * L * L);
-  }
-  if (compact) m.append_compact(f, k);  // reserves the frame's room first
-  h5::write_item(m.offset, k, H5T_NATIVE_INT, off.data());
-  if (!compact) h5::write_item(m.phi, k, H5T_NATIVE_FLOAT, m.patch_buf.data());
-  h5::write_item(m.com, k, H5T_NATIVE_DOUBLE, com.data());
-  h5::write_item(m.velocity, k, H5T_NATIVE_DOUBLE, vel.data());
-  h5::write_item(m.polarity, k, H5T_NATIVE_DOUBLE, pol.data());
-  h5::write_item(m.orientation, k, H5T_NATIVE_DOUBLE, ori.data());
-  for (std::size_t e = 0; e < lay.energy_terms.size(); ++e) {
-    auto it = f.energy.find(lay.energy_terms[e]);
-    const double v = it == f.energy.end() ? kNaN : it->second;
-    h5::write_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v);
-  }
-  for (std::size_t e = 0; e < lay.solver_stats.size(); ++e) {
-    auto it = f.solver.find(lay.solver_stats[e]);
-    const double v = it == f.solver.end() ? kNaN : it->second;
-    h5::write_item(m.solver[e], k, H5T_NATIVE_DOUBLE, &v);
-  }
-  for (std::size_t q = 0; !compact && q < lay.cell_fields.size(); ++q) {
-    for (int i = 0; i < n; ++i) {
-      auto it = f.cells[i].fields.find(lay.cell_fields[q]);
-      if (it == f.cells[i].fields.end() || int(it->second.size()) != L * L)
-        throw Error(fmt::format("internal: cell {} lacks field {}", i, lay.cell_fields[q]), ExitCode::internal);
-      std::copy(it->second.begin(), it->second.end(), m.patch_buf.begin() + std::size_t(i) * L * L);
+    ori_v[i] = c.orientation;
+    for (std::size_t q = 0; q < layout.cell_scalars.size(); ++q) {
+      auto it = c.scalars.find(layout.cell_scalars[q]);
+      scalar_values[q][i] = it == c.scalars.end() ? kNaN : it->second;
     }
-    h5::write_item(m.fields[q], k, H5T_NATIVE_FLOAT, m.patch_buf.data());
   }
-  for (std::size_t q = 0; q < lay.cell_scalars.size(); ++q) {
-    std::vector<double> v(n, kNaN);
-    for (int i = 0; i < n; ++i) {
-      auto it = f.cells[i].scalars.find(lay.cell_scalars[q]);
-      if (it != f.cells[i].scalars.end()) v[i] = it->second;
+  const hsize_t k = hsize_t(frames);
+  if (layout.level_sets == LevelSetStorage::compact) {
+    compact_cells(cells, first, k);
+  } else {
+    const std::size_t LL = std::size_t(L) * L;
+    patch_buf.resize(std::size_t(count) * LL);
+    for (int j = 0; j < count; ++j) std::copy(cells[j].phi.begin(), cells[j].phi.end(), patch_buf.begin() + j * LL);
+    h5::write_item_part(phi, k, hsize_t(first), hsize_t(count), H5T_NATIVE_FLOAT, patch_buf.data());
+    for (std::size_t q = 0; q < layout.cell_fields.size(); ++q) {
+      for (int j = 0; j < count; ++j) {
+        const auto& v = cells[j].fields.at(layout.cell_fields[q]);
+        std::copy(v.begin(), v.end(), patch_buf.begin() + j * LL);
+      }
+      h5::write_item_part(fields[q], k, hsize_t(first), hsize_t(count), H5T_NATIVE_FLOAT, patch_buf.data());
     }
-    h5::write_item(m.scalars[q], k, H5T_NATIVE_DOUBLE, v.data());
   }
-  // Data first, flushed; then the time axis that marks the frame complete.
-  h5::check_write(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.file, fmt::format("cannot write frame {}", k));
-  const long long st = f.step;
-  h5::write_item(m.step, k, H5T_NATIVE_LLONG, &st);
-  h5::write_item(m.time, k, H5T_NATIVE_DOUBLE, &f.time);
-  h5::check_write(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.file, fmt::format("cannot write frame {}", k));
-  ++m.frames;
+  cells_done += count;
 }
 
 // Compact level sets: each cell's box where phi departs from its far-field
 // value (the median of the patch's outer ring), and for phi and every
 // field the int16 values of that box (rows of w values, cells one after the
-// other), the quantum and the far-field value (docs/file-format.md).
-void TrajectoryWriter::Impl::append_compact(const Frame& f, hsize_t k) {
-  const int n = layout.n_cells, L = layout.patch_size;
+// other), the quantum and the far-field value (docs/file-format.md). Values
+// are written by whole chunks as they come (each chunk once: a rewritten
+// compressed chunk would leave its old copy as dead space in the file); the
+// last, partial chunk of the frame waits for end_frame.
+void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells, int first, hsize_t k) {
+  const int L = layout.patch_size;
   const std::size_t nq = 1 + layout.cell_fields.size();
-  std::vector<int> boxes(4 * std::size_t(n));
-  std::vector<long long> starts(n);
-  std::vector<std::vector<float>> quantum(nq, std::vector<float>(n)), far(nq, std::vector<float>(n));
-  std::vector<std::vector<std::int16_t>> values(nq);
-  hsize_t at = n_values;
   auto check_finite = [&](const std::vector<float>& v, int i, const std::string& what) {
     for (float x : v)
       if (!std::isfinite(x))
         throw Error(fmt::format("internal: cell {} has a non-finite {} (frame {})", i, what, k), ExitCode::internal);
   };
-  for (int i = 0; i < n; ++i) {
-    const auto& c = f.cells[i];
+  for (std::size_t j = 0; j < cells.size(); ++j) {
+    const auto& c = cells[j];
+    const int i = first + int(j);
     check_finite(c.phi, i, "phi");
+    for (const auto& name : layout.cell_fields) check_finite(c.fields.at(name), i, "field " + name);
+  }
+  for (std::size_t j = 0; j < cells.size(); ++j) {
+    const auto& c = cells[j];
+    const int i = first + int(j);
     const float s = patch_quantum(c.phi.data(), c.phi.size());
     // The far-field value: first the median of the patch's outer ring, then
     // the mean of phi outside the box found with it (which keeps the patch's
@@ -481,36 +578,64 @@ void TrajectoryWriter::Impl::append_compact(const Frame& f, hsize_t k) {
     boxes[4 * i + 3] = bb.h;
     starts[i] = (long long)at;
     for (std::size_t q = 0; q < nq; ++q) {
-      const std::vector<float>* v = &c.phi;
-      if (q > 0) {
-        auto it = c.fields.find(layout.cell_fields[q - 1]);
-        if (it == c.fields.end() || int(it->second.size()) != L * L)
-          throw Error(fmt::format("internal: cell {} lacks field {}", i, layout.cell_fields[q - 1]),
-                      ExitCode::internal);
-        v = &it->second;
-        check_finite(*v, i, "field " + layout.cell_fields[q - 1]);
-      }
-      const float sq = q == 0 ? s : patch_quantum(v->data(), v->size());
+      const std::vector<float>& v = q == 0 ? c.phi : c.fields.at(layout.cell_fields[q - 1]);
+      const float sq = q == 0 ? s : patch_quantum(v.data(), v.size());
       quantum[q][i] = sq;
-      far[q][i] = q == 0 ? phi_far : float(far_field_value(v->data(), L));
+      far[q][i] = q == 0 ? phi_far : float(far_field_value(v.data(), L));
       for (int b = bb.b0; b < bb.b0 + bb.h; ++b)
-        for (int a = bb.a0; a < bb.a0 + bb.w; ++a) values[q].push_back(quantise((*v)[std::size_t(b) * L + a], sq));
+        for (int a = bb.a0; a < bb.a0 + bb.w; ++a) pending[q].push_back(quantise(v[std::size_t(b) * L + a], sq));
     }
     at += hsize_t(bb.w) * hsize_t(bb.h);
   }
-  const hsize_t count = at - n_values;
-  space.reserve(frame_bytes + 2 * nq * (count + kRaggedChunk) + 2 * nq * count / 512, int(k));
-  h5::write_item(box, k, H5T_NATIVE_INT, boxes.data());
-  h5::write_item(start, k, H5T_NATIVE_LLONG, starts.data());
-  for (std::size_t q = 0; q < nq; ++q) {
-    h5::write_range(ragged[q].values, n_values, count, H5T_NATIVE_SHORT, values[q].data());
-    h5::write_item(ragged[q].quantum, k, H5T_NATIVE_FLOAT, quantum[q].data());
-    h5::write_item(ragged[q].far, k, H5T_NATIVE_FLOAT, far[q].data());
+  // Room for the values not yet on disk and the rest of the frame (the small
+  // per-cell arrays, written by end_frame), before any of this batch is written.
+  const hsize_t pend = at - written;
+  space.reserve(frame_bytes + 2 * nq * (pend + kRaggedChunk) + 2 * nq * pend / 512, int(k));
+  const hsize_t upto = at / kRaggedChunk * kRaggedChunk;  // the frame starts on a chunk
+  if (upto > written) {
+    for (std::size_t q = 0; q < nq; ++q)
+      h5::write_range(ragged[q].values, written, upto - written, H5T_NATIVE_SHORT, pending[q].data());
+    for (auto& p : pending) p.erase(p.begin(), p.begin() + std::ptrdiff_t(upto - written));
+    written = upto;
   }
+}
+
+// The rest of the frame: the last values (compact), the per-cell numbers, the
+// energies, and last the time axis that marks the frame complete.
+void TrajectoryWriter::Impl::finish_frame() {
+  const auto& lay = layout;
+  const hsize_t k = hsize_t(frames);
+  if (cells_done != lay.n_cells)
+    throw Error(fmt::format("internal: {}: frame {} ended with {} of its {} cells", path, k, cells_done, lay.n_cells),
+                ExitCode::internal);
+  const bool compact = lay.level_sets == LevelSetStorage::compact;
+  if (compact) {
+    for (std::size_t q = 0; q < ragged.size(); ++q) {
+      h5::write_range(ragged[q].values, written, at - written, H5T_NATIVE_SHORT, pending[q].data());
+      h5::write_item(ragged[q].quantum, k, H5T_NATIVE_FLOAT, quantum[q].data());
+      h5::write_item(ragged[q].far, k, H5T_NATIVE_FLOAT, far[q].data());
+    }
+    h5::write_item(box, k, H5T_NATIVE_INT, boxes.data());
+    h5::write_item(start, k, H5T_NATIVE_LLONG, starts.data());
+  }
+  h5::write_item(offset, k, H5T_NATIVE_INT, off_v.data());
+  h5::write_item(com, k, H5T_NATIVE_DOUBLE, com_v.data());
+  h5::write_item(velocity, k, H5T_NATIVE_DOUBLE, vel_v.data());
+  h5::write_item(polarity, k, H5T_NATIVE_DOUBLE, pol_v.data());
+  h5::write_item(orientation, k, H5T_NATIVE_DOUBLE, ori_v.data());
+  for (std::size_t e = 0; e < energy.size(); ++e) h5::write_item(energy[e], k, H5T_NATIVE_DOUBLE, &energy_values[e]);
+  for (std::size_t e = 0; e < solver.size(); ++e) h5::write_item(solver[e], k, H5T_NATIVE_DOUBLE, &solver_values[e]);
+  for (std::size_t q = 0; q < scalars.size(); ++q)
+    h5::write_item(scalars[q], k, H5T_NATIVE_DOUBLE, scalar_values[q].data());
+  // Data first, flushed; then the time axis that marks the frame complete.
+  h5::check_write(H5Fflush(file, H5F_SCOPE_GLOBAL), file, fmt::format("cannot write frame {}", k));
+  const long long st = step_value;
+  h5::write_item(step, k, H5T_NATIVE_LLONG, &st);
+  h5::write_item(time, k, H5T_NATIVE_DOUBLE, &time_value);
+  h5::check_write(H5Fflush(file, H5F_SCOPE_GLOBAL), file, fmt::format("cannot write frame {}", k));
   // The next frame starts on a fresh chunk: a chunk written once is never
-  // rewritten (a rewritten compressed chunk would leave its old copy as dead
-  // space in the file). The gap holds the fill value 0, which deflate removes.
-  n_values = (at + kRaggedChunk - 1) / kRaggedChunk * kRaggedChunk;
+  // rewritten. The gap holds the fill value 0, which deflate removes.
+  if (compact) n_values = (at + kRaggedChunk - 1) / kRaggedChunk * kRaggedChunk;
 }
 
 // ---------------------------------------------------------------------------
@@ -850,63 +975,225 @@ std::unique_ptr<FrameSource> open_trajectory_source(const std::string& path) {
 }
 
 // ---------------------------------------------------------------------------
-void write_checkpoint(const std::string& path, const Checkpoint& cp) {
-  h5::QuietErrors quiet;
-  const std::string tmp = path + ".tmp";
-  try {
-    Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
-    if (!f.valid()) h5::write_failed(tmp, "cannot create checkpoint");
-    h5::write_attr(f, "format", std::string("cellfield-checkpoint"));
-    h5::write_attr(f, "format_version", long(kCheckpointFormatVersion));
-    h5::write_attr(f, "step", cp.step);
-    h5::write_attr(f, "time", cp.time);
-    h5::write_attr(f, "n_frames", cp.n_frames);
-    h5::write_attr(f, "toml", cp.params_toml);
-    Handle gr(
-        h5::check_write(H5Gcreate2(f, "reals", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /reals"));
-    for (const auto& [k, v] : cp.reals)
-      h5::write_dataset(gr, k, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {hsize_t(v.size())}, v.data());
-    Handle gi(h5::check_write(H5Gcreate2(f, "ints", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), f, "cannot create /ints"));
-    for (const auto& [k, v] : cp.ints)
-      h5::write_dataset(gi, k, H5T_NATIVE_LLONG, H5T_STD_I64LE, {hsize_t(v.size())}, v.data());
-    h5::check_write(H5Fflush(f, H5F_SCOPE_GLOBAL), f, "cannot write checkpoint");
-  } catch (const Error& e) {
-    // No half-written checkpoint stays behind; the previous one is untouched.
-    // The message names the checkpoint, not the temporary that is now gone.
+// Checkpoints. CheckpointWriter creates every dataset in name order (those of
+// /reals, then those of /ints), each written whole at once or, when written in
+// pieces, given its room in the file at once by writing its first value:
+// HDF5 places a contiguous dataset when it is first written, so the file is
+// laid out exactly as when every array comes whole (write_checkpoint).
+struct CheckpointWriter::Impl {
+  std::string path, tmp;
+  int n_cells = 0, cells = 0;
+  std::map<std::string, std::size_t> per_reals, per_ints;
+  Handle file, reals_group, ints_group;
+  std::map<std::string, Handle> real_sets, int_sets;  // the arrays written in pieces
+  bool finished = false;                              // committed, or failed and removed
+  void close() {
+    real_sets.clear();
+    int_sets.clear();
+    ints_group.reset();
+    reals_group.reset();
+    file.reset();
+  }
+  // No half-written checkpoint stays behind; the previous one is untouched.
+  // The message names the checkpoint, not the temporary that is now gone.
+  [[noreturn]] void fail(const Error& e) {
+    close();
     std::remove(tmp.c_str());
+    finished = true;
     std::string msg = e.what();
     if (const auto p = msg.find(tmp); p != std::string::npos) msg.replace(p, tmp.size(), path);
     throw Error(msg, e.code());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw Error(fmt::format("{}: cannot rename checkpoint into place: {}", path, ec.message()), ExitCode::runtime);
+};
+
+namespace {
+// Creates /name and its datasets in name order: `whole` written now, `per`
+// (values per cell) of n_cells cells allocated by writing their first value.
+template <class T>
+void create_checkpoint_group(hid_t file, const char* name, hid_t memtype, hid_t filetype,
+                             const std::map<std::string, std::vector<T>>& whole,
+                             const std::map<std::string, std::size_t>& per, int n_cells, Handle& group,
+                             std::map<std::string, Handle>& sets) {
+  group = Handle(h5::check_write(H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), file,
+                                 fmt::format("cannot create /{}", name)));
+  std::map<std::string, bool> keys;  // name -> written whole
+  for (const auto& kv : whole) keys[kv.first] = true;
+  for (const auto& kv : per) keys[kv.first] = false;
+  for (const auto& [k, is_whole] : keys) {
+    if (is_whole) {
+      const auto& v = whole.at(k);
+      h5::write_dataset(group, k, memtype, filetype, {hsize_t(v.size())}, v.data());
+      continue;
+    }
+    const hsize_t n = hsize_t(n_cells) * hsize_t(per.at(k));
+    Handle space(H5Screate_simple(1, &n, nullptr));
+    Handle d(h5::check_write(H5Dcreate2(group, k.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                             group, "cannot create dataset " + k));
+    const T zero{};  // overwritten by append_cells
+    h5::write_part(d, k, 0, n > 0 ? 1 : 0, memtype, &zero);
+    sets.emplace(k, std::move(d));
   }
 }
 
-Checkpoint read_checkpoint(const std::string& path) {
+template <class T>
+void write_checkpoint_cells(const std::string& path, const char* group, int first, int count,
+                            const std::map<std::string, std::size_t>& per,
+                            const std::map<std::string, std::vector<T>>& given, std::map<std::string, Handle>& sets,
+                            hid_t memtype) {
+  for (const auto& kv : given)
+    if (!per.count(kv.first))
+      throw Error(fmt::format("internal: {}: '{}/{}' is not a per-cell checkpoint array", path, group, kv.first),
+                  ExitCode::internal);
+  for (const auto& [k, m] : per) {
+    auto it = given.find(k);
+    if (it == given.end() || it->second.size() != std::size_t(count) * m)
+      throw Error(
+          fmt::format("internal: {}: cells [{}, {}) of '{}/{}' need {} values, got {}", path, first, first + count,
+                      group, k, std::size_t(count) * m, it == given.end() ? std::size_t(0) : it->second.size()),
+          ExitCode::internal);
+  }
+  for (const auto& [k, m] : per)
+    h5::write_part(sets.at(k), k, hsize_t(first) * m, hsize_t(count) * m, memtype, given.at(k).data());
+}
+}  // namespace
+
+CheckpointWriter::CheckpointWriter(const std::string& path, const Checkpoint& cp, int n_cells,
+                                   const std::map<std::string, std::size_t>& per_cell_reals,
+                                   const std::map<std::string, std::size_t>& per_cell_ints)
+    : impl_(std::make_unique<Impl>()) {
   h5::QuietErrors quiet;
+  auto& m = *impl_;
+  m.path = path;
+  m.tmp = path + ".tmp";
+  m.n_cells = n_cells;
+  m.per_reals = per_cell_reals;
+  m.per_ints = per_cell_ints;
+  if (n_cells < 0) throw Error(fmt::format("internal: {}: checkpoint of {} cells", path, n_cells), ExitCode::internal);
+  for (const auto& kv : per_cell_reals)
+    if (cp.reals.count(kv.first))
+      throw Error(fmt::format("internal: {}: 'reals/{}' both whole and per cell", path, kv.first), ExitCode::internal);
+  for (const auto& kv : per_cell_ints)
+    if (cp.ints.count(kv.first))
+      throw Error(fmt::format("internal: {}: 'ints/{}' both whole and per cell", path, kv.first), ExitCode::internal);
+  try {
+    m.file = Handle(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    if (!m.file.valid()) h5::write_failed(m.tmp, "cannot create checkpoint");
+    h5::write_attr(m.file, "format", std::string("cellfield-checkpoint"));
+    h5::write_attr(m.file, "format_version", long(kCheckpointFormatVersion));
+    h5::write_attr(m.file, "step", cp.step);
+    h5::write_attr(m.file, "time", cp.time);
+    h5::write_attr(m.file, "n_frames", cp.n_frames);
+    h5::write_attr(m.file, "toml", cp.params_toml);
+    create_checkpoint_group(m.file, "reals", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, cp.reals, per_cell_reals, n_cells,
+                            m.reals_group, m.real_sets);
+    create_checkpoint_group(m.file, "ints", H5T_NATIVE_LLONG, H5T_STD_I64LE, cp.ints, per_cell_ints, n_cells,
+                            m.ints_group, m.int_sets);
+  } catch (const Error& e) {
+    m.fail(e);
+  }
+}
+
+CheckpointWriter::~CheckpointWriter() {
+  if (impl_ && !impl_->finished) {
+    h5::QuietErrors quiet;
+    impl_->close();
+    std::remove(impl_->tmp.c_str());
+  }
+}
+
+void CheckpointWriter::append_cells(int first, int count, const std::map<std::string, std::vector<double>>& reals,
+                                    const std::map<std::string, std::vector<long long>>& ints) {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  if (m.finished)
+    throw Error(fmt::format("internal: {}: append_cells after commit or a failure", m.path), ExitCode::internal);
+  if (first != m.cells || count < 0 || count > m.n_cells - first)
+    throw Error(fmt::format("internal: {}: checkpoint cells [{}, {}) given after {} of {} cells", m.path, first,
+                            first + count, m.cells, m.n_cells),
+                ExitCode::internal);
+  try {
+    write_checkpoint_cells(m.path, "reals", first, count, m.per_reals, reals, m.real_sets, H5T_NATIVE_DOUBLE);
+    write_checkpoint_cells(m.path, "ints", first, count, m.per_ints, ints, m.int_sets, H5T_NATIVE_LLONG);
+  } catch (const Error& e) {
+    if (e.code() == ExitCode::internal) throw;  // a caller's mistake: nothing written, the writer stays usable
+    m.fail(e);
+  }
+  m.cells += count;
+}
+
+void CheckpointWriter::commit() {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  if (m.finished)
+    throw Error(fmt::format("internal: {}: commit after commit or a failure", m.path), ExitCode::internal);
+  if (m.cells != m.n_cells)
+    throw Error(fmt::format("internal: {}: checkpoint committed with {} of its {} cells", m.path, m.cells, m.n_cells),
+                ExitCode::internal);
+  try {
+    m.real_sets.clear();
+    m.int_sets.clear();
+    h5::check_write(H5Fflush(m.file, H5F_SCOPE_GLOBAL), m.file, "cannot write checkpoint");
+  } catch (const Error& e) {
+    m.fail(e);
+  }
+  m.close();
+  m.finished = true;
+  std::error_code ec;
+  std::filesystem::rename(m.tmp, m.path, ec);
+  if (ec) {
+    std::remove(m.tmp.c_str());
+    throw Error(fmt::format("{}: cannot rename checkpoint into place: {}", m.path, ec.message()), ExitCode::runtime);
+  }
+}
+
+// Written to `path`.tmp then renamed, so a crash never leaves a half-written
+// checkpoint under the final name.
+void write_checkpoint(const std::string& path, const Checkpoint& cp) {
+  CheckpointWriter w(path, cp, 0, {}, {});
+  w.commit();
+}
+
+struct CheckpointReader::Impl {
+  std::string path;
+  Handle file, reals_group, ints_group;
+  Checkpoint header;
+  struct Array {
+    Handle set;
+    std::size_t size = 0;
+  };
+  std::map<std::string, Array> reals, ints;
+  const Array& array(const std::map<std::string, Array>& arrays, const char* group, const std::string& key) const {
+    auto it = arrays.find(key);
+    if (it == arrays.end()) throw InputError(fmt::format("{}: no checkpoint dataset '{}/{}'", path, group, key));
+    return it->second;
+  }
+};
+
+CheckpointReader::CheckpointReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  h5::QuietErrors quiet;
+  auto& m = *impl_;
+  m.path = path;
   if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: no checkpoint file", path));
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(fmt::format("{}: not an HDF5 file (or truncated)", path));
-  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-  if (!f.valid()) throw InputError(fmt::format("{}: cannot open checkpoint", path));
-  if (!h5::has_attr(f, "format") || h5::read_attr_string(f, "format", path) != "cellfield-checkpoint")
+  m.file = Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!m.file.valid()) throw InputError(fmt::format("{}: cannot open checkpoint", path));
+  if (!h5::has_attr(m.file, "format") || h5::read_attr_string(m.file, "format", path) != "cellfield-checkpoint")
     throw InputError(fmt::format("{}: not a cellfield checkpoint", path));
-  const long version = h5::read_attr_long(f, "format_version", path);
+  const long version = h5::read_attr_long(m.file, "format_version", path);
   if (version > kCheckpointFormatVersion)
     throw InputError(fmt::format("{}: checkpoint format version {} is newer than supported ({})", path, version,
                                  kCheckpointFormatVersion));
   std::error_code size_ec;
   const auto file_size = std::filesystem::file_size(path, size_ec);
-  Checkpoint cp;
-  cp.step = h5::read_attr_long(f, "step", path);
-  cp.time = h5::read_attr_double(f, "time", path);
-  cp.n_frames = h5::read_attr_long(f, "n_frames", path);
-  cp.params_toml = h5::read_attr_string(f, "toml", path);
+  auto& cp = m.header;
+  cp.step = h5::read_attr_long(m.file, "step", path);
+  cp.time = h5::read_attr_double(m.file, "time", path);
+  cp.n_frames = h5::read_attr_long(m.file, "n_frames", path);
+  cp.params_toml = h5::read_attr_string(m.file, "toml", path);
   for (const char* group : {"reals", "ints"}) {
-    Handle g(h5::check(H5Gopen2(f, group, H5P_DEFAULT), path + ": missing group " + group));
+    Handle& g = std::string(group) == "reals" ? m.reals_group : m.ints_group;
+    auto& arrays = std::string(group) == "reals" ? m.reals : m.ints;
+    g = Handle(h5::check(H5Gopen2(m.file, group, H5P_DEFAULT), path + ": missing group " + group));
     std::vector<std::string> names;
     H5Literate(g, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
     for (const auto& name : names) {
@@ -919,17 +1206,53 @@ Checkpoint read_checkpoint(const std::string& path) {
       if (dd.size() > 1 || double(n) * 8 > double(file_size))
         throw InputError(
             fmt::format("{}: checkpoint dataset '{}/{}' has an impossible size (damaged file?)", path, group, name));
-      if (std::string(group) == "reals") {
-        auto& v = cp.reals[name];
-        v.resize(n);
-        h5::read_dataset(g, name, H5T_NATIVE_DOUBLE, n, v.data(), path);
-      } else {
-        auto& v = cp.ints[name];
-        v.resize(n);
-        h5::read_dataset(g, name, H5T_NATIVE_LLONG, n, v.data(), path);
-      }
+      arrays[name] = Impl::Array{std::move(d), n};
     }
   }
+}
+
+CheckpointReader::~CheckpointReader() = default;
+const Checkpoint& CheckpointReader::header() const { return impl_->header; }
+
+std::size_t CheckpointReader::size(const std::string& key) const {
+  if (auto it = impl_->reals.find(key); it != impl_->reals.end()) return it->second.size;
+  if (auto it = impl_->ints.find(key); it != impl_->ints.end()) return it->second.size;
+  return 0;
+}
+
+std::vector<double> CheckpointReader::reals(const std::string& key, std::size_t first, std::size_t count) const {
+  h5::QuietErrors quiet;
+  const auto& a = impl_->array(impl_->reals, "reals", key);
+  std::vector<double> v(first <= a.size && count <= a.size - first ? count : 0);
+  h5::read_part(a.set, key, first, count, H5T_NATIVE_DOUBLE, v.data(), impl_->path);
+  return v;
+}
+
+std::vector<long long> CheckpointReader::ints(const std::string& key, std::size_t first, std::size_t count) const {
+  h5::QuietErrors quiet;
+  const auto& a = impl_->array(impl_->ints, "ints", key);
+  std::vector<long long> v(first <= a.size && count <= a.size - first ? count : 0);
+  h5::read_part(a.set, key, first, count, H5T_NATIVE_LLONG, v.data(), impl_->path);
+  return v;
+}
+
+std::vector<std::string> CheckpointReader::real_keys() const {
+  std::vector<std::string> k;
+  for (const auto& kv : impl_->reals) k.push_back(kv.first);
+  return k;
+}
+
+std::vector<std::string> CheckpointReader::int_keys() const {
+  std::vector<std::string> k;
+  for (const auto& kv : impl_->ints) k.push_back(kv.first);
+  return k;
+}
+
+Checkpoint read_checkpoint(const std::string& path) {
+  const CheckpointReader r(path);
+  Checkpoint cp = r.header();
+  for (const auto& [k, a] : r.impl_->reals) cp.reals[k] = r.reals(k, 0, a.size);
+  for (const auto& [k, a] : r.impl_->ints) cp.ints[k] = r.ints(k, 0, a.size);
   return cp;
 }
 

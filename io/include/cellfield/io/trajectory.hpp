@@ -63,7 +63,22 @@ class TrajectoryWriter {
   TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
 
   // Appends one frame (every cell, every declared field and energy) and flushes.
+  // The same as begin_frame(frame) + append_cells(frame.cells) + end_frame().
   void append(const Frame& frame);
+
+  // A frame in pieces (docs/file-format.md), for a writer that never holds
+  // every cell at once: the header (time, step, energy, solver; header.cells
+  // is ignored), then the cells in label order (the i-th cell given is cell i)
+  // in batches of any size, then end_frame(), which writes the time axis last
+  // (the frame counts only then) and throws an internal Error unless exactly
+  // layout.n_cells cells came. The file is the one append() writes. Memory
+  // held by the writer: one batch of patches and a few numbers per cell.
+  // A call that throws abandons the frame (not counted, earlier frames stay
+  // readable); the next begin_frame() writes the same frame index again.
+  void begin_frame(const Frame& header);
+  void append_cells(const std::vector<CellRecord>& cells);
+  void end_frame();
+
   int n_frames() const;
   void close();
 
@@ -105,5 +120,63 @@ struct Checkpoint {
 // checkpoint under the final name.
 void write_checkpoint(const std::string& path, const Checkpoint& cp);
 Checkpoint read_checkpoint(const std::string& path);
+
+// A checkpoint written in pieces (cell ranges), for a writer that never holds
+// every cell at once. The file is byte for byte the one write_checkpoint
+// writes for the same arrays given whole (HDF5 stamps each dataset with the
+// second it was created: only checkpoints written in the same second are
+// identical bytes).
+class CheckpointWriter {
+ public:
+  // Writes path + ".tmp"; commit() renames it onto path, as write_checkpoint
+  // does. `header` holds step, time, n_frames, params_toml and the arrays
+  // written whole (its reals / ints); per_cell_reals / per_cell_ints name the
+  // arrays written in pieces and their values per cell (e.g. {"phi", L*L},
+  // {"com", 2}, {"offset", 2}): each is n_cells * that many values, cell after
+  // cell. A name may not be both whole and per cell.
+  CheckpointWriter(const std::string& path, const Checkpoint& header, int n_cells,
+                   const std::map<std::string, std::size_t>& per_cell_reals,
+                   const std::map<std::string, std::size_t>& per_cell_ints);
+  ~CheckpointWriter();  // without commit(): the .tmp is removed, an existing checkpoint at path untouched
+  CheckpointWriter(const CheckpointWriter&) = delete;
+  CheckpointWriter& operator=(const CheckpointWriter&) = delete;
+
+  // Cells [first, first + count) of every per-cell array (each map holds every
+  // per-cell key with count * (values per cell) values); calls must come in
+  // order (first = cells so far). Internal Error otherwise.
+  void append_cells(int first, int count, const std::map<std::string, std::vector<double>>& reals,
+                    const std::map<std::string, std::vector<long long>>& ints);
+  // Throws (internal Error) unless every cell came; then flushes, closes and
+  // renames the file into place.
+  void commit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// A checkpoint read in pieces: the header, and hyperslabs of its arrays.
+class CheckpointReader {
+ public:
+  explicit CheckpointReader(const std::string& path);  // same errors as read_checkpoint for a bad file
+  ~CheckpointReader();
+  CheckpointReader(const CheckpointReader&) = delete;
+  CheckpointReader& operator=(const CheckpointReader&) = delete;
+
+  const Checkpoint& header() const;  // step, time, n_frames, params_toml; reals / ints left empty
+  // Values in /reals/key, else in /ints/key; 0 if absent from both.
+  std::size_t size(const std::string& key) const;
+  // Values [first, first + count) of /reals/key or /ints/key; InputError for a
+  // missing key or a range beyond the array.
+  std::vector<double> reals(const std::string& key, std::size_t first, std::size_t count) const;
+  std::vector<long long> ints(const std::string& key, std::size_t first, std::size_t count) const;
+  std::vector<std::string> real_keys() const;  // in name order
+  std::vector<std::string> int_keys() const;
+
+ private:
+  friend Checkpoint read_checkpoint(const std::string& path);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace cellfield::io
