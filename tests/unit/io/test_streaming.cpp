@@ -1,6 +1,6 @@
 // Trajectories and checkpoints written in pieces (docs/file-format.md): a frame
 // streamed in batches of cells, in both level-set storages, gives the file
-// append() gives (every dataset's shape, type and bytes); a frame that misses a
+// append() gives (the same bytes; every dataset's shape, type and values); a frame that misses a
 // cell is refused and not counted; a checkpoint streamed by cell ranges is the
 // one write_checkpoint writes, its reader's hyperslabs are slices of the whole
 // arrays, and an uncommitted writer leaves the previous checkpoint as it was.
@@ -171,24 +171,31 @@ class StreamedTrajectory : public ::testing::TestWithParam<io::LevelSetStorage> 
 TEST_P(StreamedTrajectory, BatchesOf1And3AndAllGiveTheFileOfAppend) {
   const auto s = GetParam();
   const auto whole = tmp("cf_stream_whole.h5");
-  write_trajectory(whole, s, 0);
-  io::TrajectoryReader ref(whole);
-  ASSERT_EQ(ref.n_frames(), kFrames);
-  if (s == io::LevelSetStorage::compact) {
-    // The frames do cross a chunk of the ragged values (8192).
-    EXPECT_GT(datasets(whole).at("frames/phi_values").dims[0], 8192u * kFrames);
-  }
   for (int batch : {1, 3, kN}) {
     SCOPED_TRACE("batch of " + std::to_string(batch));
     const auto path = tmp("cf_stream_" + std::to_string(batch) + ".h5");
-    write_trajectory(path, s, batch);
+    // HDF5 stamps each dataset with the second it was created or extended,
+    // so the bytes are compared for two files written within the same second
+    // (retried when the clock ticked between them).
+    bool same_second = false;
+    for (int attempt = 0; attempt < 5 && !same_second; ++attempt) {
+      const std::time_t t0 = std::time(nullptr);
+      write_trajectory(whole, s, 0);
+      write_trajectory(path, s, batch);
+      same_second = std::time(nullptr) == t0;
+    }
+    ASSERT_TRUE(same_second);
+    const std::string a = slurp(whole), b = slurp(path);
+    EXPECT_GT(a.size(), std::size_t(kFrames * kN * kL * kL / 4));
+    EXPECT_TRUE(a == b) << "the files differ (sizes " << a.size() << ", " << b.size() << ")";
     expect_same_datasets(whole, path);
-    io::TrajectoryReader r(path);
+    if (s == io::LevelSetStorage::compact) {
+      // The frames do cross a chunk of the ragged values (8192).
+      EXPECT_GT(datasets(path).at("frames/phi_values").dims[0], 8192u * kFrames);
+    }
+    io::TrajectoryReader r(path), ref(whole);
     ASSERT_EQ(r.n_frames(), kFrames);
     for (int k = 0; k < kFrames; ++k) expect_same_frame(r.read(k), ref.read(k));
-    // Each chunk is written once (a chunk rewritten would leave its first copy
-    // as dead space in the file), so the file is no larger than append()'s.
-    EXPECT_EQ(fs::file_size(path), fs::file_size(whole));
     fs::remove(path);
   }
   fs::remove(whole);
