@@ -220,7 +220,6 @@ struct TrajectoryWriter::Impl {
   std::vector<Ragged> ragged;
   hsize_t n_values = 0;  // where the next frame's values start
   int frames = 0;
-  std::vector<float> patch_buf;  // one batch of patches (full form)
   SpaceReservation space;
   std::uint64_t frame_bytes = 0;  // upper bound of one frame on disk
   // The frame being written (begin_frame .. end_frame): its header and the
@@ -523,16 +522,13 @@ void TrajectoryWriter::Impl::write_cells(const std::vector<CellRecord>& cells) {
   if (layout.level_sets == LevelSetStorage::compact) {
     compact_cells(cells, first, k);
   } else {
-    const std::size_t LL = std::size_t(L) * L;
-    patch_buf.resize(std::size_t(count) * LL);
-    for (int j = 0; j < count; ++j) std::copy(cells[j].phi.begin(), cells[j].phi.end(), patch_buf.begin() + j * LL);
-    h5::write_item_part(phi, k, hsize_t(first), hsize_t(count), H5T_NATIVE_FLOAT, patch_buf.data());
-    for (std::size_t q = 0; q < layout.cell_fields.size(); ++q) {
-      for (int j = 0; j < count; ++j) {
-        const auto& v = cells[j].fields.at(layout.cell_fields[q]);
-        std::copy(v.begin(), v.end(), patch_buf.begin() + j * LL);
-      }
-      h5::write_item_part(fields[q], k, hsize_t(first), hsize_t(count), H5T_NATIVE_FLOAT, patch_buf.data());
+    // One chunk (a patch) per cell and array, cell after cell: the file's
+    // layout then follows the order of the cells alone, whatever the batches.
+    for (int j = 0; j < count; ++j) {
+      const hsize_t i = hsize_t(first + j);
+      h5::write_item_part(phi, k, i, 1, H5T_NATIVE_FLOAT, cells[j].phi.data());
+      for (std::size_t q = 0; q < layout.cell_fields.size(); ++q)
+        h5::write_item_part(fields[q], k, i, 1, H5T_NATIVE_FLOAT, cells[j].fields.at(layout.cell_fields[q]).data());
     }
   }
   cells_done += count;
@@ -543,8 +539,10 @@ void TrajectoryWriter::Impl::write_cells(const std::vector<CellRecord>& cells) {
 // field the int16 values of that box (rows of w values, cells one after the
 // other), the quantum and the far-field value (docs/file-format.md). Values
 // are written by whole chunks as they come (each chunk once: a rewritten
-// compressed chunk would leave its old copy as dead space in the file); the
-// last, partial chunk of the frame waits for end_frame.
+// compressed chunk would leave its old copy as dead space in the file), after
+// the cell that completes them, so that the file's layout follows the order
+// of the cells alone, whatever the batches; the last, partial chunk of the
+// frame waits for end_frame.
 void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells, int first, hsize_t k) {
   const int L = layout.patch_size;
   const std::size_t nq = 1 + layout.cell_fields.size();
@@ -559,6 +557,8 @@ void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells,
     check_finite(c.phi, i, "phi");
     for (const auto& name : layout.cell_fields) check_finite(c.fields.at(name), i, "field " + name);
   }
+  std::vector<hsize_t> ends;  // where the values of each cell of the batch end
+  ends.reserve(cells.size());
   for (std::size_t j = 0; j < cells.size(); ++j) {
     const auto& c = cells[j];
     const int i = first + int(j);
@@ -586,18 +586,22 @@ void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells,
         for (int a = bb.a0; a < bb.a0 + bb.w; ++a) pending[q].push_back(quantise(v[std::size_t(b) * L + a], sq));
     }
     at += hsize_t(bb.w) * hsize_t(bb.h);
+    ends.push_back(at);
   }
   // Room for the values not yet on disk and the rest of the frame (the small
   // per-cell arrays, written by end_frame), before any of this batch is written.
   const hsize_t pend = at - written;
   space.reserve(frame_bytes + 2 * nq * (pend + kRaggedChunk) + 2 * nq * pend / 512, int(k));
-  const hsize_t upto = at / kRaggedChunk * kRaggedChunk;  // the frame starts on a chunk
-  if (upto > written) {
+  const hsize_t base = written;  // where pending[q][0] sits
+  for (hsize_t end : ends) {
+    const hsize_t upto = end / kRaggedChunk * kRaggedChunk;  // the frame starts on a chunk
+    if (upto <= written) continue;
     for (std::size_t q = 0; q < nq; ++q)
-      h5::write_range(ragged[q].values, written, upto - written, H5T_NATIVE_SHORT, pending[q].data());
-    for (auto& p : pending) p.erase(p.begin(), p.begin() + std::ptrdiff_t(upto - written));
+      h5::write_range(ragged[q].values, written, upto - written, H5T_NATIVE_SHORT,
+                      pending[q].data() + (written - base));
     written = upto;
   }
+  for (auto& p : pending) p.erase(p.begin(), p.begin() + std::ptrdiff_t(written - base));
 }
 
 // The rest of the frame: the last values (compact), the per-cell numbers, the

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -36,10 +37,10 @@ std::string slurp(const std::string& path) {
 // than one chunk of 8192, so that a streamed frame writes whole chunks before
 // its end. Every optional array is present: fields, scalars, solver stats, mask.
 constexpr int kL = 48, kN = 7;
-io::TrajectoryLayout layout(io::LevelSetStorage s) {
+io::TrajectoryLayout layout(io::LevelSetStorage s, int n = kN) {
   io::TrajectoryLayout l;
   l.grid = {120, 96, 0.25, true};
-  l.n_cells = kN;
+  l.n_cells = n;
   l.patch_size = kL;
   l.model = "polar";
   l.energy_terms = {"cahn_hilliard", "interaction"};
@@ -51,24 +52,24 @@ io::TrajectoryLayout layout(io::LevelSetStorage s) {
   l.level_sets = s;
   return l;
 }
-io::Frame frame(int k) {
+io::Frame make_frame(int k, int n) {
   io::Frame f;
   f.time = 0.25 * k;
   f.step = 5 * k;
   f.energy = {{"cahn_hilliard", 1.5 - 0.1 * k}, {"interaction", 0.01 * k}};
   f.solver = {{"steps", 5.0}, {"mean_tau", 0.05 + 0.001 * k}};
-  for (int i = 0; i < kN; ++i) {
+  for (int i = 0; i < n; ++i) {
     io::CellRecord c;
     c.label = i;
     c.patch = {13 * i - 5, 7 + 2 * k - i, kL, kL};
-    const double cx = 23.3 + 0.2 * i + 0.5 * k, cy = 24.1 - 0.3 * i, R = 12.0 + i, eps = 1.2;
+    const double cx = 23.3 + 0.2 * (i % 7) + 0.5 * k, cy = 24.1 - 0.3 * (i % 7), R = 12.0 + i % 7, eps = 1.2;
     for (int b = 0; b < kL; ++b)
       for (int a = 0; a < kL; ++a) {
         const double r = std::hypot(a - cx, b - cy);
         c.phi.push_back(float(std::tanh((R - r) / (std::sqrt(2.0) * eps))));
         const double in = 0.5 * (1 + std::tanh((R - r) / 3.0));
         c.fields["Px"].push_back(float(0.8 * in * std::cos(0.1 * a + i)));
-        c.fields["Py"].push_back(float((i == 2 ? 3.0 : 0.7) * in * std::sin(0.13 * b + k)));
+        c.fields["Py"].push_back(float((i % 7 == 2 ? 3.0 : 0.7) * in * std::sin(0.13 * b + k)));
       }
     c.com = {cx + c.patch.ox, cy + c.patch.oy};
     c.velocity = {0.1 * i, -0.05 * k};
@@ -80,12 +81,21 @@ io::Frame frame(int k) {
   return f;
 }
 constexpr int kFrames = 3;
+// Frame k of n cells, made once: the compiler may contract the arithmetic
+// above into fused multiply-adds differently where it inlines it, so that two
+// calls could differ in the last bit.
+const io::Frame& frame(int k, int n = kN) {
+  static std::map<std::pair<int, int>, io::Frame> made;
+  auto it = made.find({k, n});
+  if (it == made.end()) it = made.emplace(std::make_pair(k, n), make_frame(k, n)).first;
+  return it->second;
+}
 
 // Writes kFrames frames with append() (batch = 0) or streamed in batches.
-void write_trajectory(const std::string& path, io::LevelSetStorage s, int batch) {
-  io::TrajectoryWriter w(path, layout(s), io::Params{});
-  for (int k = 0; k < kFrames; ++k) {
-    const io::Frame f = frame(k);
+void write_trajectory(const std::string& path, io::LevelSetStorage s, int batch, int n = kN, int frames = kFrames) {
+  io::TrajectoryWriter w(path, layout(s, n), io::Params{});
+  for (int k = 0; k < frames; ++k) {
+    const io::Frame& f = frame(k, n);
     if (batch == 0) {
       w.append(f);
       continue;
@@ -93,8 +103,8 @@ void write_trajectory(const std::string& path, io::LevelSetStorage s, int batch)
     io::Frame header = f;
     header.cells.clear();
     w.begin_frame(header);
-    for (int i = 0; i < kN; i += batch)
-      w.append_cells(std::vector<io::CellRecord>(f.cells.begin() + i, f.cells.begin() + std::min(kN, i + batch)));
+    for (int i = 0; i < n; i += batch)
+      w.append_cells(std::vector<io::CellRecord>(f.cells.begin() + i, f.cells.begin() + std::min(n, i + batch)));
     w.end_frame();
     EXPECT_EQ(w.n_frames(), k + 1);
   }
@@ -161,12 +171,37 @@ void expect_same_frame(const io::Frame& a, const io::Frame& b) {
     EXPECT_EQ(x.com, y.com);
     EXPECT_EQ(x.velocity, y.velocity);
     EXPECT_EQ(x.polarity, y.polarity);
-    EXPECT_TRUE(same_bits(x.orientation, y.orientation));
+    EXPECT_TRUE(same_bits(x.orientation, y.orientation))
+        << x.orientation << " vs " << y.orientation << ", cell " << i << " frame " << a.step;
   }
 }
 }  // namespace
 
 class StreamedTrajectory : public ::testing::TestWithParam<io::LevelSetStorage> {};
+
+namespace {
+// HDF5 stamps each object with the second it was created or changed (and
+// checksums the stamp in the latest format), so two files written by the same
+// code are equal bytes only when written within the same second: `write`
+// writes both, and is repeated (up to 10 times) until they are.
+template <class Write>
+void write_within_one_second(Write write) {
+  bool same_second = false;
+  for (int attempt = 0; attempt < 10 && !same_second; ++attempt) {
+    const std::time_t t0 = std::time(nullptr);
+    write();
+    same_second = std::time(nullptr) == t0;
+  }
+  ASSERT_TRUE(same_second) << "could not write both files within one second";
+}
+void expect_same_bytes(const std::string& a, const std::string& b) {
+  const std::string x = slurp(a), y = slurp(b);
+  ASSERT_EQ(x.size(), y.size()) << a << " and " << b;
+  std::size_t p = 0;
+  while (p < x.size() && x[p] == y[p]) ++p;
+  EXPECT_EQ(p, x.size()) << a << " and " << b << " differ from byte " << p;
+}
+}  // namespace
 
 TEST_P(StreamedTrajectory, BatchesOf1And3AndAllGiveTheFileOfAppend) {
   const auto s = GetParam();
@@ -174,20 +209,12 @@ TEST_P(StreamedTrajectory, BatchesOf1And3AndAllGiveTheFileOfAppend) {
   for (int batch : {1, 3, kN}) {
     SCOPED_TRACE("batch of " + std::to_string(batch));
     const auto path = tmp("cf_stream_" + std::to_string(batch) + ".h5");
-    // HDF5 stamps each dataset with the second it was created or extended,
-    // so the bytes are compared for two files written within the same second
-    // (retried when the clock ticked between them).
-    bool same_second = false;
-    for (int attempt = 0; attempt < 5 && !same_second; ++attempt) {
-      const std::time_t t0 = std::time(nullptr);
+    write_within_one_second([&] {
       write_trajectory(whole, s, 0);
       write_trajectory(path, s, batch);
-      same_second = std::time(nullptr) == t0;
-    }
-    ASSERT_TRUE(same_second);
-    const std::string a = slurp(whole), b = slurp(path);
-    EXPECT_GT(a.size(), std::size_t(kFrames * kN * kL * kL / 4));
-    EXPECT_TRUE(a == b) << "the files differ (sizes " << a.size() << ", " << b.size() << ")";
+    });
+    expect_same_bytes(whole, path);
+    EXPECT_GT(fs::file_size(path), std::uintmax_t(kFrames * kN * kL * kL / 4));
     expect_same_datasets(whole, path);
     if (s == io::LevelSetStorage::compact) {
       // The frames do cross a chunk of the ragged values (8192).
@@ -196,6 +223,29 @@ TEST_P(StreamedTrajectory, BatchesOf1And3AndAllGiveTheFileOfAppend) {
     io::TrajectoryReader r(path), ref(whole);
     ASSERT_EQ(r.n_frames(), kFrames);
     for (int k = 0; k < kFrames; ++k) expect_same_frame(r.read(k), ref.read(k));
+    fs::remove(path);
+  }
+  fs::remove(whole);
+}
+
+// A frame larger than HDF5's chunk cache (1 MiB per dataset), which then
+// writes chunks to the file before the frame ends: full, 150 cells, 1.4 MB of
+// float32 patches per array; compact, 400 cells, over 64 chunks of 8192
+// values per array.
+TEST_P(StreamedTrajectory, FrameLargerThanTheChunkCacheGivesTheSameBytesInAnyBatches) {
+  const auto s = GetParam();
+  const int n = s == io::LevelSetStorage::full ? 150 : 400;
+  const auto whole = tmp("cf_stream_large_whole.h5");
+  for (int batch : {1, 37}) {
+    SCOPED_TRACE("batch of " + std::to_string(batch));
+    const auto path = tmp("cf_stream_large.h5");
+    write_within_one_second([&] {
+      write_trajectory(whole, s, 0, n, 1);
+      write_trajectory(path, s, batch, n, 1);
+    });
+    expect_same_bytes(whole, path);
+    if (s == io::LevelSetStorage::compact) EXPECT_GT(datasets(path).at("frames/phi_values").dims[0], 64u * 8192u);
+    EXPECT_GT(fs::file_size(path), std::uintmax_t(1) << 20);
     fs::remove(path);
   }
   fs::remove(whole);
@@ -210,7 +260,7 @@ TEST_P(StreamedTrajectory, FrameMissingACellIsRefusedAndNotCounted) {
       io::TrajectoryWriter w(path, layout(s), io::Params{});
       w.append(frame(0));
       w.append(frame(1));
-      const io::Frame f = frame(2);
+      const io::Frame& f = frame(2);
       w.begin_frame(f);
       w.append_cells(std::vector<io::CellRecord>(f.cells.begin(), f.cells.begin() + 4));
       w.append_cells(std::vector<io::CellRecord>(f.cells.begin() + 4, f.cells.end() - 1));
@@ -342,21 +392,13 @@ TEST(StreamedCheckpoint, PiecesGiveTheCheckpointOfWriteCheckpoint) {
   const auto whole = tmp("cf_ckpt_whole.h5"), pieces = tmp("cf_ckpt_pieces.h5");
   const io::Checkpoint cp = checkpoint(0.0);
   for (const std::vector<int>& sizes : {std::vector<int>{1, 3, 1}, {kCells}, {1, 1, 1, 1, 1}, {0, 2, 0, 3}}) {
-    // HDF5 stamps each dataset with the second it was created, so the bytes
-    // are compared for two files written within the same second (retried
-    // when the clock ticked between them).
-    bool same_second = false;
-    for (int attempt = 0; attempt < 5 && !same_second; ++attempt) {
-      const std::time_t t0 = std::time(nullptr);
+    write_within_one_second([&] {
       io::write_checkpoint(whole, cp);
       stream_checkpoint(pieces, cp, sizes);
-      same_second = std::time(nullptr) == t0;
-    }
-    ASSERT_TRUE(same_second);
+    });
+    expect_same_bytes(whole, pieces);
     EXPECT_FALSE(fs::exists(pieces + ".tmp"));
-    const std::string a = slurp(whole), b = slurp(pieces);
-    EXPECT_GT(a.size(), std::size_t(kCells * kCL * kCL * 8));
-    EXPECT_TRUE(a == b) << "the files differ (sizes " << a.size() << ", " << b.size() << ")";
+    EXPECT_GT(fs::file_size(pieces), std::uintmax_t(kCells * kCL * kCL * 8));
     expect_same_checkpoint(io::read_checkpoint(whole), cp);
     expect_same_checkpoint(io::read_checkpoint(pieces), cp);
   }
