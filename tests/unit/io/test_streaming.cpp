@@ -262,6 +262,7 @@ TEST_P(StreamedTrajectory, FrameMissingACellIsRefusedAndNotCounted) {
       w.append(frame(1));
       const io::Frame& f = frame(2);
       w.begin_frame(f);
+      EXPECT_THROW(w.begin_frame(f), Error);  // frame 2 is not ended
       w.append_cells(std::vector<io::CellRecord>(f.cells.begin(), f.cells.begin() + 4));
       w.append_cells(std::vector<io::CellRecord>(f.cells.begin() + 4, f.cells.end() - 1));
       try {
