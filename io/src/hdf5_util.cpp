@@ -258,25 +258,13 @@ Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::ve
                             "cannot create dataset " + name));
 }
 
-void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data) {
+namespace {
+// Grows dimension 0 to `index + 1` and writes item `index`, or (part) only its
+// entries [first, first + count) along dimension 1.
+void write_item_slab(hid_t dset, hsize_t index, bool part, hsize_t first, hsize_t count, hid_t memtype,
+                     const void* data) {
   auto d = dims(dset);
-  if (d[0] < index + 1) {
-    d[0] = index + 1;
-    if (H5Dset_extent(dset, d.data()) < 0) dataset_write_failed(dset, "cannot extend");
-  }
-  Handle fspace(H5Dget_space(dset));
-  std::vector<hsize_t> start(d.size(), 0), count = d;
-  start[0] = index;
-  count[0] = 1;
-  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  Handle mspace(H5Screate_simple(int(count.size()), count.data(), nullptr));
-  if (H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data) < 0) dataset_write_failed(dset, "cannot write");
-}
-
-void write_item_part(hid_t dset, hsize_t index, hsize_t first, hsize_t count, hid_t memtype, const void* data) {
-  if (count == 0) return;
-  auto d = dims(dset);
-  if (d.size() < 2 || first + count > d[1]) dataset_write_failed(dset, "cannot write (entries out of range)");
+  if (part && (d.size() < 2 || first + count > d[1])) dataset_write_failed(dset, "cannot write (entries out of range)");
   if (d[0] < index + 1) {
     d[0] = index + 1;
     if (H5Dset_extent(dset, d.data()) < 0) dataset_write_failed(dset, "cannot extend");
@@ -284,12 +272,23 @@ void write_item_part(hid_t dset, hsize_t index, hsize_t first, hsize_t count, hi
   Handle fspace(H5Dget_space(dset));
   std::vector<hsize_t> start(d.size(), 0), n = d;
   start[0] = index;
-  start[1] = first;
   n[0] = 1;
-  n[1] = count;
+  if (part) {
+    start[1] = first;
+    n[1] = count;
+  }
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, n.data(), nullptr);
   Handle mspace(H5Screate_simple(int(n.size()), n.data(), nullptr));
   if (H5Dwrite(dset, memtype, mspace, fspace, H5P_DEFAULT, data) < 0) dataset_write_failed(dset, "cannot write");
+}
+}  // namespace
+
+void write_item(hid_t dset, hsize_t index, hid_t memtype, const void* data) {
+  write_item_slab(dset, index, false, 0, 0, memtype, data);
+}
+
+void write_item_part(hid_t dset, hsize_t index, hsize_t first, hsize_t count, hid_t memtype, const void* data) {
+  if (count > 0) write_item_slab(dset, index, true, first, count, memtype, data);
 }
 
 void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::string& what) {
