@@ -109,15 +109,17 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
   std::unique_ptr<io::TrajectoryWriter> writer;
   if (opts.resume) {
-    io::Checkpoint cp;
+    // Each process reads the header and its own cells (docs/parallel.md).
+    std::unique_ptr<io::CheckpointReader> reader;
     try {
-      cp = io::read_checkpoint(ckpt.string());
-      check_resumable(params, cp.params_toml, ckpt.string());
+      reader = std::make_unique<io::CheckpointReader>(ckpt.string());
+      check_resumable(params, reader->header().params_toml, ckpt.string());
     } catch (const Error&) {
       mark_agreed();
       throw;
     }
-    sim.restore(cp);
+    const io::Checkpoint& cp = reader->header();
+    on_all(*comm, [&] { sim.restore(*reader); });
     on_root(*comm, [&] {
       // Rebuild the trajectory from the frames the checkpoint vouches for, so
       // frames written after it (by the interrupted run) are dropped.

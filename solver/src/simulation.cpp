@@ -713,7 +713,7 @@ namespace {
 // (io::far_field_value); a smaller one keeps the centre, and is refused unless
 // every cell (where phi departs from its far field by more than 0.01, in phi
 // and its history) lies inside it.
-io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L) {
+io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L, const std::vector<int>& ids) {
   io::Checkpoint out = cp;
   const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
   const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
@@ -738,7 +738,7 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
         const int size = L_old - 2 * margin;
         if (size > need) {
           need = size;
-          worst = i;
+          worst = ids[i];
         }
       }
     }
@@ -769,8 +769,84 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
 }
 }  // namespace
 
-void Simulation::restore(const io::Checkpoint& cp_in) {
-  const int n = n_cells(), LL = cfg_.patch * cfg_.patch;
+namespace {
+// Arrays of a checkpoint that are not per cell.
+bool whole_array(const std::string& key) { return key == "implicit_control"; }
+}  // namespace
+
+void Simulation::restore(const io::Checkpoint& cp) {
+  const int n = n_cells();
+  auto it = cp.reals.find("com");
+  if (it == cp.reals.end() || it->second.size() != std::size_t(2 * n))
+    throw InputError("checkpoint: 'com' missing or of the wrong size (different configuration?)");
+  std::vector<int> ids;
+  for (int i = 0; i < n; ++i)
+    if (decomp_.owner(it->second[2 * i], it->second[2 * i + 1]) == comm_->rank()) ids.push_back(i);
+  if (int(ids.size()) == n) return restore_cells(cp, ids);
+  // Several processes: this one's cells only.
+  io::Checkpoint sub;
+  sub.step = cp.step;
+  sub.time = cp.time;
+  sub.n_frames = cp.n_frames;
+  sub.params_toml = cp.params_toml;
+  auto pick = [&](const auto& all, auto& out) {
+    for (const auto& [key, v] : all) {
+      auto& o = out[key];
+      if (whole_array(key) || v.size() % std::size_t(n) != 0) {
+        o = v;
+        continue;
+      }
+      const std::size_t per = v.size() / std::size_t(n);
+      for (int i : ids) o.insert(o.end(), v.begin() + std::size_t(i) * per, v.begin() + std::size_t(i + 1) * per);
+    }
+  };
+  pick(cp.reals, sub.reals);
+  pick(cp.ints, sub.ints);
+  restore_cells(sub, ids);
+}
+
+void Simulation::restore(const io::CheckpointReader& r) {
+  const int n = n_cells();
+  if (r.size("com") != std::size_t(2 * n))
+    throw InputError("checkpoint: 'com' missing or of the wrong size (different configuration?)");
+  const auto com = r.reals("com", 0, std::size_t(2 * n));
+  std::vector<int> ids;
+  for (int i = 0; i < n; ++i)
+    if (decomp_.owner(com[2 * i], com[2 * i + 1]) == comm_->rank()) ids.push_back(i);
+  // This process's cells only, read cell by cell (docs/parallel.md, "Output").
+  io::Checkpoint sub = r.header();
+  for (const auto& key : r.real_keys()) {
+    const std::size_t size = r.size(key);
+    auto& o = sub.reals[key];
+    if (whole_array(key) || size % std::size_t(n) != 0) {
+      o = r.reals(key, 0, size);
+      continue;
+    }
+    const std::size_t per = size / std::size_t(n);
+    for (int i : ids) {
+      const auto v = r.reals(key, std::size_t(i) * per, per);
+      o.insert(o.end(), v.begin(), v.end());
+    }
+  }
+  for (const auto& key : r.int_keys()) {
+    const std::size_t size = r.size(key);
+    auto& o = sub.ints[key];
+    if (size % std::size_t(n) != 0) {
+      o = r.ints(key, 0, size);
+      continue;
+    }
+    const std::size_t per = size / std::size_t(n);
+    for (int i : ids) {
+      const auto v = r.ints(key, std::size_t(i) * per, per);
+      o.insert(o.end(), v.begin(), v.end());
+    }
+  }
+  restore_cells(sub, ids);
+}
+
+void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<int>& ids) {
+  // The arrays of cp_in hold the cells `ids`, in that order.
+  const int n = int(ids.size()), LL = cfg_.patch * cfg_.patch;
   // A checkpoint with another patch size (numerics.patch_size changed on
   // resume): its patches are re-embedded first.
   const io::Checkpoint* cpp = &cp_in;
@@ -781,7 +857,7 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
     const std::size_t per_cell = it->second.size() / std::size_t(n);
     const int L_old = int(std::lround(std::sqrt(double(per_cell))));
     if (L_old != cfg_.patch && L_old > 0 && std::size_t(L_old) * L_old == per_cell && (cfg_.patch - L_old) % 2 == 0) {
-      reembedded = reembed_checkpoint(cp_in, n, L_old, cfg_.patch);
+      reembedded = reembed_checkpoint(cp_in, n, L_old, cfg_.patch, ids);
       cpp = &reembedded;
     }
   }
@@ -813,15 +889,13 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
   // The cells of this process: those whose saved centre of mass lies in its
   // block, whatever the number of processes that wrote the checkpoint.
   std::vector<CellState> mine;
-  const int me = comm_->rank();
   auto slice = [&](const std::vector<double>& v, int i, Field& out) {
     out.resize(LL);
     std::copy(v.begin() + std::size_t(i) * LL, v.begin() + std::size_t(i + 1) * LL, out.data());
   };
   for (int i = 0; i < n; ++i) {
-    if (decomp_.owner(com[2 * i], com[2 * i + 1]) != me) continue;
     CellState c;
-    c.id = i;
+    c.id = ids[i];
     c.patch = CellPatch(cfg_.patch, int(oit->second[2 * i]), int(oit->second[2 * i + 1]));
     slice(phi, i, c.patch.phi);
     c.theta = theta[i];
@@ -836,7 +910,7 @@ void Simulation::restore(const io::Checkpoint& cp_in) {
     } else {
       // Checkpoints before the area constraint: the target of the cell as built.
       for (const auto& old : cells_)
-        if (old.id == i) c.area0 = old.area0;
+        if (old.id == c.id) c.area0 = old.area0;
       if (!std::isfinite(c.area0)) c.area0 = smooth_area(c.patch.phi, cfg_.grid.h);
     }
     if (cfg_.scheme == Scheme::Implicit) {

@@ -136,12 +136,34 @@ void on_root(const Comm& comm, const std::function<void()>& fn, int root) {
   throw Error(s.substr(nl + 1), ExitCode(std::stoi(s.substr(0, nl))));
 }
 
+void on_all(const Comm& comm, const std::function<void()>& fn) {
+  if (comm.size() == 1) {
+    fn();
+    return;
+  }
+  std::string s;
+  try {
+    fn();
+  } catch (const Error& e) {
+    s = fmt::format("{}\n{}", int(e.code()), e.what());
+  }
+  // The lowest process with an error speaks for all.
+  long long first = s.empty() ? comm.size() : comm.rank();
+  comm.min(&first, 1);
+  if (first == comm.size()) return;
+  comm.broadcast(s, int(first));
+  const auto nl = s.find('\n');
+  mark_agreed();
+  throw Error(s.substr(nl + 1), ExitCode(std::stoi(s.substr(0, nl))));
+}
+
 void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats) {
   const Comm& comm = sim.comm();
   io::Frame f = sim.frame_header();  // collective: the energies
   f.solver = solver_stats;
   const int n = sim.n_cells();
   RootErrors errors(comm);
+  errors.run([&] { writer->begin_frame(f); });
   for (int first = 0; first < n; first += kOutputChunk) {
     const int last = std::min(n, first + kOutputChunk);
     auto mine = sim.frame_cells(first, last);
@@ -166,34 +188,39 @@ void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<s
       // analysis has them (docs/file-format.md).
       if (f.step == 0)
         for (auto& c : chunk) c.velocity = {io::kNaN, io::kNaN};
-      for (auto& c : chunk) f.cells.push_back(std::move(c));
+      writer->append_cells(chunk);
     });
   }
-  errors.run([&] { writer->append(f); });
+  errors.run([&] { writer->end_frame(); });
   errors.finish();
 }
 
 void write_checkpoint(const Simulation& sim, const std::string& path, long n_frames) {
   const Comm& comm = sim.comm();
-  if (comm.size() == 1) {
-    io::write_checkpoint(path, sim.checkpoint(n_frames));
-    return;
-  }
   const int n = sim.n_cells();
   const auto sizes = sim.checkpoint_cell_sizes();
-  io::Checkpoint cp = sim.checkpoint_header(n_frames);
+  const io::Checkpoint header = sim.checkpoint_header(n_frames);
   RootErrors errors(comm);
+  std::unique_ptr<io::CheckpointWriter> out;
+  errors.run([&] {
+    out = std::make_unique<io::CheckpointWriter>(path, header, n, sizes,
+                                                 std::map<std::string, std::size_t>{{"offset", 2}});
+  });
   for (int first = 0; first < n; first += kOutputChunk) {
     const int last = std::min(n, first + kOutputChunk);
     std::vector<int> ids;
-    const io::Checkpoint part = sim.checkpoint_part(first, last, ids);
-    std::vector<char> out;
-    put_vector(out, ids);
-    put(out, std::int32_t(part.reals.size()));
-    for (const auto& [k, v] : part.reals) put_string(out, k), put_vector(out, v);
-    put(out, std::int32_t(part.ints.size()));
-    for (const auto& [k, v] : part.ints) put_string(out, k), put_vector(out, v);
-    const auto all = comm.gather(out, 0);
+    io::Checkpoint part = sim.checkpoint_part(first, last, ids);
+    if (comm.size() == 1) {
+      errors.run([&] { out->append_cells(first, last - first, part.reals, part.ints); });
+      continue;
+    }
+    std::vector<char> bytes;
+    put_vector(bytes, ids);
+    put(bytes, std::int32_t(part.reals.size()));
+    for (const auto& [k, v] : part.reals) put_string(bytes, k), put_vector(bytes, v);
+    put(bytes, std::int32_t(part.ints.size()));
+    for (const auto& [k, v] : part.ints) put_string(bytes, k), put_vector(bytes, v);
+    const auto all = comm.gather(bytes, 0);
     if (comm.rank() != 0) continue;
     // Each process's part, then the chunk's cells in id order.
     struct Part {
@@ -224,23 +251,26 @@ void write_checkpoint(const Simulation& sim, const std::string& path, long n_fra
       if (int(order.size()) != last - first)
         throw Error(fmt::format("internal: checkpoint chunk [{}, {}) has {} cells", first, last, order.size()),
                     ExitCode::internal);
+      std::map<std::string, std::vector<double>> reals;
+      std::map<std::string, std::vector<long long>> ints;
       for (const auto& [key, per] : sizes) {
-        auto& dst = cp.reals[key];
+        auto& dst = reals[key];
         for (const auto& o : order) {
           const auto& src = parts[o.second.first].reals.at(key);
           dst.insert(dst.end(), src.begin() + std::size_t(o.second.second) * per,
                      src.begin() + std::size_t(o.second.second + 1) * per);
         }
       }
-      auto& off = cp.ints["offset"];
+      auto& off = ints["offset"];
       for (const auto& o : order) {
         const auto& src = parts[o.second.first].ints.at("offset");
         off.insert(off.end(), src.begin() + 2 * std::size_t(o.second.second),
                    src.begin() + 2 * std::size_t(o.second.second + 1));
       }
+      out->append_cells(first, last - first, reals, ints);
     });
   }
-  errors.run([&] { io::write_checkpoint(path, cp); });
+  errors.run([&] { out->commit(); });
   errors.finish();
 }
 

@@ -18,6 +18,10 @@ inline constexpr int kOutputChunk = 256;
 // cellfield::Error there is thrown (marked agreed) on every process.
 void on_root(const Comm& comm, const std::function<void()>& fn, int root = 0);
 
+// Runs `fn` on every process; an cellfield::Error on any of them is thrown
+// (marked agreed) on all, the lowest such process's message.
+void on_all(const Comm& comm, const std::function<void()>& fn);
+
 // The current frame (with the solver's statistics) appended through `writer`,
 // which only process 0 holds (nullptr elsewhere). Collective.
 void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats);

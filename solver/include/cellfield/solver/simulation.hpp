@@ -119,10 +119,14 @@ class Simulation {
   // Restores a checkpoint; on several processes each keeps the cells it owns
   // (by the checkpoint's centres of mass), whatever the process count that wrote it.
   void restore(const io::Checkpoint& cp);
+  // The same from the file, reading only this process's cells.
+  void restore(const io::CheckpointReader& r);
 
  private:
   void init_common();
   void init_work();
+  // Restores the cells `ids`, whose arrays cp holds in that order.
+  void restore_cells(const io::Checkpoint& cp, const std::vector<int>& ids);
   // Cells whose centre left this process's block go to its owner (several processes).
   void migrate();
   // The failure of the cell with the lowest id among all processes ("" = none).
