@@ -1,5 +1,8 @@
 #include "cellfield/solver/memory_estimate.hpp"
 
+#include "cellfield/solver/decomposition.hpp"
+#include "parallel/output.hpp"
+
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -40,8 +43,8 @@ std::string MemoryEstimate::describe(int n_cells, int patch) const {
   return fmt::format(
       "about {} ({} cells of {} x {} points: {}; grid: {}; "
       "output buffers: {}; threads and program: {})",
-      format_bytes(total()), n_cells, patch, patch, format_bytes(per_cell_bytes), format_bytes(grid_bytes),
-      format_bytes(transient_bytes), format_bytes(fixed_bytes));
+      format_bytes(total()), cells > 0 ? long(cells) : long(n_cells), patch, patch, format_bytes(per_cell_bytes),
+      format_bytes(grid_bytes), format_bytes(transient_bytes), format_bytes(fixed_bytes));
 }
 
 // The implicit scheme's arrays per cell (cell_state.hpp): the history phi^{n-1},
@@ -54,8 +57,19 @@ double implicit_arrays(const SimConfig& cfg, double fields) {
   return 2 + fields + 3 + 3 * fields + 4 * vec + 2.0 * cfg.implicit.anderson_depth * vec;
 }
 
-MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, int n_threads) {
-  const double L2 = double(cfg.patch) * cfg.patch, n = cfg.n_cells, grid = double(cfg.grid.nx) * cfg.grid.ny;
+MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, int n_threads, int n_processes) {
+  const double L2 = double(cfg.patch) * cfg.patch;
+  // On several processes, one process's part (docs/parallel.md): up to twice
+  // an even share of the cells, the sum fields on its window.
+  double n = cfg.n_cells, sum_grid = double(cfg.grid.nx) * cfg.grid.ny;
+  const double grid = sum_grid;
+  if (n_processes > 1) {
+    n = std::min(n, std::ceil(2.0 * n / n_processes));
+    const Decomposition d(cfg.grid, cfg.patch, n_processes);
+    double largest = 0;
+    for (int r = 0; r < n_processes; ++r) largest = std::max(largest, double(d.window(r).w) * d.window(r).h);
+    sum_grid = largest;
+  }
   const auto model = make_model(params, cfg);
   const double fields = double(model->field_names().size());
   const double channels = double(model->n_sum_channels());
@@ -66,14 +80,17 @@ MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, i
                                  (cfg.scheme == Scheme::Linearized ? 1 : 0) +
                                  (cfg.scheme == Scheme::Implicit ? implicit_arrays(cfg, fields) : 0);
   MemoryEstimate e;
+  e.cells = n;
   e.per_cell_bytes = n * L2 * 8 * per_cell_arrays;
   // Sum fields (w and B, then the model's channels), a wall's distance field.
-  e.grid_bytes = grid * 8 * (2 + channels + (cfg.confinement.kind != ConfinementKind::None ? 2 : 0));
-  // Largest temporary: a checkpoint (phi and fields as doubles, copied into
-  // io::Checkpoint, then HDF5's buffers) or a frame (floats, copied once more
-  // into the writer's buffer).
-  const double checkpoint = n * L2 * 8 * (1 + fields) * 2;
-  const double frame = n * L2 * 4 * (1 + fields) * 3;
+  // (in 64-bit fixed point), a wall's distance field (whole on every process).
+  e.grid_bytes = sum_grid * 8 * (2 + channels) + grid * 8 * (cfg.confinement.kind != ConfinementKind::None ? 2 : 0);
+  // Largest temporary: the chunk of cells of a checkpoint (phi and fields as
+  // doubles, gathered, merged, then HDF5's buffers) or of a frame (floats,
+  // copied once more into the writer's buffer) being written.
+  const double chunk = std::min(n, double(kOutputChunk));
+  const double checkpoint = chunk * L2 * 8 * (1 + fields) * 2;
+  const double frame = chunk * L2 * 4 * (1 + fields) * 3;
   e.transient_bytes = std::max(checkpoint, frame);
   // Per thread: five scratch arrays, the FFT's real and complex buffers.
   e.fixed_bytes = kProgramBytes + n_threads * L2 * 8 * (5 + 1 + 1);
@@ -130,8 +147,9 @@ double parse_memory_size(const std::string& text, const std::string& option) {
   return x * scale;
 }
 
-MemoryEstimate check_memory(const io::Params& params, const SimConfig& cfg, int n_threads, double limit_bytes) {
-  const MemoryEstimate e = estimate_memory(params, cfg, n_threads);
+MemoryEstimate check_memory(const io::Params& params, const SimConfig& cfg, int n_threads, double limit_bytes,
+                            int n_processes) {
+  const MemoryEstimate e = estimate_memory(params, cfg, n_threads, n_processes);
   const double limit = limit_bytes > 0 ? limit_bytes : available_memory_bytes();
   if (limit > 0 && e.total() > limit)
     throw Error(

@@ -89,7 +89,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     // (alike on every process).
     const SimConfig checked = SimConfig::from(params);
     check_cells_fit(params, checked);
-    mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes);
+    mem = check_memory(params, checked, std::max(1, omp_get_max_threads()), opts.max_memory_bytes, comm->size());
     if (comm->size() > 1 || opts.blocks[0] > 0) Decomposition(checked.grid, checked.patch, comm->size(), opts.blocks);
   } catch (const Error&) {
     mark_agreed();
@@ -102,7 +102,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   const auto& cfg = sim.config();
   if (progress)  // after the initial condition, whose own checks come first
     fmt::print(stderr, "cellfield run: memory {}{}\n", mem.describe(cfg.n_cells, cfg.patch),
-               comm->size() > 1 ? fmt::format(" (whole run; {} processes, {} x {} blocks)", comm->size(),
+               comm->size() > 1 ? fmt::format(" (per process; {} processes, {} x {} blocks)", comm->size(),
                                               sim.decomposition().px(), sim.decomposition().py())
                                 : "");
   if (cfg.output_dt <= 0 && root)

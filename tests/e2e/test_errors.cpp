@@ -814,7 +814,7 @@ TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
   EXPECT_NEAR(est / m.max_rss_bytes, 1.0, 0.15) << "estimate " << est << " B, peak " << m.max_rss_bytes << " B";
   // Above --max-memory: refused, naming the estimate, before allocating.
   expect_failure("run --set init.n_cells=1000 --max-memory 500M --out " + tmp.file("big"), 2,
-                 {"the run needs about 5.4 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
+                 {"the run needs about 5.1 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
   expect_failure("run --max-memory 12X --out " + tmp.file("big"), 2, {"--max-memory '12X'"});
   expect_failure("run --set init.radius=0.5 --out " + tmp.file("big"), 2,
                  {"init.radius = 0.5 is below 1.05 (7 x physics.eps)"});

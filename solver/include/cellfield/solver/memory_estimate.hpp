@@ -24,14 +24,16 @@ struct MemoryEstimate {
   double grid_bytes = 0;       // global sum fields and wall fields
   double transient_bytes = 0;  // largest temporary: a checkpoint or frame being written
   double fixed_bytes = 0;      // per-thread buffers and the program itself
+  double cells = 0;            // cells counted (one process's bound on several)
   double total() const;
   // "about 1.2 GiB (10000 cells x 160^2 points: 1.1 GiB; grid 667 x 667: 10
   // MiB; ...)"
   std::string describe(int n_cells, int patch) const;
 };
 
-// `n_threads` is the OpenMP thread count of the run.
-MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, int n_threads);
+// `n_threads` is the OpenMP thread count of the run; with n_processes > 1 the
+// estimate is one process's (docs/parallel.md).
+MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, int n_threads, int n_processes = 1);
 
 // Memory available to this process, bytes: MemAvailable of /proc/meminfo,
 // lowered to the cgroup's limit minus its use when there is one; 0 = unknown.
@@ -46,7 +48,8 @@ double parse_memory_size(const std::string& text, const std::string& option);
 
 // Refuses (exit code 2) a run whose estimate exceeds `limit_bytes` (> 0) or,
 // when it is 0, the available memory; returns the estimate.
-MemoryEstimate check_memory(const io::Params& params, const SimConfig& cfg, int n_threads, double limit_bytes);
+MemoryEstimate check_memory(const io::Params& params, const SimConfig& cfg, int n_threads, double limit_bytes,
+                            int n_processes = 1);
 
 // Smallest start radius accepted, in units of physics.eps (docs/errors.md):
 // smaller cells vanish in the first relaxation steps. Measured at the default
