@@ -117,13 +117,16 @@ void Simulation::anderson_mix(int iteration) {
       unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
     return;
   }
-  // New differences, then the per-cell Gram matrices of the residual differences.
+  // New differences, then the per-cell Gram matrices of the residual
+  // differences: only the new column's products are computed, the others are
+  // kept from the iterations before (the same numbers as recomputing them).
   if (iteration > 0) anderson_k_ = std::min(anderson_k_ + 1, m);
   std::vector<Eigen::MatrixXd> gram(n);
   std::vector<Eigen::VectorXd> rhs(n);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     auto& w = work_[i];
+    if (w.gram.rows() != m) w.gram.setZero(m, m);
     if (iteration > 0) {
       if (int(w.dF.size()) < m) w.dF.resize(m), w.dG.resize(m);
       const int col = w.next_diff;
@@ -131,16 +134,15 @@ void Simulation::anderson_mix(int iteration) {
       w.dG[col] = w.g - w.g_last;
       w.next_diff = (col + 1) % m;
       w.n_diff = std::min(w.n_diff + 1, m);
+      for (int b = 0; b < w.n_diff; ++b) w.gram(col, b) = w.gram(b, col) = (w.dF[col] * w.dF[b]).sum();
     }
-    w.f_last = w.f;
-    w.g_last = w.g;
+    // This iteration's f and g become the last ones (the map rewrites both).
+    w.f_last.swap(w.f);
+    w.g_last.swap(w.g);
     const int k = w.n_diff;
-    gram[i].resize(k, k);
+    gram[i] = w.gram.topLeftCorner(k, k);
     rhs[i].resize(k);
-    for (int a = 0; a < k; ++a) {
-      rhs[i][a] = (w.dF[a] * w.f).sum();
-      for (int b = 0; b <= a; ++b) gram[i](a, b) = gram[i](b, a) = (w.dF[a] * w.dF[b]).sum();
-    }
+    for (int a = 0; a < k; ++a) rhs[i][a] = (w.dF[a] * w.f_last).sum();
   }
   const int k = anderson_k_;
   auto solve = [](const Eigen::MatrixXd& G, const Eigen::VectorXd& b) -> Eigen::VectorXd {
@@ -180,7 +182,7 @@ void Simulation::anderson_mix(int iteration) {
   for (int i = 0; i < n; ++i) {
     auto& w = work_[i];
     auto& s = scratch_[omp_get_thread_num()];
-    s.tmp = w.g;
+    s.tmp = w.g_last;
     for (int a = 0; a < w.n_diff; ++a) s.tmp -= gamma[i][a] * w.dG[a];
     unpack(s.tmp, int(s.tmp.size() / cells_[i].patch.phi.size()) - 1, cells_[i]);
   }

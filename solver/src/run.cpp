@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -233,6 +234,13 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     }
   }
   write_checkpoint(sim, ckpt.string(), frames_written);
+  // Benchmark aid (docs/performance.md): each process's time per phase of the step.
+  if (std::getenv("CELLFIELD_PHASES")) {
+    std::string line =
+        fmt::format("cellfield run: process {} of {}, {} cells:", comm->rank(), comm->size(), sim.n_local());
+    for (const auto& [name, sec] : sim.phase_seconds()) line += fmt::format(" {} {:.2f} s;", name, sec);
+    fmt::print(stderr, "{}\n", line);
+  }
   RunSummary out;
   out.steps = sim.step_index();
   out.time = sim.time();

@@ -211,7 +211,7 @@ void Simulation::ensure_sums() {
     contrib[1][i] = work_[i].B.data();
   }
   {
-    PhaseTimer t(phase_["assemble sums"]);
+    PhaseTimer t(phase_["assemble sums (incl. halo exchange)"]);
     sums_.assemble(pl, contrib);
   }
   PhaseTimer t(phase_["gather others"]);

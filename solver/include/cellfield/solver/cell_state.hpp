@@ -5,6 +5,8 @@
 #include <cmath>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "cellfield/solver/cell_patch.hpp"
 
 namespace cellfield::solver {
@@ -42,6 +44,7 @@ struct CellWork {
   std::vector<Field> fields_n, field_base, fields_g;
   Field g, f, g_last, f_last;
   std::vector<Field> dG, dF;
+  Eigen::MatrixXd gram;  // dF[a] . dF[b] of the differences held (ring positions)
   int n_diff = 0, next_diff = 0;
 };
 
