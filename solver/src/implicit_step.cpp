@@ -164,7 +164,11 @@ void Simulation::anderson_mix(int iteration) {
         for (int b = 0; b <= a; ++b) *p++ = gram[i](a, b);
       }
     }
-    const auto tot = exact_sums(*comm_, parts.data(), n, ne, n_cells());
+    std::vector<double> tot;
+    {
+      PhaseTimer t(phase_["reductions"]);
+      tot = exact_sums(*comm_, parts.data(), n, ne, n_cells());
+    }
     Eigen::MatrixXd G(k, k);
     Eigen::VectorXd b(k);
     const double* p = tot.data();
@@ -333,7 +337,10 @@ void Simulation::implicit_accept(double tau, bool passive) {
   tau_prev_ = tau;
   sums_current_ = false;
   if (const auto f = agree_failure(cell_failure_); !f.empty()) throw RuntimeFailure(f);
-  migrate();
+  {
+    PhaseTimer t(phase_["migration"]);
+    migrate();
+  }
 }
 
 void Simulation::implicit_step(bool passive, double tau_cap) {

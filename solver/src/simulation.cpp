@@ -66,7 +66,7 @@ void Simulation::init_common() {
   if (comm_->size() == 1) decomp_ = Decomposition(cfg_.grid, cfg_.patch, 1);
   const Window win = decomp_.window(comm_->rank());
   sums_ = SumFields(cfg_.grid, 2, win);
-  if (comm_->size() > 1) sums_.complete = make_halo_exchange(comm_, decomp_);
+  if (comm_->size() > 1) sums_.complete = timed_halo_exchange();
   scratch_.resize(n_threads_);
   for (auto& s : scratch_)
     for (Field* f : {&s.mu, &s.g, &s.lap, &s.rhs, &s.tmp}) f->setZero(L * L);
@@ -88,7 +88,7 @@ void Simulation::init_common() {
   const int nch = model_->n_sum_channels();
   if (nch > 0) {
     model_sums_ = SumFields(cfg_.grid, nch, win);
-    if (comm_->size() > 1) model_sums_.complete = make_halo_exchange(comm_, decomp_);
+    if (comm_->size() > 1) model_sums_.complete = timed_halo_exchange();
   }
   if (cfg_.scheme == Scheme::Implicit) implicit_setup();
   init_work();
@@ -167,9 +167,18 @@ std::string Simulation::agree_failure(const std::vector<std::string>& local) con
   return msg;
 }
 
-double Simulation::global_max(double v) const {
+double Simulation::global_max(double v) {
+  PhaseTimer t(phase_["reductions"]);
   comm_->max(&v, 1);
   return v;
+}
+
+std::function<void(SumFields&)> Simulation::timed_halo_exchange() {
+  auto exchange = make_halo_exchange(comm_, decomp_);
+  return [this, exchange](SumFields& s) {
+    PhaseTimer t(phase_["halo exchange"]);
+    exchange(s);
+  };
 }
 
 std::vector<std::string> Simulation::energy_names() const {

@@ -131,7 +131,8 @@ class Simulation {
   void migrate();
   // The failure of the cell with the lowest id among all processes ("" = none).
   std::string agree_failure(const std::vector<std::string>& local) const;
-  double global_max(double v) const;
+  double global_max(double v);
+  std::function<void(SumFields&)> timed_halo_exchange();
   void ensure_sums();
   void own_contributions(int i);
   void gather_others(int i);
