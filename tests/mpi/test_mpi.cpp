@@ -114,6 +114,7 @@ void expect_same_checkpoint(const std::string& a, const std::string& b) {
 }  // namespace
 
 TEST(Mpi, TwoAndThreeProcessesWriteTheSerialTrajectoryBitwise) {
+  // Also 1 and 2 threads per process.
   TempDir d;
   const std::string cfg = small_config(d);
   ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial")).code, 0);
@@ -127,6 +128,10 @@ TEST(Mpi, TwoAndThreeProcessesWriteTheSerialTrajectoryBitwise) {
     expect_same_trajectory(d.file("serial/trajectory.h5"), out + "/trajectory.h5");
     expect_same_checkpoint(d.file("serial/checkpoint.h5"), out + "/checkpoint.h5");
   }
+  // 2 processes x 2 threads.
+  const auto r = run(2, "run " + cfg + " --out " + d.file("np2t2"), 2);
+  ASSERT_EQ(r.code, 0) << r.output;
+  expect_same_trajectory(d.file("serial/trajectory.h5"), d.file("np2t2/trajectory.h5"));
 }
 
 TEST(Mpi, TwoByTwoBlocksWriteTheSerialTrajectoryBitwise) {
