@@ -8,6 +8,9 @@ add_library(cellfield_solver
   src/patch_solver.cpp
   src/initial_conditions.cpp
   src/simulation.cpp
+  src/simulation_sums.cpp
+  src/simulation_state.cpp
+  src/stabilized_step.cpp
   src/implicit_step.cpp
   src/spectral_solver.cpp
   src/run.cpp
@@ -18,6 +21,7 @@ add_library(cellfield_solver
   src/parallel/decomposition.cpp
   src/parallel/halo.cpp
   src/parallel/output.cpp
+  src/parallel/distributed.cpp
 )
 # The hot loops only: -ffast-math lets GCC use glibc's vectorised log/exp.
 set_source_files_properties(src/kernels.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math;-fopenmp-simd")

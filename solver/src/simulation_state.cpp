@@ -1,0 +1,372 @@
+// The state of a Simulation as output: the trajectory's layout, frames (whole
+// or by ranges of cell ids), checkpoints (whole or in parts) and restoring one,
+// also with another patch size or process count (docs/file-format.md).
+#include "cellfield/solver/simulation.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "cellfield/io/error.hpp"
+#include "cellfield/io/trajectory.hpp"
+#include "terms/area.hpp"
+
+namespace cellfield::solver {
+
+io::TrajectoryLayout Simulation::layout() const {
+  io::TrajectoryLayout l;
+  l.grid = cfg_.grid;
+  l.n_cells = n_cells();
+  l.patch_size = cfg_.patch;
+  l.model = model_->name();
+  l.energy_terms = energy_names();
+  l.cell_fields = model_->field_names();
+  l.compression = cfg_.compression;
+  l.level_sets = cfg_.compact_level_sets ? io::LevelSetStorage::compact : io::LevelSetStorage::full;
+  l.level_set_tolerance = cfg_.level_set_tolerance;
+  l.cell_scalars = model_->scalar_names();
+  for (const auto& t : terms_) t->describe(l);
+  if (cfg_.scheme == Scheme::Implicit)
+    l.solver_stats = {"steps", "rejected_steps", "mean_tau", "min_tau", "max_tau", "mean_iterations", "max_iterations"};
+  return l;
+}
+
+io::Frame Simulation::frame_header() {
+  io::Frame f;
+  f.grid = cfg_.grid;
+  f.time = time();
+  f.step = step_;
+  f.energy = energies();
+  return f;
+}
+
+std::vector<io::CellRecord> Simulation::frame_cells(int first, int last) const {
+  const auto names = model_->field_names();
+  const auto sn = model_->scalar_names();
+  std::vector<io::CellRecord> out;
+  for (int i = 0; i < n_local(); ++i) {
+    const auto& c = cells_[i];
+    if (c.id < first || c.id >= last) continue;
+    auto& r = out.emplace_back();
+    r.label = c.id;
+    r.patch = c.patch.placement();
+    r.phi.assign(c.patch.phi.data(), c.patch.phi.data() + c.patch.phi.size());
+    r.com = c.com;
+    r.velocity = c.velocity;
+    r.polarity = c.polarity;
+    r.orientation = c.theta;
+    for (std::size_t q = 0; q < names.size(); ++q)
+      r.fields[names[q]].assign(c.fields[q].data(), c.fields[q].data() + c.fields[q].size());
+    const CellView v{c, work_[i], cfg_.grid};
+    const auto sv = model_->scalar_values(v);
+    for (std::size_t q = 0; q < sn.size() && q < sv.size(); ++q) r.scalars[sn[q]] = sv[q];
+  }
+  return out;
+}
+
+io::Frame Simulation::frame() {
+  io::Frame f = frame_header();
+  f.cells = frame_cells(0, n_cells());
+  return f;
+}
+
+std::map<std::string, std::size_t> Simulation::checkpoint_cell_sizes() const {
+  const std::size_t LL = std::size_t(cfg_.patch) * cfg_.patch;
+  std::map<std::string, std::size_t> m{{"phi", LL},     {"theta", 1},    {"com", 2},
+                                       {"velocity", 2}, {"polarity", 2}, {"area0", 1}};
+  const auto names = model_->field_names();
+  for (const auto& nm : names) m["field_" + nm] = LL;
+  if (cfg_.scheme == Scheme::Implicit) {
+    if (history_ >= 1) m["phi_prev"] = LL;
+    if (history_ >= 2) m["phi_prev2"] = LL;
+    if (history_ >= 1)
+      for (const auto& nm : names) m["field_prev_" + nm] = LL;
+  }
+  return m;
+}
+
+io::Checkpoint Simulation::checkpoint_header(long n_frames) const {
+  io::Checkpoint cp;
+  cp.step = step_;
+  cp.time = time();
+  cp.n_frames = n_frames;
+  cp.params_toml = params_.to_toml();
+  // What the next step needs besides the state: the history of the BDF2
+  // formula and the step control (docs/file-format.md).
+  if (cfg_.scheme == Scheme::Implicit)
+    cp.reals["implicit_control"] = {double(history_), tau_prev_, tau_prev2_, tau_next_};
+  return cp;
+}
+
+io::Checkpoint Simulation::checkpoint_part(int first, int last, std::vector<int>& ids) const {
+  io::Checkpoint cp;
+  ids.clear();
+  const auto sizes = checkpoint_cell_sizes();
+  for (const auto& [k, n] : sizes) cp.reals[k];
+  cp.ints["offset"];
+  const auto names = model_->field_names();
+  auto put = [](std::vector<double>& out, const Field& f) { out.insert(out.end(), f.data(), f.data() + f.size()); };
+  for (const auto& c : cells_) {
+    if (c.id < first || c.id >= last) continue;
+    ids.push_back(c.id);
+    put(cp.reals["phi"], c.patch.phi);
+    cp.reals["theta"].push_back(c.theta);
+    for (int d = 0; d < 2; ++d) {
+      cp.reals["com"].push_back(c.com[d]);
+      cp.reals["velocity"].push_back(c.velocity[d]);
+      cp.reals["polarity"].push_back(c.polarity[d]);
+    }
+    cp.reals["area0"].push_back(c.area0);
+    cp.ints["offset"].push_back(c.patch.placement().ox);
+    cp.ints["offset"].push_back(c.patch.placement().oy);
+    for (std::size_t q = 0; q < names.size(); ++q) put(cp.reals["field_" + names[q]], c.fields[q]);
+    if (sizes.count("phi_prev")) put(cp.reals["phi_prev"], c.phi_prev);
+    if (sizes.count("phi_prev2")) put(cp.reals["phi_prev2"], c.phi_prev2);
+    if (sizes.count("phi_prev"))
+      for (std::size_t q = 0; q < names.size(); ++q) put(cp.reals["field_prev_" + names[q]], c.fields_prev[q]);
+  }
+  return cp;
+}
+
+io::Checkpoint Simulation::checkpoint(long n_frames) const {
+  if (comm_->size() > 1)
+    throw Error("internal: Simulation::checkpoint on several processes (write it with write_checkpoint_parallel)",
+                ExitCode::internal);
+  io::Checkpoint cp = checkpoint_header(n_frames);
+  std::vector<int> ids;
+  io::Checkpoint part = checkpoint_part(0, n_cells(), ids);
+  for (auto& [k, v] : part.reals) cp.reals[k] = std::move(v);
+  for (auto& [k, v] : part.ints) cp.ints[k] = std::move(v);
+  return cp;
+}
+
+namespace {
+// A checkpoint written with patches of side L_old, its per-cell patch arrays
+// (phi, its history, the model fields and theirs) re-embedded in patches of
+// side L centred on the old ones (docs/file-format.md, "Resuming with another
+// patch size"). A larger patch pads each array with its own far-field value
+// (io::far_field_value); a smaller one keeps the centre, and is refused unless
+// every cell (where phi departs from its far field by more than 0.01, in phi
+// and its history) lies inside it.
+io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L, const std::vector<int>& ids) {
+  io::Checkpoint out = cp;
+  const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
+  const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
+  auto is_patch_array = [](const std::string& k) {
+    return k == "phi" || k == "phi_prev" || k == "phi_prev2" || k.rfind("field_", 0) == 0;
+  };
+  if (L < L_old) {
+    // Smallest centred patch that holds every cell: the points where phi (or
+    // its history) departs from its far-field value by more than 0.01.
+    int need = 0, worst = -1;
+    for (const char* key : {"phi", "phi_prev", "phi_prev2"}) {
+      auto it = cp.reals.find(key);
+      if (it == cp.reals.end() || it->second.size() != std::size_t(n) * LLo) continue;
+      for (int i = 0; i < n; ++i) {
+        const double* v = it->second.data() + std::size_t(i) * LLo;
+        const double far = io::far_field_value(v, L_old);
+        int margin = L_old / 2;
+        for (int b = 0; b < L_old; ++b)
+          for (int a = 0; a < L_old; ++a)
+            if (std::abs(v[std::size_t(b) * L_old + a] - far) > 0.01)
+              margin = std::min({margin, a, b, L_old - 1 - a, L_old - 1 - b});
+        const int size = L_old - 2 * margin;
+        if (size > need) {
+          need = size;
+          worst = ids[i];
+        }
+      }
+    }
+    if (need > L)
+      throw Error(
+          fmt::format("--resume: numerics.patch_size = {} is smaller than the checkpoint's {} and cell {} does not fit "
+                      "in it (where "
+                      "its phi departs from its far field by more than 0.01 needs a centred patch of {} points); use "
+                      "numerics.patch_size >= {}",
+                      L, L_old, worst, need, need + need % 2));
+  }
+  for (auto& [key, v] : out.reals) {
+    if (!is_patch_array(key) || v.size() != std::size_t(n) * LLo) continue;
+    std::vector<double> w(std::size_t(n) * LL);
+    for (int i = 0; i < n; ++i) {
+      const double* src = cp.reals.at(key).data() + std::size_t(i) * LLo;
+      double* dst = w.data() + std::size_t(i) * LL;
+      std::fill(dst, dst + LL, io::far_field_value(src, L_old));
+      for (int b = std::max(0, d); b < std::min(L, L_old + d); ++b)
+        for (int a = std::max(0, d); a < std::min(L, L_old + d); ++a)
+          dst[std::size_t(b) * L + a] = src[std::size_t(b - d) * L_old + (a - d)];
+    }
+    v.swap(w);
+  }
+  auto& off = out.ints.at("offset");
+  for (auto& o : off) o -= d;
+  return out;
+}
+}  // namespace
+
+namespace {
+// Arrays of a checkpoint that are not per cell.
+bool whole_array(const std::string& key) { return key == "implicit_control"; }
+}  // namespace
+
+void Simulation::restore(const io::Checkpoint& cp) {
+  const int n = n_cells();
+  auto it = cp.reals.find("com");
+  if (it == cp.reals.end() || it->second.size() != std::size_t(2 * n))
+    throw InputError("checkpoint: 'com' missing or of the wrong size (different configuration?)");
+  std::vector<int> ids;
+  for (int i = 0; i < n; ++i)
+    if (decomp_.owner(it->second[2 * i], it->second[2 * i + 1]) == comm_->rank()) ids.push_back(i);
+  if (int(ids.size()) == n) return restore_cells(cp, ids);
+  // Several processes: this one's cells only.
+  io::Checkpoint sub;
+  sub.step = cp.step;
+  sub.time = cp.time;
+  sub.n_frames = cp.n_frames;
+  sub.params_toml = cp.params_toml;
+  auto pick = [&](const auto& all, auto& out) {
+    for (const auto& [key, v] : all) {
+      auto& o = out[key];
+      if (whole_array(key) || v.size() % std::size_t(n) != 0) {
+        o = v;
+        continue;
+      }
+      const std::size_t per = v.size() / std::size_t(n);
+      for (int i : ids) o.insert(o.end(), v.begin() + std::size_t(i) * per, v.begin() + std::size_t(i + 1) * per);
+    }
+  };
+  pick(cp.reals, sub.reals);
+  pick(cp.ints, sub.ints);
+  restore_cells(sub, ids);
+}
+
+void Simulation::restore(const io::CheckpointReader& r) {
+  const int n = n_cells();
+  if (r.size("com") != std::size_t(2 * n))
+    throw InputError("checkpoint: 'com' missing or of the wrong size (different configuration?)");
+  const auto com = r.reals("com", 0, std::size_t(2 * n));
+  std::vector<int> ids;
+  for (int i = 0; i < n; ++i)
+    if (decomp_.owner(com[2 * i], com[2 * i + 1]) == comm_->rank()) ids.push_back(i);
+  // This process's cells only, read cell by cell (docs/parallel.md, "Output").
+  io::Checkpoint sub = r.header();
+  for (const auto& key : r.real_keys()) {
+    const std::size_t size = r.size(key);
+    auto& o = sub.reals[key];
+    if (whole_array(key) || size % std::size_t(n) != 0) {
+      o = r.reals(key, 0, size);
+      continue;
+    }
+    const std::size_t per = size / std::size_t(n);
+    for (int i : ids) {
+      const auto v = r.reals(key, std::size_t(i) * per, per);
+      o.insert(o.end(), v.begin(), v.end());
+    }
+  }
+  for (const auto& key : r.int_keys()) {
+    const std::size_t size = r.size(key);
+    auto& o = sub.ints[key];
+    if (size % std::size_t(n) != 0) {
+      o = r.ints(key, 0, size);
+      continue;
+    }
+    const std::size_t per = size / std::size_t(n);
+    for (int i : ids) {
+      const auto v = r.ints(key, std::size_t(i) * per, per);
+      o.insert(o.end(), v.begin(), v.end());
+    }
+  }
+  restore_cells(sub, ids);
+}
+
+void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<int>& ids) {
+  // The arrays of cp_in hold the cells `ids`, in that order.
+  const int n = int(ids.size()), LL = cfg_.patch * cfg_.patch;
+  // A checkpoint with another patch size (numerics.patch_size changed on
+  // resume): its patches are re-embedded first.
+  const io::Checkpoint* cpp = &cp_in;
+  io::Checkpoint reembedded;
+  if (auto it = cp_in.reals.find("phi"); it != cp_in.reals.end() && n > 0 && it->second.size() % std::size_t(n) == 0 &&
+                                         cp_in.ints.count("offset") &&
+                                         cp_in.ints.at("offset").size() == std::size_t(2 * n)) {
+    const std::size_t per_cell = it->second.size() / std::size_t(n);
+    const int L_old = int(std::lround(std::sqrt(double(per_cell))));
+    if (L_old != cfg_.patch && L_old > 0 && std::size_t(L_old) * L_old == per_cell && (cfg_.patch - L_old) % 2 == 0) {
+      reembedded = reembed_checkpoint(cp_in, n, L_old, cfg_.patch, ids);
+      cpp = &reembedded;
+    }
+  }
+  const io::Checkpoint& cp = *cpp;
+  auto need = [&](const std::string& key, std::size_t size) -> const std::vector<double>& {
+    auto it = cp.reals.find(key);
+    if (it == cp.reals.end() || it->second.size() != size)
+      throw InputError(fmt::format("checkpoint: '{}' missing or of the wrong size (different configuration?)", key));
+    return it->second;
+  };
+  const auto& phi = need("phi", std::size_t(n) * LL);
+  const auto& theta = need("theta", n);
+  const auto& com = need("com", 2 * n);
+  const auto& vel = need("velocity", 2 * n);
+  const auto& pol = need("polarity", 2 * n);
+  auto oit = cp.ints.find("offset");
+  if (oit == cp.ints.end() || oit->second.size() != std::size_t(2 * n))
+    throw InputError("checkpoint: 'offset' missing or of the wrong size");
+  if (cfg_.scheme == Scheme::Implicit) {
+    const auto& ctl = need("implicit_control", 4);
+    history_ = int(ctl[0]);
+    if (history_ < 0 || history_ > 2)
+      throw InputError("checkpoint: 'implicit_control' holds a history depth outside 0-2");
+    tau_prev_ = ctl[1];
+    tau_prev2_ = ctl[2];
+    tau_next_ = ctl[3];
+  }
+  const auto names = model_->field_names();
+  // The cells of this process: those whose saved centre of mass lies in its
+  // block, whatever the number of processes that wrote the checkpoint.
+  std::vector<CellState> mine;
+  auto slice = [&](const std::vector<double>& v, int i, Field& out) {
+    out.resize(LL);
+    std::copy(v.begin() + std::size_t(i) * LL, v.begin() + std::size_t(i + 1) * LL, out.data());
+  };
+  for (int i = 0; i < n; ++i) {
+    CellState c;
+    c.id = ids[i];
+    c.patch = CellPatch(cfg_.patch, int(oit->second[2 * i]), int(oit->second[2 * i + 1]));
+    slice(phi, i, c.patch.phi);
+    c.theta = theta[i];
+    c.com = {com[2 * i], com[2 * i + 1]};
+    c.velocity = {vel[2 * i], vel[2 * i + 1]};
+    c.polarity = {pol[2 * i], pol[2 * i + 1]};
+    c.fields.resize(names.size());
+    for (std::size_t q = 0; q < names.size(); ++q)
+      slice(need("field_" + names[q], std::size_t(n) * LL), i, c.fields[q]);
+    if (cp.reals.count("area0")) {
+      c.area0 = need("area0", n)[i];
+    } else {
+      // Checkpoints before the area constraint: the target of the cell as built.
+      for (const auto& old : cells_)
+        if (old.id == c.id) c.area0 = old.area0;
+      if (!std::isfinite(c.area0)) c.area0 = smooth_area(c.patch.phi, cfg_.grid.h);
+    }
+    if (cfg_.scheme == Scheme::Implicit) {
+      if (history_ >= 1) slice(need("phi_prev", std::size_t(n) * LL), i, c.phi_prev);
+      if (history_ >= 2) slice(need("phi_prev2", std::size_t(n) * LL), i, c.phi_prev2);
+      if (history_ >= 1) {
+        c.fields_prev.resize(names.size());
+        for (std::size_t q = 0; q < names.size(); ++q)
+          slice(need("field_prev_" + names[q], std::size_t(n) * LL), i, c.fields_prev[q]);
+      }
+    }
+    mine.push_back(std::move(c));
+  }
+  cells_ = std::move(mine);
+  init_work();
+  step_ = cp.step;
+  t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
+  sums_current_ = false;
+}
+
+}  // namespace cellfield::solver
