@@ -267,7 +267,8 @@ SimConfig SimConfig::from(const io::Params& p) {
     p.fail("confinement.mask", "required when domain.confinement = \"mask\"");
   if (cf.kind != ConfinementKind::None) {
     long inside = 0;
-    for (double d : confinement_distance(c)) inside += d < 0;
+    cf.distance = std::make_shared<const std::vector<double>>(confinement_distance(c));
+    for (double d : *cf.distance) inside += d < 0;
     cf.area = double(inside) * h * h;
     if (inside == 0) p.fail("domain.confinement", "no grid point lies inside the wall");
     free_area = cf.area;

@@ -274,6 +274,15 @@ double Simulation::total_energy() {
   return s;
 }
 
+Field Simulation::local_jacobian(int k, const std::string& term) {
+  ensure_sums();
+  const CellView v{cells_[k], work_[k], cfg_.grid};
+  Field jac = Field::Zero(cfg_.patch * cfg_.patch);
+  for (const auto& t : terms_)
+    if (term.empty() || t->name() == term) t->add_local_jacobian(v, jac);
+  return jac;
+}
+
 Field Simulation::chemical_potential(int k, const std::string& term) {
   ensure_sums();
   const auto& cell = cells_[k];

@@ -93,11 +93,10 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     s.g = s.mu + linear_ * phi - kappa_ * s.lap;
     laplacian(s.g, L, h, s.rhs);
     s.rhs *= tau;
-    // A = convex part of d mu_explicit / d phi (double well + interaction).
-    const double ica = 1.0 / (cfg_.eps * cfg_.Ca), iin = 1.0 / cfg_.In;
-    const double cB = 3.0 / (cfg_.eps * std::sqrt(2.0));
-    s.tmp = (3.0 * phi.square() - 1.0) * ica + iin * cB * (3.0 * phi.square() - 1.0) * work.others_w;
-    if (cfg_.interaction == InteractionForm::Full) s.tmp += iin * work.d2w * work.others_B;
+    // A = convex part of the local Jacobian of mu, summed over the energy
+    // terms (double well, interaction, confinement, area).
+    s.tmp.setZero();
+    for (const auto& t : terms_) t->add_local_jacobian(view, s.tmp);
     s.tmp = s.tmp.max(0.0);
     const auto st = solve_linearized(L, h, tau, kappa_, s.tmp, *precond_, omp_get_thread_num(), cfg_.krylov_tol,
                                      cfg_.krylov_max_iter, s.rhs);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "cellfield/io/error.hpp"
+
 #include "terms/area.hpp"
 #include "terms/confinement.hpp"
 
@@ -54,6 +56,11 @@ class CahnHilliard final : public EnergyTerm {
     const Field& p = c.cell.patch.phi;
     mu += (p * p * p - 3.0 * p) * (1.0 / (eps_ * ca_));
   }
+  // W''(phi)/(eps Ca) = (3 phi^2 - 1)/(eps Ca): explicit part and implicit 2/(eps Ca).
+  void add_local_jacobian(const CellView& c, Field& jac) const override {
+    const Field& phi = c.cell.patch.phi;
+    jac += (3.0 * phi.square() - 1.0) * (1.0 / (eps_ * ca_));
+  }
   double energy(const CellView& c) const override {
     const Field& p = c.cell.patch.phi;
     const int L = c.cell.patch.size();
@@ -80,7 +87,8 @@ class CahnHilliard final : public EnergyTerm {
 // "local" form keeps only the first part (then not a gradient flow).
 class Interaction final : public EnergyTerm {
  public:
-  explicit Interaction(const SimConfig& c) : in_(c.In), full_(c.interaction == InteractionForm::Full) {}
+  explicit Interaction(const SimConfig& c)
+      : in_(c.In), full_(c.interaction == InteractionForm::Full), cb_(3.0 / (c.eps * std::sqrt(2.0))) {}
   std::string name() const override { return "interaction"; }
   void add_explicit_mu(const CellView& c, Field& mu) const override {
     const auto& w = c.work;
@@ -90,6 +98,18 @@ class Interaction final : public EnergyTerm {
       mu += w.dB * w.others_w * (1.0 / in_);
     }
   }
+  // (1/In) (B''(phi) sum w_j + w''(phi) sum B_j), B'' = cB (3 phi^2 - 1); the
+  // second part needs w'' (work.d2w, computed for the linearized scheme).
+  void add_local_jacobian(const CellView& c, Field& jac) const override {
+    const Field& phi = c.cell.patch.phi;
+    const double iin = 1.0 / in_;
+    jac += iin * cb_ * (3.0 * phi.square() - 1.0) * c.work.others_w;
+    if (full_) {
+      if (c.work.d2w.size() != phi.size())
+        throw Error("internal: the interaction's Jacobian needs w'' (linearized scheme)", ExitCode::internal);
+      jac += iin * c.work.d2w * c.work.others_B;
+    }
+  }
   double energy(const CellView& c) const override {
     return (1.0 / in_) * c.grid.h * c.grid.h * (c.work.B * c.work.others_w).sum();
   }
@@ -97,6 +117,7 @@ class Interaction final : public EnergyTerm {
  private:
   double in_;
   bool full_;
+  double cb_;
 };
 
 }  // namespace

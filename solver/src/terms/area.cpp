@@ -40,6 +40,22 @@ class AreaTerm final : public EnergyTerm {
       mu[q] += k * 3.0 * p * (1.0 - p);  // d s / d phi = 6 p (1 - p) dp/dphi, dp/dphi = 1/2
     }
   }
+  // At point x: k d s'/d phi + (d k / d phi(x)) s'(phi(x)), with
+  // k = (A - A0)/(Ar A0), s' = 3 p (1 - p) and d A / d phi(x) = h^2 s'(phi(x)).
+  void add_local_jacobian(const CellView& c, Field& jac) const override {
+    const double a0 = c.cell.area0;
+    if (!(a0 > 0)) return;
+    const Field& phi = c.cell.patch.phi;
+    const double h2 = c.grid.h * c.grid.h;
+    const double k = (smooth_area(phi, c.grid.h) - a0) / (ar_ * a0);
+    for (Eigen::Index q = 0; q < phi.size(); ++q) {
+      const double raw = 0.5 * (1.0 + phi[q]);
+      const double p = std::clamp(raw, 0.0, 1.0);
+      const double ds = 3.0 * p * (1.0 - p);
+      const double dds = (raw > 0.0 && raw < 1.0) ? 1.5 * (1.0 - 2.0 * p) : 0.0;
+      jac[q] += k * dds + h2 * ds * ds / (ar_ * a0);
+    }
+  }
   double energy(const CellView& c) const override {
     const double a0 = c.cell.area0;
     if (!(a0 > 0)) return 0.0;

@@ -104,8 +104,9 @@ std::vector<double> edt2(const std::vector<unsigned char>& site, int nx, int ny)
 
 class ConfinementTerm final : public EnergyTerm {
  public:
-  explicit ConfinementTerm(const SimConfig& cfg) : grid_(cfg.grid), co_(cfg.confinement.Co) {
-    const double cB = 3.0 / (cfg.eps * std::sqrt(2.0));
+  explicit ConfinementTerm(const SimConfig& cfg)
+      : grid_(cfg.grid), co_(cfg.confinement.Co), cb_(3.0 / (cfg.eps * std::sqrt(2.0))) {
+    const double cB = cb_;
     if (cfg.scheme != Scheme::Implicit) stab_ = std::max(0.0, cB / co_ - cfg.stab - 2.0 / (cfg.eps * cfg.Ca));
     const auto d = confinement_distance(cfg);
     wall_.resize(d.size());
@@ -126,6 +127,20 @@ class ConfinementTerm final : public EnergyTerm {
       for (int a = 0; a < L; ++a) mu[b * L + a] += c.work.dB[b * L + a] * row[pl.global_x(a, grid_)] / co_;
     }
   }
+  // (1/Co) B''(phi) w(phi_delta), B'' = cB (3 phi^2 - 1) (the -stab phi above
+  // and its implicit +stab phi cancel).
+  void add_local_jacobian(const CellView& c, Field& jac) const override {
+    const auto& pl = c.cell.patch.placement();
+    const Field& phi = c.cell.patch.phi;
+    const int L = c.cell.patch.size();
+    for (int b = 0; b < L; ++b) {
+      const double* row = wall_.data() + std::size_t(pl.global_y(b, grid_)) * grid_.nx;
+      for (int a = 0; a < L; ++a) {
+        const double p = phi[b * L + a];
+        jac[b * L + a] += cb_ * (3.0 * p * p - 1.0) * row[pl.global_x(a, grid_)] / co_;
+      }
+    }
+  }
   double energy(const CellView& c) const override {
     const auto& pl = c.cell.patch.placement();
     const int L = c.cell.patch.size();
@@ -140,7 +155,7 @@ class ConfinementTerm final : public EnergyTerm {
 
  private:
   io::Grid grid_;
-  double co_, stab_ = 0.0;
+  double co_, cb_, stab_ = 0.0;
   std::vector<double> wall_;
   std::vector<unsigned char> allowed_;
 };
@@ -148,6 +163,8 @@ class ConfinementTerm final : public EnergyTerm {
 }  // namespace
 
 std::vector<double> confinement_distance(const SimConfig& cfg) {
+  // Computed once per configuration (SimConfig::from); its copies share it.
+  if (cfg.confinement.distance) return *cfg.confinement.distance;
   const auto& cf = cfg.confinement;
   const int nx = cfg.grid.nx, ny = cfg.grid.ny;
   const double h = cfg.grid.h;

@@ -54,6 +54,51 @@ void check_term(const std::string& interaction, const std::string& term, double 
 
 }  // namespace
 
+// Each term's local Jacobian (the linearized scheme's operator) against the
+// central difference of its mu at the same point: d mu(x) / d phi(x), less the
+// -kappa Laplacian's diagonal 4 kappa / h^2. Three random cells as above, in
+// the linearized scheme (which computes w''), with the area constraint and a
+// circular wall that cuts them.
+void check_jacobian(const std::string& term) {
+  auto p = test::small_params({"init.n_cells=3", "numerics.scheme=\"linearized\"", "physics.Ar=0.01",
+                               "domain.confinement=\"circle\"", "confinement.radius=5"});
+  auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
+  std::mt19937_64 gen(42);
+  std::uniform_real_distribution<double> u(-0.95, 0.95);
+  for (auto& c : cells)
+    for (int k = 0; k < c.patch.phi.size(); ++k) c.patch.phi[k] = 0.5 * c.patch.phi[k] + 0.45 * u(gen);
+  for (std::size_t i = 0; i < cells.size(); ++i) cells[i].area0 = 20.0 + 3.0 * double(i);
+  solver::Simulation sim(p, std::move(cells));
+  const double h = sim.config().grid.h;
+  const double kappa = term == "cahn_hilliard" ? sim.config().eps / sim.config().Ca : 0.0;
+  const int L = sim.config().patch;
+  const double delta = 1e-5;
+  double worst = 0.0, largest = 0.0;
+  std::mt19937 pick(11);
+  for (int k = 0; k < sim.n_cells(); ++k) {
+    const solver::Field jac = sim.local_jacobian(k, term);
+    for (int trial = 0; trial < 12; ++trial) {
+      const int a = L / 2 - 12 + int(pick() % 24), b = L / 2 - 12 + int(pick() % 24);
+      const int idx = b * L + a;
+      const double orig = sim.cells()[k].patch.phi[idx];
+      sim.cells_mut()[k].patch.phi[idx] = orig + delta;
+      const double mp = sim.chemical_potential(k, term)[idx];
+      sim.cells_mut()[k].patch.phi[idx] = orig - delta;
+      const double mm = sim.chemical_potential(k, term)[idx];
+      sim.cells_mut()[k].patch.phi[idx] = orig;
+      const double fd = (mp - mm) / (2 * delta) - 4 * kappa / (h * h);
+      worst = std::max(worst, std::abs(fd - jac[idx]) / std::max(std::abs(jac[idx]), 1.0));
+      largest = std::max(largest, std::abs(jac[idx]));
+    }
+  }
+  EXPECT_LT(worst, 1e-6) << term;
+  EXPECT_GT(largest, 1.0) << term << ": the sampled Jacobian is too small to test anything";
+}
+
+TEST(Derivatives, LocalJacobiansMatchFiniteDifferences) {
+  for (const char* t : {"cahn_hilliard", "interaction", "area", "confinement"}) check_jacobian(t);
+}
+
 TEST(Derivatives, CahnHilliardMatchesFiniteDifference) { check_term("full", "cahn_hilliard"); }
 TEST(Derivatives, InteractionFullMatchesFiniteDifference) { check_term("full", "interaction"); }
 TEST(Derivatives, AreaConstraintMatchesFiniteDifference) { check_term("full", "area", 0.01); }

@@ -1,7 +1,9 @@
 #pragma once
 // The solver's parameters: declared once here (name, default, range, unit,
 // doc), then read into a typed SimConfig with the cross-key checks.
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "cellfield/io/grid.hpp"
 #include "cellfield/io/params.hpp"
@@ -20,6 +22,9 @@ struct Confinement {
   std::string mask;   // image file (inside = nonzero), kind == Mask
   double Co = 0.004;  // confinement number (weights F_CO by 1/Co)
   double area = 0.0;  // area inside the wall (grid points inside times h^2)
+  // The signed distance to the wall on the grid, computed once by
+  // SimConfig::from and shared by the copies (confinement_distance).
+  std::shared_ptr<const std::vector<double>> distance;
 };
 enum class Scheme { Implicit, Stabilized, Linearized };
 

@@ -92,6 +92,9 @@ class Simulation {
   // Full chemical potential mu_k = dF/dphi_k (per unit area) on cell k's patch.
   // With `term` set, only that energy term's part (its implicit part included).
   Field chemical_potential(int k, const std::string& term = "");
+  // The local Jacobian d mu_k(x) / d phi_k(x) of the terms (or of `term`),
+  // without the -kappa Laplace(phi) part (EnergyTerm::add_local_jacobian).
+  Field local_jacobian(int k, const std::string& term = "");
   // Names of the energy terms in output order.
   std::vector<std::string> energy_names() const;
 

@@ -30,6 +30,11 @@ class EnergyTerm {
   virtual double implicit_kappa() const { return 0.0; }
   // c of an implicit linear part c * phi of mu_i (0: none).
   virtual double implicit_linear() const { return 0.0; }
+  // Adds the local Jacobian of the term's whole mu_i (explicit and implicit
+  // linear parts, not the -kappa Laplace(phi) part): d mu_i(x) / d phi_i(x) at
+  // each point x, the other cells held fixed. The linearized scheme's operator
+  // is built from the sum over the terms (docs/numerics.md). Default: none.
+  virtual void add_local_jacobian(const CellView& c, Field& jac) const {}
   // This cell's share of the term's energy (the total is the sum over cells).
   virtual double energy(const CellView& c) const = 0;
   // Adds what the term contributes to the trajectory layout (e.g. a wall mask).
