@@ -84,6 +84,10 @@ io::ParamRegistry solver_parameters() {
       .real("init.gap", 0.3, 0.0, 1e6, "length",
             "init.shape = clipped: least distance between the phi = 0 lines of two "
             "neighbouring cells at the start")
+      .text("init.packing_target", "covered", {"covered", "discs"},
+            "init.shape = clipped, periodic box: covered = init.packing is the fraction of the box that the cut "
+            "cells cover at the start, their common radius chosen to give it; discs = the discs' total area "
+            "before the cut (always in a confinement; docs/models.md, \"Initial conditions\")")
       .text("init.area_target", "start", {"start", "disc"},
             "target area of the area constraint (physics.Ar): start = the cell's area as created (clipped); disc = "
             "the uncut disc's, so that the cells fill init.packing of the box (slow: docs/models.md)")
@@ -120,6 +124,7 @@ io::ParamRegistry solver_parameters() {
   r.applies_when("init.file", "init.method", {"file"});
   r.applies_when("init.jitter", "init.method", {"lattice"});
   r.applies_when("init.gap", "init.shape", {"clipped"});
+  r.applies_when("init.packing_target", "init.shape", {"clipped"});
   r.applies_when("output.level_set_tolerance", "output.level_sets", {"compact"});
   return r;
 }
@@ -246,6 +251,8 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.clip_discs = p.text("init.shape") == "clipped";
   c.init_gap = p.real("init.gap");
   c.area_target_disc = p.text("init.area_target") == "disc";
+  c.packing_covered = p.text("init.packing_target") == "covered";
+  c.radius_from_packing = p.real("init.radius") <= 0;
   c.relax_time = p.real("init.relax_time");
   c.radius = p.real("init.radius");
 

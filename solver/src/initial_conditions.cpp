@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "cellfield/io/error.hpp"
@@ -227,7 +228,9 @@ std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
 
 }  // namespace
 
-std::vector<Disc> initial_discs(const SimConfig& cfg) {
+namespace {
+
+std::vector<Disc> placed_discs(const SimConfig& cfg) {
   if (cfg.confinement.kind != ConfinementKind::None && cfg.init != InitMethod::File) {
     const WallDistance wd{confinement_distance(cfg), cfg.grid};
     return cfg.init == InitMethod::Lattice ? confined_lattice(cfg, wd) : confined_random(cfg, wd);
@@ -241,6 +244,96 @@ std::vector<Disc> initial_discs(const SimConfig& cfg) {
       return from_file(cfg);
   }
   return {};
+}
+
+}  // namespace
+
+double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, double target) {
+  // A grid point x is covered by the cut cells at radius r when its nearest
+  // centre c_i is closer than r and x lies inside c_i's Voronoi cell less
+  // gap/2: |x - c_j|^2 - |x - c_i|^2 > gap |c_j - c_i| for every other centre
+  // (the profile of make_initial_cells). So each point has a threshold,
+  // |x - c_i| or never, and the radius that covers `target` of the box is a
+  // quantile of the thresholds. Only centres closer to x than the nearest
+  // plus the gap can break the condition; a bucket grid finds them.
+  const io::Grid& g = cfg.grid;
+  const double lx = g.lx(), ly = g.ly(), gap = cfg.init_gap;
+  const int n = int(discs.size());
+  if (n == 0) return cfg.radius;
+  const double spacing = std::sqrt(lx * ly / n);
+  const int bx = std::max(1, int(lx / spacing)), by = std::max(1, int(ly / spacing));
+  const double sx = lx / bx, sy = ly / by;
+  std::vector<std::vector<int>> bucket(std::size_t(bx) * by);
+  auto wrap = [](double v, double l) { return v - l * std::floor(v / l); };
+  for (int i = 0; i < n; ++i) {
+    const int ix = std::min(bx - 1, int(wrap(discs[i].x, lx) / sx)), iy = std::min(by - 1, int(wrap(discs[i].y, ly) / sy));
+    bucket[std::size_t(iy) * bx + ix].push_back(i);
+  }
+  std::vector<double> thr;
+  thr.reserve(std::size_t(g.nx) * g.ny);
+  std::vector<std::pair<double, int>> near;
+  for (int py = 0; py < g.ny; ++py)
+    for (int px = 0; px < g.nx; ++px) {
+      const double x = px * g.h, y = py * g.h;
+      const int cx = std::min(bx - 1, int(x / sx)), cy = std::min(by - 1, int(y / sy));
+      near.clear();
+      double d1 = std::numeric_limits<double>::infinity();
+      for (int k = 0; k <= std::max(bx, by); ++k) {
+        // Ring k of buckets around the point's (whole periodic grid once k is large).
+        if ((k - 1) * std::min(sx, sy) > d1 + gap) break;
+        for (int dy = -k; dy <= k; ++dy)
+          for (int dx = -k; dx <= k; ++dx) {
+            if (std::max(std::abs(dx), std::abs(dy)) != k) continue;
+            if (2 * k + 1 > bx && std::abs(dx) > bx / 2 + 1) continue;
+            if (2 * k + 1 > by && std::abs(dy) > by / 2 + 1) continue;
+            const auto& b = bucket[std::size_t(((cy + dy) % by + by) % by) * bx + ((cx + dx) % bx + bx) % bx];
+            for (int j : b) {
+              const double d = std::sqrt(periodic_dist2(discs[j].x - x, discs[j].y - y, lx, ly));
+              near.push_back({d, j});
+              d1 = std::min(d1, d);
+            }
+          }
+      }
+      std::sort(near.begin(), near.end());
+      near.erase(std::unique(near.begin(), near.end()), near.end());
+      const int i = near.front().second;
+      const double di = near.front().first;
+      bool inside = true;
+      for (std::size_t q = 1; q < near.size() && near[q].first < di + gap; ++q) {
+        const int j = near[q].second;
+        const double dij = std::sqrt(periodic_dist2(discs[j].x - discs[i].x, discs[j].y - discs[i].y, lx, ly));
+        if (near[q].first * near[q].first - di * di <= gap * dij) inside = false;
+      }
+      if (inside) thr.push_back(di);
+    }
+  const double free_points = double(g.nx) * g.ny;
+  const std::size_t k = std::size_t(std::llround(target * free_points));
+  if (thr.empty()) return cfg.radius;
+  if (k == 0) return cfg.radius;
+  if (k > thr.size()) {
+    // More than the cut cells can cover (their gaps): each fills its cell.
+    return *std::max_element(thr.begin(), thr.end()) + g.h;
+  }
+  std::nth_element(thr.begin(), thr.begin() + (k - 1), thr.end());
+  // Just above the k-th threshold: exactly k points are then closer than r.
+  return thr[k - 1] + 1e-9 * g.h;
+}
+
+std::vector<Disc> initial_discs(const SimConfig& cfg) {
+  std::vector<Disc> discs = placed_discs(cfg);
+  // init.packing_target = covered: the common radius that makes the cut cells
+  // cover init.packing of the box, never below the discs' radius and never
+  // beyond what the patch holds (docs/models.md, "Initial conditions"). Not in
+  // a confinement: the cells are not cut at the wall, and larger discs would
+  // start pressed into it.
+  if (cfg.clip_discs && cfg.packing_covered && cfg.radius_from_packing && cfg.init != InitMethod::File &&
+      cfg.confinement.kind == ConfinementKind::None) {
+    const double margin = 2.0 * 4.0 * std::sqrt(2.0) * cfg.eps;
+    const double largest = 0.5 * (cfg.patch * cfg.grid.h - margin);
+    const double r = std::clamp(covering_radius(discs, cfg, cfg.packing), cfg.radius, std::max(cfg.radius, largest));
+    for (auto& d : discs) d.r = r;
+  }
+  return discs;
 }
 
 namespace {

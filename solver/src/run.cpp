@@ -203,7 +203,9 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   const double start_time = sim.time();
   long steps_left = opts.stop_after_steps;
   long iterations = 0, steps_seen = 0;
-  sim.reset_step_stats();
+  // The relaxation's steps are not the run's; a resumed run keeps the
+  // statistics its checkpoint holds.
+  if (!opts.resume) sim.reset_step_stats();
   while (true) {
     write_frame_if_due();
     if (sim.time() >= t_end - slack || steps_left == 0) break;

@@ -98,6 +98,10 @@ io::Checkpoint Simulation::checkpoint_header(long n_frames) const {
   // formula and the step control (docs/file-format.md).
   if (cfg_.scheme == Scheme::Implicit)
     cp.reals["implicit_control"] = {double(history_), tau_prev_, tau_prev2_, tau_next_};
+  // The time stepping's statistics since the last frame, so that the next
+  // frame's (docs/file-format.md, solver) are those of an uninterrupted run.
+  cp.reals["step_stats"] = {double(stats_.steps),  double(stats_.rejected), double(stats_.iterations),
+                            double(stats_.max_iterations), stats_.tau_sum, stats_.tau_min, stats_.tau_max};
   return cp;
 }
 
@@ -209,7 +213,7 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
 
 namespace {
 // Arrays of a checkpoint that are not per cell.
-bool whole_array(const std::string& key) { return key == "implicit_control"; }
+bool whole_array(const std::string& key) { return key == "implicit_control" || key == "step_stats"; }
 }  // namespace
 
 void Simulation::restore(const io::Checkpoint& cp) {
@@ -364,6 +368,17 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
   }
   cells_ = std::move(mine);
   init_work();
+  stats_ = StepStats{};
+  if (auto st = cp.reals.find("step_stats"); st != cp.reals.end() && st->second.size() == 7) {
+    const auto& v = st->second;
+    stats_.steps = long(v[0]);
+    stats_.rejected = long(v[1]);
+    stats_.iterations = long(v[2]);
+    stats_.max_iterations = long(v[3]);
+    stats_.tau_sum = v[4];
+    stats_.tau_min = v[5];
+    stats_.tau_max = v[6];
+  }
   step_ = cp.step;
   t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
   sums_current_ = false;

@@ -68,7 +68,8 @@ TEST(AreaReservoir, ClippedCellsTargetTheirDiscsArea) {
   for (const std::string target : {"disc", "start"}) {
     const auto p = io::load_params(solver::solver_parameters(), "",
                                    {"domain.lx=24", "domain.ly=24", "numerics.patch_size=96", "init.n_cells=9",
-                                    "init.packing=0.9", "init.relax_time=0", "init.area_target=\"" + target + "\""});
+                                    "init.packing=0.9", "init.packing_target=\"discs\"", "init.relax_time=0",
+                                    "init.area_target=\"" + target + "\""});
     const auto cfg = solver::SimConfig::from(p);
     const auto discs = solver::initial_discs(cfg);
     solver::Simulation sim(p, solver::make_initial_cells(discs, cfg));

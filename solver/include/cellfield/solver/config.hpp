@@ -89,6 +89,8 @@ struct SimConfig {
   bool clip_discs = true;         // init.shape = clipped
   double init_gap = 0.3;          // init.gap
   bool area_target_disc = false;  // init.area_target = disc: the area constraint's target is the uncut disc's
+  bool packing_covered = true;    // init.packing_target = covered (clipped cells, radius from the packing)
+  bool radius_from_packing = true;  // init.radius = 0
   double relax_time = 2.0;
   double radius = 0.0;      // derived from packing unless set
   Confinement confinement;  // none unless domain.confinement is set

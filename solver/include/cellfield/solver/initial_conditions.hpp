@@ -17,8 +17,15 @@ struct Disc {
 };
 
 // Positions for cfg.init (lattice, random sequential placement or CSV file).
-// Throws cellfield::Error when the cells cannot be placed.
+// Throws cellfield::Error when the cells cannot be placed. With clipped cells
+// and init.packing_target = covered (periodic box, radius from init.packing)
+// their common radius is covering_radius's.
 std::vector<Disc> initial_discs(const SimConfig& cfg);
+
+// The radius at which the discs, each cut back to its Voronoi cell less
+// init.gap/2, cover `target` of the periodic box on the grid; the largest
+// useful radius plus h when the target is beyond what the cut cells can cover.
+double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, double target);
 
 // A cell of radius r at (x, y): phi = tanh((r - |x - c|) / (sqrt(2) eps)) on a
 // patch centred on the disc.
