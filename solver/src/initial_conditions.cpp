@@ -266,7 +266,8 @@ double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, dou
   std::vector<std::vector<int>> bucket(std::size_t(bx) * by);
   auto wrap = [](double v, double l) { return v - l * std::floor(v / l); };
   for (int i = 0; i < n; ++i) {
-    const int ix = std::min(bx - 1, int(wrap(discs[i].x, lx) / sx)), iy = std::min(by - 1, int(wrap(discs[i].y, ly) / sy));
+    const int ix = std::min(bx - 1, int(wrap(discs[i].x, lx) / sx)),
+              iy = std::min(by - 1, int(wrap(discs[i].y, ly) / sy));
     bucket[std::size_t(iy) * bx + ix].push_back(i);
   }
   std::vector<double> thr;

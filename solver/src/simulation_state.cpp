@@ -100,8 +100,13 @@ io::Checkpoint Simulation::checkpoint_header(long n_frames) const {
     cp.reals["implicit_control"] = {double(history_), tau_prev_, tau_prev2_, tau_next_};
   // The time stepping's statistics since the last frame, so that the next
   // frame's (docs/file-format.md, solver) are those of an uninterrupted run.
-  cp.reals["step_stats"] = {double(stats_.steps),  double(stats_.rejected), double(stats_.iterations),
-                            double(stats_.max_iterations), stats_.tau_sum, stats_.tau_min, stats_.tau_max};
+  cp.reals["step_stats"] = {double(stats_.steps),
+                            double(stats_.rejected),
+                            double(stats_.iterations),
+                            double(stats_.max_iterations),
+                            stats_.tau_sum,
+                            stats_.tau_min,
+                            stats_.tau_max};
   return cp;
 }
 

@@ -194,3 +194,51 @@ TEST(InitialConditions, ClippedDiscsDoNotOverlapAndKeepTheirGap) {
   auto q = test::small_params({"domain.lx=24", "init.n_cells=3", "init.radius=3", "init.shape=\"disc\""});
   EXPECT_FALSE(solver::SimConfig::from(q).clip_discs);
 }
+
+namespace {
+// Fraction of the grid inside phi > 0 of at least one cell, and inside two.
+std::pair<double, double> coverage(const std::vector<solver::CellState>& cells, const io::Grid& g) {
+  std::vector<int> count(std::size_t(g.nx) * g.ny, 0);
+  for (const auto& c : cells) {
+    const int L = c.patch.size();
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a)
+        if (c.patch.phi[b * L + a] > 0) ++count[std::size_t(c.patch.global_y(b, g)) * g.nx + c.patch.global_x(a, g)];
+  }
+  double one = 0, two = 0;
+  for (int k : count) one += k >= 1, two += k >= 2;
+  return {one / count.size(), two / count.size()};
+}
+}  // namespace
+
+TEST(InitialConditions, ClippedCellsCoverThePackingOfTheBox) {
+  // 16 cells in 40 x 40 (a 4 x 4 lattice, jittered): with packing_target =
+  // covered the cut cells' phi > 0 covers the packing to within 0.3 % of the
+  // box, without overlap; the discs' meaning covers less (the caps cut off).
+  for (double packing : {0.8, 0.9}) {
+    const auto p = io::load_params(solver::solver_parameters(), "",
+                                   {"domain.lx=40", "domain.ly=40", "numerics.patch_size=96", "init.n_cells=16",
+                                    "init.packing=" + std::to_string(packing), "init.relax_time=0"});
+    const auto cfg = solver::SimConfig::from(p);
+    const auto cells = solver::make_initial_cells(solver::initial_discs(cfg), cfg);
+    const auto [covered, overlap] = coverage(cells, cfg.grid);
+    EXPECT_NEAR(covered, packing, 0.003) << packing;
+    EXPECT_EQ(overlap, 0.0);
+    const auto q = io::load_params(
+        solver::solver_parameters(), "",
+        {"domain.lx=40", "domain.ly=40", "numerics.patch_size=96", "init.n_cells=16",
+         "init.packing=" + std::to_string(packing), "init.relax_time=0", "init.packing_target=\"discs\""});
+    const auto cq = solver::SimConfig::from(q);
+    const auto old = coverage(solver::make_initial_cells(solver::initial_discs(cq), cq), cq.grid);
+    EXPECT_LT(old.first, packing - 0.01) << packing;
+  }
+  // Beyond what the cut cells can cover (the gaps): each fills its Voronoi cell.
+  const auto p = io::load_params(solver::solver_parameters(), "",
+                                 {"domain.lx=40", "domain.ly=40", "numerics.patch_size=96", "init.n_cells=16",
+                                  "init.packing=1.2", "init.relax_time=0"});
+  const auto cfg = solver::SimConfig::from(p);
+  const auto [covered, overlap] = coverage(solver::make_initial_cells(solver::initial_discs(cfg), cfg), cfg.grid);
+  EXPECT_GT(covered, 0.9);
+  EXPECT_LT(covered, 1.0);
+  EXPECT_EQ(overlap, 0.0);
+}
