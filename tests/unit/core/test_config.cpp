@@ -21,6 +21,8 @@ TEST(Config, EveryDefaultOfSimConfigIsTheDeclaredOne) {
   EXPECT_EQ(def.In, from.In);
   EXPECT_EQ(def.v0, from.v0);
   EXPECT_EQ(def.Ar, from.Ar);
+  EXPECT_EQ(def.packing_covered, from.packing_covered);
+  EXPECT_EQ(def.radius_from_packing, from.radius_from_packing);
   EXPECT_EQ(def.interaction, from.interaction);
   EXPECT_EQ(def.advection, from.advection);
   EXPECT_EQ(def.krylov_tol, from.krylov_tol);
