@@ -6,6 +6,7 @@
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/models.hpp"
+#include "cellfield/solver/terms.hpp"
 #include "terms/confinement.hpp"
 
 namespace cellfield::solver {
@@ -19,17 +20,6 @@ io::ParamRegistry solver_parameters() {
       .real("domain.ly", 100.0, 1e-3, 1e6, "length", "box height")
       .text("domain.boundary", "periodic", {"periodic"}, "boundary condition of the box")
       .retire("the box is always periodic; the key only had the value \"periodic\" and was never read")
-      .text("domain.confinement", "none", {"none", "circle", "square", "mask"},
-            "wall around the cells (energy F_CO): circle (2-norm), square (max-norm) or a mask image")
-      .real("confinement.center_x", -1.0, -1.0, 1e6, "length", "wall centre x (-1 = box centre)")
-      .when("domain.confinement", {"circle", "square"})
-      .real("confinement.center_y", -1.0, -1.0, 1e6, "length", "wall centre y (-1 = box centre)")
-      .when("domain.confinement", {"circle", "square"})
-      .real("confinement.radius", 0.0, 0.0, 1e6, "length",
-            "circle radius or square half side (0 = half the shorter box side)")
-      .when("domain.confinement", {"circle", "square"})
-      .text("confinement.mask", "", {}, "mask image (TIFF/PNG, inside = nonzero) stretched over the box")
-      .when("domain.confinement", {"mask"})
       .real("numerics.h", 0.15, 1e-4, 10.0, "length", "grid spacing (default = eps: the interface spans ~4 points)")
       .real("numerics.tau", 0.05, 1e-7, 10.0, "time",
             "time step of the stabilized and linearized schemes; the implicit scheme's largest step (its fixed "
@@ -60,19 +50,12 @@ io::ParamRegistry solver_parameters() {
       .text("numerics.advection", "corrected", {"corrected", "conservative", "advective"},
             "varying velocities: v.grad phi with its area change given back at the interface (corrected), "
             "flux form 2 div(phit v) (conservative), or v.grad phi as written (advective)")
-      .text("numerics.interaction", "full", {"full", "local"},
-            "full: exact variation of F_INT (both terms); local: drop the w'(phi_i) sum B term")
       .real("physics.eps", 0.15, 1e-4, 100.0, "length", "interface width parameter epsilon")
-      .real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)")
-      .real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
-      .real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number (weights F_CO by 1/Co)")
-      .real("physics.Ar", 1e-4, 0.0, 1e8, "1",
-            "area constraint number: F_A = (1/Ar) sum_i (A_i - A_i0)^2 / (2 A_i0) keeps each cell's area near its "
-            "start (0 = none, the conserved model as written, whose cells lose area into their far field; "
-            "docs/models.md, \"Area\")")
       .real("physics.v0", 0.0, 0.0, 1e6, "length/time", "activity: scale of the self-propulsion velocity")
       .integer("init.n_cells", 100, 1, 1000000, "1", "number of cells")
-      .real("init.packing", 0.9, 0.01, 1.2, "1", "area fraction covered by the initial discs (sets their radius)")
+      .real("init.packing", 0.9, 0.01, 1.2, "1",
+            "area fraction of the box the initial cells cover (or their discs: init.packing_target); sets their "
+            "radius")
       .real("init.radius", 0.0, 0.0, 1e6, "length", "initial disc radius (0 = from init.packing)")
       .text("init.method", "lattice", {"lattice", "random", "file"},
             "lattice: jittered triangular-like lattice; random: random sequential placement; file: CSV x,y[,r,theta]")
@@ -87,7 +70,7 @@ io::ParamRegistry solver_parameters() {
       .text("init.packing_target", "covered", {"covered", "discs"},
             "init.shape = clipped, periodic box: covered = init.packing is the fraction of the box that the cut "
             "cells cover at the start, their common radius chosen to give it; discs = the discs' total area "
-            "before the cut (always in a confinement; docs/models.md, \"Initial conditions\")")
+            "before the cut (always in a confinement; docs/numerics.md, \"Initial conditions\")")
       .text("init.area_target", "start", {"start", "disc"},
             "target area of the area constraint (physics.Ar): start = the cell's area as created (clipped); disc = "
             "the uncut disc's, so that the cells fill init.packing of the box (slow: docs/models.md)")
@@ -104,6 +87,8 @@ io::ParamRegistry solver_parameters() {
             "as that value")
       .text("model.name", "random", {}, "activity model (see docs/models.md)");
   (void)inf;
+  // Each energy term declares its own keys (terms.cpp).
+  for (const auto& t : term_registry()) t.declare(r);
   // A model's own keys apply to that model only.
   for (const auto& m : model_registry()) {
     const std::size_t first = r.specs().size();
@@ -120,7 +105,6 @@ io::ParamRegistry solver_parameters() {
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
-  r.applies_when("physics.Co", "domain.confinement", {"circle", "square", "mask"});
   r.applies_when("init.file", "init.method", {"file"});
   r.applies_when("init.jitter", "init.method", {"lattice"});
   r.applies_when("init.gap", "init.shape", {"clipped"});

@@ -324,7 +324,7 @@ std::vector<Disc> initial_discs(const SimConfig& cfg) {
   std::vector<Disc> discs = placed_discs(cfg);
   // init.packing_target = covered: the common radius that makes the cut cells
   // cover init.packing of the box, never below the discs' radius and never
-  // beyond what the patch holds (docs/models.md, "Initial conditions"). Not in
+  // beyond what the patch holds (docs/numerics.md, "Initial conditions"). Not in
   // a confinement: the cells are not cut at the wall, and larger discs would
   // start pressed into it.
   if (cfg.clip_discs && cfg.packing_covered && cfg.radius_from_packing && cfg.init != InitMethod::File &&

@@ -122,12 +122,61 @@ class Interaction final : public EnergyTerm {
 
 }  // namespace
 
+const std::vector<TermEntry>& term_registry() {
+  static const std::vector<TermEntry> reg = {
+      {"cahn_hilliard", "F_CH: each cell's interface (double well and gradient), weighted by 1/Ca",
+       [](io::ParamRegistry& r) {
+         r.real("physics.Ca", 0.018, 1e-8, 1e8, "1", "capillary number (weights F_CH by 1/Ca)");
+       },
+       [](const io::Params&, const SimConfig& c) -> std::unique_ptr<EnergyTerm> {
+         return std::make_unique<CahnHilliard>(c);
+       }},
+      {"interaction", "F_INT: the repulsion of overlapping cells, weighted by 1/In",
+       [](io::ParamRegistry& r) {
+         r.real("physics.In", 0.025, 1e-8, 1e8, "1", "interaction number (weights F_INT by 1/In)")
+             .text("numerics.interaction", "full", {"full", "local"},
+                   "full: exact variation of F_INT (both terms); local: drop the w'(phi_i) sum B term");
+       },
+       [](const io::Params&, const SimConfig& c) -> std::unique_ptr<EnergyTerm> {
+         return std::make_unique<Interaction>(c);
+       }},
+      {"confinement", "F_CO: the repulsion of a fixed wall, weighted by 1/Co (domain.confinement)",
+       [](io::ParamRegistry& r) {
+         r.text("domain.confinement", "none", {"none", "circle", "square", "mask"},
+                "wall around the cells (energy F_CO): circle (2-norm), square (max-norm) or a mask image")
+             .real("confinement.center_x", -1.0, -1.0, 1e6, "length", "wall centre x (-1 = box centre)")
+             .when("domain.confinement", {"circle", "square"})
+             .real("confinement.center_y", -1.0, -1.0, 1e6, "length", "wall centre y (-1 = box centre)")
+             .when("domain.confinement", {"circle", "square"})
+             .real("confinement.radius", 0.0, 0.0, 1e6, "length",
+                   "circle radius or square half side (0 = half the shorter box side)")
+             .when("domain.confinement", {"circle", "square"})
+             .text("confinement.mask", "", {}, "mask image (TIFF/PNG, inside = nonzero) stretched over the box")
+             .when("domain.confinement", {"mask"})
+             .real("physics.Co", 0.004, 1e-8, 1e8, "1", "confinement number (weights F_CO by 1/Co)");
+         r.applies_when("physics.Co", "domain.confinement", {"circle", "square", "mask"});
+       },
+       [](const io::Params&, const SimConfig& c) -> std::unique_ptr<EnergyTerm> {
+         return c.confinement.kind != ConfinementKind::None ? make_confinement_term(c) : nullptr;
+       }},
+      {"area", "F_A: each cell's area held near its start, weighted by 1/Ar (0 = off)",
+       [](io::ParamRegistry& r) {
+         r.real("physics.Ar", 1e-4, 0.0, 1e8, "1",
+                "area constraint number: F_A = (1/Ar) sum_i (A_i - A_i0)^2 / (2 A_i0) keeps each cell's area near "
+                "its start (0 = none, the conserved model as written, whose cells lose area into their far field; "
+                "docs/models.md, \"Area\")");
+       },
+       [](const io::Params&, const SimConfig& c) -> std::unique_ptr<EnergyTerm> {
+         return c.Ar > 0 ? make_area_term(c) : nullptr;
+       }},
+  };
+  return reg;
+}
+
 TermList make_terms(const io::Params& params, const SimConfig& cfg) {
   TermList t;
-  t.push_back(std::make_unique<CahnHilliard>(cfg));
-  t.push_back(std::make_unique<Interaction>(cfg));
-  if (cfg.confinement.kind != ConfinementKind::None) t.push_back(make_confinement_term(cfg));
-  if (cfg.Ar > 0) t.push_back(make_area_term(cfg));
+  for (const auto& e : term_registry())
+    if (auto term = e.make(params, cfg)) t.push_back(std::move(term));
   return t;
 }
 

@@ -9,6 +9,7 @@
 #include "cellfield/io/params.hpp"
 #include "cellfield/solver/config.hpp"
 #include "cellfield/solver/models.hpp"
+#include "cellfield/solver/terms.hpp"
 
 using namespace cellfield;
 
@@ -110,4 +111,27 @@ TEST(Config, NoiseShapeAreaAndLevelSetKeysApplyWhereDocumented) {
                             "model.name=" + model)),
                 V{})
           << model << ", " << scheme;
+}
+
+// Energy terms are registered like the models: each declares its own keys
+// (a key declared twice throws), and a configuration gets the terms it asks for.
+TEST(Config, EnergyTermsAreRegisteredWithTheirOwnKeys) {
+  const auto all = solver::solver_parameters();
+  for (const auto& t : solver::term_registry()) {
+    io::ParamRegistry own;
+    t.declare(own);
+    EXPECT_FALSE(own.specs().empty()) << t.name;
+    for (const auto& s : own.specs()) EXPECT_NE(all.find(s.key), nullptr) << t.name << ": " << s.key;
+  }
+  auto names = [&](std::vector<std::string> set) {
+    const auto p = io::load_params(all, "", set);
+    std::vector<std::string> out;
+    for (const auto& t : solver::make_terms(p, solver::SimConfig::from(p))) out.push_back(t->name());
+    return out;
+  };
+  using V = std::vector<std::string>;
+  EXPECT_EQ(names({}), (V{"cahn_hilliard", "interaction", "area"}));
+  EXPECT_EQ(names({"physics.Ar=0"}), (V{"cahn_hilliard", "interaction"}));
+  EXPECT_EQ(names({"domain.confinement=\"circle\"", "init.n_cells=50"}),
+            (V{"cahn_hilliard", "interaction", "confinement", "area"}));
 }

@@ -3,6 +3,7 @@
 // (per unit area) on a cell's patch and reports its share of the energy. A term
 // with a linear fourth-order part (Cahn-Hilliard) reports its coefficient so
 // that the stepper treats -kappa Laplace(phi) implicitly.
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,8 +44,21 @@ class EnergyTerm {
 
 using TermList = std::vector<std::unique_ptr<EnergyTerm>>;
 
+// An energy term as registered: its name, what it is, the parameters it
+// declares (each declared here only), and the term a configuration asks for
+// (nullptr when the configuration does not use it).
+struct TermEntry {
+  std::string name;
+  std::string doc;
+  std::function<void(io::ParamRegistry&)> declare;
+  std::function<std::unique_ptr<EnergyTerm>(const io::Params&, const SimConfig&)> make;
+};
+
+// Every registered energy term, in output order (the one place that lists them).
+const std::vector<TermEntry>& term_registry();
+
 // The energy terms a configuration asks for (Cahn-Hilliard and interaction
-// always; further terms such as a confinement when configured).
+// always; the confinement and the area constraint when configured).
 TermList make_terms(const io::Params& params, const SimConfig& cfg);
 
 // Discrete 5-point Laplacian on a periodic L x L patch (spacing h).
