@@ -56,12 +56,14 @@ def cases(workdir):
                                      "init.method=\"file\"", f"init.file=\"{three}\"", "init.shape=\"disc\"",
                                      "init.relax_time=0", "random.D_r=0", "run.t_end=1.5", "output.dt=0.05",
                                      "physics.v0=2.4"], obs="cells")
+    # The dense cases keep the start they were defined with: discs of area 0.9
+    # of the box cut back to their Voronoi cells (init.packing_target = discs).
     c["dense_16"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
                                  "init.relax_time=0", "random.D_r=0", "run.t_end=1", "output.dt=0.1",
-                                 "physics.v0=2.4", "run.seed=3"], obs="cells")
+                                 "physics.v0=2.4", "run.seed=3", "init.packing_target=\"discs\""], obs="cells")
     c["dense_16_v3.6"] = dict(params=["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16",
                                       "init.relax_time=0", "random.D_r=0", "run.t_end=1", "output.dt=0.1",
-                                      "physics.v0=3.6", "run.seed=3"], obs="cells")
+                                      "physics.v0=3.6", "run.seed=3", "init.packing_target=\"discs\""], obs="cells")
     one = os.path.join(workdir, "one.csv")
     cells_csv(one, [(12, 12, 3.0, 0.0)])
     single = ["domain.lx=24", "domain.ly=24", "numerics.patch_size=80", "init.n_cells=1", "init.method=\"file\"",
@@ -71,7 +73,7 @@ def cases(workdir):
     c["nematic_cell"] = dict(params=single + ["model.name=\"nematic\"", "physics.v0=24", "nematic.init_magnitude=1"],
                              obs="cells")
     dense = ["domain.lx=40", "domain.ly=40", "numerics.patch_size=112", "init.n_cells=16", "init.relax_time=0",
-             "run.t_end=1", "output.dt=0.1", "run.seed=3"]
+             "init.packing_target=\"discs\"", "run.t_end=1", "output.dt=0.1", "run.seed=3"]
     # The other models' monolayers at the paper's high activity.
     # (elongation at v0 = 1, t = 0.5: at its high activity 3.0 the fixed step 0.0025 of the
     # reference does not converge; its cells are driven at up to 50 length units per time)
