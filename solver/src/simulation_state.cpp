@@ -262,32 +262,23 @@ void Simulation::restore(const io::CheckpointReader& r) {
     if (decomp_.owner(com[2 * i], com[2 * i + 1]) == comm_->rank()) ids.push_back(i);
   // This process's cells only, read cell by cell (docs/parallel.md, "Output").
   io::Checkpoint sub = r.header();
-  for (const auto& key : r.real_keys()) {
-    const std::size_t size = r.size(key);
-    auto& o = sub.reals[key];
-    if (whole_array(key) || size % std::size_t(n) != 0) {
-      o = r.reals(key, 0, size);
-      continue;
+  auto pick = [&](const std::vector<std::string>& keys, auto& out, auto read) {
+    for (const auto& key : keys) {
+      const std::size_t size = r.size(key);
+      auto& o = out[key];
+      if (whole_array(key) || size % std::size_t(n) != 0) {
+        o = read(key, 0, size);
+        continue;
+      }
+      const std::size_t per = size / std::size_t(n);
+      for (int i : ids) {
+        const auto v = read(key, std::size_t(i) * per, per);
+        o.insert(o.end(), v.begin(), v.end());
+      }
     }
-    const std::size_t per = size / std::size_t(n);
-    for (int i : ids) {
-      const auto v = r.reals(key, std::size_t(i) * per, per);
-      o.insert(o.end(), v.begin(), v.end());
-    }
-  }
-  for (const auto& key : r.int_keys()) {
-    const std::size_t size = r.size(key);
-    auto& o = sub.ints[key];
-    if (size % std::size_t(n) != 0) {
-      o = r.ints(key, 0, size);
-      continue;
-    }
-    const std::size_t per = size / std::size_t(n);
-    for (int i : ids) {
-      const auto v = r.ints(key, std::size_t(i) * per, per);
-      o.insert(o.end(), v.begin(), v.end());
-    }
-  }
+  };
+  pick(r.real_keys(), sub.reals, [&](const std::string& k, std::size_t f, std::size_t c) { return r.reals(k, f, c); });
+  pick(r.int_keys(), sub.ints, [&](const std::string& k, std::size_t f, std::size_t c) { return r.ints(k, f, c); });
   restore_cells(sub, ids);
 }
 

@@ -14,8 +14,9 @@ struct CliResult {
   std::string output;
 };
 
-inline CliResult run_cli(const std::string& args) {
-  const std::string cmd = std::string(CELLFIELD_EXE) + " " + args + " 2>&1";
+// A shell command line, stdout and stderr together.
+inline CliResult run_command(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;
@@ -23,5 +24,7 @@ inline CliResult run_cli(const std::string& args) {
   const int st = p ? pclose(p) : -1;
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
+
+inline CliResult run_cli(const std::string& args) { return run_command(std::string(CELLFIELD_EXE) + " " + args); }
 
 }  // namespace cellfield::test

@@ -30,20 +30,14 @@ struct TempDir {
   std::string file(const std::string& n) const { return (path / n).string(); }
 };
 
-// `cellfield args` on n processes (one thread each), or serially for n = 0.
+// `cellfield args` on n processes of `threads` OpenMP threads each, or serially
+// for n = 0.
 test::CliResult run(int n, const std::string& args, int threads = 1) {
   const std::string env = "OMP_NUM_THREADS=" + std::to_string(threads) + " OMP_WAIT_POLICY=PASSIVE ";
   if (n == 0) return test::run_cli(args + " --quiet");
   std::string mpirun = std::string(CELLFIELD_MPIEXEC) + " --oversubscribe ";
   if (::geteuid() == 0) mpirun += "--allow-run-as-root ";
-  const std::string cmd =
-      env + mpirun + "-np " + std::to_string(n) + " " + CELLFIELD_EXE + " " + args + " --quiet 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p && std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = p ? pclose(p) : -1;
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  return test::run_command(env + mpirun + "-np " + std::to_string(n) + " " + CELLFIELD_EXE + " " + args + " --quiet");
 }
 
 // Eight random cells in a 24 x 12 box: 160 x 80 points, 64-point patches, so

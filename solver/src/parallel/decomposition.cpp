@@ -39,11 +39,7 @@ Decomposition::Decomposition(const io::Grid& g, int patch, int n_ranks, std::arr
                               "a numerics.patch_size = {} plus 2) whose windows fit in the box",
                               px, py, g.nx, g.ny, halo_, patch),
                   ExitCode::usage);
-    px_ = px;
-    py_ = py;
-    xs_ = cuts(g.nx, px_);
-    ys_ = cuts(g.ny, py_);
-    if (n_ranks == 1) halo_ = 0;
+    set_split(px, py);
     return;
   }
   long best_cost = std::numeric_limits<long>::max();
@@ -72,11 +68,15 @@ Decomposition::Decomposition(const io::Grid& g, int patch, int n_ranks, std::arr
                             n_ranks, g.nx, g.ny, halo_, patch, usable),
                 ExitCode::usage);
   }
-  px_ = best;
-  py_ = n_ranks / best;
-  xs_ = cuts(g.nx, px_);
-  ys_ = cuts(g.ny, py_);
-  if (n_ranks == 1) halo_ = 0;
+  set_split(best, n_ranks / best);
+}
+
+void Decomposition::set_split(int px, int py) {
+  px_ = px;
+  py_ = py;
+  xs_ = cuts(grid_.nx, px_);
+  ys_ = cuts(grid_.ny, py_);
+  if (px * py == 1) halo_ = 0;
 }
 
 std::array<int, 4> Decomposition::block(int r) const {
@@ -86,21 +86,14 @@ std::array<int, 4> Decomposition::block(int r) const {
 
 Window Decomposition::window(int r) const {
   const auto b = block(r);
+  // Along a split direction the block and its halos, else the whole extent.
+  auto extent = [&](bool split, int lo, int hi, int n, int& start, int& size) {
+    start = split ? lo - halo_ : 0;
+    size = split ? hi - lo + 2 * halo_ : n;
+  };
   Window w;
-  if (px_ > 1) {
-    w.x0 = b[0] - halo_;
-    w.w = b[1] - b[0] + 2 * halo_;
-  } else {
-    w.x0 = 0;
-    w.w = grid_.nx;
-  }
-  if (py_ > 1) {
-    w.y0 = b[2] - halo_;
-    w.h = b[3] - b[2] + 2 * halo_;
-  } else {
-    w.y0 = 0;
-    w.h = grid_.ny;
-  }
+  extent(px_ > 1, b[0], b[1], grid_.nx, w.x0, w.w);
+  extent(py_ > 1, b[2], b[3], grid_.ny, w.y0, w.h);
   return w;
 }
 

@@ -79,39 +79,38 @@ io::CellRecord get_record(const std::vector<char>& in, std::size_t& pos) {
   return r;
 }
 
-// Errors of process 0's writing, kept until every process has done its part of
-// the collective work, then made everybody's.
+// An error as one string ("code\nmessage"), to pass between processes.
+std::string encode(const Error& e) { return fmt::format("{}\n{}", int(e.code()), e.what()); }
+
+// Throws the encoded error, marked agreed: every process throws it.
+[[noreturn]] void throw_agreed(const std::string& s) {
+  const auto nl = s.find('\n');
+  mark_agreed();
+  throw Error(s.substr(nl + 1), ExitCode(std::stoi(s.substr(0, nl))));
+}
+
+// Errors of the writing on process `root`, kept until every process has done
+// its part of the collective work, then made everybody's.
 class RootErrors {
  public:
-  explicit RootErrors(const Comm& c) : comm_(c) {}
+  RootErrors(const Comm& c, int root = 0) : comm_(c), root_(root) {}
   void run(const std::function<void()>& fn) {
-    if (comm_.rank() != 0 || failed_) return;
+    if (comm_.rank() != root_ || !err_.empty()) return;
     try {
       fn();
     } catch (const Error& e) {
-      failed_ = true;
-      code_ = int(e.code());
-      msg_ = e.what();
+      err_ = encode(e);
     }
   }
   void finish() {
-    if (comm_.size() == 1) {
-      if (failed_) throw Error(msg_, ExitCode(code_));
-      return;
-    }
-    std::string s = failed_ ? fmt::format("{}\n{}", code_, msg_) : std::string();
-    comm_.broadcast(s, 0);
-    if (s.empty()) return;
-    const auto nl = s.find('\n');
-    mark_agreed();
-    throw Error(s.substr(nl + 1), ExitCode(std::stoi(s.substr(0, nl))));
+    if (comm_.size() > 1) comm_.broadcast(err_, root_);
+    if (!err_.empty()) throw_agreed(err_);
   }
 
  private:
   const Comm& comm_;
-  bool failed_ = false;
-  int code_ = 0;
-  std::string msg_;
+  int root_;
+  std::string err_;
 };
 
 }  // namespace
@@ -121,19 +120,9 @@ void on_root(const Comm& comm, const std::function<void()>& fn, int root) {
     fn();
     return;
   }
-  std::string s;
-  if (comm.rank() == root) {
-    try {
-      fn();
-    } catch (const Error& e) {
-      s = fmt::format("{}\n{}", int(e.code()), e.what());
-    }
-  }
-  comm.broadcast(s, root);
-  if (s.empty()) return;
-  const auto nl = s.find('\n');
-  mark_agreed();
-  throw Error(s.substr(nl + 1), ExitCode(std::stoi(s.substr(0, nl))));
+  RootErrors errors(comm, root);
+  errors.run(fn);
+  errors.finish();
 }
 
 void on_all(const Comm& comm, const std::function<void()>& fn) {
@@ -145,16 +134,14 @@ void on_all(const Comm& comm, const std::function<void()>& fn) {
   try {
     fn();
   } catch (const Error& e) {
-    s = fmt::format("{}\n{}", int(e.code()), e.what());
+    s = encode(e);
   }
   // The lowest process with an error speaks for all.
   long long first = s.empty() ? comm.size() : comm.rank();
   comm.min(&first, 1);
   if (first == comm.size()) return;
   comm.broadcast(s, int(first));
-  const auto nl = s.find('\n');
-  mark_agreed();
-  throw Error(s.substr(nl + 1), ExitCode(std::stoi(s.substr(0, nl))));
+  throw_agreed(s);
 }
 
 void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats) {

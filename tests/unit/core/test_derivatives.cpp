@@ -12,9 +12,8 @@ namespace {
 
 // Three overlapping cells, one straddling the periodic boundary, with random
 // values in (-0.95, 0.95) on top of their discs.
-solver::Simulation random_state(const std::string& interaction, double Ar = 0.0) {
-  auto p = test::small_params(
-      {"init.n_cells=3", "numerics.interaction=\"" + interaction + "\"", "physics.Ar=" + std::to_string(Ar)});
+solver::Simulation random_state(const std::vector<std::string>& set) {
+  auto p = test::small_params(set);
   auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
   std::mt19937_64 gen(42);
   std::uniform_real_distribution<double> u(-0.95, 0.95);
@@ -23,6 +22,11 @@ solver::Simulation random_state(const std::string& interaction, double Ar = 0.0)
   // Area targets away from the cells' areas, so that the area term is not at its minimum.
   for (std::size_t i = 0; i < cells.size(); ++i) cells[i].area0 = 20.0 + 3.0 * double(i);
   return solver::Simulation(p, std::move(cells));
+}
+
+solver::Simulation random_state(const std::string& interaction, double Ar = 0.0) {
+  return random_state(
+      {"init.n_cells=3", "numerics.interaction=\"" + interaction + "\"", "physics.Ar=" + std::to_string(Ar)});
 }
 
 void check_term(const std::string& interaction, const std::string& term, double Ar = 0.0) {
@@ -60,15 +64,8 @@ void check_term(const std::string& interaction, const std::string& term, double 
 // the linearized scheme (which computes w''), with the area constraint and a
 // circular wall that cuts them.
 void check_jacobian(const std::string& term) {
-  auto p = test::small_params({"init.n_cells=3", "numerics.scheme=\"linearized\"", "physics.Ar=0.01",
-                               "domain.confinement=\"circle\"", "confinement.radius=5"});
-  auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
-  std::mt19937_64 gen(42);
-  std::uniform_real_distribution<double> u(-0.95, 0.95);
-  for (auto& c : cells)
-    for (int k = 0; k < c.patch.phi.size(); ++k) c.patch.phi[k] = 0.5 * c.patch.phi[k] + 0.45 * u(gen);
-  for (std::size_t i = 0; i < cells.size(); ++i) cells[i].area0 = 20.0 + 3.0 * double(i);
-  solver::Simulation sim(p, std::move(cells));
+  auto sim = random_state({"init.n_cells=3", "numerics.scheme=\"linearized\"", "physics.Ar=0.01",
+                           "domain.confinement=\"circle\"", "confinement.radius=5"});
   const double h = sim.config().grid.h;
   const double kappa = term == "cahn_hilliard" ? sim.config().eps / sim.config().Ca : 0.0;
   const int L = sim.config().patch;

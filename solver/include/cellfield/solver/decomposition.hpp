@@ -49,6 +49,7 @@ class Decomposition {
 
  private:
   static std::vector<int> cuts(int n, int parts);
+  void set_split(int px, int py);
   io::Grid grid_;
   int px_ = 1, py_ = 1, halo_ = 0;
   std::vector<int> xs_{0, 0}, ys_{0, 0};
