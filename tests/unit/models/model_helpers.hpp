@@ -17,7 +17,7 @@ inline solver::CellState ellipse_cell(const solver::SimConfig& cfg, double x, do
                                       double angle) {
   solver::CellState s = solver::make_disc_cell({x, y, std::min(ra, rb)}, cfg);
   const int L = cfg.patch;
-  const double h = cfg.grid.h, k = 1.0 / (std::sqrt(2.0) * cfg.eps);
+  const double k = 1.0 / (std::sqrt(2.0) * cfg.eps);
   const double c = std::cos(angle), sn = std::sin(angle);
   for (int b = 0; b < L; ++b)
     for (int a = 0; a < L; ++a) {
