@@ -182,32 +182,29 @@ class ArrayFrames {
     return s;
   }
 
+  // An integer of `isz` bytes (1, 2, 4, else 8) of the types I8..I64.
+  template <class I8, class I16, class I32, class I64>
+  static double integer(const char* p, py::ssize_t isz) {
+    switch (isz) {
+      case 1:
+        return *reinterpret_cast<const I8*>(p);
+      case 2:
+        return *reinterpret_cast<const I16*>(p);
+      case 4:
+        return *reinterpret_cast<const I32*>(p);
+      default:
+        return double(*reinterpret_cast<const I64*>(p));
+    }
+  }
+
   static double value(const char* p, char kind, py::ssize_t isz) {
     switch (kind) {
       case 'b':
         return *reinterpret_cast<const bool*>(p) ? 1.0 : 0.0;
       case 'u':
-        switch (isz) {
-          case 1:
-            return *reinterpret_cast<const std::uint8_t*>(p);
-          case 2:
-            return *reinterpret_cast<const std::uint16_t*>(p);
-          case 4:
-            return *reinterpret_cast<const std::uint32_t*>(p);
-          default:
-            return double(*reinterpret_cast<const std::uint64_t*>(p));
-        }
+        return integer<std::uint8_t, std::uint16_t, std::uint32_t, std::uint64_t>(p, isz);
       case 'i':
-        switch (isz) {
-          case 1:
-            return *reinterpret_cast<const std::int8_t*>(p);
-          case 2:
-            return *reinterpret_cast<const std::int16_t*>(p);
-          case 4:
-            return *reinterpret_cast<const std::int32_t*>(p);
-          default:
-            return double(*reinterpret_cast<const std::int64_t*>(p));
-        }
+        return integer<std::int8_t, std::int16_t, std::int32_t, std::int64_t>(p, isz);
       default:
         if (isz == 4) return *reinterpret_cast<const float*>(p);
         return *reinterpret_cast<const double*>(p);
