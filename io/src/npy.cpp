@@ -122,6 +122,31 @@ Header read_header(const std::string& path) {
 
 namespace {
 
+// A T from the first sizeof(T) bytes of b (host byte order).
+template <class T>
+double load(const unsigned char* b) {
+  T t;
+  std::memcpy(&t, b, sizeof t);
+  return double(t);
+}
+
+// An integer of `isz` bytes (1, 2, 4 or 8; 0 otherwise) of the types I8..I64.
+template <class I8, class I16, class I32, class I64>
+double integer(const unsigned char* b, std::size_t isz) {
+  switch (isz) {
+    case 1:
+      return load<I8>(b);
+    case 2:
+      return load<I16>(b);
+    case 4:
+      return load<I32>(b);
+    case 8:
+      return load<I64>(b);
+    default:
+      return 0;
+  }
+}
+
 // Decodes frame k into `dst` (nx * ny values); `store(value, where)` converts.
 template <class P, class Store>
 void decode_frame(const std::string& path, const Header& h, int k, std::vector<P>& dst, Store store) {
@@ -162,53 +187,16 @@ void decode_frame(const std::string& path, const Header& h, int k, std::vector<P
     double v = 0;
     switch (h.kind) {
       case 'b':
-      case 'u': {
-        std::uint64_t u = 0;
-        if (isz == 1) u = b[0];
-        if (isz == 2) {
-          std::uint16_t t;
-          std::memcpy(&t, b, 2);
-          u = t;
-        }
-        if (isz == 4) {
-          std::uint32_t t;
-          std::memcpy(&t, b, 4);
-          u = t;
-        }
-        if (isz == 8) std::memcpy(&u, b, 8);
-        v = double(u);
+      case 'u':
+        v = integer<std::uint8_t, std::uint16_t, std::uint32_t, std::uint64_t>(b, isz);
         break;
-      }
-      case 'i': {
-        std::int64_t s = 0;
-        if (isz == 1) {
-          std::int8_t t;
-          std::memcpy(&t, b, 1);
-          s = t;
-        }
-        if (isz == 2) {
-          std::int16_t t;
-          std::memcpy(&t, b, 2);
-          s = t;
-        }
-        if (isz == 4) {
-          std::int32_t t;
-          std::memcpy(&t, b, 4);
-          s = t;
-        }
-        if (isz == 8) std::memcpy(&s, b, 8);
-        v = double(s);
+      case 'i':
+        v = integer<std::int8_t, std::int16_t, std::int32_t, std::int64_t>(b, isz);
         break;
-      }
-      case 'f': {
-        if (isz == 4) {
-          float t;
-          std::memcpy(&t, b, 4);
-          v = t;
-        }
-        if (isz == 8) std::memcpy(&v, b, 8);
+      case 'f':
+        if (isz == 4) v = load<float>(b);
+        if (isz == 8) v = load<double>(b);
         break;
-      }
     }
     dst[i] = store(v, where);
   }
