@@ -58,6 +58,41 @@ nlohmann::json grid_json(const io::Grid& g) {
   return {{"nx", g.nx}, {"ny", g.ny}, {"h", g.h}, {"periodic", g.periodic}};
 }
 
+// The mean cell radius of frame 0, the scale of every default length.
+double first_frame_radius(const io::Frame& f, const FrameCells& fc) {
+  const double radius = mean_cell_radius(fc.shapes);
+  if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
+  return radius;
+}
+
+// What the velocity analyses (flow, confinement) take from frame 0: its grid,
+// the mean cell radius and the grid the velocities are sampled on (`spacing`,
+// default a quarter of the radius).
+struct VelocityScales {
+  io::Grid grid, sampling;
+  double radius = 0;
+};
+
+VelocityScales velocity_scales(const io::Frame& f, const FrameCells& fc, double spacing) {
+  VelocityScales v;
+  v.grid = f.grid;
+  v.radius = first_frame_radius(f, fc);
+  v.sampling = sampling_grid(f.grid, or_default(spacing, 0.25 * v.radius));
+  return v;
+}
+
+// The summary keys the velocity analyses share.
+void velocity_summary(nlohmann::json& s, const char* schema, const io::FrameSource& source, long used,
+                      const VelocityScales& v) {
+  s["schema"] = schema;
+  s["input"] = source.description();
+  s["n_frames"] = source.n_frames();
+  s["n_frames_used"] = used;
+  s["grid"] = grid_json(v.grid);
+  s["velocity_grid"] = grid_json(v.sampling);
+  s["mean_cell_radius"] = v.radius;
+}
+
 // "0-4, 7, 9-10" for sorted frame indices.
 std::string frame_list(const std::vector<int>& f) {
   std::string out;
@@ -272,8 +307,7 @@ DefectAnalysisResult analyze_defects(const io::FrameSource& source, const Defect
     FrameCells fc;
     const io::Frame f = stream.frame(k, fc);
     if (k == 0) {
-      radius = mean_cell_radius(fc.shapes);
-      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
+      radius = first_frame_radius(f, fc);
       nopt.coarse_length = or_default(nopt.coarse_length, radius);
       coarse = nopt.coarse_length;
     }
@@ -415,8 +449,7 @@ FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysi
   res.frames = io::Table({"frame", "time", "rms_velocity", "rms_vorticity", "n_defects_plus"});
   CellStream stream(source);
   const bool is_image = !source.is_simulation();
-  double radius = 0;
-  io::Grid sg, grid;
+  VelocityScales sc;
   NematicOptions nopt = opts.nematic;
   std::unique_ptr<RadialCorrelation> corr;
   StrainAverager strain(opts.strain_box, opts.strain_n);
@@ -425,17 +458,14 @@ FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysi
     FrameCells fc;
     const io::Frame f = stream.frame(k, fc);
     if (k == 0) {
-      grid = f.grid;
-      radius = mean_cell_radius(fc.shapes);
-      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
-      sg = sampling_grid(f.grid, or_default(opts.spacing, 0.25 * radius));
-      corr = std::make_unique<RadialCorrelation>(or_default(opts.correlation_dr, sg.h));
-      nopt.coarse_length = or_default(nopt.coarse_length, radius);
+      sc = velocity_scales(f, fc, opts.spacing);
+      corr = std::make_unique<RadialCorrelation>(or_default(opts.correlation_dr, sc.sampling.h));
+      nopt.coarse_length = or_default(nopt.coarse_length, sc.radius);
     }
     if (!any_velocity(fc)) continue;
-    const VectorField v = interpolate_velocity(f.grid, sg, fc.centres, fc.velocities, f.allowed);
+    const VectorField v = interpolate_velocity(f.grid, sc.sampling, fc.centres, fc.velocities, f.allowed);
     const std::vector<double> w = vorticity(v);
-    corr->add(w, sg);
+    corr->add(w, sc.sampling);
     const NematicField nf = nematic_field(f, fc.shapes, nopt, is_image);
     const std::vector<Defect> defects = find_defects(nf, DefectMethod::degenerate, opts.detect);
     const int n_plus = strain.add(strain_rate(v), defects);
@@ -457,13 +487,7 @@ FlowAnalysisResult analyze_flow(const io::FrameSource& source, const FlowAnalysi
   }
   res.strain = strain.result();
   nlohmann::json& s = res.summary;
-  s["schema"] = kFlowAnalysisSchema;
-  s["input"] = source.description();
-  s["n_frames"] = source.n_frames();
-  s["n_frames_used"] = used;
-  s["grid"] = grid_json(grid);
-  s["velocity_grid"] = grid_json(sg);
-  s["mean_cell_radius"] = radius;
+  velocity_summary(s, kFlowAnalysisSchema, source, used, sc);
   s["coarse_length"] = nopt.coarse_length;
   s["correlation_dr"] = corr ? corr->dr() : io::kNaN;
   s["vorticity_min_r"] = rmin;
@@ -489,8 +513,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
   res.kymograph = io::Table({"frame", "time", "r", "v_r", "v_theta", "n"});
   res.rotation = io::Table({"frame", "time", "angular_velocity"});
   CellStream stream(source);
-  double radius = 0;
-  io::Grid sg, grid;
+  VelocityScales sc;
   Vec2 centre = opts.centre;
   std::unique_ptr<KymographBuilder> kymo;
   double omega_sum = 0;
@@ -502,10 +525,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
     FrameCells fc;
     const io::Frame f = stream.frame(k, fc);
     if (k == 0) {
-      grid = f.grid;
-      radius = mean_cell_radius(fc.shapes);
-      if (!(radius > 0)) throw InputError(fmt::format("'{}' frame 0: no cells", f.source));
-      sg = sampling_grid(f.grid, or_default(opts.spacing, 0.25 * radius));
+      sc = velocity_scales(f, fc, opts.spacing);
       if (std::isnan(centre[0]) || std::isnan(centre[1])) {
         centre = {0.5 * (f.grid.nx - 1) * f.grid.h, 0.5 * (f.grid.ny - 1) * f.grid.h};
         if (!f.allowed.empty()) {
@@ -523,7 +543,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
           const Vec2 d = displacement(centre, {ix * f.grid.h, iy * f.grid.h}, f.grid);
           rmax = std::max(rmax, std::hypot(d[0], d[1]));
         }
-      kymo = std::make_unique<KymographBuilder>(centre, or_default(opts.dr, 0.5 * radius), rmax + 1e-9);
+      kymo = std::make_unique<KymographBuilder>(centre, or_default(opts.dr, 0.5 * sc.radius), rmax + 1e-9);
     }
     // Coordination without the cells touching the wall (or the image border).
     const FrameAnalysis fa = analyze_frame(f, copts);
@@ -535,7 +555,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
       q_interior.push_back(int(fa.topology.neighbours[c].size()));
     }
     if (!any_velocity(fc)) continue;
-    const VectorField v = interpolate_velocity(f.grid, sg, fc.centres, fc.velocities, f.allowed);
+    const VectorField v = interpolate_velocity(f.grid, sc.sampling, fc.centres, fc.velocities, f.allowed);
     kymo->add(v, f.time);
     const KymographRow& row = kymo->result().rows.back();
     for (std::size_t b = 0; b < row.n.size(); ++b)
@@ -546,15 +566,9 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
     if (std::isfinite(om)) omega_sum += om, ++omega_n;
   }
   nlohmann::json& s = res.summary;
-  s["schema"] = kConfinementAnalysisSchema;
-  s["input"] = source.description();
-  s["n_frames"] = source.n_frames();
-  s["n_frames_used"] = omega_n;
-  s["grid"] = grid_json(grid);
-  s["velocity_grid"] = grid_json(sg);
+  velocity_summary(s, kConfinementAnalysisSchema, source, omega_n, sc);
   s["centre"] = {centre[0], centre[1]};
   s["dr"] = kymo ? kymo->result().dr : io::kNaN;
-  s["mean_cell_radius"] = radius;
   s["mean_angular_velocity"] = omega_n ? omega_sum / double(omega_n) : io::kNaN;
   s["n_wall_cells"] = n_wall;
   if (!q_interior.empty()) {
