@@ -52,19 +52,21 @@ def subcommand(name, help_text):
     return register
 
 
-def read_csv(path):
+def _require(path):
     if not os.path.exists(path):
         print(f"cellfield_plot.py: missing {path}", file=sys.stderr)
         sys.exit(4)
+
+
+def read_csv(path):
+    _require(path)
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
 
 
 def read_summary(d):
     path = os.path.join(d, "summary.json")
-    if not os.path.exists(path):
-        print(f"cellfield_plot.py: missing {path}", file=sys.stderr)
-        sys.exit(4)
+    _require(path)
     with open(path) as f:
         return json.load(f)
 
@@ -74,6 +76,16 @@ def num(s):
         return float(s)
     except (TypeError, ValueError):
         return math.nan
+
+
+def _col(rows, name):
+    return np.array([num(r[name]) for r in rows]) if rows else np.array([])
+
+
+def _finite(rows, name):
+    """The finite values of column `name`."""
+    v = _col(rows, name)
+    return v[np.isfinite(v)]
 
 
 def save(fig, d, name):
@@ -108,8 +120,7 @@ def plot_pq(d, args):
 def plot_kgamma(d, args):
     s = read_summary(d)
     rows = read_csv(os.path.join(d, "cells.csv"))
-    x = np.array([num(r["kgamma_x"]) for r in rows])
-    x = x[np.isfinite(x)]
+    x = _finite(rows, "kgamma_x")
     var = s.get("k_gamma_variable", "ar")
     xlabel = "x = AR / <AR>" if var == "ar" else "x = (AR - 1) / (<AR> - 1)"
     fig, ax = plt.subplots(figsize=(5, 3.6))
@@ -374,10 +385,6 @@ def plot_cells(d, args):
 # Analysis II: defects, flow, confinement (docs/defects-and-flow.md).
 
 
-def _col(rows, name):
-    return np.array([num(r[name]) for r in rows]) if rows else np.array([])
-
-
 @subcommand("director", "director field of one frame with the +-1/2 defects on the cells")
 def plot_director(d, args):
     s = read_summary(d)
@@ -438,8 +445,7 @@ def plot_defect_speeds(d, args):
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for charge, color, key in ((0.5, "tab:red", "mean_speed_plus"),
                                (-0.5, "tab:blue", "mean_speed_minus")):
-        sp = np.array([num(r["speed"]) for r in steps if num(r["charge"]) == charge])
-        sp = sp[np.isfinite(sp)]
+        sp = _finite([r for r in steps if num(r["charge"]) == charge], "speed")
         if sp.size:
             ax.hist(sp, bins=max(5, min(40, sp.size // 3)), density=True, histtype="step",
                     color=color, lw=1.5,
@@ -457,8 +463,7 @@ def plot_defect_motion(d, args):
     fig, axes = plt.subplots(1, 2, figsize=(8.4, 4.8), subplot_kw={"projection": "polar"})
     for ax, charge, color, span in ((axes[0], 0.5, "tab:red", 2 * np.pi),
                                     (axes[1], -0.5, "tab:blue", 2 * np.pi / 3)):
-        a = np.array([num(r["motion_angle"]) for r in steps if num(r["charge"]) == charge])
-        a = a[np.isfinite(a)]
+        a = _finite([r for r in steps if num(r["charge"]) == charge], "motion_angle")
         nb = 24 if charge > 0 else 12
         edges = np.linspace(-span / 2, span / 2, nb + 1)
         if a.size:
