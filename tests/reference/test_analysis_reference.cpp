@@ -44,6 +44,13 @@ test::RefValues summary_of(const std::string& args, const std::string& dir) {
   return v;
 }
 
+// `cellfield ARGS`'s summary.json (written into tmp/CASE) against
+// tests/reference/data/analysis/CASE.json; `what` describes the run.
+void check_summary(const std::string& ref_case, const std::string& args, const synth::TempDir& tmp,
+                   const std::string& what) {
+  test::check_reference("analysis/" + ref_case, summary_of(args, tmp.file(ref_case)), kRelTol, what);
+}
+
 // A disordered periodic monolayer: 64 sites of a jittered 8 x 8 lattice on
 // 128 x 128 points (h = 0.5), Voronoi cells with tanh profiles, three frames
 // moving by a fixed small shift per frame. The jitter comes from mt19937 (the
@@ -58,12 +65,7 @@ std::string write_voronoi_run(const synth::TempDir& tmp) {
   for (int r = 0; r < 8; ++r)
     for (int c = 0; c < 8; ++c)
       base.push_back({(c + 0.5 + 0.5 * (r % 2)) * a + 0.6 * a * u(), (r + 0.5) * a + 0.6 * a * u()});
-  io::TrajectoryLayout layout;
-  layout.grid = {nx, ny, h, true};
-  layout.n_cells = int(base.size());
-  layout.patch_size = 2 * half + 1;
-  layout.model = "random";
-  io::TrajectoryWriter w(path, layout, io::Params{});
+  io::TrajectoryWriter w(path, synth::periodic_layout(nx, ny, h, int(base.size()), half), io::Params{});
   for (int k = 0; k < 3; ++k) {
     std::vector<std::array<double, 2>> sites = base;
     for (std::size_t i = 0; i < sites.size(); ++i) {
@@ -85,30 +87,27 @@ std::string write_voronoi_run(const synth::TempDir& tmp) {
 TEST(ReferenceAnalysis, CellsOfTheEpiToolsSegmentation) {
   synth::TempDir tmp;
   const std::string image = std::string(CELLFIELD_SOURCE_DIR) + "/data/epitools/test_image-projected-segmented.tif";
-  test::check_reference("analysis/cells_epitools", summary_of("analyze cells " + image, tmp.file("cells")), kRelTol,
-                        "cellfield analyze cells data/epitools/test_image-projected-segmented.tif: summary.json");
+  check_summary("cells_epitools", "analyze cells " + image, tmp,
+                "cellfield analyze cells data/epitools/test_image-projected-segmented.tif: summary.json");
 }
 
 TEST(ReferenceAnalysis, CellsOfADisorderedPeriodicMonolayer) {
   synth::TempDir tmp;
-  const std::string run = write_voronoi_run(tmp);
-  test::check_reference("analysis/cells_voronoi", summary_of("analyze cells " + run, tmp.file("cells")), kRelTol,
-                        "cellfield analyze cells of 3 frames of 64 jittered periodic Voronoi cells "
-                        "(tests/reference/test_analysis_reference.cpp): summary.json");
+  check_summary("cells_voronoi", "analyze cells " + write_voronoi_run(tmp), tmp,
+                "cellfield analyze cells of 3 frames of 64 jittered periodic Voronoi cells "
+                "(tests/reference/test_analysis_reference.cpp): summary.json");
 }
 
 TEST(ReferenceAnalysis, DefectsOfAMovingPair) {
   synth::TempDir tmp;
-  const std::string run = synth::write_periodic_run(tmp);
-  test::check_reference("analysis/defects_moving_pair", summary_of("analyze defects " + run, tmp.file("d")), kRelTol,
-                        "cellfield analyze defects of 400 elongated cells around a moving +1/2 and a -1/2 "
-                        "(tests/unit/defects_flow/synthetic_runs.hpp): summary.json");
+  check_summary("defects_moving_pair", "analyze defects " + synth::write_periodic_run(tmp), tmp,
+                "cellfield analyze defects of 400 elongated cells around a moving +1/2 and a -1/2 "
+                "(tests/unit/defects_flow/synthetic_runs.hpp): summary.json");
 }
 
 TEST(ReferenceAnalysis, FlowOfAVortexLattice) {
   synth::TempDir tmp;
-  const std::string run = synth::write_periodic_run(tmp);
-  test::check_reference("analysis/flow_vortex_lattice", summary_of("analyze flow " + run, tmp.file("f")), kRelTol,
-                        "cellfield analyze flow of 400 cells moving as a vortex lattice "
-                        "(tests/unit/defects_flow/synthetic_runs.hpp): summary.json");
+  check_summary("flow_vortex_lattice", "analyze flow " + synth::write_periodic_run(tmp), tmp,
+                "cellfield analyze flow of 400 cells moving as a vortex lattice "
+                "(tests/unit/defects_flow/synthetic_runs.hpp): summary.json");
 }

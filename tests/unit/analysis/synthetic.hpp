@@ -10,6 +10,7 @@
 #include "cellfield/io/frame.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/label_image.hpp"
+#include "cellfield/io/trajectory.hpp"
 
 namespace cellfield::synth {
 
@@ -121,6 +122,18 @@ inline io::Frame periodic_voronoi_frame(int nx, int ny, const std::vector<std::a
     f.cells.push_back(std::move(c));
   }
   return f;
+}
+
+// The trajectory layout of such frames: n_cells patches of 2 patch_half + 1
+// points on a periodic nx x ny grid of spacing h, no activity model of their
+// own ("random").
+inline io::TrajectoryLayout periodic_layout(int nx, int ny, double h, int n_cells, int patch_half) {
+  io::TrajectoryLayout layout;
+  layout.grid = {nx, ny, h, true};
+  layout.n_cells = n_cells;
+  layout.patch_size = 2 * patch_half + 1;
+  layout.model = "random";
+  return layout;
 }
 
 // Frames held in memory, as a FrameSource.

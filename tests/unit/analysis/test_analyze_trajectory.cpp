@@ -16,12 +16,7 @@ TEST(AnalyzeTrajectory, PeriodicLatticeThroughTheTrajectoryFormat) {
   const int nx = 120, ny = 104, half = 12;
   const double h = 0.5, dt = 0.25, shift = 3.0;  // grid points per frame
   {
-    io::TrajectoryLayout layout;
-    layout.grid = {nx, ny, h, true};
-    layout.n_cells = 100;
-    layout.patch_size = 2 * half + 1;
-    layout.model = "random";
-    io::TrajectoryWriter w(path, layout, io::Params{});
+    io::TrajectoryWriter w(path, synth::periodic_layout(nx, ny, h, 100, half), io::Params{});
     for (int k = 0; k < 3; ++k) {
       const auto sites = synth::periodic_hex_sites(10, 10, nx, ny, 5.5 + k * shift, 3.3);
       io::Frame f = synth::periodic_voronoi_frame(nx, ny, sites, h, 1.0, half);

@@ -42,11 +42,7 @@ inline std::string write_periodic_run(const TempDir& tmp) {
   const int nx = 200, ny = 200, half = 9;  // square: the vortex lattice is periodic
   const double h = 1.0;
   const auto sites = periodic_hex_sites(20, 20, nx, ny, 2.0, 1.0);
-  io::TrajectoryLayout layout;
-  layout.grid = {nx, ny, h, true};
-  layout.n_cells = int(sites.size());
-  layout.patch_size = 2 * half + 1;
-  layout.model = "random";
+  const io::TrajectoryLayout layout = periodic_layout(nx, ny, h, int(sites.size()), half);
   io::TrajectoryWriter w(path, layout, io::Params{});
   const double k = 2 * M_PI * 2 / (nx * h);
   for (int f = 0; f < kFrames; ++f) {
