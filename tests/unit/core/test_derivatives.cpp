@@ -14,11 +14,7 @@ namespace {
 // values in (-0.95, 0.95) on top of their discs.
 solver::Simulation random_state(const std::vector<std::string>& set) {
   auto p = test::small_params(set);
-  auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
-  std::mt19937_64 gen(42);
-  std::uniform_real_distribution<double> u(-0.95, 0.95);
-  for (auto& c : cells)
-    for (int k = 0; k < c.patch.phi.size(); ++k) c.patch.phi[k] = 0.5 * c.patch.phi[k] + 0.45 * u(gen);
+  auto cells = test::random_discs(p);
   // Area targets away from the cells' areas, so that the area term is not at its minimum.
   for (std::size_t i = 0; i < cells.size(); ++i) cells[i].area0 = 20.0 + 3.0 * double(i);
   return solver::Simulation(p, std::move(cells));
@@ -31,28 +27,7 @@ solver::Simulation random_state(const std::string& interaction, double Ar = 0.0)
 
 void check_term(const std::string& interaction, const std::string& term, double Ar = 0.0) {
   auto sim = random_state(interaction, Ar);
-  const double h2 = sim.config().grid.h * sim.config().grid.h;
-  const int L = sim.config().patch;
-  const double delta = 1e-5;
-  double worst = 0.0;
-  std::mt19937 pick(7);
-  for (int k = 0; k < sim.n_cells(); ++k) {
-    const solver::Field mu = sim.chemical_potential(k, term);
-    for (int trial = 0; trial < 12; ++trial) {
-      // Sample sites in the cell's interior region where all terms are active.
-      const int a = L / 2 - 12 + int(pick() % 24), b = L / 2 - 12 + int(pick() % 24);
-      const int idx = b * L + a;
-      const double orig = sim.cells()[k].patch.phi[idx];
-      sim.cells_mut()[k].patch.phi[idx] = orig + delta;
-      const double ep = sim.energies().at(term);
-      sim.cells_mut()[k].patch.phi[idx] = orig - delta;
-      const double em = sim.energies().at(term);
-      sim.cells_mut()[k].patch.phi[idx] = orig;
-      const double fd = (ep - em) / (2 * delta) / h2;
-      const double rel = std::abs(fd - mu[idx]) / std::max(std::abs(mu[idx]), 1e-3);
-      worst = std::max(worst, rel);
-    }
-  }
+  const double worst = test::worst_phi_difference(sim, term, 1e-5, [](const solver::Field&) { return 1e-3; });
   EXPECT_LT(worst, 1e-6) << term << " (" << interaction << ")";
 }
 
@@ -75,8 +50,7 @@ void check_jacobian(const std::string& term) {
   for (int k = 0; k < sim.n_cells(); ++k) {
     const solver::Field jac = sim.local_jacobian(k, term);
     for (int trial = 0; trial < 12; ++trial) {
-      const int a = L / 2 - 12 + int(pick() % 24), b = L / 2 - 12 + int(pick() % 24);
-      const int idx = b * L + a;
+      const int idx = test::interior_site(pick, L);
       const double orig = sim.cells()[k].patch.phi[idx];
       sim.cells_mut()[k].patch.phi[idx] = orig + delta;
       const double mp = sim.chemical_potential(k, term)[idx];

@@ -18,24 +18,7 @@ solver::Simulation random_state(const std::string& model, std::vector<std::strin
                                   "nematic.gamma=0.4"};
   set.insert(set.end(), extra.begin(), extra.end());
   auto p = test::small_params(set);
-  auto cells = test::discs(p, {{5.0, 5.0, 3.0}, {8.0, 6.0, 3.0}, {11.5, 6.0, 2.5}});
-  std::mt19937_64 gen(42);
-  std::uniform_real_distribution<double> u(-0.95, 0.95);
-  for (auto& c : cells) {
-    for (int k = 0; k < c.patch.phi.size(); ++k) c.patch.phi[k] = 0.5 * c.patch.phi[k] + 0.45 * u(gen);
-    if (model == "polar" || model == "nematic") {
-      c.fields.assign(2, solver::Field(c.patch.phi.size()));
-      for (auto& f : c.fields)
-        for (int k = 0; k < f.size(); ++k) f[k] = 0.8 * u(gen);
-    }
-  }
-  return solver::Simulation(p, std::move(cells));
-}
-
-// Sites in the cell's interior region, where every term is active.
-int pick_site(std::mt19937& pick, int L) {
-  const int a = L / 2 - 12 + int(pick() % 24), b = L / 2 - 12 + int(pick() % 24);
-  return b * L + a;
+  return solver::Simulation(p, test::random_discs(p, model == "polar" || model == "nematic" ? 2 : 0));
 }
 
 // Relative error with a floor of 1e-3 of the largest value on the patch: the
@@ -47,24 +30,8 @@ double rel_err(double fd, double an, double scale) { return std::abs(fd - an) / 
 // their central differences are exact for any step: a large one keeps the
 // round-off small.
 double worst_phi(solver::Simulation& sim, const std::string& term, double delta) {
-  const double h2 = sim.config().grid.h * sim.config().grid.h;
-  const int L = sim.config().patch;
-  std::mt19937 pick(7);
-  double worst = 0;
-  for (int k = 0; k < sim.n_cells(); ++k) {
-    const solver::Field mu = sim.chemical_potential(k, term);
-    for (int trial = 0; trial < 12; ++trial) {
-      const int idx = pick_site(pick, L);
-      const double orig = sim.cells()[k].patch.phi[idx];
-      sim.cells_mut()[k].patch.phi[idx] = orig + delta;
-      const double ep = sim.energies().at(term);
-      sim.cells_mut()[k].patch.phi[idx] = orig - delta;
-      const double em = sim.energies().at(term);
-      sim.cells_mut()[k].patch.phi[idx] = orig;
-      worst = std::max(worst, rel_err((ep - em) / (2 * delta) / h2, mu[idx], mu.abs().maxCoeff()));
-    }
-  }
-  return worst;
+  return test::worst_phi_difference(sim, term, delta,
+                                    [](const solver::Field& mu) { return 1e-3 * mu.abs().maxCoeff(); });
 }
 
 // dF/d(field q) of the model's energy against the FD.
@@ -81,7 +48,7 @@ double worst_field(solver::Simulation& sim) {
     const auto var = model.variation(solver::CellView{sim.cells()[k], work, sim.config().grid});
     for (int q = 0; q < 2; ++q)
       for (int trial = 0; trial < 12; ++trial) {
-        const int idx = pick_site(pick, L);
+        const int idx = test::interior_site(pick, L);
         const double orig = sim.cells()[k].fields[q][idx];
         sim.cells_mut()[k].fields[q][idx] = orig + delta;
         const double ep = sim.energies().at(term);
