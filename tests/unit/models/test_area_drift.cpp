@@ -49,6 +49,19 @@ Drift measure(const std::string& model, double v0, double tau, double t = 1.0,
   return d;
 }
 
+// The advective form's drift: more than 1e-3, and the measured amount of
+// tests/reference/data/area_drift/MODEL_advective.json.
+void expect_advective_drift(const std::string& model, double v0, double tau, double t) {
+  const Drift d = measure(model, v0, tau, t, "advective");
+  EXPECT_GT(d.mass, 1e-3);
+  test::check_reference(fmt::format("area_drift/{}_advective", model), {{"mass_drift", d.mass}, {"area_drift", d.area}},
+                        1e-6,
+                        fmt::format("largest relative change of int (1 + phi)/2 and of the area phi > 0 over the "
+                                    "cells: {}, v0 = {}, tau = {}, t = {}, numerics.advection = advective "
+                                    "(test_area_drift.cpp)",
+                                    model, v0, tau, t));
+}
+
 }  // namespace
 
 TEST(AreaDrift, Random) { EXPECT_LT(measure("random", 2.4, 0.001).mass, 1e-10); }
@@ -60,17 +73,5 @@ TEST(AreaDrift, Nematic) { EXPECT_LT(measure("nematic", 24.0, 0.0005, 0.5).mass,
 // The equation as written (numerics.advection = "advective") drifts: more than
 // 1e-3 (the claim of docs/models.md), and by the measured amount, compared with
 // tests/reference/data/area_drift/*.json (docs/testing.md).
-TEST(AreaDrift, PolarAsWrittenDrifts) {
-  const Drift d = measure("polar", 2.4, 0.001, 1.0, "advective");
-  EXPECT_GT(d.mass, 1e-3);
-  test::check_reference("area_drift/polar_advective", {{"mass_drift", d.mass}, {"area_drift", d.area}}, 1e-6,
-                        "largest relative change of int (1 + phi)/2 and of the area phi > 0 over the cells: polar, "
-                        "v0 = 2.4, tau = 0.001, t = 1, numerics.advection = advective (test_area_drift.cpp)");
-}
-TEST(AreaDrift, NematicAsWrittenDrifts) {
-  const Drift d = measure("nematic", 24.0, 0.0005, 0.5, "advective");
-  EXPECT_GT(d.mass, 1e-3);
-  test::check_reference("area_drift/nematic_advective", {{"mass_drift", d.mass}, {"area_drift", d.area}}, 1e-6,
-                        "largest relative change of int (1 + phi)/2 and of the area phi > 0 over the cells: nematic, "
-                        "v0 = 24, tau = 0.0005, t = 0.5, numerics.advection = advective (test_area_drift.cpp)");
-}
+TEST(AreaDrift, PolarAsWrittenDrifts) { expect_advective_drift("polar", 2.4, 0.001, 1.0); }
+TEST(AreaDrift, NematicAsWrittenDrifts) { expect_advective_drift("nematic", 24.0, 0.0005, 0.5); }
