@@ -22,6 +22,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/grey_source.hpp"
+#include "cellfield/io/integer_types.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -182,19 +183,11 @@ class ArrayFrames {
     return s;
   }
 
-  // An integer of `isz` bytes (1, 2, 4, else 8) of the types I8..I64.
-  template <class I8, class I16, class I32, class I64>
+  // An integer of `isz` bytes (1, 2, 4, else 8).
+  template <bool Signed>
   static double integer(const char* p, py::ssize_t isz) {
-    switch (isz) {
-      case 1:
-        return *reinterpret_cast<const I8*>(p);
-      case 2:
-        return *reinterpret_cast<const I16*>(p);
-      case 4:
-        return *reinterpret_cast<const I32*>(p);
-      default:
-        return double(*reinterpret_cast<const I64*>(p));
-    }
+    return io::with_integer_type<Signed>(std::size_t(isz),
+                                         [p](auto t) { return double(*reinterpret_cast<const decltype(t)*>(p)); });
   }
 
   static double value(const char* p, char kind, py::ssize_t isz) {
@@ -202,9 +195,9 @@ class ArrayFrames {
       case 'b':
         return *reinterpret_cast<const bool*>(p) ? 1.0 : 0.0;
       case 'u':
-        return integer<std::uint8_t, std::uint16_t, std::uint32_t, std::uint64_t>(p, isz);
+        return integer<false>(p, isz);
       case 'i':
-        return integer<std::int8_t, std::int16_t, std::int32_t, std::int64_t>(p, isz);
+        return integer<true>(p, isz);
       default:
         if (isz == 4) return *reinterpret_cast<const float*>(p);
         return *reinterpret_cast<const double*>(p);

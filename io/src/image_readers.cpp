@@ -22,6 +22,7 @@
 #include <type_traits>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/integer_types.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "hdf5_util.hpp"
 #include "npy.hpp"
@@ -161,23 +162,9 @@ void decode_row(const unsigned char* buf, const TiffPage& p, P* out, const std::
     else
       run(double{});
   } else if (p.format == SAMPLEFORMAT_UINT) {
-    if (p.bits == 8)
-      run(std::uint8_t{});
-    else if (p.bits == 16)
-      run(std::uint16_t{});
-    else if (p.bits == 32)
-      run(std::uint32_t{});
-    else
-      run(std::uint64_t{});
+    with_integer_type<false>(p.bits / 8, run);
   } else {
-    if (p.bits == 8)
-      run(std::int8_t{});
-    else if (p.bits == 16)
-      run(std::int16_t{});
-    else if (p.bits == 32)
-      run(std::int32_t{});
-    else
-      run(std::int64_t{});
+    with_integer_type<true>(p.bits / 8, run);
   }
 }
 

@@ -13,6 +13,7 @@
 #include <regex>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/integer_types.hpp"
 
 namespace cellfield::io::npy {
 
@@ -130,21 +131,10 @@ double load(const unsigned char* b) {
   return double(t);
 }
 
-// An integer of `isz` bytes (1, 2, 4 or 8; 0 otherwise) of the types I8..I64.
-template <class I8, class I16, class I32, class I64>
+// An integer of `isz` bytes (1, 2, 4 or 8: read_header accepts no other).
+template <bool Signed>
 double integer(const unsigned char* b, std::size_t isz) {
-  switch (isz) {
-    case 1:
-      return load<I8>(b);
-    case 2:
-      return load<I16>(b);
-    case 4:
-      return load<I32>(b);
-    case 8:
-      return load<I64>(b);
-    default:
-      return 0;
-  }
+  return with_integer_type<Signed>(isz, [b](auto t) { return load<decltype(t)>(b); });
 }
 
 // Decodes frame k into `dst` (nx * ny values); `store(value, where)` converts.
@@ -188,10 +178,10 @@ void decode_frame(const std::string& path, const Header& h, int k, std::vector<P
     switch (h.kind) {
       case 'b':
       case 'u':
-        v = integer<std::uint8_t, std::uint16_t, std::uint32_t, std::uint64_t>(b, isz);
+        v = integer<false>(b, isz);
         break;
       case 'i':
-        v = integer<std::int8_t, std::int16_t, std::int32_t, std::int64_t>(b, isz);
+        v = integer<true>(b, isz);
         break;
       case 'f':
         if (isz == 4) v = load<float>(b);
