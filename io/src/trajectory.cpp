@@ -691,6 +691,28 @@ Handle open_dset(hid_t loc, const std::string& name, const std::string& path, co
   }
   return d;
 }
+// The scalar series of /frames/GROUP (energy terms, solver statistics), if the
+// group is there: every dataset in it is one, named by its name.
+void open_series(hid_t frames, const char* group, const std::string& path, std::vector<std::string>& names,
+                 std::vector<Handle>& dsets) {
+  if (!h5::has_link(frames, group)) return;
+  Handle g(H5Gopen2(frames, group, H5P_DEFAULT));
+  std::vector<std::string> found;
+  H5Literate(g, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &found);
+  for (const auto& name : found) {
+    names.push_back(name);
+    dsets.push_back(open_dset(g, name, path, {}));
+  }
+}
+// Item k of each series into out[name]; NaN where a series is shorter.
+void read_series(const std::vector<std::string>& names, const std::vector<Handle>& dsets, int k,
+                 const std::string& what, std::map<std::string, double>& out) {
+  for (std::size_t e = 0; e < names.size(); ++e) {
+    double v = kNaN;
+    if (h5::dims(dsets[e])[0] > hsize_t(k)) h5::read_item(dsets[e], k, H5T_NATIVE_DOUBLE, &v, what);
+    out[names[e]] = v;
+  }
+}
 // Largest frame the reader accepts: n_cells * patch_size^2 values of phi. A
 // damaged header could otherwise ask for terabytes (2^28 floats = 1 GiB, i.e.
 // 10000 cells of 160^2 points).
@@ -808,24 +830,8 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   m.polarity = open_dset(frames, "polarity", path, {n, 2});
   m.orientation = open_dset(frames, "orientation", path, {n});
   // Every energy dataset present is an energy term.
-  if (h5::has_link(frames, "energy")) {
-    Handle eg(H5Gopen2(frames, "energy", H5P_DEFAULT));
-    std::vector<std::string> names;
-    H5Literate(eg, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
-    for (const auto& name : names) {
-      lay.energy_terms.push_back(name);
-      m.energy.push_back(open_dset(eg, name, path, {}));
-    }
-  }
-  if (h5::has_link(frames, "solver")) {
-    Handle sg(H5Gopen2(frames, "solver", H5P_DEFAULT));
-    std::vector<std::string> names;
-    H5Literate(sg, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_names, &names);
-    for (const auto& name : names) {
-      lay.solver_stats.push_back(name);
-      m.solver.push_back(open_dset(sg, name, path, {}));
-    }
-  }
+  open_series(frames, "energy", path, lay.energy_terms, m.energy);
+  open_series(frames, "solver", path, lay.solver_stats, m.solver);
   if (lay.level_sets == LevelSetStorage::full)
     for (const auto& f : lay.cell_fields) m.fields.push_back(open_dset(frames, "fields/" + f, path, {n, L, L}));
   for (const auto& f : lay.cell_scalars) m.scalars.push_back(open_dset(frames, "scalars/" + f, path, {n}));
@@ -899,16 +905,8 @@ Frame TrajectoryReader::read(int k) const {
   } else {
     check_finite(phi, "phi");
   }
-  for (std::size_t e = 0; e < lay.energy_terms.size(); ++e) {
-    double v = kNaN;
-    if (h5::dims(m.energy[e])[0] > hsize_t(k)) h5::read_item(m.energy[e], k, H5T_NATIVE_DOUBLE, &v, what);
-    f.energy[lay.energy_terms[e]] = v;
-  }
-  for (std::size_t e = 0; e < lay.solver_stats.size(); ++e) {
-    double v = kNaN;
-    if (h5::dims(m.solver[e])[0] > hsize_t(k)) h5::read_item(m.solver[e], k, H5T_NATIVE_DOUBLE, &v, what);
-    f.solver[lay.solver_stats[e]] = v;
-  }
+  read_series(lay.energy_terms, m.energy, k, what, f.energy);
+  read_series(lay.solver_stats, m.solver, k, what, f.solver);
   for (std::size_t q = 0; !compact && q < lay.cell_fields.size(); ++q) {
     h5::read_item(m.fields[q], k, H5T_NATIVE_FLOAT, phi.data(), what);
     check_finite(phi, "field " + lay.cell_fields[q]);
