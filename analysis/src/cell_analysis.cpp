@@ -12,14 +12,13 @@
 #include "cellfield/analysis/bond_order.hpp"
 #include "cellfield/analysis/tracks.hpp"
 #include "cellfield/io/error.hpp"
+#include "choice.hpp"
 
 namespace cellfield::analysis {
 
 RimCells parse_rim_cells(const std::string& name) {
-  if (name == "auto") return RimCells::automatic;
-  if (name == "on") return RimCells::on;
-  if (name == "off") return RimCells::off;
-  throw Error("unknown rim-cell mode '" + name + "' (expected auto, on or off)");
+  return detail::parse_choice<RimCells>(name, "rim-cell mode",
+                                        {{"auto", RimCells::automatic}, {"on", RimCells::on}, {"off", RimCells::off}});
 }
 
 double border_margin(const io::Grid& grid, const TopologyOptions& resolved) { return grid.h + resolved.max_gap; }

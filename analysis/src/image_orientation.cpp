@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "cellfield/io/error.hpp"
+#include "choice.hpp"
 
 namespace cellfield::analysis {
 
@@ -54,10 +55,10 @@ void check_length(double v, const char* option, const io::Grid& g) {
 }  // namespace
 
 OrientationMethod parse_orientation(const std::string& name) {
-  if (name == "cell-shape") return OrientationMethod::cell_shape;
-  if (name == "structure-tensor") return OrientationMethod::structure_tensor;
-  if (name == "angle-map") return OrientationMethod::angle_map;
-  throw Error("unknown orientation '" + name + "' (expected cell-shape, structure-tensor or angle-map)");
+  return detail::parse_choice<OrientationMethod>(name, "orientation",
+                                                 {{"cell-shape", OrientationMethod::cell_shape},
+                                                  {"structure-tensor", OrientationMethod::structure_tensor},
+                                                  {"angle-map", OrientationMethod::angle_map}});
 }
 
 std::string orientation_name(OrientationMethod m) {
@@ -72,15 +73,13 @@ std::string orientation_name(OrientationMethod m) {
 }
 
 AngleUnit parse_angle_unit(const std::string& name) {
-  if (name == "rad") return AngleUnit::radians;
-  if (name == "deg") return AngleUnit::degrees;
-  throw Error("unknown angle unit '" + name + "' (expected rad or deg)");
+  return detail::parse_choice<AngleUnit>(name, "angle unit",
+                                         {{"rad", AngleUnit::radians}, {"deg", AngleUnit::degrees}});
 }
 
 AngleDirection parse_angle_direction(const std::string& name) {
-  if (name == "ccw") return AngleDirection::counterclockwise;
-  if (name == "cw") return AngleDirection::clockwise;
-  throw Error("unknown angle direction '" + name + "' (expected ccw or cw)");
+  return detail::parse_choice<AngleDirection>(
+      name, "angle direction", {{"ccw", AngleDirection::counterclockwise}, {"cw", AngleDirection::clockwise}});
 }
 
 ImageOrientationOptions resolve(const ImageOrientationOptions& o, double h, int nx, int ny) {

@@ -6,15 +6,15 @@
 #include <fmt/format.h>
 
 #include "cellfield/io/error.hpp"
+#include "choice.hpp"
 #include "fft_util.hpp"
 
 namespace cellfield::analysis {
 
 CellTensor parse_cell_tensor(const std::string& name) {
-  if (name == "shape") return CellTensor::shape;
-  if (name == "moment") return CellTensor::moment;
-  if (name == "auto") return CellTensor::automatic;
-  throw Error("unknown cell tensor '" + name + "' (expected shape, moment or auto)");
+  return detail::parse_choice<CellTensor>(
+      name, "cell tensor",
+      {{"shape", CellTensor::shape}, {"moment", CellTensor::moment}, {"auto", CellTensor::automatic}});
 }
 
 double NematicField::director(int ix, int iy) const {

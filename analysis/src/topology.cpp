@@ -14,6 +14,7 @@
 
 #include "cellfield/analysis/interaction.hpp"
 #include "cellfield/io/error.hpp"
+#include "choice.hpp"
 
 namespace cellfield::analysis {
 
@@ -42,10 +43,10 @@ struct DisjointSets {
 }  // namespace
 
 NeighbourRelation parse_neighbour_relation(const std::string& name) {
-  if (name == "auto") return NeighbourRelation::automatic;
-  if (name == "interaction") return NeighbourRelation::interaction;
-  if (name == "membrane") return NeighbourRelation::membrane;
-  throw Error("unknown neighbour relation '" + name + "' (expected auto, interaction or membrane)");
+  return detail::parse_choice<NeighbourRelation>(name, "neighbour relation",
+                                                 {{"auto", NeighbourRelation::automatic},
+                                                  {"interaction", NeighbourRelation::interaction},
+                                                  {"membrane", NeighbourRelation::membrane}});
 }
 
 const char* to_string(NeighbourRelation r) {
