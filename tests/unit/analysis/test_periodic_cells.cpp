@@ -1,7 +1,6 @@
 // A simulation-like frame in a periodic (rectangular) box: smooth tanh phase
 // fields, cells straddling the boundary, neighbours across it.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +8,7 @@
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "synthetic.hpp"
+#include "with_threads.hpp"
 
 using namespace cellfield;
 
@@ -91,12 +91,8 @@ TEST(PeriodicFrame, AreasSumToTheBoxWithoutGaps) {
 TEST(PeriodicFrame, ResultsDoNotDependOnTheThreadCount) {
   const auto sites = synth::periodic_hex_sites(kCols, kRows, kNx, kNy, 5.5, 3.3);
   const io::Frame f = synth::periodic_voronoi_frame(kNx, kNy, sites, 1.0, 1.0, 12, 0.7);
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const auto one = analysis::analyze_frame(f, {});
-  omp_set_num_threads(2);
-  const auto two = analysis::analyze_frame(f, {});
-  omp_set_num_threads(saved);
+  auto go = [&] { return analysis::analyze_frame(f, {}); };
+  const auto one = test::with_threads(1, go), two = test::with_threads(2, go);
   ASSERT_EQ(one.shapes.size(), two.shapes.size());
   for (std::size_t i = 0; i < one.shapes.size(); ++i) {
     EXPECT_EQ(one.shapes[i].geometry.area, two.shapes[i].geometry.area);
@@ -112,12 +108,8 @@ TEST(PeriodicFrame, ResultsDoNotDependOnTheThreadCount) {
 TEST(PeriodicFrame, WholeAnalysisOfAMovieDoesNotDependOnTheThreadCount) {
   // Several frames: analyze_cells then analyses a batch of frames in parallel.
   const synth::VectorSource src(synth::translated_lattice_movie(5, 60, 52, 5, 4, 1.0, 1.0, 12, 1.7, 0.5), true);
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const auto one = analysis::analyze_cells(src, {});
-  omp_set_num_threads(2);
-  const auto two = analysis::analyze_cells(src, {});
-  omp_set_num_threads(saved);
+  auto go = [&] { return analysis::analyze_cells(src, {}); };
+  const auto one = test::with_threads(1, go), two = test::with_threads(2, go);
   EXPECT_EQ(io::to_csv(one.cells), io::to_csv(two.cells));
   EXPECT_EQ(io::to_csv(one.vertices), io::to_csv(two.vertices));
   EXPECT_EQ(io::to_csv(one.msd), io::to_csv(two.msd));

@@ -3,13 +3,13 @@
 // and summaries with 1 and 2 OpenMP threads. (The cell analysis has the same
 // test in test_periodic_cells.cpp, the solver in test_determinism.cpp.)
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <cmath>
 
 #include "cellfield/analysis/defect_flow.hpp"
 #include "nematic_synth.hpp"
 #include "synthetic.hpp"
+#include "with_threads.hpp"
 
 using namespace cellfield;
 
@@ -51,21 +51,12 @@ synth::VectorSource nematic_movie() {
   return synth::VectorSource(std::move(frames), true);
 }
 
-template <class F>
-auto with_threads(int n, F fn) {
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(n);
-  auto r = fn();
-  omp_set_num_threads(saved);
-  return r;
-}
-
 }  // namespace
 
 TEST(ThreadDeterminism, DefectAnalysis) {
   const auto src = nematic_movie();
   auto go = [&] { return analysis::analyze_defects(src, {}); };
-  const auto one = with_threads(1, go), two = with_threads(2, go);
+  const auto one = test::with_threads(1, go), two = test::with_threads(2, go);
   EXPECT_GT(one.defects.n_rows(), 0u);
   EXPECT_EQ(io::to_csv(one.defects), io::to_csv(two.defects));
   EXPECT_EQ(io::to_csv(one.tracks), io::to_csv(two.tracks));
@@ -78,7 +69,7 @@ TEST(ThreadDeterminism, DefectAnalysis) {
 TEST(ThreadDeterminism, FlowAnalysis) {
   const auto src = nematic_movie();
   auto go = [&] { return analysis::analyze_flow(src, {}); };
-  const auto one = with_threads(1, go), two = with_threads(2, go);
+  const auto one = test::with_threads(1, go), two = test::with_threads(2, go);
   EXPECT_EQ(io::to_csv(one.correlation), io::to_csv(two.correlation));
   EXPECT_EQ(io::to_csv(one.frames), io::to_csv(two.frames));
   EXPECT_EQ(one.summary.dump(), two.summary.dump());
