@@ -71,6 +71,13 @@ def assert_table_equal(csv_path, table, min_rows=1):
         assert not bad, f"{csv_path}:{col}: row {bad[0]}: CLI {texts[bad[0]]}, module {values[bad[0]]}"
 
 
+def assert_tables_equal(folder, res, min_rows):
+    """Each table NAME of the module's result against folder/NAME.csv, in the
+    order of min_rows ({NAME: fewest rows the comparison needs})."""
+    for name, rows in min_rows.items():
+        assert_table_equal(folder / f"{name}.csv", res[name], min_rows=rows)
+
+
 def assert_summary_equal(path, summary, array_input=True):
     """summary.json against the module's summary, key by key. From an array
     the "input" key describes the array, not the file: it is not compared."""
@@ -121,9 +128,7 @@ def test_cells_of_an_image_match_the_cli(image, tmp_path):
     run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q",
             "--pixel-size", "0.5um", "--frame-interval", "10min")
     res = cellfield.analyze_cells(labels, pixel_size="0.5um", frame_interval="10min", tables="dict")
-    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=30)
-    assert_table_equal(tmp_path / "vertices.csv", res["vertices"], min_rows=30)
-    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=100)
+    assert_tables_equal(tmp_path, res, {"cells": 30, "vertices": 30, "contours": 100})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["units"] == {"length": "um", "time": "min"}
     # Integer columns come back as integers, numbers as float64.
@@ -144,11 +149,7 @@ def test_cells_of_a_stack_match_the_cli_with_options(stack, tmp_path):
             "--frame", "1", "--snapshots", "0,2")
     res = cellfield.analyze_cells(labels, max_gap=3, min_contact=2, include_border=True,
                                   kgamma_variable="atia", frame=1, snapshots=[0, 2], tables="dict")
-    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=120)
-    assert_table_equal(tmp_path / "vertices.csv", res["vertices"], min_rows=100)
-    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=30)
-    assert_table_equal(tmp_path / "msd.csv", res["msd"], min_rows=3)
-    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=300)
+    assert_tables_equal(tmp_path, res, {"cells": 120, "vertices": 100, "tracks": 30, "msd": 3, "contours": 300})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["n_frames"] == 4
     # A path goes through the command line's own input code.
@@ -163,8 +164,7 @@ def test_every_matches_the_cli(stack, tmp_path):
     labels, path = stack
     run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q", "--every", "2")
     res = cellfield.analyze_cells(labels, every=2, tables="dict")
-    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=60)
-    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=30)
+    assert_tables_equal(tmp_path, res, {"cells": 60, "tracks": 30})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
 
 
@@ -173,12 +173,8 @@ def test_defects_match_the_cli(stack, tmp_path):
     run_cli("analyze", "defects", path, "--out", tmp_path, "--no-figures", "-q",
             "--coarse-length", "8", "--memory", "1")
     res = cellfield.analyze_defects(labels, coarse_length=8, memory=1, tables="dict")
-    assert_table_equal(tmp_path / "defects.csv", res["defects"], min_rows=1)
-    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=1)
-    assert_table_equal(tmp_path / "director.csv", res["director"], min_rows=20)
-    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=100)
-    assert_table_equal(tmp_path / "defect_steps.csv", res["defect_steps"], min_rows=0)
-    assert_table_equal(tmp_path / "defect_events.csv", res["defect_events"], min_rows=0)
+    assert_tables_equal(tmp_path, res, {"defects": 1, "tracks": 1, "director": 20, "contours": 100,
+                                        "defect_steps": 0, "defect_events": 0})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["n_frames"] == 4
 
@@ -286,9 +282,7 @@ def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
     run_cli("analyze", "flow", trajectory, "--out", tmp_path / "f", "-q", "--no-figures",
             "--strain-box", "6", "--strain-points", "8")
     res = cellfield.analyze_flow(trajectory, strain_box=6, strain_points=8, tables="dict")
-    assert_table_equal(tmp_path / "f" / "flow_frames.csv", res["flow_frames"], min_rows=2)
-    assert_table_equal(tmp_path / "f" / "vorticity_correlation.csv", res["vorticity_correlation"], min_rows=2)
-    assert_table_equal(tmp_path / "f" / "strain_map.csv", res["strain_map"], min_rows=64)
+    assert_tables_equal(tmp_path / "f", res, {"flow_frames": 2, "vorticity_correlation": 2, "strain_map": 64})
     assert_summary_equal(tmp_path / "f" / "summary.json", res["summary"], array_input=False)
     assert res["strain"]["E_xy"].shape == (8, 8)
     np.testing.assert_array_equal(res["strain"]["E_xy"].ravel(), res["strain_map"]["E_xy"])
@@ -297,8 +291,7 @@ def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
     run_cli("analyze", "confinement", path, "--out", tmp_path / "c", "-q", "--no-figures",
             "--center", "40,30")
     res = cellfield.analyze_confinement(labels, center=(40, 30), tables="dict")
-    assert_table_equal(tmp_path / "c" / "kymograph.csv", res["kymograph"], min_rows=3)
-    assert_table_equal(tmp_path / "c" / "angular_velocity.csv", res["angular_velocity"], min_rows=3)
+    assert_tables_equal(tmp_path / "c", res, {"kymograph": 3, "angular_velocity": 3})
     assert_summary_equal(tmp_path / "c" / "summary.json", res["summary"])
 
 
@@ -375,11 +368,8 @@ def streaks(nx=130, ny=96, seed=4, half_length=6.0):
 
 
 def assert_defects_match(tmp_path, res, array_input, min_defects=1):
-    assert_table_equal(tmp_path / "defects.csv", res["defects"], min_rows=min_defects)
-    for name, csv_name, rows in (("tracks", "tracks", 0), ("director", "director", 20),
-                                 ("defect_steps", "defect_steps", 0),
-                                 ("defect_events", "defect_events", 0), ("contours", "contours", 0)):
-        assert_table_equal(tmp_path / f"{csv_name}.csv", res[name], min_rows=rows)
+    assert_tables_equal(tmp_path, res, {"defects": min_defects, "tracks": 0, "director": 20, "defect_steps": 0,
+                                        "defect_events": 0, "contours": 0})
     with open(tmp_path / "summary.json") as f:
         ref = json.load(f)
     assert ref.keys() == res["summary"].keys()
@@ -471,10 +461,7 @@ def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
     t = cellfield.track_defects(det, max_displacement=s["max_displacement"], memory=1,
                                 pair_distance=s["pair_distance"], frame_interval=0.5,
                                 n_frames=s["n_frames"], tables="dict")
-    assert_table_equal(tmp_path / "defects.csv", t["defects"], min_rows=2)
-    assert_table_equal(tmp_path / "tracks.csv", t["tracks"], min_rows=1)
-    assert_table_equal(tmp_path / "defect_steps.csv", t["defect_steps"], min_rows=1)
-    assert_table_equal(tmp_path / "defect_events.csv", t["defect_events"], min_rows=0)
+    assert_tables_equal(tmp_path, t, {"defects": 2, "tracks": 1, "defect_steps": 1, "defect_events": 0})
     for k in ("n_tracks", "n_creations", "n_annihilations", "mean_speed_plus", "n_steps_plus"):
         assert same_json(s[k], t["summary"][k]), k
     # Rows in any order give the same tracks; a bad column is refused.
