@@ -12,7 +12,6 @@
 #include <tiffio.h>
 #include <unistd.h>
 
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -34,6 +33,7 @@
 #include "cellfield/io/label_image.hpp"
 #include "cellfield/io/params.hpp"
 #include "cellfield/io/trajectory.hpp"
+#include "e2e/run_cli.hpp"
 #include "temp_dir.hpp"
 
 using namespace cellfield;
@@ -42,22 +42,10 @@ using synth::TempDir;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
+using Result = test::CliResult;
 
-// A shell command's exit code and combined output.
-Result run_shell(const std::string& cmd) {
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-
-Result run(const std::string& args) { return run_shell(std::string(CELLFIELD_EXE) + " " + args + " 2>&1"); }
+// `cellfield ARGS`: exit code and combined output.
+Result run(const std::string& args) { return test::run_cli(args); }
 
 // Runs and checks the exit code and that every fragment is in the output.
 void expect_failure(const std::string& args, int code, std::initializer_list<std::string> fragments) {
@@ -586,8 +574,8 @@ class SmallTmpfs {
 // small file system is not allowed.
 Result run_with_file_limit(const std::string& args, int kib) {
   // dash's ulimit -f counts 512-byte blocks.
-  return run_shell("sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(2 * kib) + "; exec " +
-                   std::string(CELLFIELD_EXE) + " " + args + "\" 2>&1");
+  return test::run_command("sh -c \"trap '' XFSZ; ulimit -f " + std::to_string(2 * kib) + "; exec " +
+                           std::string(CELLFIELD_EXE) + " " + args + "\"");
 }
 
 }  // namespace

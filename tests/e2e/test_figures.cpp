@@ -3,10 +3,7 @@
 // the size its script asks for, and not blank. PNGs are read by matplotlib in
 // Debian's python3 (the interpreter the apps use); without one the test skips.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "e2e/run_cli.hpp"
 #include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
@@ -22,19 +20,10 @@ using cellfield::synth::TempDir;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
-Result sh(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-Result run(const std::string& args) { return sh(std::string(CELLFIELD_EXE) + " " + args); }
+using Result = cellfield::test::CliResult;
+// A shell command line (stdout and stderr together), `cellfield ARGS`.
+Result sh(const std::string& cmd) { return cellfield::test::run_command(cmd); }
+Result run(const std::string& args) { return cellfield::test::run_cli(args); }
 
 // The first python3 that imports matplotlib and numpy (as the apps choose), or "".
 std::string find_python() {
