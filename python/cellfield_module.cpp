@@ -382,13 +382,21 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
   return out;
 }
 
+// The defect tracker's tables (of an analysis or of given detections) under
+// the names of their CSV files.
+template <class Tables>
+py::dict tracking_dict(const Tables& r) {
+  py::dict out;
+  out["defects"] = table_dict(r.defects);
+  out["tracks"] = table_dict(r.tracks);
+  out["defect_steps"] = table_dict(r.steps);
+  out["defect_events"] = table_dict(r.events);
+  return out;
+}
+
 py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json& units) {
   res.summary["units"] = units;
-  py::dict out;
-  out["defects"] = table_dict(res.defects);
-  out["tracks"] = table_dict(res.tracks);
-  out["defect_steps"] = table_dict(res.steps);
-  out["defect_events"] = table_dict(res.events);
+  py::dict out = tracking_dict(res);
   out["director"] = table_dict(res.director);
   out["contours"] = table_dict(res.contours);
   out["summary"] = json_to_py(res.summary);
@@ -739,11 +747,7 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
   tt.summary["max_displacement"] = max_displacement;
   tt.summary["memory"] = memory;
   tt.summary["pair_distance"] = pair;
-  py::dict out;
-  out["defects"] = table_dict(tt.defects);
-  out["tracks"] = table_dict(tt.tracks);
-  out["defect_steps"] = table_dict(tt.steps);
-  out["defect_events"] = table_dict(tt.events);
+  py::dict out = tracking_dict(tt);
   out["summary"] = json_to_py(tt.summary);
   return out;
 }
