@@ -187,27 +187,33 @@ def cli_error(*args, expect):
     return line[len(prefix):]
 
 
+def assert_cli_message(cli_args, expect, exc, call):
+    """call() raises exc with the message of the command line's error on
+    cli_args (exit code `expect`); returns the exception."""
+    msg = cli_error(*cli_args, expect=expect)
+    with pytest.raises(exc) as e:
+        call()
+    assert str(e.value) == msg
+    return e.value
+
+
 def test_input_error_has_the_cli_message(tmp_path):
     one = np.zeros((32, 32), np.uint8)
     one[5:15, 5:15] = 7  # a single cell
     path = tmp_path / "one.npy"
     np.save(path, one)
-    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
-    with pytest.raises(cellfield.InputError) as e:
-        cellfield.analyze_cells(path)
-    assert str(e.value) == msg
-    assert e.value.exit_code == 3
-    assert isinstance(e.value, cellfield.Error)
+    err = assert_cli_message(("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures"), 3,
+                             cellfield.InputError, lambda: cellfield.analyze_cells(path))
+    assert err.exit_code == 3
+    assert isinstance(err, cellfield.Error)
 
 
 def test_intensity_image_is_refused_with_the_cli_wording(tmp_path):
     img = np.full((32, 32), 0.5)
     path = tmp_path / "grey.npy"
     np.save(path, img)
-    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
-    with pytest.raises(cellfield.InputError) as e:
-        cellfield.analyze_cells(path)
-    assert str(e.value) == msg
+    assert_cli_message(("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures"), 3,
+                       cellfield.InputError, lambda: cellfield.analyze_cells(path))
     # From an array: the same check and wording, the array named "labels".
     with pytest.raises(cellfield.InputError, match=r"^labels: pixel value 0.5 is not a label"):
         cellfield.analyze_cells(img)
@@ -215,12 +221,9 @@ def test_intensity_image_is_refused_with_the_cli_wording(tmp_path):
 
 def test_usage_error_has_the_cli_message(image, tmp_path):
     labels, path = image
-    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "--pixel-size", "3parsec",
-                    expect=2)
-    with pytest.raises(cellfield.Error) as e:
-        cellfield.analyze_cells(labels, pixel_size="3parsec")
-    assert str(e.value) == msg
-    assert e.value.exit_code == 2
+    err = assert_cli_message(("analyze", "cells", path, "--out", tmp_path / "o", "--pixel-size", "3parsec"), 2,
+                             cellfield.Error, lambda: cellfield.analyze_cells(labels, pixel_size="3parsec"))
+    assert err.exit_code == 2
     with pytest.raises(cellfield.InputError, match="expected a 2-D"):
         cellfield.analyze_cells(np.zeros(5, np.uint8))
 
@@ -433,17 +436,15 @@ def test_image_orientation_errors_have_the_cli_message(tmp_path):
     y, x = np.mgrid[0:40, 0:50].astype(float)
     path = tmp_path / "a.npy"
     np.save(path, 0.01 * x)
-    msg = cli_error("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
-                    "--out", tmp_path / "o", "-q", "--no-figures", expect=2)
-    with pytest.raises(cellfield.Error) as e:
-        cellfield.analyze_defects(0.01 * x, orientation="angle-map", angle_unit="rad")
-    assert str(e.value) == msg
+    assert_cli_message(("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
+                        "--out", tmp_path / "o", "-q", "--no-figures"), 2, cellfield.Error,
+                       lambda: cellfield.analyze_defects(0.01 * x, orientation="angle-map", angle_unit="rad"))
     np.save(path, 1.5 * x)  # degrees read as radians
-    msg = cli_error("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
-                    "--angle-direction", "cw", "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
-    with pytest.raises(cellfield.InputError) as e:
-        cellfield.analyze_defects(path, orientation="angle-map", angle_unit="rad", angle_direction="cw")
-    assert str(e.value) == msg
+    assert_cli_message(("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
+                        "--angle-direction", "cw", "--out", tmp_path / "o", "-q", "--no-figures"), 3,
+                       cellfield.InputError,
+                       lambda: cellfield.analyze_defects(path, orientation="angle-map", angle_unit="rad",
+                                                         angle_direction="cw"))
     with pytest.raises(cellfield.InputError, match=r"^angles: angle 7.5 at row 0, column 5 is outside"):
         cellfield.analyze_defects(1.5 * x, orientation="angle-map", angle_unit="rad", angle_direction="cw")
     with pytest.raises(cellfield.Error, match="coarse_length, min_coverage, tensor and skeleton apply"):
