@@ -446,13 +446,13 @@ TEST(ImageDefects, ThroughTheApp) {
   std::vector<double> px(img.values.size());
   for (std::size_t i = 0; i < px.size(); ++i) px[i] = std::round(65535 * img.values[i]);
   io::write_tiff_stack(tmp.file("streaks.tif"), 160, 128, {px}, io::TiffSample::u16);
-  const std::string exe = std::string(CELLFIELD_EXE) + " analyze defects ";
-  ASSERT_EQ(std::system((exe + tmp.file("streaks.tif") +
-                         " --orientation structure-tensor --sigma 3 --pixel-size 0.5um "
-                         "--no-figures -q --out " +
-                         tmp.file("st") + " > /dev/null")
-                            .c_str()),
-            0);
+  // `cellfield analyze defects INPUT OPTIONS` into tmp/OUT: its exit code.
+  auto analyze = [&](const std::string& input, const std::string& options, const std::string& out) {
+    const std::string cmd = std::string(CELLFIELD_EXE) + " analyze defects " + tmp.file(input) + " " + options +
+                            " --no-figures -q --out " + tmp.file(out) + " > /dev/null";
+    return std::system(cmd.c_str());
+  };
+  ASSERT_EQ(analyze("streaks.tif", "--orientation structure-tensor --sigma 3 --pixel-size 0.5um", "st"), 0);
   const auto rows = read_rows(tmp.file("st/defects.csv"));
   ASSERT_EQ(rows.size(), 3u);  // header + the two defects
   EXPECT_EQ(rows[0][0], "frame");
@@ -464,18 +464,8 @@ TEST(ImageDefects, ThroughTheApp) {
   const io::GreyImage deg = angle_map(-180 / M_PI, 1), rad = angle_map(1, 1);
   io::write_tiff_stack(tmp.file("deg.tif"), 160, 128, {deg.values}, io::TiffSample::f32);
   io::write_tiff_stack(tmp.file("rad.tif"), 160, 128, {rad.values}, io::TiffSample::f64);
-  ASSERT_EQ(std::system((exe + tmp.file("deg.tif") +
-                         " --orientation angle-map --angle-unit deg --angle-direction ccw "
-                         "--no-figures -q --out " +
-                         tmp.file("deg") + " > /dev/null")
-                            .c_str()),
-            0);
-  ASSERT_EQ(std::system((exe + tmp.file("rad.tif") +
-                         " --orientation angle-map --angle-unit rad --angle-direction cw "
-                         "--no-figures -q --out " +
-                         tmp.file("rad") + " > /dev/null")
-                            .c_str()),
-            0);
+  ASSERT_EQ(analyze("deg.tif", "--orientation angle-map --angle-unit deg --angle-direction ccw", "deg"), 0);
+  ASSERT_EQ(analyze("rad.tif", "--orientation angle-map --angle-unit rad --angle-direction cw", "rad"), 0);
   const auto a = read_rows(tmp.file("deg/defects.csv")), b = read_rows(tmp.file("rad/defects.csv"));
   ASSERT_EQ(a.size(), 3u);
   ASSERT_EQ(b.size(), 3u);
