@@ -35,12 +35,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::size_t end = k < 2 ? in.find(kSeparator, begin) : std::string_view::npos;
     if (end == std::string_view::npos) end = in.size();
     const std::string_view part = in.substr(begin, end - begin);
-    const bool png = part.size() >= 8 && std::memcmp(part.data(), "\x89PNG\r\n\x1a\n", 8) == 0;
+    const bool png = cellfield_fuzz::is_png(part.data(), part.size());
     const fs::path file = dir / (std::string(names[k]) + (png ? ".png" : ".tif"));
-    if (FILE* f = std::fopen(file.c_str(), "wb")) {
-      std::fwrite(part.data(), 1, part.size(), f);
-      std::fclose(f);
-    }
+    (void)cellfield_fuzz::write_file(file.string(), part.data(), part.size());
     if (end == in.size()) break;
     begin = end + kSeparator.size();
   }

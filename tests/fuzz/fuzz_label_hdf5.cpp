@@ -15,12 +15,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/tmp/cellfield-fuzz-h5label-" + std::to_string(::getpid()) + ".h5";
-  if (FILE* f = std::fopen(path.c_str(), "wb")) {
-    std::fwrite(data, 1, size, f);
-    std::fclose(f);
-  } else {
-    return 0;
-  }
+  if (!cellfield_fuzz::write_file(path, data, size)) return 0;
   cellfield_fuzz::exercise_label_input(path + ":/labels");
   cellfield_fuzz::exercise_label_input(path);
   std::remove(path.c_str());

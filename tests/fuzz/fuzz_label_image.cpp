@@ -14,14 +14,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string base = "/tmp/cellfield-fuzz-label-" + std::to_string(::getpid());
-  const bool png = size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0;
-  const std::string path = base + (png ? ".png" : ".tif");
-  if (FILE* f = std::fopen(path.c_str(), "wb")) {
-    std::fwrite(data, 1, size, f);
-    std::fclose(f);
-  } else {
-    return 0;
-  }
+  const std::string path = base + (cellfield_fuzz::is_png(data, size) ? ".png" : ".tif");
+  if (!cellfield_fuzz::write_file(path, data, size)) return 0;
   cellfield_fuzz::exercise_label_input(path);
   std::remove(path.c_str());
   return 0;

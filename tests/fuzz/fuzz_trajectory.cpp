@@ -13,15 +13,11 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/trajectory.hpp"
+#include "fuzz_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/tmp/cellfield-fuzz-traj-" + std::to_string(::getpid()) + ".h5";
-  if (FILE* f = std::fopen(path.c_str(), "wb")) {
-    std::fwrite(data, 1, size, f);
-    std::fclose(f);
-  } else {
-    return 0;
-  }
+  if (!cellfield_fuzz::write_file(path, data, size)) return 0;
   try {
     (void)cellfield::io::is_cellfield_trajectory(path);
     cellfield::io::TrajectoryReader r(path);

@@ -11,6 +11,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/label_image.hpp"
+#include "fuzz_file.hpp"
 
 namespace cellfield_fuzz {
 
