@@ -22,6 +22,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/grey_source.hpp"
+#include "cellfield/io/integer_types.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "cellfield/io/table.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -182,32 +183,21 @@ class ArrayFrames {
     return s;
   }
 
+  // An integer of `isz` bytes (1, 2, 4, else 8).
+  template <bool Signed>
+  static double integer(const char* p, py::ssize_t isz) {
+    return io::with_integer_type<Signed>(std::size_t(isz),
+                                         [p](auto t) { return double(*reinterpret_cast<const decltype(t)*>(p)); });
+  }
+
   static double value(const char* p, char kind, py::ssize_t isz) {
     switch (kind) {
       case 'b':
         return *reinterpret_cast<const bool*>(p) ? 1.0 : 0.0;
       case 'u':
-        switch (isz) {
-          case 1:
-            return *reinterpret_cast<const std::uint8_t*>(p);
-          case 2:
-            return *reinterpret_cast<const std::uint16_t*>(p);
-          case 4:
-            return *reinterpret_cast<const std::uint32_t*>(p);
-          default:
-            return double(*reinterpret_cast<const std::uint64_t*>(p));
-        }
+        return integer<false>(p, isz);
       case 'i':
-        switch (isz) {
-          case 1:
-            return *reinterpret_cast<const std::int8_t*>(p);
-          case 2:
-            return *reinterpret_cast<const std::int16_t*>(p);
-          case 4:
-            return *reinterpret_cast<const std::int32_t*>(p);
-          default:
-            return double(*reinterpret_cast<const std::int64_t*>(p));
-        }
+        return integer<true>(p, isz);
       default:
         if (isz == 4) return *reinterpret_cast<const float*>(p);
         return *reinterpret_cast<const double*>(p);
@@ -392,13 +382,21 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
   return out;
 }
 
+// The defect tracker's tables (of an analysis or of given detections) under
+// the names of their CSV files.
+template <class Tables>
+py::dict tracking_dict(const Tables& r) {
+  py::dict out;
+  out["defects"] = table_dict(r.defects);
+  out["tracks"] = table_dict(r.tracks);
+  out["defect_steps"] = table_dict(r.steps);
+  out["defect_events"] = table_dict(r.events);
+  return out;
+}
+
 py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json& units) {
   res.summary["units"] = units;
-  py::dict out;
-  out["defects"] = table_dict(res.defects);
-  out["tracks"] = table_dict(res.tracks);
-  out["defect_steps"] = table_dict(res.steps);
-  out["defect_events"] = table_dict(res.events);
+  py::dict out = tracking_dict(res);
   out["director"] = table_dict(res.director);
   out["contours"] = table_dict(res.contours);
   out["summary"] = json_to_py(res.summary);
@@ -749,11 +747,7 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
   tt.summary["max_displacement"] = max_displacement;
   tt.summary["memory"] = memory;
   tt.summary["pair_distance"] = pair;
-  py::dict out;
-  out["defects"] = table_dict(tt.defects);
-  out["tracks"] = table_dict(tt.tracks);
-  out["defect_steps"] = table_dict(tt.steps);
-  out["defect_events"] = table_dict(tt.events);
+  py::dict out = tracking_dict(tt);
   out["summary"] = json_to_py(tt.summary);
   return out;
 }

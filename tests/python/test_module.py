@@ -71,6 +71,13 @@ def assert_table_equal(csv_path, table, min_rows=1):
         assert not bad, f"{csv_path}:{col}: row {bad[0]}: CLI {texts[bad[0]]}, module {values[bad[0]]}"
 
 
+def assert_tables_equal(folder, res, min_rows):
+    """Each table NAME of the module's result against folder/NAME.csv, in the
+    order of min_rows ({NAME: fewest rows the comparison needs})."""
+    for name, rows in min_rows.items():
+        assert_table_equal(folder / f"{name}.csv", res[name], min_rows=rows)
+
+
 def assert_summary_equal(path, summary, array_input=True):
     """summary.json against the module's summary, key by key. From an array
     the "input" key describes the array, not the file: it is not compared."""
@@ -121,9 +128,7 @@ def test_cells_of_an_image_match_the_cli(image, tmp_path):
     run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q",
             "--pixel-size", "0.5um", "--frame-interval", "10min")
     res = cellfield.analyze_cells(labels, pixel_size="0.5um", frame_interval="10min", tables="dict")
-    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=30)
-    assert_table_equal(tmp_path / "vertices.csv", res["vertices"], min_rows=30)
-    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=100)
+    assert_tables_equal(tmp_path, res, {"cells": 30, "vertices": 30, "contours": 100})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["units"] == {"length": "um", "time": "min"}
     # Integer columns come back as integers, numbers as float64.
@@ -144,11 +149,7 @@ def test_cells_of_a_stack_match_the_cli_with_options(stack, tmp_path):
             "--frame", "1", "--snapshots", "0,2")
     res = cellfield.analyze_cells(labels, max_gap=3, min_contact=2, include_border=True,
                                   kgamma_variable="atia", frame=1, snapshots=[0, 2], tables="dict")
-    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=120)
-    assert_table_equal(tmp_path / "vertices.csv", res["vertices"], min_rows=100)
-    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=30)
-    assert_table_equal(tmp_path / "msd.csv", res["msd"], min_rows=3)
-    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=300)
+    assert_tables_equal(tmp_path, res, {"cells": 120, "vertices": 100, "tracks": 30, "msd": 3, "contours": 300})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["n_frames"] == 4
     # A path goes through the command line's own input code.
@@ -163,8 +164,7 @@ def test_every_matches_the_cli(stack, tmp_path):
     labels, path = stack
     run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q", "--every", "2")
     res = cellfield.analyze_cells(labels, every=2, tables="dict")
-    assert_table_equal(tmp_path / "cells.csv", res["cells"], min_rows=60)
-    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=30)
+    assert_tables_equal(tmp_path, res, {"cells": 60, "tracks": 30})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
 
 
@@ -173,12 +173,8 @@ def test_defects_match_the_cli(stack, tmp_path):
     run_cli("analyze", "defects", path, "--out", tmp_path, "--no-figures", "-q",
             "--coarse-length", "8", "--memory", "1")
     res = cellfield.analyze_defects(labels, coarse_length=8, memory=1, tables="dict")
-    assert_table_equal(tmp_path / "defects.csv", res["defects"], min_rows=1)
-    assert_table_equal(tmp_path / "tracks.csv", res["tracks"], min_rows=1)
-    assert_table_equal(tmp_path / "director.csv", res["director"], min_rows=20)
-    assert_table_equal(tmp_path / "contours.csv", res["contours"], min_rows=100)
-    assert_table_equal(tmp_path / "defect_steps.csv", res["defect_steps"], min_rows=0)
-    assert_table_equal(tmp_path / "defect_events.csv", res["defect_events"], min_rows=0)
+    assert_tables_equal(tmp_path, res, {"defects": 1, "tracks": 1, "director": 20, "contours": 100,
+                                        "defect_steps": 0, "defect_events": 0})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["n_frames"] == 4
 
@@ -191,27 +187,33 @@ def cli_error(*args, expect):
     return line[len(prefix):]
 
 
+def assert_cli_message(cli_args, expect, exc, call):
+    """call() raises exc with the message of the command line's error on
+    cli_args (exit code `expect`); returns the exception."""
+    msg = cli_error(*cli_args, expect=expect)
+    with pytest.raises(exc) as e:
+        call()
+    assert str(e.value) == msg
+    return e.value
+
+
 def test_input_error_has_the_cli_message(tmp_path):
     one = np.zeros((32, 32), np.uint8)
     one[5:15, 5:15] = 7  # a single cell
     path = tmp_path / "one.npy"
     np.save(path, one)
-    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
-    with pytest.raises(cellfield.InputError) as e:
-        cellfield.analyze_cells(path)
-    assert str(e.value) == msg
-    assert e.value.exit_code == 3
-    assert isinstance(e.value, cellfield.Error)
+    err = assert_cli_message(("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures"), 3,
+                             cellfield.InputError, lambda: cellfield.analyze_cells(path))
+    assert err.exit_code == 3
+    assert isinstance(err, cellfield.Error)
 
 
 def test_intensity_image_is_refused_with_the_cli_wording(tmp_path):
     img = np.full((32, 32), 0.5)
     path = tmp_path / "grey.npy"
     np.save(path, img)
-    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
-    with pytest.raises(cellfield.InputError) as e:
-        cellfield.analyze_cells(path)
-    assert str(e.value) == msg
+    assert_cli_message(("analyze", "cells", path, "--out", tmp_path / "o", "-q", "--no-figures"), 3,
+                       cellfield.InputError, lambda: cellfield.analyze_cells(path))
     # From an array: the same check and wording, the array named "labels".
     with pytest.raises(cellfield.InputError, match=r"^labels: pixel value 0.5 is not a label"):
         cellfield.analyze_cells(img)
@@ -219,12 +221,9 @@ def test_intensity_image_is_refused_with_the_cli_wording(tmp_path):
 
 def test_usage_error_has_the_cli_message(image, tmp_path):
     labels, path = image
-    msg = cli_error("analyze", "cells", path, "--out", tmp_path / "o", "--pixel-size", "3parsec",
-                    expect=2)
-    with pytest.raises(cellfield.Error) as e:
-        cellfield.analyze_cells(labels, pixel_size="3parsec")
-    assert str(e.value) == msg
-    assert e.value.exit_code == 2
+    err = assert_cli_message(("analyze", "cells", path, "--out", tmp_path / "o", "--pixel-size", "3parsec"), 2,
+                             cellfield.Error, lambda: cellfield.analyze_cells(labels, pixel_size="3parsec"))
+    assert err.exit_code == 2
     with pytest.raises(cellfield.InputError, match="expected a 2-D"):
         cellfield.analyze_cells(np.zeros(5, np.uint8))
 
@@ -286,9 +285,7 @@ def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
     run_cli("analyze", "flow", trajectory, "--out", tmp_path / "f", "-q", "--no-figures",
             "--strain-box", "6", "--strain-points", "8")
     res = cellfield.analyze_flow(trajectory, strain_box=6, strain_points=8, tables="dict")
-    assert_table_equal(tmp_path / "f" / "flow_frames.csv", res["flow_frames"], min_rows=2)
-    assert_table_equal(tmp_path / "f" / "vorticity_correlation.csv", res["vorticity_correlation"], min_rows=2)
-    assert_table_equal(tmp_path / "f" / "strain_map.csv", res["strain_map"], min_rows=64)
+    assert_tables_equal(tmp_path / "f", res, {"flow_frames": 2, "vorticity_correlation": 2, "strain_map": 64})
     assert_summary_equal(tmp_path / "f" / "summary.json", res["summary"], array_input=False)
     assert res["strain"]["E_xy"].shape == (8, 8)
     np.testing.assert_array_equal(res["strain"]["E_xy"].ravel(), res["strain_map"]["E_xy"])
@@ -297,8 +294,7 @@ def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
     run_cli("analyze", "confinement", path, "--out", tmp_path / "c", "-q", "--no-figures",
             "--center", "40,30")
     res = cellfield.analyze_confinement(labels, center=(40, 30), tables="dict")
-    assert_table_equal(tmp_path / "c" / "kymograph.csv", res["kymograph"], min_rows=3)
-    assert_table_equal(tmp_path / "c" / "angular_velocity.csv", res["angular_velocity"], min_rows=3)
+    assert_tables_equal(tmp_path / "c", res, {"kymograph": 3, "angular_velocity": 3})
     assert_summary_equal(tmp_path / "c" / "summary.json", res["summary"])
 
 
@@ -375,11 +371,8 @@ def streaks(nx=130, ny=96, seed=4, half_length=6.0):
 
 
 def assert_defects_match(tmp_path, res, array_input, min_defects=1):
-    assert_table_equal(tmp_path / "defects.csv", res["defects"], min_rows=min_defects)
-    for name, csv_name, rows in (("tracks", "tracks", 0), ("director", "director", 20),
-                                 ("defect_steps", "defect_steps", 0),
-                                 ("defect_events", "defect_events", 0), ("contours", "contours", 0)):
-        assert_table_equal(tmp_path / f"{csv_name}.csv", res[name], min_rows=rows)
+    assert_tables_equal(tmp_path, res, {"defects": min_defects, "tracks": 0, "director": 20, "defect_steps": 0,
+                                        "defect_events": 0, "contours": 0})
     with open(tmp_path / "summary.json") as f:
         ref = json.load(f)
     assert ref.keys() == res["summary"].keys()
@@ -443,17 +436,15 @@ def test_image_orientation_errors_have_the_cli_message(tmp_path):
     y, x = np.mgrid[0:40, 0:50].astype(float)
     path = tmp_path / "a.npy"
     np.save(path, 0.01 * x)
-    msg = cli_error("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
-                    "--out", tmp_path / "o", "-q", "--no-figures", expect=2)
-    with pytest.raises(cellfield.Error) as e:
-        cellfield.analyze_defects(0.01 * x, orientation="angle-map", angle_unit="rad")
-    assert str(e.value) == msg
+    assert_cli_message(("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
+                        "--out", tmp_path / "o", "-q", "--no-figures"), 2, cellfield.Error,
+                       lambda: cellfield.analyze_defects(0.01 * x, orientation="angle-map", angle_unit="rad"))
     np.save(path, 1.5 * x)  # degrees read as radians
-    msg = cli_error("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
-                    "--angle-direction", "cw", "--out", tmp_path / "o", "-q", "--no-figures", expect=3)
-    with pytest.raises(cellfield.InputError) as e:
-        cellfield.analyze_defects(path, orientation="angle-map", angle_unit="rad", angle_direction="cw")
-    assert str(e.value) == msg
+    assert_cli_message(("analyze", "defects", path, "--orientation", "angle-map", "--angle-unit", "rad",
+                        "--angle-direction", "cw", "--out", tmp_path / "o", "-q", "--no-figures"), 3,
+                       cellfield.InputError,
+                       lambda: cellfield.analyze_defects(path, orientation="angle-map", angle_unit="rad",
+                                                         angle_direction="cw"))
     with pytest.raises(cellfield.InputError, match=r"^angles: angle 7.5 at row 0, column 5 is outside"):
         cellfield.analyze_defects(1.5 * x, orientation="angle-map", angle_unit="rad", angle_direction="cw")
     with pytest.raises(cellfield.Error, match="coarse_length, min_coverage, tensor and skeleton apply"):
@@ -471,10 +462,7 @@ def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
     t = cellfield.track_defects(det, max_displacement=s["max_displacement"], memory=1,
                                 pair_distance=s["pair_distance"], frame_interval=0.5,
                                 n_frames=s["n_frames"], tables="dict")
-    assert_table_equal(tmp_path / "defects.csv", t["defects"], min_rows=2)
-    assert_table_equal(tmp_path / "tracks.csv", t["tracks"], min_rows=1)
-    assert_table_equal(tmp_path / "defect_steps.csv", t["defect_steps"], min_rows=1)
-    assert_table_equal(tmp_path / "defect_events.csv", t["defect_events"], min_rows=0)
+    assert_tables_equal(tmp_path, t, {"defects": 2, "tracks": 1, "defect_steps": 1, "defect_events": 0})
     for k in ("n_tracks", "n_creations", "n_annihilations", "mean_speed_plus", "n_steps_plus"):
         assert same_json(s[k], t["summary"][k]), k
     # Rows in any order give the same tracks; a bad column is refused.
