@@ -144,6 +144,10 @@ class ArrayFrames {
     if (kind != 'u' && kind != 'i' && kind != 'b' && kind != 'f')
       throw InputError(
           fmt::format("{}: dtype {} is not {}", name_, py::str(array_.dtype()).cast<std::string>(), dtype_hint));
+    if (kind == 'f' && array_.itemsize() != 4 && array_.itemsize() != 8)
+      throw InputError(fmt::format("{}: dtype {} is not read (float32 and float64 are); convert it with "
+                                   ".astype(numpy.float64)",
+                                   name_, py::str(array_.dtype()).cast<std::string>()));
     nt_ = array_.ndim() == 3 ? int(array_.shape(0)) : 1;
     ny_ = int(array_.shape(array_.ndim() - 2));
     nx_ = int(array_.shape(array_.ndim() - 1));
@@ -199,6 +203,7 @@ class ArrayFrames {
       case 'i':
         return integer<true>(p, isz);
       default:
+        // (float32 or float64: the constructor refuses other widths)
         if (isz == 4) return *reinterpret_cast<const float*>(p);
         return *reinterpret_cast<const double*>(p);
     }

@@ -226,6 +226,13 @@ def test_usage_error_has_the_cli_message(image, tmp_path):
     assert err.exit_code == 2
     with pytest.raises(cellfield.InputError, match="expected a 2-D"):
         cellfield.analyze_cells(np.zeros(5, np.uint8))
+    # A float width other than 4 or 8 bytes is refused, not read past its end.
+    labels16 = labels.astype(np.float16)
+    with pytest.raises(cellfield.InputError, match=r"^labels: dtype float16 is not read"):
+        cellfield.analyze_cells(labels16)
+    # The same labels as float64 give the same cells.
+    np.testing.assert_array_equal(cellfield.analyze_cells(labels.astype(np.float64))["cells"]["area"],
+                                  cellfield.analyze_cells(labels)["cells"]["area"])
 
 
 def run_small(out, *extra):
