@@ -360,6 +360,7 @@ void Simulation::implicit_step(bool passive, double tau_cap) {
     if (!ok || too_large) {
       if (too_large) implicit_reject();  // (a failed try has restored the state itself)
       ++stats_.rejected;
+      if (!ok) ++stats_.unconverged;
       if (!im.adaptive)
         throw RuntimeFailure(
             fmt::format("implicit step: the fixed-point iteration did not converge in {} iterations "

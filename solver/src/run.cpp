@@ -185,6 +185,7 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       std::map<std::string, double> stats;
       stats["steps"] = double(st.steps);
       stats["rejected_steps"] = double(st.rejected);
+      stats["unconverged_steps"] = double(st.unconverged);
       stats["mean_tau"] = st.steps > 0 ? st.tau_sum / st.steps : io::kNaN;
       stats["min_tau"] = st.steps > 0 ? st.tau_min : io::kNaN;
       stats["max_tau"] = st.steps > 0 ? st.tau_max : io::kNaN;

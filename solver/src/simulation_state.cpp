@@ -30,7 +30,8 @@ io::TrajectoryLayout Simulation::layout() const {
   l.cell_scalars = model_->scalar_names();
   for (const auto& t : terms_) t->describe(l);
   if (cfg_.scheme == Scheme::Implicit)
-    l.solver_stats = {"steps", "rejected_steps", "mean_tau", "min_tau", "max_tau", "mean_iterations", "max_iterations"};
+    l.solver_stats = {"steps", "rejected_steps", "mean_tau", "min_tau", "max_tau", "mean_iterations", "max_iterations",
+                      "unconverged_steps"};
   return l;
 }
 
@@ -106,7 +107,8 @@ io::Checkpoint Simulation::checkpoint_header(long n_frames) const {
                             double(stats_.max_iterations),
                             stats_.tau_sum,
                             stats_.tau_min,
-                            stats_.tau_max};
+                            stats_.tau_max,
+                            double(stats_.unconverged)};
   return cp;
 }
 
@@ -365,7 +367,7 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
   cells_ = std::move(mine);
   init_work();
   stats_ = StepStats{};
-  if (auto st = cp.reals.find("step_stats"); st != cp.reals.end() && st->second.size() == 7) {
+  if (auto st = cp.reals.find("step_stats"); st != cp.reals.end() && st->second.size() >= 7) {
     const auto& v = st->second;
     stats_.steps = long(v[0]);
     stats_.rejected = long(v[1]);
@@ -374,6 +376,7 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
     stats_.tau_sum = v[4];
     stats_.tau_min = v[5];
     stats_.tau_max = v[6];
+    if (v.size() >= 8) stats_.unconverged = long(v[7]);  // (checkpoints before it have 7 entries)
   }
   step_ = cp.step;
   t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;

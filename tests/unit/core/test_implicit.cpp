@@ -145,6 +145,31 @@ TEST(Implicit, LandsExactlyOnRequestedTimesAndControlsTheStep) {
   EXPECT_GT(st2.step_stats().steps, 1.5 * st.steps);
 }
 
+TEST(Implicit, CountsTheTriesWhoseIterationDidNotConverge) {
+  // With 8 iterations allowed, many tries of a collision cannot converge: they
+  // are retried with half the step and counted apart from the tries the error
+  // estimate rejected.
+  const std::vector<std::string> base{"init.n_cells=2", "init.radius=2.6", "physics.v0=2.4", "numerics.tau=0.05"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), base.begin(), base.end());
+    auto p = implicit_params(extra);
+    solver::Simulation sim(p, test::discs(p, {{3.5, 6.0, 2.6}, {8.5, 6.0, 2.6}}));
+    sim.advance_to(0.5);
+    EXPECT_EQ(sim.time(), 0.5);
+    return sim.step_stats();
+  };
+  const auto tight = with({"numerics.max_iterations=8"});
+  EXPECT_GT(tight.unconverged, 0);
+  EXPECT_LE(tight.unconverged, tight.rejected);
+  EXPECT_LE(tight.max_iterations, 8);
+  // (measured: 47 of 47 rejections unconverged in 160 steps with 8 iterations,
+  // 19 of 19 in 45 steps with the default 40 on this coarse test grid)
+  const auto normal = with({});
+  EXPECT_LE(normal.unconverged, normal.rejected);
+  EXPECT_GT(tight.unconverged, 2 * normal.unconverged);
+  EXPECT_LT(normal.steps, tight.steps);
+}
+
 TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
   try {
     implicit_params({"numerics.error_tol=0.01", "numerics.iteration_tol=0.005"});

@@ -59,6 +59,7 @@ class Simulation {
   // What the steps since the last reset_step_stats() did (implicit scheme).
   struct StepStats {
     long steps = 0, rejected = 0, iterations = 0, max_iterations = 0;
+    long unconverged = 0;  // rejected tries whose iteration did not converge (or |phi| > 2)
     double tau_sum = 0, tau_min = 0, tau_max = 0;
   };
   const StepStats& step_stats() const { return stats_; }
