@@ -13,6 +13,7 @@ add_library(cellfield_solver
   src/stabilized_step.cpp
   src/implicit_step.cpp
   src/spectral_solver.cpp
+  src/multigrid.cpp
   src/run.cpp
   src/memory_estimate.cpp
   src/linearized_step.cpp

@@ -1,0 +1,271 @@
+#include "multigrid.hpp"
+
+#include <fmt/format.h>
+
+#include "cellfield/io/error.hpp"
+
+namespace cellfield::solver {
+
+int PatchMultigrid::coarsest(int L) {
+  int n = L;
+  while (n % 2 == 0 && n / 2 >= 4) n /= 2;
+  return n;
+}
+
+PatchMultigrid::PatchMultigrid(int L, double h, double kappa, int fine_sweeps, int coarse_sweeps)
+    : kappa_(kappa), fine_(fine_sweeps), coarse_(coarse_sweeps) {
+  if (!supports(L))
+    throw Error(fmt::format("internal: multigrid on a {}-point patch (coarsest grid {} > {})", L, coarsest(L),
+                            kMaxCoarsest),
+                ExitCode::internal);
+  int n = L;
+  double H = h;
+  n_.push_back(n);
+  h_.push_back(H);
+  while (n % 2 == 0 && n / 2 >= 4) {
+    n /= 2;
+    H *= 2;
+    n_.push_back(n);
+    h_.push_back(H);
+  }
+}
+
+namespace {
+
+// Full weighting of the fine field f (n x n) onto the even points (n/2 x n/2).
+void restrict_full(const Field& f, int n, Field& c) {
+  const int nc = n / 2;
+  c.resize(Eigen::Index(nc) * nc);
+  for (int B = 0; B < nc; ++B) {
+    const int b = 2 * B, bm = (b + n - 1) % n, bp = (b + 1) % n;
+    const double* r0 = f.data() + std::size_t(b) * n;
+    const double* rm = f.data() + std::size_t(bm) * n;
+    const double* rp = f.data() + std::size_t(bp) * n;
+    double* out = c.data() + std::size_t(B) * nc;
+    auto point = [&](int A, int am, int ap) {
+      const int a = 2 * A;
+      out[A] = (4.0 * r0[a] + 2.0 * (r0[am] + r0[ap] + rm[a] + rp[a]) + rm[am] + rm[ap] + rp[am] + rp[ap]) * 0.0625;
+    };
+    point(0, n - 1, 1);
+    double* __restrict o = out;
+#pragma omp simd
+    for (int A = 1; A < nc; ++A) {
+      const int a = 2 * A;
+      o[A] = (4.0 * r0[a] + 2.0 * (r0[a - 1] + r0[a + 1] + rm[a] + rp[a]) + rm[a - 1] + rm[a + 1] + rp[a - 1] +
+              rp[a + 1]) *
+             0.0625;
+    }
+  }
+}
+
+// f += bilinear interpolation of the coarse field e (nc x nc) onto 2nc x 2nc.
+void prolong_add(const Field& e, int nc, Field& f) {
+  const int n = 2 * nc;
+  for (int B = 0; B < nc; ++B) {
+    const int Bp = B + 1 == nc ? 0 : B + 1;
+    double* f0 = f.data() + std::size_t(2 * B) * n;
+    double* f1 = f0 + n;
+    const double* e0 = e.data() + std::size_t(B) * nc;
+    const double* e1 = e.data() + std::size_t(Bp) * nc;
+    auto point = [&](int A, int Ap) {
+      f0[2 * A] += e0[A];
+      f0[2 * A + 1] += 0.5 * (e0[A] + e0[Ap]);
+      f1[2 * A] += 0.5 * (e0[A] + e1[A]);
+      f1[2 * A + 1] += 0.25 * (e0[A] + e0[Ap] + e1[A] + e1[Ap]);
+    };
+    for (int A = 0; A + 1 < nc; ++A) point(A, A + 1);
+    point(nc - 1, 0);
+  }
+}
+
+inline double nb_sum(const double* u, int n, int b, int a) {
+  const int bm = b == 0 ? n - 1 : b - 1, bp = b == n - 1 ? 0 : b + 1;
+  const int am = a == 0 ? n - 1 : a - 1, ap = a == n - 1 ? 0 : a + 1;
+  return u[b * n + am] + u[b * n + ap] + u[bm * n + a] + u[bp * n + a];
+}
+
+}  // namespace
+
+void PatchMultigrid::setup(const Field& a, double te, Operator& op) const {
+  const int nl = int(n_.size());
+  op.te = te;
+  op.a.resize(nl);
+  op.inv_det.resize(nl);
+  op.a[0] = a;
+  for (int l = 1; l < nl; ++l) restrict_full(op.a[l - 1], n_[l - 1], op.a[l]);
+  for (int l = 0; l < nl; ++l) {
+    const double q = 4.0 / (h_[l] * h_[l]);
+    op.inv_det[l] = 1.0 / (1.0 + te * q * (op.a[l] + kappa_ * q));
+  }
+  // The coarsest grid's matrix, unknowns (d, m), equations (E1, E2).
+  const int n = n_.back(), N = n * n;
+  const double H2 = h_.back() * h_.back();
+  const double q = 4.0 / H2;
+  const Field& ac = op.a.back();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(2 * N, 2 * N);
+  for (int b = 0; b < n; ++b)
+    for (int x = 0; x < n; ++x) {
+      const int k = b * n + x;
+      const int nb[4] = {b * n + (x + n - 1) % n, b * n + (x + 1) % n, ((b + n - 1) % n) * n + x,
+                         ((b + 1) % n) * n + x};
+      M(k, k) += 1.0;
+      M(k, N + k) += te * q;
+      M(N + k, N + k) += 1.0;
+      M(N + k, k) += -(ac[k] + kappa_ * q);
+      for (int j : nb) {
+        M(k, N + j) += -te / H2;
+        M(N + k, j) += kappa_ / H2;
+      }
+    }
+  op.coarse.compute(M);
+}
+
+void PatchMultigrid::prepare(Workspace& ws) const {
+  const int nl = int(n_.size());
+  if (int(ws.d.size()) == nl && ws.d[0].size() == Eigen::Index(n_[0]) * n_[0]) return;
+  for (auto* v : {&ws.d, &ws.m, &ws.r1, &ws.r2, &ws.e1, &ws.e2}) {
+    v->resize(nl);
+    for (int l = 0; l < nl; ++l) (*v)[l].setZero(Eigen::Index(n_[l]) * n_[l]);
+  }
+}
+
+void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps) const {
+  const int n = n_[l];
+  const double H2 = h_[l] * h_[l], q = 4.0 / H2, te = op.te;
+  const double cm = te / H2, cd = kappa_ / H2, kq = kappa_ * q, tq = te * q;
+  const double* a = op.a[l].data();
+  const double* id = op.inv_det[l].data();
+  const double* r1 = ws.r1[l].data();
+  const double* r2 = ws.r2[l].data();
+  double* d = ws.d[l].data();
+  double* m = ws.m[l].data();
+  // The points of one colour depend only on those of the other: a row's new
+  // values are computed at every point (a contiguous, vectorised loop), then
+  // written at the points of the colour.
+  ws.row_d.resize(n);
+  ws.row_m.resize(n);
+  double* __restrict nd = ws.row_d.data();
+  double* __restrict nm = ws.row_m.data();
+  for (int s = 0; s < sweeps; ++s)
+    for (int colour = 0; colour < 2; ++colour)
+      for (int b = 0; b < n; ++b) {
+        const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
+                          rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
+        const double *d0 = d + r0, *dm = d + rm, *dp = d + rp, *m0 = m + r0, *mm = m + rm, *mp = m + rp;
+        const double *a0 = a + r0, *i0 = id + r0, *s1 = r1 + r0, *s2 = r2 + r0;
+        auto value = [&](int x, double sm, double sd) {
+          const double b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
+          const double dk = (b1 - tq * b2) * i0[x];
+          nd[x] = dk;
+          nm[x] = b2 + (a0[x] + kq) * dk;
+        };
+        const int x0 = (b + colour) & 1;
+        // The interior points of the colour (stride 2), then the two edge points.
+        const int first = x0 == 0 ? 2 : 1;
+        const int count = (n - 2 - first + 2) / 2;
+#pragma omp simd
+        for (int j = 0; j < count; ++j) {
+          const int x = first + 2 * j;
+          const double sm = m0[x - 1] + m0[x + 1] + mm[x] + mp[x];
+          const double sd = d0[x - 1] + d0[x + 1] + dm[x] + dp[x];
+          const double b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
+          const double dk = (b1 - tq * b2) * i0[x];
+          d[r0 + x] = dk;
+          m[r0 + x] = b2 + (a0[x] + kq) * dk;
+        }
+        if (x0 == 0) {
+          value(0, m0[n - 1] + m0[1] + mm[0] + mp[0], d0[n - 1] + d0[1] + dm[0] + dp[0]);
+          d[r0] = nd[0], m[r0] = nm[0];
+        } else {
+          value(n - 1, m0[n - 2] + m0[0] + mm[n - 1] + mp[n - 1], d0[n - 2] + d0[0] + dm[n - 1] + dp[n - 1]);
+          d[r0 + n - 1] = nd[n - 1], m[r0 + n - 1] = nm[n - 1];
+        }
+      }
+}
+
+void PatchMultigrid::residual(const Operator& op, int l, Workspace& ws) const {
+  const int n = n_[l];
+  const double iH2 = 1.0 / (h_[l] * h_[l]), te = op.te;
+  const double* a = op.a[l].data();
+  const double* d = ws.d[l].data();
+  const double* m = ws.m[l].data();
+  const double* r1 = ws.r1[l].data();
+  const double* r2 = ws.r2[l].data();
+  double* e1 = ws.e1[l].data();
+  double* e2 = ws.e2[l].data();
+  for (int b = 0; b < n; ++b) {
+    const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
+                      rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
+    auto point = [&](int x, int xm, int xp) {
+      const std::size_t k = r0 + x;
+      const double lm = (m[r0 + xm] + m[r0 + xp] + m[rm + x] + m[rp + x] - 4.0 * m[k]) * iH2;
+      const double ld = (d[r0 + xm] + d[r0 + xp] + d[rm + x] + d[rp + x] - 4.0 * d[k]) * iH2;
+      e1[k] = r1[k] - (d[k] - te * lm);
+      e2[k] = r2[k] - (m[k] - a[k] * d[k] + kappa_ * ld);
+    };
+    point(0, n - 1, 1);
+    const double *m0 = m + r0, *mm = m + rm, *mp = m + rp, *d0 = d + r0, *dm = d + rm, *dp = d + rp;
+    const double *a0 = a + r0, *s1 = r1 + r0, *s2 = r2 + r0;
+    double* __restrict o1 = e1 + r0;
+    double* __restrict o2 = e2 + r0;
+#pragma omp simd
+    for (int x = 1; x < n - 1; ++x) {
+      const double lm = (m0[x - 1] + m0[x + 1] + mm[x] + mp[x] - 4.0 * m0[x]) * iH2;
+      const double ld = (d0[x - 1] + d0[x + 1] + dm[x] + dp[x] - 4.0 * d0[x]) * iH2;
+      o1[x] = s1[x] - (d0[x] - te * lm);
+      o2[x] = s2[x] - (m0[x] - a0[x] * d0[x] + kappa_ * ld);
+    }
+    point(n - 1, n - 2, 0);
+  }
+}
+
+void PatchMultigrid::cycle(const Operator& op, int l, Workspace& ws) const {
+  const int nl = int(n_.size());
+  if (l == nl - 1) {
+    const int N = n_[l] * n_[l];
+    Eigen::VectorXd rhs(2 * N);
+    rhs.head(N) = ws.r1[l].matrix();
+    rhs.tail(N) = ws.r2[l].matrix();
+    const Eigen::VectorXd x = op.coarse.solve(rhs);
+    ws.d[l] = x.head(N).array();
+    ws.m[l] = x.tail(N).array();
+    return;
+  }
+  ws.d[l].setZero();
+  ws.m[l].setZero();
+  smooth(op, l, ws, l == 0 ? fine_ : coarse_);
+  residual(op, l, ws);
+  restrict_full(ws.e1[l], n_[l], ws.r1[l + 1]);
+  restrict_full(ws.e2[l], n_[l], ws.r2[l + 1]);
+  cycle(op, l + 1, ws);
+  prolong_add(ws.d[l + 1], n_[l + 1], ws.d[l]);
+  prolong_add(ws.m[l + 1], n_[l + 1], ws.m[l]);
+  smooth(op, l, ws, l == 0 ? fine_ : coarse_);
+}
+
+void PatchMultigrid::vcycle(const Operator& op, const Field& r, Field& d, Workspace& ws) const {
+  prepare(ws);
+  ws.r1[0] = r;
+  ws.r2[0].setZero();
+  cycle(op, 0, ws);
+  d = ws.d[0];
+}
+
+void PatchMultigrid::apply(const Field& a, double te, const Field& d, Field& out) const {
+  const int n = n_[0];
+  const double H2 = h_[0] * h_[0];
+  Field m(d.size());
+  for (int b = 0; b < n; ++b)
+    for (int x = 0; x < n; ++x) {
+      const int k = b * n + x;
+      m[k] = a[k] * d[k] - kappa_ * (nb_sum(d.data(), n, b, x) - 4.0 * d[k]) / H2;
+    }
+  out.resize(d.size());
+  for (int b = 0; b < n; ++b)
+    for (int x = 0; x < n; ++x) {
+      const int k = b * n + x;
+      out[k] = d[k] - te * (nb_sum(m.data(), n, b, x) - 4.0 * m[k]) / H2;
+    }
+}
+
+}  // namespace cellfield::solver
