@@ -38,6 +38,11 @@ io::ParamRegistry solver_parameters() {
                "implicit scheme: iterates that Anderson mixing combines (0 = plain fixed-point iteration)")
       .text("numerics.anderson", "global", {"cell", "global"},
             "implicit scheme: Anderson mixing per cell (cell) or one combination for all cells (global)")
+      .text("numerics.preconditioner", "auto", {"auto", "fft", "multigrid"},
+            "implicit scheme: the fixed-point map's linear solve: one multigrid V-cycle of the step's linearisation "
+            "with the local stiffness (multigrid; needs numerics.patch_size = m x 2^k, m <= 16), the "
+            "constant-coefficient FFT solve (fft, the earlier default), or multigrid where the patch size allows "
+            "it and fft otherwise (auto)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
             "S: the constant part of the stabilized step's operator (>= stiffness of the explicit terms), and of the "
@@ -101,7 +106,7 @@ io::ParamRegistry solver_parameters() {
   // as unused (docs/models.md, "Parameters that do not apply").
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
-        "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson"})
+        "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -214,6 +219,19 @@ SimConfig SimConfig::from(const io::Params& p) {
   if (c.patch > c.grid.nx || c.patch > c.grid.ny)
     p.fail("numerics.patch_size", fmt::format("{} points exceed the grid ({} x {})", c.patch, c.grid.nx, c.grid.ny));
   if (c.patch % 2 != 0) p.fail("numerics.patch_size", "must be even");
+  {
+    // The multigrid preconditioner halves the patch down to a grid of at most
+    // 16 points a side (multigrid.hpp); "auto" takes it where that is possible.
+    const std::string pre = p.text("numerics.preconditioner");
+    int m = c.patch;
+    while (m % 2 == 0 && m / 2 >= 4) m /= 2;
+    c.implicit.multigrid = pre == "multigrid" || (pre == "auto" && m <= 16);
+    if (c.scheme == Scheme::Implicit && pre == "multigrid" && m > 16)
+      p.fail("numerics.patch_size",
+             fmt::format("{} = {} x 2^k cannot be coarsened to 16 points or fewer, which numerics.preconditioner = "
+                         "\"multigrid\" needs; use m x 2^k with m <= 16 (e.g. 96, 128, 160, 192, 224, 256)",
+                         c.patch, m));
+  }
 
   c.output_dt = p.real("output.dt");
   c.checkpoint_dt = p.real("output.checkpoint_dt");

@@ -16,6 +16,7 @@
 #include "phase_timer.hpp"
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/simulation.hpp"
+#include "multigrid.hpp"
 #include "spectral_solver.hpp"
 
 namespace cellfield::solver {
@@ -46,6 +47,8 @@ constexpr double kMilne = 2.0 / 11.0;
 
 void Simulation::implicit_setup() {
   spectral_ = std::make_unique<SpectralSolver>(cfg_.patch, cfg_.grid.h, n_threads_);
+  if (cfg_.implicit.multigrid)
+    multigrid_.reset(new MultigridData{PatchMultigrid(cfg_.patch, cfg_.grid.h, kappa_), {}, {}});
   tau_next_ = cfg_.implicit.adaptive ? cfg_.implicit.tau_start : cfg_.tau;
 }
 
@@ -69,20 +72,11 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
   model_->add_mu(view, s.mu);
   s.g = s.mu - S * phi;
 
-  // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
-  double* in = spectral_->buffer(t);
-  add_scaled_laplacian(work.base.data(), s.g.data(), L, te / (h * h), in);
-  SpectralSolver::Coefficients co;
-  co.a1 = te * (S + linear_);
-  co.a2 = te * kappa_;
-  if (advect && work.uniform_velocity) {
-    // A uniform velocity goes into the solve: (1 + ... + te v0 v . D) U.
-    co.ax = te * cfg_.v0 * work.v[0];
-    co.ay = te * cfg_.v0 * work.v[1];
-  } else if (advect) {
-    // A velocity field stays on the right-hand side, at the iterate
-    // (conservative: 2 div(phit v) = div((1 + phi) v), exact in int phi).
-    Field& A = s.tmp;
+  // The advection of a velocity field, at the iterate (conservative: 2
+  // div(phit v) = div((1 + phi) v), exact in int phi).
+  const bool field_advection = advect && !work.uniform_velocity;
+  if (field_advection) {
+    Field& A = s.adv;
     central4::advection12h(phi, work.vx, work.vy, cfg_.advection == AdvectionForm::Conservative, L, s.lap, s.rhs, A);
     A *= 1.0 / (12.0 * h);
     if (cfg_.advection == AdvectionForm::Corrected) {
@@ -91,10 +85,55 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
       const double weight = s.lap.sum();
       if (weight > 0) A -= (A.sum() / weight) * s.lap;
     }
-    const double k = te * cfg_.v0;
-    for (Eigen::Index q = 0; q < A.size(); ++q) in[q] -= k * A[q];
   }
-  spectral_->solve_buffer(t, co, s.rhs);
+  if (multigrid_) {
+    // U_new = U + M R(U): R = base - U + te Lap5 mu(U) - te v0 v . grad U, M
+    // one V-cycle of the linearisation (docs/numerics.md, "The multigrid
+    // preconditioner"); the mean of U_new is set to that of base (exact
+    // conservation of int phi).
+    auto& mg = *multigrid_;
+    if (multigrid_stale_) {
+      s.tmp.setZero();
+      // The cell's own stiffness: every term's local Jacobian, the other
+      // cells held fixed (their coupling is left to the outer iteration),
+      // floored at half the double well's most negative value, -1/(2 eps Ca)
+      // (with the full negative stiffness a start from crossed interfaces took
+      // five times the iterations; docs/numerics.md).
+      for (const auto& term : terms_) term->add_local_jacobian(view, s.tmp);
+      s.tmp = s.tmp.max(-0.25 * linear_);
+      mg.mg.setup(s.tmp, te, mg.ops[i]);
+    }
+    laplacian(phi, L, h, s.lap);
+    s.g = s.mu + linear_ * phi - kappa_ * s.lap;
+    laplacian(s.g, L, h, s.rhs);
+    s.rhs = work.base - phi + te * s.rhs;
+    if (field_advection) {
+      s.rhs -= (te * cfg_.v0) * s.adv;
+    } else if (advect) {
+      const double kx = te * cfg_.v0 * work.v[0] / (12.0 * h), ky = te * cfg_.v0 * work.v[1] / (12.0 * h);
+      central4::subtract_uniform_advection12h(phi, kx, ky, L, s.rhs);
+    }
+    mg.mg.vcycle(mg.ops[i], s.rhs, s.tmp, mg.ws[t]);
+    s.rhs = phi + s.tmp;
+    s.rhs += work.base.mean() - s.rhs.mean();
+  } else {
+    // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
+    double* in = spectral_->buffer(t);
+    add_scaled_laplacian(work.base.data(), s.g.data(), L, te / (h * h), in);
+    SpectralSolver::Coefficients co;
+    co.a1 = te * (S + linear_);
+    co.a2 = te * kappa_;
+    if (advect && work.uniform_velocity) {
+      // A uniform velocity goes into the solve: (1 + ... + te v0 v . D) U.
+      co.ax = te * cfg_.v0 * work.v[0];
+      co.ay = te * cfg_.v0 * work.v[1];
+    } else if (field_advection) {
+      // A velocity field stays on the right-hand side, at the iterate.
+      const double k = te * cfg_.v0;
+      for (Eigen::Index q = 0; q < s.adv.size(); ++q) in[q] -= k * s.adv[q];
+    }
+    spectral_->solve_buffer(t, co, s.rhs);
+  }
 
   const Eigen::Index LL = phi.size();
   work.g.resize(LL * (1 + nf));
@@ -231,6 +270,11 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     w.n_diff = 0;
     w.next_diff = 0;
   }
+  if (multigrid_) {
+    multigrid_->ops.resize(n);
+    multigrid_->ws.resize(n_threads_);
+    multigrid_stale_ = true;
+  }
   const int max_it = cfg_.implicit.max_iterations;
   bool converged = false;
   iterations = 0;
@@ -243,6 +287,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
 #pragma omp parallel for schedule(dynamic, 1)
       for (int i = 0; i < n; ++i) implicit_map(i, te, passive, cell_residual_[i]);
     }
+    multigrid_stale_ = false;
     iterations = k + 1;
     double res = 0;
     for (double v : cell_residual_) res = std::max(res, v);

@@ -11,6 +11,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/initial_conditions.hpp"
+#include "multigrid.hpp"
 #include "central4.hpp"
 #include "phase_timer.hpp"
 #include "kernels.hpp"
@@ -64,7 +65,7 @@ void Simulation::init_common() {
   if (comm_->size() > 1) sums_.complete = timed_halo_exchange();
   scratch_.resize(n_threads_);
   for (auto& s : scratch_)
-    for (Field* f : {&s.mu, &s.g, &s.lap, &s.rhs, &s.tmp}) f->setZero(L * L);
+    for (Field* f : {&s.mu, &s.g, &s.lap, &s.rhs, &s.tmp, &s.adv}) f->setZero(L * L);
   const auto names = model_->field_names();
   ModelContext ctx{cfg_.grid, cfg_.tau, step_, std::uint64_t(cfg_.seed)};
   for (int i = 0; i < n_local(); ++i) {

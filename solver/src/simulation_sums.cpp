@@ -20,7 +20,8 @@ namespace cellfield::solver {
 void Simulation::own_contributions(int i) {
   auto& w = work_[i];
   const Field& p = cells_[i].patch.phi;
-  const bool second = cfg_.scheme == Scheme::Linearized;
+  const bool second =
+      cfg_.scheme == Scheme::Linearized || (multigrid_ && multigrid_stale_);  // w'' for the multigrid setup
   if (second && w.d2w.size() != p.size()) w.d2w.resize(p.size());
   kernels::interaction_functions(p.data(), int(p.size()), 3.0 / (cfg_.eps * std::sqrt(2.0)), w.w.data(), w.dw.data(),
                                  w.B.data(), w.dB.data(), second ? w.d2w.data() : nullptr);

@@ -14,10 +14,11 @@ using namespace cellfield;
 namespace fs = std::filesystem;
 
 namespace {
-io::Params det_params() {
+io::Params det_params(const std::string& preconditioner = "fft") {
   return test::small_params({"domain.lx=24", "domain.ly=24", "init.n_cells=12", "physics.v0=2.4",
                              "numerics.scheme=\"implicit\"", "init.relax_time=0.01", "run.t_end=0.2", "output.dt=0.05",
-                             "output.checkpoint_dt=0.1", "init.packing=0.8"});
+                             "output.checkpoint_dt=0.1", "init.packing=0.8",
+                             "numerics.preconditioner=\"" + preconditioner + "\""});
 }
 std::vector<double> state_of(solver::Simulation& s) {
   std::vector<double> v;
@@ -32,23 +33,29 @@ std::vector<double> state_of(solver::Simulation& s) {
 }  // namespace
 
 TEST(Determinism, OneAndTwoThreadsGiveIdenticalStates) {
-  const auto p = det_params();
+  for (const std::string pre : {"fft", "multigrid"}) {
+  SCOPED_TRACE("preconditioner " + pre);
+  const auto p = det_params(pre);
   std::vector<std::vector<double>> results;
   for (int t : {1, 2}) {
     omp_set_num_threads(t);
     solver::Simulation sim(p);
     sim.relax(0.01);
-    for (int s = 0; s < 100; ++s) sim.step();
+    // 100 steps or t = 1 (the multigrid preconditioner's steps are larger).
+    for (int s = 0; s < 100 && sim.time() < 1.0; ++s) sim.step();
     results.push_back(state_of(sim));
   }
   omp_set_num_threads(2);
   ASSERT_EQ(results[0].size(), results[1].size());
   EXPECT_TRUE(results[0] == results[1]) << "states differ between 1 and 2 threads";
+  }
 }
 
 TEST(Determinism, ResumeFromCheckpointIsBitwiseIdentical) {
-  const auto p = det_params();
-  const fs::path base = fs::temp_directory_path() / ("cellfield_resume_test_" + std::to_string(getpid()));
+  for (const std::string pre : {"fft", "multigrid"}) {
+  SCOPED_TRACE("preconditioner " + pre);
+  const auto p = det_params(pre);
+  const fs::path base = fs::temp_directory_path() / ("cellfield_resume_test_" + pre + "_" + std::to_string(getpid()));
   fs::remove_all(base);
   solver::RunOptions full{(base / "full").string(), false, false, -1};
   const auto sum = solver::run_simulation(p, full);
@@ -76,4 +83,5 @@ TEST(Determinism, ResumeFromCheckpointIsBitwiseIdentical) {
     for (std::size_t i = 0; i < fa.cells.size(); ++i) EXPECT_TRUE(fa.cells[i].phi == fb.cells[i].phi);
   }
   fs::remove_all(base);
+  }
 }

@@ -40,9 +40,11 @@ double head_on_distance(std::vector<std::string> set) {
 }  // namespace
 
 TEST(Implicit, ConservesEachCellsIntegralExactly) {
+  for (const std::string pre : {"fft", "multigrid"})
   for (const std::string model : {"random", "polar"}) {
-    auto p =
-        implicit_params({"init.n_cells=3", "physics.v0=2.4", "model.name=\"" + model + "\"", "polar.init_magnitude=1"});
+    SCOPED_TRACE("preconditioner " + pre);
+    auto p = implicit_params({"init.n_cells=3", "physics.v0=2.4", "model.name=\"" + model + "\"",
+                              "polar.init_magnitude=1", "numerics.preconditioner=\"" + pre + "\""});
     solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {8.5, 4.5, 2.6}, {6.0, 9.0, 2.6}}));
     std::vector<double> m0;
     for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
@@ -122,6 +124,9 @@ TEST(Implicit, HeadOnCollisionAgreesWithConvergedReference) {
   EXPECT_LT(std::abs(ref2 - ref) / ref, 1e-4) << ref << " vs " << ref2;
   const double d = head_on_distance({"numerics.scheme=\"implicit\""});
   EXPECT_LT(std::abs(d - ref) / ref, 0.01) << "default control " << d << ", reference " << ref;
+  // The multigrid preconditioner: the same fixed point, so the same accuracy.
+  const double dm = head_on_distance({"numerics.scheme=\"implicit\"", "numerics.preconditioner=\"multigrid\""});
+  EXPECT_LT(std::abs(dm - ref) / ref, 0.01) << "multigrid " << dm << ", reference " << ref;
   const double old = head_on_distance({"numerics.scheme=\"stabilized\"", "numerics.tau=0.001"});
   EXPECT_GT(std::abs(old - ref) / ref, 0.1) << old;
 }
@@ -162,8 +167,9 @@ TEST(Implicit, CountsTheTriesWhoseIterationDidNotConverge) {
   EXPECT_GT(tight.unconverged, 0);
   EXPECT_LE(tight.unconverged, tight.rejected);
   EXPECT_LE(tight.max_iterations, 8);
-  // (measured: 47 of 47 rejections unconverged in 160 steps with 8 iterations,
-  // 19 of 19 in 45 steps with the default 40 on this coarse test grid)
+  // (measured with the multigrid preconditioner: 33 of 33 rejections
+  // unconverged in 196 steps with 8 iterations, 3 of 4 in 22 steps with the
+  // default 40; with the FFT solve 42 of 42 in 237 and 19 of 19 in 45)
   const auto normal = with({});
   EXPECT_LE(normal.unconverged, normal.rejected);
   EXPECT_GT(tight.unconverged, 2 * normal.unconverged);
@@ -179,6 +185,21 @@ TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("numerics.iteration_tol"), std::string::npos) << e.what();
   }
+}
+
+TEST(Implicit, MultigridRefusesAPatchItCannotCoarsen) {
+  // 100 = 25 x 4 halves to 25 points, above the 16 the coarse solve allows.
+  try {
+    auto p = implicit_params({"numerics.preconditioner=\"multigrid\"", "numerics.patch_size=100", "domain.lx=20",
+                              "domain.ly=20"});
+    (void)solver::SimConfig::from(p);
+    FAIL() << "accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("numerics.patch_size"), std::string::npos) << e.what();
+  }
+  auto p = implicit_params({"numerics.preconditioner=\"multigrid\"", "numerics.patch_size=96", "domain.lx=20",
+                            "domain.ly=20"});
+  EXPECT_NO_THROW((void)solver::SimConfig::from(p));
 }
 
 TEST(Implicit, SimConfigDefaultsAgreeWithTheDeclaredOnes) {

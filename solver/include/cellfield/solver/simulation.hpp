@@ -21,6 +21,7 @@
 
 namespace cellfield::solver {
 class SpectralSolver;
+struct MultigridData;
 }
 
 namespace cellfield::solver {
@@ -170,6 +171,8 @@ class Simulation {
   std::unique_ptr<PatchSolver> solver_;
   std::unique_ptr<PatchSolver> precond_;      // linearized scheme's preconditioner
   std::unique_ptr<SpectralSolver> spectral_;  // implicit scheme's solves
+  std::unique_ptr<MultigridData> multigrid_;  // implicit scheme's multigrid preconditioner (if chosen)
+  bool multigrid_stale_ = true;                // the operators are set up again at a try's first map
   double t_ = 0.0;                            // simulated time
   int history_ = 0;                           // accepted implicit steps held in phi_prev (1) and phi_prev2 (2)
   double tau_prev_ = 0.0, tau_prev2_ = 0.0;   // the last two accepted steps
@@ -186,7 +189,7 @@ class Simulation {
   long step_ = 0;
   int n_threads_ = 1;
   struct Scratch {
-    Field mu, g, lap, rhs, tmp;
+    Field mu, g, lap, rhs, tmp, adv;
   };
   std::vector<Scratch> scratch_;  // per-thread work arrays
 };
