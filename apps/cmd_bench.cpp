@@ -57,6 +57,7 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
   const int N = sim.n_cells();
   sim.step();  // warm-up
   sim.reset_phase_seconds();
+  sim.reset_step_stats();
   long steps = 0;
   auto t0 = std::chrono::steady_clock::now();
   while (seconds_since(t0) < a.seconds || steps < 3) {
@@ -77,6 +78,14 @@ void bench_one(const BenchArgs& a, int n, int L, int threads) {
              sites / t_step, t_step * 1e3, t_fft * 1e3, t_step / t_fft, sim.mean_krylov_iterations());
   if (a.phases) {
     for (const auto& [name, sec] : phases) fmt::print("#   {:<20} {:8.3f} ms/step\n", name, sec / steps * 1e3);
+    const auto& st = sim.step_stats();
+    if (st.steps > 0) {
+      // The implicit scheme: per fixed-point iteration (tries and rejected tries included).
+      const double its = double(st.iterations);
+      fmt::print("#   {:.2f} fixed-point iterations per step; per iteration: {:.3f} ms in all, {:.3f} ms in the map\n",
+                 its / steps, t_step * steps / its * 1e3,
+                 phases.count("implicit map (incl. FFT)") ? phases.at("implicit map (incl. FFT)") / its * 1e3 : 0.0);
+    }
   }
   std::fflush(stdout);
 }

@@ -41,11 +41,14 @@ def cells_csv(path, rows):
 
 # Each case: the parameters (a list of key=value), its cells (or None for the
 # lattice start), the observable time grid and which observables to report.
+PAIR_LX = 24.0  # the head-on cases' box width (their mirror is x -> PAIR_LX - x)
+
+
 def cases(workdir):
     c = {}
     two = os.path.join(workdir, "two.csv")
     cells_csv(two, [(9, 6, 2.8, 0.0), (15, 6, 2.8, PI)])
-    base_two = ["domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2",
+    base_two = [f"domain.lx={PAIR_LX:g}", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2",
                 "init.method=\"file\"", f"init.file=\"{two}\"", "init.shape=\"disc\"", "init.relax_time=0",
                 "random.D_r=0", "run.t_end=1.5", "output.dt=0.05"]
     c["collision_2.4"] = dict(params=base_two + ["physics.v0=2.4"], obs="pair")
@@ -104,6 +107,7 @@ RUNS = {
     "ref/2": ["numerics.scheme=\"implicit\"", "numerics.adaptive=false", "numerics.tau=0.00125",
               "numerics.iteration_tol=1e-9", "numerics.max_iterations=400"],
     "implicit default": ["numerics.scheme=\"implicit\""],
+    "implicit fft": ["numerics.scheme=\"implicit\"", "numerics.preconditioner=\"fft\""],
     "error_tol 0.3": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.3"],
     "error_tol 0.03": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.03"],
     "error_tol 0.01": ["numerics.scheme=\"implicit\"", "numerics.error_tol=0.01", "numerics.iteration_tol=1e-4"],
@@ -149,7 +153,17 @@ def compare(ref, run, kind, radius):
         e["err d_min %"] = 100 * abs(run["d_min"] - ref["d_min"]) / ref["d_min"]
     n = min(len(ref["t"]), len(run["t"]))
     dc = np.hypot(run["com"][:n, :, 0] - ref["com"][:n, :, 0], run["com"][:n, :, 1] - ref["com"][:n, :, 1])
-    e["err centre / R %"] = 100 * float(np.nanmax(dc)) / radius
+    err = float(np.nanmax(dc))
+    if kind == "pair":
+        # The head-on pair is symmetric under the mirror x -> lx - x (cells
+        # swapped). Once in contact it drifts sideways by about 0.07 in a
+        # direction that round-off decides (the converged reference goes to -x,
+        # some runs go to +x, the mirror image of the reference to 1e-3), so the
+        # error is the smaller of the direct and the mirrored comparison.
+        mx = PAIR_LX - ref["com"][:n, ::-1, 0]
+        dm = np.hypot(run["com"][:n, :, 0] - mx, run["com"][:n, :, 1] - ref["com"][:n, ::-1, 1])
+        err = min(err, float(np.nanmax(dm)))
+    e["err centre / R %"] = 100 * err / radius
     e["err area %"] = 100 * float(np.max(np.abs(run["area1"] - ref["area1"]) / ref["area1"]))
     e["area change %"] = 100 * float(np.mean(run["area1"] / run["area0"] - 1))
     return e
