@@ -101,7 +101,20 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
       // five times the iterations; docs/numerics.md).
       for (const auto& term : terms_) term->add_local_jacobian(view, s.tmp);
       s.tmp = s.tmp.max(-0.25 * linear_);
-      mg.mg.setup(s.tmp, te, mg.ops[i]);
+      auto& op = mg.ops[i];
+      mg.mg.setup(s.tmp, te, op);
+      // A rank-one part c g g^T of d mu / d phi (the area constraint) enters J
+      // as u v^T with u = -te c Lap5 g, v = g: Sherman-Morrison with M.
+      op.rank_one = false;
+      double coef = 0;
+      for (const auto& term : terms_)
+        if (!op.rank_one && term->rank_one_jacobian(view, op.v, coef) && coef > 0) {
+          laplacian(op.v, L, h, s.lap);
+          s.g = (-te * coef) * s.lap;
+          mg.mg.vcycle(op, s.g, op.z, mg.ws[t]);
+          op.beta = 1.0 + (op.v * op.z).sum();
+          op.rank_one = std::isfinite(op.beta) && std::abs(op.beta) > 1e-12;
+        }
     }
     laplacian(phi, L, h, s.lap);
     s.g = s.mu + linear_ * phi - kappa_ * s.lap;
@@ -113,7 +126,9 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
       const double kx = te * cfg_.v0 * work.v[0] / (12.0 * h), ky = te * cfg_.v0 * work.v[1] / (12.0 * h);
       central4::subtract_uniform_advection12h(phi, kx, ky, L, s.rhs);
     }
-    mg.mg.vcycle(mg.ops[i], s.rhs, s.tmp, mg.ws[t]);
+    const auto& op = mg.ops[i];
+    mg.mg.vcycle(op, s.rhs, s.tmp, mg.ws[t]);
+    if (op.rank_one) s.tmp -= ((op.v * s.tmp).sum() / op.beta) * op.z;
     s.rhs = phi + s.tmp;
     s.rhs += work.base.mean() - s.rhs.mean();
   } else {

@@ -54,7 +54,11 @@ std::string MemoryEstimate::describe(int n_cells, int patch) const {
 // and the fields.
 double implicit_arrays(const SimConfig& cfg, double fields) {
   const double vec = 1 + fields;
-  return 2 + fields + 3 + 3 * fields + 4 * vec + 2.0 * cfg.implicit.anderson_depth * vec;
+  // The multigrid preconditioner: w'', on every level (4/3 of a patch in all)
+  // the stiffness and the block inverses, and the area constraint's rank-one
+  // vectors.
+  const double multigrid = cfg.implicit.multigrid ? 1 + 2 * 4.0 / 3 + 2 : 0;
+  return 2 + fields + 3 + 3 * fields + 4 * vec + 2.0 * cfg.implicit.anderson_depth * vec + multigrid;
 }
 
 MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, int n_threads, int n_processes) {
@@ -92,8 +96,10 @@ MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, i
   const double checkpoint = chunk * L2 * 8 * (1 + fields) * 2;
   const double frame = chunk * L2 * 4 * (1 + fields) * 3;
   e.transient_bytes = std::max(checkpoint, frame);
-  // Per thread: five scratch arrays, the FFT's real and complex buffers.
-  e.fixed_bytes = kProgramBytes + n_threads * L2 * 8 * (5 + 1 + 1);
+  // Per thread: six scratch arrays, the FFT's real and complex buffers, the
+  // multigrid's six arrays on every level.
+  const double multigrid = cfg.scheme == Scheme::Implicit && cfg.implicit.multigrid ? 6 * 4.0 / 3 : 0;
+  e.fixed_bytes = kProgramBytes + n_threads * L2 * 8 * (6 + 1 + 1 + multigrid);
   return e;
 }
 

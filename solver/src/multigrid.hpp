@@ -37,6 +37,11 @@ class PatchMultigrid {
     std::vector<Field> a, inv_det;
     Eigen::PartialPivLU<Eigen::MatrixXd> coarse;
     double te = 0;
+    // A rank-one part u v^T of the operator (the area constraint), inverted by
+    // Sherman-Morrison: z = M u, beta = 1 + v . z (rank_one = false: none).
+    bool rank_one = false;
+    Field v, z;
+    double beta = 1;
   };
   // Per-thread work arrays, per level.
   struct Workspace {

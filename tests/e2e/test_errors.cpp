@@ -802,18 +802,18 @@ TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
   EXPECT_NEAR(est / m.max_rss_bytes, 1.0, 0.15) << "estimate " << est << " B, peak " << m.max_rss_bytes << " B";
   // Above --max-memory: refused, naming the estimate, before allocating.
   expect_failure("run --set init.n_cells=1000 --max-memory 500M --out " + tmp.file("big"), 2,
-                 {"the run needs about 5.1 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
+                 {"the run needs about 6.2 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
   expect_failure("run --max-memory 12X --out " + tmp.file("big"), 2, {"--max-memory '12X'"});
   expect_failure("run --set init.radius=0.5 --out " + tmp.file("big"), 2,
                  {"init.radius = 0.5 is below 1.05 (7 x physics.eps)"});
   // 1e6 cells (the largest init.n_cells) of 64^2 points in a 4000 x 4000 box:
-  // over 800 GiB with the implicit scheme's arrays, refused at once.
+  // over 900 GiB with the implicit scheme's arrays (and the multigrid's), refused at once.
   const Measured huge = run_measured({"run", "--set", "init.n_cells=1000000", "--set", "domain.lx=4000", "--set",
                                       "domain.ly=4000", "--set", "numerics.patch_size=64", "--out", tmp.file("huge")},
                                      tmp);
   EXPECT_EQ(huge.code, 2) << huge.output;
   EXPECT_NE(huge.output.find("the run needs about"), std::string::npos) << huge.output;
-  EXPECT_NE(huge.output.find("(1000000 cells of 64 x 64 points: 793 GiB;"), std::string::npos) << huge.output;
+  EXPECT_NE(huge.output.find("(1000000 cells of 64 x 64 points: 966 GiB;"), std::string::npos) << huge.output;
   EXPECT_LT(huge.max_rss_bytes, 200e6) << "allocated before refusing";
   EXPECT_FALSE(fs::exists(tmp.file("huge/trajectory.h5")));
 }

@@ -56,6 +56,19 @@ class AreaTerm final : public EnergyTerm {
       jac[q] += k * dds + h2 * ds * ds / (ar_ * a0);
     }
   }
+  // d mu(x) / d phi(y) = h^2 s'(x) s'(y) / (Ar A0) besides the local part.
+  bool rank_one_jacobian(const CellView& c, Field& g, double& coef) const override {
+    const double a0 = c.cell.area0;
+    if (!(a0 > 0)) return false;
+    const Field& phi = c.cell.patch.phi;
+    g.resize(phi.size());
+    for (Eigen::Index q = 0; q < phi.size(); ++q) {
+      const double p = step01(phi[q]);
+      g[q] = 3.0 * p * (1.0 - p);
+    }
+    coef = c.grid.h * c.grid.h / (ar_ * a0);
+    return true;
+  }
   double energy(const CellView& c) const override {
     const double a0 = c.cell.area0;
     if (!(a0 > 0)) return 0.0;

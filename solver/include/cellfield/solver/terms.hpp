@@ -36,6 +36,11 @@ class EnergyTerm {
   // each point x, the other cells held fixed. The linearized scheme's operator
   // is built from the sum over the terms (docs/numerics.md). Default: none.
   virtual void add_local_jacobian(const CellView& c, Field& jac) const {}
+  // A term whose mu_i(x) depends on phi_i everywhere through one integral (the
+  // area constraint) has the rank-one Jacobian c g(x) g(y): it sets g and c and
+  // returns true (the implicit scheme's multigrid map inverts it exactly,
+  // docs/numerics.md). Default: none.
+  virtual bool rank_one_jacobian(const CellView& c, Field& g, double& coef) const { return false; }
   // This cell's share of the term's energy (the total is the sum over cells).
   virtual double energy(const CellView& c) const = 0;
   // Adds what the term contributes to the trajectory layout (e.g. a wall mask).
