@@ -30,8 +30,9 @@ io::ParamRegistry solver_parameters() {
             "implicit scheme: smallest step; a step that needs less stops the run with an error")
       .real("numerics.error_tol", 0.1, 1e-9, 1.0, "1",
             "implicit scheme: tolerated local error of phi per step (max-norm, estimated from the predictor)")
-      .real("numerics.iteration_tol", 3e-4, 1e-13, 1.0, "1",
-            "implicit scheme: the fixed-point iteration stops when no value of phi or of a model field changes by more")
+      .real("numerics.iteration_tol", 0.0, 0.0, 1.0, "1",
+            "implicit scheme: the fixed-point iteration stops when no value of phi or of a model field changes by "
+            "more (0: 1e-3 with the multigrid preconditioner, 3e-4 with the FFT map)")
       .integer("numerics.max_iterations", 40, 1, 10000, "1",
                "implicit scheme: fixed-point iterations per try; a try that needs more is repeated with half the step")
       .integer("numerics.anderson_depth", 5, 0, 50, "1",
@@ -163,7 +164,23 @@ SimConfig SimConfig::from(const io::Params& p) {
   im.tau_start = std::min(p.real("numerics.tau_start"), c.tau);
   im.tau_min = p.real("numerics.tau_min");
   im.error_tol = p.real("numerics.error_tol");
+  {
+    // The multigrid preconditioner halves the patch down to a grid of at most
+    // 16 points a side (multigrid.hpp); "auto" takes it where that is possible.
+    const std::string pre = p.text("numerics.preconditioner");
+    int m = c.patch;
+    while (m % 2 == 0 && m / 2 >= 4) m /= 2;
+    im.multigrid = pre == "multigrid" || (pre == "auto" && m <= 16);
+    if (c.scheme == Scheme::Implicit && pre == "multigrid" && m > 16)
+      p.fail("numerics.patch_size",
+             fmt::format("{} = {} x 2^k cannot be coarsened to 16 points or fewer, which numerics.preconditioner = "
+                         "\"multigrid\" needs; use m x 2^k with m <= 16 (e.g. 96, 128, 160, 192, 224, 256)",
+                         c.patch, m));
+  }
+  // 0: the loosest tolerance that kept every case of the accuracy harness
+  // within 2 % of its reference for the map in use (docs/numerics.md).
   im.iteration_tol = p.real("numerics.iteration_tol");
+  if (im.iteration_tol == 0.0) im.iteration_tol = im.multigrid ? 1e-3 : 3e-4;
   im.max_iterations = int(p.integer("numerics.max_iterations"));
   im.anderson_depth = int(p.integer("numerics.anderson_depth"));
   im.anderson_global = p.text("numerics.anderson") == "global";
@@ -219,19 +236,6 @@ SimConfig SimConfig::from(const io::Params& p) {
   if (c.patch > c.grid.nx || c.patch > c.grid.ny)
     p.fail("numerics.patch_size", fmt::format("{} points exceed the grid ({} x {})", c.patch, c.grid.nx, c.grid.ny));
   if (c.patch % 2 != 0) p.fail("numerics.patch_size", "must be even");
-  {
-    // The multigrid preconditioner halves the patch down to a grid of at most
-    // 16 points a side (multigrid.hpp); "auto" takes it where that is possible.
-    const std::string pre = p.text("numerics.preconditioner");
-    int m = c.patch;
-    while (m % 2 == 0 && m / 2 >= 4) m /= 2;
-    c.implicit.multigrid = pre == "multigrid" || (pre == "auto" && m <= 16);
-    if (c.scheme == Scheme::Implicit && pre == "multigrid" && m > 16)
-      p.fail("numerics.patch_size",
-             fmt::format("{} = {} x 2^k cannot be coarsened to 16 points or fewer, which numerics.preconditioner = "
-                         "\"multigrid\" needs; use m x 2^k with m <= 16 (e.g. 96, 128, 160, 192, 224, 256)",
-                         c.patch, m));
-  }
 
   c.output_dt = p.real("output.dt");
   c.checkpoint_dt = p.real("output.checkpoint_dt");

@@ -34,7 +34,8 @@ struct ImplicitOptions {
   double tau_start = 1e-3;      // numerics.tau_start: the first step (never above numerics.tau)
   double tau_min = 1e-6;        // numerics.tau_min: below this the run stops with an error
   double error_tol = 0.1;       // numerics.error_tol: local error per step, max-norm of phi
-  double iteration_tol = 3e-4;  // numerics.iteration_tol: max-norm of the last fixed-point update
+  double iteration_tol = 1e-3;  // numerics.iteration_tol: max-norm of the last fixed-point update (0 in the
+                                // file: 1e-3 with multigrid, 3e-4 with the FFT map)
   int max_iterations = 40;      // numerics.max_iterations
   int anderson_depth = 5;       // numerics.anderson_depth (0 = plain fixed-point iteration)
   bool anderson_global = true;  // numerics.anderson = "global": one least-squares problem for all cells
