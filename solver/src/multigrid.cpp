@@ -139,9 +139,9 @@ void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps
   const double* r2 = ws.r2[l].data();
   double* d = ws.d[l].data();
   double* m = ws.m[l].data();
-  // The points of one colour depend only on those of the other: a row's new
-  // values are computed at every point (a contiguous, vectorised loop), then
-  // written at the points of the colour.
+  // The points of one colour depend only on those of the other, so a row's
+  // points of the colour are updated in one loop (stride 2, vectorised); the
+  // two edge points, whose neighbours wrap around, go through the row buffers.
   ws.row_d.resize(n);
   ws.row_m.resize(n);
   double* __restrict nd = ws.row_d.data();
