@@ -7,6 +7,7 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/models.hpp"
 #include "cellfield/solver/terms.hpp"
+#include "multigrid.hpp"
 #include "terms/confinement.hpp"
 
 namespace cellfield::solver {
@@ -166,16 +167,16 @@ SimConfig SimConfig::from(const io::Params& p) {
   im.error_tol = p.real("numerics.error_tol");
   {
     // The multigrid preconditioner halves the patch down to a grid of at most
-    // 16 points a side (multigrid.hpp); "auto" takes it where that is possible.
+    // kMaxCoarsest points a side (multigrid.hpp); "auto" takes it where that is possible.
     const std::string pre = p.text("numerics.preconditioner");
-    int m = c.patch;
-    while (m % 2 == 0 && m / 2 >= 4) m /= 2;
-    im.multigrid = pre == "multigrid" || (pre == "auto" && m <= 16);
-    if (c.scheme == Scheme::Implicit && pre == "multigrid" && m > 16)
+    const bool fits = PatchMultigrid::supports(c.patch);
+    im.multigrid = pre == "multigrid" || (pre == "auto" && fits);
+    if (c.scheme == Scheme::Implicit && pre == "multigrid" && !fits)
       p.fail("numerics.patch_size",
-             fmt::format("{} = {} x 2^k cannot be coarsened to 16 points or fewer, which numerics.preconditioner = "
-                         "\"multigrid\" needs; use m x 2^k with m <= 16 (e.g. 96, 128, 160, 192, 224, 256)",
-                         c.patch, m));
+             fmt::format("{} = {} x 2^k cannot be coarsened to {} points or fewer, which numerics.preconditioner = "
+                         "\"multigrid\" needs; use m x 2^k with m <= {} (e.g. 96, 128, 160, 192, 224, 256)",
+                         c.patch, PatchMultigrid::coarsest(c.patch), PatchMultigrid::kMaxCoarsest,
+                         PatchMultigrid::kMaxCoarsest));
   }
   // 0: the loosest tolerance that kept every case of the accuracy harness
   // within 2 % of its reference for the map in use (docs/numerics.md).

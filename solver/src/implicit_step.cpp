@@ -57,7 +57,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
   auto& work = work_[i];
   auto& s = scratch_[omp_get_thread_num()];
   const int L = cfg_.patch, t = omp_get_thread_num();
-  const double h = cfg_.grid.h, S = cfg_.implicit.shift;
+  const double h = cfg_.grid.h;
   const int nf = passive ? 0 : int(cell.fields.size());
   const CellView view{cell, work, cfg_.grid};
   const Field& phi = cell.patch.phi;
@@ -70,7 +70,6 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
   s.mu.setZero();
   for (const auto& term : terms_) term->add_explicit_mu(view, s.mu);
   model_->add_mu(view, s.mu);
-  s.g = s.mu - S * phi;
 
   // The advection of a velocity field, at the iterate (conservative: 2
   // div(phit v) = div((1 + phi) v), exact in int phi).
@@ -133,6 +132,8 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     s.rhs += work.base.mean() - s.rhs.mean();
   } else {
     // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
+    const double S = cfg_.implicit.shift;
+    s.g = s.mu - S * phi;
     double* in = spectral_->buffer(t);
     add_scaled_laplacian(work.base.data(), s.g.data(), L, te / (h * h), in);
     SpectralSolver::Coefficients co;

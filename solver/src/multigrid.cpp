@@ -18,15 +18,10 @@ PatchMultigrid::PatchMultigrid(int L, double h, double kappa, int fine_sweeps, i
     throw Error(fmt::format("internal: multigrid on a {}-point patch (coarsest grid {} > {})", L, coarsest(L),
                             kMaxCoarsest),
                 ExitCode::internal);
-  int n = L;
-  double H = h;
-  n_.push_back(n);
-  h_.push_back(H);
-  while (n % 2 == 0 && n / 2 >= 4) {
-    n /= 2;
-    H *= 2;
+  for (int n = L, last = coarsest(L);; n /= 2, h *= 2) {
     n_.push_back(n);
-    h_.push_back(H);
+    h_.push_back(h);
+    if (n == last) break;
   }
 }
 
@@ -140,46 +135,31 @@ void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps
   double* d = ws.d[l].data();
   double* m = ws.m[l].data();
   // The points of one colour depend only on those of the other, so a row's
-  // points of the colour are updated in one loop (stride 2, vectorised); the
-  // two edge points, whose neighbours wrap around, go through the row buffers.
-  ws.row_d.resize(n);
-  ws.row_m.resize(n);
-  double* __restrict nd = ws.row_d.data();
-  double* __restrict nm = ws.row_m.data();
+  // points of the colour are updated in one loop (stride 2, vectorised), then
+  // the edge point, whose neighbours wrap around.
   for (int s = 0; s < sweeps; ++s)
     for (int colour = 0; colour < 2; ++colour)
       for (int b = 0; b < n; ++b) {
         const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
                           rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
-        const double *d0 = d + r0, *dm = d + rm, *dp = d + rp, *m0 = m + r0, *mm = m + rm, *mp = m + rp;
+        double *d0 = d + r0, *m0 = m + r0;
+        const double *dm = d + rm, *dp = d + rp, *mm = m + rm, *mp = m + rp;
         const double *a0 = a + r0, *i0 = id + r0, *s1 = r1 + r0, *s2 = r2 + r0;
-        auto value = [&](int x, double sm, double sd) {
+        auto update = [&](int x, int xm, int xp) {
+          const double sm = m0[xm] + m0[xp] + mm[x] + mp[x];
+          const double sd = d0[xm] + d0[xp] + dm[x] + dp[x];
           const double b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
           const double dk = (b1 - tq * b2) * i0[x];
-          nd[x] = dk;
-          nm[x] = b2 + (a0[x] + kq) * dk;
+          d0[x] = dk;
+          m0[x] = b2 + (a0[x] + kq) * dk;
         };
         const int x0 = (b + colour) & 1;
-        // The interior points of the colour (stride 2), then the two edge points.
-        const int first = x0 == 0 ? 2 : 1;
-        const int count = (n - 2 - first + 2) / 2;
 #pragma omp simd
-        for (int j = 0; j < count; ++j) {
-          const int x = first + 2 * j;
-          const double sm = m0[x - 1] + m0[x + 1] + mm[x] + mp[x];
-          const double sd = d0[x - 1] + d0[x + 1] + dm[x] + dp[x];
-          const double b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
-          const double dk = (b1 - tq * b2) * i0[x];
-          d[r0 + x] = dk;
-          m[r0 + x] = b2 + (a0[x] + kq) * dk;
-        }
-        if (x0 == 0) {
-          value(0, m0[n - 1] + m0[1] + mm[0] + mp[0], d0[n - 1] + d0[1] + dm[0] + dp[0]);
-          d[r0] = nd[0], m[r0] = nm[0];
-        } else {
-          value(n - 1, m0[n - 2] + m0[0] + mm[n - 1] + mp[n - 1], d0[n - 2] + d0[0] + dm[n - 1] + dp[n - 1]);
-          d[r0 + n - 1] = nd[n - 1], m[r0 + n - 1] = nm[n - 1];
-        }
+        for (int x = x0 == 0 ? 2 : 1; x < n - 1; x += 2) update(x, x - 1, x + 1);
+        if (x0 == 0)
+          update(0, n - 1, 1);
+        else
+          update(n - 1, n - 2, 0);
       }
 }
 
@@ -204,17 +184,8 @@ void PatchMultigrid::residual(const Operator& op, int l, Workspace& ws) const {
       e2[k] = r2[k] - (m[k] - a[k] * d[k] + kappa_ * ld);
     };
     point(0, n - 1, 1);
-    const double *m0 = m + r0, *mm = m + rm, *mp = m + rp, *d0 = d + r0, *dm = d + rm, *dp = d + rp;
-    const double *a0 = a + r0, *s1 = r1 + r0, *s2 = r2 + r0;
-    double* __restrict o1 = e1 + r0;
-    double* __restrict o2 = e2 + r0;
 #pragma omp simd
-    for (int x = 1; x < n - 1; ++x) {
-      const double lm = (m0[x - 1] + m0[x + 1] + mm[x] + mp[x] - 4.0 * m0[x]) * iH2;
-      const double ld = (d0[x - 1] + d0[x + 1] + dm[x] + dp[x] - 4.0 * d0[x]) * iH2;
-      o1[x] = s1[x] - (d0[x] - te * lm);
-      o2[x] = s2[x] - (m0[x] - a0[x] * d0[x] + kappa_ * ld);
-    }
+    for (int x = 1; x < n - 1; ++x) point(x, x - 1, x + 1);
     point(n - 1, n - 2, 0);
   }
 }

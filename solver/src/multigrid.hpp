@@ -46,7 +46,6 @@ class PatchMultigrid {
   // Per-thread work arrays, per level.
   struct Workspace {
     std::vector<Field> d, m, r1, r2, e1, e2;
-    std::vector<double> row_d, row_m;
   };
 
   // fine_sweeps / coarse_sweeps: Gauss-Seidel sweeps before and after the
