@@ -416,12 +416,16 @@ void Simulation::implicit_step(bool passive, double tau_cap) {
     const bool ok = implicit_try(tau, passive, failure, error, its);
     stats_.iterations += its;
     stats_.max_iterations = std::max<long>(stats_.max_iterations, its);
-    if (!failure.empty()) throw RuntimeFailure(failure);
+    if (!failure.empty()) {
+      failure_kept_state_ = true;  // implicit_try has undone the try
+      throw RuntimeFailure(failure);
+    }
     const bool too_large = ok && im.adaptive && history_ >= 2 && error > im.error_tol;
     if (!ok || too_large) {
       if (too_large) implicit_reject();  // (a failed try has restored the state itself)
       ++stats_.rejected;
       if (!ok) ++stats_.unconverged;
+      failure_kept_state_ = true;  // (read only if one of the throws below is taken)
       if (!im.adaptive)
         throw RuntimeFailure(
             fmt::format("implicit step: the fixed-point iteration did not converge in {} iterations "

@@ -213,7 +213,20 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
     const double t_cp = next_multiple(dt_cp);
     const double target = std::min({next_multiple(dt_out), t_cp, t_end});
     const long before_it = sim.step_stats().iterations, before_st = sim.step_stats().steps;
-    const long taken = sim.advance_to(target, steps_left);
+    long taken = 0;
+    try {
+      taken = sim.advance_to(target, steps_left);
+    } catch (const RuntimeFailure& e) {
+      // The implicit scheme undoes a failed try: its last accepted state is
+      // whole, so it becomes the checkpoint, from which --resume continues
+      // (with a larger numerics.patch_size if the patch was too small).
+      if (!sim.failure_kept_state()) throw;
+      write_checkpoint(sim, ckpt.string(), frames_written);
+      throw RuntimeFailure(fmt::format(
+          "{}. The last accepted state (t = {:.6g}, step {}) is in {}: continue from it with "
+          "'cellfield run --resume' (numerics.patch_size and run.t_end may then differ from the checkpoint's)",
+          e.what(), sim.time(), sim.step_index(), ckpt.string()));
+    }
     iterations += sim.step_stats().iterations - before_it;
     steps_seen += sim.step_stats().steps - before_st;
     if (steps_left > 0) steps_left -= taken;

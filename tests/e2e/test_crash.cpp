@@ -7,12 +7,16 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "cellfield/io/trajectory.hpp"
+#include "run_cli.hpp"
 
 namespace fs = std::filesystem;
 
@@ -121,5 +125,51 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
     ASSERT_EQ(fa.step, fb.step);
     for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
   }
+  fs::remove_all(base);
+}
+
+// A cell that outgrows its patch stops the run (exit code 4) with the last
+// accepted state written as the checkpoint: resumed with the same patch the run
+// fails again at the same step (the checkpoint is exactly the state before the
+// failed try), resumed with a larger patch it goes on, and the frames written
+// before the failure are kept. Four elongation cells at v0 = 6 on a coarse grid
+// stretch past a 42-point patch near t = 1.2 (about 4 s); the grid has 54 points.
+TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
+  const fs::path base = fs::temp_directory_path() / ("cf_outgrow_test_" + std::to_string(getpid()));
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << "[run]\nt_end = 2.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\n"
+                        "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
+                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  const std::string out = (base / "run").string();
+  const std::string common = "run " + cfg + " --out " + out + " --quiet --threads 1";
+  const auto first = cellfield::test::run_cli(common + " --set numerics.patch_size=42");
+  ASSERT_EQ(first.code, 4) << first.output;
+  EXPECT_NE(first.output.find("reached the edge of its 42x42 patch"), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find("cellfield run --resume"), std::string::npos) << first.output;
+  ASSERT_TRUE(fs::exists(base / "run" / "checkpoint.h5")) << first.output;
+  const auto cp = cellfield::io::read_checkpoint((base / "run" / "checkpoint.h5").string());
+  // No checkpoint was due before t = 10: this one is the failure's.
+  EXPECT_GT(cp.time, 0.5);
+  EXPECT_LT(cp.time, 2.0);
+  EXPECT_NE(first.output.find(fmt::format("at step {} ", cp.step)), std::string::npos) << first.output;
+  {
+    cellfield::io::TrajectoryReader r((base / "run" / "trajectory.h5").string());
+    EXPECT_EQ(r.n_frames(), int(std::floor(cp.time / 0.05 + 1e-9)) + 1);
+  }
+
+  const auto again = cellfield::test::run_cli(common + " --resume --set numerics.patch_size=42");
+  ASSERT_EQ(again.code, 4) << again.output;
+  EXPECT_NE(again.output.find(fmt::format("at step {} (t = {:.6g})", cp.step, cp.time)), std::string::npos)
+      << "the resumed run should fail at the same step:\n" << again.output;
+
+  const auto larger = cellfield::test::run_cli(common + " --resume --set numerics.patch_size=52 --set run.t_end=" +
+                                               fmt::format("{}", 0.05 * (std::floor(cp.time / 0.05) + 2)));
+  ASSERT_EQ(larger.code, 0) << larger.output;
+  cellfield::io::TrajectoryReader r((base / "run" / "trajectory.h5").string());
+  const int frames = int(std::floor(cp.time / 0.05 + 1e-9)) + 3;
+  ASSERT_EQ(r.n_frames(), frames);
+  for (int k = 0; k < frames; ++k) EXPECT_NEAR(r.read(k).time, 0.05 * k, 1e-9);
   fs::remove_all(base);
 }

@@ -48,6 +48,11 @@ class Simulation {
   // are then those of the last accepted step (the model's work arrays and the
   // sum fields may hold the failed try).
   void step();
+  // After step() or advance_to() threw: whether the state held is the last
+  // accepted step's, whole (implicit scheme: a try that failed is undone, so a
+  // checkpoint of it can be resumed, e.g. with a larger numerics.patch_size);
+  // false for the other schemes, whose failed step has changed the state.
+  bool failure_kept_state() const { return failure_kept_state_; }
   // Steps until time() == t_target (the last step shortened to land on it
   // exactly), or until max_steps steps were taken (< 0: no limit). Returns the
   // number of steps taken.
@@ -178,6 +183,7 @@ class Simulation {
   double tau_prev_ = 0.0, tau_prev2_ = 0.0;   // the last two accepted steps
   double tau_next_ = 0.0;                     // the step control's proposal
   StepStats stats_;
+  bool failure_kept_state_ = false;
   std::vector<double> cell_residual_, cell_error_;
   std::vector<std::string> cell_failure_;
   double kappa_ = 0, linear_ = 0;
