@@ -46,6 +46,10 @@ io::ParamRegistry solver_parameters() {
             "constant-coefficient FFT solve (fft, the earlier default), or multigrid where the patch size allows "
             "it and fft otherwise (auto)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
+      .flag("numerics.grow_patch", true,
+            "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
+            "a fifth, to a size the preconditioner takes) and go on from the last accepted step, as --resume with a "
+            "larger numerics.patch_size does; false: the run stops there (exit 4), that state in the checkpoint")
       .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
             "S: the constant part of the stabilized step's operator (>= stiffness of the explicit terms), and of the "
             "implicit scheme's fixed-point map")
@@ -108,7 +112,8 @@ io::ParamRegistry solver_parameters() {
   // as unused (docs/models.md, "Parameters that do not apply").
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
-        "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner"})
+        "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
+        "numerics.grow_patch"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -125,7 +130,8 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
   for (const auto& [k, v] : now.values()) {
     // The run may be extended; the patches are re-embedded on resume
     // (Simulation::restore) and the trajectory's level sets rewritten.
-    if (k == "run.t_end" || k == "numerics.patch_size" || k == "output.level_sets" || k == "output.level_set_tolerance")
+    if (k == "run.t_end" || k == "numerics.patch_size" || k == "numerics.grow_patch" || k == "output.level_sets" ||
+        k == "output.level_set_tolerance")
       continue;
     const auto it = saved.values().find(k);
     if (it == saved.values().end() || !(it->second == v))

@@ -418,6 +418,7 @@ void Simulation::implicit_step(bool passive, double tau_cap) {
     stats_.max_iterations = std::max<long>(stats_.max_iterations, its);
     if (!failure.empty()) {
       failure_kept_state_ = true;  // implicit_try has undone the try
+      failure_patch_edge_ = true;  // (the one failure implicit_try reports by name)
       throw RuntimeFailure(failure);
     }
     const bool too_large = ok && im.adaptive && history_ >= 2 && error > im.error_tol;

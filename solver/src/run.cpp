@@ -17,6 +17,7 @@
 #include "cellfield/io/trajectory.hpp"
 #include "cellfield/solver/memory_estimate.hpp"
 #include "cellfield/solver/simulation.hpp"
+#include "multigrid.hpp"
 #include "parallel/output.hpp"
 
 namespace cellfield::solver {
@@ -72,7 +73,58 @@ void relax_with_progress(Simulation& sim, double duration, bool progress) {
 
 }  // namespace
 
-RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
+namespace {
+
+// Thrown by run_once when a cell reached its patch edge and the patches may
+// grow: the last accepted state is in the checkpoint, the run goes on from it
+// with `size`-point patches.
+struct GrowPatch {
+  int size;
+  std::string why;
+};
+
+// Sizes the patches may grow to: at least a fifth more than `L` (even, at
+// most the grid's side), the smallest the preconditioner takes: multigrid
+// sizes m x 2^k (PatchMultigrid::supports) while the map is multigrid
+// (numerics.preconditioner = auto falls back to the FFT map where none fits),
+// else the smallest with no prime factor above 7 (FFTW's fast sizes); under
+// mpirun only sizes the processes' blocks still hold (Decomposition). 0: none.
+int grown_patch_size(const SimConfig& cfg, const io::Params& params, int n_ranks, std::array<int, 2> blocks) {
+  const int L = cfg.patch, top = std::min(cfg.grid.nx, cfg.grid.ny);
+  const int from = 2 * int(std::ceil(0.6 * L));  // >= 1.2 L, even
+  auto smooth = [](int n) {
+    for (int f : {2, 3, 5, 7})
+      while (n % f == 0) n /= f;
+    return n == 1;
+  };
+  auto splits = [&](int m) {
+    if (n_ranks <= 1 && blocks[0] <= 0) return true;
+    try {
+      Decomposition(cfg.grid, m, n_ranks, blocks);
+      return true;
+    } catch (const Error&) {
+      return false;
+    }
+  };
+  const bool mg = cfg.implicit.multigrid;
+  for (int m = from; m <= top; m += 2)
+    if ((mg ? PatchMultigrid::supports(m) : smooth(m)) && splits(m)) return m;
+  if (mg && params.text("numerics.preconditioner") == "auto")
+    for (int m = from; m <= top; m += 2)
+      if (smooth(m) && splits(m)) return m;
+  if (params.text("numerics.preconditioner") == "multigrid") return 0;
+  for (int m = from; m <= top; m += 2)
+    if (splits(m)) return m;
+  return 0;
+}
+
+io::Params with_patch_size(const io::Params& p, int size) {
+  auto values = p.values();
+  values["numerics.patch_size"] = long(size);
+  return io::Params(solver_parameters(), values, p.source(), p.unused());
+}
+
+RunSummary run_once(const io::Params& params, const RunOptions& opts) {
   const auto t0 = std::chrono::steady_clock::now();
   // Several processes (mpirun): each holds the cells of its block; process 0
   // writes the files and reports (docs/parallel.md).
@@ -222,6 +274,8 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
       // (with a larger numerics.patch_size if the patch was too small).
       if (!sim.failure_kept_state()) throw;
       write_checkpoint(sim, ckpt.string(), frames_written);
+      if (sim.failure_patch_edge() && params.flag("numerics.grow_patch"))
+        if (const int size = grown_patch_size(cfg, params, comm->size(), opts.blocks); size > 0) throw GrowPatch{size, e.what()};
       throw RuntimeFailure(fmt::format(
           "{}. The last accepted state (t = {:.6g}, step {}) is in {}: continue from it with "
           "'cellfield run --resume' (numerics.patch_size and run.t_end may then differ from the checkpoint's)",
@@ -265,6 +319,57 @@ RunSummary run_simulation(const io::Params& params, const RunOptions& opts) {
   on_root(*comm, [&] { writer->close(); });
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+// The patch size of the checkpoint in `dir` (0: none readable; run_once
+// reports why).
+int checkpoint_patch_size(const fs::path& ckpt) {
+  try {
+    io::CheckpointReader r(ckpt.string());
+    return int(io::parse_params(solver_parameters(), r.header().params_toml, ckpt.string())
+                   .integer("numerics.patch_size"));
+  } catch (const Error&) {
+    return 0;
+  }
+}
+
+}  // namespace
+
+RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in) {
+  const auto t0 = std::chrono::steady_clock::now();
+  io::Params params = params_in;
+  RunOptions opts = opts_in;
+  const bool grow = params.text("numerics.scheme") == "implicit" && params.flag("numerics.grow_patch");
+  const bool root = world_comm()->rank() == 0;
+  if (opts.resume && grow) {
+    // Patches an earlier run grew stay grown (patches never shrink here).
+    const int saved = checkpoint_patch_size(fs::path(opts.out_dir) / "checkpoint.h5");
+    if (saved > params.integer("numerics.patch_size")) {
+      if (root)
+        fmt::print(stderr,
+                   "cellfield run: the checkpoint's patches have {} points, more than numerics.patch_size = {}: kept "
+                   "(with numerics.grow_patch = true patches never shrink; set it to false to resume with smaller "
+                   "ones)\n",
+                   saved, params.integer("numerics.patch_size"));
+      params = with_patch_size(params, saved);
+    }
+  }
+  for (;;) {
+    try {
+      RunSummary out = run_once(params, opts);
+      out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return out;
+    } catch (const GrowPatch& g) {
+      if (root)
+        fmt::print(stderr,
+                   "cellfield run: {}; every patch grows from {} to {} points (numerics.grow_patch) and the run goes "
+                   "on from the last accepted step\n",
+                   g.why.substr(0, g.why.find("; increase")), params.integer("numerics.patch_size"), g.size);
+      params = with_patch_size(params, g.size);
+      opts.resume = true;
+      opts.force = false;
+    }
+  }
 }
 
 }  // namespace cellfield::solver

@@ -155,7 +155,7 @@ void Simulation::recentre(int i, double tolerance) {
 }
 
 void Simulation::step() {
-  failure_kept_state_ = false;  // set where a failing implicit step has undone its try
+  failure_kept_state_ = failure_patch_edge_ = false;  // set where a failing implicit step has undone its try
   if (cfg_.scheme == Scheme::Implicit) {
     implicit_step(false, std::numeric_limits<double>::infinity());
   } else {

@@ -128,7 +128,8 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
   fs::remove_all(base);
 }
 
-// A cell that outgrows its patch stops the run (exit code 4) with the last
+// A cell that outgrows its patch stops the run (numerics.grow_patch = false:
+// exit code 4) with the last
 // accepted state written as the checkpoint: resumed with the same patch the run
 // fails again at the same step (the checkpoint is exactly the state before the
 // failed try), resumed with a larger patch it goes on, and the frames written
@@ -144,7 +145,7 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
                         "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
   const std::string out = (base / "run").string();
   const std::string common = "run " + cfg + " --out " + out + " --quiet --threads 1";
-  const auto first = cellfield::test::run_cli(common + " --set numerics.patch_size=42");
+  const auto first = cellfield::test::run_cli(common + " --set numerics.patch_size=42 --set numerics.grow_patch=false");
   ASSERT_EQ(first.code, 4) << first.output;
   EXPECT_NE(first.output.find("reached the edge of its 42x42 patch"), std::string::npos) << first.output;
   EXPECT_NE(first.output.find("cellfield run --resume"), std::string::npos) << first.output;
@@ -159,7 +160,8 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
     EXPECT_EQ(r.n_frames(), int(std::floor(cp.time / 0.05 + 1e-9)) + 1);
   }
 
-  const auto again = cellfield::test::run_cli(common + " --resume --set numerics.patch_size=42");
+  const auto again =
+      cellfield::test::run_cli(common + " --resume --set numerics.patch_size=42 --set numerics.grow_patch=false");
   ASSERT_EQ(again.code, 4) << again.output;
   EXPECT_NE(again.output.find(fmt::format("at step {} (t = {:.6g})", cp.step, cp.time)), std::string::npos)
       << "the resumed run should fail at the same step:\n" << again.output;
@@ -171,5 +173,54 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
   const int frames = int(std::floor(cp.time / 0.05 + 1e-9)) + 3;
   ASSERT_EQ(r.n_frames(), frames);
   for (int k = 0; k < frames; ++k) EXPECT_NEAR(r.read(k).time, 0.05 * k, 1e-9);
+  fs::remove_all(base);
+}
+
+// By default the run grows the patches instead and goes on: the same as
+// stopping there and resuming with the grown size, bit for bit (final
+// checkpoint and every frame), and a later --resume with the original
+// numerics.patch_size keeps the grown patches.
+TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
+  const fs::path base = fs::temp_directory_path() / ("cf_grow_test_" + std::to_string(getpid()));
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\npatch_size = 42\n"
+                        "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
+                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  auto run = [&](const std::string& out, const std::string& extra) {
+    return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " --quiet --threads 1 " + extra);
+  };
+  const auto grown = run("grown", "");
+  ASSERT_EQ(grown.code, 0) << grown.output;
+  // 42 points (FFT map: 42 = 21 x 2 does not coarsen) grow by a fifth to the
+  // next size FFTW is fast at, 54 = 2 x 27 (the grid's side here).
+  EXPECT_NE(grown.output.find("every patch grows from 42 to 54 points"), std::string::npos) << grown.output;
+
+  ASSERT_EQ(run("stopped", "--set numerics.grow_patch=false").code, 4);
+  const auto resumed = run("stopped", "--resume --set numerics.patch_size=54");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+
+  const auto a = cellfield::io::read_checkpoint((base / "grown" / "checkpoint.h5").string());
+  const auto b = cellfield::io::read_checkpoint((base / "stopped" / "checkpoint.h5").string());
+  EXPECT_NEAR(a.time, 1.4, 1e-12);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(a.reals == b.reals) << "growing in the run differs from stopping and resuming";
+  cellfield::io::TrajectoryReader ra((base / "grown" / "trajectory.h5").string());
+  cellfield::io::TrajectoryReader rb((base / "stopped" / "trajectory.h5").string());
+  EXPECT_EQ(ra.layout().patch_size, 54);
+  ASSERT_EQ(ra.n_frames(), 29);
+  ASSERT_EQ(rb.n_frames(), 29);
+  for (int k = 0; k < ra.n_frames(); ++k) {
+    const auto fa = ra.read(k), fb = rb.read(k);
+    EXPECT_NEAR(fa.time, 0.05 * k, 1e-9);
+    for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
+  }
+
+  const auto longer = run("grown", "--resume --set run.t_end=1.5");
+  ASSERT_EQ(longer.code, 0) << longer.output;
+  EXPECT_NE(longer.output.find("patches have 54 points, more than numerics.patch_size = 42: kept"), std::string::npos)
+      << longer.output;
+  EXPECT_EQ(cellfield::io::TrajectoryReader((base / "grown" / "trajectory.h5").string()).n_frames(), 31);
   fs::remove_all(base);
 }

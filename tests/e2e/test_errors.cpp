@@ -1009,10 +1009,12 @@ TEST(Errors, ResumeWithASmallerPatchRefusedUnlessTheCellsFit) {
   const std::string out = tmp.file("o");
   ASSERT_EQ(run("run " + cfg + " -q --threads 1 --out " + out).code, 0);
   // Too small for the discs the parameters describe: refused by the
-  // configuration check before the checkpoint is read.
-  expect_failure(
-      "run " + cfg + " -q --threads 1 --resume --set run.t_end=0.02 --set numerics.patch_size=40 --out " + out, 2,
-      {"'numerics.patch_size'", "a patch of 40 points", "too small for cells of radius"});
+  // configuration check before the checkpoint is read (patches shrink on
+  // resume only with numerics.grow_patch = false).
+  expect_failure("run " + cfg +
+                     " -q --threads 1 --resume --set run.t_end=0.02 --set numerics.patch_size=40 "
+                     "--set numerics.grow_patch=false --out " + out,
+                 2, {"'numerics.patch_size'", "a patch of 40 points", "too small for cells of radius"});
   // Another changed parameter is still refused, naming it.
   expect_failure("run " + cfg + " -q --threads 1 --resume --set physics.v0=2 --out " + out, 2,
                  {"--resume: parameter 'physics.v0' = 2", "differs from the checkpoint's 1"});

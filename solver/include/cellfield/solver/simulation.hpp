@@ -53,6 +53,8 @@ class Simulation {
   // checkpoint of it can be resumed, e.g. with a larger numerics.patch_size);
   // false for the other schemes, whose failed step has changed the state.
   bool failure_kept_state() const { return failure_kept_state_; }
+  // ... and whether the failure was a cell at its patch edge.
+  bool failure_patch_edge() const { return failure_patch_edge_; }
   // Steps until time() == t_target (the last step shortened to land on it
   // exactly), or until max_steps steps were taken (< 0: no limit). Returns the
   // number of steps taken.
@@ -183,7 +185,7 @@ class Simulation {
   double tau_prev_ = 0.0, tau_prev2_ = 0.0;   // the last two accepted steps
   double tau_next_ = 0.0;                     // the step control's proposal
   StepStats stats_;
-  bool failure_kept_state_ = false;
+  bool failure_kept_state_ = false, failure_patch_edge_ = false;
   std::vector<double> cell_residual_, cell_error_;
   std::vector<std::string> cell_failure_;
   double kappa_ = 0, linear_ = 0;
