@@ -182,7 +182,7 @@ def main():
                          "parameters (a converged fixed step does not depend on the solver's other defaults; other "
                          "runs are always run again)")
     ap.add_argument("--run", action="append", default=[], metavar="NAME:KEY=V;KEY=V",
-                    help="an extra run, e.g. 'depth 10:numerics.anderson_depth=10' (repeatable)")
+                    help="an extra run, e.g. 'depth 10:numerics.anderson_depth=10' (repeatable; run on every case, also when --runs names others)")
     a = ap.parse_args()
     for spec in a.run:
         name, _, kv = spec.partition(":")
@@ -191,6 +191,7 @@ def main():
     allc = cases(os.path.abspath(a.out))
     names = a.cases.split(",") if a.cases else list(allc)
     runs = a.runs.split(",") if a.runs else list(RUNS)
+    runs += [spec.partition(":")[0] for spec in a.run if spec.partition(":")[0] not in runs]  # --run always runs
     if "ref" not in runs:
         runs = ["ref"] + runs
     results = {}

@@ -45,6 +45,9 @@ io::ParamRegistry solver_parameters() {
             "with the local stiffness (multigrid; needs numerics.patch_size = m x 2^k, m <= 16), the "
             "constant-coefficient FFT solve (fft, the earlier default), or multigrid where the patch size allows "
             "it and fft otherwise (auto)")
+      .integer("numerics.mg_relinearize", 0, 0, 1000, "iterations",
+               "implicit scheme, multigrid map: the V-cycle's operator (the local stiffness) is evaluated again at "
+               "the current iterate every N fixed-point iterations (0: once per try, at the predictor)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .flag("numerics.grow_patch", true,
             "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
@@ -113,7 +116,7 @@ io::ParamRegistry solver_parameters() {
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
-        "numerics.grow_patch"})
+        "numerics.grow_patch", "numerics.mg_relinearize"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -168,6 +171,7 @@ SimConfig SimConfig::from(const io::Params& p) {
                                       : Scheme::Implicit;
   auto& im = c.implicit;
   im.adaptive = p.flag("numerics.adaptive");
+  im.mg_relinearize = int(p.integer("numerics.mg_relinearize"));
   im.tau_start = std::min(p.real("numerics.tau_start"), c.tau);
   im.tau_min = p.real("numerics.tau_min");
   im.error_tol = p.real("numerics.error_tol");

@@ -303,7 +303,9 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
 #pragma omp parallel for schedule(dynamic, 1)
       for (int i = 0; i < n; ++i) implicit_map(i, te, passive, cell_residual_[i]);
     }
-    multigrid_stale_ = false;
+    // The operator again at the new iterate every numerics.mg_relinearize
+    // iterations (0: once per try, at the predictor).
+    multigrid_stale_ = cfg_.implicit.mg_relinearize > 0 && (k + 1) % cfg_.implicit.mg_relinearize == 0;
     iterations = k + 1;
     double res = 0;
     for (double v : cell_residual_) res = std::max(res, v);

@@ -176,6 +176,35 @@ TEST(Implicit, CountsTheTriesWhoseIterationDidNotConverge) {
   EXPECT_LT(normal.steps, tight.steps);
 }
 
+TEST(Implicit, RelinearizedMultigridReachesTheSameFixedPointInFewerIterations) {
+  // numerics.mg_relinearize = 1 evaluates the V-cycle's operator at every
+  // iterate instead of once per try at the predictor (docs/numerics.md). The
+  // fixed point is the same, so at a fixed step of 0.05 the two must agree to
+  // the iteration tolerance, conserve each cell's integral exactly, and the
+  // re-linearised map must need fewer iterations (measured on one random cell at
+  // v0 = 3.6: 19.1 against 12.8 per step at the harness's tolerance).
+  auto run = [](const std::string& every) {
+    auto p = implicit_params({"init.n_cells=1", "init.radius=3", "physics.v0=3.6", "domain.lx=16", "domain.ly=16",
+                              "numerics.patch_size=80", "numerics.adaptive=false", "numerics.tau=0.05",
+                              "numerics.iteration_tol=1e-5", "numerics.max_iterations=300",
+                              "numerics.preconditioner=\"multigrid\"", "numerics.mg_relinearize=" + every});
+    auto cells = test::discs(p, {{8.0, 8.0, 3.0}});
+    cells[0].theta = 0.3;
+    solver::Simulation sim(p, cells);
+    const double m0 = test::patch_sum(sim.cells()[0]);
+    sim.advance_to(0.5);
+    EXPECT_LT(std::abs(test::patch_sum(sim.cells()[0]) - m0) / std::abs(m0), 1e-10) << every;
+    EXPECT_EQ(sim.step_stats().rejected, 0) << every;
+    return std::make_pair(sim.cells()[0].com, double(sim.step_stats().iterations) / sim.step_stats().steps);
+  };
+  const auto [c0, it0] = run("0");
+  const auto [c1, it1] = run("1");
+  std::printf("iterations per step: operator once per try %.1f, every iteration %.1f\n", it0, it1);
+  EXPECT_LT(std::hypot(c1[0] - c0[0], c1[1] - c0[1]), 1e-3);
+  EXPECT_GT(std::hypot(c0[0] - 8.0, c0[1] - 8.0), 0.5);  // it moved
+  EXPECT_LT(it1, 0.85 * it0);
+}
+
 TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
   try {
     implicit_params({"numerics.error_tol=0.01", "numerics.iteration_tol=0.005"});

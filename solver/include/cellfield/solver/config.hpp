@@ -40,6 +40,7 @@ struct ImplicitOptions {
   int anderson_depth = 5;       // numerics.anderson_depth (0 = plain fixed-point iteration)
   bool anderson_global = true;  // numerics.anderson = "global": one least-squares problem for all cells
   double shift = 1000.0;        // numerics.stabilization: the constant part of the map's operator
+  int mg_relinearize = 0;       // numerics.mg_relinearize: the multigrid operator set up again every N iterations
   bool multigrid = true;        // numerics.preconditioner: the map's solve by a V-cycle (multigrid, or auto and
                                 // a patch size it can coarsen), else by the constant-coefficient FFT solve
 };
