@@ -171,6 +171,9 @@ TEST(Implicit, CountsTheTriesWhoseIterationDidNotConverge) {
   // unconverged in 196 steps with 8 iterations, 3 of 4 in 22 steps with the
   // default 40; with the FFT solve 42 of 42 in 237 and 19 of 19 in 45)
   const auto normal = with({});
+  for (const auto& [name, st] : {std::pair{"8 iterations", tight}, std::pair{"default", normal}})
+    std::printf("%s: %ld steps, %ld rejected, %ld unconverged, %ld iterations\n", name, st.steps, st.rejected,
+                st.unconverged, st.iterations);
   EXPECT_LE(normal.unconverged, normal.rejected);
   EXPECT_GT(tight.unconverged, 2 * normal.unconverged);
   EXPECT_LT(normal.steps, tight.steps);
