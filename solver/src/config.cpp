@@ -34,6 +34,10 @@ io::ParamRegistry solver_parameters() {
       .real("numerics.iteration_tol", 0.0, 0.0, 1.0, "1",
             "implicit scheme: the fixed-point iteration stops when no value of phi or of a model field changes by "
             "more (0: 1e-3 with the multigrid preconditioner, 3e-4 with the FFT map)")
+      .flag("numerics.stall_exit", true,
+            "implicit scheme, adaptive steps: give up a try early when the fixed-point iteration's contraction, "
+            "measured over its last iterations, would not reach numerics.iteration_tol within "
+            "numerics.max_iterations (the try is then retried with half the step, as at the limit)")
       .integer("numerics.max_iterations", 40, 1, 10000, "1",
                "implicit scheme: fixed-point iterations per try; a try that needs more is repeated with half the step")
       .integer("numerics.anderson_depth", 5, 0, 50, "1",
@@ -116,7 +120,7 @@ io::ParamRegistry solver_parameters() {
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
-        "numerics.grow_patch", "numerics.mg_relinearize"})
+        "numerics.grow_patch", "numerics.mg_relinearize", "numerics.stall_exit"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -193,6 +197,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   im.iteration_tol = p.real("numerics.iteration_tol");
   if (im.iteration_tol == 0.0) im.iteration_tol = im.multigrid ? 1e-3 : 3e-4;
   im.max_iterations = int(p.integer("numerics.max_iterations"));
+  im.stall_exit = p.flag("numerics.stall_exit");
   im.anderson_depth = int(p.integer("numerics.anderson_depth"));
   im.anderson_global = p.text("numerics.anderson") == "global";
   im.shift = c.stab;

@@ -164,6 +164,26 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
   residual = std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
 }
 
+// Whether a try should be given up before the iteration limit
+// (numerics.stall_exit; docs/numerics.md, "Step control"): from the tenth
+// iteration on, the contraction per iteration is measured between the lowest
+// residual of the last three iterations and that of the three iterations six
+// before (Anderson mixing makes single residuals jump); a try whose residual
+// would not fall to the tolerance within the limit at that rate is given up.
+// The residuals are the same on every process, so is the decision.
+bool Simulation::stalled(const std::vector<double>& res, double tol, int max_it) const {
+  if (!cfg_.implicit.stall_exit || !cfg_.implicit.adaptive) return false;
+  const int k = int(res.size());  // iterations done
+  if (k < 10) return false;
+  auto low = [&](int last) { return std::min({res[last], res[last - 1], res[last - 2]}); };
+  const double now = low(k - 1), then = low(k - 7);
+  if (!(now > 0) || !(then > 0)) return false;
+  const double rate = std::pow(now / then, 1.0 / 6.0);
+  if (rate >= 1.0) return true;
+  const double needed = std::log(tol / now) / std::log(rate);
+  return k + needed > max_it;
+}
+
 void Simulation::anderson_mix(int iteration) {
   const int n = n_local(), m = cfg_.implicit.anderson_depth;
   if (m == 0) {
@@ -294,6 +314,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
   const int max_it = cfg_.implicit.max_iterations;
   bool converged = false;
   iterations = 0;
+  std::vector<double> history;  // the residual of every iteration of this try
   for (int k = 0; k < max_it; ++k) {
     sums_current_ = false;
     ensure_sums();
@@ -315,6 +336,8 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
       converged = true;
       break;
     }
+    history.push_back(res);
+    if (stalled(history, cfg_.implicit.iteration_tol, max_it)) break;
     if (k + 1 < max_it) {
       PhaseTimer t(phase_["anderson"]);
       anderson_mix(k);

@@ -208,6 +208,40 @@ TEST(Implicit, RelinearizedMultigridReachesTheSameFixedPointInFewerIterations) {
   EXPECT_LT(it1, 0.85 * it0);
 }
 
+TEST(Implicit, GivesUpEarlyATryThatWouldNotConvergeInTime) {
+  // Two discs that overlap at the start, driven into each other: many tries
+  // do not converge (measured: 88 of 243 tries with the default 40
+  // iterations). With numerics.stall_exit a try whose measured contraction
+  // cannot reach the tolerance within the limit is given up before it, and
+  // retried with half the step, as at the limit (docs/numerics.md). Both runs
+  // must land on t = 0.5 with each cell's integral kept; giving up early must
+  // save at least a quarter of the iterations (measured: 2306 against 4709).
+  // (From crossed interfaces the path depends on the step sequence, so the
+  // two runs' states are not compared.)
+  auto run = [](const std::string& on) {
+    auto p = implicit_params({"init.n_cells=2", "init.radius=2.6", "physics.v0=2.4", "numerics.tau=0.05",
+                              "run.t_end=0.5", "numerics.stall_exit=" + on});
+    auto cells = test::discs(p, {{3.5, 6.0, 2.6}, {8.5, 6.0, 2.6}});
+    cells[0].theta = 0.0;
+    cells[1].theta = M_PI;
+    solver::Simulation sim(p, cells);
+    std::vector<double> m0;
+    for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
+    sim.advance_to(0.5);
+    EXPECT_EQ(sim.time(), 0.5) << on;
+    for (int i = 0; i < 2; ++i)
+      EXPECT_LT(std::abs(test::patch_sum(sim.cells()[i]) - m0[i]) / std::abs(m0[i]), 1e-10) << on;
+    const auto st = sim.step_stats();
+    std::printf("stall_exit %s: %ld steps, %ld rejected, %ld unconverged, %ld iterations\n", on.c_str(), st.steps,
+                st.rejected, st.unconverged, st.iterations);
+    EXPECT_GT(st.unconverged, 10) << on;  // the case is one with failing tries
+    EXPECT_LE(st.unconverged, st.rejected) << on;
+    return st.iterations;
+  };
+  const long off = run("false"), on = run("true");
+  EXPECT_LT(double(on), 0.75 * double(off));
+}
+
 TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
   try {
     implicit_params({"numerics.error_tol=0.01", "numerics.iteration_tol=0.005"});

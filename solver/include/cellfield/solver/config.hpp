@@ -37,6 +37,7 @@ struct ImplicitOptions {
   double iteration_tol = 1e-3;  // numerics.iteration_tol: max-norm of the last fixed-point update (0 in the
                                 // file: 1e-3 with multigrid, 3e-4 with the FFT map)
   int max_iterations = 40;      // numerics.max_iterations
+  bool stall_exit = true;       // numerics.stall_exit: give up a try predicted not to converge in time
   int anderson_depth = 5;       // numerics.anderson_depth (0 = plain fixed-point iteration)
   bool anderson_global = true;  // numerics.anderson = "global": one least-squares problem for all cells
   double shift = 1000.0;        // numerics.stabilization: the constant part of the map's operator
