@@ -57,6 +57,12 @@ void SumFields::assemble(const std::vector<io::PatchPlacement>& patches,
         for (int c = 0; c < nc; ++c) {
           std::int64_t* row = data_[c].data() + std::size_t(ly) * W;
           const double* src = contributions[c][i] + std::size_t(b) * p.w;
+          if (all_small(src, p.w)) {  // (the usual case: w and B are at most about 1)
+            std::int64_t* r1 = row + lx0;
+            for (int a = 0; a < run1; ++a) r1[a] += to_fixed_small(src[a]);
+            for (int a = run1; a < p.w; ++a) row[a - run1] += to_fixed_small(src[a]);
+            continue;
+          }
           for (int a = 0; a < run1; ++a) {
             b_bad |= !(std::abs(src[a]) <= kLimit);
             row[lx0 + a] += to_fixed(src[a]);
@@ -105,6 +111,14 @@ void SumFields::gather_minus(int c, const io::PatchPlacement& p, const double* o
   for (int b = 0; b < p.h; ++b) {
     const std::int64_t* row = data_[c].data() + std::size_t(local_y(p, b)) * win_.w;
     const std::size_t off = std::size_t(b) * p.w;
+    if (all_small(own + off, p.w)) {
+      const std::int64_t* r1 = row + lx0;
+      const double* o = own + off;
+      double* d = out + off;
+      for (int a = 0; a < run1; ++a) d[a] = from_fixed(r1[a] - to_fixed_small(o[a]));
+      for (int a = run1; a < p.w; ++a) d[a] = from_fixed(row[a - run1] - to_fixed_small(o[a]));
+      continue;
+    }
     for (int a = 0; a < run1; ++a) out[off + a] = from_fixed(row[lx0 + a] - to_fixed(own[off + a]));
     for (int a = run1; a < p.w; ++a) out[off + a] = from_fixed(row[a - run1] - to_fixed(own[off + a]));
   }

@@ -119,6 +119,36 @@ TEST(SumFields, FixedPointSumsDoNotDependOnTheOrderOfTheCells) {
   EXPECT_TRUE(std::isnan(out[0]));
 }
 
+TEST(SumFields, TheVectorisedFixedPointConversionIsLlrintBelowItsBound) {
+  // to_fixed_small (the sum fields' fast path) must round exactly as llrint
+  // (to_fixed) for every |v| < kSmall: uniform values over the whole range and
+  // near 0, both signs, and exact ties (k + 1/2) 2^-36, which must go to the
+  // even neighbour.
+  using solver::to_fixed, solver::to_fixed_small;
+  std::mt19937_64 gen(5);
+  std::uniform_real_distribution<double> wide(-solver::kSmall, solver::kSmall), narrow(-2.0, 2.0);
+  const double q = std::ldexp(1.0, -solver::SumFields::kFractionBits);
+  long checked = 0;
+  for (int k = 0; k < 200000; ++k) {
+    for (double v : {wide(gen), narrow(gen), narrow(gen) * 1e-9}) {
+      ASSERT_EQ(to_fixed_small(v), to_fixed(v)) << v;
+      ++checked;
+    }
+    const double tie = (double(std::int64_t(gen() % (1u << 30)) - (1 << 29)) + 0.5) * q;
+    ASSERT_EQ(to_fixed_small(tie), to_fixed(tie)) << tie;
+    ASSERT_EQ(to_fixed_small(tie) % 2, 0) << tie;  // ties to even
+  }
+  for (double v : {0.0, -0.0, q / 2, -q / 2, 1.5 * q, -1.5 * q, std::nextafter(solver::kSmall, 0.0),
+                   -std::nextafter(solver::kSmall, 0.0)})
+    EXPECT_EQ(to_fixed_small(v), to_fixed(v)) << v;
+  EXPECT_EQ(checked, 600000);
+  const double row[3] = {0.5, -1.0, solver::kSmall};
+  EXPECT_TRUE(solver::all_small(row, 2));
+  EXPECT_FALSE(solver::all_small(row, 3));
+  const double nan_row[2] = {0.0, std::nan("")};
+  EXPECT_FALSE(solver::all_small(nan_row, 2));  // a NaN takes the checked path, which flags it
+}
+
 TEST(ExactSums, SameBitsForAnyOrderAndCloseToTheTrueSum) {
   std::mt19937_64 gen(9);
   std::uniform_real_distribution<double> u(-1.0, 1.0);

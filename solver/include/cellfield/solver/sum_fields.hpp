@@ -17,6 +17,8 @@
 #include <functional>
 #include <vector>
 
+#include <cmath>
+
 #include "cellfield/io/grid.hpp"
 #include "cellfield/solver/decomposition.hpp"
 
@@ -64,6 +66,23 @@ class SumFields {
 // Fixed point of a sum-field value (round to nearest).
 inline std::int64_t to_fixed(double v) {
   return std::int64_t(__builtin_llrint(v * double(std::int64_t(1) << SumFields::kFractionBits)));
+}
+// The same for |v| < kSmall = 2^15, without a library call (so that loops of
+// it vectorise): adding and subtracting 1.5 2^52 rounds v 2^36 to the nearest
+// integer, ties to even, in the default rounding mode, exactly as llrint does
+// wherever |v 2^36| < 2^51. (This file's users are not built with -ffast-math,
+// which would fold the two additions.)
+constexpr double kSmall = 32768.0;
+inline std::int64_t to_fixed_small(double v) {
+  constexpr double magic = 6755399441055744.0;  // 1.5 2^52
+  const double r = (v * double(std::int64_t(1) << SumFields::kFractionBits) + magic) - magic;
+  return std::int64_t(r);
+}
+// Whether every value of src[0, n) is below kSmall in magnitude (and none NaN).
+inline bool all_small(const double* src, int n) {
+  bool ok = true;
+  for (int a = 0; a < n; ++a) ok &= std::abs(src[a]) < kSmall;
+  return ok;
 }
 inline double from_fixed(std::int64_t q) {
   return double(q) * (1.0 / double(std::int64_t(1) << SumFields::kFractionBits));
