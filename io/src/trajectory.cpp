@@ -136,8 +136,12 @@ CellRecord reembed_cell(const CellRecord& c, int L_new) {
     throw Error(fmt::format("internal: cannot re-embed a {}x{} patch in {}x{}", c.patch.w, c.patch.h, L_new, L_new),
                 ExitCode::internal);
   const int d = (L_new - L) / 2;  // new point (a, b) is old point (a - d, b - d)
-  auto embed = [&](const std::vector<float>& v) {
-    std::vector<float> out(std::size_t(L_new) * L_new, float(far_field_value(v.data(), L)));
+  auto embed = [&](const std::vector<float>& v, const std::string& name) {
+    // The new points take the frame's far-field value (as read, or the median
+    // of the patch's outer ring).
+    const auto hint = c.far_value.find(name);
+    std::vector<float> out(std::size_t(L_new) * L_new,
+                           hint != c.far_value.end() ? hint->second : float(far_field_value(v.data(), L)));
     for (int b = 0; b < L_new; ++b)
       for (int a = 0; a < L_new; ++a) {
         const int sa = a - d, sb = b - d;
@@ -147,8 +151,8 @@ CellRecord reembed_cell(const CellRecord& c, int L_new) {
   };
   CellRecord r = c;
   r.patch = {c.patch.ox - d, c.patch.oy - d, L_new, L_new};
-  r.phi = embed(c.phi);
-  for (auto& [name, v] : r.fields) v = embed(c.fields.at(name));
+  r.phi = embed(c.phi, "phi");
+  for (auto& [name, v] : r.fields) v = embed(c.fields.at(name), name);
   return r;
 }
 
@@ -568,9 +572,11 @@ void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells,
     // sum of phi, hence the analysis's area moment), and the box again with
     // that value. Decoding gives the ring that value, so encoding again finds
     // the same value and box (unless the box reaches the ring).
-    const float far0 = float(far_field_value(c.phi.data(), L));
+    const auto hint = c.far_value.find("phi");
+    const float far0 = hint != c.far_value.end() ? hint->second : float(far_field_value(c.phi.data(), L));
     const Box b0 = level_set_box(c.phi.data(), L, s, layout.level_set_tolerance, far0);
-    const float phi_far = outside_mean(c.phi.data(), L, b0, far0);
+    // (A frame read back keeps its value: its points outside the box hold it.)
+    const float phi_far = hint != c.far_value.end() ? far0 : outside_mean(c.phi.data(), L, b0, far0);
     const Box bb = level_set_box(c.phi.data(), L, s, layout.level_set_tolerance, phi_far);
     boxes[4 * i] = bb.a0;
     boxes[4 * i + 1] = bb.b0;
@@ -581,7 +587,8 @@ void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells,
       const std::vector<float>& v = q == 0 ? c.phi : c.fields.at(layout.cell_fields[q - 1]);
       const float sq = q == 0 ? s : patch_quantum(v.data(), v.size());
       quantum[q][i] = sq;
-      far[q][i] = q == 0 ? phi_far : float(far_field_value(v.data(), L));
+      const auto fh = q == 0 ? c.far_value.end() : c.far_value.find(layout.cell_fields[q - 1]);
+      far[q][i] = q == 0 ? phi_far : fh != c.far_value.end() ? fh->second : float(far_field_value(v.data(), L));
       for (int b = bb.b0; b < bb.b0 + bb.h; ++b)
         for (int a = bb.a0; a < bb.a0 + bb.w; ++a) pending[q].push_back(quantise(v[std::size_t(b) * L + a], sq));
     }
@@ -959,6 +966,7 @@ void TrajectoryReader::Impl::read_compact(int k, const std::string& what, Frame&
                                      what, i, field, qs[i], fs[i]));
       std::vector<float>& out = a == 0 ? f.cells[i].phi : f.cells[i].fields[layout.cell_fields[a - 1]];
       out.assign(std::size_t(L) * L, fs[i]);
+      f.cells[i].far_value[a == 0 ? "phi" : layout.cell_fields[a - 1]] = fs[i];
       const int a0 = boxes[4 * i], b0 = boxes[4 * i + 1], w = boxes[4 * i + 2], h = boxes[4 * i + 3];
       const std::int16_t* src = q.data() + (starts[i] - lo);
       for (int b = 0; b < h; ++b)

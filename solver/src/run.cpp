@@ -274,12 +274,22 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
       // (with a larger numerics.patch_size if the patch was too small).
       if (!sim.failure_kept_state()) throw;
       write_checkpoint(sim, ckpt.string(), frames_written);
-      if (sim.failure_patch_edge() && params.flag("numerics.grow_patch"))
+      std::string no_growth;
+      if (sim.failure_patch_edge() && params.flag("numerics.grow_patch")) {
         if (const int size = grown_patch_size(cfg, params, comm->size(), opts.blocks); size > 0) throw GrowPatch{size, e.what()};
+        no_growth = comm->size() > 1
+                        ? fmt::format(" (numerics.grow_patch: no patch size from {} up that the preconditioner "
+                                      "takes fits the blocks of {} processes in this box; resume it with fewer "
+                                      "processes, where the patches can grow)",
+                                      2 * int(std::ceil(0.6 * cfg.patch)), comm->size())
+                        : fmt::format(" (numerics.grow_patch: no patch size from {} up to the grid's side {} that "
+                                      "the preconditioner takes)",
+                                      2 * int(std::ceil(0.6 * cfg.patch)), std::min(cfg.grid.nx, cfg.grid.ny));
+      }
       throw RuntimeFailure(fmt::format(
-          "{}. The last accepted state (t = {:.6g}, step {}) is in {}: continue from it with "
+          "{}{}. The last accepted state (t = {:.6g}, step {}) is in {}: continue from it with "
           "'cellfield run --resume' (numerics.patch_size and run.t_end may then differ from the checkpoint's)",
-          e.what(), sim.time(), sim.step_index(), ckpt.string()));
+          e.what(), no_growth, sim.time(), sim.step_index(), ckpt.string()));
     }
     iterations += sim.step_stats().iterations - before_it;
     steps_seen += sim.step_stats().steps - before_st;

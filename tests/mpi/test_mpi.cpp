@@ -58,8 +58,9 @@ void expect_same_floats(const std::vector<float>& a, const std::vector<float>& b
 
 bool same_double(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
-// Every frame's every array, bitwise.
-void expect_same_trajectory(const std::string& a, const std::string& b) {
+// Every frame's every array, bitwise (the step statistics of frame
+// `skip_solver` excepted, when given).
+void expect_same_trajectory(const std::string& a, const std::string& b, int skip_solver = -1) {
   io::TrajectoryReader ra(a), rb(b);
   ASSERT_EQ(ra.n_frames(), rb.n_frames());
   ASSERT_GT(ra.n_frames(), 0);
@@ -70,7 +71,8 @@ void expect_same_trajectory(const std::string& a, const std::string& b) {
     EXPECT_EQ(fa.step, fb.step) << at;
     ASSERT_EQ(fa.energy.size(), fb.energy.size()) << at;
     for (const auto& [name, e] : fa.energy) EXPECT_TRUE(same_double(e, fb.energy.at(name))) << at << " energy " << name;
-    for (const auto& [name, s] : fa.solver) EXPECT_TRUE(same_double(s, fb.solver.at(name)) || (s != s)) << at << name;
+    if (k != skip_solver)
+      for (const auto& [name, s] : fa.solver) EXPECT_TRUE(same_double(s, fb.solver.at(name)) || (s != s)) << at << name;
     ASSERT_EQ(fa.cells.size(), fb.cells.size()) << at;
     for (std::size_t i = 0; i < fa.cells.size(); ++i) {
       const auto &x = fa.cells[i], &y = fb.cells[i];
@@ -199,6 +201,36 @@ TEST(Mpi, AFailureOnOneProcessStopsAllWithTheErrorNamedOnce) {
   io::TrajectoryReader t(d.file("np3/trajectory.h5"));
   ASSERT_GE(t.n_frames(), 1);
   EXPECT_EQ(t.read(0).cells.size(), 2u);
+}
+
+TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesSerially) {
+  // Eight elongation cells (v0 = 8, seed 1) on a coarse 108 x 54 grid: cell 7
+  // reaches the edge of its 42-point patch at t = 0.79. Serially the run grows
+  // every patch to 54 points and goes on; on two processes no larger patch
+  // fits their blocks (a block must hold half a patch plus 2 points and its
+  // window the box), so the run stops with exit code 4, says why, and leaves
+  // the last accepted state as its checkpoint. Resumed on one process it grows
+  // the patches there and writes the serial run's trajectory, bit for bit,
+  // except the step statistics of the frame interval with the failure (t =
+  // 0.75-0.8): the resumed run repeats the failed tries before it grows.
+  TempDir d;
+  const std::string cfg = d.file("cfg.toml");
+  std::ofstream(cfg) << "[run]\nt_end = 0.85\nseed = 1\n[domain]\nlx = 32.4\nly = 16.2\n[numerics]\nh = 0.3\n"
+                        "patch_size = 42\nstall_exit = false\n[init]\nn_cells = 8\npacking = 1.0\nrelax_time = 0.0\n"
+                        "[physics]\neps = 0.3\nv0 = 8.0\n[model]\nname = \"elongation\"\n[output]\ndt = 0.05\n"
+                        "checkpoint_dt = 10.0\n";
+  const auto serial = run(0, "run " + cfg + " --out " + d.file("serial"));
+  ASSERT_EQ(serial.code, 0) << serial.output;
+  const auto two = run(2, "run " + cfg + " --out " + d.file("two"));
+  ASSERT_EQ(two.code, 4) << two.output;
+  EXPECT_NE(two.output.find("reached the edge of its 42x42 patch"), std::string::npos) << two.output;
+  EXPECT_NE(two.output.find("numerics.grow_patch: no patch size from 52 up"), std::string::npos) << two.output;
+  EXPECT_NE(two.output.find("blocks of 2 processes"), std::string::npos) << two.output;
+  const auto resumed = run(0, "run " + cfg + " --out " + d.file("two") + " --resume");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("every patch grows from 42 to 54 points"), std::string::npos) << resumed.output;
+  expect_same_trajectory(d.file("serial") + "/trajectory.h5", d.file("two") + "/trajectory.h5", 16);
+  expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
 }
 
 TEST(Mpi, TooManyProcessesForTheBoxIsAUsageError) {

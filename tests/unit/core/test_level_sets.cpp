@@ -156,6 +156,43 @@ TEST(LevelSets, CompactIsIdempotentAndSmaller) {
   for (const auto& p : {full, c1, c2}) fs::remove(p);
 }
 
+// A cell whose interface reaches the patch's outer ring (its box spans the
+// patch): encoding its decoded frame again must still give the same values and
+// far-field value. (Before the frames carried the value they were read with,
+// the ring's median then mixed in values of the box: a resumed run rewrote the
+// far field of such frames, e.g. -0.99882 for -0.99887.)
+TEST(LevelSets, CompactIsIdempotentWhereTheBoxReachesThePatchEdge) {
+  io::Frame f = frame(0);
+  for (int i = 0; i < kN; ++i)
+    for (int b = 0; b < kL; ++b)
+      for (int a = 0; a < kL; ++a) {
+        // A disc of radius 20 + i in the 48-point patch: its profile has not
+        // reached the far field at the ring, so the box is the whole patch.
+        const double r = std::hypot(a - 23.6, b - 24.2);
+        f.cells[i].phi[std::size_t(b) * kL + a] = float(std::tanh((20.0 + i - r) / (std::sqrt(2.0) * 1.2)));
+      }
+  const auto c1 = tmp("cf_ls_edge1.h5"), c2 = tmp("cf_ls_edge2.h5"), c3 = tmp("cf_ls_edge3.h5");
+  write(c1, io::LevelSetStorage::compact, {f});
+  const io::Frame d1 = io::TrajectoryReader(c1).read(0);
+  write(c2, io::LevelSetStorage::compact, {d1});
+  const io::Frame d2 = io::TrajectoryReader(c2).read(0);
+  write(c3, io::LevelSetStorage::compact, {d2});
+  const io::Frame d3 = io::TrajectoryReader(c3).read(0);
+  for (int i = 0; i < kN; ++i) {
+    EXPECT_EQ(d1.cells[i].far_value.at("phi"), d2.cells[i].far_value.at("phi")) << "cell " << i;
+    EXPECT_TRUE(d2.cells[i].phi == d1.cells[i].phi) << "cell " << i;
+    EXPECT_TRUE(d3.cells[i].phi == d1.cells[i].phi) << "cell " << i;
+    EXPECT_TRUE(d2.cells[i].fields == d1.cells[i].fields) << "cell " << i;
+    // The box does reach the edge (the case this test is for): the ring's
+    // values are not the far-field value.
+    EXPECT_GT(std::abs(d1.cells[i].phi[std::size_t(24) * kL] - d1.cells[i].far_value.at("phi")), 1e-3f) << i;
+  }
+  // Re-embedded in a larger patch, the new points take that value.
+  const io::CellRecord big = io::reembed_cell(d1.cells[0], kL + 8);
+  EXPECT_EQ(big.phi[0], d1.cells[0].far_value.at("phi"));
+  for (const auto& p : {c1, c2, c3}) fs::remove(p);
+}
+
 // A version-1 file written by cellfield before the compact form existed (a
 // copy of the fuzzer's seed traj1.h5 as tests/fuzz/make_seeds.cpp wrote it
 // then: phi = sin(j + i + k), Px = phi; kept apart so that re-seeding the

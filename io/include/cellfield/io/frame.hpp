@@ -34,6 +34,12 @@ struct CellRecord {
   std::map<std::string, std::vector<float>> fields;
   // Further per-cell numbers (e.g. "S11", "S12" of a shape tensor, "P_mean_x").
   std::map<std::string, double> scalars;
+  // The value outside the stored box of a frame read from a compact
+  // trajectory, per array ("phi" or a field's name): writing the frame again
+  // keeps it, so that a frame copied (on --resume) is stored as it was, also
+  // where its box reaches the patch's edge (docs/file-format.md). Empty for
+  // frames made otherwise.
+  std::map<std::string, float> far_value;
 
   float at(int a, int b) const { return phi[std::size_t(b) * patch.w + a]; }
 };
