@@ -130,6 +130,15 @@ static double median_ring(const T* v, int L) {
 double far_field_value(const double* v, int L) { return median_ring(v, L); }
 double far_field_value(const float* v, int L) { return median_ring(v, L); }
 
+namespace {
+// The far-field value of array `name` of c (phi or a field, values v): the one
+// it was read with, else the median of its patch's outer ring.
+float far_value_of(const CellRecord& c, const std::string& name, const std::vector<float>& v, int L) {
+  const auto it = c.far_value.find(name);
+  return it != c.far_value.end() ? it->second : float(far_field_value(v.data(), L));
+}
+}  // namespace
+
 CellRecord reembed_cell(const CellRecord& c, int L_new) {
   const int L = c.patch.w;
   if (c.patch.h != L || int(c.phi.size()) != L * L || (L_new - L) % 2 != 0 || L_new < 1)
@@ -137,11 +146,7 @@ CellRecord reembed_cell(const CellRecord& c, int L_new) {
                 ExitCode::internal);
   const int d = (L_new - L) / 2;  // new point (a, b) is old point (a - d, b - d)
   auto embed = [&](const std::vector<float>& v, const std::string& name) {
-    // The new points take the frame's far-field value (as read, or the median
-    // of the patch's outer ring).
-    const auto hint = c.far_value.find(name);
-    std::vector<float> out(std::size_t(L_new) * L_new,
-                           hint != c.far_value.end() ? hint->second : float(far_field_value(v.data(), L)));
+    std::vector<float> out(std::size_t(L_new) * L_new, far_value_of(c, name, v, L));
     for (int b = 0; b < L_new; ++b)
       for (int a = 0; a < L_new; ++a) {
         const int sa = a - d, sb = b - d;
@@ -572,11 +577,11 @@ void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells,
     // sum of phi, hence the analysis's area moment), and the box again with
     // that value. Decoding gives the ring that value, so encoding again finds
     // the same value and box (unless the box reaches the ring).
-    const auto hint = c.far_value.find("phi");
-    const float far0 = hint != c.far_value.end() ? hint->second : float(far_field_value(c.phi.data(), L));
+    const bool read_back = c.far_value.count("phi") > 0;
+    const float far0 = far_value_of(c, "phi", c.phi, L);
     const Box b0 = level_set_box(c.phi.data(), L, s, layout.level_set_tolerance, far0);
     // (A frame read back keeps its value: its points outside the box hold it.)
-    const float phi_far = hint != c.far_value.end() ? far0 : outside_mean(c.phi.data(), L, b0, far0);
+    const float phi_far = read_back ? far0 : outside_mean(c.phi.data(), L, b0, far0);
     const Box bb = level_set_box(c.phi.data(), L, s, layout.level_set_tolerance, phi_far);
     boxes[4 * i] = bb.a0;
     boxes[4 * i + 1] = bb.b0;
@@ -587,8 +592,7 @@ void TrajectoryWriter::Impl::compact_cells(const std::vector<CellRecord>& cells,
       const std::vector<float>& v = q == 0 ? c.phi : c.fields.at(layout.cell_fields[q - 1]);
       const float sq = q == 0 ? s : patch_quantum(v.data(), v.size());
       quantum[q][i] = sq;
-      const auto fh = q == 0 ? c.far_value.end() : c.far_value.find(layout.cell_fields[q - 1]);
-      far[q][i] = q == 0 ? phi_far : fh != c.far_value.end() ? fh->second : float(far_field_value(v.data(), L));
+      far[q][i] = q == 0 ? phi_far : far_value_of(c, layout.cell_fields[q - 1], v, L);
       for (int b = bb.b0; b < bb.b0 + bb.h; ++b)
         for (int a = bb.a0; a < bb.a0 + bb.w; ++a) pending[q].push_back(quantise(v[std::size_t(b) * L + a], sq));
     }

@@ -171,8 +171,9 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
 // before (Anderson mixing makes single residuals jump); a try whose residual
 // would not fall to the tolerance within the limit at that rate is given up.
 // The residuals are the same on every process, so is the decision.
-bool Simulation::stalled(const std::vector<double>& res, double tol, int max_it) const {
-  if (!cfg_.implicit.stall_exit || !cfg_.implicit.adaptive) return false;
+bool Simulation::stalled(const std::vector<double>& res) const {
+  const auto& im = cfg_.implicit;
+  if (!im.stall_exit || !im.adaptive) return false;
   const int k = int(res.size());  // iterations done
   if (k < 10) return false;
   auto low = [&](int last) { return std::min({res[last], res[last - 1], res[last - 2]}); };
@@ -180,8 +181,8 @@ bool Simulation::stalled(const std::vector<double>& res, double tol, int max_it)
   if (!(now > 0) || !(then > 0)) return false;
   const double rate = std::pow(now / then, 1.0 / 6.0);
   if (rate >= 1.0) return true;
-  const double needed = std::log(tol / now) / std::log(rate);
-  return k + needed > max_it;
+  const double needed = std::log(im.iteration_tol / now) / std::log(rate);
+  return k + needed > im.max_iterations;
 }
 
 void Simulation::anderson_mix(int iteration) {
@@ -337,7 +338,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
       break;
     }
     history.push_back(res);
-    if (stalled(history, cfg_.implicit.iteration_tol, max_it)) break;
+    if (stalled(history)) break;
     if (k + 1 < max_it) {
       PhaseTimer t(phase_["anderson"]);
       anderson_mix(k);

@@ -89,9 +89,12 @@ struct GrowPatch {
 // (numerics.preconditioner = auto falls back to the FFT map where none fits),
 // else the smallest with no prime factor above 7 (FFTW's fast sizes); under
 // mpirun only sizes the processes' blocks still hold (Decomposition). 0: none.
+// The smallest size a patch of L points may grow to: at least 1.2 L, even.
+int growth_floor(int L) { return 2 * int(std::ceil(0.6 * L)); }
+
 int grown_patch_size(const SimConfig& cfg, const io::Params& params, int n_ranks, std::array<int, 2> blocks) {
-  const int L = cfg.patch, top = std::min(cfg.grid.nx, cfg.grid.ny);
-  const int from = 2 * int(std::ceil(0.6 * L));  // >= 1.2 L, even
+  const int top = std::min(cfg.grid.nx, cfg.grid.ny);
+  const int from = growth_floor(cfg.patch);
   auto smooth = [](int n) {
     for (int f : {2, 3, 5, 7})
       while (n % f == 0) n /= f;
@@ -281,10 +284,10 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
                         ? fmt::format(" (numerics.grow_patch: no patch size from {} up that the preconditioner "
                                       "takes fits the blocks of {} processes in this box; resume it with fewer "
                                       "processes, where the patches can grow)",
-                                      2 * int(std::ceil(0.6 * cfg.patch)), comm->size())
+                                      growth_floor(cfg.patch), comm->size())
                         : fmt::format(" (numerics.grow_patch: no patch size from {} up to the grid's side {} that "
                                       "the preconditioner takes)",
-                                      2 * int(std::ceil(0.6 * cfg.patch)), std::min(cfg.grid.nx, cfg.grid.ny));
+                                      growth_floor(cfg.patch), std::min(cfg.grid.nx, cfg.grid.ny));
       }
       throw RuntimeFailure(fmt::format(
           "{}{}. The last accepted state (t = {:.6g}, step {}) is in {}: continue from it with "

@@ -162,8 +162,8 @@ class Simulation {
   void implicit_accept(double tau, bool passive);
   void implicit_reject();
   void implicit_step(bool passive, double tau_cap);
-  double planned_tau() const;
-  bool stalled(const std::vector<double>& residuals, double tol, int max_it) const;                  // the next try: tau_next_ within BDF2's step ratio
+  double planned_tau() const;                  // the next try: tau_next_ within BDF2's step ratio
+  bool stalled(const std::vector<double>& residuals) const;  // numerics.stall_exit: give the try up
   double landing_cap(double remaining) const;  // the step that lands on a target `remaining` away
   void stabilized_step();
 

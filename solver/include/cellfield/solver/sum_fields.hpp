@@ -13,11 +13,10 @@
 // On one process the fields cover the whole grid. On several, each covers its
 // process's window (solver/decomposition.hpp) and `complete` adds the halos
 // into the neighbours' blocks and fills the halos back (HaloExchange).
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <vector>
-
-#include <cmath>
 
 #include "cellfield/io/grid.hpp"
 #include "cellfield/solver/decomposition.hpp"
