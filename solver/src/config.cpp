@@ -52,6 +52,10 @@ io::ParamRegistry solver_parameters() {
       .integer("numerics.mg_relinearize", 0, 0, 1000, "iterations",
                "implicit scheme, multigrid map: the V-cycle's operator (the local stiffness) is evaluated again at "
                "the current iterate every N fixed-point iterations (0: once per try, at the predictor)")
+      .real("numerics.freeze_tol", 0.3, 0.0, 1.0, "1",
+            "implicit scheme: a cell whose fixed-point update falls below this fraction of numerics.iteration_tol "
+            "is held fixed (not mapped, not mixed) until every other cell has converged; then all cells are mapped "
+            "again and the try converges only if all of them meet the tolerance (0: every cell every iteration)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .flag("numerics.grow_patch", true,
             "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
@@ -120,7 +124,7 @@ io::ParamRegistry solver_parameters() {
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
-        "numerics.grow_patch", "numerics.mg_relinearize", "numerics.stall_exit"})
+        "numerics.grow_patch", "numerics.mg_relinearize", "numerics.stall_exit", "numerics.freeze_tol"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -198,6 +202,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   if (im.iteration_tol == 0.0) im.iteration_tol = im.multigrid ? 1e-3 : 3e-4;
   im.max_iterations = int(p.integer("numerics.max_iterations"));
   im.stall_exit = p.flag("numerics.stall_exit");
+  im.freeze = p.real("numerics.freeze_tol");
   im.anderson_depth = int(p.integer("numerics.anderson_depth"));
   im.anderson_global = p.text("numerics.anderson") == "global";
   im.shift = c.stab;

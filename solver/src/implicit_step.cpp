@@ -187,10 +187,12 @@ bool Simulation::stalled(const std::vector<double>& res) const {
 
 void Simulation::anderson_mix(int iteration) {
   const int n = n_local(), m = cfg_.implicit.anderson_depth;
+  using Sweep = CellWork::Sweep;
   if (m == 0) {
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i)
-      unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
+      if (work_[i].sweep != Sweep::Frozen)
+        unpack(work_[i].g, int((work_[i].g.size() / cells_[i].patch.phi.size()) - 1), cells_[i]);
     return;
   }
   // New differences, then the per-cell Gram matrices of the residual
@@ -203,22 +205,37 @@ void Simulation::anderson_mix(int iteration) {
   for (int i = 0; i < n; ++i) {
     auto& w = work_[i];
     if (w.gram.rows() != m) w.gram.setZero(m, m);
+    if (int(w.void_diff.size()) != m) w.void_diff.assign(m, 0);
+    // A cell held fixed (numerics.freeze_tol) has no new difference, nor has one
+    // mapped again after being held (its last f and g are stale): the ring
+    // position is void, a zero column.
+    const bool no_diff = w.sweep != Sweep::Active;
     if (iteration > 0) {
       if (int(w.dF.size()) < m) w.dF.resize(m), w.dG.resize(m);
       const int col = w.next_diff;
-      w.dF[col] = w.f - w.f_last;
-      w.dG[col] = w.g - w.g_last;
       w.next_diff = (col + 1) % m;
       w.n_diff = std::min(w.n_diff + 1, m);
-      for (int b = 0; b < w.n_diff; ++b) w.gram(col, b) = w.gram(b, col) = (w.dF[col] * w.dF[b]).sum();
+      w.void_diff[col] = no_diff;
+      if (no_diff) {
+        w.gram.row(col).setZero();
+        w.gram.col(col).setZero();
+      } else {
+        w.dF[col] = w.f - w.f_last;
+        w.dG[col] = w.g - w.g_last;
+        for (int b = 0; b < w.n_diff; ++b)
+          w.gram(col, b) = w.gram(b, col) = w.void_diff[b] ? 0.0 : (w.dF[col] * w.dF[b]).sum();
+      }
     }
     // This iteration's f and g become the last ones (the map rewrites both).
-    w.f_last.swap(w.f);
-    w.g_last.swap(w.g);
+    if (w.sweep != Sweep::Frozen) {
+      w.f_last.swap(w.f);
+      w.g_last.swap(w.g);
+    }
+    if (w.sweep == Sweep::Fresh) w.sweep = Sweep::Active;
     const int k = w.n_diff;
     gram[i] = w.gram.topLeftCorner(k, k);
     rhs[i].resize(k);
-    for (int a = 0; a < k; ++a) rhs[i][a] = (w.dF[a] * w.f_last).sum();
+    for (int a = 0; a < k; ++a) rhs[i][a] = w.void_diff[a] ? 0.0 : (w.dF[a] * w.f_last).sum();
   }
   const int k = anderson_k_;
   auto solve = [](const Eigen::MatrixXd& G, const Eigen::VectorXd& b) -> Eigen::VectorXd {
@@ -261,9 +278,11 @@ void Simulation::anderson_mix(int iteration) {
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     auto& w = work_[i];
+    if (w.sweep == Sweep::Frozen) continue;
     auto& s = scratch_[omp_get_thread_num()];
     s.tmp = w.g_last;
-    for (int a = 0; a < w.n_diff; ++a) s.tmp -= gamma[i][a] * w.dG[a];
+    for (int a = 0; a < w.n_diff; ++a)
+      if (!w.void_diff[a]) s.tmp -= gamma[i][a] * w.dG[a];
     unpack(s.tmp, int(s.tmp.size() / cells_[i].patch.phi.size()) - 1, cells_[i]);
   }
 }
@@ -306,6 +325,9 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     c.patch.phi = w.pred;
     w.n_diff = 0;
     w.next_diff = 0;
+    w.void_diff.assign(std::size_t(cfg_.implicit.anderson_depth), 0);
+    w.sweep = CellWork::Sweep::Active;
+    w.own_stale = true;
   }
   if (multigrid_) {
     multigrid_->ops.resize(n);
@@ -313,6 +335,9 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     multigrid_stale_ = true;
   }
   const int max_it = cfg_.implicit.max_iterations;
+  using Sweep = CellWork::Sweep;
+  const double freeze = cfg_.implicit.freeze * cfg_.implicit.iteration_tol;
+  freezing_ = cfg_.implicit.freeze > 0;
   bool converged = false;
   iterations = 0;
   std::vector<double> history;  // the residual of every iteration of this try
@@ -323,8 +348,14 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     {
       PhaseTimer t(phase_["implicit map (incl. FFT)"]);
 #pragma omp parallel for schedule(dynamic, 1)
-      for (int i = 0; i < n; ++i) implicit_map(i, te, passive, cell_residual_[i]);
+      for (int i = 0; i < n; ++i)
+        if (work_[i].sweep != Sweep::Frozen) implicit_map(i, te, passive, cell_residual_[i]);
     }
+    // (A cell held fixed keeps the residual of its last map.)
+    bool any_frozen = false;
+    for (int i = 0; i < n; ++i) any_frozen |= work_[i].sweep == Sweep::Frozen;
+    for (int i = 0; i < n; ++i) stats_.maps += work_[i].sweep != Sweep::Frozen;
+    if (freezing_) any_frozen = global_max(any_frozen ? 1.0 : 0.0) > 0;
     // The operator again at the new iterate every numerics.mg_relinearize
     // iterations (0: once per try, at the predictor).
     multigrid_stale_ = cfg_.implicit.mg_relinearize > 0 && (k + 1) % cfg_.implicit.mg_relinearize == 0;
@@ -333,17 +364,41 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     for (double v : cell_residual_) res = std::max(res, v);
     res = global_max(res);
     if (!std::isfinite(res)) break;
-    if (res <= cfg_.implicit.iteration_tol) {
+    const bool below = res <= cfg_.implicit.iteration_tol;
+    if (below && !any_frozen) {
       converged = true;
       break;
     }
     history.push_back(res);
-    if (stalled(history)) break;
+    if (!below && stalled(history)) break;
+    if (freezing_ && !below) {
+      // Cells whose update is well below the tolerance are held fixed from the
+      // next iteration on (their ring of differences becomes void).
+      for (int i = 0; i < n; ++i) {
+        auto& w = work_[i];
+        if (w.sweep == Sweep::Active && cell_residual_[i] < freeze) {
+          w.sweep = Sweep::Frozen;
+          std::fill(w.void_diff.begin(), w.void_diff.end(), 1);
+          w.gram.setZero();
+        }
+      }
+    }
     if (k + 1 < max_it) {
       PhaseTimer t(phase_["anderson"]);
       anderson_mix(k);
     }
+    for (int i = 0; i < n; ++i) {
+      auto& w = work_[i];
+      if (w.sweep != Sweep::Frozen) {
+        w.own_stale = true;
+      } else if (below) {
+        // The others have converged: every cell is mapped again, and the try
+        // converges only if all of them meet the tolerance.
+        w.sweep = Sweep::Fresh;
+      }
+    }
   }
+  freezing_ = false;
   if (!converged) {
     implicit_reject();
     return false;

@@ -40,7 +40,11 @@ void Simulation::ensure_sums() {
   {
     PhaseTimer t(phase_["own w, B"]);
 #pragma omp parallel for schedule(dynamic, 1)
-    for (int i = 0; i < n; ++i) own_contributions(i);
+    for (int i = 0; i < n; ++i)
+      if (!freezing_ || work_[i].own_stale) {
+        own_contributions(i);
+        work_[i].own_stale = false;
+      }
   }
   std::vector<io::PatchPlacement> pl(n);
   std::vector<std::vector<const double*>> contrib(2, std::vector<const double*>(n));
@@ -54,8 +58,11 @@ void Simulation::ensure_sums() {
     sums_.assemble(pl, contrib);
   }
   PhaseTimer t(phase_["gather others"]);
+  // (A cell held fixed by numerics.freeze_tol is not mapped: its own
+  // contributions are those of its unchanged phi, and it reads no sums.)
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int i = 0; i < n; ++i) gather_others(i);
+  for (int i = 0; i < n; ++i)
+    if (!freezing_ || work_[i].sweep != CellWork::Sweep::Frozen) gather_others(i);
   sums_current_ = true;
 }
 

@@ -135,7 +135,8 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
 // failed try), resumed with a larger patch it goes on, and the frames written
 // before the failure are kept. Four elongation cells at v0 = 6 on a coarse grid
 // stretch past a 42-point patch near t = 1.2 (about 4 s); the grid has 54 points.
-// (The step control is pinned with numerics.stall_exit = false, the setting
+// (The step control is pinned with numerics.stall_exit = false and
+// numerics.freeze_tol = 0, the settings
 // under which that moment was measured: the path of these cells depends on
 // the sequence of steps.)
 TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
@@ -143,7 +144,7 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
   fs::remove_all(base);
   fs::create_directories(base);
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 2.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\n"
+  std::ofstream(cfg) << "[run]\nt_end = 2.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\n"
                         "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
                         "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
   const std::string out = (base / "run").string();
@@ -188,7 +189,7 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   fs::remove_all(base);
   fs::create_directories(base);
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\npatch_size = 42\n"
+  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\npatch_size = 42\n"
                         "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
                         "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
   auto run = [&](const std::string& out, const std::string& extra) {

@@ -216,7 +216,7 @@ TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesS
   TempDir d;
   const std::string cfg = d.file("cfg.toml");
   std::ofstream(cfg) << "[run]\nt_end = 0.85\nseed = 1\n[domain]\nlx = 32.4\nly = 16.2\n[numerics]\nh = 0.3\n"
-                        "patch_size = 42\nstall_exit = false\n[init]\nn_cells = 8\npacking = 1.0\nrelax_time = 0.0\n"
+                        "patch_size = 42\nstall_exit = false\nfreeze_tol = 0.0\n[init]\nn_cells = 8\npacking = 1.0\nrelax_time = 0.0\n"
                         "[physics]\neps = 0.3\nv0 = 8.0\n[model]\nname = \"elongation\"\n[output]\ndt = 0.05\n"
                         "checkpoint_dt = 10.0\n";
   const auto serial = run(0, "run " + cfg + " --out " + d.file("serial"));

@@ -242,6 +242,62 @@ TEST(Implicit, GivesUpEarlyATryThatWouldNotConvergeInTime) {
   EXPECT_LT(double(on), 0.75 * double(off));
 }
 
+TEST(Implicit, HoldingConvergedCellsFixedSkipsMapsAndKeepsTheAnswer) {
+  // Six cells in a 48 x 12 box: a pair driven head-on and four cells moving
+  // alone, whose iterations converge sooner than the pair's. With
+  // numerics.freeze_tol a cell whose update is below that fraction of the
+  // iteration tolerance is not mapped again until the others have converged;
+  // then every cell is mapped once more and the try converges only if all
+  // meet the tolerance (docs/numerics.md). Fixed steps of 0.02 (the same step
+  // sequence for every run) to t = 0.6, against a reference solved to 1e-8.
+  // The held run must skip maps (measured: 1343 maps in 1416 cell-iterations;
+  // in so short a case the extra iteration of the last check eats the
+  // saving, 1320 maps when every cell is mapped: the gain is measured on the
+  // presets, docs/performance.md), keep every cell's integral to 1e-10 and
+  // stay within 0.2 % of a radius of the reference (measured: 0.0013), as the
+  // run that maps every cell does (0.0017).
+  struct Out {
+    std::vector<std::array<double, 2>> com;
+    long maps, cell_iterations;
+  };
+  const int n = 6;
+  auto run = [&](const std::string& freeze, const std::string& tol) {
+    auto p = implicit_params({"domain.lx=48", "domain.ly=12", "numerics.patch_size=64", "init.n_cells=6",
+                              "init.radius=2.6", "physics.v0=2.4", "random.D_r=0", "numerics.adaptive=false",
+                              "numerics.tau=0.02", "numerics.max_iterations=200", "numerics.iteration_tol=" + tol,
+                              "numerics.freeze_tol=" + freeze, "run.t_end=0.6"});
+    auto cells = test::discs(
+        p, {{4.0, 6.0, 2.6}, {9.6, 6.0, 2.6}, {18.0, 6.0, 2.4}, {26.0, 6.0, 2.4}, {34.0, 6.0, 2.4}, {42.0, 6.0, 2.4}});
+    const double theta[n] = {0.0, M_PI, 0.5 * M_PI, 0.3, -0.5 * M_PI, 2.0};
+    for (int i = 0; i < n; ++i) cells[i].theta = theta[i];
+    solver::Simulation sim(p, cells);
+    std::vector<double> m0;
+    for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
+    sim.advance_to(0.6);
+    for (int i = 0; i < n; ++i)
+      EXPECT_LT(std::abs(test::patch_sum(sim.cells()[i]) - m0[i]) / std::abs(m0[i]), 1e-10) << freeze;
+    Out o;
+    for (const auto& c : sim.cells()) o.com.push_back(c.com);
+    o.maps = sim.step_stats().maps;
+    o.cell_iterations = n * sim.step_stats().iterations;
+    return o;
+  };
+  const Out ref = run("0", "1e-8"), all = run("0", "1e-3"), held = run("0.3", "1e-3");
+  auto err = [&](const Out& o) {
+    double e = 0;
+    for (int i = 0; i < n; ++i)
+      e = std::max(e, std::hypot(o.com[i][0] - ref.com[i][0], o.com[i][1] - ref.com[i][1]));
+    return e;
+  };
+  std::printf("maps: every cell %ld of %ld, held %ld of %ld; centre error %.2g and %.2g\n", all.maps,
+              all.cell_iterations, held.maps, held.cell_iterations, err(all), err(held));
+  EXPECT_EQ(all.maps, all.cell_iterations);
+  EXPECT_LT(double(held.maps), 0.97 * double(held.cell_iterations));
+  EXPECT_LT(err(all), 0.002 * 2.6);
+  EXPECT_LT(err(held), 0.002 * 2.6);
+  EXPECT_GT(std::hypot(ref.com[0][0] - 4.0, ref.com[0][1] - 6.0), 0.3);  // the pair moved
+}
+
 TEST(Implicit, RefusesAnIterationToleranceAboveTheErrorBudget) {
   try {
     implicit_params({"numerics.error_tol=0.01", "numerics.iteration_tol=0.005"});

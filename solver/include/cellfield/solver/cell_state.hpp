@@ -46,6 +46,12 @@ struct CellWork {
   std::vector<Field> dG, dF;
   Eigen::MatrixXd gram;  // dF[a] . dF[b] of the differences held (ring positions)
   int n_diff = 0, next_diff = 0;
+  // numerics.freeze_tol: the cell's state in the current try (Active, or held
+  // fixed: Frozen; Fresh = active again, its last f and g stale), and which of
+  // its ring's differences are void (zero: not computed while frozen).
+  enum class Sweep { Active, Frozen, Fresh } sweep = Sweep::Active;
+  bool own_stale = true;           // its sum-field contributions need computing (phi changed)
+  std::vector<char> void_diff;     // per ring position
 };
 
 }  // namespace cellfield::solver

@@ -42,6 +42,8 @@ struct ImplicitOptions {
   bool anderson_global = true;  // numerics.anderson = "global": one least-squares problem for all cells
   double shift = 1000.0;        // numerics.stabilization: the constant part of the map's operator
   int mg_relinearize = 0;       // numerics.mg_relinearize: the multigrid operator set up again every N iterations
+  double freeze = 0.3;          // numerics.freeze_tol: a cell whose update falls below freeze * iteration_tol is
+                                // not mapped again until the others converge (0: every cell every iteration)
   bool multigrid = true;        // numerics.preconditioner: the map's solve by a V-cycle (multigrid, or auto and
                                 // a patch size it can coarsen), else by the constant-coefficient FFT solve
 };

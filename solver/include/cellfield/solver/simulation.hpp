@@ -68,6 +68,7 @@ class Simulation {
   struct StepStats {
     long steps = 0, rejected = 0, iterations = 0, max_iterations = 0;
     long unconverged = 0;  // rejected tries whose iteration did not converge (or |phi| > 2)
+    long maps = 0;         // cell maps evaluated (this process's cells; numerics.freeze_tol skips some)
     double tau_sum = 0, tau_min = 0, tau_max = 0;
   };
   const StepStats& step_stats() const { return stats_; }
@@ -181,6 +182,7 @@ class Simulation {
   std::unique_ptr<SpectralSolver> spectral_;  // implicit scheme's solves
   std::unique_ptr<MultigridData> multigrid_;  // implicit scheme's multigrid preconditioner (if chosen)
   bool multigrid_stale_ = true;                // the operators are set up again at a try's first map
+  bool freezing_ = false;  // inside a try with numerics.freeze_tol: ensure_sums skips cells held fixed
   double t_ = 0.0;                            // simulated time
   int history_ = 0;                           // accepted implicit steps held in phi_prev (1) and phi_prev2 (2)
   double tau_prev_ = 0.0, tau_prev2_ = 0.0;   // the last two accepted steps
