@@ -55,9 +55,9 @@ std::string MemoryEstimate::describe(int n_cells, int patch) const {
 double implicit_arrays(const SimConfig& cfg, double fields) {
   const double vec = 1 + fields;
   // The multigrid preconditioner: w'', on every level (4/3 of a patch in all)
-  // the stiffness and the block inverses, and the area constraint's rank-one
-  // vectors.
-  const double multigrid = cfg.implicit.multigrid ? 1 + 2 * 4.0 / 3 + 2 : 0;
+  // the stiffness and the block inverses (single precision: half a double
+  // array each), and the area constraint's rank-one vectors.
+  const double multigrid = cfg.implicit.multigrid ? 1 + 2 * 4.0 / 3 * 0.5 + 2 : 0;
   return 2 + fields + 3 + 3 * fields + 4 * vec + 2.0 * cfg.implicit.anderson_depth * vec + multigrid;
 }
 
@@ -97,8 +97,8 @@ MemoryEstimate estimate_memory(const io::Params& params, const SimConfig& cfg, i
   const double frame = chunk * L2 * 4 * (1 + fields) * 3;
   e.transient_bytes = std::max(checkpoint, frame);
   // Per thread: six scratch arrays, the FFT's real and complex buffers, the
-  // multigrid's six arrays on every level.
-  const double multigrid = cfg.scheme == Scheme::Implicit && cfg.implicit.multigrid ? 6 * 4.0 / 3 : 0;
+  // multigrid's six arrays on every level (single precision).
+  const double multigrid = cfg.scheme == Scheme::Implicit && cfg.implicit.multigrid ? 6 * 4.0 / 3 * 0.5 : 0;
   e.fixed_bytes = kProgramBytes + n_threads * L2 * 8 * (6 + 1 + 1 + multigrid);
   return e;
 }

@@ -27,46 +27,49 @@ PatchMultigrid::PatchMultigrid(int L, double h, double kappa, int fine_sweeps, i
 
 namespace {
 
+using Real = PatchMultigrid::Real;
+using Array = PatchMultigrid::Array;
+
 // Full weighting of the fine field f (n x n) onto the even points (n/2 x n/2).
-void restrict_full(const Field& f, int n, Field& c) {
+void restrict_full(const Array& f, int n, Array& c) {
   const int nc = n / 2;
   c.resize(Eigen::Index(nc) * nc);
   for (int B = 0; B < nc; ++B) {
     const int b = 2 * B, bm = (b + n - 1) % n, bp = (b + 1) % n;
-    const double* r0 = f.data() + std::size_t(b) * n;
-    const double* rm = f.data() + std::size_t(bm) * n;
-    const double* rp = f.data() + std::size_t(bp) * n;
-    double* out = c.data() + std::size_t(B) * nc;
+    const Real* r0 = f.data() + std::size_t(b) * n;
+    const Real* rm = f.data() + std::size_t(bm) * n;
+    const Real* rp = f.data() + std::size_t(bp) * n;
+    Real* out = c.data() + std::size_t(B) * nc;
     auto point = [&](int A, int am, int ap) {
       const int a = 2 * A;
-      out[A] = (4.0 * r0[a] + 2.0 * (r0[am] + r0[ap] + rm[a] + rp[a]) + rm[am] + rm[ap] + rp[am] + rp[ap]) * 0.0625;
+      out[A] = (4.0f * r0[a] + 2.0f * (r0[am] + r0[ap] + rm[a] + rp[a]) + rm[am] + rm[ap] + rp[am] + rp[ap]) * 0.0625f;
     };
     point(0, n - 1, 1);
-    double* __restrict o = out;
+    Real* __restrict o = out;
 #pragma omp simd
     for (int A = 1; A < nc; ++A) {
       const int a = 2 * A;
-      o[A] = (4.0 * r0[a] + 2.0 * (r0[a - 1] + r0[a + 1] + rm[a] + rp[a]) + rm[a - 1] + rm[a + 1] + rp[a - 1] +
+      o[A] = (4.0f * r0[a] + 2.0f * (r0[a - 1] + r0[a + 1] + rm[a] + rp[a]) + rm[a - 1] + rm[a + 1] + rp[a - 1] +
               rp[a + 1]) *
-             0.0625;
+             0.0625f;
     }
   }
 }
 
 // f += bilinear interpolation of the coarse field e (nc x nc) onto 2nc x 2nc.
-void prolong_add(const Field& e, int nc, Field& f) {
+void prolong_add(const Array& e, int nc, Array& f) {
   const int n = 2 * nc;
   for (int B = 0; B < nc; ++B) {
     const int Bp = B + 1 == nc ? 0 : B + 1;
-    double* f0 = f.data() + std::size_t(2 * B) * n;
-    double* f1 = f0 + n;
-    const double* e0 = e.data() + std::size_t(B) * nc;
-    const double* e1 = e.data() + std::size_t(Bp) * nc;
+    Real* f0 = f.data() + std::size_t(2 * B) * n;
+    Real* f1 = f0 + n;
+    const Real* e0 = e.data() + std::size_t(B) * nc;
+    const Real* e1 = e.data() + std::size_t(Bp) * nc;
     auto point = [&](int A, int Ap) {
       f0[2 * A] += e0[A];
-      f0[2 * A + 1] += 0.5 * (e0[A] + e0[Ap]);
-      f1[2 * A] += 0.5 * (e0[A] + e1[A]);
-      f1[2 * A + 1] += 0.25 * (e0[A] + e0[Ap] + e1[A] + e1[Ap]);
+      f0[2 * A + 1] += 0.5f * (e0[A] + e0[Ap]);
+      f1[2 * A] += 0.5f * (e0[A] + e1[A]);
+      f1[2 * A + 1] += 0.25f * (e0[A] + e0[Ap] + e1[A] + e1[Ap]);
     };
     for (int A = 0; A + 1 < nc; ++A) point(A, A + 1);
     point(nc - 1, 0);
@@ -86,17 +89,17 @@ void PatchMultigrid::setup(const Field& a, double te, Operator& op) const {
   op.te = te;
   op.a.resize(nl);
   op.inv_det.resize(nl);
-  op.a[0] = a;
+  op.a[0] = a.cast<Real>();
   for (int l = 1; l < nl; ++l) restrict_full(op.a[l - 1], n_[l - 1], op.a[l]);
   for (int l = 0; l < nl; ++l) {
     const double q = 4.0 / (h_[l] * h_[l]);
-    op.inv_det[l] = 1.0 / (1.0 + te * q * (op.a[l] + kappa_ * q));
+    op.inv_det[l] = (1.0 / (1.0 + te * q * (op.a[l].cast<double>() + kappa_ * q))).cast<Real>();
   }
   // The coarsest grid's matrix, unknowns (d, m), equations (E1, E2).
   const int n = n_.back(), N = n * n;
   const double H2 = h_.back() * h_.back();
   const double q = 4.0 / H2;
-  const Field& ac = op.a.back();
+  const Eigen::ArrayXd ac = op.a.back().cast<double>();
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(2 * N, 2 * N);
   for (int b = 0; b < n; ++b)
     for (int x = 0; x < n; ++x) {
@@ -127,13 +130,13 @@ void PatchMultigrid::prepare(Workspace& ws) const {
 void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps) const {
   const int n = n_[l];
   const double H2 = h_[l] * h_[l], q = 4.0 / H2, te = op.te;
-  const double cm = te / H2, cd = kappa_ / H2, kq = kappa_ * q, tq = te * q;
-  const double* a = op.a[l].data();
-  const double* id = op.inv_det[l].data();
-  const double* r1 = ws.r1[l].data();
-  const double* r2 = ws.r2[l].data();
-  double* d = ws.d[l].data();
-  double* m = ws.m[l].data();
+  const Real cm = Real(te / H2), cd = Real(kappa_ / H2), kq = Real(kappa_ * q), tq = Real(te * q);
+  const Real* a = op.a[l].data();
+  const Real* id = op.inv_det[l].data();
+  const Real* r1 = ws.r1[l].data();
+  const Real* r2 = ws.r2[l].data();
+  Real* d = ws.d[l].data();
+  Real* m = ws.m[l].data();
   // The points of one colour depend only on those of the other, so a row's
   // points of the colour are updated in one loop (stride 2, vectorised), then
   // the edge point, whose neighbours wrap around.
@@ -142,14 +145,14 @@ void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps
       for (int b = 0; b < n; ++b) {
         const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
                           rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
-        double *d0 = d + r0, *m0 = m + r0;
-        const double *dm = d + rm, *dp = d + rp, *mm = m + rm, *mp = m + rp;
-        const double *a0 = a + r0, *i0 = id + r0, *s1 = r1 + r0, *s2 = r2 + r0;
+        Real *d0 = d + r0, *m0 = m + r0;
+        const Real *dm = d + rm, *dp = d + rp, *mm = m + rm, *mp = m + rp;
+        const Real *a0 = a + r0, *i0 = id + r0, *s1 = r1 + r0, *s2 = r2 + r0;
         auto update = [&](int x, int xm, int xp) {
-          const double sm = m0[xm] + m0[xp] + mm[x] + mp[x];
-          const double sd = d0[xm] + d0[xp] + dm[x] + dp[x];
-          const double b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
-          const double dk = (b1 - tq * b2) * i0[x];
+          const Real sm = m0[xm] + m0[xp] + mm[x] + mp[x];
+          const Real sd = d0[xm] + d0[xp] + dm[x] + dp[x];
+          const Real b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
+          const Real dk = (b1 - tq * b2) * i0[x];
           d0[x] = dk;
           m0[x] = b2 + (a0[x] + kq) * dk;
         };
@@ -165,23 +168,23 @@ void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps
 
 void PatchMultigrid::residual(const Operator& op, int l, Workspace& ws) const {
   const int n = n_[l];
-  const double iH2 = 1.0 / (h_[l] * h_[l]), te = op.te;
-  const double* a = op.a[l].data();
-  const double* d = ws.d[l].data();
-  const double* m = ws.m[l].data();
-  const double* r1 = ws.r1[l].data();
-  const double* r2 = ws.r2[l].data();
-  double* e1 = ws.e1[l].data();
-  double* e2 = ws.e2[l].data();
+  const Real iH2 = Real(1.0 / (h_[l] * h_[l])), te = Real(op.te), kappa = Real(kappa_);
+  const Real* a = op.a[l].data();
+  const Real* d = ws.d[l].data();
+  const Real* m = ws.m[l].data();
+  const Real* r1 = ws.r1[l].data();
+  const Real* r2 = ws.r2[l].data();
+  Real* e1 = ws.e1[l].data();
+  Real* e2 = ws.e2[l].data();
   for (int b = 0; b < n; ++b) {
     const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
                       rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
     auto point = [&](int x, int xm, int xp) {
       const std::size_t k = r0 + x;
-      const double lm = (m[r0 + xm] + m[r0 + xp] + m[rm + x] + m[rp + x] - 4.0 * m[k]) * iH2;
-      const double ld = (d[r0 + xm] + d[r0 + xp] + d[rm + x] + d[rp + x] - 4.0 * d[k]) * iH2;
+      const Real lm = (m[r0 + xm] + m[r0 + xp] + m[rm + x] + m[rp + x] - 4.0f * m[k]) * iH2;
+      const Real ld = (d[r0 + xm] + d[r0 + xp] + d[rm + x] + d[rp + x] - 4.0f * d[k]) * iH2;
       e1[k] = r1[k] - (d[k] - te * lm);
-      e2[k] = r2[k] - (m[k] - a[k] * d[k] + kappa_ * ld);
+      e2[k] = r2[k] - (m[k] - a[k] * d[k] + kappa * ld);
     };
     point(0, n - 1, 1);
 #pragma omp simd
@@ -195,11 +198,11 @@ void PatchMultigrid::cycle(const Operator& op, int l, Workspace& ws) const {
   if (l == nl - 1) {
     const int N = n_[l] * n_[l];
     Eigen::VectorXd rhs(2 * N);
-    rhs.head(N) = ws.r1[l].matrix();
-    rhs.tail(N) = ws.r2[l].matrix();
+    rhs.head(N) = ws.r1[l].matrix().cast<double>();
+    rhs.tail(N) = ws.r2[l].matrix().cast<double>();
     const Eigen::VectorXd x = op.coarse.solve(rhs);
-    ws.d[l] = x.head(N).array();
-    ws.m[l] = x.tail(N).array();
+    ws.d[l] = x.head(N).array().cast<Real>();
+    ws.m[l] = x.tail(N).array().cast<Real>();
     return;
   }
   ws.d[l].setZero();
@@ -216,10 +219,10 @@ void PatchMultigrid::cycle(const Operator& op, int l, Workspace& ws) const {
 
 void PatchMultigrid::vcycle(const Operator& op, const Field& r, Field& d, Workspace& ws) const {
   prepare(ws);
-  ws.r1[0] = r;
+  ws.r1[0] = r.cast<Real>();
   ws.r2[0].setZero();
   cycle(op, 0, ws);
-  d = ws.d[0];
+  d = ws.d[0].cast<double>();
 }
 
 void PatchMultigrid::apply(const Field& a, double te, const Field& d, Field& out) const {

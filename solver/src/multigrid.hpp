@@ -13,8 +13,10 @@
 // point, full-weighting restriction of the residuals and of a, bilinear
 // interpolation, the 5-point Laplacian re-discretised on every level, and a
 // dense LU solve on the coarsest grid (at most kMaxCoarsest points a side).
-// One V-cycle from a zero start is a fixed linear map of r, so it can stand in
-// for the constant-coefficient FFT solve inside an Anderson-accelerated
+// One V-cycle from a zero start is a fixed linear map of r (to the rounding of
+// single precision, in which the cycle works: it is a preconditioner, its
+// output a correction whose residual the caller evaluates in double), so it can
+// stand in for the constant-coefficient FFT solve inside an Anderson-accelerated
 // iteration.
 #include <Eigen/Dense>
 #include <vector>
@@ -25,6 +27,10 @@ namespace cellfield::solver {
 
 class PatchMultigrid {
  public:
+  // The cycle's arrays (single precision: half the memory traffic of this
+  // memory-bound part of the step; docs/numerics.md).
+  using Real = float;
+  using Array = Eigen::Array<Real, Eigen::Dynamic, 1>;
   static constexpr int kMaxCoarsest = 16;
   // The side of the coarsest grid for an L-point patch: L halved while it is
   // even and the half at least 4 points.
@@ -34,7 +40,7 @@ class PatchMultigrid {
   // The hierarchy of one cell's operator: a and the block inverses per level,
   // the LU factors of the coarsest grid's matrix.
   struct Operator {
-    std::vector<Field> a, inv_det;
+    std::vector<Array> a, inv_det;
     Eigen::PartialPivLU<Eigen::MatrixXd> coarse;
     double te = 0;
     // A rank-one part u v^T of the operator (the area constraint), inverted by
@@ -45,7 +51,7 @@ class PatchMultigrid {
   };
   // Per-thread work arrays, per level.
   struct Workspace {
-    std::vector<Field> d, m, r1, r2, e1, e2;
+    std::vector<Array> d, m, r1, r2, e1, e2;
   };
 
   // fine_sweeps / coarse_sweeps: Gauss-Seidel sweeps before and after the

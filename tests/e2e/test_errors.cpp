@@ -770,8 +770,8 @@ double printed_estimate(const std::string& out) {
 
 TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
   TempDir tmp;
-  // Printed before the run; within 15 % of the measured peak (measured: 61
-  // MiB estimated, 60 MiB peak for these 100 cells of 64^2 points).
+  // Printed before the run; within 15 % of the measured peak (measured: 134
+  // MiB estimated, 135 MiB peak for these 100 cells of 64^2 points).
   const Measured m = run_measured({"run",
                                    "--set",
                                    "domain.lx=30",
@@ -802,7 +802,7 @@ TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
   EXPECT_NEAR(est / m.max_rss_bytes, 1.0, 0.15) << "estimate " << est << " B, peak " << m.max_rss_bytes << " B";
   // Above --max-memory: refused, naming the estimate, before allocating.
   expect_failure("run --set init.n_cells=1000 --max-memory 500M --out " + tmp.file("big"), 2,
-                 {"the run needs about 6.2 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
+                 {"the run needs about 5.9 GiB", "1000 cells of 160 x 160 points", "more than 500 MiB (--max-memory)"});
   expect_failure("run --max-memory 12X --out " + tmp.file("big"), 2, {"--max-memory '12X'"});
   expect_failure("run --set init.radius=0.5 --out " + tmp.file("big"), 2,
                  {"init.radius = 0.5 is below 1.05 (7 x physics.eps)"});
@@ -813,7 +813,7 @@ TEST(Errors, MemoryEstimateMatchesPeakAndRefusesTooLargeRuns) {
                                      tmp);
   EXPECT_EQ(huge.code, 2) << huge.output;
   EXPECT_NE(huge.output.find("the run needs about"), std::string::npos) << huge.output;
-  EXPECT_NE(huge.output.find("(1000000 cells of 64 x 64 points: 966 GiB;"), std::string::npos) << huge.output;
+  EXPECT_NE(huge.output.find("(1000000 cells of 64 x 64 points: 926 GiB;"), std::string::npos) << huge.output;
   EXPECT_LT(huge.max_rss_bytes, 200e6) << "allocated before refusing";
   EXPECT_FALSE(fs::exists(tmp.file("huge/trajectory.h5")));
 }

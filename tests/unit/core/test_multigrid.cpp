@@ -112,7 +112,8 @@ TEST(Multigrid, PreconditionsACellsInterfaceBetterThanTheFftSolve) {
   // The linearised step of a disc whose interface has the double well's
   // negative stiffness, preconditioned by one V-cycle or by the implicit
   // scheme's constant-coefficient FFT solve (shift S = 1000, c = 2/(eps Ca)):
-  // GMRES iterations to a residual of 1e-6. Measured: multigrid 14, 29, 32 and
+  // GMRES iterations to a residual of 1e-6. Measured: multigrid 14, 29, 36 (32
+  // with the cycle in double precision) and
   // FFT 35, 102, 109 at te = 0.002, 0.02, 0.1.
   const int L = 64;
   Field phi;
@@ -144,7 +145,9 @@ TEST(Multigrid, PreconditionsACellsInterfaceBetterThanTheFftSolve) {
 }
 
 TEST(Multigrid, OneCycleIsALinearMap) {
-  // Anderson mixing needs a fixed map: V(x + 2 y) = V(x) + 2 V(y) to round-off.
+  // Anderson mixing needs a fixed map: V(x + 2 y) = V(x) + 2 V(y) to the
+  // rounding of the cycle's single precision (measured: 3.6e-7 of the largest
+  // value; a cycle in double gave 1e-12).
   const int L = 32;
   const Field a = disc_stiffness(L);
   PatchMultigrid mg(L, kH, kKappa);
@@ -156,5 +159,5 @@ TEST(Multigrid, OneCycleIsALinearMap) {
   mg.vcycle(op, x, vx, ws);
   mg.vcycle(op, y, vy, ws);
   mg.vcycle(op, x + 2 * y, vs, ws);
-  EXPECT_LT((vs - vx - 2 * vy).abs().maxCoeff(), 1e-12 * vs.abs().maxCoeff());
+  EXPECT_LT((vs - vx - 2 * vy).abs().maxCoeff(), 2e-6 * vs.abs().maxCoeff());
 }
