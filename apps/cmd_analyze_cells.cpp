@@ -28,6 +28,7 @@ struct AnalyzeCellsOptions {
   std::string neighbours = "auto";
   double min_interaction = io::kNaN;
   double max_gap = io::kNaN;
+  double reach = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
   double min_exposed = io::kNaN;
@@ -45,6 +46,7 @@ void run(const AnalyzeCellsOptions& o) {
   opts.topology.relation = analysis::parse_neighbour_relation(o.neighbours);
   opts.topology.min_interaction = o.min_interaction;
   opts.topology.max_gap = o.max_gap;
+  opts.topology.reach = o.reach;
   opts.topology.merge_length = o.merge_length;
   opts.topology.min_contact = o.min_contact;
   opts.topology.min_exposed = o.min_exposed;
@@ -98,16 +100,21 @@ void register_analyze_cells(CLI::App& analyze) {
                              "or of label images (see docs/analysis.md)");
   input::add_input_options(cmd, o->in);
   cmd->add_option("--neighbours", o->neighbours,
-                  "neighbour relation: interaction = the model's (the cells' interaction integral, "
-                  "needs a trajectory), membrane = a shared membrane within --max-gap; auto = "
-                  "interaction for trajectories unless --max-gap or --min-contact is given, "
-                  "membrane for images")
-      ->check(CLI::IsMember({"auto", "interaction", "membrane"}))
+                  "neighbour relation: tiling = the tiling the phase fields define (each point to the "
+                  "cell with the largest phi within --reach of its boundary; needs a trajectory), "
+                  "interaction = the cells' interaction integral (needs a trajectory), membrane = a "
+                  "shared membrane within --max-gap; auto = tiling for trajectories unless --max-gap "
+                  "or --min-contact is given, membrane for images")
+      ->check(CLI::IsMember({"auto", "interaction", "membrane", "tiling"}))
       ->capture_default_str();
+  cmd->add_option("--reach", o->reach,
+                  "tiling relation: how far outside its zero level set a cell's region reaches, length "
+                  "units (default: the interaction range of --min-interaction, 3.31 eps at 0.01)")
+      ->check(cli::non_negative);
   cmd->add_option("--min-interaction", o->min_interaction,
                   "interaction relation: fraction of a flat touching contact's interaction along "
                   "one side of a regular hexagon of the pair's mean area that makes two cells "
-                  "neighbours (default 0.01)")
+                  "neighbours (default 0.01); tiling relation: sets the default --reach")
       ->check(cli::open_fraction);
   cmd->add_option("--max-gap", o->max_gap,
                   "widest gap between two cells that still counts as a shared membrane, length "

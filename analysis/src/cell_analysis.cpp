@@ -40,7 +40,17 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   FrameAnalysis fa;
   const TopologyOptions topo = opts.topology.resolved(frame);
   fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));
-  fa.topology = frame_topology(frame, fa.shapes, topo);
+  if (topo.relation == NeighbourRelation::tiling) {
+    // The membrane relation on the tiling's label map (topology.hpp); the
+    // geometry stays that of the phase fields.
+    const io::Frame tiles = tiling_frame(frame, std::tanh(-topo.reach / (std::sqrt(2.0) * topo.eps)));
+    TopologyOptions membrane = topo;
+    membrane.relation = NeighbourRelation::membrane;
+    fa.topology = frame_topology(tiles, frame_shapes(tiles, border_margin(frame.grid, topo)), membrane);
+    fa.topology.options = topo;
+  } else {
+    fa.topology = frame_topology(frame, fa.shapes, topo);
+  }
   bool rim = opts.rim == RimCells::on;
   if (opts.rim == RimCells::automatic) {
     const bool image = std::all_of(fa.shapes.begin(), fa.shapes.end(), [](const CellShape& s) { return s.binary; });
@@ -259,7 +269,10 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["include_border"] = opts.include_border;
   s["neighbour_relation"] = to_string(resolved.relation);
   s["min_interaction"] =
-      resolved.relation == NeighbourRelation::interaction ? nlohmann::json(resolved.min_interaction) : nlohmann::json();
+      resolved.relation == NeighbourRelation::interaction || resolved.relation == NeighbourRelation::tiling
+          ? nlohmann::json(resolved.min_interaction)
+          : nlohmann::json();
+  s["reach"] = resolved.relation == NeighbourRelation::tiling ? nlohmann::json(resolved.reach) : nlohmann::json();
   s["max_gap"] = resolved.max_gap;
   s["merge_length"] = resolved.merge_length;
   s["min_contact"] = resolved.min_contact;

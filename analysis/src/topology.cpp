@@ -46,7 +46,8 @@ NeighbourRelation parse_neighbour_relation(const std::string& name) {
   return detail::parse_choice<NeighbourRelation>(name, "neighbour relation",
                                                  {{"auto", NeighbourRelation::automatic},
                                                   {"interaction", NeighbourRelation::interaction},
-                                                  {"membrane", NeighbourRelation::membrane}});
+                                                  {"membrane", NeighbourRelation::membrane},
+                                                  {"tiling", NeighbourRelation::tiling}});
 }
 
 const char* to_string(NeighbourRelation r) {
@@ -57,6 +58,8 @@ const char* to_string(NeighbourRelation r) {
       return "interaction";
     case NeighbourRelation::membrane:
       return "membrane";
+    case NeighbourRelation::tiling:
+      return "tiling";
   }
   return "?";
 }
@@ -66,22 +69,34 @@ TopologyOptions TopologyOptions::resolved(const io::Frame& frame) const {
   const auto it = frame.parameters.find("physics.eps");
   const bool has_eps = it != frame.parameters.end() && it->second > 0 && std::isfinite(it->second);
   if (o.relation == NeighbourRelation::automatic)
-    o.relation = has_eps && std::isnan(o.max_gap) && std::isnan(o.min_contact) ? NeighbourRelation::interaction
+    o.relation = has_eps && std::isnan(o.max_gap) && std::isnan(o.min_contact) ? NeighbourRelation::tiling
                                                                                : NeighbourRelation::membrane;
-  if (o.relation == NeighbourRelation::interaction) {
+  if (!std::isnan(o.reach) && o.relation != NeighbourRelation::tiling)
+    throw Error(fmt::format("--reach {} applies to the tiling neighbour relation only (the relation here is {})", o.reach,
+                            to_string(o.relation)));
+  const bool by_fields = o.relation == NeighbourRelation::interaction || o.relation == NeighbourRelation::tiling;
+  if (by_fields) {
     if (!has_eps)
       throw InputError(
-          fmt::format("'{}' frame {}: the interaction neighbour relation needs the run's physics.eps (a cellfield "
+          fmt::format("'{}' frame {}: the {} neighbour relation needs the run's physics.eps (a cellfield "
                       "trajectory); this input has none (use --neighbours membrane)",
-                      frame.source, frame.index));
+                      frame.source, frame.index, to_string(o.relation)));
     o.eps = it->second;
     if (std::isnan(o.min_interaction)) o.min_interaction = kDefaultMinInteraction;
     if (!(o.min_interaction > 0 && o.min_interaction < 1))
       throw Error(fmt::format("min_interaction {} must lie strictly between 0 and 1", o.min_interaction));
+  }
+  if (o.relation == NeighbourRelation::interaction) {
     if (std::isnan(o.max_gap)) o.max_gap = interaction_range(o.min_interaction) * o.eps;
+    o.reach = io::kNaN;
+  } else if (o.relation == NeighbourRelation::tiling) {
+    if (std::isnan(o.reach)) o.reach = interaction_range(o.min_interaction) * o.eps;
+    if (!(o.reach >= 0) || !std::isfinite(o.reach))
+      throw Error(fmt::format("reach {} must be a non-negative length", o.reach));
   } else {
     o.min_interaction = io::kNaN;
     o.eps = io::kNaN;
+    o.reach = io::kNaN;
   }
   return o.resolved(frame.grid.h);
 }
@@ -93,6 +108,61 @@ TopologyOptions TopologyOptions::resolved(double h) const {
   if (std::isnan(o.min_contact)) o.min_contact = 1.5 * h;
   if (std::isnan(o.min_exposed)) o.min_exposed = o.max_gap + 2 * h;
   return o;
+}
+
+std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
+  const io::Grid& g = frame.grid;
+  std::vector<int> label(std::size_t(g.size()), -1);
+  std::vector<float> best(std::size_t(g.size()), float(phi_min));
+  for (std::size_t c = 0; c < frame.cells.size(); ++c) {
+    const io::CellRecord& cell = frame.cells[c];
+    // A region that reached the patch's edge would take in the far field
+    // (pieces of the patch away from the cell): refuse rather than count them.
+    float edge = -1.0f;
+    for (int a = 0; a < cell.patch.w; ++a) edge = std::max({edge, cell.at(a, 0), cell.at(a, cell.patch.h - 1)});
+    for (int b = 0; b < cell.patch.h; ++b) edge = std::max({edge, cell.at(0, b), cell.at(cell.patch.w - 1, b)});
+    if (double(edge) >= phi_min)
+      throw InputError(fmt::format("'{}' frame {}: cell {}: phi at the edge of its patch ({:.5f}) is above the "
+                                   "tiling relation's threshold {:.5f}: the --reach is beyond the cell's far field "
+                                   "(choose a smaller --reach, or --neighbours interaction or membrane)",
+                                   frame.source, frame.index, cell.label, edge, phi_min));
+    for (int b = 0; b < cell.patch.h; ++b)
+      for (int a = 0; a < cell.patch.w; ++a) {
+        if (!cell.patch.inside(a, b, g)) continue;
+        const float v = cell.at(a, b);
+        const std::size_t k = std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        // Strictly larger (or the first to reach phi_min): the first cell wins a tie.
+        if (v > best[k] || (label[k] < 0 && v >= best[k])) best[k] = v, label[k] = int(c);
+      }
+  }
+  return label;
+}
+
+io::Frame tiling_frame(const io::Frame& frame, double phi_min) {
+  const io::Grid& g = frame.grid;
+  const std::vector<int> label = tiling_labels(frame, phi_min);
+  io::Frame t;
+  t.grid = g;
+  t.time = frame.time;
+  t.step = frame.step;
+  t.index = frame.index;
+  t.source = frame.source;
+  t.allowed = frame.allowed;
+  t.cells.reserve(frame.cells.size());
+  for (std::size_t c = 0; c < frame.cells.size(); ++c) {
+    const io::CellRecord& cell = frame.cells[c];
+    io::CellRecord r;
+    r.label = cell.label;
+    r.patch = cell.patch;
+    r.phi.assign(cell.phi.size(), -1.0f);
+    for (int b = 0; b < cell.patch.h; ++b)
+      for (int a = 0; a < cell.patch.w; ++a)
+        if (cell.patch.inside(a, b, g) &&
+            label[std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g)] == int(c))
+          r.phi[std::size_t(b) * cell.patch.w + a] = 1.0f;
+    t.cells.push_back(std::move(r));
+  }
+  return t;
 }
 
 Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& options) {

@@ -66,12 +66,14 @@ TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   const auto cells = load(dir / "cells" / "summary.json");
   expect_finite(cells, {"n_frames", "n_cells", "mean_q", "mu", "phase", "n_vertices", "mean_aspect_ratio"}, "cells");
   EXPECT_EQ(cells["n_frames"].get<int>(), 6);
-  // The default for a trajectory is the model's interaction relation; these
-  // cells, 0.1 time units after a clipped start, sit about 3 eps apart and
-  // interact at about 1 % of a touching contact (docs/analysis.md), so the
-  // geometric relation is the one that must see their membranes.
-  EXPECT_EQ(cells["neighbour_relation"], "interaction");
-  EXPECT_GE(cells["mean_q"].get<double>(), 0.0);
+  // The default for a trajectory is the tiling its phase fields define; these
+  // cells, 0.1 time units after a clipped start, sit about 3 eps apart, so the
+  // tiling (each region reaching 3.31 eps beyond its cell's zero level set)
+  // joins them as the membrane relation does, while their interaction is about
+  // 1 % of a touching contact (docs/analysis.md) and the interaction relation
+  // finds fewer neighbours.
+  EXPECT_EQ(cells["neighbour_relation"], "tiling");
+  EXPECT_GT(cells["mean_q"].get<double>(), 1.0);
   ASSERT_EQ(
       run("analyze cells " + traj + " --no-figures --neighbours membrane --out " + (dir / "cells_membrane").string(),
           &log),
@@ -80,6 +82,14 @@ TEST_P(ModelPipeline, RunsEndToEndWithFiniteOutputs) {
   const auto membrane = load(dir / "cells_membrane" / "summary.json");
   EXPECT_EQ(membrane["neighbour_relation"], "membrane");
   EXPECT_GT(membrane["mean_q"].get<double>(), 1.0);
+  ASSERT_EQ(run("analyze cells " + traj + " --no-figures --neighbours interaction --out " +
+                    (dir / "cells_interaction").string(),
+                &log),
+            0)
+      << log;
+  const auto interaction = load(dir / "cells_interaction" / "summary.json");
+  EXPECT_EQ(interaction["neighbour_relation"], "interaction");
+  EXPECT_LE(interaction["mean_q"].get<double>(), cells["mean_q"].get<double>());
   const auto defects = load(dir / "defects" / "summary.json");
   expect_finite(defects, {"n_plus", "n_minus", "defect_density"}, "defects");
   cellfield::test::RefValues ref;

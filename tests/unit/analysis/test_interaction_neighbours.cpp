@@ -1,5 +1,5 @@
-// Neighbours as the model defines them: the interaction relation of the cell
-// analysis (docs/analysis.md) on constructed phase fields with known answers,
+// Neighbours as the model defines them: the tiling and interaction relations of
+// the cell analysis (docs/analysis.md) on constructed phase fields with known answers,
 // written as cellfield trajectories (with the run's physics.eps) through io.
 #include <gtest/gtest.h>
 
@@ -179,29 +179,111 @@ TEST(PairInteraction, StripesGiveTheFlatContactPerUnitLength) {
   }
 }
 
+analysis::CellAnalysisOptions with_relation(analysis::NeighbourRelation r) {
+  analysis::CellAnalysisOptions o;
+  o.topology.relation = r;
+  return o;
+}
+
 TEST(InteractionNeighbours, RelaxedHexagonalTilingGivesSixNeighboursAndTwoVerticesPerCell) {
-  const auto res = analyse_as_trajectory(hex_frames(0.0));
-  const auto& s = res.summary;
-  EXPECT_EQ(s["neighbour_relation"], "interaction");
-  EXPECT_DOUBLE_EQ(s["min_interaction"].get<double>(), analysis::kDefaultMinInteraction);
-  EXPECT_NEAR(s["max_gap"].get<double>(), analysis::interaction_range(analysis::kDefaultMinInteraction) * kEps, 1e-12);
-  EXPECT_EQ(s["n_cells_used"], 2 * kCols * kRows);
-  EXPECT_EQ(s["P_q"]["6"], 1.0);
-  for (std::size_t r = 0; r < res.cells.n_rows(); ++r) EXPECT_EQ(res.cells.number(r, "q"), 6);
-  // Two three-fold vertices per cell and frame, no rosette.
-  EXPECT_EQ(s["n_vertices"], 2 * 2 * kCols * kRows);
-  EXPECT_EQ(s["n_rosettes"], 0);
-  for (std::size_t r = 0; r < res.vertices.n_rows(); ++r) EXPECT_EQ(res.vertices.number(r, "degree"), 3);
+  // The default for trajectories (the tiling relation) and the interaction relation.
+  for (const auto& [opts, name] :
+       {std::pair{analysis::CellAnalysisOptions{}, "tiling"},
+        std::pair{with_relation(analysis::NeighbourRelation::interaction), "interaction"}}) {
+    const auto res = analyse_as_trajectory(hex_frames(0.0), opts);
+    const auto& s = res.summary;
+    EXPECT_EQ(s["neighbour_relation"], name);
+    EXPECT_DOUBLE_EQ(s["min_interaction"].get<double>(), analysis::kDefaultMinInteraction);
+    const double range = analysis::interaction_range(analysis::kDefaultMinInteraction) * kEps;
+    if (std::string(name) == "tiling") {
+      EXPECT_NEAR(s["reach"].get<double>(), range, 1e-12);
+      EXPECT_NEAR(s["max_gap"].get<double>(), 2 * kH, 1e-12);  // the membrane relation's, on the label map
+    } else {
+      EXPECT_TRUE(s["reach"].is_null());
+      EXPECT_NEAR(s["max_gap"].get<double>(), range, 1e-12);
+    }
+    EXPECT_EQ(s["n_cells_used"], 2 * kCols * kRows);
+    EXPECT_EQ(s["P_q"]["6"], 1.0) << name;
+    for (std::size_t r = 0; r < res.cells.n_rows(); ++r) EXPECT_EQ(res.cells.number(r, "q"), 6);
+    // Two three-fold vertices per cell and frame, no rosette.
+    EXPECT_EQ(s["n_vertices"], 2 * 2 * kCols * kRows) << name;
+    EXPECT_EQ(s["n_rosettes"], 0);
+    for (std::size_t r = 0; r < res.vertices.n_rows(); ++r) EXPECT_EQ(res.vertices.number(r, "degree"), 3);
+  }
+}
+
+TEST(TilingNeighbours, GapsWithinAndBeyondTwiceTheReach) {
+  // Each cell's region reaches 3.31 eps beyond its zero level set, so a gap of
+  // 4.5 eps (beyond the interaction range) is bridged and one of 12 eps is not:
+  // the regions' pixel centres are then 5.4 eps = 0.81 apart, their pixel
+  // squares about 0.66, beyond the label map's membrane gap of 2.5 grid
+  // spacings (0.375). (At 10 eps the squares come within it across the
+  // diagonal sides of the hexagons.)
+  const auto close = analyse_as_trajectory(hex_frames(4.5 * kEps));
+  EXPECT_EQ(close.summary["neighbour_relation"], "tiling");
+  EXPECT_EQ(close.summary["P_q"]["6"], 1.0);
+  EXPECT_EQ(close.summary["n_vertices"], 2 * 2 * kCols * kRows);
+  EXPECT_EQ(close.summary["n_rosettes"], 0);
+  const auto apart = analyse_as_trajectory(hex_frames(12.0 * kEps));
+  EXPECT_EQ(apart.summary["P_q"]["0"], 1.0);
+  EXPECT_EQ(apart.summary["n_vertices"], 0);
+  // A reach of 5.5 eps bridges the 12-eps gap.
+  analysis::CellAnalysisOptions wide;
+  wide.topology.reach = 5.5 * kEps;
+  const auto bridged = analyse_as_trajectory(hex_frames(12.0 * kEps), wide);
+  EXPECT_DOUBLE_EQ(bridged.summary["reach"].get<double>(), 5.5 * kEps);
+  EXPECT_EQ(bridged.summary["P_q"]["6"], 1.0);
+}
+
+TEST(TilingNeighbours, LabelMapTakesTheLargestFieldWithinTheReach) {
+  // Two discs of radius 1 at (3, 3) and (6, 3), a gap of 1 between their zero
+  // level sets along y = 3, each on a patch 2 beyond its centre (phi there
+  // -0.9998). With phi_min = tanh(-0.2 / (sqrt 2 eps)) only points within 0.2
+  // of a zero level set are labelled; with phi_min = -0.9995 (0.88 outside)
+  // the whole gap is, split in its middle.
+  io::Frame f;
+  f.grid = {90, 60, 0.1, false};
+  const std::array<double, 2> cx{3.0, 6.0};
+  for (int c = 0; c < 2; ++c) {
+    io::CellRecord cell;
+    cell.label = 10 + c;
+    cell.patch = {int(std::lround(cx[c] / 0.1)) - 20, 10, 41, 41};
+    cell.phi.resize(41 * 41);
+    for (int b = 0; b < 41; ++b)
+      for (int a = 0; a < 41; ++a) {
+        const double r = std::hypot((cell.patch.ox + a) * 0.1 - cx[c], (cell.patch.oy + b) * 0.1 - 3.0);
+        cell.phi[std::size_t(b) * 41 + a] = float(std::tanh((1.0 - r) / (std::sqrt(2.0) * kEps)));
+      }
+    f.cells.push_back(std::move(cell));
+  }
+  const auto near = analysis::tiling_labels(f, std::tanh(-0.2 / (std::sqrt(2.0) * kEps)));
+  const auto all = analysis::tiling_labels(f, -0.9995);
+  int n_checked = 0;
+  for (int a = 20; a <= 70; ++a) {  // x = 2 to 7, within both discs' reach
+    const double x = a * 0.1;
+    const std::size_t k = std::size_t(30) * 90 + std::size_t(a);  // the row y = 3
+    if (std::abs(x - 4.2) > 0.05 && std::abs(x - 4.8) > 0.05) {
+      EXPECT_EQ(near[k], x < 4.2 ? 0 : (x > 4.8 ? 1 : -1)) << "x = " << x;
+      ++n_checked;
+    }
+    if (std::abs(x - 4.5) > 0.05) EXPECT_EQ(all[k], x < 4.5 ? 0 : 1) << "x = " << x;
+  }
+  EXPECT_GT(n_checked, 40);
+  // Outside both patches nothing is labelled; the edge check refuses a
+  // threshold below the patches' far field.
+  EXPECT_EQ(all[std::size_t(5) * 90 + 5], -1);
+  EXPECT_THROW(analysis::tiling_labels(f, -0.99999), InputError);
 }
 
 TEST(InteractionNeighbours, GapsWithinAndBeyondTheInteractionRange) {
   // A gap of 3 eps keeps 2.1 % of a touching contact's interaction per length
   // (above the default 1 % along the cells' whole sides); one of 4.5 eps keeps 0.045 %.
-  const auto close = analyse_as_trajectory(hex_frames(3.0 * kEps));
+  const auto interaction = with_relation(analysis::NeighbourRelation::interaction);
+  const auto close = analyse_as_trajectory(hex_frames(3.0 * kEps), interaction);
   EXPECT_EQ(close.summary["P_q"]["6"], 1.0);
   EXPECT_EQ(close.summary["n_vertices"], 2 * 2 * kCols * kRows);
   EXPECT_EQ(close.summary["n_rosettes"], 0);
-  const auto apart = analyse_as_trajectory(hex_frames(4.5 * kEps));
+  const auto apart = analyse_as_trajectory(hex_frames(4.5 * kEps), interaction);
   EXPECT_EQ(apart.summary["P_q"]["0"], 1.0);
   EXPECT_EQ(apart.summary["n_vertices"], 0);
   // The old relation, kept by name, bridges the same gap of 0.675 at --max-gap 0.7.
@@ -235,10 +317,14 @@ TEST(InteractionNeighbours, CellsFarApartAreNoNeighbours) {
   const auto pairs = analysis::pair_interactions(f, kEps);
   ASSERT_EQ(pairs.size(), 1u);  // the patches overlap, so the pair is measured
   EXPECT_LT(pairs[0].value, 1e-12);
-  const auto res = analyse_as_trajectory({f});
-  EXPECT_EQ(res.summary["neighbour_relation"], "interaction");
-  EXPECT_EQ(res.summary["P_q"]["0"], 1.0);
-  EXPECT_EQ(res.summary["n_vertices"], 0);
+  for (const auto& opts : {analysis::CellAnalysisOptions{}, with_relation(analysis::NeighbourRelation::interaction)}) {
+    const auto res = analyse_as_trajectory({f}, opts);
+    EXPECT_EQ(res.summary["neighbour_relation"], opts.topology.relation == analysis::NeighbourRelation::interaction
+                                                     ? "interaction"
+                                                     : "tiling");
+    EXPECT_EQ(res.summary["P_q"]["0"], 1.0);
+    EXPECT_EQ(res.summary["n_vertices"], 0);
+  }
 }
 
 TEST(InteractionNeighbours, FourFoldJunctionsAreRosettesWithoutDiagonalNeighbours) {
@@ -249,15 +335,16 @@ TEST(InteractionNeighbours, FourFoldJunctionsAreRosettesWithoutDiagonalNeighbour
   const int n = 6, nx = 240;  // 36 length units
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c) sites.push_back({(c + 0.5) * 6.0 + 0.31, (r + 0.5) * 6.0 + 0.17});
-  const auto res = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 2 * kEps)});
+  const auto interaction = with_relation(analysis::NeighbourRelation::interaction);
+  const auto res = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 2 * kEps)}, interaction);
   EXPECT_EQ(res.summary["P_q"]["4"], 1.0);
   EXPECT_EQ(res.summary["n_vertices"], n * n);
   EXPECT_EQ(res.summary["rosette_ratio"], 1.0);
   // Touching squares: the diagonal pair's corner contact interacts as 2.4 eps
   // (0.37) of flat contact, above 1 % of a side (0.037), below 15 % (0.56).
-  const auto touching = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)});
+  const auto touching = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)}, interaction);
   EXPECT_EQ(touching.summary["P_q"]["8"], 1.0);
-  analysis::CellAnalysisOptions strict;
+  analysis::CellAnalysisOptions strict = interaction;
   strict.topology.min_interaction = 0.15;
   const auto touching_strict = analyse_as_trajectory({voronoi_frame(nx, nx, sites, 30, 0.0)}, strict);
   EXPECT_EQ(touching_strict.summary["P_q"]["4"], 1.0);
@@ -277,5 +364,34 @@ TEST(InteractionNeighbours, ImagesKeepTheMembraneRelationAndTheInteractionNeedsE
   analysis::CellAnalysisOptions gap;
   gap.topology.max_gap = 0.3;
   EXPECT_EQ(analysis::analyze_frame(f, gap).topology.options.relation, analysis::NeighbourRelation::membrane);
-  EXPECT_EQ(analysis::analyze_frame(f, {}).topology.options.relation, analysis::NeighbourRelation::interaction);
+  EXPECT_EQ(analysis::analyze_frame(f, {}).topology.options.relation, analysis::NeighbourRelation::tiling);
+  // Without eps the tiling relation is refused like the interaction relation.
+  f.parameters.clear();
+  opts.topology.relation = analysis::NeighbourRelation::tiling;
+  EXPECT_THROW(analysis::analyze_frame(f, opts), InputError);
+  // --reach belongs to the tiling relation only.
+  f.parameters["physics.eps"] = kEps;
+  analysis::CellAnalysisOptions stray = with_relation(analysis::NeighbourRelation::membrane);
+  stray.topology.reach = 0.5;
+  EXPECT_THROW(analysis::analyze_frame(f, stray), Error);
+}
+
+TEST(TilingNeighbours, AReachBeyondTheFarFieldIsRefused) {
+  // One cell's far field raised to -0.97, above the default threshold
+  // tanh(-3.31 / sqrt 2) = -0.981: its region would take in the whole patch.
+  io::Frame f = voronoi_frame(kNx, kNy, hex_sites(kCols, kRows, kNx, kNy, 1.3, 0.7), kHalf, 0.0);
+  f.parameters["physics.eps"] = kEps;
+  EXPECT_NO_THROW(analysis::analyze_frame(f, {}));
+  for (float& v : f.cells[5].phi) v = std::max(v, -0.97f);
+  try {
+    analysis::analyze_frame(f, {});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cell 5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--reach"), std::string::npos) << e.what();
+  }
+  // A smaller reach (threshold -0.9 > -0.97) is accepted.
+  analysis::CellAnalysisOptions small;
+  small.topology.reach = std::atanh(0.9) * std::sqrt(2.0) * kEps;
+  EXPECT_NO_THROW(analysis::analyze_frame(f, small));
 }

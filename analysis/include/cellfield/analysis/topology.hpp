@@ -31,11 +31,29 @@ namespace cellfield::analysis {
 //    min_interaction of a touching one's. Needs the run's physics.eps.
 //  - membrane: a shared membrane (Voronoi measure of bridging Delaunay edges,
 //    within max_gap) of at least min_contact. For label images.
-//  - automatic: interaction for frames carrying physics.eps (simulations) unless
+//  - tiling: the tiling the phase fields define (simulations, the default
+//    there). Each grid point belongs to the cell whose phi is largest there,
+//    provided that phi is at least that of a flat interface profile at
+//    `reach` outside its zero level set (default: the interaction range of
+//    min_interaction, 3.31 eps at 0.01); the membrane relation (at its
+//    label-image defaults) is then applied to that label map. Cells whose
+//    interfaces face each other across a gap up to twice the reach share a
+//    membrane, and three-cell junctions are vertices, as in the confluent
+//    tilings the model is compared with. Needs the run's physics.eps.
+//  - automatic: tiling for frames carrying physics.eps (simulations) unless
 //    max_gap or min_contact is given; membrane otherwise.
-enum class NeighbourRelation { automatic, interaction, membrane };
-NeighbourRelation parse_neighbour_relation(const std::string& name);  // "auto" | "interaction" | "membrane"
+enum class NeighbourRelation { automatic, interaction, membrane, tiling };
+// "auto" | "interaction" | "membrane" | "tiling"
+NeighbourRelation parse_neighbour_relation(const std::string& name);
 const char* to_string(NeighbourRelation r);
+
+// The tiling relation's label map: per grid point (row-major nx * ny) the index
+// in frame order of the cell whose phi is largest there, if that phi is at
+// least phi_min; -1 elsewhere (the first cell wins a tie).
+std::vector<int> tiling_labels(const io::Frame& frame, double phi_min);
+// The same as a frame of +1/-1 indicator patches (each on its cell's own
+// patch), for the membrane relation.
+io::Frame tiling_frame(const io::Frame& frame, double phi_min);
 
 // Default of TopologyOptions::min_interaction.
 inline constexpr double kDefaultMinInteraction = 0.01;
@@ -45,6 +63,9 @@ struct TopologyOptions {
   // Interaction relation: the fraction of a flat contact's interaction (see above).
   double min_interaction = io::kNaN;  // default kDefaultMinInteraction
   double eps = io::kNaN;              // interface width of the run (set from the frame)
+  // Tiling relation: how far outside its zero level set a cell's region of the
+  // tiling reaches, length units (default interaction_range(min_interaction) eps).
+  double reach = io::kNaN;
   // All lengths in physical units; NaN = the default in terms of the grid spacing h.
   double max_gap = io::kNaN;       // default 2 h (interaction: the interaction range)
   double merge_length = io::kNaN;  // default max(1.5 h, (max_gap + h) / 2)
