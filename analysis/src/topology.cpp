@@ -114,27 +114,65 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
   const io::Grid& g = frame.grid;
   std::vector<int> label(std::size_t(g.size()), -1);
   std::vector<float> best(std::size_t(g.size()), float(phi_min));
+  auto global = [&](const io::CellRecord& cell, int a, int b) {
+    return std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+  };
   for (std::size_t c = 0; c < frame.cells.size(); ++c) {
     const io::CellRecord& cell = frame.cells[c];
-    // A region that reached the patch's edge would take in the far field
-    // (pieces of the patch away from the cell): refuse rather than count them.
-    float edge = -1.0f;
-    for (int a = 0; a < cell.patch.w; ++a) edge = std::max({edge, cell.at(a, 0), cell.at(a, cell.patch.h - 1)});
-    for (int b = 0; b < cell.patch.h; ++b) edge = std::max({edge, cell.at(0, b), cell.at(cell.patch.w - 1, b)});
-    if (double(edge) >= phi_min)
-      throw InputError(fmt::format("'{}' frame {}: cell {}: phi at the edge of its patch ({:.5f}) is above the "
+    // The far field (the median of the patch's outer ring, as the trajectory
+    // stores it) must lie below the threshold, or the region would be the
+    // whole patch wherever no other cell is.
+    std::vector<float> ring;
+    for (int a = 0; a < cell.patch.w; ++a) ring.push_back(cell.at(a, 0)), ring.push_back(cell.at(a, cell.patch.h - 1));
+    for (int b = 1; b + 1 < cell.patch.h; ++b) ring.push_back(cell.at(0, b)), ring.push_back(cell.at(cell.patch.w - 1, b));
+    std::nth_element(ring.begin(), ring.begin() + std::ptrdiff_t(ring.size() / 2), ring.end());
+    const float far = ring[ring.size() / 2];
+    if (double(far) >= phi_min)
+      throw InputError(fmt::format("'{}' frame {}: cell {}: the far field of its patch ({:.5f}) is above the "
                                    "tiling relation's threshold {:.5f}: the --reach is beyond the cell's far field "
                                    "(choose a smaller --reach, or --neighbours interaction or membrane)",
-                                   frame.source, frame.index, cell.label, edge, phi_min));
+                                   frame.source, frame.index, cell.label, far, phi_min));
     for (int b = 0; b < cell.patch.h; ++b)
       for (int a = 0; a < cell.patch.w; ++a) {
         if (!cell.patch.inside(a, b, g)) continue;
         const float v = cell.at(a, b);
-        const std::size_t k = std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        const std::size_t k = global(cell, a, b);
         // Strictly larger (or the first to reach phi_min): the first cell wins a tie.
         if (v > best[k] || (label[k] < 0 && v >= best[k])) best[k] = v, label[k] = int(c);
       }
   }
+  // Each cell keeps only the part of its region connected (4-neighbours, on
+  // its patch) to its interior phi > 0: a piece of the far field above the
+  // threshold away from the cell is not the cell's.
+  // (A point is kept when any of its positions on the patch is reached: a
+  // patch wider than a periodic box holds some points twice.)
+  std::vector<char> keep(std::size_t(g.size()), 0), seen;
+  std::vector<std::pair<int, int>> stack;
+  for (std::size_t c = 0; c < frame.cells.size(); ++c) {
+    const io::CellRecord& cell = frame.cells[c];
+    const int w = cell.patch.w, h = cell.patch.h;
+    seen.assign(std::size_t(w) * h, 0);
+    auto mine = [&](int a, int b) { return cell.patch.inside(a, b, g) && label[global(cell, a, b)] == int(c); };
+    for (int b = 0; b < h; ++b)
+      for (int a = 0; a < w; ++a)
+        if (cell.at(a, b) > 0 && mine(a, b) && !seen[std::size_t(b) * w + a]) {
+          seen[std::size_t(b) * w + a] = 1;
+          stack.push_back({a, b});
+          while (!stack.empty()) {
+            const auto [x, y] = stack.back();
+            stack.pop_back();
+            keep[global(cell, x, y)] = 1;
+            for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+              const int nx = x + dx, ny = y + dy;
+              if (nx < 0 || ny < 0 || nx >= w || ny >= h || seen[std::size_t(ny) * w + nx] || !mine(nx, ny)) continue;
+              seen[std::size_t(ny) * w + nx] = 1;
+              stack.push_back({nx, ny});
+            }
+          }
+        }
+  }
+  for (std::size_t k = 0; k < label.size(); ++k)
+    if (label[k] >= 0 && !keep[k]) label[k] = -1;
   return label;
 }
 

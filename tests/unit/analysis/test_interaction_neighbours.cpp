@@ -269,10 +269,24 @@ TEST(TilingNeighbours, LabelMapTakesTheLargestFieldWithinTheReach) {
     if (std::abs(x - 4.5) > 0.05) EXPECT_EQ(all[k], x < 4.5 ? 0 : 1) << "x = " << x;
   }
   EXPECT_GT(n_checked, 40);
-  // Outside both patches nothing is labelled; the edge check refuses a
-  // threshold below the patches' far field.
+  // Outside both patches nothing is labelled; a threshold below the
+  // patches' far field is refused.
   EXPECT_EQ(all[std::size_t(5) * 90 + 5], -1);
   EXPECT_THROW(analysis::tiling_labels(f, -0.99999), InputError);
+  // A piece of cell 0's patch above the threshold but away from the cell (a
+  // 3 x 3 blob at phi = -0.5 in its corner, above phi_min = -0.74 and no other
+  // cell there) is not the cell's; a point of the cell's own region is.
+  for (int b = 1; b <= 3; ++b)
+    for (int a = 1; a <= 3; ++a) f.cells[0].phi[std::size_t(b) * 41 + a] = -0.5f;
+  const auto blob = analysis::tiling_labels(f, std::tanh(-0.2 / (std::sqrt(2.0) * kEps)));
+  const std::size_t corner = std::size_t(f.cells[0].patch.oy + 2) * 90 + std::size_t(f.cells[0].patch.ox + 2);
+  EXPECT_EQ(blob[corner], -1);
+  EXPECT_EQ(blob[std::size_t(30) * 90 + 30], 0);
+  EXPECT_EQ(blob, near);  // nothing else changes
+  // A cell that reaches its patch's edge along part of it (a tenth of the
+  // ring above the threshold) keeps a far field below it and is accepted.
+  for (int b = 0; b < 16; ++b) f.cells[1].phi[std::size_t(b) * 41 + 40] = 0.5f;
+  EXPECT_NO_THROW(analysis::tiling_labels(f, std::tanh(-0.2 / (std::sqrt(2.0) * kEps))));
 }
 
 TEST(InteractionNeighbours, GapsWithinAndBeyondTheInteractionRange) {
@@ -379,6 +393,8 @@ TEST(InteractionNeighbours, ImagesKeepTheMembraneRelationAndTheInteractionNeedsE
 TEST(TilingNeighbours, AReachBeyondTheFarFieldIsRefused) {
   // One cell's far field raised to -0.97, above the default threshold
   // tanh(-3.31 / sqrt 2) = -0.981: its region would take in the whole patch.
+  // (A cell that only comes close to its patch's edge is accepted: the check
+  // is on the median of the outer ring, the far field the trajectory stores.)
   io::Frame f = voronoi_frame(kNx, kNy, hex_sites(kCols, kRows, kNx, kNy, 1.3, 0.7), kHalf, 0.0);
   f.parameters["physics.eps"] = kEps;
   EXPECT_NO_THROW(analysis::analyze_frame(f, {}));
