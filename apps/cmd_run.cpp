@@ -80,6 +80,13 @@ void register_run(CLI::App& app) {
     }
     if (!args->max_memory.empty()) opts.max_memory_bytes = solver::parse_memory_size(args->max_memory, "--max-memory");
     const auto s = solver::run_simulation(params, opts);
+    if (s.signal) {
+      solver::mark_agreed();
+      throw Error(fmt::format("stopped by signal {} at t = {:.6g} (step {}): {} frames in {}, all closed; the "
+                              "checkpoint holds this state: continue with 'cellfield run --resume'",
+                              s.signal, s.time, s.steps, s.frames, s.trajectory),
+                  ExitCode(128 + s.signal));
+    }
     if (root)
       fmt::print(stderr, "cellfield run: {} steps to t = {:.6g}, {} frames in {} ({:.1f} s)\n", s.steps, s.time,
                  s.frames, s.trajectory, s.wall_seconds);

@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
@@ -21,6 +22,34 @@
 #include "parallel/output.hpp"
 
 namespace cellfield::solver {
+
+namespace {
+
+// SIGINT / SIGTERM: the run ends at the end of the current output interval
+// (checkpoint written, trajectory closed); the handler gives the signal back
+// its default action, so a second one ends the process at once.
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) {
+  g_stop_signal = sig;
+  std::signal(sig, SIG_DFL);
+}
+
+// Installs the handlers for the lifetime of a run and restores the previous ones.
+struct StopSignals {
+  using Handler = void (*)(int);
+  Handler old_int, old_term;
+  StopSignals() {
+    g_stop_signal = 0;
+    old_int = std::signal(SIGINT, on_stop_signal);
+    old_term = std::signal(SIGTERM, on_stop_signal);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  }
+};
+
+}  // namespace
 
 namespace fs = std::filesystem;
 
@@ -262,9 +291,20 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
   // The relaxation's steps are not the run's; a resumed run keeps the
   // statistics its checkpoint holds.
   if (!opts.resume) sim.reset_step_stats();
+  const StopSignals stop_signals;
+  int stopped_by = 0;
   while (true) {
     write_frame_if_due();
     if (sim.time() >= t_end - slack || steps_left == 0) break;
+    {
+      // Every process stops together when any of them has the signal.
+      double sig = double(g_stop_signal);
+      comm->max(&sig, 1);
+      if (sig > 0) {
+        stopped_by = int(sig);
+        break;
+      }
+    }
     const double t_cp = next_multiple(dt_cp);
     const double target = std::min({next_multiple(dt_out), t_cp, t_end});
     const long before_it = sim.step_stats().iterations, before_st = sim.step_stats().steps;
@@ -329,6 +369,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
   out.time = sim.time();
   out.frames = int(frames_written);
   out.trajectory = traj.string();
+  out.signal = stopped_by;
   on_root(*comm, [&] { writer->close(); });
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -1,7 +1,9 @@
 // Crash safety: `cellfield run` killed with SIGKILL at random moments, several
 // times, then resumed, must end in the same state as an uninterrupted run, and
-// its trajectory must stay readable after every kill.
+// its trajectory must stay readable after every kill. Stopped by SIGTERM or
+// SIGINT it ends at the next frame with the trajectory closed.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -125,6 +127,54 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
     ASSERT_EQ(fa.step, fb.step);
     for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
   }
+  fs::remove_all(base);
+}
+
+// SIGTERM stops the run at the end of its output interval: exit code 128 + 15,
+// the trajectory closed (libhdf5 opens it with its default file access, which
+// refuses a file still flagged as open for writing, as after SIGKILL), every
+// frame at its time, and --resume ends in the uninterrupted run's state.
+TEST(Crash, SignalStopsAtAFrameWithTheTrajectoryClosedAndResumesExactly) {
+  const fs::path base = fs::temp_directory_path() / ("cf_signal_test_" + std::to_string(getpid()));
+  fs::remove_all(base);
+  fs::create_directories(base);
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << kConfig;
+  ASSERT_EQ(wait_exit(start(cfg, base / "ref", false)), 0);
+
+  const fs::path out = base / "stopped";
+  auto frames_on_disk = [&] {
+    try {
+      if (fs::exists(out / "trajectory.h5"))
+        return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
+    } catch (...) {
+    }
+    return 0;
+  };
+  const pid_t pid = start(cfg, out, false);
+  for (int w = 0; w < 6000 && frames_on_disk() < 5; ++w) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(frames_on_disk(), 5) << "the run did not write 5 frames";
+  kill(pid, SIGTERM);
+  EXPECT_EQ(wait_exit(pid), 128 + SIGTERM);
+  const std::string traj = (out / "trajectory.h5").string();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  EXPECT_GE(f, 0) << "libhdf5 refuses the stopped run's trajectory";
+  if (f >= 0) H5Fclose(f);
+  int n_stopped = 0;
+  {
+    cellfield::io::TrajectoryReader r(traj);
+    n_stopped = r.n_frames();
+    ASSERT_LT(n_stopped, cellfield::io::TrajectoryReader((base / "ref" / "trajectory.h5").string()).n_frames());
+    for (int k = 0; k < n_stopped; ++k) EXPECT_NEAR(r.read(k).time, 0.05 * k, 1e-9);
+    // The checkpoint holds the state of the last frame.
+    EXPECT_NEAR(cellfield::io::read_checkpoint((out / "checkpoint.h5").string()).time, 0.05 * (n_stopped - 1), 1e-9);
+  }
+  ASSERT_EQ(wait_exit(start(cfg, out, true)), 0);
+  const auto a = cellfield::io::read_checkpoint((base / "ref" / "checkpoint.h5").string());
+  const auto b = cellfield::io::read_checkpoint((out / "checkpoint.h5").string());
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(a.reals == b.reals) << "final state differs from the uninterrupted run";
   fs::remove_all(base);
 }
 

@@ -24,6 +24,10 @@ struct RunSummary {
   int frames = 0;
   double wall_seconds = 0.0;
   std::string trajectory;
+  // A SIGINT or SIGTERM stopped the run (its number, 0 otherwise): at the end
+  // of the output interval it arrived in, with the checkpoint written and the
+  // trajectory closed (docs/errors.md). A second signal ends the process at once.
+  int signal = 0;
 };
 
 RunSummary run_simulation(const io::Params& params, const RunOptions& opts);
