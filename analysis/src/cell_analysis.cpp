@@ -85,7 +85,7 @@ Coverage frame_coverage(const io::Frame& frame) {
     for (int b = 0; b < c.patch.h; ++b)
       for (int a = 0; a < c.patch.w; ++a) {
         if (!(c.phi[std::size_t(b) * c.patch.w + a] > 0.0f) || !c.patch.inside(a, b, g)) continue;
-        auto& n = count[std::size_t(c.patch.global_y(b, g)) * g.nx + c.patch.global_x(a, g)];
+        auto& n = count[c.patch.global_index(a, b, g)];
         if (n < 2) ++n;
       }
   std::size_t one = 0, two = 0;

@@ -138,7 +138,7 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
       for (int a = 0; a < cell.patch.w; ++a) {
         const double wt = std::clamp(0.5 * (1.0 + cell.at(a, b)), 0.0, 1.0);
         if (wt <= 0 || !cell.patch.inside(a, b, g)) continue;
-        const std::size_t k = std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        const std::size_t k = cell.patch.global_index(a, b, g);
         nf.s11[k] += t11 * wt;
         nf.s12[k] += t12 * wt;
         nf.coverage[k] += wt;

@@ -14,6 +14,7 @@
 
 #include "cellfield/analysis/interaction.hpp"
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/trajectory.hpp"
 #include "choice.hpp"
 
 namespace cellfield::analysis {
@@ -114,20 +115,13 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
   const io::Grid& g = frame.grid;
   std::vector<int> label(std::size_t(g.size()), -1);
   std::vector<float> best(std::size_t(g.size()), float(phi_min));
-  auto global = [&](const io::CellRecord& cell, int a, int b) {
-    return std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
-  };
   for (std::size_t c = 0; c < frame.cells.size(); ++c) {
     const io::CellRecord& cell = frame.cells[c];
     // The far field (the median of the patch's outer ring, as the trajectory
     // stores it) must lie below the threshold, or the region would be the
     // whole patch wherever no other cell is.
-    std::vector<float> ring;
-    for (int a = 0; a < cell.patch.w; ++a) ring.push_back(cell.at(a, 0)), ring.push_back(cell.at(a, cell.patch.h - 1));
-    for (int b = 1; b + 1 < cell.patch.h; ++b) ring.push_back(cell.at(0, b)), ring.push_back(cell.at(cell.patch.w - 1, b));
-    std::nth_element(ring.begin(), ring.begin() + std::ptrdiff_t(ring.size() / 2), ring.end());
-    const float far = ring[ring.size() / 2];
-    if (double(far) >= phi_min)
+    const double far = io::far_field_value(cell.phi.data(), cell.patch.w, cell.patch.h);
+    if (far >= phi_min)
       throw InputError(fmt::format("'{}' frame {}: cell {}: the far field of its patch ({:.5f}) is above the "
                                    "tiling relation's threshold {:.5f}: the --reach is beyond the cell's far field "
                                    "(choose a smaller --reach, or --neighbours interaction or membrane)",
@@ -136,7 +130,7 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
       for (int a = 0; a < cell.patch.w; ++a) {
         if (!cell.patch.inside(a, b, g)) continue;
         const float v = cell.at(a, b);
-        const std::size_t k = global(cell, a, b);
+        const std::size_t k = cell.patch.global_index(a, b, g);
         // Strictly larger (or the first to reach phi_min): the first cell wins a tie.
         if (v > best[k] || (label[k] < 0 && v >= best[k])) best[k] = v, label[k] = int(c);
       }
@@ -152,7 +146,9 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
     const io::CellRecord& cell = frame.cells[c];
     const int w = cell.patch.w, h = cell.patch.h;
     seen.assign(std::size_t(w) * h, 0);
-    auto mine = [&](int a, int b) { return cell.patch.inside(a, b, g) && label[global(cell, a, b)] == int(c); };
+    auto mine = [&](int a, int b) {
+      return cell.patch.inside(a, b, g) && label[cell.patch.global_index(a, b, g)] == int(c);
+    };
     for (int b = 0; b < h; ++b)
       for (int a = 0; a < w; ++a)
         if (cell.at(a, b) > 0 && mine(a, b) && !seen[std::size_t(b) * w + a]) {
@@ -161,7 +157,7 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
           while (!stack.empty()) {
             const auto [x, y] = stack.back();
             stack.pop_back();
-            keep[global(cell, x, y)] = 1;
+            keep[cell.patch.global_index(x, y, g)] = 1;
             for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
               const int nx = x + dx, ny = y + dy;
               if (nx < 0 || ny < 0 || nx >= w || ny >= h || seen[std::size_t(ny) * w + nx] || !mine(nx, ny)) continue;
@@ -195,8 +191,7 @@ io::Frame tiling_frame(const io::Frame& frame, double phi_min) {
     r.phi.assign(cell.phi.size(), -1.0f);
     for (int b = 0; b < cell.patch.h; ++b)
       for (int a = 0; a < cell.patch.w; ++a)
-        if (cell.patch.inside(a, b, g) &&
-            label[std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g)] == int(c))
+        if (cell.patch.inside(a, b, g) && label[cell.patch.global_index(a, b, g)] == int(c))
           r.phi[std::size_t(b) * cell.patch.w + a] = 1.0f;
     t.cells.push_back(std::move(r));
   }

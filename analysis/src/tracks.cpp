@@ -22,7 +22,7 @@ std::vector<int> owner_map(const io::Frame& f, std::vector<long>* area) {
     for (int b = 0; b < cell.patch.h; ++b)
       for (int a = 0; a < cell.patch.w; ++a) {
         if (!(cell.at(a, b) > 0) || !cell.patch.inside(a, b, g)) continue;
-        const std::size_t i = std::size_t(cell.patch.global_y(b, g)) * g.nx + cell.patch.global_x(a, g);
+        const std::size_t i = cell.patch.global_index(a, b, g);
         ++(*area)[c];
         if (owner[i] < 0) owner[i] = int(c);
       }

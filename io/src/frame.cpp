@@ -16,7 +16,7 @@ PhaseMaps phase_maps(const Frame& f) {
         if (!c.patch.inside(a, b, g)) continue;
         const double pt = std::clamp((1.0 + double(c.at(a, b))) / 2.0, 0.0, 1.0);
         if (pt <= 0) continue;
-        const std::size_t k = std::size_t(c.patch.global_y(b, g)) * g.nx + c.patch.global_x(a, g);
+        const std::size_t k = c.patch.global_index(a, b, g);
         m.phi_sum[k] += pt;
         if (pt > best[k]) best[k] = pt, m.label[k] = c.label;
       }

@@ -111,24 +111,25 @@ const char* storage_name(LevelSetStorage s) { return s == LevelSetStorage::compa
 }  // namespace
 
 template <class T>
-static double median_ring(const T* v, int L) {
-  if (L <= 1) return L == 1 ? double(v[0]) : -1.0;
+static double median_ring(const T* v, int w, int h) {
+  if (w <= 1 && h <= 1) return w == 1 && h == 1 ? double(v[0]) : -1.0;
   std::vector<double> ring;
-  ring.reserve(4 * L);
-  for (int k = 0; k < L; ++k) {
+  ring.reserve(std::size_t(2 * (w + h)));
+  for (int k = 0; k < w; ++k) {
     ring.push_back(v[k]);                           // bottom row
-    ring.push_back(v[std::size_t(L - 1) * L + k]);  // top row
+    ring.push_back(v[std::size_t(h - 1) * w + k]);  // top row
   }
-  for (int k = 1; k < L - 1; ++k) {
-    ring.push_back(v[std::size_t(k) * L]);          // left column
-    ring.push_back(v[std::size_t(k) * L + L - 1]);  // right column
+  for (int k = 1; k < h - 1; ++k) {
+    ring.push_back(v[std::size_t(k) * w]);          // left column
+    ring.push_back(v[std::size_t(k) * w + w - 1]);  // right column
   }
   const auto mid = ring.begin() + ring.size() / 2;
   std::nth_element(ring.begin(), mid, ring.end());
   return *mid;
 }
-double far_field_value(const double* v, int L) { return median_ring(v, L); }
-double far_field_value(const float* v, int L) { return median_ring(v, L); }
+double far_field_value(const double* v, int L) { return median_ring(v, L, L); }
+double far_field_value(const float* v, int L) { return median_ring(v, L, L); }
+double far_field_value(const float* v, int w, int h) { return median_ring(v, w, h); }
 
 namespace {
 // The far-field value of array `name` of c (phi or a field, values v): the one

@@ -1,6 +1,7 @@
 #pragma once
 // The uniform grid shared by the solver, the trajectory files and the analysis,
 // and the periodic index mapping of a square or rectangular patch on it.
+#include <cstddef>
 #include <cstdint>
 
 namespace cellfield::io {
@@ -38,6 +39,10 @@ struct PatchPlacement {
 
   int global_x(int a, const Grid& g) const { return g.periodic ? wrap_index(ox + a, g.nx) : ox + a; }
   int global_y(int b, const Grid& g) const { return g.periodic ? wrap_index(oy + b, g.ny) : oy + b; }
+  // Row-major index on the grid of patch point (a, b) (only where inside()).
+  std::size_t global_index(int a, int b, const Grid& g) const {
+    return std::size_t(global_y(b, g)) * std::size_t(g.nx) + std::size_t(global_x(a, g));
+  }
   bool inside(int a, int b, const Grid& g) const {
     if (g.periodic) return true;
     const int x = ox + a, y = oy + b;

@@ -53,6 +53,8 @@ CellRecord reembed_cell(const CellRecord& c, int L_new);
 // ring of points (robust to a cell touching part of the edge).
 double far_field_value(const double* v, int L);
 double far_field_value(const float* v, int L);
+// The same for a w x h patch (w values per row).
+double far_field_value(const float* v, int w, int h);
 
 class TrajectoryWriter {
  public:
