@@ -48,6 +48,16 @@ int wait_exit(pid_t pid) {
   waitpid(pid, &st, 0);
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
+
+// Frames in out/trajectory.h5 now (0 while it is missing or being created).
+int frames_on_disk(const fs::path& out) {
+  try {
+    if (fs::exists(out / "trajectory.h5"))
+      return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
+  } catch (...) {
+  }
+  return 0;
+}
 }  // namespace
 
 TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
@@ -68,25 +78,17 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
   std::uniform_int_distribution<int> new_frames(1, 4);
   std::uniform_real_distribution<double> extra(0.0, 0.05 * ref_seconds);
   const fs::path out = base / "crash";
-  auto frames_on_disk = [&] {
-    try {
-      if (fs::exists(out / "trajectory.h5"))
-        return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
-    } catch (...) {
-    }
-    return 0;
-  };
   int kills = 0;
   for (int attempt = 0; attempt < 4; ++attempt) {
     const bool resume = fs::exists(out / "checkpoint.h5");
-    const int target = (resume ? frames_on_disk() : 0) + new_frames(gen);
+    const int target = (resume ? frames_on_disk(out) : 0) + new_frames(gen);
     const pid_t pid = start(cfg, out, resume);
     int st = 0;
     bool exited = false;
     for (int w = 0; w < 6000 && !exited; ++w) {
       if (waitpid(pid, &st, WNOHANG) == pid)
         exited = true;
-      else if (frames_on_disk() >= target)
+      else if (frames_on_disk(out) >= target)
         break;
       else
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -143,17 +145,9 @@ TEST(Crash, SignalStopsAtAFrameWithTheTrajectoryClosedAndResumesExactly) {
   ASSERT_EQ(wait_exit(start(cfg, base / "ref", false)), 0);
 
   const fs::path out = base / "stopped";
-  auto frames_on_disk = [&] {
-    try {
-      if (fs::exists(out / "trajectory.h5"))
-        return cellfield::io::TrajectoryReader((out / "trajectory.h5").string()).n_frames();
-    } catch (...) {
-    }
-    return 0;
-  };
   const pid_t pid = start(cfg, out, false);
-  for (int w = 0; w < 6000 && frames_on_disk() < 5; ++w) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  ASSERT_GE(frames_on_disk(), 5) << "the run did not write 5 frames";
+  for (int w = 0; w < 6000 && frames_on_disk(out) < 5; ++w) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(frames_on_disk(out), 5) << "the run did not write 5 frames";
   kill(pid, SIGTERM);
   EXPECT_EQ(wait_exit(pid), 128 + SIGTERM);
   const std::string traj = (out / "trajectory.h5").string();
