@@ -11,6 +11,7 @@ add_library(cellfield_solver
   src/simulation_sums.cpp
   src/simulation_state.cpp
   src/stabilized_step.cpp
+  src/images.cpp
   src/implicit_step.cpp
   src/spectral_solver.cpp
   src/multigrid.cpp

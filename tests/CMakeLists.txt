@@ -27,6 +27,7 @@ cellfield_add_test(test_solver
   unit/core/test_run_loop.cpp
   unit/core/test_config.cpp
   unit/core/test_resume_patch.cpp
+  unit/core/test_patch_images.cpp
   unit/core/test_parallel.cpp)
 target_link_libraries(test_solver PRIVATE cellfield::solver)
 # test_multigrid.cpp tests a class private to the solver library.

@@ -16,6 +16,7 @@
 #include "phase_timer.hpp"
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/simulation.hpp"
+#include "images.hpp"
 #include "multigrid.hpp"
 #include "spectral_solver.hpp"
 
@@ -119,6 +120,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     s.g = s.mu + linear_ * phi - kappa_ * s.lap;
     laplacian(s.g, L, h, s.rhs);
     s.rhs = work.base - phi + te * s.rhs;
+    add_image_source(s.rhs.data(), L, h, cell.image_field, te);
     if (field_advection) {
       s.rhs -= (te * cfg_.v0) * s.adv;
     } else if (advect) {
@@ -136,6 +138,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     s.g = s.mu - S * phi;
     double* in = spectral_->buffer(t);
     add_scaled_laplacian(work.base.data(), s.g.data(), L, te / (h * h), in);
+    add_image_source(in, L, h, cell.image_field, te);
     SpectralSolver::Coefficients co;
     co.a1 = te * (S + linear_);
     co.a2 = te * kappa_;
@@ -472,6 +475,7 @@ void Simulation::implicit_accept(double tau, bool passive) {
       continue;
     }
     c.velocity = {(c.com[0] - old[0]) / tau, (c.com[1] - old[1]) / tau};
+    if (cfg_.image_correction) set_image_field(i, passive);
     recentre(i);
   }
   history_ = std::min(history_ + 1, 2);

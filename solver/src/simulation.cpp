@@ -1,10 +1,14 @@
 #include "cellfield/solver/simulation.hpp"
 
+#include "central4.hpp"
+#include "images.hpp"
+
 #include <fmt/format.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 
@@ -135,6 +139,43 @@ void Simulation::measure_com(int i, std::array<double, 2>& com) const {
     return;
   }
   com = {(c.patch.placement().ox + sx / sw) * cfg_.grid.h, (c.patch.placement().oy + sy / sw) * cfg_.grid.h};
+}
+
+void Simulation::set_image_field(int i, bool passive) {
+  // p = int x (dphi/dt)_CH: the moment of the whole change, int (1 + phi) U
+  // with U the centre's velocity over the step (the weight max(phi, 0) of the
+  // centre leaves out the far field, which the correction's own source
+  // changes), less the advection's moment.
+  auto& c = cells_[i];
+  const int L = c.patch.size();
+  const double h = cfg_.grid.h;
+  const Field& phi = c.patch.phi;
+  const double m = h * h * (phi + 1.0).sum();
+  std::array<double, 2> p{m * c.velocity[0], m * c.velocity[1]};
+  if (!passive && cfg_.v0 != 0.0) {
+    // dphi/dt = Lap mu - v0 A: the advection's moment is -v0 times A's. For a
+    // uniform velocity A = v . grad phi, whose moment is -v int (1 + phi); for
+    // a field, A as the step evaluates it (with the area given back at the
+    // interface for "corrected"). A lives on the interface: no far field.
+    const auto& w = work_[i];
+    if (w.uniform_velocity) {
+      p[0] -= cfg_.v0 * w.v[0] * m;
+      p[1] -= cfg_.v0 * w.v[1] * m;
+    } else if (w.vx.size() == phi.size() && w.vy.size() == phi.size()) {
+      Field fx, fy, A;
+      central4::advection12h(phi, w.vx, w.vy, cfg_.advection == AdvectionForm::Conservative, L, fx, fy, A);
+      A *= 1.0 / (12.0 * h);
+      if (cfg_.advection == AdvectionForm::Corrected) {
+        fx = (1.0 - phi.square()).max(0.0);
+        const double weight = fx.sum();
+        if (weight > 0) A -= (A.sum() / weight) * fx;
+      }
+      const auto ma = first_moment(A, L, h);
+      p[0] += cfg_.v0 * ma[0];
+      p[1] += cfg_.v0 * ma[1];
+    }
+  }
+  c.image_field = image_field(p, L, cfg_.grid);
 }
 
 void Simulation::recentre(int i, double tolerance) {

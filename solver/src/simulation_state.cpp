@@ -77,7 +77,8 @@ io::Frame Simulation::frame() {
 std::map<std::string, std::size_t> Simulation::checkpoint_cell_sizes() const {
   const std::size_t LL = std::size_t(cfg_.patch) * cfg_.patch;
   std::map<std::string, std::size_t> m{{"phi", LL},     {"theta", 1},    {"com", 2},
-                                       {"velocity", 2}, {"polarity", 2}, {"area0", 1}};
+                                       {"velocity", 2}, {"polarity", 2}, {"area0", 1},
+                                       {"image_field", 2}};
   const auto names = model_->field_names();
   for (const auto& nm : names) m["field_" + nm] = LL;
   if (cfg_.scheme == Scheme::Implicit) {
@@ -131,6 +132,7 @@ io::Checkpoint Simulation::checkpoint_part(int first, int last, std::vector<int>
       cp.reals["polarity"].push_back(c.polarity[d]);
     }
     cp.reals["area0"].push_back(c.area0);
+    for (int d = 0; d < 2; ++d) cp.reals["image_field"].push_back(c.image_field[d]);
     cp.ints["offset"].push_back(c.patch.placement().ox);
     cp.ints["offset"].push_back(c.patch.placement().oy);
     for (std::size_t q = 0; q < names.size(); ++q) put(cp.reals["field_" + names[q]], c.fields[q]);
@@ -352,6 +354,11 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
       for (const auto& old : cells_)
         if (old.id == c.id) c.area0 = old.area0;
       if (!std::isfinite(c.area0)) c.area0 = smooth_area(c.patch.phi, cfg_.grid.h);
+    }
+    // (Checkpoints before numerics.image_correction: none for the first step.)
+    if (cp.reals.count("image_field")) {
+      const auto& e = need("image_field", 2 * n);
+      c.image_field = {e[2 * i], e[2 * i + 1]};
     }
     if (cfg_.scheme == Scheme::Implicit) {
       if (history_ >= 1) slice(need("phi_prev", std::size_t(n) * LL), i, c.phi_prev);

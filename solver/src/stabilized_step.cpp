@@ -12,6 +12,7 @@
 
 #include "cellfield/io/error.hpp"
 #include "central4.hpp"
+#include "images.hpp"
 #include "kernels.hpp"
 #include "linearized_step.hpp"
 #include "phase_timer.hpp"
@@ -93,6 +94,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     s.g = s.mu + linear_ * phi - kappa_ * s.lap;
     laplacian(s.g, L, h, s.rhs);
     s.rhs *= tau;
+    add_image_source(s.rhs.data(), L, h, cell.image_field, tau);
     // A = convex part of the local Jacobian of mu, summed over the energy
     // terms (double well, interaction, confinement, area).
     s.tmp.setZero();
@@ -116,6 +118,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     // Fused: the right-hand side goes straight into the FFT input buffer.
     double* in = solver_->buffer(omp_get_thread_num());
     add_scaled_laplacian(phi.data(), s.g.data(), L, tau / (h * h), in);
+    add_image_source(in, L, h, cell.image_field, tau);
     solver_->solve_buffer(omp_get_thread_num(), s.rhs);
   }
 
@@ -151,6 +154,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     return;
   }
   cell.velocity = {(cell.com[0] - old[0]) / tau, (cell.com[1] - old[1]) / tau};
+  if (cfg_.image_correction) set_image_field(i, passive);
   recentre(i);
 }
 

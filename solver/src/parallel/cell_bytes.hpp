@@ -50,7 +50,8 @@ inline void append_cell_bytes(const CellState& c, std::vector<char>& out) {
   put_field(out, c.patch.phi);
   put(out, std::int32_t(c.fields.size()));
   for (const auto& f : c.fields) put_field(out, f);
-  for (double v : {c.theta, c.com[0], c.com[1], c.velocity[0], c.velocity[1], c.polarity[0], c.polarity[1], c.area0})
+  for (double v : {c.theta, c.com[0], c.com[1], c.velocity[0], c.velocity[1], c.polarity[0], c.polarity[1], c.area0,
+                   c.image_field[0], c.image_field[1]})
     put(out, v);
   put_field(out, c.phi_prev);
   put_field(out, c.phi_prev2);
@@ -69,7 +70,8 @@ inline CellState read_cell_bytes(const std::vector<char>& in, std::size_t& pos) 
   c.fields.resize(std::size_t(get<std::int32_t>(in, pos)));
   for (auto& f : c.fields) f = get_field(in, pos);
   double* dst[] = {&c.theta,       &c.com[0],      &c.com[1],      &c.velocity[0],
-                   &c.velocity[1], &c.polarity[0], &c.polarity[1], &c.area0};
+                   &c.velocity[1], &c.polarity[0], &c.polarity[1], &c.area0,
+                   &c.image_field[0], &c.image_field[1]};
   for (double* d : dst) *d = get<double>(in, pos);
   c.phi_prev = get_field(in, pos);
   c.phi_prev2 = get_field(in, pos);

@@ -20,6 +20,9 @@ struct CellState {
   std::array<double, 2> velocity{0, 0};  // centre-of-mass velocity over the last step
   std::array<double, 2> polarity{0, 0};  // the model's v_i at the last step (before v0)
   double area0 = std::nan("");           // target of the area constraint (its smooth area at the start)
+  // numerics.image_correction: the uniform field of mu (per length) that
+  // cancels the patch's periodic images, from the last step (images.hpp).
+  std::array<double, 2> image_field{0, 0};
   // The implicit scheme's history (empty otherwise): phi at the last two
   // accepted steps and the model fields at the last one, on the same patch.
   Field phi_prev, phi_prev2;

@@ -155,6 +155,10 @@ class Simulation {
   // Moves cell i's patch onto its centre of mass when it is more than `tolerance` points off.
   void recentre(int i, double tolerance = 0.5);
   void measure_com(int i, std::array<double, 2>& com) const;
+  // numerics.image_correction: sets cell i's image field from the moment of its
+  // motion over the last step less its advection's part (none when passive),
+  // after its velocity is measured (images.hpp).
+  void set_image_field(int i, bool passive);
   // The implicit scheme (implicit_step.cpp).
   void implicit_setup();
   bool implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations);
