@@ -76,15 +76,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
   // div(phit v) = div((1 + phi) v), exact in int phi).
   const bool field_advection = advect && !work.uniform_velocity;
   if (field_advection) {
-    Field& A = s.adv;
-    central4::advection12h(phi, work.vx, work.vy, cfg_.advection == AdvectionForm::Conservative, L, s.lap, s.rhs, A);
-    A *= 1.0 / (12.0 * h);
-    if (cfg_.advection == AdvectionForm::Corrected) {
-      // Give back the change of int phi at the interface: A -= lambda (1 - phi^2).
-      s.lap = (1.0 - phi.square()).max(0.0);
-      const double weight = s.lap.sum();
-      if (weight > 0) A -= (A.sum() / weight) * s.lap;
-    }
+    advection_term(i, s.lap, s.rhs, s.adv);
   }
   if (multigrid_) {
     // U_new = U + M R(U): R = base - U + te Lap5 mu(U) - te v0 v . grad U, M

@@ -51,6 +51,7 @@ Simulation::Simulation(Simulation&&) noexcept = default;
 void Simulation::init_common() {
   terms_ = make_terms(params_, cfg_);
   model_ = make_model(params_, cfg_);
+  if (params_.text("numerics.image_correction") == "auto") cfg_.image_correction = model_->image_correction_by_default();
   double kappa = 0.0, linear = 0.0;
   for (const auto& t : terms_) {
     kappa += t->implicit_kappa();
@@ -141,6 +142,20 @@ void Simulation::measure_com(int i, std::array<double, 2>& com) const {
   com = {(c.patch.placement().ox + sx / sw) * cfg_.grid.h, (c.patch.placement().oy + sy / sw) * cfg_.grid.h};
 }
 
+void Simulation::advection_term(int i, Field& s1, Field& s2, Field& A) const {
+  const Field& phi = cells_[i].patch.phi;
+  const auto& w = work_[i];
+  central4::advection12h(phi, w.vx, w.vy, cfg_.advection == AdvectionForm::Conservative, cells_[i].patch.size(), s1,
+                         s2, A);
+  A *= 1.0 / (12.0 * cfg_.grid.h);
+  if (cfg_.advection == AdvectionForm::Corrected) {
+    // Give back the change of int phi at the interface: A -= lambda (1 - phi^2).
+    s1 = (1.0 - phi.square()).max(0.0);
+    const double weight = s1.sum();
+    if (weight > 0) A -= (A.sum() / weight) * s1;
+  }
+}
+
 void Simulation::set_image_field(int i, bool passive) {
   // p = int x (dphi/dt)_CH: the moment of the whole change, int (1 + phi) U
   // with U the centre's velocity over the step (the weight max(phi, 0) of the
@@ -155,22 +170,16 @@ void Simulation::set_image_field(int i, bool passive) {
   if (!passive && cfg_.v0 != 0.0) {
     // dphi/dt = Lap mu - v0 A: the advection's moment is -v0 times A's. For a
     // uniform velocity A = v . grad phi, whose moment is -v int (1 + phi); for
-    // a field, A as the step evaluates it (with the area given back at the
-    // interface for "corrected"). A lives on the interface: no far field.
+    // a field, A as the implicit step evaluates it. A lives on the interface:
+    // no far field.
     const auto& w = work_[i];
     if (w.uniform_velocity) {
       p[0] -= cfg_.v0 * w.v[0] * m;
       p[1] -= cfg_.v0 * w.v[1] * m;
     } else if (w.vx.size() == phi.size() && w.vy.size() == phi.size()) {
-      Field fx, fy, A;
-      central4::advection12h(phi, w.vx, w.vy, cfg_.advection == AdvectionForm::Conservative, L, fx, fy, A);
-      A *= 1.0 / (12.0 * h);
-      if (cfg_.advection == AdvectionForm::Corrected) {
-        fx = (1.0 - phi.square()).max(0.0);
-        const double weight = fx.sum();
-        if (weight > 0) A -= (A.sum() / weight) * fx;
-      }
-      const auto ma = first_moment(A, L, h);
+      auto& s = scratch_[omp_get_thread_num()];
+      advection_term(i, s.lap, s.rhs, s.adv);
+      const auto ma = first_moment(s.adv, L, h);
       p[0] += cfg_.v0 * ma[0];
       p[1] += cfg_.v0 * ma[1];
     }

@@ -205,7 +205,7 @@ TEST(Mpi, AFailureOnOneProcessStopsAllWithTheErrorNamedOnce) {
 
 TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesSerially) {
   // Eight elongation cells (v0 = 8, seed 1) on a coarse 108 x 54 grid, with the
-  // patch's own periodic images (numerics.image_correction = false; with the
+  // patch's own periodic images (numerics.image_correction = "off"; with the
   // correction no cell reaches its edge before t = 2): cell 7 reaches the edge
   // of its 42-point patch at t = 0.79. Serially the run grows
   // every patch to 54 points and goes on; on two processes no larger patch
@@ -218,7 +218,7 @@ TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesS
   TempDir d;
   const std::string cfg = d.file("cfg.toml");
   std::ofstream(cfg) << "[run]\nt_end = 0.85\nseed = 1\n[domain]\nlx = 32.4\nly = 16.2\n[numerics]\nh = 0.3\n"
-                        "patch_size = 42\nstall_exit = false\nfreeze_tol = 0.0\nimage_correction = false\n[init]\nn_cells = 8\n"
+                        "patch_size = 42\nstall_exit = false\nfreeze_tol = 0.0\nimage_correction = \"off\"\n[init]\nn_cells = 8\n"
                         "packing = 1.0\nrelax_time = 0.0\n"
                         "[physics]\neps = 0.3\nv0 = 8.0\n[model]\nname = \"elongation\"\n[output]\ndt = 0.05\n"
                         "checkpoint_dt = 10.0\n";

@@ -91,7 +91,7 @@ struct Positions {
 Positions nine_cells(int patch, bool correction) {
   const std::vector<std::string> set = {"domain.lx=28.8", "domain.ly=28.8", "numerics.h=0.3", "physics.eps=0.3", "physics.v0=2.4", "run.seed=3",
        "init.n_cells=9", "init.relax_time=0.5", fmt::format("numerics.patch_size={}", patch),
-       fmt::format("numerics.image_correction={}", correction ? "true" : "false")};
+       fmt::format("numerics.image_correction=\"{}\"", correction ? "on" : "off")};
   const auto p = io::load_params(solver::solver_parameters(), "", set);
   solver::Simulation sim(p);
   sim.relax(0.5);
@@ -129,4 +129,18 @@ TEST(PatchImages, SmallerPatchesMoveTheCellsAsTheWholeBoxDoes) {
   EXPECT_LT(dc, 0.05);      // measured 0.032 (0.6 % of the radius)
   EXPECT_GT(dp, 3.0 * dc);  // measured 0.156
   EXPECT_LT(corrected.mass_change, 1e-10);
+}
+
+TEST(PatchImages, AutoCorrectsEveryModelButTheNematic) {
+  // numerics.image_correction = "auto" (the default) asks the model; "on" and
+  // "off" override it.
+  for (const auto& [model, setting, want] :
+       {std::tuple{"random", "auto", true}, std::tuple{"polar", "auto", true}, std::tuple{"elongation", "auto", true},
+        std::tuple{"nematic", "auto", false}, std::tuple{"nematic", "on", true}, std::tuple{"random", "off", false}}) {
+    const std::vector<std::string> set = {fmt::format("model.name=\"{}\"", model),
+                                          fmt::format("numerics.image_correction=\"{}\"", setting), "init.n_cells=4",
+                                          "domain.lx=12", "domain.ly=12", "numerics.patch_size=64"};
+    const solver::Simulation sim(io::load_params(solver::solver_parameters(), "", set));
+    EXPECT_EQ(sim.config().image_correction, want) << model << " " << setting;
+  }
 }

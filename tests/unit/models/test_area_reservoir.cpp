@@ -53,7 +53,8 @@ TEST(AreaReservoir, DefaultKeepsTheAreaWhateverThePatch) {
               whole.worst_area_change, part.worst_area_change);
   EXPECT_LT(whole.worst_area_change, 0.02);                            // measured 0.0101
   EXPECT_LT(part.worst_area_change, 0.02);                             // measured 0.0091
-  EXPECT_LT(std::abs(part.d_min - whole.d_min) / whole.d_min, 0.015);  // measured 0.6 %
+  // measured 0.03 % with the patch images corrected (0.6 % without)
+  EXPECT_LT(std::abs(part.d_min - whole.d_min) / whole.d_min, 0.002);
 
   // The model as written (no area term): the whole-domain cells lose ~20 %.
   const HeadOn bare = head_on(160, "0");

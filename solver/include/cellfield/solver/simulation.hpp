@@ -155,6 +155,10 @@ class Simulation {
   // Moves cell i's patch onto its centre of mass when it is more than `tolerance` points off.
   void recentre(int i, double tolerance = 0.5);
   void measure_com(int i, std::array<double, 2>& com) const;
+  // The advection term A of cell i's velocity field (v0 not applied) at its
+  // phi, in numerics.advection's form ("corrected": the change of int phi given
+  // back at the interface); s1, s2 are scratch.
+  void advection_term(int i, Field& s1, Field& s2, Field& A) const;
   // numerics.image_correction: sets cell i's image field from the moment of its
   // motion over the last step less its advection's part (none when passive),
   // after its velocity is measured (images.hpp).
