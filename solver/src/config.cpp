@@ -57,12 +57,12 @@ io::ParamRegistry solver_parameters() {
             "is held fixed (not mapped, not mixed) until every other cell has converged; then all cells are mapped "
             "again and the try converges only if all of them meet the tolerance (0: every cell every iteration)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
-      .text("numerics.image_correction", "auto", {"auto", "on", "off"},
-            "replace the field that the periodic copies of each cell's patch add to its chemical potential when the "
-            "Cahn-Hilliard flux moves the cell (a dipole) by that of the box's copies, as on the whole domain, so "
-            "that the result hardly depends on numerics.patch_size (docs/numerics.md, \"The patch's periodic "
-            "images\"); off: the patch's own images (the earlier formulation); auto: on for the random, polar and "
-            "elongation models, off for the nematic model")
+      .text("numerics.image_correction", "off", {"off", "on"},
+            "on: replace the field that the periodic copies of each cell's patch add to its chemical potential when "
+            "the Cahn-Hilliard flux moves the cell (a dipole) by that of the box's copies, as on the whole domain "
+            "(trajectories 5-10 times closer to the whole box's over a few time units; in long runs it let a "
+            "stretched cell grow to most of the box, docs/numerics.md, \"The patch's periodic images\"); off: the "
+            "patch's own images")
       .flag("numerics.grow_patch", true,
             "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
             "a fifth, to a size the preconditioner takes) and go on from the last accepted step, as --resume with a "
@@ -178,7 +178,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.tau = p.real("numerics.tau");
   c.stab = p.real("numerics.stabilization");
   c.patch = int(p.integer("numerics.patch_size"));
-  c.image_correction = p.text("numerics.image_correction") != "off";  // "auto": the model decides (Simulation)
+  c.image_correction = p.text("numerics.image_correction") == "on";
   c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
   const std::string scheme = p.text("numerics.scheme");
   c.scheme = scheme == "linearized"   ? Scheme::Linearized

@@ -50,6 +50,22 @@ std::array<double, 2> image_field(const std::array<double, 2>& p, int L, const i
   return {-2.0 * (own - box[0]) * p[0], -2.0 * (own - box[1]) * p[1]};
 }
 
+double seam_taper(const Field& phi, int L) {
+  int a0 = L, a1 = -1, b0 = L, b1 = -1;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a)
+      if (phi[b * L + a] > -0.9) {
+        a0 = std::min(a0, a);
+        a1 = std::max(a1, a);
+        b0 = std::min(b0, b);
+        b1 = std::max(b1, b);
+      }
+  if (a1 < 0) return 0.0;
+  const double gap = std::min({a0, b0, L - 1 - a1, L - 1 - b1});
+  const double g0 = L / 16.0, g1 = L / 8.0;
+  return std::clamp((gap - g0) / (g1 - g0), 0.0, 1.0);
+}
+
 void add_image_source(double* out, int L, double h, const std::array<double, 2>& field, double te) {
   // A jump J of mu from the last column to the first (going +x across the
   // seam) adds +J/h^2 to the 5-point Laplacian on the last column, -J/h^2 on

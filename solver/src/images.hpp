@@ -37,6 +37,12 @@ std::array<double, 2> lattice_quadratic(double a, double b);
 // covers the box. In a square box: -p (1/(L h)^2 - 1/(lx ly)) / 2.
 std::array<double, 2> image_field(const std::array<double, 2>& p, int L, const io::Grid& g);
 
+// The correction is a jump of mu at the patch's seam, which a cell near the
+// seam would feel itself: the factor applied to the field, 1 while the cell
+// (phi > -0.9) stays L/8 points or more from the patch's edge, falling
+// linearly to 0 at L/16 points.
+double seam_taper(const Field& phi, int L);
+
 // Adds te times the 5-point Laplacian's source of that field's jump across
 // the seam (+J / h^2 on the last column and row, -J / h^2 on the first,
 // J = E L h) to the L x L array `out`.

@@ -51,7 +51,6 @@ Simulation::Simulation(Simulation&&) noexcept = default;
 void Simulation::init_common() {
   terms_ = make_terms(params_, cfg_);
   model_ = make_model(params_, cfg_);
-  if (params_.text("numerics.image_correction") == "auto") cfg_.image_correction = model_->image_correction_by_default();
   double kappa = 0.0, linear = 0.0;
   for (const auto& t : terms_) {
     kappa += t->implicit_kappa();
@@ -185,6 +184,8 @@ void Simulation::set_image_field(int i, bool passive) {
     }
   }
   c.image_field = image_field(p, L, cfg_.grid);
+  const double f = seam_taper(phi, L);
+  c.image_field = {f * c.image_field[0], f * c.image_field[1]};
 }
 
 void Simulation::recentre(int i, double tolerance) {

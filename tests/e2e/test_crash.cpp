@@ -233,7 +233,7 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   fs::remove_all(base);
   fs::create_directories(base);
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 1.7\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\npatch_size = 42\n"
+  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\npatch_size = 42\n"
                         "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
                         "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
   auto run = [&](const std::string& out, const std::string& extra) {
@@ -251,24 +251,24 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
 
   const auto a = cellfield::io::read_checkpoint((base / "grown" / "checkpoint.h5").string());
   const auto b = cellfield::io::read_checkpoint((base / "stopped" / "checkpoint.h5").string());
-  EXPECT_NEAR(a.time, 1.7, 1e-12);
+  EXPECT_NEAR(a.time, 1.4, 1e-12);
   EXPECT_EQ(a.step, b.step);
   EXPECT_TRUE(a.reals == b.reals) << "growing in the run differs from stopping and resuming";
   cellfield::io::TrajectoryReader ra((base / "grown" / "trajectory.h5").string());
   cellfield::io::TrajectoryReader rb((base / "stopped" / "trajectory.h5").string());
   EXPECT_EQ(ra.layout().patch_size, 54);
-  ASSERT_EQ(ra.n_frames(), 35);
-  ASSERT_EQ(rb.n_frames(), 35);
+  ASSERT_EQ(ra.n_frames(), 29);
+  ASSERT_EQ(rb.n_frames(), 29);
   for (int k = 0; k < ra.n_frames(); ++k) {
     const auto fa = ra.read(k), fb = rb.read(k);
     EXPECT_NEAR(fa.time, 0.05 * k, 1e-9);
     for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
   }
 
-  const auto longer = run("grown", "--resume --set run.t_end=1.8");
+  const auto longer = run("grown", "--resume --set run.t_end=1.5");
   ASSERT_EQ(longer.code, 0) << longer.output;
   EXPECT_NE(longer.output.find("patches have 54 points, more than numerics.patch_size = 42: kept"), std::string::npos)
       << longer.output;
-  EXPECT_EQ(cellfield::io::TrajectoryReader((base / "grown" / "trajectory.h5").string()).n_frames(), 37);
+  EXPECT_EQ(cellfield::io::TrajectoryReader((base / "grown" / "trajectory.h5").string()).n_frames(), 31);
   fs::remove_all(base);
 }

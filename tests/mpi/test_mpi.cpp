@@ -204,10 +204,8 @@ TEST(Mpi, AFailureOnOneProcessStopsAllWithTheErrorNamedOnce) {
 }
 
 TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesSerially) {
-  // Eight elongation cells (v0 = 8, seed 1) on a coarse 108 x 54 grid, with the
-  // patch's own periodic images (numerics.image_correction = "off"; with the
-  // correction no cell reaches its edge before t = 2): cell 7 reaches the edge
-  // of its 42-point patch at t = 0.79. Serially the run grows
+  // Eight elongation cells (v0 = 8, seed 1) on a coarse 108 x 54 grid: cell 7
+  // reaches the edge of its 42-point patch at t = 0.79. Serially the run grows
   // every patch to 54 points and goes on; on two processes no larger patch
   // fits their blocks (a block must hold half a patch plus 2 points and its
   // window the box), so the run stops with exit code 4, says why, and leaves
@@ -218,8 +216,7 @@ TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesS
   TempDir d;
   const std::string cfg = d.file("cfg.toml");
   std::ofstream(cfg) << "[run]\nt_end = 0.85\nseed = 1\n[domain]\nlx = 32.4\nly = 16.2\n[numerics]\nh = 0.3\n"
-                        "patch_size = 42\nstall_exit = false\nfreeze_tol = 0.0\nimage_correction = \"off\"\n[init]\nn_cells = 8\n"
-                        "packing = 1.0\nrelax_time = 0.0\n"
+                        "patch_size = 42\nstall_exit = false\nfreeze_tol = 0.0\n[init]\nn_cells = 8\npacking = 1.0\nrelax_time = 0.0\n"
                         "[physics]\neps = 0.3\nv0 = 8.0\n[model]\nname = \"elongation\"\n[output]\ndt = 0.05\n"
                         "checkpoint_dt = 10.0\n";
   const auto serial = run(0, "run " + cfg + " --out " + d.file("serial"));

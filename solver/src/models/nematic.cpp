@@ -29,9 +29,6 @@ class NematicModel final : public TwoFieldModel {
         gamma_(p.real("nematic.gamma")) {}
 
   std::string name() const override { return "nematic"; }
-  // A single cell at v0 = 24 became motile at t = 2 instead of t = 5 (whole box)
-  // and then moved 15 % slower with the correction (docs/numerics.md).
-  bool image_correction_by_default() const override { return false; }
   std::vector<std::string> field_names() const override { return {"q1", "q2"}; }
   std::vector<std::string> scalar_names() const override { return {"q1_mean", "q2_mean"}; }
   std::string energy_name() const override { return "landau_de_gennes"; }

@@ -62,6 +62,21 @@ TEST(PatchImages, FieldIsMinusHalfTheMomentOverThePatchAreaLessTheBoxs) {
   EXPECT_EQ(none[1], 0.0);
 }
 
+TEST(PatchImages, TaperedOffAsTheCellNearsTheSeam) {
+  // A block of phi = 1 on a 64-point patch, its edge `gap` points from the
+  // patch's edge: 1 at 8 points (L/8) or more, 0 at 4 (L/16) or fewer, linear
+  // between.
+  const int L = 64;
+  for (const auto& [gap, want] : {std::pair{30, 1.0}, std::pair{8, 1.0}, std::pair{6, 0.5}, std::pair{5, 0.25},
+                                  std::pair{4, 0.0}, std::pair{1, 0.0}}) {
+    solver::Field phi = solver::Field::Constant(L * L, -1.0);
+    for (int b = 30; b < 34; ++b)
+      for (int a = gap; a < 34; ++a) phi[b * L + a] = 1.0;
+    EXPECT_NEAR(solver::seam_taper(phi, L), want, 1e-12) << gap;
+  }
+  EXPECT_EQ(solver::seam_taper(solver::Field::Constant(L * L, -1.0), L), 0.0);  // no cell
+}
+
 TEST(PatchImages, LatticeQuadraticMatchesASpectralGreensFunction) {
   // alpha_x - alpha_y of a 2 x 1 and a 3 x 1 lattice: -0.27348 and -0.35628
   // from a quadratic fit of G(r, 0) - G(0, r) over r = 0.04-0.19, G the
@@ -131,16 +146,13 @@ TEST(PatchImages, SmallerPatchesMoveTheCellsAsTheWholeBoxDoes) {
   EXPECT_LT(corrected.mass_change, 1e-10);
 }
 
-TEST(PatchImages, AutoCorrectsEveryModelButTheNematic) {
-  // numerics.image_correction = "auto" (the default) asks the model; "on" and
-  // "off" override it.
-  for (const auto& [model, setting, want] :
-       {std::tuple{"random", "auto", true}, std::tuple{"polar", "auto", true}, std::tuple{"elongation", "auto", true},
-        std::tuple{"nematic", "auto", false}, std::tuple{"nematic", "on", true}, std::tuple{"random", "off", false}}) {
-    const std::vector<std::string> set = {fmt::format("model.name=\"{}\"", model),
-                                          fmt::format("numerics.image_correction=\"{}\"", setting), "init.n_cells=4",
-                                          "domain.lx=12", "domain.ly=12", "numerics.patch_size=64"};
+TEST(PatchImages, OffByDefault) {
+  // The correction is an option (docs/numerics.md: in long runs it let a
+  // stretched cell grow to most of the box); "on" turns it on for every model.
+  for (const auto& [setting, want] : {std::pair{"", false}, std::pair{"on", true}, std::pair{"off", false}}) {
+    std::vector<std::string> set = {"init.n_cells=4", "domain.lx=12", "domain.ly=12", "numerics.patch_size=64"};
+    if (*setting) set.push_back(fmt::format("numerics.image_correction=\"{}\"", setting));
     const solver::Simulation sim(io::load_params(solver::solver_parameters(), "", set));
-    EXPECT_EQ(sim.config().image_correction, want) << model << " " << setting;
+    EXPECT_EQ(sim.config().image_correction, want) << setting;
   }
 }

@@ -21,11 +21,12 @@ struct HeadOn {
   double d_min, worst_area_change;
 };
 
-HeadOn head_on(int patch, const std::string& ar) {
+HeadOn head_on(int patch, const std::string& ar, bool images = false) {
   std::vector<std::string> set = {"domain.lx=24",   "domain.ly=24",    fmt::format("numerics.patch_size={}", patch),
                                   "init.n_cells=2", "init.radius=2.8", "init.relax_time=0",
                                   "random.D_r=0",   "physics.v0=2.4",  "run.t_end=1.5"};
   if (!ar.empty()) set.push_back("physics.Ar=" + ar);
+  if (images) set.push_back("numerics.image_correction=\"on\"");
   const auto p = io::load_params(solver::solver_parameters(), "", set);  // defaults otherwise
   auto cells = test::discs(p, {{9.0, 12.0, 2.8}, {15.0, 12.0, 2.8}});
   cells[0].theta = 0.0;
@@ -53,8 +54,11 @@ TEST(AreaReservoir, DefaultKeepsTheAreaWhateverThePatch) {
               whole.worst_area_change, part.worst_area_change);
   EXPECT_LT(whole.worst_area_change, 0.02);                            // measured 0.0101
   EXPECT_LT(part.worst_area_change, 0.02);                             // measured 0.0091
-  // measured 0.03 % with the patch images corrected (0.6 % without)
-  EXPECT_LT(std::abs(part.d_min - whole.d_min) / whole.d_min, 0.002);
+  EXPECT_LT(std::abs(part.d_min - whole.d_min) / whole.d_min, 0.015);  // measured 0.6 %
+  // With the patch's periodic images corrected the two agree to 0.03 %.
+  const HeadOn corrected = head_on(112, "", true);
+  std::printf("images corrected: d_min %.4f (112)\n", corrected.d_min);
+  EXPECT_LT(std::abs(corrected.d_min - whole.d_min) / whole.d_min, 0.002);
 
   // The model as written (no area term): the whole-domain cells lose ~20 %.
   const HeadOn bare = head_on(160, "0");

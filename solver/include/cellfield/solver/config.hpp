@@ -69,7 +69,7 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
 struct SimConfig {
   io::Grid grid;
   int patch = 160;       // patch side in grid points
-  bool image_correction = true;  // numerics.image_correction (images.hpp); "auto" is resolved with the model
+  bool image_correction = false;  // numerics.image_correction = "on" (images.hpp)
   double tau = 0.05;     // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;  // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;

@@ -25,9 +25,6 @@ class ActivityModel {
  public:
   virtual ~ActivityModel() = default;
   virtual std::string name() const = 0;
-  // Whether numerics.image_correction = "auto" corrects this model's patches
-  // (docs/numerics.md, "The patch's periodic images").
-  virtual bool image_correction_by_default() const { return true; }
   // Names of the per-cell patch fields the model keeps (stored in CellState::fields).
   virtual std::vector<std::string> field_names() const { return {}; }
   // Per-cell numbers written with every frame (e.g. a shape tensor's S11, S12).
