@@ -38,6 +38,7 @@ cellfield_add_test(test_crash e2e/test_crash.cpp)
 add_dependencies(test_crash cellfield)
 # The signal test opens the trajectory with libhdf5 itself (as h5py would).
 target_include_directories(test_crash SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_include_directories(test_crash PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit/analysis)
 target_link_libraries(test_crash PRIVATE ${HDF5_C_LIBRARIES})
 cellfield_add_test(test_level_sets_e2e e2e/test_level_sets.cpp)
 add_dependencies(test_level_sets_e2e cellfield)

@@ -1,14 +1,10 @@
 #include "cellfield/solver/simulation.hpp"
 
-#include "central4.hpp"
-#include "images.hpp"
-
 #include <fmt/format.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 
@@ -17,6 +13,7 @@
 #include "cellfield/solver/initial_conditions.hpp"
 #include "multigrid.hpp"
 #include "central4.hpp"
+#include "images.hpp"
 #include "phase_timer.hpp"
 #include "kernels.hpp"
 #include "spectral_solver.hpp"
@@ -183,9 +180,9 @@ void Simulation::set_image_field(int i, bool passive) {
       p[1] += cfg_.v0 * ma[1];
     }
   }
-  c.image_field = image_field(p, L, cfg_.grid);
+  const auto e = image_field(p, L, cfg_.grid);
   const double f = seam_taper(phi, L);
-  c.image_field = {f * c.image_field[0], f * c.image_field[1]};
+  c.image_field = {f * e[0], f * e[1]};
 }
 
 void Simulation::recentre(int i, double tolerance) {

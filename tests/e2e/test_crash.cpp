@@ -19,6 +19,7 @@
 
 #include "cellfield/io/trajectory.hpp"
 #include "run_cli.hpp"
+#include "temp_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -61,9 +62,8 @@ int frames_on_disk(const fs::path& out) {
 }  // namespace
 
 TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
-  const fs::path base = fs::temp_directory_path() / ("cf_crash_test_" + std::to_string(getpid()));
-  fs::remove_all(base);
-  fs::create_directories(base);
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
   std::ofstream(cfg) << kConfig;
 
@@ -129,7 +129,6 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
     ASSERT_EQ(fa.step, fb.step);
     for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
   }
-  fs::remove_all(base);
 }
 
 // SIGTERM stops the run at the end of its output interval: exit code 128 + 15,
@@ -137,9 +136,8 @@ TEST(Crash, KilledAndResumedRunMatchesUninterruptedRun) {
 // refuses a file still flagged as open for writing, as after SIGKILL), every
 // frame at its time, and --resume ends in the uninterrupted run's state.
 TEST(Crash, SignalStopsAtAFrameWithTheTrajectoryClosedAndResumesExactly) {
-  const fs::path base = fs::temp_directory_path() / ("cf_signal_test_" + std::to_string(getpid()));
-  fs::remove_all(base);
-  fs::create_directories(base);
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
   std::ofstream(cfg) << kConfig;
   ASSERT_EQ(wait_exit(start(cfg, base / "ref", false)), 0);
@@ -169,7 +167,6 @@ TEST(Crash, SignalStopsAtAFrameWithTheTrajectoryClosedAndResumesExactly) {
   const auto b = cellfield::io::read_checkpoint((out / "checkpoint.h5").string());
   EXPECT_EQ(a.step, b.step);
   EXPECT_TRUE(a.reals == b.reals) << "final state differs from the uninterrupted run";
-  fs::remove_all(base);
 }
 
 // A cell that outgrows its patch stops the run (numerics.grow_patch = false:
@@ -184,9 +181,8 @@ TEST(Crash, SignalStopsAtAFrameWithTheTrajectoryClosedAndResumesExactly) {
 // under which that moment was measured: the path of these cells depends on
 // the sequence of steps.)
 TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
-  const fs::path base = fs::temp_directory_path() / ("cf_outgrow_test_" + std::to_string(getpid()));
-  fs::remove_all(base);
-  fs::create_directories(base);
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
   std::ofstream(cfg) << "[run]\nt_end = 2.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\n"
                         "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
@@ -221,7 +217,6 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
   const int frames = int(std::floor(cp.time / 0.05 + 1e-9)) + 3;
   ASSERT_EQ(r.n_frames(), frames);
   for (int k = 0; k < frames; ++k) EXPECT_NEAR(r.read(k).time, 0.05 * k, 1e-9);
-  fs::remove_all(base);
 }
 
 // By default the run grows the patches instead and goes on: the same as
@@ -229,9 +224,8 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
 // checkpoint and every frame), and a later --resume with the original
 // numerics.patch_size keeps the grown patches.
 TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
-  const fs::path base = fs::temp_directory_path() / ("cf_grow_test_" + std::to_string(getpid()));
-  fs::remove_all(base);
-  fs::create_directories(base);
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
   std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\npatch_size = 42\n"
                         "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
@@ -270,5 +264,4 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   EXPECT_NE(longer.output.find("patches have 54 points, more than numerics.patch_size = 42: kept"), std::string::npos)
       << longer.output;
   EXPECT_EQ(cellfield::io::TrajectoryReader((base / "grown" / "trajectory.h5").string()).n_frames(), 31);
-  fs::remove_all(base);
 }
