@@ -14,6 +14,7 @@
 
 #include "cellfield/analysis/interaction.hpp"
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/flood_fill.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "choice.hpp"
 
@@ -146,26 +147,17 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
     const io::CellRecord& cell = frame.cells[c];
     const int w = cell.patch.w, h = cell.patch.h;
     seen.assign(std::size_t(w) * h, 0);
-    auto mine = [&](int a, int b) {
-      return cell.patch.inside(a, b, g) && label[cell.patch.global_index(a, b, g)] == int(c);
+    // A point of the cell's region not reached yet: it is kept.
+    auto take = [&](int a, int b) {
+      char& s = seen[std::size_t(b) * w + a];
+      if (s || !cell.patch.inside(a, b, g) || label[cell.patch.global_index(a, b, g)] != int(c)) return false;
+      s = 1;
+      keep[cell.patch.global_index(a, b, g)] = 1;
+      return true;
     };
     for (int b = 0; b < h; ++b)
       for (int a = 0; a < w; ++a)
-        if (cell.at(a, b) > 0 && mine(a, b) && !seen[std::size_t(b) * w + a]) {
-          seen[std::size_t(b) * w + a] = 1;
-          stack.push_back({a, b});
-          while (!stack.empty()) {
-            const auto [x, y] = stack.back();
-            stack.pop_back();
-            keep[cell.patch.global_index(x, y, g)] = 1;
-            for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-              const int nx = x + dx, ny = y + dy;
-              if (nx < 0 || ny < 0 || nx >= w || ny >= h || seen[std::size_t(ny) * w + nx] || !mine(nx, ny)) continue;
-              seen[std::size_t(ny) * w + nx] = 1;
-              stack.push_back({nx, ny});
-            }
-          }
-        }
+        if (cell.at(a, b) > 0 && take(a, b)) io::flood_fill4(w, h, a, b, take, stack);
   }
   for (std::size_t k = 0; k < label.size(); ++k)
     if (label[k] >= 0 && !keep[k]) label[k] = -1;

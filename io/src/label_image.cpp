@@ -8,6 +8,7 @@
 #include <map>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/flood_fill.hpp"
 
 namespace cellfield::io {
 
@@ -41,29 +42,22 @@ LabelImage skeleton_to_labels(const LabelImage& skeleton) {
   out.ny = skeleton.ny;
   out.labels.assign(skeleton.labels.size(), 0);
   std::uint32_t next = 0;
-  std::vector<int> stack;
+  std::vector<std::pair<int, int>> stack;
+  // A zero pixel not yet in a region: it joins region `next`.
+  auto take = [&](int x, int y) {
+    const std::size_t j = std::size_t(y) * skeleton.nx + x;
+    if (skeleton.labels[j] != 0 || out.labels[j] != 0) return false;
+    out.labels[j] = next;
+    return true;
+  };
   for (int y0 = 0; y0 < skeleton.ny; ++y0) {
     for (int x0 = 0; x0 < skeleton.nx; ++x0) {
       const std::size_t i0 = std::size_t(y0) * skeleton.nx + x0;
       if (skeleton.labels[i0] != 0 || out.labels[i0] != 0) continue;
       ++next;
-      out.labels[i0] = next;
-      stack.assign(1, int(i0));
+      take(x0, y0);
       // 4-connected flood fill: a 1-pixel 8-connected membrane separates regions.
-      while (!stack.empty()) {
-        const int i = stack.back();
-        stack.pop_back();
-        const int x = i % skeleton.nx, y = i / skeleton.nx;
-        const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
-        for (const auto& q : nb) {
-          if (q[0] < 0 || q[1] < 0 || q[0] >= skeleton.nx || q[1] >= skeleton.ny) continue;
-          const std::size_t j = std::size_t(q[1]) * skeleton.nx + q[0];
-          if (skeleton.labels[j] == 0 && out.labels[j] == 0) {
-            out.labels[j] = next;
-            stack.push_back(int(j));
-          }
-        }
-      }
+      flood_fill4(skeleton.nx, skeleton.ny, x0, y0, take, stack);
     }
   }
   return out;
