@@ -81,6 +81,10 @@ void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& re
 analysis::DefectAnalysisResult run_image(const DefectCliOptions& o, analysis::DefectAnalysisOptions& opts,
                                          std::string* description) {
   const io::ImageOptions img = input::image_options(o.in);
+  if (o.in.first_frame != 0 || o.in.last_frame >= 0)
+    throw Error(fmt::format("--first-frame / --last-frame: not available with --orientation {} (use --every, "
+                            "or cut the image series)",
+                            o.orientation));
   const bool st = o.orientation == "structure-tensor";
   const auto image = io::open_grey_source(o.in.input, img, o.in.every, st ? "grey-level image" : "angle map");
   std::unique_ptr<io::GreySource> weight;
@@ -145,6 +149,7 @@ void write_results(const DefectCliOptions& o, analysis::DefectAnalysisResult& re
   io::write_csv(res.director, (dir / "director.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
   res.summary["units"] = input::units_json(o.in, is_simulation);
+  res.summary["frames_selected"] = input::selection_json(o.in);
   io::write_json(res.summary, (dir / "summary.json").string());
   for (const std::string& w : res.warnings) std::cerr << "cellfield: warning: " << w << "\n";
   batch.commit();

@@ -51,6 +51,7 @@ void run(const FlowCliOptions& o) {
   io::write_csv(map, (dir / "strain_map.csv").string());
   io::write_hdf5_arrays(analysis::strain_map_hdf5(m), (dir / "strain.h5").string());
   res.summary["units"] = input::units_json(o.in, source->is_simulation());
+  res.summary["frames_selected"] = input::selection_json(o.in);
   io::write_json(res.summary, (dir / "summary.json").string());
   batch.commit();
   const auto& s = res.summary;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <system_error>
 #include <vector>
@@ -13,20 +14,25 @@ namespace cellfield::apps::input {
 
 namespace {
 
-// Every n-th frame of another source; times and identities are the original ones.
-class StrideSource final : public io::FrameSource {
+// Frames first, first + every, ... <= last of another source; times and
+// identities are the original ones.
+class SliceSource final : public io::FrameSource {
  public:
-  StrideSource(std::unique_ptr<io::FrameSource> inner, int every) : inner_(std::move(inner)), every_(every) {}
-  int n_frames() const override { return (inner_->n_frames() + every_ - 1) / every_; }
-  io::Frame read(int k) const override { return inner_->read(k * every_); }
+  SliceSource(std::unique_ptr<io::FrameSource> inner, int first, int last, int every)
+      : inner_(std::move(inner)), first_(first), last_(last), every_(every) {}
+  int n_frames() const override { return (last_ - first_) / every_ + 1; }
+  io::Frame read(int k) const override { return inner_->read(first_ + k * every_); }
   bool is_simulation() const override { return inner_->is_simulation(); }
   std::string description() const override {
-    return fmt::format("{}, every {}th frame", inner_->description(), every_);
+    std::string d = inner_->description();
+    if (first_ > 0 || last_ < inner_->n_frames() - 1) d += fmt::format(", frames {} to {}", first_, last_);
+    if (every_ > 1) d += fmt::format(", every {}th frame", every_);
+    return d;
   }
 
  private:
   std::unique_ptr<io::FrameSource> inner_;
-  int every_;
+  int first_, last_, every_;
 };
 
 // "0.65um" -> (0.65, "um"); the unit must be one of `units` (aliases map to
@@ -74,6 +80,10 @@ nlohmann::json units_json(const InputOptions& o, bool is_simulation) {
           {"time", parse_quantity("--frame-interval", o.frame_interval, kTimeUnits, "time units").unit}};
 }
 
+nlohmann::json selection_json(const InputOptions& o) {
+  return {{"first", o.first_frame}, {"last", o.last_frame}, {"every", std::max(o.every, 1)}};
+}
+
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
   cmd->add_option("INPUT", o.input,
                   "cellfield trajectory (.h5), label image (.tif/.png), TIFF stack, NumPy array (.npy), "
@@ -103,6 +113,12 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
                     "are measured over that interval)")
         ->check(cli::positive)
         ->capture_default_str();
+    cmd->add_option("--first-frame", o.first_frame,
+                    "analyse from this frame on (0 = the first), e.g. to leave out a run's transient")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cmd->add_option("--last-frame", o.last_frame, "analyse up to this frame (default: the last)")
+        ->check(CLI::NonNegativeNumber);
   }
 }
 
@@ -118,8 +134,16 @@ io::ImageOptions image_options(const InputOptions& o) {
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
   const io::ImageOptions img = image_options(o);
   auto source = io::open_frame_source(o.input, img);
-  if (o.every <= 1) return source;
-  return std::make_unique<StrideSource>(std::move(source), o.every);
+  const int n = source->n_frames();
+  if (o.every <= 1 && o.first_frame == 0 && o.last_frame < 0) return source;
+  const int last = o.last_frame < 0 ? n - 1 : o.last_frame;
+  if (o.first_frame > n - 1)
+    throw Error(fmt::format("--first-frame {}: {} has {} frames (0 to {})", o.first_frame, o.input, n, n - 1));
+  if (last > n - 1)
+    throw Error(fmt::format("--last-frame {}: {} has {} frames (0 to {})", last, o.input, n, n - 1));
+  if (last < o.first_frame)
+    throw Error(fmt::format("--last-frame {} is before --first-frame {}", last, o.first_frame));
+  return std::make_unique<SliceSource>(std::move(source), o.first_frame, last, std::max(o.every, 1));
 }
 
 std::filesystem::path output_dir(const std::string& out, const std::string& sub) {

@@ -26,12 +26,17 @@ struct InputOptions {
   bool no_figures = false;
   bool quiet = false;  // analysis: no summary line, no "wrote" lines of the figures
   int every = 1;       // analyse every N-th frame (1 = all)
+  int first_frame = 0;  // frames before it are left out (e.g. a run's transient)
+  int last_frame = -1;  // frames after it are left out (-1: up to the last)
 };
 
 // INPUT, --out, --pixel-size, --frame-interval, --max-pixels, --skeleton and,
-// with `analysis`, --no-figures, -q and --every (export-vtk has its own --every).
+// with `analysis`, --no-figures, -q, --every, --first-frame and --last-frame
+// (export-vtk has its own --every).
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis = true);
-// The input, reduced to every o.every-th frame (frames 0, every, 2 every, ...).
+// The input, reduced to frames first, first + every, first + 2 every, ... up to
+// last (--first-frame, --every, --last-frame); an empty selection is an error
+// naming the option.
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
 // Pixel size, frame interval, skeleton flag and frame-size limit as parsed
 // from the options (errors name --pixel-size / --frame-interval).
@@ -41,6 +46,9 @@ io::ImageOptions image_options(const InputOptions& o);
 // "length units" / "time units" when none was given; simulations: "length
 // units" / "time units" of the model).
 nlohmann::json units_json(const InputOptions& o, bool is_simulation);
+// {"first": ..., "last": ... (-1: the input's last), "every": ...}: the frames
+// --first-frame, --last-frame and --every selected.
+nlohmann::json selection_json(const InputOptions& o);
 // Creates `out` (and `sub` below it when given); a runtime error names the folder.
 std::filesystem::path output_dir(const std::string& out, const std::string& sub = "");
 

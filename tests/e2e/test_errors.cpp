@@ -884,6 +884,17 @@ TEST(Errors, NanAndInfInAnySpellingAreNotFinite) {
                    {"key 'physics.v0' is not a finite number"});
 }
 
+TEST(Errors, FrameSelectionOutsideTheInputIsRefused) {
+  TempDir tmp;
+  const auto traj = write_trajectory(tmp, "t.h5", 2, false);
+  const std::string base = "analyze cells " + traj + " --out " + tmp.file("o") + " ";
+  expect_failure(base + "--first-frame 2", 2, {"--first-frame 2: ", "has 2 frames (0 to 1)"});
+  expect_failure(base + "--last-frame 5", 2, {"--last-frame 5: ", "has 2 frames (0 to 1)"});
+  expect_failure(base + "--first-frame 1 --last-frame 0", 2, {"--last-frame 0 is before --first-frame 1"});
+  expect_failure("analyze flow " + traj + " --out " + tmp.file("o") + " --first-frame 3", 2, {"--first-frame 3: "});
+  EXPECT_FALSE(std::filesystem::exists(tmp.file("o") + "/summary.json"));
+}
+
 TEST(Errors, NumericOptionBoundsArePlain) {
   TempDir tmp;
   const auto traj = write_trajectory(tmp, "t.h5", 2, false);

@@ -104,6 +104,28 @@ TEST(DefectsFlowEndToEnd, EveryNthFrameKeepsTimesAndSpeeds) {
   EXPECT_NE(run_app("analyze defects " + run + " --out " + half + " --every 0 2> /dev/null"), 0);
 }
 
+TEST(DefectsFlowEndToEnd, FrameSelectionKeepsTimesAndSpeeds) {
+  // Frames 1 to kFrames - 2 of the moving pair: two frames fewer, the
+  // uniform +1/2 speed (within the detection's scatter, as above) and the
+  // density, the frames' own times, and the selection recorded in the summary.
+  synth::TempDir tmp;
+  const std::string run = write_periodic_run(tmp);
+  const std::string all = tmp.file("all"), cut = tmp.file("cut");
+  ASSERT_EQ(run_app("analyze defects " + run + " --out " + all + " --no-figures"), 0);
+  ASSERT_EQ(run_app("analyze defects " + run + " --out " + cut + " --no-figures --first-frame 1 --last-frame " +
+                    std::to_string(kFrames - 2)),
+            0);
+  const auto a = read_json(all + "/summary.json"), b = read_json(cut + "/summary.json");
+  EXPECT_EQ(b["n_frames"], kFrames - 2);
+  EXPECT_EQ(b["n_plus"], kFrames - 2);
+  EXPECT_NEAR(b["duration"].get<double>(), kDt * (kFrames - 3), 1e-12);
+  EXPECT_NEAR(b["mean_speed_plus"].get<double>(), kShift / kDt, 0.35 * kShift / kDt);
+  EXPECT_NEAR(b["defect_density"].get<double>(), a["defect_density"].get<double>(), 1e-12);
+  EXPECT_EQ(b["frames_selected"]["first"], 1);
+  EXPECT_EQ(b["frames_selected"]["last"], kFrames - 2);
+  EXPECT_EQ(a["frames_selected"]["last"], -1);
+}
+
 TEST(DefectsFlowEndToEnd, FlowOfAVortexLatticeThroughTheApp) {
   synth::TempDir tmp;
   const std::string run = write_periodic_run(tmp);
