@@ -1,0 +1,284 @@
+#!/usr/bin/python3
+"""The paper's observables of one or more cellfield runs, side by side with the
+paper's reported values (docs/tutorial.md, "The paper side by side").
+
+    /usr/bin/python3 scripts/paper_table.py --out table RUN [RUN ...] [--from-time T]
+
+RUN is LABEL=PATH/trajectory.h5 (or a bare path; the label is then the run
+folder's name). For each run it calls the analysis apps on the frames at
+t >= --from-time (default 0; e.g. 50 to leave the start's transient out):
+`analyze cells` (the default tiling relation, and once more with
+`--kgamma-variable atia`), `analyze defects`, `analyze flow`, and for a run in
+a circle `analyze confinement`; their outputs are in OUT/LABEL/. Each cell's
+area inside phi > 0 and the covered and overlap fractions come from the phase
+fields of every frame (read with the `cellfield` module). It writes
+OUT/paper_table.md, OUT/paper_table.csv, OUT/paper_table.json and
+OUT/paper_table.png (one panel per observable: each run beside the paper's
+value where the paper gives one). The model of each run is read from its
+trajectory, so the paper's column is that model's.
+
+Run scripts/build.sh first; CELLFIELD=path overrides build/apps/cellfield.
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "build", "python"))
+
+# The paper's reported figures (its Table and Figures; medium activity unless
+# noted). None: the paper gives no number for that model.
+PAPER = {
+    "mean_q": {m: "close to 6" for m in ("random", "elongation", "polar", "nematic")},
+    "mu": {"random": 0.41, "elongation": 0.40, "polar": 0.44, "nematic": 0.45},  # comparable state
+    "rosette_ratio": {"random": 0.048, "elongation": 0.026, "polar": 0.055, "nematic": 0.013},
+    "k_gamma": {"random": 3.12, "elongation": 2.60, "polar": 2.87, "nematic": 4.20},
+    "k_gamma_atia": {m: "2-3 (experiments)" for m in ("random", "elongation", "polar", "nematic")},
+    "mean_speed_plus": {"random": 0.954, "elongation": 0.710, "polar": 0.653, "nematic": 0.294},
+    "head_first_fraction_plus": {"random": "no preference (0.5)", "elongation": "head-first (> 0.5)",
+                                 "polar": "tail-first (< 0.5)", "nematic": "tail-first (< 0.5)"},
+    "mean_angular_velocity": {"random": "no rotation", "polar": "rotates as a whole"},
+    "covered_fraction": {m: "about 0.9" for m in ("random", "elongation", "polar", "nematic")},
+}
+
+# (key, label, unit) in the table's order.
+ROWS = [
+    ("t_range", "frames analysed (time)", ""),
+    ("covered_fraction", "covered fraction (mean over frames)", ""),
+    ("overlap_fraction_max", "overlap fraction (largest frame)", ""),
+    ("area_worst", "area inside phi > 0 against the first frame: worst cell and frame", "%"),
+    ("area_mean_worst", "the same, mean over cells, worst frame", "%"),
+    ("mean_q", "mean q (tiling relation)", ""),
+    ("mu", "mu (variance of q)", ""),
+    ("P_q", "P(q = 4, 5, 6, 7)", ""),
+    ("vertices_per_cell_frame", "vertices per cell and frame", ""),
+    ("rosette_ratio", "rosette ratio", ""),
+    ("mean_aspect_ratio", "mean aspect ratio", ""),
+    ("k_gamma", "k, x = AR/<AR> [95 %]", ""),
+    ("k_gamma_atia", "k, x = (AR-1)/(<AR>-1) [95 %]", ""),
+    ("mean_speed_plus", "mean +1/2 speed", "length/time"),
+    ("head_first_fraction_plus", "+1/2 head-first fraction", ""),
+    ("defect_density", "defect density (+1/2 and -1/2 per area)", "1/length^2"),
+    ("vorticity_min_r", "first minimum of C_w(r)", "length"),
+    ("E_yy_head", "E_yy at the head of +1/2", "1/time"),
+    ("mean_angular_velocity", "angular velocity (circle)", "1/time"),
+    ("mean_cell_speed", "mean cell speed", "length/time"),
+]
+
+
+def run_app(cf, args, log):
+    with open(log, "a") as f:
+        f.write("$ " + " ".join([cf] + args) + "\n")
+        f.flush()
+        r = subprocess.run([cf] + args, stdout=f, stderr=subprocess.STDOUT)
+    if r.returncode != 0:
+        sys.exit(f"paper_table: '{' '.join(args[:2])}' failed with exit code {r.returncode}; see {log}")
+
+
+def summary(d):
+    with open(os.path.join(d, "summary.json")) as f:
+        return json.load(f)
+
+
+def phase_field_stats(traj, first):
+    """Covered and overlap fraction of every frame from `first` on, and each
+    cell's area inside phi > 0 against frame 0, from the phase fields."""
+    import cellfield
+    t = cellfield.Trajectory(traj)
+    areas, covered, overlap, speeds = [], [], [], []
+    for k in range(len(t)):
+        f = t.read(k)
+        h2 = f["h"] ** 2
+        nx, ny = f["nx"], f["ny"]
+        count = np.zeros((ny, nx), dtype=np.int16)
+        a = []
+        for c in f["cells"]:
+            inside = c["phi"] > 0
+            a.append(inside.sum() * h2)
+            L = c["phi"].shape[0]
+            ys = (c["oy"] + np.arange(L)) % ny
+            xs = (c["ox"] + np.arange(L)) % nx
+            np.add.at(count, (ys[:, None], xs[None, :]), inside.astype(np.int16))
+            if k >= first:
+                speeds.append(float(np.hypot(*c["velocity"])))
+        areas.append(a)
+        if k >= first:
+            if f["allowed"] is not None:
+                n_allowed = int(np.count_nonzero(f["allowed"]))
+            else:
+                n_allowed = nx * ny
+            covered.append(np.count_nonzero(count) / n_allowed)
+            overlap.append(np.count_nonzero(count > 1) / n_allowed)
+    areas = np.array(areas)
+    rel = areas / areas[0][None, :] - 1
+    return {
+        "covered_fraction": float(np.mean(covered)),
+        "overlap_fraction_max": float(np.max(overlap)),
+        "area_worst": float(100 * np.max(np.abs(rel))),
+        "area_mean_worst": float(100 * rel.mean(axis=1)[np.argmax(np.abs(rel.mean(axis=1)))]),
+        "mean_cell_speed": float(np.mean(speeds)),
+    }
+
+
+def analyse(cf, label, traj, out, from_time):
+    import cellfield
+    t = cellfield.Trajectory(traj)
+    params = tomllib.loads(t.params_toml)
+    model = params["model"]["name"]
+    circle = params["domain"].get("confinement", "none") == "circle"
+    # The frames' times without decoding the fields: the first and last frame
+    # bound a uniform output grid (cellfield writes frames every output.dt).
+    t0, t1 = t.read(0)["time"], t.read(len(t) - 1)["time"]
+    n = len(t)
+    dt = (t1 - t0) / max(n - 1, 1)
+    first = 0 if from_time <= t0 else min(n - 1, int(np.ceil((from_time - t0) / dt - 1e-9)))
+    d = os.path.join(out, label)
+    os.makedirs(d, exist_ok=True)
+    log = os.path.join(d, "analysis.log")
+    sel = ["--first-frame", str(first)]
+    run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells"), "-q"] + sel, log)
+    run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_atia"), "-q", "--no-figures",
+                 "--kgamma-variable", "atia"] + sel, log)
+    run_app(cf, ["analyze", "defects", traj, "--out", os.path.join(d, "defects"), "-q"] + sel, log)
+    run_app(cf, ["analyze", "flow", traj, "--out", os.path.join(d, "flow"), "-q"] + sel, log)
+    if circle:
+        run_app(cf, ["analyze", "confinement", traj, "--out", os.path.join(d, "confinement"), "-q"] + sel, log)
+    c = summary(os.path.join(d, "cells"))
+    ca = summary(os.path.join(d, "cells_atia"))
+    de = summary(os.path.join(d, "defects"))
+    fl = summary(os.path.join(d, "flow"))
+    r = {"label": label, "model": model, "circle": circle, "trajectory": traj,
+         "t_range": [t0 + first * dt, t1], "n_frames": c["n_frames"]}
+    r["mean_q"] = c["mean_q"]
+    r["mu"] = c["mu"]
+    r["P_q"] = [c["P_q"].get(str(q), 0.0) for q in (4, 5, 6, 7)]
+    # n_cells_used counts cell-frames
+    r["vertices_per_cell_frame"] = c["n_vertices"] / c["n_cells_used"] if c.get("n_cells_used") else None
+    r["rosette_ratio"] = c["rosette_ratio"]
+    r["mean_aspect_ratio"] = c["mean_aspect_ratio"]
+    r["k_gamma"] = [c["k_gamma"]] + list(c["k_gamma_ci"])
+    r["k_gamma_atia"] = [ca["k_gamma"]] + list(ca["k_gamma_ci"])
+    r["mean_speed_plus"] = de["mean_speed_plus"]
+    r["head_first_fraction_plus"] = de["head_first_fraction_plus"]
+    r["defect_density"] = de["defect_density"]
+    r["vorticity_min_r"] = fl["vorticity_min_r"]
+    r["E_yy_head"] = fl["E_yy_head"]
+    r["mean_angular_velocity"] = summary(os.path.join(d, "confinement"))["mean_angular_velocity"] \
+        if circle else None
+    r.update(phase_field_stats(traj, first))
+    return r
+
+
+def fmt(v):
+    if v is None:
+        return ""
+    if isinstance(v, str):
+        return v
+    if isinstance(v, list):
+        if len(v) == 3 and all(isinstance(x, (int, float)) for x in v):
+            return f"{v[0]:.3g} [{v[1]:.3g}, {v[2]:.3g}]"
+        if len(v) == 2:
+            return f"{v[0]:g}-{v[1]:g}"
+        return ", ".join(f"{x:.2f}" for x in v)
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def paper_value(key, model):
+    return PAPER.get(key, {}).get(model)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+", help="LABEL=PATH/trajectory.h5 or a path")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--from-time", type=float, default=0.0,
+                    help="analyse the frames at t >= this (default 0: all)")
+    args = ap.parse_args()
+    cf = os.environ.get("CELLFIELD", os.path.join(ROOT, "build", "apps", "cellfield"))
+    if not os.access(cf, os.X_OK):
+        sys.exit(f"paper_table: no cellfield executable at {cf} (run scripts/build.sh or set CELLFIELD)")
+    results = []
+    for spec in args.runs:
+        label, _, path = spec.rpartition("=")
+        if not label:
+            label = os.path.basename(os.path.dirname(os.path.abspath(path))) or "run"
+        if not os.path.isfile(path):
+            sys.exit(f"paper_table: no trajectory at {path}")
+        print(f"paper_table: {label}: analysing {path}", flush=True)
+        results.append(analyse(cf, label, path, args.out, args.from_time))
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "paper_table.json"), "w") as f:
+        json.dump({"from_time": args.from_time, "runs": results}, f, indent=2)
+    header = ["observable"]
+    for r in results:
+        header += [r["label"] + (" (circle)" if r["circle"] else ""), f"paper ({r['model']})"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    rows_csv = [["key", "observable", "unit"] + sum([[r["label"], "paper_" + r["model"]] for r in results], [])]
+    for key, name, unit in ROWS:
+        cells = [name + (f" ({unit})" if unit else "")]
+        rc = [key, name, unit]
+        for r in results:
+            pv = paper_value(key, r["model"])
+            if key == "mean_angular_velocity" and not r["circle"]:
+                pv = None
+            cells += [fmt(r.get(key)), fmt(pv)]
+            rc += [fmt(r.get(key)), fmt(pv)]
+        lines.append("| " + " | ".join(cells) + " |")
+        rows_csv.append(rc)
+    with open(os.path.join(args.out, "paper_table.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(args.out, "paper_table.csv"), "w", newline="") as f:
+        csv.writer(f).writerows(rows_csv)
+    figure(results, os.path.join(args.out, "paper_table.png"))
+    print("\n".join(lines))
+    print(f"paper_table: wrote {args.out}/paper_table.md, .csv, .json, .png")
+
+
+def figure(results, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    keys = [("mean_q", "mean q"), ("mu", "mu"), ("rosette_ratio", "rosette ratio"), ("k_gamma", "k (AR/<AR>)"),
+            ("mean_aspect_ratio", "mean aspect ratio"), ("mean_speed_plus", "mean +1/2 speed"),
+            ("head_first_fraction_plus", "head-first fraction"), ("defect_density", "defect density"),
+            ("vorticity_min_r", "C_w first minimum"), ("E_yy_head", "E_yy at the head"),
+            ("covered_fraction", "covered fraction"), ("area_worst", "worst area change (%)")]
+    fig, axes = plt.subplots(3, 4, figsize=(14, 9))
+    for ax, (key, title) in zip(axes.flat, keys):
+        names, vals, colours = [], [], []
+        for r in results:
+            v = r.get(key)
+            if isinstance(v, list):
+                v = v[0]
+            if isinstance(v, (int, float)) and v is not None:
+                names.append(r["label"])
+                vals.append(v)
+                colours.append("tab:blue")
+            pv = paper_value(key, r["model"])
+            if key == "mean_q":
+                pv = 6.0
+            if isinstance(pv, (int, float)):
+                names.append("paper " + r["model"])
+                vals.append(pv)
+                colours.append("tab:orange")
+        ax.bar(range(len(vals)), vals, color=colours)
+        ax.set_xticks(range(len(vals)))
+        ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
+        ax.set_title(title, fontsize=10)
+        if key == "head_first_fraction_plus":
+            ax.axhline(0.5, color="grey", lw=0.8, ls="--")
+    fig.suptitle("cellfield runs (blue) beside the paper's values (orange)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
