@@ -76,7 +76,8 @@ void run(const AnalyzeCellsOptions& o) {
   // Where the phase fields of a simulation are (the phase-field figure reads them).
   if (source->is_simulation() && io::is_cellfield_trajectory(o.in.input))
     res.summary["trajectory"] = {{"path", std::filesystem::absolute(o.in.input).string()},
-                                 {"every", std::max(1, o.in.every)}};
+                                 {"every", std::max(1, o.in.every)},
+                                 {"first", o.in.first_frame}};
   else
     res.summary["trajectory"] = nullptr;
   io::write_json(res.summary, (dir / "summary.json").string());

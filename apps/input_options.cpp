@@ -133,7 +133,10 @@ io::ImageOptions image_options(const InputOptions& o) {
 
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o) {
   const io::ImageOptions img = image_options(o);
-  auto source = io::open_frame_source(o.input, img);
+  return select_frames(io::open_frame_source(o.input, img), o);
+}
+
+std::unique_ptr<io::FrameSource> select_frames(std::unique_ptr<io::FrameSource> source, const InputOptions& o) {
   const int n = source->n_frames();
   if (o.every <= 1 && o.first_frame == 0 && o.last_frame < 0) return source;
   const int last = o.last_frame < 0 ? n - 1 : o.last_frame;

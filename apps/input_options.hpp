@@ -38,6 +38,9 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis = true);
 // last (--first-frame, --every, --last-frame); an empty selection is an error
 // naming the option.
 std::unique_ptr<io::FrameSource> open_input(const InputOptions& o);
+// The same selection applied to a source opened otherwise (the Python module's
+// arrays); errors name o.input.
+std::unique_ptr<io::FrameSource> select_frames(std::unique_ptr<io::FrameSource> source, const InputOptions& o);
 // Pixel size, frame interval, skeleton flag and frame-size limit as parsed
 // from the options (errors name --pixel-size / --frame-interval).
 io::ImageOptions image_options(const InputOptions& o);

@@ -286,12 +286,26 @@ class ArrayGreySource final : public io::GreySource {
 struct Input {
   std::unique_ptr<io::FrameSource> source;
   nlohmann::json units;
-  std::string name;  // as in the command line's messages
+  nlohmann::json selection;  // summary.json's frames_selected
+  std::string name;          // as in the command line's messages
 };
 
-Input open_input(const py::object& data, const py::object& pixel_size, const py::object& frame_interval, bool skeleton,
-                 std::int64_t max_pixels, int every) {
+// every, first_frame, last_frame (the command line's --every, --first-frame,
+// --last-frame; last -1 = the input's last).
+struct Frames {
+  int every = 1, first = 0, last = -1;
+};
+
+Frames frames_arg(int every, int first_frame, std::optional<int> last_frame) {
   if (every < 1) throw Error(fmt::format("every must be at least 1, got {}", every));
+  if (first_frame < 0) throw Error(fmt::format("first_frame must be non-negative, got {}", first_frame));
+  if (last_frame && *last_frame < 0) throw Error(fmt::format("last_frame must be non-negative, got {}", *last_frame));
+  return {every, first_frame, last_frame ? *last_frame : -1};
+}
+
+Input open_input(const py::object& data, const py::object& pixel_size, const py::object& frame_interval, bool skeleton,
+                 std::int64_t max_pixels, const Frames& frames) {
+  const int every = frames.every;
   if (max_pixels < 1) throw Error(fmt::format("max_pixels must be positive, got {}", max_pixels));
   apps::input::InputOptions o;
   o.pixel_size = quantity_text(pixel_size);
@@ -299,6 +313,8 @@ Input open_input(const py::object& data, const py::object& pixel_size, const py:
   o.skeleton = skeleton;
   o.max_pixels = max_pixels;
   o.every = every;
+  o.first_frame = frames.first;
+  o.last_frame = frames.last;
   Input in;
   if (py::isinstance<py::str>(data) || py::hasattr(data, "__fspath__")) {
     o.input = py::str(py::module_::import("os").attr("fspath")(data)).cast<std::string>();
@@ -314,9 +330,11 @@ Input open_input(const py::object& data, const py::object& pixel_size, const py:
     img.max_pixels = max_pixels;
     py::array a = py::array::ensure(data);
     if (!a) throw InputError("labels: expected a NumPy array or a path");
-    in.source = std::make_unique<ArrayFrameSource>(std::move(a), img, every);
+    o.input = "labels";
+    in.source = apps::input::select_frames(std::make_unique<ArrayFrameSource>(std::move(a), img, 1), o);
     in.name = "labels";
   }
+  in.selection = apps::input::selection_json(o);
   in.units = apps::input::units_json(o, in.source->is_simulation());
   return in;
 }
@@ -331,13 +349,14 @@ double opt_length(const std::optional<double>& v, const char* name) {
 // -------------------------------------------------------------- analyses --
 
 py::dict analyze_cells(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
-                       bool skeleton, std::int64_t max_pixels, int every, std::optional<double> max_gap,
+                       bool skeleton, std::int64_t max_pixels, int every, int first_frame,
+                       std::optional<int> last_frame, std::optional<double> max_gap,
                        std::optional<double> merge_length, std::optional<double> min_contact,
                        std::optional<double> min_exposed, const std::string& rim_cells,
                        const std::string& kgamma_variable, bool include_border, std::optional<int> frame,
                        std::vector<int> snapshots, const std::string& neighbours,
                        std::optional<double> min_interaction) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::CellAnalysisOptions opts;
   opts.topology.relation = analysis::parse_neighbour_relation(neighbours);
   if (min_interaction) {
@@ -372,9 +391,11 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
     res = analysis::analyze_cells(*in.source, opts);
   }
   res.summary["units"] = in.units;
+  res.summary["frames_selected"] = in.selection;
   // As the command line writes it (where the phase fields of a simulation are).
   if (in.source->is_simulation() && io::is_cellfield_trajectory(in.name))
-    res.summary["trajectory"] = {{"path", std::filesystem::absolute(in.name).string()}, {"every", every}};
+    res.summary["trajectory"] = {
+        {"path", std::filesystem::absolute(in.name).string()}, {"every", every}, {"first", first_frame}};
   else
     res.summary["trajectory"] = nullptr;
   py::dict out;
@@ -399,8 +420,10 @@ py::dict tracking_dict(const Tables& r) {
   return out;
 }
 
-py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json& units) {
+py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json& units,
+                       const nlohmann::json& selection) {
   res.summary["units"] = units;
+  res.summary["frames_selected"] = selection;
   py::dict out = tracking_dict(res);
   out["director"] = table_dict(res.director);
   out["contours"] = table_dict(res.contours);
@@ -451,6 +474,7 @@ py::dict image_defects(const py::object& data, const py::object& pixel_size, con
   o.pixel_size = quantity_text(pixel_size);
   o.frame_interval = quantity_text(frame_interval);
   o.max_pixels = max_pixels;
+  o.every = every;
   const nlohmann::json units = apps::input::units_json(o, false);
   const io::ImageOptions img = apps::input::image_options(o);
   analysis::DefectAnalysisOptions opts;
@@ -484,11 +508,12 @@ py::dict image_defects(const py::object& data, const py::object& pixel_size, con
     py::gil_scoped_release nogil;
     res = analysis::analyze_image_defects(*image, w.get(), opts);
   }
-  return defect_result(res, units);
+  return defect_result(res, units, apps::input::selection_json(o));
 }
 
 py::dict analyze_defects(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
-                         bool skeleton, std::int64_t max_pixels, int every, std::optional<double> coarse_length,
+                         bool skeleton, std::int64_t max_pixels, int every, int first_frame,
+                         std::optional<int> last_frame, std::optional<double> coarse_length,
                          double min_coverage, const std::string& tensor, const std::string& method,
                          std::optional<double> max_displacement, int memory, std::optional<double> pair_distance,
                          std::optional<int> figure_frame, const std::string& orientation, std::optional<double> sigma,
@@ -502,6 +527,8 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
                       "orientation='cell-shape' only; with orientation='{}' the input is "
                       "the image itself",
                       orientation));
+    if (first_frame != 0 || last_frame)
+      throw Error(fmt::format("first_frame / last_frame: not available with orientation='{}' (use every)", orientation));
     return image_defects(data, pixel_size, frame_interval, max_pixels, every, method, max_displacement, memory,
                          pair_distance, figure_frame, om, sigma, gradient_sigma, angle_unit, angle_direction, weight,
                          min_weight);
@@ -512,7 +539,7 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
         "sigma, gradient_sigma, angle_unit, angle_direction, weight and min_weight apply "
         "to orientation='structure-tensor' or 'angle-map' (the director of the image "
         "itself); for cell shapes the smoothing is coarse_length");
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::DefectAnalysisOptions opts;
   if (coarse_length && !std::isfinite(*coarse_length))
     throw Error(fmt::format("coarse_length must be a finite number, got {}", *coarse_length));
@@ -533,7 +560,7 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
     py::gil_scoped_release nogil;
     res = analysis::analyze_defects(*in.source, opts);
   }
-  return defect_result(res, in.units);
+  return defect_result(res, in.units, in.selection);
 }
 
 template <class T>
@@ -546,10 +573,11 @@ double opt_positive(const std::optional<double>& v, const char* name) {
 }
 
 py::dict analyze_flow(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
-                      bool skeleton, std::int64_t max_pixels, int every, std::optional<double> spacing,
+                      bool skeleton, std::int64_t max_pixels, int every, int first_frame,
+                      std::optional<int> last_frame, std::optional<double> spacing,
                       std::optional<double> dr, double strain_box, int strain_points,
                       std::optional<double> coarse_length) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::FlowAnalysisOptions opts;
   opts.spacing = opt_positive(spacing, "spacing");
   opts.correlation_dr = opt_positive(dr, "dr");
@@ -564,6 +592,7 @@ py::dict analyze_flow(const py::object& data, const py::object& pixel_size, cons
     res = analysis::analyze_flow(*in.source, opts);
   }
   res.summary["units"] = in.units;
+  res.summary["frames_selected"] = in.selection;
   const auto& m = res.strain;
   const io::Table map = analysis::strain_map_table(m);
   py::dict strain;
@@ -582,10 +611,10 @@ py::dict analyze_flow(const py::object& data, const py::object& pixel_size, cons
 }
 
 py::dict analyze_confinement(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
-                             bool skeleton, std::int64_t max_pixels, int every,
-                             std::optional<std::pair<double, double>> center, std::optional<double> dr,
+                             bool skeleton, std::int64_t max_pixels, int every, int first_frame,
+                             std::optional<int> last_frame, std::optional<std::pair<double, double>> center, std::optional<double> dr,
                              std::optional<double> spacing) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, every);
+  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::ConfinementOptions opts;
   if (center) {
     if (!std::isfinite(center->first) || !std::isfinite(center->second))
@@ -600,6 +629,7 @@ py::dict analyze_confinement(const py::object& data, const py::object& pixel_siz
     res = analysis::analyze_confinement(*in.source, opts);
   }
   res.summary["units"] = in.units;
+  res.summary["frames_selected"] = in.selection;
   py::dict out;
   out["kymograph"] = table_dict(res.kymograph);
   out["angular_velocity"] = table_dict(res.rotation);
@@ -837,14 +867,14 @@ PYBIND11_MODULE(_cellfield, m) {
 
   m.def("analyze_cells", &analyze_cells, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("max_gap") = py::none(),
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("max_gap") = py::none(),
         py::arg("merge_length") = py::none(), py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
         py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar", py::arg("include_border") = false,
         py::arg("frame") = py::none(), py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
         py::arg("min_interaction") = py::none());
   m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("coarse_length") = py::none(),
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("coarse_length") = py::none(),
         py::arg("min_coverage") = analysis::kDefaultMinCoverage, py::arg("tensor") = "auto",
         py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(), py::arg("memory") = 3,
         py::arg("pair_distance") = py::none(), py::arg("figure_frame") = py::none(),
@@ -854,12 +884,12 @@ PYBIND11_MODULE(_cellfield, m) {
 
   m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("spacing") = py::none(),
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("spacing") = py::none(),
         py::arg("dr") = py::none(), py::arg("strain_box") = 8.0, py::arg("strain_points") = 16,
         py::arg("coarse_length") = py::none());
   m.def("analyze_confinement", &analyze_confinement, py::arg("data"), py::kw_only(),
         py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("center") = py::none(),
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("center") = py::none(),
         py::arg("dr") = py::none(), py::arg("spacing") = py::none());
 
   m.def("find_defects", &find_defects, py::arg("s11"), py::arg("s12"), py::kw_only(), py::arg("h") = 1.0,

@@ -158,13 +158,18 @@ def plot_cellmap(d, args):
             continue
         loops.setdefault((int(r["label"]), int(r["loop"])), []).append((num(r["x"]), num(r["y"])))
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    # A periodic simulation's contours are unwrapped (a cell that crossed the
+    # box's edge lies outside it): each is moved into the box by whole periods
+    # and drawn with the periodic copies that reach into it, as are the vertices.
+    box = _periodic_box(s)
     polys, qs, border = [], [], []
     for (label, _), pts in sorted(loops.items()):
         if label not in info:
             continue
-        polys.append(pts)
-        qs.append(int(info[label]["q"]))
-        border.append(info[label]["on_border"] == "1")
+        for moved in ([pts] if box is None else _periodic_copies(pts, box)):
+            polys.append(moved)
+            qs.append(int(info[label]["q"]))
+            border.append(info[label]["on_border"] == "1")
     # One colour per integer q, covering every q in the frame (at least 3..9).
     qlo = min([3] + qs)
     qhi = max([9] + qs)
@@ -179,10 +184,16 @@ def plot_cellmap(d, args):
                                          edgecolors="0.4", linewidths=0.4, hatch="///",
                                          label="border / rim cell (excluded)"))
         fig.colorbar(pc, ax=ax, label="coordination number q", ticks=range(qlo, qhi + 1))
-        allpts = np.array([pt for p in polys for pt in p])
-        ax.set_xlim(allpts[:, 0].min(), allpts[:, 0].max())
-        ax.set_ylim(allpts[:, 1].min(), allpts[:, 1].max())
+        if box is not None:
+            ax.set_xlim(0, box[0])
+            ax.set_ylim(0, box[1])
+        else:
+            allpts = np.array([pt for p in polys for pt in p])
+            ax.set_xlim(allpts[:, 0].min(), allpts[:, 0].max())
+            ax.set_ylim(allpts[:, 1].min(), allpts[:, 1].max())
     vs = [(num(v["x"]), num(v["y"]), int(v["degree"])) for v in vertices if int(v["frame"]) == frame]
+    if box is not None:
+        vs = [(x % box[0], y % box[1], g) for x, y, g in vs]
     v3 = np.array([(x, y) for x, y, g in vs if g == 3]).reshape(-1, 2)
     v4 = np.array([(x, y) for x, y, g in vs if g >= 4]).reshape(-1, 2)
     ax.plot(v3[:, 0], v3[:, 1], ".", color="k", ms=3, label=f"vertex, degree 3 ({len(v3)})")
@@ -196,6 +207,45 @@ def plot_cellmap(d, args):
     ax.set_title(f"Cells of frame {frame} (t = {time:.4g}) coloured by q", fontsize=9)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     save(fig, d, getattr(args, "cellmap_name", None) or "cellmap.png")
+
+
+def _file_frame(traj, frame):
+    """The trajectory's frame of analysed frame `frame`: first + frame * every
+    (`--first-frame`, `--every`)."""
+    return int(traj.get("first", 0)) + frame * int(traj.get("every", 1))
+
+
+def _periodic_box(s):
+    """(lx, ly) of a periodic simulation's box, read from its trajectory, or None."""
+    traj = s.get("trajectory")
+    if not traj:
+        return None
+    try:
+        import h5py
+        with h5py.File(traj["path"], "r", swmr=True) as f:
+            g = f["grid"].attrs
+            if not bool(g["periodic"]):
+                return None
+            return int(g["nx"]) * float(g["h"]), int(g["ny"]) * float(g["h"])
+    except (ImportError, OSError, KeyError):
+        return None
+
+
+def _periodic_copies(pts, box):
+    """A closed loop of a periodic box moved by whole periods so that its
+    centroid lies in [0, lx) x [0, ly), and each of its copies shifted by -1, 0
+    or +1 periods that reaches into the box."""
+    lx, ly = box
+    cx, cy = np.mean(np.asarray(pts, dtype=float), axis=0)
+    ox, oy = -math.floor(cx / lx) * lx, -math.floor(cy / ly) * ly
+    out = []
+    for a in (-1, 0, 1):
+        for b in (-1, 0, 1):
+            moved = [(x + ox + a * lx, y + oy + b * ly) for x, y in pts]
+            xs, ys = [x for x, _ in moved], [y for _, y in moved]
+            if max(xs) >= 0 and min(xs) <= lx and max(ys) >= 0 and min(ys) <= ly:
+                out.append(moved)
+    return out
 
 
 def _read_phase_fields(path, frame):
@@ -237,8 +287,7 @@ def plot_phasefields(d, args):
     frame = args.frame
     if frame is None:
         frame = int(s.get("figure_frame", 0))
-    # Analysed frame k is frame k * every of the file (`--every`).
-    data, why = _read_phase_fields(traj["path"], frame * int(traj.get("every", 1)))
+    data, why = _read_phase_fields(traj["path"], _file_frame(traj, frame))
     if data is None:
         print(f"cellfield_plot.py: no phasefields.png: {why}", file=sys.stderr)
         return

@@ -168,6 +168,18 @@ def test_every_matches_the_cli(stack, tmp_path):
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
 
 
+def test_frame_selection_matches_the_cli(stack, tmp_path):
+    labels, path = stack
+    run_cli("analyze", "cells", path, "--out", tmp_path, "--no-figures", "-q", "--first-frame", "1",
+            "--last-frame", "3", "--every", "2")
+    res = cellfield.analyze_cells(labels, first_frame=1, last_frame=3, every=2, tables="dict")
+    assert_tables_equal(tmp_path, res, {"cells": 60, "tracks": 30})
+    assert_summary_equal(tmp_path / "summary.json", res["summary"])
+    assert res["summary"]["frames_selected"] == {"first": 1, "last": 3, "every": 2}
+    with pytest.raises(cellfield.Error, match="--first-frame 9: labels has 4 frames"):
+        cellfield.analyze_cells(labels, first_frame=9)
+
+
 def test_defects_match_the_cli(stack, tmp_path):
     labels, path = stack
     run_cli("analyze", "defects", path, "--out", tmp_path, "--no-figures", "-q",
