@@ -29,6 +29,7 @@ struct AnalyzeCellsOptions {
   double min_interaction = io::kNaN;
   double max_gap = io::kNaN;
   double reach = io::kNaN;
+  double max_void = io::kNaN;
   double merge_length = io::kNaN;
   double min_contact = io::kNaN;
   double min_exposed = io::kNaN;
@@ -47,6 +48,7 @@ void run(const AnalyzeCellsOptions& o) {
   opts.topology.min_interaction = o.min_interaction;
   opts.topology.max_gap = o.max_gap;
   opts.topology.reach = o.reach;
+  opts.topology.max_void = o.max_void;
   opts.topology.merge_length = o.merge_length;
   opts.topology.min_contact = o.min_contact;
   opts.topology.min_exposed = o.min_exposed;
@@ -112,6 +114,11 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--reach", o->reach,
                   "tiling relation: how far outside its zero level set a cell's region reaches, length "
                   "units (default: the interaction range of --min-interaction, 3.31 eps at 0.01)")
+      ->check(cli::non_negative);
+  cmd->add_option("--max-void", o->max_void,
+                  "tiling relation: largest background region enclosed by cells that is a junction void and "
+                  "is shared out to the cells around it, length units^2 (default: 0.25 of the frame's mean "
+                  "cell area; 0 keeps every void)")
       ->check(cli::non_negative);
   cmd->add_option("--min-interaction", o->min_interaction,
                   "interaction relation: fraction of a flat touching contact's interaction along "

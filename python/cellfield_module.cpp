@@ -355,7 +355,8 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
                        std::optional<double> min_exposed, const std::string& rim_cells,
                        const std::string& kgamma_variable, bool include_border, std::optional<int> frame,
                        std::vector<int> snapshots, const std::string& neighbours,
-                       std::optional<double> min_interaction) {
+                       std::optional<double> min_interaction, std::optional<double> reach,
+                       std::optional<double> max_void) {
   Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::CellAnalysisOptions opts;
   opts.topology.relation = analysis::parse_neighbour_relation(neighbours);
@@ -365,6 +366,8 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
     opts.topology.min_interaction = *min_interaction;
   }
   opts.topology.max_gap = opt_length(max_gap, "max_gap");
+  opts.topology.reach = opt_length(reach, "reach");
+  opts.topology.max_void = opt_length(max_void, "max_void");
   opts.topology.merge_length = opt_length(merge_length, "merge_length");
   opts.topology.min_contact = opt_length(min_contact, "min_contact");
   opts.topology.min_exposed = opt_length(min_exposed, "min_exposed");
@@ -871,7 +874,7 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("merge_length") = py::none(), py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
         py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar", py::arg("include_border") = false,
         py::arg("frame") = py::none(), py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
-        py::arg("min_interaction") = py::none());
+        py::arg("min_interaction") = py::none(), py::arg("reach") = py::none(), py::arg("max_void") = py::none());
   m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
         py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("coarse_length") = py::none(),

@@ -43,11 +43,18 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   if (topo.relation == NeighbourRelation::tiling) {
     // The membrane relation on the tiling's label map (topology.hpp); the
     // geometry stays that of the phase fields.
-    const io::Frame tiles = tiling_frame(frame, std::tanh(-topo.reach / (std::sqrt(2.0) * topo.eps)));
-    TopologyOptions membrane = topo;
+    TopologyOptions used = topo;
+    if (std::isnan(used.max_void)) {
+      double mean_area = 0;
+      for (const CellShape& c : fa.shapes) mean_area += c.geometry.area;
+      used.max_void = fa.shapes.empty() ? 0.0 : kDefaultMaxVoid * mean_area / double(fa.shapes.size());
+    }
+    const io::Frame tiles =
+        tiling_frame(frame, std::tanh(-topo.reach / (std::sqrt(2.0) * topo.eps)), used.max_void);
+    TopologyOptions membrane = used;
     membrane.relation = NeighbourRelation::membrane;
     fa.topology = frame_topology(tiles, frame_shapes(tiles, border_margin(frame.grid, topo)), membrane);
-    fa.topology.options = topo;
+    fa.topology.options = used;
   } else {
     fa.topology = frame_topology(frame, fa.shapes, topo);
   }
@@ -273,6 +280,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
           ? nlohmann::json(resolved.min_interaction)
           : nlohmann::json();
   s["reach"] = resolved.relation == NeighbourRelation::tiling ? nlohmann::json(resolved.reach) : nlohmann::json();
+  s["max_void"] = resolved.relation == NeighbourRelation::tiling ? nlohmann::json(resolved.max_void) : nlohmann::json();
   s["max_gap"] = resolved.max_gap;
   s["merge_length"] = resolved.merge_length;
   s["min_contact"] = resolved.min_contact;

@@ -73,6 +73,11 @@ TopologyOptions TopologyOptions::resolved(const io::Frame& frame) const {
   if (o.relation == NeighbourRelation::automatic)
     o.relation = has_eps && std::isnan(o.max_gap) && std::isnan(o.min_contact) ? NeighbourRelation::tiling
                                                                                : NeighbourRelation::membrane;
+  if (!std::isnan(o.max_void) && o.relation != NeighbourRelation::tiling)
+    throw Error(fmt::format("--max-void {} applies to the tiling neighbour relation only (the relation here is {})",
+                            o.max_void, to_string(o.relation)));
+  if (!std::isnan(o.max_void) && !(o.max_void >= 0 && std::isfinite(o.max_void)))
+    throw Error(fmt::format("max_void {} must be a non-negative area", o.max_void));
   if (!std::isnan(o.reach) && o.relation != NeighbourRelation::tiling)
     throw Error(fmt::format("--reach {} applies to the tiling neighbour relation only (the relation here is {})", o.reach,
                             to_string(o.relation)));
@@ -164,9 +169,97 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
   return label;
 }
 
-io::Frame tiling_frame(const io::Frame& frame, double phi_min) {
+namespace {
+
+// Whether the cell's patch holds grid point (x, y); its patch coordinates in (a, b).
+bool patch_holds(const io::CellRecord& cell, const io::Grid& g, int x, int y, int* a, int* b) {
+  *a = g.periodic ? io::wrap_index(x - cell.patch.ox, g.nx) : x - cell.patch.ox;
+  *b = g.periodic ? io::wrap_index(y - cell.patch.oy, g.ny) : y - cell.patch.oy;
+  return *a >= 0 && *b >= 0 && *a < cell.patch.w && *b < cell.patch.h;
+}
+
+}  // namespace
+
+int fill_tiling_voids(std::vector<int>& label, const io::Frame& frame, std::int64_t max_points) {
   const io::Grid& g = frame.grid;
-  const std::vector<int> label = tiling_labels(frame, phi_min);
+  if (max_points <= 0) return 0;
+  const int nx = g.nx, ny = g.ny;
+  const bool masked = !frame.allowed.empty();
+  // The 4-neighbours of point k (x, y); -1 beyond a bounded grid's edge.
+  auto neighbours = [&](int x, int y, int out[4]) {
+    const int xs[4] = {x - 1, x + 1, x, x}, ys[4] = {y, y, y - 1, y + 1};
+    for (int d = 0; d < 4; ++d) {
+      int u = xs[d], v = ys[d];
+      if (g.periodic) {
+        u = io::wrap_index(u, nx);
+        v = io::wrap_index(v, ny);
+      } else if (u < 0 || v < 0 || u >= nx || v >= ny) {
+        out[d] = -1;
+        continue;
+      }
+      out[d] = v * nx + u;
+    }
+  };
+  std::vector<char> seen(label.size(), 0);
+  std::vector<std::int64_t> region, queue;
+  int filled = 0;
+  for (std::int64_t k0 = 0; k0 < std::int64_t(label.size()); ++k0) {
+    if (label[k0] >= 0 || seen[k0] || (masked && !frame.allowed[k0])) continue;
+    // The background region of k0, and whether it is enclosed by cells.
+    region.assign(1, k0);
+    seen[k0] = 1;
+    bool enclosed = true;
+    for (std::size_t i = 0; i < region.size(); ++i) {
+      const std::int64_t k = region[i];
+      int nb[4];
+      neighbours(int(k % nx), int(k / nx), nb);
+      for (int m : nb) {
+        if (m < 0 || (masked && !frame.allowed[m])) {
+          enclosed = false;
+          continue;
+        }
+        if (label[m] >= 0 || seen[m]) continue;
+        seen[m] = 1;
+        region.push_back(m);
+      }
+    }
+    if (!enclosed || std::int64_t(region.size()) > max_points) continue;
+    // Breadth-first from the rim: each point takes the label of the point
+    // that reached it first (neighbours in a fixed order, the region in
+    // index order), if that cell's patch holds it.
+    std::sort(region.begin(), region.end());
+    queue.clear();
+    auto take = [&](std::int64_t k, int c) {
+      int a, b;
+      if (!patch_holds(frame.cells[std::size_t(c)], g, int(k % nx), int(k / nx), &a, &b)) return;
+      label[k] = c;
+      queue.push_back(k);
+    };
+    for (std::int64_t k : region) {
+      int nb[4], best = -1;
+      neighbours(int(k % nx), int(k / nx), nb);
+      for (int m : nb)
+        if (m >= 0 && label[m] >= 0 && (best < 0 || label[m] < best) &&
+            !std::binary_search(region.begin(), region.end(), m))  // labelled before this fill
+          best = label[m];
+      if (best >= 0) take(k, best);
+    }
+    for (std::size_t i = 0; i < queue.size(); ++i) {
+      const std::int64_t k = queue[i];
+      int nb[4];
+      neighbours(int(k % nx), int(k / nx), nb);
+      for (int m : nb)
+        if (m >= 0 && label[m] < 0 && std::binary_search(region.begin(), region.end(), m)) take(m, label[k]);
+    }
+    ++filled;
+  }
+  return filled;
+}
+
+io::Frame tiling_frame(const io::Frame& frame, double phi_min, double max_void_area) {
+  const io::Grid& g = frame.grid;
+  std::vector<int> label = tiling_labels(frame, phi_min);
+  if (max_void_area > 0) fill_tiling_voids(label, frame, std::int64_t(max_void_area / (g.h * g.h)));
   io::Frame t;
   t.grid = g;
   t.time = frame.time;

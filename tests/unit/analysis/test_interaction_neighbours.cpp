@@ -411,3 +411,131 @@ TEST(TilingNeighbours, AReachBeyondTheFarFieldIsRefused) {
   small.topology.reach = std::atanh(0.9) * std::sqrt(2.0) * kEps;
   EXPECT_NO_THROW(analysis::analyze_frame(f, small));
 }
+
+namespace {
+
+// A 40 x 40 grid (h = 1) of four quadrant cells, each on a patch of the whole
+// grid, with a 6 x 6 void at the centre where the four meet.
+io::Frame quadrant_frame(bool periodic) {
+  io::Frame f;
+  f.grid = {40, 40, 1.0, periodic};
+  for (int c = 0; c < 4; ++c) {
+    io::CellRecord cell;
+    cell.label = c;
+    cell.patch = {0, 0, 40, 40};
+    cell.phi.assign(40 * 40, -1.0f);
+    f.cells.push_back(std::move(cell));
+  }
+  return f;
+}
+
+int quadrant(int x, int y) { return (x >= 20 ? 1 : 0) + (y >= 20 ? 2 : 0); }
+
+std::vector<int> quadrant_labels(int void_lo, int void_hi) {
+  std::vector<int> label(40 * 40);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) {
+      const bool in_void = x >= void_lo && x <= void_hi && y >= void_lo && y <= void_hi;
+      label[std::size_t(y) * 40 + x] = in_void ? -1 : quadrant(x, y);
+    }
+  return label;
+}
+
+// Sets phi = -1 for every cell where the three nearest sites (periodic images
+// included) are within `delta` of each other in distance: a void about each
+// Voronoi vertex of the tiling.
+void carve_junctions(io::Frame& f, const Sites& sites, double delta) {
+  const double lx = f.grid.lx(), ly = f.grid.ly();
+  for (io::CellRecord& c : f.cells)
+    for (int b = 0; b < c.patch.h; ++b)
+      for (int a = 0; a < c.patch.w; ++a) {
+        const double x = (c.patch.ox + a) * kH, y = (c.patch.oy + b) * kH;
+        std::vector<double> d;
+        for (const auto& s : sites) {
+          double best = std::numeric_limits<double>::max();
+          for (int ix = -1; ix <= 1; ++ix)
+            for (int iy = -1; iy <= 1; ++iy)
+              best = std::min(best, std::hypot(x - s[0] - ix * lx, y - s[1] - iy * ly));
+          d.push_back(best);
+        }
+        std::partial_sort(d.begin(), d.begin() + 3, d.end());
+        if (d[2] - d[0] < delta) c.phi[std::size_t(b) * c.patch.w + a] = -1.0f;
+      }
+}
+
+}  // namespace
+
+TEST(TilingVoids, AnEnclosedVoidGoesToTheNearestCells) {
+  // Breadth-first from the void's rim: each point of the 6 x 6 void (17-22)
+  // goes to the quadrant it lies in (its nearest cell), so the map becomes
+  // the four quadrants exactly.
+  for (bool periodic : {true, false}) {
+    const io::Frame f = quadrant_frame(periodic);
+    std::vector<int> label = quadrant_labels(17, 22);
+    EXPECT_EQ(analysis::fill_tiling_voids(label, f, 36), 1);
+    for (int y = 0; y < 40; ++y)
+      for (int x = 0; x < 40; ++x) ASSERT_EQ(label[std::size_t(y) * 40 + x], quadrant(x, y)) << x << "," << y;
+    // A void of more points than allowed is kept, and so is none at 0.
+    std::vector<int> big = quadrant_labels(17, 22);
+    EXPECT_EQ(analysis::fill_tiling_voids(big, f, 35), 0);
+    EXPECT_EQ(big, quadrant_labels(17, 22));
+    EXPECT_EQ(analysis::fill_tiling_voids(big, f, 0), 0);
+  }
+}
+
+TEST(TilingVoids, VoidsAtAWallOrAnOpenEdgeOrBeyondAPatchAreKept) {
+  // A void with a forbidden point (a confinement wall) is a gap at the wall.
+  io::Frame walled = quadrant_frame(true);
+  walled.allowed.assign(40 * 40, 1);
+  walled.allowed[std::size_t(19) * 40 + 19] = 0;
+  std::vector<int> label = quadrant_labels(17, 22);
+  EXPECT_EQ(analysis::fill_tiling_voids(label, walled, 1000), 0);
+  // On a bounded grid a void at the edge (x = 38, 39, 0, 1 across y = 17..22,
+  // where the four cells meet across the wrap) is open; on a periodic grid the
+  // same points are enclosed and go to the quadrants again.
+  auto at_edge = [](int x, int y) { return (x <= 1 || x >= 38) && y >= 17 && y <= 22; };
+  std::vector<int> edge(40 * 40);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) edge[std::size_t(y) * 40 + x] = at_edge(x, y) ? -1 : quadrant(x, y);
+  std::vector<int> open = edge;
+  EXPECT_EQ(analysis::fill_tiling_voids(open, quadrant_frame(false), 1000), 0);
+  std::vector<int> wrapped = edge;
+  EXPECT_EQ(analysis::fill_tiling_voids(wrapped, quadrant_frame(true), 1000), 1);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) EXPECT_EQ(wrapped[std::size_t(y) * 40 + x], quadrant(x, y)) << x << "," << y;
+  // A point outside the nearest cell's patch goes to a cell whose patch holds it.
+  io::Frame small = quadrant_frame(true);
+  small.cells[0].patch = {0, 0, 19, 19};  // holds x, y <= 18 only
+  small.cells[0].phi.assign(19 * 19, -1.0f);
+  std::vector<int> part = quadrant_labels(17, 22);
+  EXPECT_EQ(analysis::fill_tiling_voids(part, small, 36), 1);
+  EXPECT_EQ(part[std::size_t(17) * 40 + 17], 0);
+  EXPECT_EQ(part[std::size_t(18) * 40 + 18], 0);
+  const int far = part[std::size_t(19) * 40 + 19];
+  EXPECT_TRUE(far == 1 || far == 2) << far;
+}
+
+TEST(TilingVoids, JunctionVoidsBecomeVerticesOfTheTiling) {
+  // The relaxed hexagonal tiling with a gap of 4.5 eps along the membranes
+  // (bridged by the default reach) and a void of about 0.3 length units
+  // around every three-cell junction: the cells still meet pairwise, but
+  // the junctions are no vertices unless the voids are shared out.
+  std::vector<io::Frame> frames = hex_frames(4.5 * kEps);
+  carve_junctions(frames[0], hex_sites(kCols, kRows, kNx, kNy, 1.3, 0.7), 0.6);
+  carve_junctions(frames[1], hex_sites(kCols, kRows, kNx, kNy, 4.9, 3.1), 0.6);
+  analysis::CellAnalysisOptions keep;
+  keep.topology.max_void = 0;
+  const auto kept = analyse_as_trajectory(frames, keep);
+  EXPECT_LT(kept.summary["n_vertices"].get<int>(), 2 * 2 * kCols * kRows / 2);
+  const auto filled = analyse_as_trajectory(frames);
+  const auto& s = filled.summary;
+  // The default: kDefaultMaxVoid of the last frame's mean cell area.
+  double area = 0;
+  int n = 0;
+  for (std::size_t r = 0; r < filled.cells.n_rows(); ++r)
+    if (filled.cells.number(r, "frame") == 1) area += filled.cells.number(r, "area"), ++n;
+  EXPECT_NEAR(s["max_void"].get<double>(), analysis::kDefaultMaxVoid * area / n, 1e-9);
+  EXPECT_EQ(s["P_q"]["6"], 1.0);
+  EXPECT_EQ(s["n_vertices"], 2 * 2 * kCols * kRows);
+  EXPECT_EQ(s["n_rosettes"], 0);
+}

@@ -14,6 +14,7 @@
 // A cell whose boundary has a stretch of at least min_exposed bridged to no
 // other cell faces unlabelled background (the rim of the tissue, a hole).
 #include <string>
+#include <cstdint>
 #include <vector>
 
 #include "cellfield/analysis/geometry.hpp"
@@ -51,12 +52,24 @@ const char* to_string(NeighbourRelation r);
 // in frame order of the cell whose phi is largest there, if that phi is at
 // least phi_min; -1 elsewhere (the first cell wins a tie).
 std::vector<int> tiling_labels(const io::Frame& frame, double phi_min);
-// The same as a frame of +1/-1 indicator patches (each on its cell's own
-// patch), for the membrane relation.
-io::Frame tiling_frame(const io::Frame& frame, double phi_min);
+// Fills the junction voids of a tiling label map in place: every connected
+// region of background points (4-neighbours, wrapping on periodic grids) of
+// at most max_points points that touches neither a forbidden point
+// (frame.allowed) nor the edge of a bounded grid goes to the cells around it,
+// each point to the cell whose region is nearest (breadth-first from the
+// void's rim, the first cell in frame order on a tie; a point the nearest
+// cell's patch does not hold goes to the next front that reaches it).
+// Returns the number of voids filled.
+int fill_tiling_voids(std::vector<int>& label, const io::Frame& frame, std::int64_t max_points);
+// The label map (with its voids of up to max_void_area filled; 0: none) as a
+// frame of +1/-1 indicator patches (each on its cell's own patch), for the
+// membrane relation.
+io::Frame tiling_frame(const io::Frame& frame, double phi_min, double max_void_area = 0);
 
 // Default of TopologyOptions::min_interaction.
 inline constexpr double kDefaultMinInteraction = 0.01;
+// Default of TopologyOptions::max_void, as a fraction of the mean cell area.
+inline constexpr double kDefaultMaxVoid = 0.25;
 
 struct TopologyOptions {
   NeighbourRelation relation = NeighbourRelation::automatic;
@@ -66,6 +79,11 @@ struct TopologyOptions {
   // Tiling relation: how far outside its zero level set a cell's region of the
   // tiling reaches, length units (default interaction_range(min_interaction) eps).
   double reach = io::kNaN;
+  // Tiling relation: background regions of the label map up to this area
+  // (length^2) that cells enclose are junction voids and are shared out to
+  // them (fill_tiling_voids). Default kDefaultMaxVoid times the frame's mean
+  // cell area (inside phi > 0); 0 keeps every void.
+  double max_void = io::kNaN;
   // All lengths in physical units; NaN = the default in terms of the grid spacing h.
   double max_gap = io::kNaN;       // default 2 h (interaction: the interaction range)
   double merge_length = io::kNaN;  // default max(1.5 h, (max_gap + h) / 2)
