@@ -1,22 +1,12 @@
 """scripts/cellfield_plot.py's frame and box bookkeeping: the phase-field
 figure reads the trajectory frame that was analysed (--first-frame, --every),
 and the cell map moves a periodic run's unwrapped contours into the box."""
-import importlib.util
-import os
 
 import pytest
 
 pytest.importorskip("matplotlib")
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-SCRIPT = os.path.join(HERE, "..", "..", "scripts", "cellfield_plot.py")
-
-
-def load_script():
-    spec = importlib.util.spec_from_file_location("cellfield_plot", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from plot_script import load_script
 
 
 def test_analysed_frame_to_file_frame():

@@ -2,7 +2,6 @@
 liquid threshold from the runs' cells/summary.json (docs/sweeps.md), not a
 number of its own: with a summary saying 0.01, a run of mu = 0.005 is solid."""
 import csv
-import importlib.util
 import json
 import os
 
@@ -10,15 +9,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-SCRIPT = os.path.join(HERE, "..", "..", "scripts", "cellfield_plot.py")
-
-
-def load_script():
-    spec = importlib.util.spec_from_file_location("cellfield_plot", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from plot_script import load_script
 
 
 def write_sweep(d, runs, thresholds):
