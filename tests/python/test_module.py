@@ -10,6 +10,7 @@ import json
 import math
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -495,3 +496,28 @@ def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
     with pytest.raises(cellfield.InputError, match="charge 0.3"):
         cellfield.track_defects({"frame": [0], "x": [1.0], "y": [1.0], "charge": [0.3]},
                                 max_displacement=2)
+
+
+def test_paper_table_of_a_run(trajectory, tmp_path):
+    # scripts/paper_table.py on the small run from t = 0.1: its covered and
+    # overlap fractions, computed from the phase fields in numpy, equal the
+    # cell analysis' own (C++) over the same frames; the table holds the
+    # analysis' numbers and the random model's paper values.
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
+    out = tmp_path / "table"
+    r = subprocess.run([sys.executable, script, "--out", str(out), f"small={trajectory}", "--from-time", "0.1"],
+                       capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
+    assert r.returncode == 0, r.stderr + r.stdout
+    with open(out / "paper_table.json") as f:
+        run = json.load(f)["runs"][0]
+    with open(out / "small" / "cells" / "summary.json") as f:
+        cells = json.load(f)
+    assert run["model"] == "random" and not run["circle"]
+    assert run["t_range"] == pytest.approx([0.1, 0.2])
+    assert cells["n_frames"] == 2 and cells["frames_selected"]["first"] == 1
+    assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
+    assert run["overlap_fraction_max"] == pytest.approx(cells["overlap_fraction_max"], abs=1e-12)
+    assert run["mean_q"] == cells["mean_q"] and run["mu"] == cells["mu"]
+    table = (out / "paper_table.md").read_text()
+    assert "| mean +1/2 speed (length/time) |" in table and "| 0.954 |" in table
+    assert (out / "paper_table.png").stat().st_size > 10000
