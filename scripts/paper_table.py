@@ -8,7 +8,8 @@ RUN is LABEL=PATH/trajectory.h5 (or a bare path; the label is then the run
 folder's name). For each run it calls the analysis apps on the frames at
 t >= --from-time (default 0; e.g. 50 to leave the start's transient out):
 `analyze cells` (the default tiling relation, and once more with
-`--kgamma-variable atia`), `analyze defects`, `analyze flow`, and for a run in
+`--kgamma-variable atia`), `analyze defects` (also with `--every 5`: the +1/2
+speed depends on the frame interval), `analyze flow`, and for a run in
 a circle `analyze confinement`; their outputs are in OUT/LABEL/. Each cell's
 area inside phi > 0 and the covered and overlap fractions come from the phase
 fields of every frame (read with the `cellfield` module). It writes
@@ -62,7 +63,9 @@ ROWS = [
     ("mean_aspect_ratio", "mean aspect ratio", ""),
     ("k_gamma", "k, x = AR/<AR> [95 %]", ""),
     ("k_gamma_atia", "k, x = (AR-1)/(<AR>-1) [95 %]", ""),
+    ("frame_interval", "frame interval", "time"),
     ("mean_speed_plus", "mean +1/2 speed", "length/time"),
+    ("mean_speed_plus_every5", "mean +1/2 speed over 5 frame intervals", "length/time"),
     ("head_first_fraction_plus", "+1/2 head-first fraction", ""),
     ("defect_density", "defect density (+1/2 and -1/2 per area)", "1/length^2"),
     ("vorticity_min_r", "first minimum of C_w(r)", "length"),
@@ -146,6 +149,10 @@ def analyse(cf, label, traj, out, from_time):
     run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_atia"), "-q", "--no-figures",
                  "--kgamma-variable", "atia"] + sel, log)
     run_app(cf, ["analyze", "defects", traj, "--out", os.path.join(d, "defects"), "-q"] + sel, log)
+    # The +1/2 speed depends on the frame interval (the cores jitter between
+    # frames, docs/tutorial.md): once more over five frame intervals.
+    run_app(cf, ["analyze", "defects", traj, "--out", os.path.join(d, "defects_every5"), "-q", "--no-figures",
+                 "--every", "5"] + sel, log)
     run_app(cf, ["analyze", "flow", traj, "--out", os.path.join(d, "flow"), "-q"] + sel, log)
     if circle:
         run_app(cf, ["analyze", "confinement", traj, "--out", os.path.join(d, "confinement"), "-q"] + sel, log)
@@ -165,6 +172,8 @@ def analyse(cf, label, traj, out, from_time):
     r["k_gamma"] = [c["k_gamma"]] + list(c["k_gamma_ci"])
     r["k_gamma_atia"] = [ca["k_gamma"]] + list(ca["k_gamma_ci"])
     r["mean_speed_plus"] = de["mean_speed_plus"]
+    r["frame_interval"] = dt
+    r["mean_speed_plus_every5"] = summary(os.path.join(d, "defects_every5"))["mean_speed_plus"]
     r["head_first_fraction_plus"] = de["head_first_fraction_plus"]
     r["defect_density"] = de["defect_density"]
     r["vorticity_min_r"] = fl["vorticity_min_r"]
