@@ -5,7 +5,8 @@ paper's reported values (docs/tutorial.md, "The paper side by side").
     /usr/bin/python3 scripts/paper_table.py --out table RUN [RUN ...] [--from-time T]
 
 RUN is LABEL=PATH/trajectory.h5 (or a bare path; the label is then the run
-folder's name). For each run it calls the analysis apps on the frames at
+folder's name), optionally followed by @T to analyse that run from t >= T
+instead of --from-time. For each run it calls the analysis apps on the frames at
 t >= --from-time (default 0; e.g. 50 to leave the start's transient out):
 `analyze cells` (the default tiling relation, and once more with
 `--kgamma-variable atia`), `analyze defects` (also with `--every 5`: the +1/2
@@ -206,7 +207,7 @@ def paper_value(key, model):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("runs", nargs="+", help="LABEL=PATH/trajectory.h5 or a path")
+    ap.add_argument("runs", nargs="+", help="LABEL=PATH/trajectory.h5[@T] or a path")
     ap.add_argument("--out", required=True)
     ap.add_argument("--from-time", type=float, default=0.0,
                     help="analyse the frames at t >= this (default 0: all)")
@@ -216,13 +217,20 @@ def main():
         sys.exit(f"paper_table: no cellfield executable at {cf} (run scripts/build.sh or set CELLFIELD)")
     results = []
     for spec in args.runs:
+        from_time = args.from_time
+        head, at, t = spec.rpartition("@")
+        if at:
+            try:  # a number after the last @ (else the @ is part of the path)
+                from_time, spec = float(t), head
+            except ValueError:
+                pass
         label, _, path = spec.rpartition("=")
         if not label:
             label = os.path.basename(os.path.dirname(os.path.abspath(path))) or "run"
         if not os.path.isfile(path):
             sys.exit(f"paper_table: no trajectory at {path}")
         print(f"paper_table: {label}: analysing {path}", flush=True)
-        results.append(analyse(cf, label, path, args.out, args.from_time))
+        results.append(analyse(cf, label, path, args.out, from_time))
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "paper_table.json"), "w") as f:
         json.dump({"from_time": args.from_time, "runs": results}, f, indent=2)

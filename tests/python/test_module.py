@@ -505,7 +505,7 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
     # analysis' numbers and the random model's paper values.
     script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
     out = tmp_path / "table"
-    r = subprocess.run([sys.executable, script, "--out", str(out), f"small={trajectory}", "--from-time", "0.1"],
+    r = subprocess.run([sys.executable, script, "--out", str(out), f"small={trajectory}@0.1"],
                        capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
     assert r.returncode == 0, r.stderr + r.stdout
     with open(out / "paper_table.json") as f:
