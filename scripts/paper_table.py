@@ -9,7 +9,7 @@ folder's name), optionally followed by @T to analyse that run from t >= T
 instead of --from-time. For each run it calls the analysis apps on the frames at
 t >= --from-time (default 0; e.g. 50 to leave the start's transient out):
 `analyze cells` (the default tiling relation, and once more with
-`--kgamma-variable atia`), `analyze defects` (also with `--every 5`: the +1/2
+`--kgamma-variable atia` and with `eigen`), `analyze defects` (also with `--every 5`: the +1/2
 speed depends on the frame interval), `analyze flow`, and for a run in
 a circle `analyze confinement`; their outputs are in OUT/LABEL/. Each cell's
 area inside phi > 0 and the covered and overlap fractions come from the phase
@@ -63,6 +63,7 @@ ROWS = [
     ("rosette_ratio", "rosette ratio", ""),
     ("mean_aspect_ratio", "mean aspect ratio", ""),
     ("k_gamma", "k, x = AR/<AR> [95 %]", ""),
+    ("k_gamma_eigen", "k, x = AR^2/<AR^2> (eigenvalue ratio of M) [95 %]", ""),
     ("k_gamma_atia", "k, x = (AR-1)/(<AR>-1) [95 %]", ""),
     ("frame_interval", "frame interval", "time"),
     ("mean_speed_plus", "mean +1/2 speed", "length/time"),
@@ -149,6 +150,8 @@ def analyse(cf, label, traj, out, from_time):
     run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells"), "-q"] + sel, log)
     run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_atia"), "-q", "--no-figures",
                  "--kgamma-variable", "atia"] + sel, log)
+    run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_eigen"), "-q", "--no-figures",
+                 "--kgamma-variable", "eigen"] + sel, log)
     run_app(cf, ["analyze", "defects", traj, "--out", os.path.join(d, "defects"), "-q"] + sel, log)
     # The +1/2 speed depends on the frame interval (the cores jitter between
     # frames, docs/tutorial.md): once more over five frame intervals.
@@ -172,6 +175,8 @@ def analyse(cf, label, traj, out, from_time):
     r["mean_aspect_ratio"] = c["mean_aspect_ratio"]
     r["k_gamma"] = [c["k_gamma"]] + list(c["k_gamma_ci"])
     r["k_gamma_atia"] = [ca["k_gamma"]] + list(ca["k_gamma_ci"])
+    ce = summary(os.path.join(d, "cells_eigen"))
+    r["k_gamma_eigen"] = [ce["k_gamma"]] + list(ce["k_gamma_ci"])
     r["mean_speed_plus"] = de["mean_speed_plus"]
     r["frame_interval"] = dt
     r["mean_speed_plus_every5"] = summary(os.path.join(d, "defects_every5"))["mean_speed_plus"]

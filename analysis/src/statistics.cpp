@@ -35,23 +35,28 @@ CoordinationStats coordination_stats(const std::vector<int>& q) {
 KGammaVariable parse_kgamma_variable(const std::string& name) {
   if (name == "ar") return KGammaVariable::ar;
   if (name == "atia") return KGammaVariable::atia;
-  throw Error(fmt::format("unknown k-Gamma variable '{}' (expected 'ar' or 'atia')", name));
+  if (name == "eigen") return KGammaVariable::eigen;
+  throw Error(fmt::format("unknown k-Gamma variable '{}' (expected 'ar', 'atia' or 'eigen')", name));
 }
 
-std::string to_string(KGammaVariable v) { return v == KGammaVariable::ar ? "ar" : "atia"; }
+std::string to_string(KGammaVariable v) {
+  return v == KGammaVariable::ar ? "ar" : (v == KGammaVariable::atia ? "atia" : "eigen");
+}
 
 std::vector<double> k_gamma_variable(const std::vector<double>& ar, KGammaVariable v) {
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  // eigen: the ratio of M's eigenvalues, AR^2, in place of AR.
+  auto value = [v](double a) { return v == KGammaVariable::eigen ? a * a : a; };
   double mean = 0;
   long n = 0;
   for (double a : ar)
-    if (std::isfinite(a)) mean += a, ++n;
+    if (std::isfinite(a)) mean += value(a), ++n;
   std::vector<double> x(ar.size(), nan);
   if (n == 0) return x;
   mean /= double(n);
   for (std::size_t i = 0; i < ar.size(); ++i) {
     if (!std::isfinite(ar[i])) continue;
-    const double val = v == KGammaVariable::ar ? ar[i] / mean : (ar[i] - 1) / (mean - 1);
+    const double val = v == KGammaVariable::atia ? (ar[i] - 1) / (mean - 1) : value(ar[i]) / mean;
     if (val > 0 && std::isfinite(val)) x[i] = val;
   }
   return x;

@@ -102,4 +102,11 @@ TEST(KGamma, VariablesArAndAtia) {
   EXPECT_DOUBLE_EQ(t[2], 2.0);
   EXPECT_EQ(parse_kgamma_variable("atia"), KGammaVariable::atia);
   EXPECT_THROW(parse_kgamma_variable("AR"), Error);
+  // eigen: AR^2 = 1, 4, 9 over their mean 14/3.
+  const auto e = k_gamma_variable(ar, KGammaVariable::eigen);
+  EXPECT_DOUBLE_EQ(e[0], 3.0 / 14.0);
+  EXPECT_DOUBLE_EQ(e[1], 12.0 / 14.0);
+  EXPECT_DOUBLE_EQ(e[2], 27.0 / 14.0);
+  EXPECT_EQ(parse_kgamma_variable("eigen"), KGammaVariable::eigen);
+  EXPECT_EQ(to_string(KGammaVariable::eigen), "eigen");
 }

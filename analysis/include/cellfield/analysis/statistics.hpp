@@ -20,8 +20,10 @@ inline constexpr double kSolidThreshold = 0.001;
 // Throws cellfield::Error when q is empty.
 CoordinationStats coordination_stats(const std::vector<int>& q);
 
-enum class KGammaVariable { ar, atia };                         // x = AR/<AR>  |  x = (AR-1)/(<AR>-1)
-KGammaVariable parse_kgamma_variable(const std::string& name);  // "ar" | "atia"
+// x = AR/<AR>  |  x = (AR-1)/(<AR>-1)  |  x = AR^2/<AR^2> (the ratio of the
+// second-moment tensor's eigenvalues, AR^2, in place of AR)
+enum class KGammaVariable { ar, atia, eigen };
+KGammaVariable parse_kgamma_variable(const std::string& name);  // "ar" | "atia" | "eigen"
 std::string to_string(KGammaVariable v);
 
 // The rescaled variable for every aspect ratio; NaN where it is not positive
