@@ -521,3 +521,14 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
     table = (out / "paper_table.md").read_text()
     assert "| mean +1/2 speed (length/time) |" in table and "| 0.954 |" in table
     assert (out / "paper_table.png").stat().st_size > 10000
+
+
+def test_tiling_keywords_match_the_cli(trajectory, tmp_path):
+    # reach and max_void reach the analysis as --reach and --max-void do.
+    run_cli("analyze", "cells", trajectory, "--out", tmp_path, "--no-figures", "-q", "--reach", "0.3",
+            "--max-void", "0")
+    res = cellfield.analyze_cells(trajectory, reach=0.3, max_void=0, tables="dict")
+    assert_summary_equal(tmp_path / "summary.json", res["summary"], array_input=False)
+    assert res["summary"]["reach"] == 0.3 and res["summary"]["max_void"] == 0
+    with pytest.raises(cellfield.Error, match="max_void"):
+        cellfield.analyze_cells(trajectory, max_void=-1)
