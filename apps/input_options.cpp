@@ -113,13 +113,13 @@ void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis) {
                     "are measured over that interval)")
         ->check(cli::positive)
         ->capture_default_str();
-    cmd->add_option("--first-frame", o.first_frame,
-                    "analyse from this frame on (0 = the first), e.g. to leave out a run's transient")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
-    cmd->add_option("--last-frame", o.last_frame, "analyse up to this frame (default: the last)")
-        ->check(CLI::NonNegativeNumber);
   }
+  cmd->add_option("--first-frame", o.first_frame,
+                  "read from this frame on (0 = the first), e.g. to leave out a run's transient")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--last-frame", o.last_frame, "read up to this frame (default: the last)")
+      ->check(CLI::NonNegativeNumber);
 }
 
 io::ImageOptions image_options(const InputOptions& o) {

@@ -30,9 +30,9 @@ struct InputOptions {
   int last_frame = -1;  // frames after it are left out (-1: up to the last)
 };
 
-// INPUT, --out, --pixel-size, --frame-interval, --max-pixels, --skeleton and,
-// with `analysis`, --no-figures, -q, --every, --first-frame and --last-frame
-// (export-vtk has its own --every).
+// INPUT, --out, --pixel-size, --frame-interval, --max-pixels, --skeleton,
+// --first-frame, --last-frame and, with `analysis`, --no-figures, -q and
+// --every (export-vtk has its own --every).
 void add_input_options(CLI::App* cmd, InputOptions& o, bool analysis = true);
 // The input, reduced to frames first, first + every, first + 2 every, ... up to
 // last (--first-frame, --every, --last-frame); an empty selection is an error

@@ -371,6 +371,25 @@ TEST(ExportVtk, LabelMovie) {
   }
 }
 
+TEST(ExportVtk, FrameSelection) {
+  // --first-frame 1 of the two-frame movie: one frame, numbered 0, which is
+  // the input's second image.
+  TempDir tmp;
+  std::vector<cellfield::io::LabelImage> frames(2, cellfield::synth::square_grid(3, 3, 8, 1, 2));
+  std::fill(frames[1].labels.begin(), frames[1].labels.begin() + frames[1].nx, 0u);  // row 0 cleared
+  cellfield::io::write_label_tiff(tmp.file("movie.tif"), frames);
+  const auto e = run("export-vtk " + tmp.file("movie.tif") + " --first-frame 1 --out " + tmp.file("vtk"));
+  ASSERT_EQ(e.code, 0) << e.output;
+  EXPECT_TRUE(fs::exists(tmp.path() / "vtk/frames/fields_00000.vti"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "vtk/frames/fields_00001.vti"));
+  auto img = read_vti((tmp.path() / "vtk/frames/fields_00000.vti").string());
+  for (vtkIdType p = 0; p < vtkIdType(frames[1].labels.size()); ++p) {
+    const auto l = frames[1].labels[std::size_t(p)];
+    ASSERT_EQ(value(img->GetPointData(), "label", p), l == 0 ? -1.0 : double(l)) << "pixel " << p;
+  }
+  EXPECT_NE(run("export-vtk " + tmp.file("movie.tif") + " --first-frame 2 --out " + tmp.file("v2")).code, 0);
+}
+
 TEST(ExportVtk, MissingInputIsAnInputError) {
   const auto e = run("export-vtk /nonexistent/trajectory.h5 --out /tmp/cf_vtk_none");
   EXPECT_NE(e.code, 0);
