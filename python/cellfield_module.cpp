@@ -215,18 +215,17 @@ class ArrayFrames {
 };
 
 // Frames of a NumPy label array; every pixel value is checked like a label
-// image's (non-negative integer below 2^32).
+// image's (non-negative integer below 2^32). The frame selection (every,
+// first_frame, last_frame) is the command line's, applied on top
+// (apps::input::select_frames).
 class ArrayFrameSource final : public io::FrameSource {
  public:
-  ArrayFrameSource(py::array a, const io::ImageOptions& opts, int every)
-      : frames_(std::move(a), "labels", opts, "a label type (integer, bool or float holding integers)"),
-        opts_(opts),
-        every_(every) {}
+  ArrayFrameSource(py::array a, const io::ImageOptions& opts)
+      : frames_(std::move(a), "labels", opts, "a label type (integer, bool or float holding integers)"), opts_(opts) {}
 
-  int n_frames() const override { return (frames_.nt() + every_ - 1) / every_; }
+  int n_frames() const override { return frames_.nt(); }
 
-  io::Frame read(int k) const override {
-    const int t = k * every_;
+  io::Frame read(int t) const override {
     io::LabelImage img;
     img.nx = frames_.nx();
     img.ny = frames_.ny();
@@ -249,7 +248,6 @@ class ArrayFrameSource final : public io::FrameSource {
  private:
   ArrayFrames frames_;
   io::ImageOptions opts_;
-  int every_ = 1;
 };
 
 // Frames of a NumPy array of pixel values (grey levels, angles, weights),
@@ -331,7 +329,7 @@ Input open_input(const py::object& data, const py::object& pixel_size, const py:
     py::array a = py::array::ensure(data);
     if (!a) throw InputError("labels: expected a NumPy array or a path");
     o.input = "labels";
-    in.source = apps::input::select_frames(std::make_unique<ArrayFrameSource>(std::move(a), img, 1), o);
+    in.source = apps::input::select_frames(std::make_unique<ArrayFrameSource>(std::move(a), img), o);
     in.name = "labels";
   }
   in.selection = apps::input::selection_json(o);
@@ -350,14 +348,14 @@ double opt_length(const std::optional<double>& v, const char* name) {
 
 py::dict analyze_cells(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
                        bool skeleton, std::int64_t max_pixels, int every, int first_frame,
-                       std::optional<int> last_frame, std::optional<double> max_gap,
-                       std::optional<double> merge_length, std::optional<double> min_contact,
-                       std::optional<double> min_exposed, const std::string& rim_cells,
-                       const std::string& kgamma_variable, bool include_border, std::optional<int> frame,
-                       std::vector<int> snapshots, const std::string& neighbours,
+                       std::optional<int> last_frame, std::optional<double> max_gap, std::optional<double> merge_length,
+                       std::optional<double> min_contact, std::optional<double> min_exposed,
+                       const std::string& rim_cells, const std::string& kgamma_variable, bool include_border,
+                       std::optional<int> frame, std::vector<int> snapshots, const std::string& neighbours,
                        std::optional<double> min_interaction, std::optional<double> reach,
                        std::optional<double> max_void) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
+  Input in =
+      open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::CellAnalysisOptions opts;
   opts.topology.relation = analysis::parse_neighbour_relation(neighbours);
   if (min_interaction) {
@@ -516,10 +514,10 @@ py::dict image_defects(const py::object& data, const py::object& pixel_size, con
 
 py::dict analyze_defects(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
                          bool skeleton, std::int64_t max_pixels, int every, int first_frame,
-                         std::optional<int> last_frame, std::optional<double> coarse_length,
-                         double min_coverage, const std::string& tensor, const std::string& method,
-                         std::optional<double> max_displacement, int memory, std::optional<double> pair_distance,
-                         std::optional<int> figure_frame, const std::string& orientation, std::optional<double> sigma,
+                         std::optional<int> last_frame, std::optional<double> coarse_length, double min_coverage,
+                         const std::string& tensor, const std::string& method, std::optional<double> max_displacement,
+                         int memory, std::optional<double> pair_distance, std::optional<int> figure_frame,
+                         const std::string& orientation, std::optional<double> sigma,
                          std::optional<double> gradient_sigma, std::optional<std::string> angle_unit,
                          std::optional<std::string> angle_direction, const py::object& weight, double min_weight) {
   const analysis::OrientationMethod om = analysis::parse_orientation(orientation);
@@ -531,7 +529,8 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
                       "the image itself",
                       orientation));
     if (first_frame != 0 || last_frame)
-      throw Error(fmt::format("first_frame / last_frame: not available with orientation='{}' (use every)", orientation));
+      throw Error(
+          fmt::format("first_frame / last_frame: not available with orientation='{}' (use every)", orientation));
     return image_defects(data, pixel_size, frame_interval, max_pixels, every, method, max_displacement, memory,
                          pair_distance, figure_frame, om, sigma, gradient_sigma, angle_unit, angle_direction, weight,
                          min_weight);
@@ -542,7 +541,8 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
         "sigma, gradient_sigma, angle_unit, angle_direction, weight and min_weight apply "
         "to orientation='structure-tensor' or 'angle-map' (the director of the image "
         "itself); for cell shapes the smoothing is coarse_length");
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
+  Input in =
+      open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::DefectAnalysisOptions opts;
   if (coarse_length && !std::isfinite(*coarse_length))
     throw Error(fmt::format("coarse_length must be a finite number, got {}", *coarse_length));
@@ -576,11 +576,11 @@ double opt_positive(const std::optional<double>& v, const char* name) {
 }
 
 py::dict analyze_flow(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
-                      bool skeleton, std::int64_t max_pixels, int every, int first_frame,
-                      std::optional<int> last_frame, std::optional<double> spacing,
-                      std::optional<double> dr, double strain_box, int strain_points,
+                      bool skeleton, std::int64_t max_pixels, int every, int first_frame, std::optional<int> last_frame,
+                      std::optional<double> spacing, std::optional<double> dr, double strain_box, int strain_points,
                       std::optional<double> coarse_length) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
+  Input in =
+      open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::FlowAnalysisOptions opts;
   opts.spacing = opt_positive(spacing, "spacing");
   opts.correlation_dr = opt_positive(dr, "dr");
@@ -615,9 +615,10 @@ py::dict analyze_flow(const py::object& data, const py::object& pixel_size, cons
 
 py::dict analyze_confinement(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
                              bool skeleton, std::int64_t max_pixels, int every, int first_frame,
-                             std::optional<int> last_frame, std::optional<std::pair<double, double>> center, std::optional<double> dr,
-                             std::optional<double> spacing) {
-  Input in = open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
+                             std::optional<int> last_frame, std::optional<std::pair<double, double>> center,
+                             std::optional<double> dr, std::optional<double> spacing) {
+  Input in =
+      open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::ConfinementOptions opts;
   if (center) {
     if (!std::isfinite(center->first) || !std::isfinite(center->second))
@@ -870,14 +871,16 @@ PYBIND11_MODULE(_cellfield, m) {
 
   m.def("analyze_cells", &analyze_cells, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("max_gap") = py::none(),
-        py::arg("merge_length") = py::none(), py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(),
-        py::arg("rim_cells") = "auto", py::arg("kgamma_variable") = "ar", py::arg("include_border") = false,
-        py::arg("frame") = py::none(), py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0,
+        py::arg("last_frame") = py::none(), py::arg("max_gap") = py::none(), py::arg("merge_length") = py::none(),
+        py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(), py::arg("rim_cells") = "auto",
+        py::arg("kgamma_variable") = "ar", py::arg("include_border") = false, py::arg("frame") = py::none(),
+        py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
         py::arg("min_interaction") = py::none(), py::arg("reach") = py::none(), py::arg("max_void") = py::none());
   m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("coarse_length") = py::none(),
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0,
+        py::arg("last_frame") = py::none(), py::arg("coarse_length") = py::none(),
         py::arg("min_coverage") = analysis::kDefaultMinCoverage, py::arg("tensor") = "auto",
         py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(), py::arg("memory") = 3,
         py::arg("pair_distance") = py::none(), py::arg("figure_frame") = py::none(),
@@ -887,13 +890,14 @@ PYBIND11_MODULE(_cellfield, m) {
 
   m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("spacing") = py::none(),
-        py::arg("dr") = py::none(), py::arg("strain_box") = 8.0, py::arg("strain_points") = 16,
-        py::arg("coarse_length") = py::none());
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0,
+        py::arg("last_frame") = py::none(), py::arg("spacing") = py::none(), py::arg("dr") = py::none(),
+        py::arg("strain_box") = 8.0, py::arg("strain_points") = 16, py::arg("coarse_length") = py::none());
   m.def("analyze_confinement", &analyze_confinement, py::arg("data"), py::kw_only(),
         py::arg("pixel_size") = py::str("1"), py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
-        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0, py::arg("last_frame") = py::none(), py::arg("center") = py::none(),
-        py::arg("dr") = py::none(), py::arg("spacing") = py::none());
+        py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0,
+        py::arg("last_frame") = py::none(), py::arg("center") = py::none(), py::arg("dr") = py::none(),
+        py::arg("spacing") = py::none());
 
   m.def("find_defects", &find_defects, py::arg("s11"), py::arg("s12"), py::kw_only(), py::arg("h") = 1.0,
         py::arg("periodic") = false, py::arg("method") = "degenerate", py::arg("probe_radius") = py::none(),
