@@ -171,11 +171,11 @@ std::vector<int> tiling_labels(const io::Frame& frame, double phi_min) {
 
 namespace {
 
-// Whether the cell's patch holds grid point (x, y); its patch coordinates in (a, b).
-bool patch_holds(const io::CellRecord& cell, const io::Grid& g, int x, int y, int* a, int* b) {
-  *a = g.periodic ? io::wrap_index(x - cell.patch.ox, g.nx) : x - cell.patch.ox;
-  *b = g.periodic ? io::wrap_index(y - cell.patch.oy, g.ny) : y - cell.patch.oy;
-  return *a >= 0 && *b >= 0 && *a < cell.patch.w && *b < cell.patch.h;
+// Whether the cell's patch holds grid point (x, y).
+bool patch_holds(const io::CellRecord& cell, const io::Grid& g, int x, int y) {
+  const int a = g.periodic ? io::wrap_index(x - cell.patch.ox, g.nx) : x - cell.patch.ox;
+  const int b = g.periodic ? io::wrap_index(y - cell.patch.oy, g.ny) : y - cell.patch.oy;
+  return a >= 0 && b >= 0 && a < cell.patch.w && b < cell.patch.h;
 }
 
 }  // namespace
@@ -230,8 +230,7 @@ int fill_tiling_voids(std::vector<int>& label, const io::Frame& frame, std::int6
     std::sort(region.begin(), region.end());
     queue.clear();
     auto take = [&](std::int64_t k, int c) {
-      int a, b;
-      if (!patch_holds(frame.cells[std::size_t(c)], g, int(k % nx), int(k / nx), &a, &b)) return;
+      if (!patch_holds(frame.cells[std::size_t(c)], g, int(k % nx), int(k / nx))) return;
       label[k] = c;
       queue.push_back(k);
     };

@@ -13,8 +13,8 @@
 // sides bridge a gap; its degree is the number of distinct cells in the cluster.
 // A cell whose boundary has a stretch of at least min_exposed bridged to no
 // other cell faces unlabelled background (the rim of the tissue, a hole).
-#include <string>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "cellfield/analysis/geometry.hpp"
