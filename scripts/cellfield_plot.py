@@ -322,18 +322,18 @@ def plot_phasefields(d, args):
     fig, ax = plt.subplots(figsize=(6.4, 6.0))
     ax.imshow(np.clip(img, 0, 1), origin="lower", extent=(-h / 2, lx - h / 2, -h / 2, ly - h / 2),
               interpolation="nearest")
-    # Zero level sets from the analysis' contours (unwrapped), with their
-    # periodic images so that cells across the boundary are drawn whole.
+    # Zero level sets from the analysis' contours (unwrapped), moved into the
+    # box with the periodic copies that reach into it, so that cells across
+    # the boundary are drawn whole (however many periods they have crossed).
     contours = read_csv(os.path.join(d, "contours.csv"))
     loops = {}
     for r in contours:
         if int(r["frame"]) == frame:
             loops.setdefault((int(r["label"]), int(r["loop"])), []).append((num(r["x"]), num(r["y"])))
-    shifts = [(a * lx, b * ly) for a in (-1, 0, 1) for b in (-1, 0, 1)] if periodic else [(0.0, 0.0)]
     for pts in loops.values():
-        pts = np.array(pts + pts[:1])
-        for sx, sy in shifts:
-            ax.plot(pts[:, 0] + sx, pts[:, 1] + sy, "-", color="k", lw=0.6)
+        for moved in (_periodic_copies(pts, (lx, ly)) if periodic else [pts]):
+            moved = np.array(moved + moved[:1])
+            ax.plot(moved[:, 0], moved[:, 1], "-", color="k", lw=0.6)
     ax.set_xlim(-h / 2, lx - h / 2)
     ax.set_ylim(-h / 2, ly - h / 2)
     ax.set_aspect("equal")
