@@ -91,44 +91,33 @@ def summary(d):
         return json.load(f)
 
 
-def phase_field_stats(traj, first):
-    """Covered and overlap fraction of every frame from `first` on, and each
-    cell's area inside phi > 0 against frame 0, from the phase fields."""
-    import cellfield
-    t = cellfield.Trajectory(traj)
-    areas, covered, overlap, speeds = [], [], [], []
+def phase_field_frames(t):
+    """Per frame of trajectory t (read once): its time, each cell's area
+    inside phi > 0 and speed, and the covered and overlap fractions of the
+    allowed points, from the phase fields."""
+    times, areas, speeds, covered, overlap = [], [], [], [], []
     for k in range(len(t)):
         f = t.read(k)
         h2 = f["h"] ** 2
         nx, ny = f["nx"], f["ny"]
         count = np.zeros((ny, nx), dtype=np.int16)
-        a = []
         for c in f["cells"]:
-            inside = c["phi"] > 0
-            a.append(inside.sum() * h2)
-            L = c["phi"].shape[0]
-            ys = (c["oy"] + np.arange(L)) % ny
-            xs = (c["ox"] + np.arange(L)) % nx
-            np.add.at(count, (ys[:, None], xs[None, :]), inside.astype(np.int16))
-            if k >= first:
-                speeds.append(float(np.hypot(*c["velocity"])))
-        areas.append(a)
-        if k >= first:
-            if f["allowed"] is not None:
-                n_allowed = int(np.count_nonzero(f["allowed"]))
-            else:
-                n_allowed = nx * ny
-            covered.append(np.count_nonzero(count) / n_allowed)
-            overlap.append(np.count_nonzero(count > 1) / n_allowed)
-    areas = np.array(areas)
-    rel = areas / areas[0][None, :] - 1
-    return {
-        "covered_fraction": float(np.mean(covered)),
-        "overlap_fraction_max": float(np.max(overlap)),
-        "area_worst": float(100 * np.max(np.abs(rel))),
-        "area_mean_worst": float(100 * rel.mean(axis=1)[np.argmax(np.abs(rel.mean(axis=1)))]),
-        "mean_cell_speed": float(np.mean(speeds)),
-    }
+            inside = (c["phi"] > 0).astype(np.int16)
+            hh, ww = inside.shape
+            ys, xs = c["oy"] + np.arange(hh), c["ox"] + np.arange(ww)
+            if f["periodic"]:
+                ys, xs = ys % ny, xs % nx
+            else:  # patch points beyond a bounded grid's edge are dropped
+                keep_y, keep_x = (ys >= 0) & (ys < ny), (xs >= 0) & (xs < nx)
+                inside, ys, xs = inside[np.ix_(keep_y, keep_x)], ys[keep_y], xs[keep_x]
+            np.add.at(count, (ys[:, None], xs[None, :]), inside)
+        allowed = nx * ny if f["allowed"] is None else int(np.count_nonzero(f["allowed"]))
+        times.append(f["time"])
+        areas.append([float((c["phi"] > 0).sum() * h2) for c in f["cells"]])
+        speeds.append([float(np.hypot(*c["velocity"])) for c in f["cells"]])
+        covered.append(np.count_nonzero(count) / allowed)
+        overlap.append(np.count_nonzero(count > 1) / allowed)
+    return np.array(times), np.array(areas), np.array(speeds), np.array(covered), np.array(overlap)
 
 
 def analyse(cf, label, traj, out, from_time):
@@ -137,12 +126,9 @@ def analyse(cf, label, traj, out, from_time):
     params = tomllib.loads(t.params_toml)
     model = params["model"]["name"]
     circle = params["domain"].get("confinement", "none") == "circle"
-    # The frames' times without decoding the fields: the first and last frame
-    # bound a uniform output grid (cellfield writes frames every output.dt).
-    t0, t1 = t.read(0)["time"], t.read(len(t) - 1)["time"]
-    n = len(t)
-    dt = (t1 - t0) / max(n - 1, 1)
-    first = 0 if from_time <= t0 else min(n - 1, int(np.ceil((from_time - t0) / dt - 1e-9)))
+    times, areas, speeds, covered, overlap = phase_field_frames(t)
+    # The first frame at t >= from_time (the last frame if none is).
+    first = min(int(np.searchsorted(times, from_time - 1e-9)), len(times) - 1)
     d = os.path.join(out, label)
     os.makedirs(d, exist_ok=True)
     log = os.path.join(d, "analysis.log")
@@ -165,7 +151,7 @@ def analyse(cf, label, traj, out, from_time):
     de = summary(os.path.join(d, "defects"))
     fl = summary(os.path.join(d, "flow"))
     r = {"label": label, "model": model, "circle": circle, "trajectory": traj,
-         "t_range": [t0 + first * dt, t1], "n_frames": c["n_frames"]}
+         "t_range": [float(times[first]), float(times[-1])], "n_frames": c["n_frames"]}
     r["mean_q"] = c["mean_q"]
     r["mu"] = c["mu"]
     r["P_q"] = [c["P_q"].get(str(q), 0.0) for q in (4, 5, 6, 7)]
@@ -178,7 +164,7 @@ def analyse(cf, label, traj, out, from_time):
     ce = summary(os.path.join(d, "cells_eigen"))
     r["k_gamma_eigen"] = [ce["k_gamma"]] + list(ce["k_gamma_ci"])
     r["mean_speed_plus"] = de["mean_speed_plus"]
-    r["frame_interval"] = dt
+    r["frame_interval"] = float(np.mean(np.diff(times[first:]))) if len(times) > first + 1 else None
     r["mean_speed_plus_every5"] = summary(os.path.join(d, "defects_every5"))["mean_speed_plus"]
     r["head_first_fraction_plus"] = de["head_first_fraction_plus"]
     r["defect_density"] = de["defect_density"]
@@ -186,7 +172,15 @@ def analyse(cf, label, traj, out, from_time):
     r["E_yy_head"] = fl["E_yy_head"]
     r["mean_angular_velocity"] = summary(os.path.join(d, "confinement"))["mean_angular_velocity"] \
         if circle else None
-    r.update(phase_field_stats(traj, first))
+    # Each cell's area against the run's first frame, over every frame; the
+    # rest over the analysed frames.
+    rel = areas / areas[0][None, :] - 1
+    mean_rel = rel.mean(axis=1)
+    r["covered_fraction"] = float(np.mean(covered[first:]))
+    r["overlap_fraction_max"] = float(np.max(overlap[first:]))
+    r["area_worst"] = float(100 * np.max(np.abs(rel)))
+    r["area_mean_worst"] = float(100 * mean_rel[np.argmax(np.abs(mean_rel))])
+    r["mean_cell_speed"] = float(np.nanmean(speeds[first:]))
     return r
 
 
@@ -280,7 +274,7 @@ def figure(results, path):
             v = r.get(key)
             if isinstance(v, list):
                 v = v[0]
-            if isinstance(v, (int, float)) and v is not None:
+            if isinstance(v, (int, float)):
                 names.append(r["label"])
                 vals.append(v)
                 colours.append("tab:blue")
