@@ -36,6 +36,7 @@ struct DefectCliOptions {
   double max_displacement = io::kNaN;
   int memory = 3;
   double pair_distance = io::kNaN;
+  int persistent_frames = analysis::kDefaultPersistentFrames;
   int figure_frame = analysis::kLastFrame;
   // Director fields from the image itself (docs/image-orientation.md).
   std::string orientation = "cell-shape";
@@ -111,6 +112,7 @@ void run(const DefectCliOptions& o) {
   opts.max_displacement = o.max_displacement;
   opts.memory = o.memory;
   opts.pair_distance = o.pair_distance;
+  opts.persistent_frames = o.persistent_frames;
   analysis::DefectAnalysisResult res;
   std::string description;
   bool is_simulation = false;
@@ -205,6 +207,11 @@ void register_analyze_defects(CLI::App& analyze) {
                   "largest +1/2 to -1/2 distance of a creation or annihilation pair, length "
                   "units (default: twice the mean cell radius)")
       ->check(cli::positive);
+  cmd->add_option("--persistent-frames", o->persistent_frames,
+                  "the *_persistent summary keys count the +1/2 steps of tracks with at least this many "
+                  "detections")
+      ->check(CLI::Range(2, 1 << 30))
+      ->capture_default_str();
   cmd->add_option("--figure-frame,--frame", o->figure_frame, "frame of the director-field figure (default: the last)")
       ->check(cli::non_negative);
   cmd->add_option("--orientation", o->orientation,

@@ -434,7 +434,8 @@ py::dict defect_result(analysis::DefectAnalysisResult& res, const nlohmann::json
 }
 
 void tracking_options(analysis::DefectAnalysisOptions& opts, const std::string& method,
-                      std::optional<double> max_displacement, int memory, std::optional<double> pair_distance) {
+                      std::optional<double> max_displacement, int memory, std::optional<double> pair_distance,
+                      int persistent_frames) {
   if (method != "degenerate" && method != "winding")
     throw Error(fmt::format("method '{}': expected degenerate or winding", method));
   opts.method = method == "winding" ? analysis::DefectMethod::winding : analysis::DefectMethod::degenerate;
@@ -446,6 +447,9 @@ void tracking_options(analysis::DefectAnalysisOptions& opts, const std::string& 
   if (pair_distance && !(*pair_distance > 0))
     throw Error(fmt::format("pair_distance must be positive, got {}", *pair_distance));
   opts.pair_distance = pair_distance ? *pair_distance : io::kNaN;
+  if (persistent_frames < 2)
+    throw Error(fmt::format("persistent_frames must be at least 2, got {}", persistent_frames));
+  opts.persistent_frames = persistent_frames;
 }
 
 // An image input: a path opened as the command line opens it, or an array.
@@ -462,9 +466,10 @@ std::unique_ptr<io::GreySource> grey_input(const py::object& data, const std::st
 py::dict image_defects(const py::object& data, const py::object& pixel_size, const py::object& frame_interval,
                        std::int64_t max_pixels, int every, const std::string& method,
                        std::optional<double> max_displacement, int memory, std::optional<double> pair_distance,
-                       std::optional<int> figure_frame, analysis::OrientationMethod om, std::optional<double> sigma,
-                       std::optional<double> gradient_sigma, std::optional<std::string> angle_unit,
-                       std::optional<std::string> angle_direction, const py::object& weight, double min_weight) {
+                       int persistent_frames, std::optional<int> figure_frame, analysis::OrientationMethod om,
+                       std::optional<double> sigma, std::optional<double> gradient_sigma,
+                       std::optional<std::string> angle_unit, std::optional<std::string> angle_direction,
+                       const py::object& weight, double min_weight) {
   if (every < 1) throw Error(fmt::format("every must be at least 1, got {}", every));
   if (max_pixels < 1) throw Error(fmt::format("max_pixels must be positive, got {}", max_pixels));
   const bool st = om == analysis::OrientationMethod::structure_tensor;
@@ -479,7 +484,7 @@ py::dict image_defects(const py::object& data, const py::object& pixel_size, con
   const nlohmann::json units = apps::input::units_json(o, false);
   const io::ImageOptions img = apps::input::image_options(o);
   analysis::DefectAnalysisOptions opts;
-  tracking_options(opts, method, max_displacement, memory, pair_distance);
+  tracking_options(opts, method, max_displacement, memory, pair_distance, persistent_frames);
   opts.image.method = om;
   if (sigma && !(std::isfinite(*sigma) && *sigma >= 0))
     throw Error(fmt::format("sigma must be a finite non-negative number, got {}", *sigma));
@@ -516,8 +521,8 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
                          bool skeleton, std::int64_t max_pixels, int every, int first_frame,
                          std::optional<int> last_frame, std::optional<double> coarse_length, double min_coverage,
                          const std::string& tensor, const std::string& method, std::optional<double> max_displacement,
-                         int memory, std::optional<double> pair_distance, std::optional<int> figure_frame,
-                         const std::string& orientation, std::optional<double> sigma,
+                         int memory, std::optional<double> pair_distance, int persistent_frames,
+                         std::optional<int> figure_frame, const std::string& orientation, std::optional<double> sigma,
                          std::optional<double> gradient_sigma, std::optional<std::string> angle_unit,
                          std::optional<std::string> angle_direction, const py::object& weight, double min_weight) {
   const analysis::OrientationMethod om = analysis::parse_orientation(orientation);
@@ -532,8 +537,8 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
       throw Error(
           fmt::format("first_frame / last_frame: not available with orientation='{}' (use every)", orientation));
     return image_defects(data, pixel_size, frame_interval, max_pixels, every, method, max_displacement, memory,
-                         pair_distance, figure_frame, om, sigma, gradient_sigma, angle_unit, angle_direction, weight,
-                         min_weight);
+                         pair_distance, persistent_frames, figure_frame, om, sigma, gradient_sigma, angle_unit,
+                         angle_direction, weight, min_weight);
   }
   if (sigma || gradient_sigma || angle_unit || angle_direction || !weight.is_none() ||
       min_weight != analysis::kDefaultMinWeight)
@@ -551,7 +556,7 @@ py::dict analyze_defects(const py::object& data, const py::object& pixel_size, c
     throw Error(fmt::format("min_coverage must be in [0, 1], got {}", min_coverage));
   opts.nematic.min_coverage = min_coverage;
   opts.nematic.tensor = analysis::parse_cell_tensor(tensor);
-  tracking_options(opts, method, max_displacement, memory, pair_distance);
+  tracking_options(opts, method, max_displacement, memory, pair_distance, persistent_frames);
   const int n = in.source->n_frames();
   if (figure_frame) {
     if (*figure_frame < 0 || *figure_frame >= n)
@@ -702,7 +707,7 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
                        std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>> axis,
                        std::optional<std::vector<double>> times, double frame_interval, bool periodic,
                        std::optional<std::pair<int, int>> shape, double h, double max_displacement, int memory,
-                       std::optional<double> pair_distance, std::optional<int> n_frames) {
+                       std::optional<double> pair_distance, std::optional<int> n_frames, int persistent_frames) {
   const py::ssize_t n = frame.size();
   if (frame.ndim() != 1 || x.ndim() != 1 || y.ndim() != 1 || charge.ndim() != 1 || x.size() != n || y.size() != n ||
       charge.size() != n || (axis && (axis->ndim() != 1 || axis->size() != n)))
@@ -710,6 +715,8 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
   if (!(std::isfinite(max_displacement) && max_displacement > 0))
     throw Error(fmt::format("max_displacement must be a positive number, got {}", max_displacement));
   if (memory < 0) throw Error(fmt::format("memory must be non-negative, got {}", memory));
+  if (persistent_frames < 2)
+    throw Error(fmt::format("persistent_frames must be at least 2, got {}", persistent_frames));
   const double pair = pair_distance ? *pair_distance : 2 * max_displacement;
   if (!(std::isfinite(pair) && pair > 0))
     throw Error(fmt::format("pair_distance must be a positive number, got {}", pair));
@@ -780,7 +787,7 @@ py::dict track_defects(py::array_t<std::int64_t, py::array::c_style | py::array:
   analysis::TrackingTables tt;
   {
     py::gil_scoped_release nogil;
-    tt = analysis::tracking_tables(analysis::track_defects(per_frame, t, g, topt), t);
+    tt = analysis::tracking_tables(analysis::track_defects(per_frame, t, g, topt), t, persistent_frames);
   }
   tt.summary["n_frames"] = nf;
   tt.summary["max_displacement"] = max_displacement;
@@ -883,9 +890,10 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("last_frame") = py::none(), py::arg("coarse_length") = py::none(),
         py::arg("min_coverage") = analysis::kDefaultMinCoverage, py::arg("tensor") = "auto",
         py::arg("method") = "degenerate", py::arg("max_displacement") = py::none(), py::arg("memory") = 3,
-        py::arg("pair_distance") = py::none(), py::arg("figure_frame") = py::none(),
-        py::arg("orientation") = "cell-shape", py::arg("sigma") = py::none(), py::arg("gradient_sigma") = py::none(),
-        py::arg("angle_unit") = py::none(), py::arg("angle_direction") = py::none(), py::arg("weight") = py::none(),
+        py::arg("pair_distance") = py::none(), py::arg("persistent_frames") = analysis::kDefaultPersistentFrames,
+        py::arg("figure_frame") = py::none(), py::arg("orientation") = "cell-shape", py::arg("sigma") = py::none(),
+        py::arg("gradient_sigma") = py::none(), py::arg("angle_unit") = py::none(),
+        py::arg("angle_direction") = py::none(), py::arg("weight") = py::none(),
         py::arg("min_weight") = analysis::kDefaultMinWeight);
 
   m.def("analyze_flow", &analyze_flow, py::arg("data"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
@@ -906,7 +914,8 @@ PYBIND11_MODULE(_cellfield, m) {
   m.def("track_defects", &track_defects, py::arg("frame"), py::arg("x"), py::arg("y"), py::arg("charge"), py::kw_only(),
         py::arg("axis") = py::none(), py::arg("times") = py::none(), py::arg("frame_interval") = 1.0,
         py::arg("periodic") = false, py::arg("shape") = py::none(), py::arg("h") = 1.0, py::arg("max_displacement"),
-        py::arg("memory") = 3, py::arg("pair_distance") = py::none(), py::arg("n_frames") = py::none());
+        py::arg("memory") = 3, py::arg("pair_distance") = py::none(), py::arg("n_frames") = py::none(),
+        py::arg("persistent_frames") = analysis::kDefaultPersistentFrames);
 
   py::class_<io::TrajectoryReader>(m, "Trajectory")
       .def(py::init([](const py::object& path) {

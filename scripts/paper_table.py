@@ -46,8 +46,10 @@ PAPER = {
     "head_first_fraction_plus": {"random": "no preference (0.5)", "elongation": "head-first (> 0.5)",
                                  "polar": "tail-first (< 0.5)", "nematic": "tail-first (< 0.5)"},
     "mean_angular_velocity": {"random": "no rotation", "polar": "rotates as a whole"},
+    "head_first_fraction_plus_persistent": None,  # (the same as head_first_fraction_plus, set below)
     "covered_fraction": {m: "about 0.9" for m in ("random", "elongation", "polar", "nematic")},
 }
+PAPER["head_first_fraction_plus_persistent"] = PAPER["head_first_fraction_plus"]
 
 # (key, label, unit) in the table's order.
 ROWS = [
@@ -69,6 +71,9 @@ ROWS = [
     ("mean_speed_plus", "mean +1/2 speed", "length/time"),
     ("mean_speed_plus_every5", "mean +1/2 speed over 5 frame intervals", "length/time"),
     ("head_first_fraction_plus", "+1/2 head-first fraction", ""),
+    ("head_first_fraction_plus_ci", "the same, 95 % interval (Wilson, steps as independent)", ""),
+    ("head_first_fraction_plus_persistent", "+1/2 head-first fraction, tracks of >= 10 frames [95 %]", ""),
+    ("mean_speed_plus_persistent", "mean +1/2 speed, tracks of >= 10 frames", "length/time"),
     ("defect_density", "defect density (+1/2 and -1/2 per area)", "1/length^2"),
     ("vorticity_min_r", "first minimum of C_w(r)", "length"),
     ("E_yy_head", "E_yy at the head of +1/2", "1/time"),
@@ -167,6 +172,11 @@ def analyse(cf, label, traj, out, from_time):
     r["frame_interval"] = float(np.mean(np.diff(times[first:]))) if len(times) > first + 1 else None
     r["mean_speed_plus_every5"] = summary(os.path.join(d, "defects_every5"))["mean_speed_plus"]
     r["head_first_fraction_plus"] = de["head_first_fraction_plus"]
+    ci = de["head_first_fraction_plus_ci"]
+    r["head_first_fraction_plus_ci"] = None if None in ci else ci  # (null without +1/2 steps)
+    hp, ci = de["head_first_fraction_plus_persistent"], de["head_first_fraction_plus_persistent_ci"]
+    r["head_first_fraction_plus_persistent"] = None if hp is None or None in ci else [hp] + ci
+    r["mean_speed_plus_persistent"] = de["mean_speed_plus_persistent"]
     r["defect_density"] = de["defect_density"]
     r["vorticity_min_r"] = fl["vorticity_min_r"]
     r["E_yy_head"] = fl["E_yy_head"]
@@ -193,7 +203,7 @@ def fmt(v):
         if len(v) == 3 and all(isinstance(x, (int, float)) for x in v):
             return f"{v[0]:.3g} [{v[1]:.3g}, {v[2]:.3g}]"
         if len(v) == 2:
-            return f"{v[0]:g}-{v[1]:g}"
+            return f"{v[0]:.4g}-{v[1]:.4g}"
         return ", ".join(f"{x:.2f}" for x in v)
     if isinstance(v, float):
         return f"{v:.3g}"

@@ -113,7 +113,15 @@ double valid_area(const NematicField& nf) {
 
 }  // namespace
 
-TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<double>& times) {
+std::array<double, 2> wilson_interval(long k, long n, double z) {
+  if (n <= 0) return {io::kNaN, io::kNaN};
+  const double nn = double(n), p = double(k) / nn, z2 = z * z;
+  const double centre = (p + z2 / (2 * nn)) / (1 + z2 / nn);
+  const double half = z / (1 + z2 / nn) * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn));
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<double>& times, int persistent_frames) {
   TrackingTables out;
   out.defects = io::Table({"frame", "x", "y", "charge", "axis", "track"});
   out.tracks = io::Table({"track", "charge", "first_frame", "last_frame", "n_frames", "duration", "mean_speed",
@@ -139,6 +147,9 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
   std::vector<long> n_steps(tr.tracks.size(), 0);
   double sp_plus = 0, sp_minus = 0, cos_plus = 0;
   long ns_plus = 0, ns_minus = 0, n_angle_plus = 0, n_head_first = 0;
+  // The same for the steps of persistent tracks (at least persistent_frames detections).
+  double sp_pers = 0;
+  long ns_pers = 0, n_angle_pers = 0, n_head_pers = 0;
   for (const DefectStep& st : tr.steps) {
     const double sp = std::hypot(st.velocity[0], st.velocity[1]);
     out.steps.add_row({std::int64_t(st.frame), st.time, std::int64_t(st.track), st.charge, st.velocity[0],
@@ -146,11 +157,14 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
     const std::size_t t = std::size_t(st.track);
     speed_sum[t] += sp, vx_sum[t] += st.velocity[0], vy_sum[t] += st.velocity[1], n_steps[t]++;
     if (st.charge == 0.5) {
+      const bool persistent = tr.tracks[t].n_frames >= persistent_frames;
       sp_plus += sp, ++ns_plus;
+      if (persistent) sp_pers += sp, ++ns_pers;
       if (std::isfinite(st.motion_angle)) {
         const double c = std::cos(st.motion_angle);
         cos_plus += c, ++n_angle_plus;
         n_head_first += c > 0;
+        if (persistent) ++n_angle_pers, n_head_pers += c > 0;
       }
     }
     if (st.charge == -0.5) sp_minus += sp, ++ns_minus;
@@ -172,7 +186,15 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
   s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
   // Head-first (|motion_angle| < pi/2) against tail-first motion of the +1/2.
   s["head_first_fraction_plus"] = n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
+  const auto ci = wilson_interval(n_head_first, n_angle_plus, 1.959963984540054);
+  s["head_first_fraction_plus_ci"] = {ci[0], ci[1]};
   s["mean_cos_motion_plus"] = n_angle_plus > 0 ? cos_plus / double(n_angle_plus) : io::kNaN;
+  s["persistent_frames"] = persistent_frames;
+  s["n_steps_plus_persistent"] = ns_pers;
+  s["mean_speed_plus_persistent"] = ns_pers > 0 ? sp_pers / double(ns_pers) : io::kNaN;
+  s["head_first_fraction_plus_persistent"] = n_angle_pers > 0 ? double(n_head_pers) / double(n_angle_pers) : io::kNaN;
+  const auto ci_p = wilson_interval(n_head_pers, n_angle_pers, 1.959963984540054);
+  s["head_first_fraction_plus_persistent_ci"] = {ci_p[0], ci_p[1]};
   s["n_steps_plus"] = ns_plus;
   s["n_steps_minus"] = ns_minus;
   s["n_tracks"] = tr.tracks.size();
@@ -238,7 +260,7 @@ class DefectCollector {
     topt.memory = opts_.memory;
     topt.pair_distance = or_default(opts_.pair_distance, 2 * scale);
     const DefectTracking tr = track_defects(per_frame_, times_, grid_, topt);
-    TrackingTables tt = tracking_tables(tr, times_);
+    TrackingTables tt = tracking_tables(tr, times_, opts_.persistent_frames);
     res.defects = std::move(tt.defects);
     res.tracks = std::move(tt.tracks);
     res.steps = std::move(tt.steps);

@@ -496,6 +496,24 @@ def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
     with pytest.raises(cellfield.InputError, match="charge 0.3"):
         cellfield.track_defects({"frame": [0], "x": [1.0], "y": [1.0], "charge": [0.3]},
                                 max_displacement=2)
+    # The statistics of persistent tracks: with a bound of 2 detections every
+    # step counts; the module's analysis and its tracking agree at any bound.
+    kw = dict(max_displacement=s["max_displacement"], memory=1, pair_distance=s["pair_distance"],
+              frame_interval=0.5, n_frames=s["n_frames"])
+    every = cellfield.track_defects(det, persistent_frames=2, **kw)["summary"]
+    assert every["n_steps_plus_persistent"] == every["n_steps_plus"]
+    assert same_json(every["head_first_fraction_plus_persistent"], every["head_first_fraction_plus"])
+    for bound in (3, 4):  # (the stack has 4 frames)
+        a = cellfield.analyze_defects(labels, coarse_length=6, memory=1, frame_interval=0.5,
+                                      persistent_frames=bound)["summary"]
+        b = cellfield.track_defects(det, persistent_frames=bound, **kw)["summary"]
+        assert a["persistent_frames"] == bound
+        for k in ("n_steps_plus_persistent", "mean_speed_plus_persistent",
+                  "head_first_fraction_plus_persistent", "head_first_fraction_plus_persistent_ci"):
+            assert np.array_equal(a[k], b[k], equal_nan=True), (bound, k)
+        assert a["n_steps_plus_persistent"] <= a["n_steps_plus"]
+    with pytest.raises(cellfield.Error, match="persistent_frames must be at least 2"):
+        cellfield.track_defects(det, persistent_frames=1, **kw)
 
 
 def test_paper_table_of_a_run(trajectory, tmp_path):
@@ -518,8 +536,13 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
     assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
     assert run["overlap_fraction_max"] == pytest.approx(cells["overlap_fraction_max"], abs=1e-12)
     assert run["mean_q"] == cells["mean_q"] and run["mu"] == cells["mu"]
+    with open(out / "small" / "defects" / "summary.json") as f:
+        defects = json.load(f)
+    for k in ("head_first_fraction_plus", "mean_speed_plus_persistent"):
+        assert same_json(defects[k], run[k]), k
     table = (out / "paper_table.md").read_text()
     assert "| mean +1/2 speed (length/time) |" in table and "| 0.954 |" in table
+    assert "| +1/2 head-first fraction, tracks of >= 10 frames [95 %] |" in table
     assert (out / "paper_table.png").stat().st_size > 10000
 
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "cellfield/analysis/defect_flow.hpp"
 #include "cellfield/analysis/defect_tracks.hpp"
 
 using namespace cellfield;
@@ -152,4 +153,61 @@ TEST(DefectTracks, ForbiddenLinksStartNewTracks) {
   // Charges are never linked with each other.
   frames = {{make(10, 10, 0.5)}, {make(10.5, 10, -0.5)}};
   EXPECT_EQ(analysis::track_defects(frames, {0, 1}, g, o).tracks.size(), 2u);
+}
+
+TEST(DefectTracks, PersistentTracksHaveTheirOwnHeadFirstFraction) {
+  // One +1/2 seen in 12 frames moving head-first at 0.5 per time unit, and
+  // three seen in 3 frames each moving tail-first at 2: 11 head-first and 6
+  // tail-first steps in all, the 11 of the long track alone with at least 10
+  // detections.
+  const io::Grid g{200, 200, 0.5, false};
+  std::vector<std::vector<Defect>> frames(12);
+  std::vector<double> times;
+  for (int k = 0; k < 12; ++k) {
+    times.push_back(k);
+    frames[std::size_t(k)].push_back(make(10 + 0.5 * k, 50, 0.5, 0.0));
+    for (int j = 0; j < 3; ++j)
+      if (k >= 3 * j && k < 3 * j + 3)
+        frames[std::size_t(k)].push_back(make(40 + 20 * j + 2 * (k - 3 * j), 20, 0.5, 0.0));
+  }
+  for (auto& f : frames)
+    for (auto& d : f)
+      if (d.position[1] == 20) d.axis = M_PI;  // moving along +x toward its tail
+  analysis::TrackingOptions o;
+  o.max_displacement = 3;
+  const auto tr = analysis::track_defects(frames, times, g, o);
+  ASSERT_EQ(tr.tracks.size(), 4u);
+  const auto tt = analysis::tracking_tables(tr, times, 10);
+  const auto& s = tt.summary;
+  EXPECT_EQ(s["n_steps_plus"].get<long>(), 17);
+  EXPECT_NEAR(s["head_first_fraction_plus"].get<double>(), 11.0 / 17, 1e-12);
+  EXPECT_NEAR(s["mean_speed_plus"].get<double>(), (11 * 0.5 + 6 * 2.0) / 17, 1e-12);
+  EXPECT_EQ(s["persistent_frames"].get<int>(), 10);
+  EXPECT_EQ(s["n_steps_plus_persistent"].get<long>(), 11);
+  EXPECT_NEAR(s["head_first_fraction_plus_persistent"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(s["mean_speed_plus_persistent"].get<double>(), 0.5, 1e-12);
+  // With 3 detections as the bound every track counts.
+  const auto all = analysis::tracking_tables(tr, times, 3).summary;
+  EXPECT_EQ(all["n_steps_plus_persistent"].get<long>(), 17);
+  EXPECT_NEAR(all["head_first_fraction_plus_persistent"].get<double>(), 11.0 / 17, 1e-12);
+  // Wilson 95 % interval of 11 / 17 (the closed form evaluated separately in
+  // Python): [0.41300, 0.82690]; of 11 / 11: [n / (n + z^2), 1] = [0.74117, 1].
+  const auto ci = s["head_first_fraction_plus_ci"];
+  EXPECT_NEAR(ci[0].get<double>(), 0.41300, 2e-5);
+  EXPECT_NEAR(ci[1].get<double>(), 0.82690, 2e-5);
+  const auto cp = s["head_first_fraction_plus_persistent_ci"];
+  EXPECT_NEAR(cp[0].get<double>(), 0.74117, 2e-5);
+  EXPECT_NEAR(cp[1].get<double>(), 1.0, 1e-12);
+}
+
+TEST(WilsonInterval, KnownValuesAndEdges) {
+  // 5 of 10 at z = 1.96: 0.5 -+ 0.2634 (the textbook value).
+  const auto a = analysis::wilson_interval(5, 10, 1.959963984540054);
+  EXPECT_NEAR(a[0], 0.23659, 2e-5);
+  EXPECT_NEAR(a[1], 0.76341, 2e-5);
+  // 0 of 20: [0, z^2 / (n + z^2)] = [0, 0.16113].
+  const auto b = analysis::wilson_interval(0, 20, 1.959963984540054);
+  EXPECT_EQ(b[0], 0.0);
+  EXPECT_NEAR(b[1], 0.16113, 2e-5);
+  EXPECT_TRUE(std::isnan(analysis::wilson_interval(0, 0, 1.96)[0]));
 }

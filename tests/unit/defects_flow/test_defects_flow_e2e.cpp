@@ -2,6 +2,7 @@
 // phase-field cells (elongated along a director field with a moving +1/2 and
 // a -1/2, velocities of a vortex lattice or a rigid rotation) go through the
 // three apps; outputs exist, are finite and agree with the construction.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -85,6 +86,19 @@ TEST(DefectsFlowEndToEnd, DefectsOfAMovingPairThroughTheApp) {
   EXPECT_EQ(count_lines(out + "/defects.csv"), 1 + 2 * kFrames);
   EXPECT_GT(count_lines(out + "/director.csv"), 100);
   EXPECT_GT(count_lines(out + "/contours.csv"), 400);
+  // The +1/2's one track of kFrames detections is persistent at the bound
+  // kFrames and not above it.
+  EXPECT_EQ(s["n_steps_plus_persistent"], 0);  // the default bound, 10 detections
+  for (const int bound : {kFrames, kFrames + 1}) {
+    const std::string o2 = tmp.file(fmt::format("defects{}", bound));
+    ASSERT_EQ(run_app(fmt::format("analyze defects {} --out {} --no-figures --persistent-frames {}", run, o2, bound)),
+              0);
+    const auto s2 = read_json(o2 + "/summary.json");
+    EXPECT_EQ(s2["persistent_frames"], bound);
+    EXPECT_EQ(s2["n_steps_plus_persistent"], bound == kFrames ? kFrames - 1 : 0);
+    if (bound == kFrames) EXPECT_EQ(s2["head_first_fraction_plus_persistent"].get<double>(), 1.0);
+  }
+  EXPECT_NE(run_app("analyze defects " + run + " --out " + tmp.file("d1") + " --persistent-frames 1"), 0);
 }
 
 TEST(DefectsFlowEndToEnd, EveryNthFrameKeepsTimesAndSpeeds) {

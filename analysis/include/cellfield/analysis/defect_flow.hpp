@@ -3,6 +3,7 @@
 // `analyze confinement`: every frame of a FrameSource, returned as tables with
 // stable column names and a JSON summary (docs/defects-and-flow.md lists every
 // column, key and default).
+#include <array>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -20,6 +21,10 @@
 
 namespace cellfield::analysis {
 
+// The +1/2 statistics of persistent tracks count the steps of tracks with at
+// least this many detections (docs/defects-and-flow.md, "Tracking").
+inline constexpr int kDefaultPersistentFrames = 10;
+
 // Lengths in physical units; NaN = a default in terms of the mean cell radius
 // R = sqrt(<A>/pi) of the first frame.
 struct DefectAnalysisOptions {
@@ -29,6 +34,7 @@ struct DefectAnalysisOptions {
   double max_displacement = io::kNaN;              // default R
   int memory = 3;
   double pair_distance = io::kNaN;     // default 2 R
+  int persistent_frames = kDefaultPersistentFrames;  // tracks of the *_persistent summary keys
   int figure_frame = kLastFrame;       // frame of director.csv and contours.csv (-1: none)
   double director_spacing = io::kNaN;  // director.csv sampling, default R / 2
   // analyze_image_defects only: the orientation of the image itself (R is
@@ -53,13 +59,22 @@ struct DefectAnalysisResult {
 // The tables of a tracking (columns as in DefectAnalysisResult) and the
 // summary keys that depend on it alone: n_plus, n_minus, n_creations,
 // n_annihilations, mean_speed_plus, mean_speed_minus, head_first_fraction_plus,
-// mean_cos_motion_plus, n_steps_plus, n_steps_minus, n_tracks. `times` are the
+// mean_cos_motion_plus, n_steps_plus, n_steps_minus, n_tracks, and the +1/2
+// statistics of the steps of tracks with at least `persistent_frames`
+// detections (persistent_frames, n_steps_plus_persistent,
+// mean_speed_plus_persistent, head_first_fraction_plus_persistent), each
+// head-first fraction with its 95 % Wilson interval (*_ci). `times` are the
 // frames' times given to track_defects.
 struct TrackingTables {
   io::Table defects, tracks, steps, events;
   nlohmann::json summary;
 };
-TrackingTables tracking_tables(const DefectTracking& tracking, const std::vector<double>& times);
+TrackingTables tracking_tables(const DefectTracking& tracking, const std::vector<double>& times,
+                               int persistent_frames = kDefaultPersistentFrames);
+
+// The Wilson score interval of a binomial fraction k / n at z standard
+// deviations (z = 1.96: 95 %); NaN for n = 0.
+std::array<double, 2> wilson_interval(long k, long n, double z);
 
 // Below this fraction of the domain searched (valid points), a frame is reported.
 inline constexpr double kWarnValidFraction = 0.9;
