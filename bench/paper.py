@@ -56,9 +56,12 @@ def run_preset(cf, preset, out, t_end, threads, extra):
         p = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=log, text=True, bufsize=1)
         for line in p.stderr:
             log.write(line)
+            log.flush()
             m = PROGRESS.match(line)
             if m:
                 points.append((time.monotonic() - start, float(m.group(1))))
+            if m or line.startswith("relax"):
+                print("  " + line.rstrip(), flush=True)  # the run's own progress line
         rc = p.wait()
     if rc != 0:
         sys.exit(f"bench/paper.py: {preset} failed with exit code {rc}; see {out}/{preset}.log")
