@@ -78,6 +78,9 @@ ROWS = [
     ("vorticity_min_r", "first minimum of C_w(r)", "length"),
     ("E_yy_head", "E_yy at the head of +1/2", "1/time"),
     ("mean_angular_velocity", "angular velocity (circle)", "1/time"),
+    ("mean_abs_angular_velocity", "its magnitude, mean over frames (circle)", "1/time"),
+    ("angular_velocity_persistence", "persistence of its sense: abs(mean) / mean magnitude (1: one sense)", ""),
+    ("mean_rigid_rotation_fraction", "share of the squared speed in the rigid rotation (circle)", ""),
     ("mean_cell_speed", "mean cell speed", "length/time"),
 ]
 
@@ -180,8 +183,10 @@ def analyse(cf, label, traj, out, from_time):
     r["defect_density"] = de["defect_density"]
     r["vorticity_min_r"] = fl["vorticity_min_r"]
     r["E_yy_head"] = fl["E_yy_head"]
-    r["mean_angular_velocity"] = summary(os.path.join(d, "confinement"))["mean_angular_velocity"] \
-        if circle else None
+    co = summary(os.path.join(d, "confinement")) if circle else {}
+    for k in ("mean_angular_velocity", "mean_abs_angular_velocity", "angular_velocity_persistence",
+              "mean_rigid_rotation_fraction"):
+        r[k] = co.get(k)
     # Each cell's area against the run's first frame, over every frame; the
     # rest over the analysed frames.
     rel = areas / areas[0][None, :] - 1

@@ -533,13 +533,13 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
   if (source.n_frames() < 1) throw InputError("no frames in " + source.description());
   ConfinementResult res;
   res.kymograph = io::Table({"frame", "time", "r", "v_r", "v_theta", "n"});
-  res.rotation = io::Table({"frame", "time", "angular_velocity"});
+  res.rotation = io::Table({"frame", "time", "angular_velocity", "rigid_fraction"});
   CellStream stream(source);
   VelocityScales sc;
   Vec2 centre = opts.centre;
   std::unique_ptr<KymographBuilder> kymo;
-  double omega_sum = 0;
-  long omega_n = 0;
+  double omega_sum = 0, omega_abs_sum = 0, rigid_sum = 0;
+  long omega_n = 0, rigid_n = 0;
   std::vector<int> q_interior;
   long n_wall = 0;
   CellAnalysisOptions copts;
@@ -584,14 +584,21 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
       res.kymograph.add_row(
           {std::int64_t(k), f.time, kymo->result().r[b], row.v_r[b], row.v_theta[b], std::int64_t(row.n[b])});
     const double om = angular_velocity(fc.centres, fc.velocities, centre, f.grid);
-    res.rotation.add_row({std::int64_t(k), f.time, om});
-    if (std::isfinite(om)) omega_sum += om, ++omega_n;
+    const double rigid = rigid_rotation_fraction(fc.centres, fc.velocities, centre, f.grid);
+    res.rotation.add_row({std::int64_t(k), f.time, om, rigid});
+    if (std::isfinite(om)) omega_sum += om, omega_abs_sum += std::abs(om), ++omega_n;
+    if (std::isfinite(rigid)) rigid_sum += rigid, ++rigid_n;
   }
   nlohmann::json& s = res.summary;
   velocity_summary(s, kConfinementAnalysisSchema, source, omega_n, sc);
   s["centre"] = {centre[0], centre[1]};
   s["dr"] = kymo ? kymo->result().dr : io::kNaN;
   s["mean_angular_velocity"] = omega_n ? omega_sum / double(omega_n) : io::kNaN;
+  // |mean| / mean |Omega|: 1 when the monolayer turns one way in every frame.
+  s["mean_abs_angular_velocity"] = omega_n ? omega_abs_sum / double(omega_n) : io::kNaN;
+  s["angular_velocity_persistence"] =
+      omega_n && omega_abs_sum > 0 ? std::abs(omega_sum) / omega_abs_sum : io::kNaN;
+  s["mean_rigid_rotation_fraction"] = rigid_n ? rigid_sum / double(rigid_n) : io::kNaN;
   s["n_wall_cells"] = n_wall;
   if (!q_interior.empty()) {
     const CoordinationStats cs = coordination_stats(q_interior);

@@ -60,4 +60,17 @@ double angular_velocity(const std::vector<Vec2>& c, const std::vector<Vec2>& v, 
   return den > 0 ? num / den : io::kNaN;
 }
 
+double rigid_rotation_fraction(const std::vector<Vec2>& c, const std::vector<Vec2>& v, const Vec2& o,
+                               const io::Grid& g) {
+  double cross = 0, r2 = 0, v2 = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!std::isfinite(v[i][0]) || !std::isfinite(v[i][1])) continue;
+    const Vec2 d = displacement(o, c[i], g);
+    cross += d[0] * v[i][1] - d[1] * v[i][0];
+    r2 += d[0] * d[0] + d[1] * d[1];
+    v2 += v[i][0] * v[i][0] + v[i][1] * v[i][1];
+  }
+  return r2 > 0 && v2 > 0 ? cross * cross / (r2 * v2) : io::kNaN;
+}
+
 }  // namespace cellfield::analysis

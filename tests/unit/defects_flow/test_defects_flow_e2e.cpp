@@ -197,6 +197,10 @@ TEST(DefectsFlowEndToEnd, RigidRotationInAConfinementThroughTheApp) {
   const auto s = read_json(out + "/summary.json");
   ASSERT_TRUE(s.contains("mean_angular_velocity"));
   EXPECT_NEAR(s["mean_angular_velocity"].get<double>(), omega, 1e-5 * omega);
+  EXPECT_NEAR(s["mean_abs_angular_velocity"].get<double>(), omega, 1e-5 * omega);
+  EXPECT_NEAR(s["angular_velocity_persistence"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(s["mean_rigid_rotation_fraction"].get<double>(), 1.0, 1e-6);
+  EXPECT_EQ(first_line(out + "/angular_velocity.csv"), "frame,time,angular_velocity,rigid_fraction");
   // Default centre: the centroid of the disk mask.
   EXPECT_NEAR(s["centre"][0].get<double>(), ox, 0.1);
   EXPECT_NEAR(s["centre"][1].get<double>(), oy, 0.1);

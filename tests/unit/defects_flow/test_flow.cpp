@@ -107,6 +107,27 @@ TEST(Kymograph, RigidRotationInADisk) {
   }
   EXPECT_GT(checked, 8);
   EXPECT_NEAR(analysis::angular_velocity(c, v, o, fg), omega, 1e-12);
+  // All of a rigid rotation's motion is rotation; a radial flow has none, and
+  // a rotation plus a uniform drift u carries Omega^2 sum r^2 / (Omega^2 sum r^2
+  // + N u^2) when the centres' mean lies at the centre (sum r = 0, which the
+  // mirrored copy of every centre below ensures).
+  EXPECT_NEAR(analysis::rigid_rotation_fraction(c, v, o, fg), 1.0, 1e-12);
+  std::vector<analysis::Vec2> radial(c.size()), cs, vs;
+  for (std::size_t i = 0; i < c.size(); ++i) radial[i] = {0.3 * (c[i][0] - o[0]), 0.3 * (c[i][1] - o[1])};
+  EXPECT_NEAR(analysis::rigid_rotation_fraction(c, radial, o, fg), 0.0, 1e-12);
+  const double u = 2.0;
+  double r2 = 0;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (const double sgn : {1.0, -1.0}) {
+      const analysis::Vec2 d{sgn * (c[i][0] - o[0]), sgn * (c[i][1] - o[1])};
+      cs.push_back({o[0] + d[0], o[1] + d[1]});
+      vs.push_back({-omega * d[1] + u, omega * d[0]});
+      r2 += d[0] * d[0] + d[1] * d[1];
+    }
+  const double want = omega * omega * r2 / (omega * omega * r2 + double(cs.size()) * u * u);
+  EXPECT_NEAR(analysis::rigid_rotation_fraction(cs, vs, o, fg), want, 1e-12);
+  EXPECT_GT(want, 0.05);
+  EXPECT_LT(want, 0.95);
 }
 
 // Friction-dominated active flow of a +1/2, v = -(zeta / gamma) div Q with

@@ -126,7 +126,7 @@ struct ConfinementOptions {
 
 struct ConfinementResult {
   io::Table kymograph;  // frame,time,r,v_r,v_theta,n
-  io::Table rotation;   // frame,time,angular_velocity
+  io::Table rotation;   // frame,time,angular_velocity,rigid_fraction
   nlohmann::json summary;
 };
 

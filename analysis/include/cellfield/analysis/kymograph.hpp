@@ -40,4 +40,11 @@ class KymographBuilder {
 double angular_velocity(const std::vector<Vec2>& centres, const std::vector<Vec2>& velocities, const Vec2& centre,
                         const io::Grid& grid);
 
+// The share of the cells' summed squared speed that this rigid rotation
+// carries, Omega^2 sum |r|^2 / sum |v|^2 = (sum r x v)^2 / (sum |r|^2 sum |v|^2):
+// 1 for a rigid rotation, 0 without any net rotation (Cauchy-Schwarz keeps it in
+// [0, 1]); NaN without cells that move.
+double rigid_rotation_fraction(const std::vector<Vec2>& centres, const std::vector<Vec2>& velocities,
+                               const Vec2& centre, const io::Grid& grid);
+
 }  // namespace cellfield::analysis
