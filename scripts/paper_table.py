@@ -163,8 +163,8 @@ def analyse(cf, label, traj, out, from_time):
     r["mean_q"] = c["mean_q"]
     r["mu"] = c["mu"]
     r["P_q"] = [c["P_q"].get(str(q), 0.0) for q in (4, 5, 6, 7)]
-    # n_cells_used counts cell-frames
-    r["vertices_per_cell_frame"] = c["n_vertices"] / c["n_cells_used"] if c.get("n_cells_used") else None
+    # every cell-frame (n_cells_used leaves out the cells at a wall or facing a gap)
+    r["vertices_per_cell_frame"] = c["n_vertices"] / c["n_cells"] if c.get("n_cells") else None
     r["rosette_ratio"] = c["rosette_ratio"]
     r["mean_aspect_ratio"] = c["mean_aspect_ratio"]
     r["k_gamma"] = [c["k_gamma"]] + list(c["k_gamma_ci"])
