@@ -113,6 +113,10 @@ double valid_area(const NematicField& nf) {
 
 }  // namespace
 
+namespace {
+constexpr double kZ95 = 1.959963984540054;  // the standard normal's 97.5 % quantile
+}  // namespace
+
 std::array<double, 2> wilson_interval(long k, long n, double z) {
   if (n <= 0) return {io::kNaN, io::kNaN};
   const double nn = double(n), p = double(k) / nn, z2 = z * z;
@@ -186,14 +190,14 @@ TrackingTables tracking_tables(const DefectTracking& tr, const std::vector<doubl
   s["mean_speed_minus"] = ns_minus > 0 ? sp_minus / double(ns_minus) : io::kNaN;
   // Head-first (|motion_angle| < pi/2) against tail-first motion of the +1/2.
   s["head_first_fraction_plus"] = n_angle_plus > 0 ? double(n_head_first) / double(n_angle_plus) : io::kNaN;
-  const auto ci = wilson_interval(n_head_first, n_angle_plus, 1.959963984540054);
+  const auto ci = wilson_interval(n_head_first, n_angle_plus, kZ95);
   s["head_first_fraction_plus_ci"] = {ci[0], ci[1]};
   s["mean_cos_motion_plus"] = n_angle_plus > 0 ? cos_plus / double(n_angle_plus) : io::kNaN;
   s["persistent_frames"] = persistent_frames;
   s["n_steps_plus_persistent"] = ns_pers;
   s["mean_speed_plus_persistent"] = ns_pers > 0 ? sp_pers / double(ns_pers) : io::kNaN;
   s["head_first_fraction_plus_persistent"] = n_angle_pers > 0 ? double(n_head_pers) / double(n_angle_pers) : io::kNaN;
-  const auto ci_p = wilson_interval(n_head_pers, n_angle_pers, 1.959963984540054);
+  const auto ci_p = wilson_interval(n_head_pers, n_angle_pers, kZ95);
   s["head_first_fraction_plus_persistent_ci"] = {ci_p[0], ci_p[1]};
   s["n_steps_plus"] = ns_plus;
   s["n_steps_minus"] = ns_minus;
@@ -594,8 +598,8 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
   s["centre"] = {centre[0], centre[1]};
   s["dr"] = kymo ? kymo->result().dr : io::kNaN;
   s["mean_angular_velocity"] = omega_n ? omega_sum / double(omega_n) : io::kNaN;
-  // |mean| / mean |Omega|: 1 when the monolayer turns one way in every frame.
   s["mean_abs_angular_velocity"] = omega_n ? omega_abs_sum / double(omega_n) : io::kNaN;
+  // |mean| / mean |Omega|: 1 when the monolayer turns one way in every frame.
   s["angular_velocity_persistence"] =
       omega_n && omega_abs_sum > 0 ? std::abs(omega_sum) / omega_abs_sum : io::kNaN;
   s["mean_rigid_rotation_fraction"] = rigid_n ? rigid_sum / double(rigid_n) : io::kNaN;
