@@ -59,6 +59,7 @@ void run(const ConfinementCliOptions& o) {
   io::OutputBatch batch;  // every table or none (docs/errors.md)
   io::write_csv(res.kymograph, (dir / "kymograph.csv").string());
   io::write_csv(res.rotation, (dir / "angular_velocity.csv").string());
+  io::write_csv(res.profile, (dir / "radial_profile.csv").string());
   res.summary["units"] = input::units_json(o.in, source->is_simulation());
   res.summary["frames_selected"] = input::selection_json(o.in);
   io::write_json(res.summary, (dir / "summary.json").string());

@@ -642,6 +642,7 @@ py::dict analyze_confinement(const py::object& data, const py::object& pixel_siz
   py::dict out;
   out["kymograph"] = table_dict(res.kymograph);
   out["angular_velocity"] = table_dict(res.rotation);
+  out["radial_profile"] = table_dict(res.profile);
   out["summary"] = json_to_py(res.summary);
   return out;
 }

@@ -593,6 +593,19 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
     if (std::isfinite(om)) omega_sum += om, omega_abs_sum += std::abs(om), ++omega_n;
     if (std::isfinite(rigid)) rigid_sum += rigid, ++rigid_n;
   }
+  res.profile = io::Table({"r", "v_r", "v_theta", "positive_fraction", "n_frames"});
+  if (kymo) {
+    const Kymograph& ky = kymo->result();
+    for (std::size_t b = 0; b < ky.r.size(); ++b) {
+      double vr = 0, vt = 0;
+      long n = 0, positive = 0;
+      for (const KymographRow& row : ky.rows)
+        if (row.n[b] > 0 && std::isfinite(row.v_theta[b])) vr += row.v_r[b], vt += row.v_theta[b], ++n,
+                                                            positive += row.v_theta[b] > 0;
+      res.profile.add_row({ky.r[b], n ? vr / double(n) : io::kNaN, n ? vt / double(n) : io::kNaN,
+                           n ? double(positive) / double(n) : io::kNaN, std::int64_t(n)});
+    }
+  }
   nlohmann::json& s = res.summary;
   velocity_summary(s, kConfinementAnalysisSchema, source, omega_n, sc);
   s["centre"] = {centre[0], centre[1]};

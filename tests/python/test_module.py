@@ -314,7 +314,7 @@ def test_flow_and_confinement_match_the_cli(trajectory, stack, tmp_path):
     run_cli("analyze", "confinement", path, "--out", tmp_path / "c", "-q", "--no-figures",
             "--center", "40,30")
     res = cellfield.analyze_confinement(labels, center=(40, 30), tables="dict")
-    assert_tables_equal(tmp_path / "c", res, {"kymograph": 3, "angular_velocity": 3})
+    assert_tables_equal(tmp_path / "c", res, {"kymograph": 3, "angular_velocity": 3, "radial_profile": 3})
     assert_summary_equal(tmp_path / "c" / "summary.json", res["summary"])
 
 

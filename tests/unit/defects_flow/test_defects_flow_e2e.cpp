@@ -227,6 +227,26 @@ TEST(DefectsFlowEndToEnd, RigidRotationInAConfinementThroughTheApp) {
     ++rows;
   }
   EXPECT_GT(rows, 10);
+  // The profile over the 3 frames: the same rigid rotation in every frame.
+  std::ifstream pf(out + "/radial_profile.csv");
+  std::getline(pf, line);
+  EXPECT_EQ(line, "r,v_r,v_theta,positive_fraction,n_frames");
+  int prows = 0;
+  while (std::getline(pf, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> v;
+    while (std::getline(ss, cell, ',')) v.push_back(cell);
+    ASSERT_EQ(v.size(), 5u);
+    if (std::stol(v[4]) == 0) continue;
+    const double r = std::stod(v[0]), vr = std::stod(v[1]), vt = std::stod(v[2]);
+    EXPECT_EQ(std::stol(v[4]), 3);  // every frame carries the cells' velocities
+    EXPECT_NEAR(vr, 0, 1e-4 * omega * r);
+    EXPECT_NEAR(vt, omega * r, omega * dr / 2 + 1e-4 * omega * r);
+    EXPECT_EQ(std::stod(v[3]), 1.0);
+    ++prows;
+  }
+  EXPECT_GT(prows, 10);
   // An explicit centre is used as given.
   ASSERT_EQ(run_app("analyze confinement " + path + " --out " + out + " --no-figures --center 30,30"), 0);
   EXPECT_NEAR(read_json(out + "/summary.json")["centre"][0].get<double>(), 30.0, 1e-12);

@@ -127,6 +127,9 @@ struct ConfinementOptions {
 struct ConfinementResult {
   io::Table kymograph;  // frame,time,r,v_r,v_theta,n
   io::Table rotation;   // frame,time,angular_velocity,rigid_fraction
+  // Per radius bin over the frames in which it holds points: the means of the
+  // bin's v_r and v_theta, the fraction of those frames with v_theta > 0.
+  io::Table profile;  // r,v_r,v_theta,positive_fraction,n_frames
   nlohmann::json summary;
 };
 
