@@ -591,13 +591,32 @@ def plot_flow(d, args):
 def plot_confinement(d, args):
     s = read_summary(d)
     rows = read_csv(os.path.join(d, "kymograph.csv"))
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    # The time-mean profile (radial_profile.csv; outputs older than it have
+    # the two kymographs only).
+    profile_path = os.path.join(d, "radial_profile.csv")
+    profile = read_csv(profile_path) if os.path.exists(profile_path) else None
+    fig, axes = plt.subplots(1, 3 if profile else 2, figsize=(13.5 if profile else 9, 3.8))
+    if profile:
+        ax = axes[2]
+        pr = [p for p in profile if int(num(p["n_frames"])) > 0]
+        r_p = np.array([num(p["r"]) for p in pr])
+        ax.plot(r_p, [num(p["v_theta"]) for p in pr], "o-", color="tab:red", ms=3, label="$v_\\theta$")
+        ax.plot(r_p, [num(p["v_r"]) for p in pr], "s-", color="tab:blue", ms=3, label="$v_r$")
+        ax.axhline(0, color="grey", lw=0.8)
+        ax.set_xlabel(f"r ({L})")
+        ax.set_ylabel(f"time mean ({L} / {T})")
+        ax.legend(fontsize=7, loc="upper left")
+        ax2 = ax.twinx()
+        ax2.plot(r_p, [num(p["positive_fraction"]) for p in pr], ":", color="k", lw=1)
+        ax2.set_ylim(-0.02, 1.02)
+        ax2.set_ylabel("frames with $v_\\theta > 0$ (dotted)")
+        ax.set_title("profile over the frames", fontsize=9)
     if rows:
         t = np.array(sorted({num(r["time"]) for r in rows}))
         rr = np.array(sorted({num(r["r"]) for r in rows}))
         ti = {v: i for i, v in enumerate(t)}
         ri = {v: i for i, v in enumerate(rr)}
-        for ax, key, label in zip(axes, ("v_r", "v_theta"), ("$v_r$", "$v_\\theta$")):
+        for ax, key, label in zip(axes[:2], ("v_r", "v_theta"), ("$v_r$", "$v_\\theta$")):
             z = np.full((rr.size, t.size), np.nan)
             for r in rows:
                 z[ri[num(r["r"])], ti[num(r["time"])]] = num(r[key])
