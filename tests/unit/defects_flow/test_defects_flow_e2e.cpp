@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cellfield/analysis/defect_flow.hpp"
 #include "cellfield/io/trajectory.hpp"
@@ -40,6 +41,21 @@ int count_lines(const std::string& path) {
   std::string line;
   while (std::getline(f, line)) ++n;
   return n;
+}
+
+// The rows of a CSV file after its header, each split at the commas.
+std::vector<std::vector<std::string>> csv_rows(const std::string& path) {
+  std::ifstream f(path);
+  EXPECT_TRUE(f.good()) << path;
+  std::vector<std::vector<std::string>> rows;
+  std::string line, cell;
+  std::getline(f, line);
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    rows.emplace_back();
+    while (std::getline(ss, cell, ',')) rows.back().push_back(cell);
+  }
+  return rows;
 }
 
 std::string first_line(const std::string& path) {
@@ -207,16 +223,9 @@ TEST(DefectsFlowEndToEnd, RigidRotationInAConfinementThroughTheApp) {
   EXPECT_EQ(first_line(out + "/kymograph.csv"), "frame,time,r,v_r,v_theta,n");
   // v_r vanishes in every populated bin; v_theta / r is Omega (bins of width
   // dr: the bin centre differs from the points' mean radius by < dr / 2).
-  std::ifstream f(out + "/kymograph.csv");
-  std::string line;
-  std::getline(f, line);
   int rows = 0;
   const double dr = s["dr"].get<double>();
-  while (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<std::string> v;
-    while (std::getline(ss, cell, ',')) v.push_back(cell);
+  for (const auto& v : csv_rows(out + "/kymograph.csv")) {
     ASSERT_EQ(v.size(), 6u);
     if (std::stol(v[5]) == 0) continue;
     const double r = std::stod(v[2]), vr = std::stod(v[3]), vt = std::stod(v[4]);
@@ -228,15 +237,9 @@ TEST(DefectsFlowEndToEnd, RigidRotationInAConfinementThroughTheApp) {
   }
   EXPECT_GT(rows, 10);
   // The profile over the 3 frames: the same rigid rotation in every frame.
-  std::ifstream pf(out + "/radial_profile.csv");
-  std::getline(pf, line);
-  EXPECT_EQ(line, "r,v_r,v_theta,positive_fraction,n_frames");
+  EXPECT_EQ(first_line(out + "/radial_profile.csv"), "r,v_r,v_theta,positive_fraction,n_frames");
   int prows = 0;
-  while (std::getline(pf, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<std::string> v;
-    while (std::getline(ss, cell, ',')) v.push_back(cell);
+  for (const auto& v : csv_rows(out + "/radial_profile.csv")) {
     ASSERT_EQ(v.size(), 5u);
     if (std::stol(v[4]) == 0) continue;
     const double r = std::stod(v[0]), vr = std::stod(v[1]), vt = std::stod(v[2]);
