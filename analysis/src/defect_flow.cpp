@@ -538,6 +538,7 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
   ConfinementResult res;
   res.kymograph = io::Table({"frame", "time", "r", "v_r", "v_theta", "n"});
   res.rotation = io::Table({"frame", "time", "angular_velocity", "rigid_fraction"});
+  res.profile = io::Table({"r", "v_r", "v_theta", "positive_fraction", "n_frames"});
   CellStream stream(source);
   VelocityScales sc;
   Vec2 centre = opts.centre;
@@ -593,15 +594,18 @@ ConfinementResult analyze_confinement(const io::FrameSource& source, const Confi
     if (std::isfinite(om)) omega_sum += om, omega_abs_sum += std::abs(om), ++omega_n;
     if (std::isfinite(rigid)) rigid_sum += rigid, ++rigid_n;
   }
-  res.profile = io::Table({"r", "v_r", "v_theta", "positive_fraction", "n_frames"});
   if (kymo) {
     const Kymograph& ky = kymo->result();
     for (std::size_t b = 0; b < ky.r.size(); ++b) {
       double vr = 0, vt = 0;
       long n = 0, positive = 0;
-      for (const KymographRow& row : ky.rows)
-        if (row.n[b] > 0 && std::isfinite(row.v_theta[b])) vr += row.v_r[b], vt += row.v_theta[b], ++n,
-                                                            positive += row.v_theta[b] > 0;
+      for (const KymographRow& row : ky.rows) {
+        if (row.n[b] == 0 || !std::isfinite(row.v_theta[b])) continue;
+        vr += row.v_r[b];
+        vt += row.v_theta[b];
+        positive += row.v_theta[b] > 0;
+        ++n;
+      }
       res.profile.add_row({ky.r[b], n ? vr / double(n) : io::kNaN, n ? vt / double(n) : io::kNaN,
                            n ? double(positive) / double(n) : io::kNaN, std::int64_t(n)});
     }
