@@ -40,9 +40,7 @@ PROGRESS = re.compile(r"^t = ([0-9.eE+-]+)\s*/")
 
 def run_preset(cf, preset, out, t_end, threads, extra):
     """Runs one preset; returns [(wall seconds since start, simulated t)] of its progress lines."""
-    config = os.path.join(ROOT, "data", "configs", preset + ".toml")
-    if not os.path.exists(config):
-        sys.exit(f"bench/paper.py: no preset {config}")
+    config = os.path.join(ROOT, "data", "configs", preset + ".toml")  # (main checked that it exists)
     d = os.path.join(out, preset)
     args = [cf, "run", config, "--out", d, "--force", "-j", str(threads), "--set", f"run.t_end={t_end:g}",
             "--set", "output.dt=1" if t_end >= 2 else f"output.dt={t_end / 2:g}",

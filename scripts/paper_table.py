@@ -46,7 +46,6 @@ PAPER = {
     "head_first_fraction_plus": {"random": "no preference (0.5)", "elongation": "head-first (> 0.5)",
                                  "polar": "tail-first (< 0.5)", "nematic": "tail-first (< 0.5)"},
     "mean_angular_velocity": {"random": "no rotation", "polar": "rotates as a whole"},
-    "head_first_fraction_plus_persistent": None,  # (the same as head_first_fraction_plus, set below)
     "covered_fraction": {m: "about 0.9" for m in ("random", "elongation", "polar", "nematic")},
 }
 PAPER["head_first_fraction_plus_persistent"] = PAPER["head_first_fraction_plus"]
@@ -109,8 +108,10 @@ def phase_field_frames(t):
         h2 = f["h"] ** 2
         nx, ny = f["nx"], f["ny"]
         count = np.zeros((ny, nx), dtype=np.int16)
+        cell_areas = []
         for c in f["cells"]:
             inside = (c["phi"] > 0).astype(np.int16)
+            cell_areas.append(float(inside.sum() * h2))  # (the whole patch, before any cropping below)
             hh, ww = inside.shape
             ys, xs = c["oy"] + np.arange(hh), c["ox"] + np.arange(ww)
             if f["periodic"]:
@@ -121,7 +122,7 @@ def phase_field_frames(t):
             np.add.at(count, (ys[:, None], xs[None, :]), inside)
         allowed = nx * ny if f["allowed"] is None else int(np.count_nonzero(f["allowed"]))
         times.append(f["time"])
-        areas.append([float((c["phi"] > 0).sum() * h2) for c in f["cells"]])
+        areas.append(cell_areas)
         speeds.append([float(np.hypot(*c["velocity"])) for c in f["cells"]])
         covered.append(np.count_nonzero(count) / allowed)
         overlap.append(np.count_nonzero(count > 1) / allowed)
