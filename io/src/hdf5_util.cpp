@@ -9,6 +9,24 @@
 
 namespace cellfield::io::h5 {
 
+Handle untimed_group_plist() {
+  Handle p(H5Pcreate(H5P_GROUP_CREATE));
+  H5Pset_obj_track_times(p, false);
+  return p;
+}
+
+Handle untimed_file_plist() {
+  Handle p(H5Pcreate(H5P_FILE_CREATE));
+  H5Pset_obj_track_times(p, false);
+  return p;
+}
+
+Handle untimed_dataset_plist() {
+  Handle p(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_obj_track_times(p, false);
+  return p;
+}
+
 void Handle::reset() {
   if (id_ < 0) return;
   // A close that fails (its final flush hit a full disk) is not reported
@@ -248,7 +266,7 @@ Handle create_extendible(hid_t loc, const std::string& name, hid_t type, std::ve
   }
   for (auto d : chunk_item_dims) chunk.push_back(d);
   Handle space(H5Screate_simple(int(cur.size()), cur.data(), max.data()));
-  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  Handle dcpl = untimed_dataset_plist();
   H5Pset_chunk(dcpl, int(chunk.size()), chunk.data());
   if (deflate_level > 0) {
     H5Pset_shuffle(dcpl);
@@ -309,7 +327,7 @@ void read_item(hid_t dset, hsize_t index, hid_t memtype, void* data, const std::
 Handle create_ragged(hid_t loc, const std::string& name, hid_t type, hsize_t chunk, int deflate_level) {
   hsize_t cur = 0, max = H5S_UNLIMITED;
   Handle space(H5Screate_simple(1, &cur, &max));
-  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  Handle dcpl = untimed_dataset_plist();
   H5Pset_chunk(dcpl, 1, &chunk);
   if (deflate_level > 0) {
     H5Pset_shuffle(dcpl);
@@ -350,8 +368,9 @@ void read_range(hid_t dset, hsize_t at, hsize_t count, hid_t memtype, void* data
 void write_dataset(hid_t loc, const std::string& name, hid_t memtype, hid_t filetype, const std::vector<hsize_t>& shape,
                    const void* data) {
   Handle space(H5Screate_simple(int(shape.size()), shape.data(), nullptr));
-  Handle dset(check_write(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), loc,
-                          "cannot create dataset " + name));
+  Handle dset(
+      check_write(H5Dcreate2(loc, name.c_str(), filetype, space, H5P_DEFAULT, untimed_dataset_plist(), H5P_DEFAULT),
+                  loc, "cannot create dataset " + name));
   check_write(H5Dwrite(dset, memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), loc, "cannot write dataset " + name);
 }
 

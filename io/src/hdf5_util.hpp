@@ -33,6 +33,13 @@ class Handle {
   hid_t id_ = H5I_INVALID_HID;
 };
 
+// Creation property lists for groups and datasets without HDF5's object
+// timestamps (on by default, to the second, and checksummed), so that the same
+// data written at another time gives the same bytes.
+Handle untimed_group_plist();
+Handle untimed_dataset_plist();
+Handle untimed_file_plist();  // file creation: the root group
+
 // Silences HDF5's own error stack printing for the lifetime of the object;
 // cellfield reports its own messages.
 class QuietErrors {

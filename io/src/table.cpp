@@ -140,7 +140,7 @@ void write_hdf5_arrays(const Hdf5Arrays& doc, const std::string& path) {
   const std::string tmp = temporary_name(path);
   try {
     h5::QuietErrors quiet;
-    h5::Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    h5::Handle f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, h5::untimed_file_plist(), H5P_DEFAULT));
     if (!f.valid()) h5::write_failed(path, "cannot create file");
     for (const auto& a : doc.arrays) {
       const std::vector<hsize_t> shape(a.shape.begin(), a.shape.end());

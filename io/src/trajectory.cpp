@@ -35,7 +35,7 @@ Handle make_fapl_latest() {
 }
 
 void write_params(hid_t file, const Params& params) {
-  Handle g(h5::check_write(H5Gcreate2(file, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), file,
+  Handle g(h5::check_write(H5Gcreate2(file, "parameters", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT), file,
                            "cannot create /parameters"));
   h5::write_attr(g, "toml", params.to_toml());
   for (const auto& kv : params.values()) {
@@ -263,7 +263,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.path = path;
   m.layout = layout;
   Handle fapl = make_fapl_latest();
-  m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl));
+  m.file = Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, h5::untimed_file_plist(), fapl));
   if (!m.file.valid()) h5::write_failed(path, "cannot create trajectory file");
   h5::write_attr(m.file, "format", std::string(kTrajectoryFormatName));
   const bool compact = layout.level_sets == LevelSetStorage::compact;
@@ -271,7 +271,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   h5::write_attr(m.file, "producer", std::string("cellfield"));
   write_params(m.file, params);
 
-  Handle grid(h5::check_write(H5Gcreate2(m.file, "grid", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file,
+  Handle grid(h5::check_write(H5Gcreate2(m.file, "grid", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT), m.file,
                               "cannot create group grid"));
   h5::write_attr(grid, "nx", long(layout.grid.nx));
   h5::write_attr(grid, "ny", long(layout.grid.ny));
@@ -283,7 +283,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     h5::write_dataset(grid, "allowed", H5T_NATIVE_UCHAR, H5T_STD_U8LE,
                       {hsize_t(layout.grid.ny), hsize_t(layout.grid.nx)}, layout.allowed.data());
   }
-  Handle cells(h5::check_write(H5Gcreate2(m.file, "cells", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file,
+  Handle cells(h5::check_write(H5Gcreate2(m.file, "cells", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT), m.file,
                                "cannot create group cells"));
   h5::write_attr(cells, "n_cells", long(layout.n_cells));
   h5::write_attr(cells, "patch_size", long(layout.patch_size));
@@ -300,8 +300,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     h5::write_attr(cells, "level_set_quantum", double(kLevelSetQuantum));
   }
 
-  Handle frames(h5::check_write(H5Gcreate2(m.file, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), m.file,
-                                "cannot create group frames"));
+  Handle frames(h5::check_write(H5Gcreate2(m.file, "frames", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT),
+                                m.file, "cannot create group frames"));
   const hsize_t n = layout.n_cells, L = layout.patch_size;
   const int z = layout.compression;
   m.time = h5::create_extendible(frames, "time", H5T_IEEE_F64LE, {}, {}, 0);
@@ -324,16 +324,16 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
   m.velocity = h5::create_extendible(frames, "velocity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.polarity = h5::create_extendible(frames, "polarity", H5T_IEEE_F64LE, {n, 2}, {n, 2}, 0);
   m.orientation = h5::create_extendible(frames, "orientation", H5T_IEEE_F64LE, {n}, {n}, 0);
-  Handle eg(h5::check_write(H5Gcreate2(frames, "energy", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames,
+  Handle eg(h5::check_write(H5Gcreate2(frames, "energy", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT), frames,
                             "cannot create group energy"));
   for (const auto& e : layout.energy_terms) m.energy.push_back(h5::create_extendible(eg, e, H5T_IEEE_F64LE, {}, {}, 0));
   if (!layout.solver_stats.empty()) {
-    Handle sg(H5Gcreate2(frames, "solver", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Handle sg(H5Gcreate2(frames, "solver", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT));
     for (const auto& e : layout.solver_stats)
       m.solver.push_back(h5::create_extendible(sg, e, H5T_IEEE_F64LE, {}, {}, 0));
   }
   if (!layout.cell_fields.empty()) {
-    Handle fg(h5::check_write(H5Gcreate2(frames, "fields", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames,
+    Handle fg(h5::check_write(H5Gcreate2(frames, "fields", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT), frames,
                               "cannot create group fields"));
     for (const auto& f : layout.cell_fields) {
       if (compact) {
@@ -348,8 +348,8 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, const TrajectoryLayo
     }
   }
   if (!layout.cell_scalars.empty()) {
-    Handle sg(h5::check_write(H5Gcreate2(frames, "scalars", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), frames,
-                              "cannot create group scalars"));
+    Handle sg(h5::check_write(H5Gcreate2(frames, "scalars", H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT),
+                              frames, "cannot create group scalars"));
     for (const auto& f : layout.cell_scalars)
       m.scalars.push_back(h5::create_extendible(sg, f, H5T_IEEE_F64LE, {n}, {n}, 0));
   }
@@ -1029,7 +1029,7 @@ void create_checkpoint_group(hid_t file, const char* name, hid_t memtype, hid_t 
                              const std::map<std::string, std::vector<T>>& whole,
                              const std::map<std::string, std::size_t>& per, int n_cells, Handle& group,
                              std::map<std::string, Handle>& sets) {
-  group = Handle(h5::check_write(H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), file,
+  group = Handle(h5::check_write(H5Gcreate2(file, name, H5P_DEFAULT, h5::untimed_group_plist(), H5P_DEFAULT), file,
                                  fmt::format("cannot create /{}", name)));
   std::map<std::string, bool> keys;  // name -> written whole
   for (const auto& kv : whole) keys[kv.first] = true;
@@ -1042,8 +1042,9 @@ void create_checkpoint_group(hid_t file, const char* name, hid_t memtype, hid_t 
     }
     const hsize_t n = hsize_t(n_cells) * hsize_t(per.at(k));
     Handle space(H5Screate_simple(1, &n, nullptr));
-    Handle d(h5::check_write(H5Dcreate2(group, k.c_str(), filetype, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                             group, "cannot create dataset " + k));
+    Handle d(h5::check_write(
+        H5Dcreate2(group, k.c_str(), filetype, space, H5P_DEFAULT, h5::untimed_dataset_plist(), H5P_DEFAULT), group,
+        "cannot create dataset " + k));
     const T zero{};  // overwritten by append_cells
     h5::write_part(d, k, 0, n > 0 ? 1 : 0, memtype, &zero);
     sets.emplace(k, std::move(d));
@@ -1091,7 +1092,7 @@ CheckpointWriter::CheckpointWriter(const std::string& path, const Checkpoint& cp
     if (cp.ints.count(kv.first))
       throw Error(fmt::format("internal: {}: 'ints/{}' both whole and per cell", path, kv.first), ExitCode::internal);
   try {
-    m.file = Handle(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    m.file = Handle(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, h5::untimed_file_plist(), H5P_DEFAULT));
     if (!m.file.valid()) h5::write_failed(m.tmp, "cannot create checkpoint");
     h5::write_attr(m.file, "format", std::string("cellfield-checkpoint"));
     h5::write_attr(m.file, "format_version", long(kCheckpointFormatVersion));

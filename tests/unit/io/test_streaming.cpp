@@ -180,19 +180,11 @@ void expect_same_frame(const io::Frame& a, const io::Frame& b) {
 class StreamedTrajectory : public ::testing::TestWithParam<io::LevelSetStorage> {};
 
 namespace {
-// HDF5 stamps each object with the second it was created or changed (and
-// checksums the stamp in the latest format), so two files written by the same
-// code are equal bytes only when written within the same second: `write`
-// writes both, and is repeated (up to 10 times) until they are.
+// Writes both files; the writers switch HDF5's object timestamps off, so the
+// bytes do not depend on when (test: TrajectoryBytes.DoNotDependOnTheWallClock).
 template <class Write>
-void write_within_one_second(Write write) {
-  bool same_second = false;
-  for (int attempt = 0; attempt < 10 && !same_second; ++attempt) {
-    const std::time_t t0 = std::time(nullptr);
-    write();
-    same_second = std::time(nullptr) == t0;
-  }
-  ASSERT_TRUE(same_second) << "could not write both files within one second";
+void write_both(Write write) {
+  write();
 }
 void expect_same_bytes(const std::string& a, const std::string& b) {
   const std::string x = slurp(a), y = slurp(b);
@@ -203,13 +195,27 @@ void expect_same_bytes(const std::string& a, const std::string& b) {
 }
 }  // namespace
 
+// The same trajectory written in two different seconds of the wall clock gives
+// the same bytes (HDF5 would otherwise stamp every group and dataset with the
+// second it was created).
+TEST(TrajectoryBytes, DoNotDependOnTheWallClock) {
+  const auto a = tmp("cf_clock_a.h5"), b = tmp("cf_clock_b.h5");
+  write_trajectory(a, io::LevelSetStorage::compact, 0);
+  const std::time_t t0 = std::time(nullptr);
+  while (std::time(nullptr) == t0) usleep(20000);
+  write_trajectory(b, io::LevelSetStorage::compact, 0);
+  expect_same_bytes(a, b);
+  fs::remove(a);
+  fs::remove(b);
+}
+
 TEST_P(StreamedTrajectory, BatchesOf1And3AndAllGiveTheFileOfAppend) {
   const auto s = GetParam();
   const auto whole = tmp("cf_stream_whole.h5");
   for (int batch : {1, 3, kN}) {
     SCOPED_TRACE("batch of " + std::to_string(batch));
     const auto path = tmp("cf_stream_" + std::to_string(batch) + ".h5");
-    write_within_one_second([&] {
+    write_both([&] {
       write_trajectory(whole, s, 0);
       write_trajectory(path, s, batch);
     });
@@ -239,7 +245,7 @@ TEST_P(StreamedTrajectory, FrameLargerThanTheChunkCacheGivesTheSameBytesInAnyBat
   for (int batch : {1, 37}) {
     SCOPED_TRACE("batch of " + std::to_string(batch));
     const auto path = tmp("cf_stream_large.h5");
-    write_within_one_second([&] {
+    write_both([&] {
       write_trajectory(whole, s, 0, n, 1);
       write_trajectory(path, s, batch, n, 1);
     });
@@ -393,7 +399,7 @@ TEST(StreamedCheckpoint, PiecesGiveTheCheckpointOfWriteCheckpoint) {
   const auto whole = tmp("cf_ckpt_whole.h5"), pieces = tmp("cf_ckpt_pieces.h5");
   const io::Checkpoint cp = checkpoint(0.0);
   for (const std::vector<int>& sizes : {std::vector<int>{1, 3, 1}, {kCells}, {1, 1, 1, 1, 1}, {0, 2, 0, 3}}) {
-    write_within_one_second([&] {
+    write_both([&] {
       io::write_checkpoint(whole, cp);
       stream_checkpoint(pieces, cp, sizes);
     });
