@@ -95,12 +95,15 @@ Coverage frame_coverage(const io::Frame& frame) {
         auto& n = count[c.patch.global_index(a, b, g)];
         if (n < 2) ++n;
       }
-  std::size_t one = 0, two = 0;
-  for (std::uint8_t n : count) {
-    one += n >= 1;
-    two += n >= 2;
+  // In a confinement only the points inside the wall count (frame.allowed).
+  std::size_t one = 0, two = 0, total_points = 0;
+  for (std::size_t k = 0; k < count.size(); ++k) {
+    if (!frame.allowed.empty() && !frame.allowed[k]) continue;
+    ++total_points;
+    one += count[k] >= 1;
+    two += count[k] >= 2;
   }
-  const double total = double(count.size());
+  const double total = double(std::max<std::size_t>(total_points, 1));
   return {double(one) / total, double(two) / total};
 }
 

@@ -96,9 +96,10 @@ io::ParamRegistry solver_parameters() {
             "init.shape = clipped: least distance between the phi = 0 lines of two "
             "neighbouring cells at the start")
       .text("init.packing_target", "covered", {"covered", "discs"},
-            "init.shape = clipped, periodic box: covered = init.packing is the fraction of the box that the cut "
-            "cells cover at the start, their common radius chosen to give it; discs = the discs' total area "
-            "before the cut (always in a confinement; docs/numerics.md, \"Initial conditions\")")
+            "init.shape = clipped: covered = init.packing is the fraction of the box (of a confinement's inside, "
+            "the cells then cut at the wall too) that the cut cells cover at the start, their common radius "
+            "chosen to give it; discs = the discs' total area before the cut (docs/numerics.md, \"Initial "
+            "conditions\")")
       .text("init.area_target", "start", {"start", "disc"},
             "target area of the area constraint (physics.Ar): start = the cell's area as created (clipped); disc = "
             "the uncut disc's, so that the cells fill init.packing of the box (slow: docs/models.md)")

@@ -144,6 +144,11 @@ std::vector<Disc> from_file(const SimConfig& c) {
   return out;
 }
 
+// Inside a confinement the clipped cells are cut at the wall as well: their
+// phi = 0 line starts kWallClearance eps inside it, the clearance the disc
+// start keeps (docs/numerics.md, "Initial conditions").
+constexpr double kWallClearance = 4.0;
+
 // Inside a confinement: disc centres where the wall is at least r + 4 eps away:
 // no phi_i > 0 starts outside the wall, and the discs' interfaces start clear
 // of the wall's repulsion (w = exp(-d^2/eps^2) < 0.02 within 2 eps of the disc
@@ -204,6 +209,48 @@ std::vector<Disc> confined_lattice(const SimConfig& c, const WallDistance& wd) {
                   c.n_cells, r, c.confinement.area));
 }
 
+// Lloyd's iteration inside a confinement: each centre moves to the centroid of
+// the points nearest to it that the cut cells can cover (inside the wall's
+// clearance) (every second grid point in each direction),
+// until no centre moves by more than h/100 (at most 100 sweeps). The lattice's
+// outer ring then reaches the wall with cells of about the interior's area,
+// instead of leaving each outer cell whatever part of the wall's band is
+// nearest to it. Deterministic (fixed order, no threads).
+void lloyd_relax(std::vector<Disc>& discs, const SimConfig& c, const WallDistance& wd) {
+  const io::Grid& g = c.grid;
+  const std::size_t n = discs.size();
+  std::vector<double> sx(n), sy(n), cnt(n);
+  const double clearance = kWallClearance * c.eps;
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    std::fill(sx.begin(), sx.end(), 0.0);
+    std::fill(sy.begin(), sy.end(), 0.0);
+    std::fill(cnt.begin(), cnt.end(), 0.0);
+    for (int iy = 0; iy < g.ny; iy += 2)
+      for (int ix = 0; ix < g.nx; ix += 2) {
+        if (wd.d[std::size_t(iy) * g.nx + ix] >= -clearance) continue;  // only what the cells can cover
+        const double x = ix * g.h, y = iy * g.h;
+        std::size_t best = 0;
+        double bd = std::numeric_limits<double>::infinity();
+        for (std::size_t i = 0; i < n; ++i) {
+          const double d2 = (discs[i].x - x) * (discs[i].x - x) + (discs[i].y - y) * (discs[i].y - y);
+          if (d2 < bd) bd = d2, best = i;
+        }
+        sx[best] += x;
+        sy[best] += y;
+        cnt[best] += 1;
+      }
+    double moved = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cnt[i] == 0) continue;
+      const double nx = sx[i] / cnt[i], ny = sy[i] / cnt[i];
+      moved = std::max(moved, std::hypot(nx - discs[i].x, ny - discs[i].y));
+      discs[i].x = nx;
+      discs[i].y = ny;
+    }
+    if (moved < 0.01 * g.h) break;
+  }
+}
+
 std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
   const double lx = c.grid.lx(), ly = c.grid.ly(), need = -(c.radius + 4.0 * c.eps);
   const double dmin = 2.0 * c.radius * 0.85;
@@ -233,7 +280,11 @@ namespace {
 std::vector<Disc> placed_discs(const SimConfig& cfg) {
   if (cfg.confinement.kind != ConfinementKind::None && cfg.init != InitMethod::File) {
     const WallDistance wd{confinement_distance(cfg), cfg.grid};
-    return cfg.init == InitMethod::Lattice ? confined_lattice(cfg, wd) : confined_random(cfg, wd);
+    if (cfg.init == InitMethod::Random) return confined_random(cfg, wd);
+    auto discs = confined_lattice(cfg, wd);
+    // Clipped cells fill the inside up to the wall (initial_discs): a relaxed lattice.
+    if (cfg.clip_discs) lloyd_relax(discs, cfg, wd);
+    return discs;
   }
   switch (cfg.init) {
     case InitMethod::Lattice:
@@ -248,7 +299,17 @@ std::vector<Disc> placed_discs(const SimConfig& cfg) {
 
 }  // namespace
 
-double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, double target) {
+namespace {
+
+// The wall's signed distance (negative inside) when the start is cut at a
+// confinement's wall, else empty.
+std::vector<double> wall_cut_distance(const SimConfig& cfg) {
+  if (!cfg.clip_discs || cfg.confinement.kind == ConfinementKind::None) return {};
+  return confinement_distance(cfg);
+}
+
+double covering_radius_cut(const std::vector<Disc>& discs, const SimConfig& cfg, double target,
+                           const std::vector<double>& wall) {
   // A grid point x is covered by the cut cells at radius r when its nearest
   // centre c_i is closer than r and x lies inside c_i's Voronoi cell less
   // gap/2: |x - c_j|^2 - |x - c_i|^2 > gap |c_j - c_i| for every other centre
@@ -273,8 +334,12 @@ double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, dou
   std::vector<double> thr;
   thr.reserve(std::size_t(g.nx) * g.ny);
   std::vector<std::pair<double, int>> near;
+  // In a confinement only the points inside the wall count, and those within
+  // the clearance of it are never covered (the wall cut).
+  const double clearance = kWallClearance * cfg.eps;
   for (int py = 0; py < g.ny; ++py)
     for (int px = 0; px < g.nx; ++px) {
+      if (!wall.empty() && -wall[std::size_t(py) * g.nx + px] <= clearance) continue;
       const double x = px * g.h, y = py * g.h;
       const int cx = std::min(bx - 1, int(x / sx)), cy = std::min(by - 1, int(y / sy));
       near.clear();
@@ -307,7 +372,9 @@ double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, dou
       }
       if (inside) thr.push_back(di);
     }
-  const double free_points = double(g.nx) * g.ny;
+  const double free_points = wall.empty()
+                                 ? double(g.nx) * g.ny
+                                 : double(std::count_if(wall.begin(), wall.end(), [](double d) { return d < 0; }));
   const std::size_t k = std::size_t(std::llround(target * free_points));
   if (thr.empty()) return cfg.radius;
   if (k == 0) return cfg.radius;
@@ -320,15 +387,19 @@ double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, dou
   return thr[k - 1] + 1e-9 * g.h;
 }
 
+}  // namespace
+
+double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, double target) {
+  return covering_radius_cut(discs, cfg, target, wall_cut_distance(cfg));
+}
+
 std::vector<Disc> initial_discs(const SimConfig& cfg) {
   std::vector<Disc> discs = placed_discs(cfg);
   // init.packing_target = covered: the common radius that makes the cut cells
-  // cover init.packing of the box, never below the discs' radius and never
-  // beyond what the patch holds (docs/numerics.md, "Initial conditions"). Not in
-  // a confinement: the cells are not cut at the wall, and larger discs would
-  // start pressed into it.
-  if (cfg.clip_discs && cfg.packing_covered && cfg.radius_from_packing && cfg.init != InitMethod::File &&
-      cfg.confinement.kind == ConfinementKind::None) {
+  // cover init.packing of the box (of a confinement's inside: the cells are
+  // then cut at the wall too), never below the discs' radius and never beyond
+  // what the patch holds (docs/numerics.md, "Initial conditions").
+  if (cfg.clip_discs && cfg.packing_covered && cfg.radius_from_packing && cfg.init != InitMethod::File) {
     const double margin = 2.0 * 4.0 * std::sqrt(2.0) * cfg.eps;
     const double largest = 0.5 * (cfg.patch * cfg.grid.h - margin);
     const double r = std::clamp(covering_radius(discs, cfg, cfg.packing), cfg.radius, std::max(cfg.radius, largest));
@@ -347,14 +418,15 @@ struct Cut {
 
 // The tanh profile of min(r - |x - c|, (distance to each cut) - gap/2) on a
 // patch centred on the disc; no cuts gives the plain disc.
-CellState profile_cell(const Disc& d, const SimConfig& cfg, const std::vector<Cut>& cuts) {
+CellState profile_cell(const Disc& d, const SimConfig& cfg, const std::vector<Cut>& cuts,
+                       const std::vector<double>& wall = {}) {
   const int L = cfg.patch;
   const double h = cfg.grid.h;
   const int ox = int(std::lround(d.x / h)) - L / 2, oy = int(std::lround(d.y / h)) - L / 2;
   CellState s;
   s.patch = CellPatch(L, ox, oy);
   s.theta = d.theta;
-  const double k = 1.0 / (std::sqrt(2.0) * cfg.eps);
+  const double k = 1.0 / (std::sqrt(2.0) * cfg.eps), clearance = kWallClearance * cfg.eps;
   for (int b = 0; b < L; ++b)
     for (int a = 0; a < L; ++a) {
       const double rx = (ox + a) * h - d.x, ry = (oy + b) * h - d.y;
@@ -362,6 +434,13 @@ CellState profile_cell(const Disc& d, const SimConfig& cfg, const std::vector<Cu
       // Signed distance to a bisector: half the centre distance minus the
       // projection on the direction to the other centre.
       for (const Cut& c : cuts) dist = std::min(dist, c.half - (rx * c.ux + ry * c.uy) - 0.5 * cfg.init_gap);
+      if (!wall.empty()) {
+        // The confinement lies in the box: a patch point beyond the box's edge
+        // (it would wrap to the far side) is outside it.
+        const int gx = ox + a, gy = oy + b;
+        const bool in_box = gx >= 0 && gx < cfg.grid.nx && gy >= 0 && gy < cfg.grid.ny;
+        dist = std::min(dist, in_box ? -wall[std::size_t(gy) * cfg.grid.nx + gx] - clearance : -d.r);
+      }
       s.patch.phi[b * L + a] = std::tanh(dist * k);
     }
   return s;
@@ -376,6 +455,7 @@ std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const 
   std::vector<CellState> cells;
   cells.reserve(discs.size());
   const double lx = cfg.grid.lx(), ly = cfg.grid.ly();
+  const std::vector<double> wall = wall_cut_distance(cfg);
   for (std::size_t i = 0; i < discs.size(); ++i) {
     if (keep && !keep(int(i))) continue;
     const Disc& d = discs[i];
@@ -384,12 +464,12 @@ std::vector<CellState> make_initial_cells(const std::vector<Disc>& discs, const 
     for (std::size_t j = 0; cfg.clip_discs && j < discs.size(); ++j) {
       if (j == i) continue;
       std::array<double, 2> r{discs[j].x - d.x, discs[j].y - d.y};
-      if (cfg.grid.periodic) r = min_image(r[0], r[1], lx, ly);
+      if (cfg.grid.periodic && wall.empty()) r = min_image(r[0], r[1], lx, ly);
       const double dx = r[0], dy = r[1], dist = std::hypot(dx, dy);
       if (dist <= 0.0 || dist / 2 > d.r + cfg.init_gap) continue;
       cuts.push_back({dx / dist, dy / dist, dist / 2});
     }
-    cells.push_back(profile_cell(d, cfg, cuts));
+    cells.push_back(profile_cell(d, cfg, cuts, wall));
     cells.back().id = int(i);
     // init.area_target = disc: the area constraint's target is the uncut disc's
     // smooth area, the packing's share of the box (docs/models.md, "Area");

@@ -148,4 +148,13 @@ TEST(FrameCoverage, CountsCoveredAndOverlappingPointsAcrossThePeriodicBoundary) 
   const analysis::Coverage b = analysis::frame_coverage(f);
   EXPECT_DOUBLE_EQ(b.overlap, 24.0 / total);
   EXPECT_DOUBLE_EQ(b.covered, (5.0 * 6.0 + 100.0 - 24.0) / total);
+  // A confinement's mask: only its points count, above and below the line.
+  // Allowed: x < 20 (600 points), which holds both cells' points on the
+  // bounded grid (30 + 100 - 24 covered, 24 twice).
+  f.allowed.assign(std::size_t(40 * 30), 0);
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 20; ++x) f.allowed[std::size_t(y) * 40 + x] = 1;
+  const analysis::Coverage m = analysis::frame_coverage(f);
+  EXPECT_DOUBLE_EQ(m.overlap, 24.0 / 600.0);
+  EXPECT_DOUBLE_EQ(m.covered, (5.0 * 6.0 + 100.0 - 24.0) / 600.0);
 }

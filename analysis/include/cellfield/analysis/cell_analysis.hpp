@@ -56,7 +56,8 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
 // Fractions of the grid's points inside (phi > 0) at least one cell and inside
 // two or more cells. Label images give overlap 0 by construction; phase fields
 // can overlap (docs/analysis.md, "Overlap"). Points of a bounded grid outside
-// it are not counted.
+// it are not counted; with a confinement (frame.allowed set) only the points
+// inside the wall count, in the numerator and the denominator.
 struct Coverage {
   double covered = 0;
   double overlap = 0;

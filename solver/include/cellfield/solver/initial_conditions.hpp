@@ -23,7 +23,8 @@ struct Disc {
 std::vector<Disc> initial_discs(const SimConfig& cfg);
 
 // The radius at which the discs, each cut back to its Voronoi cell less
-// init.gap/2, cover `target` of the periodic box on the grid; the largest
+// init.gap/2 (and, in a confinement, at the wall less 4 eps), cover `target`
+// of the periodic box (of the confinement's inside) on the grid; the largest
 // useful radius plus h when the target is beyond what the cut cells can cover.
 double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, double target);
 
