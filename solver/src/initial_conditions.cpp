@@ -210,9 +210,9 @@ std::vector<Disc> confined_lattice(const SimConfig& c, const WallDistance& wd) {
 }
 
 // Lloyd's iteration inside a confinement: each centre moves to the centroid of
-// the points nearest to it that the cut cells can cover (inside the wall's
-// clearance) (every second grid point in each direction),
-// until no centre moves by more than h/100 (at most 100 sweeps). The lattice's
+// the points nearest to it that the cut cells can cover (those inside the
+// wall's clearance; every second grid point in each direction), until no
+// centre moves by more than h/100 (at most 100 sweeps). The lattice's
 // outer ring then reaches the wall with cells of about the interior's area,
 // instead of leaving each outer cell whatever part of the wall's band is
 // nearest to it. Deterministic (fixed order, no threads).
@@ -334,9 +334,11 @@ double covering_radius_cut(const std::vector<Disc>& discs, const SimConfig& cfg,
   std::vector<double> thr;
   thr.reserve(std::size_t(g.nx) * g.ny);
   std::vector<std::pair<double, int>> near;
-  // In a confinement only the points inside the wall count, and those within
-  // the clearance of it are never covered (the wall cut).
+  // In a confinement only the points inside the wall count, those within the
+  // clearance of it are never covered (the wall cut), and distances are taken
+  // without the periodic images (as the cuts of make_initial_cells are).
   const double clearance = kWallClearance * cfg.eps;
+  auto dist2 = [&](double dx, double dy) { return wall.empty() ? periodic_dist2(dx, dy, lx, ly) : dx * dx + dy * dy; };
   for (int py = 0; py < g.ny; ++py)
     for (int px = 0; px < g.nx; ++px) {
       if (!wall.empty() && -wall[std::size_t(py) * g.nx + px] <= clearance) continue;
@@ -354,7 +356,7 @@ double covering_radius_cut(const std::vector<Disc>& discs, const SimConfig& cfg,
             if (2 * k + 1 > by && std::abs(dy) > by / 2 + 1) continue;
             const auto& b = bucket[std::size_t(((cy + dy) % by + by) % by) * bx + ((cx + dx) % bx + bx) % bx];
             for (int j : b) {
-              const double d = std::sqrt(periodic_dist2(discs[j].x - x, discs[j].y - y, lx, ly));
+              const double d = std::sqrt(dist2(discs[j].x - x, discs[j].y - y));
               near.push_back({d, j});
               d1 = std::min(d1, d);
             }
@@ -367,7 +369,7 @@ double covering_radius_cut(const std::vector<Disc>& discs, const SimConfig& cfg,
       bool inside = true;
       for (std::size_t q = 1; q < near.size() && near[q].first < di + gap; ++q) {
         const int j = near[q].second;
-        const double dij = std::sqrt(periodic_dist2(discs[j].x - discs[i].x, discs[j].y - discs[i].y, lx, ly));
+        const double dij = std::sqrt(dist2(discs[j].x - discs[i].x, discs[j].y - discs[i].y));
         if (near[q].first * near[q].first - di * di <= gap * dij) inside = false;
       }
       if (inside) thr.push_back(di);
