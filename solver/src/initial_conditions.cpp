@@ -158,7 +158,7 @@ constexpr double kWallClearance = 4.0;
 // deepest inside are kept (ties by lattice order). Random: random sequential
 // placement as in the box, restricted to those centres.
 struct WallDistance {
-  std::vector<double> d;
+  const std::vector<double>& d;
   const io::Grid& g;
   double at(double x, double y) const {
     const int ix = io::wrap_index(int(std::lround(x / g.h)), g.nx),
@@ -277,9 +277,11 @@ std::vector<Disc> confined_random(const SimConfig& c, const WallDistance& wd) {
 
 namespace {
 
-std::vector<Disc> placed_discs(const SimConfig& cfg) {
-  if (cfg.confinement.kind != ConfinementKind::None && cfg.init != InitMethod::File) {
-    const WallDistance wd{confinement_distance(cfg), cfg.grid};
+// `wall`: the confinement's signed distance (confinement_distance), empty
+// without a confinement or with init.method = file.
+std::vector<Disc> placed_discs(const SimConfig& cfg, const std::vector<double>& wall) {
+  if (!wall.empty()) {
+    const WallDistance wd{wall, cfg.grid};
     if (cfg.init == InitMethod::Random) return confined_random(cfg, wd);
     auto discs = confined_lattice(cfg, wd);
     // Clipped cells fill the inside up to the wall (initial_discs): a relaxed lattice.
@@ -396,7 +398,11 @@ double covering_radius(const std::vector<Disc>& discs, const SimConfig& cfg, dou
 }
 
 std::vector<Disc> initial_discs(const SimConfig& cfg) {
-  std::vector<Disc> discs = placed_discs(cfg);
+  // The wall's distance field, computed once for the placement and the radius.
+  const std::vector<double> wall = cfg.confinement.kind != ConfinementKind::None && cfg.init != InitMethod::File
+                                       ? confinement_distance(cfg)
+                                       : std::vector<double>{};
+  std::vector<Disc> discs = placed_discs(cfg, wall);
   // init.packing_target = covered: the common radius that makes the cut cells
   // cover init.packing of the box (of a confinement's inside: the cells are
   // then cut at the wall too), never below the discs' radius and never beyond
@@ -404,7 +410,8 @@ std::vector<Disc> initial_discs(const SimConfig& cfg) {
   if (cfg.clip_discs && cfg.packing_covered && cfg.radius_from_packing && cfg.init != InitMethod::File) {
     const double margin = 2.0 * 4.0 * std::sqrt(2.0) * cfg.eps;
     const double largest = 0.5 * (cfg.patch * cfg.grid.h - margin);
-    const double r = std::clamp(covering_radius(discs, cfg, cfg.packing), cfg.radius, std::max(cfg.radius, largest));
+    const double r =
+        std::clamp(covering_radius_cut(discs, cfg, cfg.packing, wall), cfg.radius, std::max(cfg.radius, largest));
     for (auto& d : discs) d.r = r;
   }
   return discs;
