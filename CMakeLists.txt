@@ -68,6 +68,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/vtk_export.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/analysis2.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench/trajectory_size.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench/map_spectrum.cmake OPTIONAL)
 
 if(CELLFIELD_BUILD_TESTS)
   enable_testing()

@@ -13,6 +13,7 @@ add_library(cellfield_solver
   src/stabilized_step.cpp
   src/images.cpp
   src/implicit_step.cpp
+  src/map_spectrum.cpp
   src/spectral_solver.cpp
   src/multigrid.cpp
   src/run.cpp

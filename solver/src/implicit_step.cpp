@@ -17,26 +17,13 @@
 #include "cellfield/io/error.hpp"
 #include "cellfield/solver/simulation.hpp"
 #include "images.hpp"
+#include "implicit_pack.hpp"
 #include "multigrid.hpp"
 #include "spectral_solver.hpp"
 
 namespace cellfield::solver {
 
 namespace {
-
-// Concatenates phi and the first nf model fields of a cell into x.
-void pack(const CellState& c, int nf, Field& x) {
-  const Eigen::Index LL = c.patch.phi.size();
-  x.resize(LL * (1 + nf));
-  x.head(LL) = c.patch.phi;
-  for (int q = 0; q < nf; ++q) x.segment(LL * (q + 1), LL) = c.fields[q];
-}
-
-void unpack(const Field& x, int nf, CellState& c) {
-  const Eigen::Index LL = c.patch.phi.size();
-  c.patch.phi = x.head(LL);
-  for (int q = 0; q < nf; ++q) c.fields[q] = x.segment(LL * (q + 1), LL);
-}
 
 // Predictor-corrector constant of BDF2: with the quadratic extrapolation of the
 // last three accepted states as predictor, the local error of the corrector is
@@ -288,7 +275,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
   const bool bdf2 = history_ >= 1;
   const double r = bdf2 ? tau / tau_prev_ : 0.0;
   // BDF2 with variable steps: U - base = te F(U).
-  const double te = bdf2 ? tau * (1 + r) / (1 + 2 * r) : tau;
+  const double te = implicit_te(tau);
   const double cn = bdf2 ? (1 + r) * (1 + r) / (1 + 2 * r) : 1.0;
   const double cp = bdf2 ? -r * r / (1 + 2 * r) : 0.0;
   // Predictor: extrapolation of the last accepted states (quadratic with two of
@@ -432,6 +419,12 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     return false;
   }
   return true;
+}
+
+double Simulation::implicit_te(double tau) const {
+  if (history_ < 1) return tau;
+  const double r = tau / tau_prev_;
+  return tau * (1 + r) / (1 + 2 * r);
 }
 
 void Simulation::implicit_reject() {

@@ -388,3 +388,45 @@ TEST(Implicit, RandomNoiseIsAFunctionOfTimeNotOfTheSteps) {
   }
   EXPECT_GT(std::abs(per_step[0] - per_step[1]), 1e-3);
 }
+
+TEST(Implicit, MapSpectrumFindsTheContactModeAndLeavesTheStateAsItWas) {
+  // Two cells driven head-on, pressed together at t = 0.5 (their closest
+  // approach). The slowest mode of the map's iteration is a mode of the contact:
+  // shared by the two cells, one gaining phi where the other loses it
+  // (docs/numerics.md, "The spectrum of the map"). The diagnostic must undo
+  // its tries: the state after it is the state before, bit for bit.
+  auto p = implicit_params({"domain.lx=24", "domain.ly=12", "numerics.patch_size=80", "init.n_cells=2",
+                            "init.radius=2.8", "physics.v0=2.4", "random.D_r=0", "run.t_end=1.5"});
+  auto cells = test::discs(p, {{9.0, 6.0, 2.8}, {15.0, 6.0, 2.8}});
+  cells[0].theta = 0.0;
+  cells[1].theta = M_PI;
+  solver::Simulation sim(p, cells);
+  sim.advance_to(0.5);
+  std::vector<solver::Field> before;
+  for (const auto& c : sim.cells()) before.push_back(c.patch.phi);
+  const double t = sim.time();
+  const auto s = sim.map_spectrum(0.02, 30, 3);
+  for (std::size_t i = 0; i < before.size(); ++i)
+    EXPECT_TRUE((sim.cells()[i].patch.phi == before[i]).all()) << "cell " << i << " changed";
+  EXPECT_EQ(sim.time(), t);
+  EXPECT_LT(s.fixed_point_residual, 1e-9);
+  ASSERT_GE(s.iterations_plain, 1);  // the plain iteration converges here, so
+  ASSERT_FALSE(s.modes.empty());
+  const auto& m = s.modes[0];
+  std::printf("leading eigenvalue %.4f (+ %.1e i), residual %.1e; shares %.2f / %.2f, correlation %.2f, %d points\n",
+              m.re, m.im, m.residual, m.cells[0].second, m.cells.size() > 1 ? m.cells[1].second : 0.0, m.correlation,
+              m.extent);
+  EXPECT_LT(std::hypot(m.re, m.im), 1.0);  // ... its spectral radius is below 1,
+  EXPECT_GT(m.re, 0.5);                    // and slow: the step is large
+  EXPECT_LT(m.residual, 1e-2);             // (a converged Ritz value)
+  ASSERT_EQ(m.cells.size(), 2u);
+  EXPECT_GT(m.cells[1].second, 0.3);  // both cells carry it
+  EXPECT_LT(m.correlation, -0.2);     // and trade phi at the contact
+  // The next step is the one it would have been without the diagnostic.
+  solver::Simulation ref(p, cells);
+  ref.advance_to(0.5);
+  ref.step();
+  sim.step();
+  for (std::size_t i = 0; i < before.size(); ++i)
+    EXPECT_TRUE((sim.cells()[i].patch.phi == ref.cells()[i].patch.phi).all()) << "cell " << i;
+}

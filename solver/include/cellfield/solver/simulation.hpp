@@ -108,6 +108,47 @@ class Simulation {
   // Names of the energy terms in output order.
   std::vector<std::string> energy_names() const;
 
+  // Diagnostic of the implicit step's iteration (bench/map_spectrum.cpp;
+  // docs/numerics.md, "The spectrum of the map"). From the current state, a
+  // try of step tau is solved to a fixed-point update of 1e-10 (plain
+  // iteration counts of the default controls are taken first); at that fixed
+  // point U* the largest eigenvalues of the linearisation E = dG/dU of the map
+  // U -> G(U) (Anderson mixing aside) are estimated by Arnoldi's method with
+  // finite differences, and the try is undone: the state is as before. The
+  // plain iteration's error is multiplied by E, so eigenvalues near 1 are the
+  // modes the iteration is slow on. Implicit scheme, one process.
+  struct MapMode {
+    double re = 0, im = 0;                      // the eigenvalue (Ritz value)
+    double residual = 0;                        // Arnoldi's estimate of its residual
+    std::vector<std::pair<int, double>> cells;  // (cell id, share of the mode's squared norm), largest first
+    double phi_at_peak = 0;                     // phi of U* where the mode's largest component sits (in cells[0])
+    double others_B_at_peak = 0;                // the other cells' sum of B there (their interfaces)
+    // The mode as a translation of the two leading cells' facing interfaces
+    // along the line of their centres (from cells[0] toward cells[1]):
+    // amplitude of each (units of the mode; the same sign = both move the same
+    // way) and the share of each cell's facing part explained by it.
+    double shift0 = 0, shift1 = 0, explained0 = 0, explained1 = 0;
+    // The two leading cells' components at the grid points both patches hold:
+    // sum y0 y1 / sqrt(sum y0^2 sum y1^2) (-1: one cell gains phi where the
+    // other loses it, as when their common interface moves; +1: both gain).
+    double correlation = 0;
+    int extent = 0;  // grid points (of all cells) that hold 90 % of the mode's squared norm
+    // The mode on the two leading cells where it exceeds 1 % of its largest
+    // value: (grid x, grid y, cell id, component, phi of U*).
+    std::vector<std::array<double, 5>> samples;
+  };
+  struct MapSpectrum {
+    double te = 0;                    // the step's implicit weight (BDF2: tau (1 + r) / (1 + 2 r))
+    int iterations_default = 0;       // the try at the default controls (-1: did not converge)
+    int iterations_plain = 0;         // the same without Anderson mixing (-1: did not converge)
+    int iterations_tight = 0;         // the solve to 1e-10 (Anderson mixing)
+    double fixed_point_residual = 0;  // max |G(U*) - U*|
+    std::vector<MapMode> modes;       // largest |eigenvalue| first
+  };
+  // With stiffness_at_solution, the multigrid operators are set up again at U*
+  // (what numerics.mg_relinearize approaches) instead of the try's predictor.
+  MapSpectrum map_spectrum(double tau, int krylov_dim, int n_modes, bool stiffness_at_solution = false);
+
   // Benchmark aid: the forward and backward FFT of every cell's patch (on a
   // copy), parallel as in step(), without the rest of the step.
   void fft_only_pass();
@@ -171,6 +212,7 @@ class Simulation {
   void implicit_accept(double tau, bool passive);
   void implicit_reject();
   void implicit_step(bool passive, double tau_cap);
+  double implicit_te(double tau) const;        // the implicit weight te of a step tau (BDF2 or BE)
   double planned_tau() const;                  // the next try: tau_next_ within BDF2's step ratio
   bool stalled(const std::vector<double>& residuals) const;  // numerics.stall_exit: give the try up
   double landing_cap(double remaining) const;  // the step that lands on a target `remaining` away
