@@ -2,12 +2,14 @@
 """The paper's observables of one or more cellfield runs, side by side with the
 paper's reported values (docs/tutorial.md, "The paper side by side").
 
-    /usr/bin/python3 scripts/paper_table.py --out table RUN [RUN ...] [--from-time T]
+    /usr/bin/python3 scripts/paper_table.py --out table RUN [RUN ...] [--from-time T] [--to-time T]
 
 RUN is LABEL=PATH/trajectory.h5 (or a bare path; the label is then the run
 folder's name), optionally followed by @T to analyse that run from t >= T
 instead of --from-time. For each run it calls the analysis apps on the frames at
-t >= --from-time (default 0; e.g. 50 to leave the start's transient out):
+t >= --from-time (default 0; e.g. 50 to leave the start's transient out) and
+t <= --to-time (default: to the last frame; e.g. to compare runs of different
+lengths over the same times):
 `analyze cells` (the default tiling relation, and once more with
 `--kgamma-variable atia` and with `eigen`), `analyze defects` (also with `--every 5`: the +1/2
 speed depends on the frame interval), `analyze flow`, and for a run in
@@ -129,7 +131,7 @@ def phase_field_frames(t):
     return np.array(times), np.array(areas), np.array(speeds), np.array(covered), np.array(overlap)
 
 
-def analyse(cf, label, traj, out, from_time):
+def analyse(cf, label, traj, out, from_time, to_time=None):
     import cellfield
     t = cellfield.Trajectory(traj)
     params = tomllib.loads(t.params_toml)
@@ -138,10 +140,15 @@ def analyse(cf, label, traj, out, from_time):
     times, areas, speeds, covered, overlap = phase_field_frames(t)
     # The first frame at t >= from_time (the last frame if none is).
     first = min(int(np.searchsorted(times, from_time - 1e-9)), len(times) - 1)
+    # ... and the last at t <= to_time (the frames after it are left out).
+    if to_time is not None:
+        last = max(int(np.searchsorted(times, to_time + 1e-9)) - 1, first)
+        times, areas, speeds = times[:last + 1], areas[:last + 1], speeds[:last + 1]
+        covered, overlap = covered[:last + 1], overlap[:last + 1]
     d = os.path.join(out, label)
     os.makedirs(d, exist_ok=True)
     log = os.path.join(d, "analysis.log")
-    sel = ["--first-frame", str(first)]
+    sel = ["--first-frame", str(first)] + (["--last-frame", str(len(times) - 1)] if to_time is not None else [])
     run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells"), "-q"] + sel, log)
     run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_atia"), "-q", "--no-figures",
                  "--kgamma-variable", "atia"] + sel, log)
@@ -226,6 +233,8 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--from-time", type=float, default=0.0,
                     help="analyse the frames at t >= this (default 0: all)")
+    ap.add_argument("--to-time", type=float, default=None,
+                    help="analyse the frames at t <= this (default: to the last)")
     args = ap.parse_args()
     cf = os.environ.get("CELLFIELD", os.path.join(ROOT, "build", "apps", "cellfield"))
     if not os.access(cf, os.X_OK):
@@ -245,7 +254,7 @@ def main():
         if not os.path.isfile(path):
             sys.exit(f"paper_table: no trajectory at {path}")
         print(f"paper_table: {label}: analysing {path}", flush=True)
-        results.append(analyse(cf, label, path, args.out, from_time))
+        results.append(analyse(cf, label, path, args.out, from_time, args.to_time))
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "paper_table.json"), "w") as f:
         json.dump({"from_time": args.from_time, "runs": results}, f, indent=2)

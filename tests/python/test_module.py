@@ -546,6 +546,23 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
     assert (out / "paper_table.png").stat().st_size > 10000
 
 
+def test_paper_table_up_to_a_time(trajectory, tmp_path):
+    # --to-time leaves the later frames out, in the analysis apps (their
+    # --last-frame) and in the script's own figures from the phase fields.
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
+    out = tmp_path / "table"
+    r = subprocess.run([sys.executable, script, "--out", str(out), "--to-time", "0.1", f"small={trajectory}"],
+                       capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
+    assert r.returncode == 0, r.stderr + r.stdout
+    with open(out / "paper_table.json") as f:
+        run = json.load(f)["runs"][0]
+    with open(out / "small" / "cells" / "summary.json") as f:
+        cells = json.load(f)
+    assert run["t_range"] == pytest.approx([0.0, 0.1])
+    assert cells["n_frames"] == 2 and cells["frames_selected"]["last"] == 1
+    assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
+
+
 def test_tiling_keywords_match_the_cli(trajectory, tmp_path):
     # reach and max_void reach the analysis as --reach and --max-void do.
     run_cli("analyze", "cells", trajectory, "--out", tmp_path, "--no-figures", "-q", "--reach", "0.3",
