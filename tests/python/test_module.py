@@ -516,20 +516,27 @@ def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
         cellfield.track_defects(det, persistent_frames=1, **kw)
 
 
+def paper_table(out, *args):
+    """Runs scripts/paper_table.py into `out`; returns its first run's record
+    and that run's `analyze cells` summary."""
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
+    r = subprocess.run([sys.executable, script, "--out", str(out), *args],
+                       capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
+    assert r.returncode == 0, r.stderr + r.stdout
+    with open(out / "paper_table.json") as f:
+        run = json.load(f)["runs"][0]
+    with open(out / run["label"] / "cells" / "summary.json") as f:
+        cells = json.load(f)
+    return run, cells
+
+
 def test_paper_table_of_a_run(trajectory, tmp_path):
     # scripts/paper_table.py on the small run from t = 0.1: its covered and
     # overlap fractions, computed from the phase fields in numpy, equal the
     # cell analysis' own (C++) over the same frames; the table holds the
     # analysis' numbers and the random model's paper values.
-    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
     out = tmp_path / "table"
-    r = subprocess.run([sys.executable, script, "--out", str(out), f"small={trajectory}@0.1"],
-                       capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
-    assert r.returncode == 0, r.stderr + r.stdout
-    with open(out / "paper_table.json") as f:
-        run = json.load(f)["runs"][0]
-    with open(out / "small" / "cells" / "summary.json") as f:
-        cells = json.load(f)
+    run, cells = paper_table(out, f"small={trajectory}@0.1")
     assert run["model"] == "random" and not run["circle"]
     assert run["t_range"] == pytest.approx([0.1, 0.2])
     assert cells["n_frames"] == 2 and cells["frames_selected"]["first"] == 1
@@ -549,15 +556,7 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
 def test_paper_table_up_to_a_time(trajectory, tmp_path):
     # --to-time leaves the later frames out, in the analysis apps (their
     # --last-frame) and in the script's own figures from the phase fields.
-    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
-    out = tmp_path / "table"
-    r = subprocess.run([sys.executable, script, "--out", str(out), "--to-time", "0.1", f"small={trajectory}"],
-                       capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
-    assert r.returncode == 0, r.stderr + r.stdout
-    with open(out / "paper_table.json") as f:
-        run = json.load(f)["runs"][0]
-    with open(out / "small" / "cells" / "summary.json") as f:
-        cells = json.load(f)
+    run, cells = paper_table(tmp_path / "table", "--to-time", "0.1", f"small={trajectory}")
     assert run["t_range"] == pytest.approx([0.0, 0.1])
     assert cells["n_frames"] == 2 and cells["frames_selected"]["last"] == 1
     assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
