@@ -73,6 +73,9 @@ int main(int argc, char** argv) {
   } catch (const Error& e) {
     fmt::print(stderr, "map_spectrum: {}\n", e.what());
     return int(e.code());
+  } catch (const std::exception& e) {  // (a run failure while advancing, e.g. RuntimeFailure)
+    fmt::print(stderr, "map_spectrum: {}\n", e.what());
+    return int(ExitCode::runtime);
   }
   return 0;
 }
