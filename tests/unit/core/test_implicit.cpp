@@ -390,8 +390,8 @@ TEST(Implicit, RandomNoiseIsAFunctionOfTimeNotOfTheSteps) {
 }
 
 TEST(Implicit, MapSpectrumFindsTheContactModeAndLeavesTheStateAsItWas) {
-  // Two cells driven head-on, pressed together at t = 0.5 (their closest
-  // approach). The slowest mode of the map's iteration is a mode of the contact:
+  // Two cells driven head-on, pressed together at t = 0.5. The slowest mode
+  // of the map's iteration is a mode of the contact:
   // shared by the two cells, one gaining phi where the other loses it
   // (docs/numerics.md, "The spectrum of the map"). The diagnostic must undo
   // its tries: the state after it is the state before, bit for bit.
