@@ -72,7 +72,9 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     // conservation of int phi).
     auto& mg = *multigrid_;
     if (multigrid_stale_) {
-      s.tmp.setZero();
+      // (Sized here: Anderson mixing leaves the thread's s.tmp as long as phi
+      // and the model fields together.)
+      s.tmp.setZero(phi.size());
       // The cell's own stiffness: every term's local Jacobian, the other
       // cells held fixed (their coupling is left to the outer iteration),
       // floored at half the double well's most negative value, -1/(2 eps Ca)

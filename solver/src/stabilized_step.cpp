@@ -97,7 +97,7 @@ void Simulation::update_cell(int i, bool passive, std::string& failure) {
     add_image_source(s.rhs.data(), L, h, cell.image_field, tau);
     // A = convex part of the local Jacobian of mu, summed over the energy
     // terms (double well, interaction, confinement, area).
-    s.tmp.setZero();
+    s.tmp.setZero(phi.size());
     for (const auto& t : terms_) t->add_local_jacobian(view, s.tmp);
     s.tmp = s.tmp.max(0.0);
     const auto st = solve_linearized(L, h, tau, kappa_, s.tmp, *precond_, omp_get_thread_num(), cfg_.krylov_tol,
