@@ -44,6 +44,10 @@ io::ParamRegistry solver_parameters() {
                "implicit scheme: iterates that Anderson mixing combines (0 = plain fixed-point iteration)")
       .text("numerics.anderson", "global", {"cell", "global"},
             "implicit scheme: Anderson mixing per cell (cell) or one combination for all cells (global)")
+      .text("numerics.cell_sweep", "jacobi", {"jacobi", "colored"},
+            "implicit scheme: every fixed-point iteration maps all cells from the same iterate (jacobi), or the "
+            "cells colour by colour, touching cells in different colours, each colour reading the new iterate of "
+            "the colours before it (colored)")
       .text("numerics.preconditioner", "auto", {"auto", "fft", "multigrid"},
             "implicit scheme: the fixed-point map's linear solve: one multigrid V-cycle of the step's linearisation "
             "with the local stiffness (multigrid; needs numerics.patch_size = m x 2^k, m <= 16), the "
@@ -213,6 +217,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   im.freeze = p.real("numerics.freeze_tol");
   im.anderson_depth = int(p.integer("numerics.anderson_depth"));
   im.anderson_global = p.text("numerics.anderson") == "global";
+  im.colored = p.text("numerics.cell_sweep") == "colored";
   im.shift = c.stab;
   if (c.scheme == Scheme::Implicit && im.adaptive && im.iteration_tol > 0.1 * im.error_tol)
     p.fail("numerics.iteration_tol",

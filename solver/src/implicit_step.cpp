@@ -9,6 +9,8 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
+#include <cstring>
 #include <cmath>
 #include <limits>
 
@@ -271,6 +273,71 @@ void Simulation::anderson_mix(int iteration) {
   }
 }
 
+void Simulation::colour_cells() {
+  // Each cell's box: the points of its patch where phi > -0.9 (the cell and
+  // its interface), in unwrapped grid indices; two cells touch where their
+  // boxes overlap (periodically, on a periodic grid).
+  const int n = n_local();
+  std::vector<int> mine(std::size_t(n) * 5);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cells_[i];
+    const int L = c.patch.size();
+    const auto pl = c.patch.placement();
+    int x0 = L, x1 = -1, y0 = L, y1 = -1;
+    const Field& phi = c.patch.phi;
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a)
+        if (phi[b * L + a] > -0.9)
+          x0 = std::min(x0, a), x1 = std::max(x1, a), y0 = std::min(y0, b), y1 = std::max(y1, b);
+    int* p = mine.data() + std::size_t(i) * 5;
+    p[0] = c.id;
+    p[1] = pl.ox + x0, p[2] = pl.ox + x1, p[3] = pl.oy + y0, p[4] = pl.oy + y1;
+  }
+  std::vector<char> bytes(mine.size() * sizeof(int));
+  std::memcpy(bytes.data(), mine.data(), bytes.size());
+  const auto parts = comm_->gather(bytes, 0);
+  std::string colours;
+  if (comm_->rank() == 0) {
+    std::vector<std::array<int, 5>> all;
+    for (const auto& part : parts)
+      for (std::size_t q = 0; q + 5 * sizeof(int) <= part.size(); q += 5 * sizeof(int)) {
+        std::array<int, 5> e;
+        std::memcpy(e.data(), part.data() + q, sizeof(e));
+        all.push_back(e);
+      }
+    std::sort(all.begin(), all.end());
+    const auto& g = cfg_.grid;
+    auto overlap = [&](int a0, int a1, int b0, int b1, int N, bool periodic) {
+      for (int k = periodic ? -2 : 0; k <= (periodic ? 2 : 0); ++k)
+        if (a0 <= b1 + k * N && b0 + k * N <= a1) return true;
+      return false;
+    };
+    std::vector<int> col(all.size(), 0);
+    std::vector<char> used;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      used.assign(all.size() + 1, 0);
+      for (std::size_t j = 0; j < i; ++j)
+        if (all[i][2] >= all[i][1] && all[j][2] >= all[j][1] &&
+            overlap(all[i][1], all[i][2], all[j][1], all[j][2], g.nx, g.periodic) &&
+            overlap(all[i][3], all[i][4], all[j][3], all[j][4], g.ny, g.periodic))
+          used[std::size_t(col[j])] = 1;
+      while (used[std::size_t(col[i])]) ++col[i];
+    }
+    colours.resize(std::size_t(cfg_.n_cells) + 1, char(0));
+    int nc = 0;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      colours[std::size_t(all[i][0])] = char(col[i]);
+      nc = std::max(nc, col[i] + 1);
+    }
+    colours.back() = char(nc);
+  }
+  comm_->broadcast(colours, 0);
+  n_colours_ = int(colours.back());
+  colour_.resize(n);
+  for (int i = 0; i < n; ++i) colour_[i] = int(colours[std::size_t(cells_[i].id)]);
+}
+
 bool Simulation::implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations) {
   const int n = n_local();
   anderson_k_ = 0;
@@ -313,6 +380,7 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
     w.sweep = CellWork::Sweep::Active;
     w.own_stale = true;
   }
+  if (cfg_.implicit.colored) colour_cells();
   if (multigrid_) {
     multigrid_->ops.resize(n);
     multigrid_->ws.resize(n_threads_);
@@ -325,16 +393,29 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
   bool converged = false;
   iterations = 0;
   std::vector<double> history;  // the residual of every iteration of this try
+  const int n_sweeps = cfg_.implicit.colored ? n_colours_ : 1;
   for (int k = 0; k < max_it; ++k) {
-    sums_current_ = false;
-    ensure_sums();
-    if (!passive && model_->n_sum_channels() > 0) assemble_model_sums();
-    {
+    // One sweep over all cells, or colour by colour: the cells of a colour read
+    // the sums with the new iterates of the colours before (their map output),
+    // so two touching cells never move from the same picture of each other.
+    for (int col = 0; col < n_sweeps; ++col) {
+      sweep_colour_ = n_sweeps > 1 ? col : -1;
+      sums_current_ = false;
+      ensure_sums();
+      if (!passive && model_->n_sum_channels() > 0) assemble_model_sums();
       PhaseTimer t(phase_["implicit map (incl. FFT)"]);
+      const bool pass_on = n_sweeps > 1 && col + 1 < n_sweeps;
 #pragma omp parallel for schedule(dynamic, 1)
       for (int i = 0; i < n; ++i)
-        if (work_[i].sweep != Sweep::Frozen) implicit_map(i, te, passive, cell_residual_[i]);
+        if (work_[i].sweep != Sweep::Frozen && (n_sweeps == 1 || colour_[i] == col)) {
+          implicit_map(i, te, passive, cell_residual_[i]);
+          if (pass_on) {
+            unpack(work_[i].g, passive ? 0 : int(cells_[i].fields.size()), cells_[i]);
+            work_[i].own_stale = true;
+          }
+        }
     }
+    sweep_colour_ = -1;
     // (A cell held fixed keeps the residual of its last map.)
     bool any_frozen = false;
     for (int i = 0; i < n; ++i) any_frozen |= work_[i].sweep == Sweep::Frozen;

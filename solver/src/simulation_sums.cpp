@@ -41,7 +41,7 @@ void Simulation::ensure_sums() {
     PhaseTimer t(phase_["own w, B"]);
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i)
-      if (!freezing_ || work_[i].own_stale) {
+      if (!(freezing_ || sweep_colour_ >= 0) || work_[i].own_stale) {
         own_contributions(i);
         work_[i].own_stale = false;
       }
@@ -62,7 +62,8 @@ void Simulation::ensure_sums() {
   // contributions are those of its unchanged phi, and it reads no sums.)
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i)
-    if (!freezing_ || work_[i].sweep != CellWork::Sweep::Frozen) gather_others(i);
+    if ((!freezing_ || work_[i].sweep != CellWork::Sweep::Frozen) && (sweep_colour_ < 0 || colour_[i] == sweep_colour_))
+      gather_others(i);
   sums_current_ = true;
 }
 

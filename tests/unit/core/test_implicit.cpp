@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <omp.h>
+
 #include "cellfield/solver/rng.hpp"
 #include "sim_helpers.hpp"
 
@@ -429,4 +431,64 @@ TEST(Implicit, MapSpectrumFindsTheContactModeAndLeavesTheStateAsItWas) {
   sim.step();
   for (std::size_t i = 0; i < before.size(); ++i)
     EXPECT_TRUE((sim.cells()[i].patch.phi == ref.cells()[i].patch.phi).all()) << "cell " << i;
+}
+
+TEST(Implicit, ColoredSweepReachesTheSameFixedPointWhateverTheThreads) {
+  // numerics.cell_sweep = "colored" maps touching cells in different colours,
+  // each colour reading the new iterate of the colours before it
+  // (docs/numerics.md, "Cells mapped colour by colour"). It changes the path of
+  // the iteration, not its fixed point: three cells jammed in a row and one
+  // alone, fixed steps of 0.02 to t = 0.4. Solved to 1e-8 the two sweeps agree
+  // to 1e-6 of a radius (measured: 3e-9); at the default tolerance the colored
+  // sweep stays within 0.2 % of a radius of that reference (measured: 7.5e-4
+  // R, as the Jacobi sweep) and takes another path (another state; 149
+  // iterations against 150);
+  // each cell's integral is kept to 1e-10, and 1 and 2 threads give the same
+  // state bit for bit.
+  const int n = 4;
+  struct Out {
+    std::vector<std::array<double, 2>> com;
+    std::vector<double> phi;
+    long iterations;
+  };
+  auto run = [&](const std::string& sweep, const std::string& tol, int threads) {
+    omp_set_num_threads(threads);
+    auto p = implicit_params({"domain.lx=36", "domain.ly=12", "numerics.patch_size=64", "init.n_cells=4",
+                              "init.radius=2.8", "physics.v0=2.4", "random.D_r=0", "numerics.adaptive=false",
+                              "numerics.tau=0.02", "numerics.max_iterations=300", "numerics.iteration_tol=" + tol,
+                              "numerics.cell_sweep=\"" + sweep + "\"", "run.t_end=0.4"});
+    auto cells = test::discs(p, {{5.6, 6.0, 2.8}, {12.0, 6.0, 2.8}, {18.4, 6.0, 2.8}, {29.0, 6.0, 2.6}});
+    const double theta[n] = {0.0, 0.5 * M_PI, M_PI, 0.7};
+    for (int i = 0; i < n; ++i) cells[i].theta = theta[i];
+    solver::Simulation sim(p, cells);
+    std::vector<double> m0;
+    for (const auto& c : sim.cells()) m0.push_back(test::patch_sum(c));
+    sim.advance_to(0.4);
+    omp_set_num_threads(2);
+    Out o;
+    for (int i = 0; i < n; ++i) {
+      const auto& c = sim.cells()[i];
+      EXPECT_LT(std::abs(test::patch_sum(c) - m0[i]) / std::abs(m0[i]), 1e-10) << sweep;
+      o.com.push_back(c.com);
+      o.phi.insert(o.phi.end(), c.patch.phi.data(), c.patch.phi.data() + c.patch.phi.size());
+    }
+    o.iterations = sim.step_stats().iterations;
+    return o;
+  };
+  auto dist = [&](const Out& a, const Out& b) {
+    double e = 0;
+    for (int i = 0; i < n; ++i) e = std::max(e, std::hypot(a.com[i][0] - b.com[i][0], a.com[i][1] - b.com[i][1]));
+    return e;
+  };
+  const Out ref = run("jacobi", "1e-8", 1), tight = run("colored", "1e-8", 1);
+  const Out jac = run("jacobi", "1e-3", 1), col = run("colored", "1e-3", 1), col2 = run("colored", "1e-3", 2);
+  std::printf(
+      "colored against jacobi at 1e-8: %.2g; at 1e-3 against the reference: colored %.2g, jacobi %.2g; "
+      "iterations %ld against %ld\n",
+      dist(tight, ref), dist(col, ref), dist(jac, ref), col.iterations, jac.iterations);
+  EXPECT_LT(dist(tight, ref), 1e-6 * 2.8);
+  EXPECT_LT(dist(col, ref), 0.002 * 2.8);
+  EXPECT_FALSE(col.phi == jac.phi) << "the colored sweep took the Jacobi sweep's path";
+  EXPECT_TRUE(col.phi == col2.phi) << "the colored sweep differs between 1 and 2 threads";
+  EXPECT_GT(std::hypot(ref.com[0][0] - 5.6, ref.com[0][1] - 6.0), 0.1);  // the row was pushed
 }

@@ -44,6 +44,8 @@ struct ImplicitOptions {
   int mg_relinearize = 0;       // numerics.mg_relinearize: the multigrid operator set up again every N iterations
   double freeze = 0.3;          // numerics.freeze_tol: a cell whose update falls below freeze * iteration_tol is
                                 // not mapped again until the others converge (0: every cell every iteration)
+  bool colored = false;         // numerics.cell_sweep = "colored": cells mapped colour by colour (contacts
+                                // between colours see each other's new iterate), else all at once
   bool multigrid = true;        // numerics.preconditioner: the map's solve by a V-cycle (multigrid, or auto and
                                 // a patch size it can coarsen), else by the constant-coefficient FFT solve
 };

@@ -209,6 +209,9 @@ class Simulation {
   bool implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations);
   void implicit_map(int i, double te, bool passive, double& residual);
   void anderson_mix(int iteration);
+  // numerics.cell_sweep = "colored": colours the cells (colour_, n_colours_) so
+  // that touching cells differ, greedily in cell order over all processes.
+  void colour_cells();
   void implicit_accept(double tau, bool passive);
   void implicit_reject();
   void implicit_step(bool passive, double tau_cap);
@@ -233,6 +236,11 @@ class Simulation {
   std::unique_ptr<MultigridData> multigrid_;  // implicit scheme's multigrid preconditioner (if chosen)
   bool multigrid_stale_ = true;                // the operators are set up again at a try's first map
   bool freezing_ = false;  // inside a try with numerics.freeze_tol: ensure_sums skips cells held fixed
+  // numerics.cell_sweep = "colored": each local cell's colour, the number of
+  // colours, and the colour being mapped (-1: all), for which alone
+  // ensure_sums gathers the others' sums.
+  std::vector<int> colour_;
+  int n_colours_ = 1, sweep_colour_ = -1;
   double t_ = 0.0;                            // simulated time
   int history_ = 0;                           // accepted implicit steps held in phi_prev (1) and phi_prev2 (2)
   double tau_prev_ = 0.0, tau_prev2_ = 0.0;   // the last two accepted steps
