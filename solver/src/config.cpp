@@ -71,6 +71,11 @@ io::ParamRegistry solver_parameters() {
             "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
             "a fifth, to a size the preconditioner takes) and go on from the last accepted step, as --resume with a "
             "larger numerics.patch_size does; false: the run stops there (exit 4), that state in the checkpoint")
+      .flag("numerics.shrink_patch", true,
+            "implicit scheme, with numerics.grow_patch: patches that have grown shrink back to numerics.patch_size "
+            "at an output or checkpoint time when every cell fits in it with a tenth of its side to spare on each "
+            "side (as --resume with the smaller size does; the trajectory keeps the largest size, later frames "
+            "padded with each array's far-field value)")
       .real("numerics.stabilization", 1000.0, 0.0, 1e8, "1/time*length^2",
             "S: the constant part of the stabilized step's operator (>= stiffness of the explicit terms), and of the "
             "implicit scheme's fixed-point map")
@@ -135,7 +140,8 @@ io::ParamRegistry solver_parameters() {
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
-        "numerics.grow_patch", "numerics.mg_relinearize", "numerics.stall_exit", "numerics.freeze_tol"})
+        "numerics.cell_sweep", "numerics.grow_patch", "numerics.shrink_patch", "numerics.mg_relinearize",
+        "numerics.stall_exit", "numerics.freeze_tol"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -152,8 +158,8 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
   for (const auto& [k, v] : now.values()) {
     // The run may be extended; the patches are re-embedded on resume
     // (Simulation::restore) and the trajectory's level sets rewritten.
-    if (k == "run.t_end" || k == "numerics.patch_size" || k == "numerics.grow_patch" || k == "output.level_sets" ||
-        k == "output.level_set_tolerance")
+    if (k == "run.t_end" || k == "numerics.patch_size" || k == "numerics.grow_patch" || k == "numerics.shrink_patch" ||
+        k == "output.level_sets" || k == "output.level_set_tolerance")
       continue;
     const auto it = saved.values().find(k);
     if (it == saved.values().end() || !(it->second == v))

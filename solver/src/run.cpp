@@ -111,6 +111,13 @@ struct GrowPatch {
   int size;
   std::string why;
 };
+// Thrown by run_once when the patches have grown and every cell fits again in
+// smaller `size`-point patches (numerics.shrink_patch): the state is in the
+// checkpoint, the run goes on from it with the smaller patches.
+struct ShrinkPatch {
+  int size, need;
+  double time;
+};
 
 // Sizes the patches may grow to: at least a fifth more than `L` (even, at
 // most the grid's side), the smallest the preconditioner takes: multigrid
@@ -156,7 +163,9 @@ io::Params with_patch_size(const io::Params& p, int size) {
   return io::Params(solver_parameters(), values, p.source(), p.unused());
 }
 
-RunSummary run_once(const io::Params& params, const RunOptions& opts) {
+// shrink_to: the smallest size grown patches shrink back to, the first of the
+// sizes they grow through (numerics.shrink_patch; 0: never).
+RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to) {
   const auto t0 = std::chrono::steady_clock::now();
   // Several processes (mpirun): each holds the cells of its block; process 0
   // writes the files and reports (docs/parallel.md).
@@ -193,6 +202,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
   if (cfg.output_dt <= 0 && root)
     fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
   std::unique_ptr<io::TrajectoryWriter> writer;
+  int file_patch = cfg.patch;  // the trajectory's patch size (process 0)
   if (opts.resume) {
     // Each process reads the header and its own cells (docs/parallel.md).
     std::unique_ptr<io::CheckpointReader> reader;
@@ -214,13 +224,19 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
         if (old.n_frames() < cp.n_frames)
           throw InputError(
               fmt::format("{}: holds {} frames, the checkpoint needs {}", traj.string(), old.n_frames(), cp.n_frames));
-        writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), sim.layout(), params);
+        // The trajectory keeps the larger of its patch size and the run's: the
+        // frames written before a resume with larger patches are re-embedded in
+        // them as the state is; with smaller ones (shrunk patches, or a resume
+        // with a smaller numerics.patch_size) the earlier frames stay whole and
+        // the later ones are padded (write_frame).
+        file_patch = std::max(old.layout().patch_size, cfg.patch);
+        auto layout = sim.layout();
+        layout.patch_size = file_patch;
+        writer = std::make_unique<io::TrajectoryWriter>(tmp.string(), layout, params);
         for (int k = 0; k < cp.n_frames; ++k) {
           io::Frame f = old.read(k);
-          // Frames of a run resumed with another numerics.patch_size take the new
-          // patch size, re-embedded as the state is.
-          if (old.layout().patch_size != cfg.patch)
-            for (auto& c : f.cells) c = io::reembed_cell(c, cfg.patch);
+          if (old.layout().patch_size != file_patch)
+            for (auto& c : f.cells) c = io::reembed_cell(c, file_patch);
           writer->append(f);
         }
       } catch (const Error& e) {
@@ -275,7 +291,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
       stats["max_tau"] = st.steps > 0 ? st.tau_max : io::kNaN;
       stats["mean_iterations"] = st.steps > 0 ? double(st.iterations) / double(st.steps + st.rejected) : io::kNaN;
       stats["max_iterations"] = double(st.max_iterations);
-      write_frame(sim, writer.get(), stats);
+      write_frame(sim, writer.get(), stats, file_patch);
       frames_written = k + 1;
       sim.reset_step_stats();
     }
@@ -296,6 +312,23 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts) {
   while (true) {
     write_frame_if_due();
     if (sim.time() >= t_end - slack || steps_left == 0) break;
+    if (shrink_to > 0 && cfg.patch > shrink_to) {
+      // Grown patches shrink back at an output or checkpoint time (and at the
+      // start of a resumed run, so that it takes the same decision as the run
+      // that wrote its checkpoint) once every cell fits in a smaller size with
+      // a tenth of it to spare on each side.
+      // The smallest size of the growth's ladder from numerics.patch_size up
+      // that is below the current one and holds every cell so.
+      const int need = sim.patch_extent();
+      SimConfig step = cfg;
+      step.patch = shrink_to;
+      while (step.patch > 0 && step.patch < cfg.patch && need > step.patch - 2 * (step.patch / 10))
+        step.patch = grown_patch_size(step, params, comm->size(), opts.blocks);
+      if (step.patch > 0 && step.patch < cfg.patch) {
+        write_checkpoint(sim, ckpt.string(), frames_written);
+        throw ShrinkPatch{step.patch, need, sim.time()};
+      }
+    }
     {
       // Every process stops together when any of them has the signal.
       double sig = double(g_stop_signal);
@@ -394,23 +427,26 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
   io::Params params = params_in;
   RunOptions opts = opts_in;
   const bool grow = params.text("numerics.scheme") == "implicit" && params.flag("numerics.grow_patch");
+  // The size grown patches shrink back to: the one asked for.
+  const int shrink_to = grow && params.flag("numerics.shrink_patch") ? int(params.integer("numerics.patch_size")) : 0;
   const bool root = world_comm()->rank() == 0;
   if (opts.resume && grow) {
-    // Patches an earlier run grew stay grown (patches never shrink here).
+    // Patches an earlier run grew stay grown here (run_once shrinks them when the cells fit).
     const int saved = checkpoint_patch_size(fs::path(opts.out_dir) / "checkpoint.h5");
     if (saved > params.integer("numerics.patch_size")) {
       if (root)
         fmt::print(stderr,
                    "cellfield run: the checkpoint's patches have {} points, more than numerics.patch_size = {}: kept "
-                   "(with numerics.grow_patch = true patches never shrink; set it to false to resume with smaller "
-                   "ones)\n",
+                   "(with numerics.grow_patch = true they shrink back only once every cell fits the smaller size "
+                   "with room to spare, numerics.shrink_patch; set numerics.grow_patch = false to resume with smaller "
+                   "ones at once)\n",
                    saved, params.integer("numerics.patch_size"));
       params = with_patch_size(params, saved);
     }
   }
   for (;;) {
     try {
-      RunSummary out = run_once(params, opts);
+      RunSummary out = run_once(params, opts, shrink_to);
       out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return out;
     } catch (const GrowPatch& g) {
@@ -420,6 +456,16 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
                    "on from the last accepted step\n",
                    g.why.substr(0, g.why.find("; increase")), params.integer("numerics.patch_size"), g.size);
       params = with_patch_size(params, g.size);
+      opts.resume = true;
+      opts.force = false;
+    } catch (const ShrinkPatch& s) {
+      if (root)
+        fmt::print(stderr,
+                   "cellfield run: every cell fits again in {0} points (the largest needs a centred patch of {1}); "
+                   "every patch shrinks from {2} to {0} points (numerics.shrink_patch) and the run goes on at "
+                   "t = {3:.6g}\n",
+                   s.size, s.need, params.integer("numerics.patch_size"), s.time);
+      params = with_patch_size(params, s.size);
       opts.resume = true;
       opts.force = false;
     }

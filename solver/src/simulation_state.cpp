@@ -164,6 +164,18 @@ namespace {
 // (io::far_field_value); a smaller one keeps the centre, and is refused unless
 // every cell (where phi departs from its far field by more than 0.01, in phi
 // and its history) lies inside it.
+// The side of the smallest patch centred on an L x L patch that holds the
+// cell: the points where the array departs from its far-field value by more
+// than 0.01.
+int centred_extent(const double* v, int L) {
+  const double far = io::far_field_value(v, L);
+  int margin = L / 2;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a)
+      if (std::abs(v[std::size_t(b) * L + a] - far) > 0.01) margin = std::min({margin, a, b, L - 1 - a, L - 1 - b});
+  return L - 2 * margin;
+}
+
 io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L, const std::vector<int>& ids) {
   io::Checkpoint out = cp;
   const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
@@ -179,14 +191,7 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
       auto it = cp.reals.find(key);
       if (it == cp.reals.end() || it->second.size() != std::size_t(n) * LLo) continue;
       for (int i = 0; i < n; ++i) {
-        const double* v = it->second.data() + std::size_t(i) * LLo;
-        const double far = io::far_field_value(v, L_old);
-        int margin = L_old / 2;
-        for (int b = 0; b < L_old; ++b)
-          for (int a = 0; a < L_old; ++a)
-            if (std::abs(v[std::size_t(b) * L_old + a] - far) > 0.01)
-              margin = std::min({margin, a, b, L_old - 1 - a, L_old - 1 - b});
-        const int size = L_old - 2 * margin;
+        const int size = centred_extent(it->second.data() + std::size_t(i) * LLo, L_old);
         if (size > need) {
           need = size;
           worst = ids[i];
@@ -388,6 +393,23 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
   step_ = cp.step;
   t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
   sums_current_ = false;
+}
+
+int Simulation::patch_extent() {
+  // Every cell's phi and its history, as a resume to a smaller patch measures
+  // them (reembed_checkpoint).
+  const int n = n_local();
+  std::vector<int> need(n, 0);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cells_[i];
+    const int L = c.patch.size();
+    for (const Field* f : {&c.patch.phi, &c.phi_prev, &c.phi_prev2})
+      if (f->size() == Eigen::Index(L) * L) need[i] = std::max(need[i], centred_extent(f->data(), L));
+  }
+  int most = 0;
+  for (int v : need) most = std::max(most, v);
+  return int(global_max(double(most)));
 }
 
 }  // namespace cellfield::solver

@@ -265,3 +265,77 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
       << longer.output;
   EXPECT_EQ(cellfield::io::TrajectoryReader((base / "grown" / "trajectory.h5").string()).n_frames(), 31);
 }
+
+// Grown patches shrink back (numerics.shrink_patch, the default) once every
+// cell fits the size asked for with a tenth of it to spare: here a run on
+// 96-point patches resumed with numerics.patch_size = 80 keeps them at first
+// (as after a growth) and shrinks them at its first output time. The result
+// is bit for bit that of resuming with 80 points at once (numerics.grow_patch
+// = false, which crops on resume); the trajectory keeps 96-point frames, the
+// earlier ones unchanged, the later ones padded with the far field. With
+// numerics.shrink_patch = false the patches stay grown.
+TEST(Crash, GrownPatchesShrinkBackOnceEveryCellFits) {
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << "[run]\nt_end = 0.1\n[domain]\nlx = 24.0\nly = 24.0\n[numerics]\npatch_size = 96\n"
+                        "[init]\nn_cells = 9\npacking = 0.6\nrelax_time = 0.0\n[physics]\nv0 = 1.0\n"
+                        "[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  auto run = [&](const std::string& out, const std::string& extra) {
+    return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " --quiet --threads 1 " + extra);
+  };
+  ASSERT_EQ(run("shrunk", "").code, 0);
+  for (const char* copy : {"cropped", "kept"}) fs::copy(base / "shrunk", base / copy, fs::copy_options::recursive);
+  std::vector<std::vector<float>> before;
+  {
+    cellfield::io::TrajectoryReader r((base / "shrunk" / "trajectory.h5").string());
+    ASSERT_EQ(r.n_frames(), 3);
+    for (int k = 0; k < 3; ++k) before.push_back(r.read(k).cells[4].phi);
+  }
+  const std::string more = "--resume --set run.t_end=0.2 --set numerics.patch_size=80 ";
+  const auto shrunk = run("shrunk", more);
+  ASSERT_EQ(shrunk.code, 0) << shrunk.output;
+  EXPECT_NE(shrunk.output.find("patches have 96 points, more than numerics.patch_size = 80: kept"), std::string::npos)
+      << shrunk.output;
+  EXPECT_NE(shrunk.output.find("every patch shrinks from 96 to 80 points (numerics.shrink_patch) and the run goes on "
+                               "at t = 0.1"),
+            std::string::npos)
+      << shrunk.output;
+  ASSERT_EQ(run("cropped", more + "--set numerics.grow_patch=false").code, 0);
+  const auto kept = run("kept", more + "--set numerics.shrink_patch=false");
+  ASSERT_EQ(kept.code, 0) << kept.output;
+  EXPECT_EQ(kept.output.find("shrinks"), std::string::npos) << kept.output;
+
+  const auto a = cellfield::io::read_checkpoint((base / "shrunk" / "checkpoint.h5").string());
+  const auto b = cellfield::io::read_checkpoint((base / "cropped" / "checkpoint.h5").string());
+  const auto c = cellfield::io::read_checkpoint((base / "kept" / "checkpoint.h5").string());
+  EXPECT_NEAR(a.time, 0.2, 1e-12);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(a.reals == b.reals) << "shrinking in the run differs from resuming with the smaller patches";
+  EXPECT_EQ(a.reals.at("phi").size(), std::size_t(9) * 80 * 80);
+  EXPECT_EQ(c.reals.at("phi").size(), std::size_t(9) * 96 * 96);
+
+  cellfield::io::TrajectoryReader ra((base / "shrunk" / "trajectory.h5").string());
+  cellfield::io::TrajectoryReader rb((base / "cropped" / "trajectory.h5").string());
+  EXPECT_EQ(ra.layout().patch_size, 96);
+  ASSERT_EQ(ra.n_frames(), 5);
+  ASSERT_EQ(rb.n_frames(), 5);
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(ra.read(k).cells[4].phi == before[std::size_t(k)]) << "frame " << k;
+  for (int k = 0; k < 5; ++k) {
+    const auto fa = ra.read(k), fb = rb.read(k);
+    for (std::size_t i = 0; i < fa.cells.size(); ++i) {
+      ASSERT_EQ(fa.cells[i].patch.w, 96);
+      ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k << " cell " << i;
+    }
+  }
+  // The padding of a frame written on 80-point patches is the far field: the
+  // outer 8-point ring holds one value per cell, the cell's far field (-1 to
+  // within the fraction of phi the conserved dynamics pushes out).
+  const auto last = ra.read(4).cells[4];
+  const float far = last.phi[0];
+  EXPECT_LT(std::abs(far + 1.0f), 0.01f);
+  for (int q = 0; q < 96; ++q) {
+    EXPECT_EQ(last.phi[std::size_t(q)], far);
+    EXPECT_EQ(last.phi[std::size_t(95) * 96 + std::size_t(q)], far);
+  }
+}

@@ -144,7 +144,8 @@ void on_all(const Comm& comm, const std::function<void()>& fn) {
   throw_agreed(s);
 }
 
-void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats) {
+void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats,
+                 int file_patch) {
   const Comm& comm = sim.comm();
   io::Frame f = sim.frame_header();  // collective: the energies
   f.solver = solver_stats;
@@ -175,6 +176,8 @@ void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<s
       // analysis has them (docs/file-format.md).
       if (f.step == 0)
         for (auto& c : chunk) c.velocity = {io::kNaN, io::kNaN};
+      for (auto& c : chunk)
+        if (c.patch.w < file_patch) c = io::reembed_cell(c, file_patch);
       writer->append_cells(chunk);
     });
   }

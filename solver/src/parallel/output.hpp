@@ -23,8 +23,11 @@ void on_root(const Comm& comm, const std::function<void()>& fn, int root = 0);
 void on_all(const Comm& comm, const std::function<void()>& fn);
 
 // The current frame (with the solver's statistics) appended through `writer`,
-// which only process 0 holds (nullptr elsewhere). Collective.
-void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats);
+// which only process 0 holds (nullptr elsewhere); patches smaller than
+// `file_patch` (the trajectory's patch size, kept when the patches shrink) are
+// re-embedded in it, padded with each array's far-field value. Collective.
+void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<std::string, double>& solver_stats,
+                 int file_patch);
 // The checkpoint written to `path` by process 0. Collective.
 void write_checkpoint(const Simulation& sim, const std::string& path, long n_frames);
 

@@ -88,6 +88,10 @@ class Simulation {
   // process), in the order of their global ids (CellState::id).
   int n_cells() const { return cfg_.n_cells; }
   int n_local() const { return int(cells_.size()); }
+  // The side of the smallest centred patch that holds every cell (where phi or
+  // its history departs from its far field by more than 0.01), over all
+  // processes (collective).
+  int patch_extent();
   const Comm& comm() const { return *comm_; }
   const Decomposition& decomposition() const { return decomp_; }
   const std::vector<CellState>& cells() const { return cells_; }
