@@ -233,6 +233,28 @@ TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesS
   expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
 }
 
+TEST(Mpi, GrownPatchesShrinkBackOnTwoProcessesAsSerially) {
+  // Eighteen cells on 96-point patches in a 48 x 24 box (320 x 160 points:
+  // two blocks along x), resumed with numerics.patch_size = 80: the patches
+  // shrink at the first output time (numerics.shrink_patch; the test of every
+  // process's cells is one global maximum) and the run goes on to the serial
+  // run's trajectory and checkpoint, bit for bit.
+  TempDir d;
+  const std::string cfg = d.file("cfg.toml");
+  std::ofstream(cfg) << "[run]\nt_end = 0.1\n[domain]\nlx = 48.0\nly = 24.0\n[numerics]\npatch_size = 96\n"
+                        "[init]\nn_cells = 18\npacking = 0.6\nrelax_time = 0.0\n[physics]\nv0 = 1.0\n"
+                        "[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial")).code, 0);
+  fs::copy(d.path / "serial", d.path / "two", fs::copy_options::recursive);
+  const std::string more = " --resume --set run.t_end=0.2 --set numerics.patch_size=80";
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial") + more).code, 0);
+  const auto two = run(2, "run " + cfg + " --out " + d.file("two") + more);
+  ASSERT_EQ(two.code, 0) << two.output;
+  EXPECT_NE(two.output.find("every patch shrinks from 96 to 80 points"), std::string::npos) << two.output;
+  expect_same_trajectory(d.file("serial") + "/trajectory.h5", d.file("two") + "/trajectory.h5");
+  expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
+}
+
 TEST(Mpi, TooManyProcessesForTheBoxIsAUsageError) {
   TempDir d;
   const auto r = run(5, "run " + small_config(d) + " --out " + d.file("np5"));
