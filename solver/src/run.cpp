@@ -315,10 +315,9 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     if (shrink_to > 0 && cfg.patch > shrink_to) {
       // Grown patches shrink back at an output or checkpoint time (and at the
       // start of a resumed run, so that it takes the same decision as the run
-      // that wrote its checkpoint) once every cell fits in a smaller size with
-      // a tenth of it to spare on each side.
-      // The smallest size of the growth's ladder from numerics.patch_size up
-      // that is below the current one and holds every cell so.
+      // that wrote its checkpoint) to the smallest size of the growth's ladder
+      // from numerics.patch_size up that holds every cell with a tenth of it
+      // to spare on each side, if that is below the current one.
       const int need = sim.patch_extent();
       SimConfig step = cfg;
       step.patch = shrink_to;
