@@ -338,6 +338,32 @@ void Simulation::colour_cells() {
   for (int i = 0; i < n; ++i) colour_[i] = int(colours[std::size_t(cells_[i].id)]);
 }
 
+void Simulation::map_sweep(double te, bool passive) {
+  // All cells at once, or colour by colour: the cells of a colour read the
+  // sums with the new iterates of the colours before (their map output), so
+  // two touching cells never move from the same picture of each other.
+  const int n = n_local();
+  const int n_sweeps = cfg_.implicit.colored ? n_colours_ : 1;
+  for (int col = 0; col < n_sweeps; ++col) {
+    sweep_colour_ = n_sweeps > 1 ? col : -1;
+    sums_current_ = false;
+    ensure_sums();
+    if (!passive && model_->n_sum_channels() > 0) assemble_model_sums();
+    PhaseTimer t(phase_["implicit map (incl. FFT)"]);
+    const bool pass_on = n_sweeps > 1 && col + 1 < n_sweeps;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < n; ++i)
+      if (work_[i].sweep != CellWork::Sweep::Frozen && (n_sweeps == 1 || colour_[i] == col)) {
+        implicit_map(i, te, passive, cell_residual_[i]);
+        if (pass_on) {
+          unpack(work_[i].g, passive ? 0 : int(cells_[i].fields.size()), cells_[i]);
+          work_[i].own_stale = true;
+        }
+      }
+  }
+  sweep_colour_ = -1;
+}
+
 bool Simulation::implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations) {
   const int n = n_local();
   anderson_k_ = 0;
@@ -393,29 +419,8 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
   bool converged = false;
   iterations = 0;
   std::vector<double> history;  // the residual of every iteration of this try
-  const int n_sweeps = cfg_.implicit.colored ? n_colours_ : 1;
   for (int k = 0; k < max_it; ++k) {
-    // One sweep over all cells, or colour by colour: the cells of a colour read
-    // the sums with the new iterates of the colours before (their map output),
-    // so two touching cells never move from the same picture of each other.
-    for (int col = 0; col < n_sweeps; ++col) {
-      sweep_colour_ = n_sweeps > 1 ? col : -1;
-      sums_current_ = false;
-      ensure_sums();
-      if (!passive && model_->n_sum_channels() > 0) assemble_model_sums();
-      PhaseTimer t(phase_["implicit map (incl. FFT)"]);
-      const bool pass_on = n_sweeps > 1 && col + 1 < n_sweeps;
-#pragma omp parallel for schedule(dynamic, 1)
-      for (int i = 0; i < n; ++i)
-        if (work_[i].sweep != Sweep::Frozen && (n_sweeps == 1 || colour_[i] == col)) {
-          implicit_map(i, te, passive, cell_residual_[i]);
-          if (pass_on) {
-            unpack(work_[i].g, passive ? 0 : int(cells_[i].fields.size()), cells_[i]);
-            work_[i].own_stale = true;
-          }
-        }
-    }
-    sweep_colour_ = -1;
+    map_sweep(te, passive);
     // (A cell held fixed keeps the residual of its last map.)
     bool any_frozen = false;
     for (int i = 0; i < n; ++i) any_frozen |= work_[i].sweep == Sweep::Frozen;

@@ -85,23 +85,13 @@ Simulation::MapSpectrum Simulation::map_spectrum(double tau, int kdim, int n_mod
     nf[i] = int(cells_[i].fields.size());
     pack(cells_[i], nf[i], ustar[i]);
   }
-  std::vector<double> res(n);
   auto apply = [&](const Vec& x, Vec& gx) {
-    for (int i = 0; i < n; ++i) unpack(x[i], nf[i], cells_[i]);
-    // The map as the try applies it: all cells at once, or colour by colour
-    // (numerics.cell_sweep), each colour reading the output of those before.
-    const int n_sweeps = saved.colored ? n_colours_ : 1;
-    for (int col = 0; col < n_sweeps; ++col) {
-      sums_current_ = false;
-      ensure_sums();
-      if (model_->n_sum_channels() > 0) assemble_model_sums();
-#pragma omp parallel for schedule(dynamic, 1)
-      for (int i = 0; i < n; ++i)
-        if (n_sweeps == 1 || colour_[i] == col) {
-          implicit_map(i, out.te, false, res[i]);
-          if (n_sweeps > 1) unpack(work_[i].g, nf[i], cells_[i]);
-        }
+    for (int i = 0; i < n; ++i) {
+      unpack(x[i], nf[i], cells_[i]);
+      work_[i].own_stale = true;
     }
+    // The map as the try applies it (numerics.cell_sweep).
+    map_sweep(out.te, false);
     gx.resize(n);
     for (int i = 0; i < n; ++i) gx[i] = work_[i].g;
   };

@@ -157,13 +157,6 @@ io::Checkpoint Simulation::checkpoint(long n_frames) const {
 }
 
 namespace {
-// A checkpoint written with patches of side L_old, its per-cell patch arrays
-// (phi, its history, the model fields and theirs) re-embedded in patches of
-// side L centred on the old ones (docs/file-format.md, "Resuming with another
-// patch size"). A larger patch pads each array with its own far-field value
-// (io::far_field_value); a smaller one keeps the centre, and is refused unless
-// every cell (where phi departs from its far field by more than 0.01, in phi
-// and its history) lies inside it.
 // The side of the smallest patch centred on an L x L patch that holds the
 // cell: the points where the array departs from its far-field value by more
 // than 0.01.
@@ -176,6 +169,13 @@ int centred_extent(const double* v, int L) {
   return L - 2 * margin;
 }
 
+// A checkpoint written with patches of side L_old, its per-cell patch arrays
+// (phi, its history, the model fields and theirs) re-embedded in patches of
+// side L centred on the old ones (docs/file-format.md, "Resuming with another
+// patch size"). A larger patch pads each array with its own far-field value
+// (io::far_field_value); a smaller one keeps the centre, and is refused unless
+// every cell (where phi departs from its far field by more than 0.01, in phi
+// and its history) lies inside it.
 io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L, const std::vector<int>& ids) {
   io::Checkpoint out = cp;
   const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)

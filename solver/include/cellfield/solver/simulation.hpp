@@ -213,6 +213,11 @@ class Simulation {
   bool implicit_try(double tau, bool passive, std::string& failure, double& error, int& iterations);
   void implicit_map(int i, double te, bool passive, double& residual);
   void anderson_mix(int iteration);
+  // One sweep of the fixed-point map over every cell not held fixed
+  // (numerics.freeze_tol), each cell's update in cell_residual_: all from the
+  // current iterate, or colour by colour (numerics.cell_sweep = "colored"),
+  // each colour's map output unpacked into its cells for the colours after it.
+  void map_sweep(double te, bool passive);
   // numerics.cell_sweep = "colored": colours the cells (colour_, n_colours_) so
   // that touching cells differ, greedily in cell order over all processes.
   void colour_cells();
