@@ -71,6 +71,12 @@ io::ParamRegistry solver_parameters() {
             "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
             "a fifth, to a size the preconditioner takes) and go on from the last accepted step, as --resume with a "
             "larger numerics.patch_size does; false: the run stops there (exit 4), that state in the checkpoint")
+      .text("numerics.patch_growth", "cell", {"cell", "all"},
+            "implicit scheme, with numerics.grow_patch: cell = only the cell that reaches its patch edge gets a "
+            "larger patch (in place, up to the largest patch of the run; beyond it every patch may take the new "
+            "size, and the run goes on as with all), and a grown cell's patch shrinks back at an output time when "
+            "the cell fits a smaller one with a tenth to spare (numerics.shrink_patch); no cell's patch is ever "
+            "smaller than numerics.patch_size. all = every patch grows together (the earlier rule)")
       .flag("numerics.shrink_patch", true,
             "implicit scheme, with numerics.grow_patch: patches that have grown shrink back to numerics.patch_size "
             "at an output or checkpoint time when every cell fits in it with a tenth of its side to spare on each "
@@ -140,8 +146,8 @@ io::ParamRegistry solver_parameters() {
   for (const char* k :
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
-        "numerics.cell_sweep", "numerics.grow_patch", "numerics.shrink_patch", "numerics.mg_relinearize",
-        "numerics.stall_exit", "numerics.freeze_tol"})
+        "numerics.cell_sweep", "numerics.grow_patch", "numerics.shrink_patch", "numerics.patch_growth",
+        "numerics.mg_relinearize", "numerics.stall_exit", "numerics.freeze_tol"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -159,7 +165,7 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
     // The run may be extended; the patches are re-embedded on resume
     // (Simulation::restore) and the trajectory's level sets rewritten.
     if (k == "run.t_end" || k == "numerics.patch_size" || k == "numerics.grow_patch" || k == "numerics.shrink_patch" ||
-        k == "output.level_sets" || k == "output.level_set_tolerance")
+        k == "numerics.patch_growth" || k == "output.level_sets" || k == "output.level_set_tolerance")
       continue;
     const auto it = saved.values().find(k);
     if (it == saved.values().end() || !(it->second == v))
@@ -195,6 +201,8 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.scheme = scheme == "linearized"   ? Scheme::Linearized
              : scheme == "stabilized" ? Scheme::Stabilized
                                       : Scheme::Implicit;
+  c.grow_cells =
+      c.scheme == Scheme::Implicit && p.flag("numerics.grow_patch") && p.text("numerics.patch_growth") == "cell";
   auto& im = c.implicit;
   im.adaptive = p.flag("numerics.adaptive");
   im.mg_relinearize = int(p.integer("numerics.mg_relinearize"));

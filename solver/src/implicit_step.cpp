@@ -21,6 +21,7 @@
 #include "images.hpp"
 #include "implicit_pack.hpp"
 #include "multigrid.hpp"
+#include "patch_sizes.hpp"
 #include "spectral_solver.hpp"
 
 namespace cellfield::solver {
@@ -36,17 +37,29 @@ constexpr double kMilne = 2.0 / 11.0;
 }  // namespace
 
 void Simulation::implicit_setup() {
-  spectral_ = std::make_unique<SpectralSolver>(cfg_.patch, cfg_.grid.h, n_threads_);
-  if (cfg_.implicit.multigrid)
-    multigrid_.reset(new MultigridData{PatchMultigrid(cfg_.patch, cfg_.grid.h, kappa_), {}, {}});
+  if (cfg_.implicit.multigrid) multigrid_ = std::make_unique<MultigridData>();
   tau_next_ = cfg_.implicit.adaptive ? cfg_.implicit.tau_start : cfg_.tau;
+}
+
+void Simulation::prepare_patch_sizes() {
+  std::vector<int> sizes;
+  for (const auto& c : cells_) sizes.push_back(c.patch.size());
+  if (sizes.empty()) sizes.push_back(cfg_.patch);
+  for (int L : sizes) {
+    model_->prepare_patch_size(L);
+    if (cfg_.scheme != Scheme::Implicit) continue;
+    if (!spectral_.count(L)) spectral_[L] = std::make_unique<SpectralSolver>(L, cfg_.grid.h, n_threads_);
+    if (multigrid_ && !multigrid_->sizes.count(L))
+      multigrid_->sizes.emplace(L, MultigridData::Size{PatchMultigrid(L, cfg_.grid.h, kappa_),
+                                                       std::vector<PatchMultigrid::Workspace>(n_threads_)});
+  }
 }
 
 void Simulation::implicit_map(int i, double te, bool passive, double& residual) {
   auto& cell = cells_[i];
   auto& work = work_[i];
   auto& s = scratch_[omp_get_thread_num()];
-  const int L = cfg_.patch, t = omp_get_thread_num();
+  const int L = cell.patch.size(), t = omp_get_thread_num();
   const double h = cfg_.grid.h;
   const int nf = passive ? 0 : int(cell.fields.size());
   const CellView view{cell, work, cfg_.grid};
@@ -57,7 +70,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     model_->velocity(cell.id, view, work);
     if (work.uniform_velocity) cell.polarity = work.v;
   }
-  s.mu.setZero();
+  s.mu.setZero(phi.size());
   for (const auto& term : terms_) term->add_explicit_mu(view, s.mu);
   model_->add_mu(view, s.mu);
 
@@ -72,7 +85,9 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     // one V-cycle of the linearisation (docs/numerics.md, "The multigrid
     // preconditioner"); the mean of U_new is set to that of base (exact
     // conservation of int phi).
-    auto& mg = *multigrid_;
+    auto& mgs = multigrid_->sizes.at(L);
+    const PatchMultigrid& mg = mgs.mg;
+    PatchMultigrid::Workspace& ws = mgs.ws[t];
     if (multigrid_stale_) {
       // (Sized here: Anderson mixing leaves the thread's s.tmp as long as phi
       // and the model fields together.)
@@ -84,8 +99,8 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
       // five times the iterations; docs/numerics.md).
       for (const auto& term : terms_) term->add_local_jacobian(view, s.tmp);
       s.tmp = s.tmp.max(-0.25 * linear_);
-      auto& op = mg.ops[i];
-      mg.mg.setup(s.tmp, te, op);
+      auto& op = multigrid_->ops[i];
+      mg.setup(s.tmp, te, op);
       // A rank-one part c g g^T of d mu / d phi (the area constraint) enters J
       // as u v^T with u = -te c Lap5 g, v = g: Sherman-Morrison with M.
       op.rank_one = false;
@@ -94,7 +109,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
         if (!op.rank_one && term->rank_one_jacobian(view, op.v, coef) && coef > 0) {
           laplacian(op.v, L, h, s.lap);
           s.g = (-te * coef) * s.lap;
-          mg.mg.vcycle(op, s.g, op.z, mg.ws[t]);
+          mg.vcycle(op, s.g, op.z, ws);
           op.beta = 1.0 + (op.v * op.z).sum();
           op.rank_one = std::isfinite(op.beta) && std::abs(op.beta) > 1e-12;
         }
@@ -110,8 +125,8 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
       const double kx = te * cfg_.v0 * work.v[0] / (12.0 * h), ky = te * cfg_.v0 * work.v[1] / (12.0 * h);
       central4::subtract_uniform_advection12h(phi, kx, ky, L, s.rhs);
     }
-    const auto& op = mg.ops[i];
-    mg.mg.vcycle(op, s.rhs, s.tmp, mg.ws[t]);
+    const auto& op = multigrid_->ops[i];
+    mg.vcycle(op, s.rhs, s.tmp, ws);
     if (op.rank_one) s.tmp -= ((op.v * s.tmp).sum() / op.beta) * op.z;
     s.rhs = phi + s.tmp;
     s.rhs += work.base.mean() - s.rhs.mean();
@@ -119,7 +134,8 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
     const double S = cfg_.implicit.shift;
     s.g = s.mu - S * phi;
-    double* in = spectral_->buffer(t);
+    const SpectralSolver& spectral = *spectral_.at(L);
+    double* in = spectral.buffer(t);
     add_scaled_laplacian(work.base.data(), s.g.data(), L, te / (h * h), in);
     add_image_source(in, L, h, cell.image_field, te);
     SpectralSolver::Coefficients co;
@@ -134,7 +150,7 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
       const double k = te * cfg_.v0;
       for (Eigen::Index q = 0; q < s.adv.size(); ++q) in[q] -= k * s.adv[q];
     }
-    spectral_->solve_buffer(t, co, s.rhs);
+    spectral.solve_buffer(t, co, s.rhs);
   }
 
   const Eigen::Index LL = phi.size();
@@ -409,7 +425,6 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
   if (cfg_.implicit.colored) colour_cells();
   if (multigrid_) {
     multigrid_->ops.resize(n);
-    multigrid_->ws.resize(n_threads_);
     multigrid_stale_ = true;
   }
   const int max_it = cfg_.implicit.max_iterations;
@@ -509,6 +524,26 @@ bool Simulation::implicit_try(double tau, bool passive, std::string& failure, do
   return true;
 }
 
+bool Simulation::grow_edge_cells() {
+  // (implicit_try has undone the try; cell_failure_ names the cells at their edge.)
+  const int n = n_local();
+  bool at_top = false;
+  std::vector<int> grow;
+  for (int i = 0; i < n; ++i) {
+    if (cell_failure_[i].empty()) continue;
+    if (cells_[i].patch.size() >= cfg_.patch) at_top = true;
+    grow.push_back(i);
+  }
+  if (global_max(at_top ? 1.0 : 0.0) > 0) return false;
+  for (int i : grow) {
+    const int next = next_patch_size(cells_[i].patch.size(), cfg_.implicit.multigrid, cfg_.patch);
+    resize_cell(i, next > 0 ? next : cfg_.patch);
+    ++cells_grown_;
+  }
+  sums_current_ = false;
+  return true;
+}
+
 double Simulation::implicit_te(double tau) const {
   if (history_ < 1) return tau;
   const double r = tau / tau_prev_;
@@ -574,6 +609,11 @@ void Simulation::implicit_step(bool passive, double tau_cap) {
     const bool ok = implicit_try(tau, passive, failure, error, its);
     stats_.iterations += its;
     stats_.max_iterations = std::max<long>(stats_.max_iterations, its);
+    if (!failure.empty() && cfg_.grow_cells && grow_edge_cells()) {
+      // The cells at their edge have larger patches now: the same step again.
+      ++stats_.rejected;
+      continue;
+    }
     if (!failure.empty()) {
       failure_kept_state_ = true;  // implicit_try has undone the try
       failure_patch_edge_ = true;  // (the one failure implicit_try reports by name)

@@ -19,6 +19,7 @@
 // stand in for the constant-coefficient FFT solve inside an Anderson-accelerated
 // iteration.
 #include <Eigen/Dense>
+#include <map>
 #include <vector>
 
 #include "cellfield/solver/cell_patch.hpp"
@@ -78,10 +79,15 @@ class PatchMultigrid {
 
 // The implicit scheme's multigrid state: the cells' operators (set up at the
 // first map of every try) and the threads' work arrays.
+// The implicit scheme's multigrid solves: one hierarchy and its per-thread
+// workspaces for each patch size the cells have, one operator per cell.
 struct MultigridData {
-  PatchMultigrid mg;
-  std::vector<PatchMultigrid::Operator> ops;
-  std::vector<PatchMultigrid::Workspace> ws;
+  struct Size {
+    PatchMultigrid mg;
+    std::vector<PatchMultigrid::Workspace> ws;  // per thread
+  };
+  std::map<int, Size> sizes;
+  std::vector<PatchMultigrid::Operator> ops;  // per local cell
 };
 
 }  // namespace cellfield::solver

@@ -19,6 +19,7 @@
 #include "cellfield/solver/memory_estimate.hpp"
 #include "cellfield/solver/simulation.hpp"
 #include "multigrid.hpp"
+#include "patch_sizes.hpp"
 #include "parallel/output.hpp"
 
 namespace cellfield::solver {
@@ -125,17 +126,10 @@ struct ShrinkPatch {
 // (numerics.preconditioner = auto falls back to the FFT map where none fits),
 // else the smallest with no prime factor above 7 (FFTW's fast sizes); under
 // mpirun only sizes the processes' blocks still hold (Decomposition). 0: none.
-// The smallest size a patch of L points may grow to: at least 1.2 L, even.
-int growth_floor(int L) { return 2 * int(std::ceil(0.6 * L)); }
-
 int grown_patch_size(const SimConfig& cfg, const io::Params& params, int n_ranks, std::array<int, 2> blocks) {
   const int top = std::min(cfg.grid.nx, cfg.grid.ny);
   const int from = growth_floor(cfg.patch);
-  auto smooth = [](int n) {
-    for (int f : {2, 3, 5, 7})
-      while (n % f == 0) n /= f;
-    return n == 1;
-  };
+  auto smooth = [](int n) { return patch_size_supported(n, false); };
   auto splits = [&](int m) {
     if (n_ranks <= 1 && blocks[0] <= 0) return true;
     try {
@@ -147,7 +141,7 @@ int grown_patch_size(const SimConfig& cfg, const io::Params& params, int n_ranks
   };
   const bool mg = cfg.implicit.multigrid;
   for (int m = from; m <= top; m += 2)
-    if ((mg ? PatchMultigrid::supports(m) : smooth(m)) && splits(m)) return m;
+    if (patch_size_supported(m, mg) && splits(m)) return m;
   if (mg && params.text("numerics.preconditioner") == "auto")
     for (int m = from; m <= top; m += 2)
       if (smooth(m) && splits(m)) return m;
@@ -164,8 +158,10 @@ io::Params with_patch_size(const io::Params& p, int size) {
 }
 
 // shrink_to: the smallest size grown patches shrink back to, the first of the
-// sizes they grow through (numerics.shrink_patch; 0: never).
-RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to) {
+// sizes they grow through (numerics.shrink_patch; 0: never); patch_floor: the
+// numerics.patch_size asked for (below the run's after a growth), the smallest
+// patch a restored cell gets (numerics.patch_growth = "cell").
+RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to, int patch_floor) {
   const auto t0 = std::chrono::steady_clock::now();
   // Several processes (mpirun): each holds the cells of its block; process 0
   // writes the files and reports (docs/parallel.md).
@@ -214,7 +210,10 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
       throw;
     }
     const io::Checkpoint& cp = reader->header();
-    on_all(*comm, [&] { sim.restore(*reader); });
+    on_all(*comm, [&] {
+      sim.set_patch_floor(patch_floor);
+      sim.restore(*reader);
+    });
     on_root(*comm, [&] {
       // Rebuild the trajectory from the frames the checkpoint vouches for, so
       // frames written after it (by the interrupted run) are dropped.
@@ -312,6 +311,9 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   while (true) {
     write_frame_if_due();
     if (sim.time() >= t_end - slack || steps_left == 0) break;
+    // numerics.patch_growth = "cell": a cell's grown patch shrinks back on its
+    // own, at the same times as the run's size below.
+    if (shrink_to > 0) sim.shrink_cells(shrink_to);
     if (shrink_to > 0 && cfg.patch > shrink_to) {
       // Grown patches shrink back at an output or checkpoint time (and at the
       // start of a resumed run, so that it takes the same decision as the run
@@ -389,6 +391,15 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     }
   }
   write_checkpoint(sim, ckpt.string(), frames_written);
+  if (cfg.grow_cells) {
+    std::int64_t resized[2] = {sim.cells_grown(), sim.cells_shrunk()};
+    comm->sum(resized, 2);
+    if (progress && resized[0] + resized[1] > 0)
+      fmt::print(stderr,
+                 "cellfield run: from t = {:.6g} on, cells' patches grew {} and shrank {} times one cell at a time "
+                 "(numerics.patch_growth = \"cell\"; largest patch {} points)\n",
+                 start_time, resized[0], resized[1], cfg.patch);
+  }
   // Benchmark aid (docs/performance.md): each process's time per phase of the step.
   if (std::getenv("CELLFIELD_PHASES")) {
     std::string line =
@@ -427,7 +438,8 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
   RunOptions opts = opts_in;
   const bool grow = params.text("numerics.scheme") == "implicit" && params.flag("numerics.grow_patch");
   // The size grown patches shrink back to: the one asked for.
-  const int shrink_to = grow && params.flag("numerics.shrink_patch") ? int(params.integer("numerics.patch_size")) : 0;
+  const int patch_floor = int(params.integer("numerics.patch_size"));
+  const int shrink_to = grow && params.flag("numerics.shrink_patch") ? patch_floor : 0;
   const bool root = world_comm()->rank() == 0;
   if (opts.resume && grow) {
     // Patches an earlier run grew stay grown here (run_once shrinks them when the cells fit).
@@ -445,11 +457,17 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
   }
   for (;;) {
     try {
-      RunSummary out = run_once(params, opts, shrink_to);
+      RunSummary out = run_once(params, opts, shrink_to, patch_floor);
       out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return out;
     } catch (const GrowPatch& g) {
-      if (root)
+      if (root && params.text("numerics.patch_growth") == "cell")
+        fmt::print(stderr,
+                   "cellfield run: {}; the largest patch of the run grows from {} to {} points (numerics.grow_patch; "
+                   "numerics.patch_growth = \"cell\": the other cells keep theirs) and the run goes on from the "
+                   "last accepted step\n",
+                   g.why.substr(0, g.why.find("; increase")), params.integer("numerics.patch_size"), g.size);
+      else if (root)
         fmt::print(stderr,
                    "cellfield run: {}; every patch grows from {} to {} points (numerics.grow_patch) and the run goes "
                    "on from the last accepted step\n",

@@ -94,16 +94,22 @@ void Simulation::init_common() {
   sums_current_ = false;
 }
 
-void Simulation::init_work() {
-  const int L = cfg_.patch, n = n_local(), nch = model_->n_sum_channels();
-  work_.assign(n, CellWork{});
-  for (auto& w : work_) {
-    for (Field* f : {&w.w, &w.dw, &w.B, &w.dB, &w.others_w, &w.others_B}) f->setZero(L * L);
-    if (nch > 0) {
-      w.model_own.assign(nch, Field::Zero(L * L));
-      w.model_sum.assign(nch, Field::Zero(L * L));
-    }
+void Simulation::size_work(int i) {
+  const int L = cells_[i].patch.size(), nch = model_->n_sum_channels();
+  auto& w = work_[i];
+  w = CellWork{};
+  for (Field* f : {&w.w, &w.dw, &w.B, &w.dB, &w.others_w, &w.others_B}) f->setZero(L * L);
+  if (nch > 0) {
+    w.model_own.assign(nch, Field::Zero(L * L));
+    w.model_sum.assign(nch, Field::Zero(L * L));
   }
+}
+
+void Simulation::init_work() {
+  const int n = n_local();
+  work_.assign(n, CellWork{});
+  for (int i = 0; i < n; ++i) size_work(i);
+  prepare_patch_sizes();
   krylov_iterations_.assign(n, 0);
   cell_residual_.assign(n, 0.0);
   cell_error_.assign(n, 0.0);
@@ -290,6 +296,11 @@ double Simulation::mean_krylov_iterations() const {
 
 void Simulation::fft_only_pass() {
   const int n = n_local();
+  for (const auto& c : cells_)
+    if (c.patch.size() != solver_->size())
+      throw Error(fmt::format("internal: fft_only_pass needs every patch at {} points (cell {} has {})",
+                              solver_->size(), c.id, c.patch.size()),
+                  ExitCode::internal);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     auto& s = scratch_[omp_get_thread_num()];
@@ -327,7 +338,7 @@ double Simulation::total_energy() {
 Field Simulation::local_jacobian(int k, const std::string& term) {
   ensure_sums();
   const CellView v{cells_[k], work_[k], cfg_.grid};
-  Field jac = Field::Zero(cfg_.patch * cfg_.patch);
+  Field jac = Field::Zero(cells_[k].patch.phi.size());
   for (const auto& t : terms_)
     if (term.empty() || t->name() == term) t->add_local_jacobian(v, jac);
   return jac;
@@ -337,7 +348,7 @@ Field Simulation::chemical_potential(int k, const std::string& term) {
   ensure_sums();
   const auto& cell = cells_[k];
   const CellView v{cell, work_[k], cfg_.grid};
-  const int L = cfg_.patch;
+  const int L = cell.patch.size();
   Field mu = Field::Zero(L * L);
   double kappa = 0, linear = 0;
   for (const auto& t : terms_) {

@@ -12,9 +12,109 @@
 
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/trajectory.hpp"
+#include "patch_sizes.hpp"
 #include "terms/area.hpp"
 
 namespace cellfield::solver {
+
+namespace {
+// The side of the smallest patch centred on an L x L patch that holds the
+// cell: the points where the array departs from its far-field value by more
+// than 0.01.
+int centred_extent(const double* v, int L) {
+  const double far = io::far_field_value(v, L);
+  int margin = L / 2;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a)
+      if (std::abs(v[std::size_t(b) * L + a] - far) > 0.01) margin = std::min({margin, a, b, L - 1 - a, L - 1 - b});
+  return L - 2 * margin;
+}
+
+// One patch array of side L_old re-embedded in a patch of side L centred on it:
+// padded with the array's far-field value (io::far_field_value) where L is
+// larger, its centre kept where L is smaller.
+void reembed_array(const double* src, int L_old, int L, double* dst) {
+  const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
+  std::fill(dst, dst + std::size_t(L) * L, io::far_field_value(src, L_old));
+  for (int b = std::max(0, d); b < std::min(L, L_old + d); ++b)
+    for (int a = std::max(0, d); a < std::min(L, L_old + d); ++a)
+      dst[std::size_t(b) * L + a] = src[std::size_t(b - d) * L_old + (a - d)];
+}
+
+// A cell's patch arrays (phi, its history, the model fields and theirs)
+// re-embedded in a centred patch of side L, its origin moved with them.
+void reembed_cell_state(CellState& c, int L) {
+  const int L_old = c.patch.size();
+  if (L == L_old) return;
+  const Eigen::Index LLo = Eigen::Index(L_old) * L_old;
+  auto move = [&](Field& f) {
+    if (f.size() != LLo) return;
+    Field g(Eigen::Index(L) * L);
+    reembed_array(f.data(), L_old, L, g.data());
+    f.swap(g);
+  };
+  Field phi = std::move(c.patch.phi);
+  move(phi);
+  for (auto& f : c.fields) move(f);
+  move(c.phi_prev);
+  move(c.phi_prev2);
+  for (auto& f : c.fields_prev) move(f);
+  const int d = (L - L_old) / 2;
+  c.patch = CellPatch(L, c.patch.placement().ox - d, c.patch.placement().oy - d);
+  c.patch.phi = std::move(phi);
+}
+
+// A checkpoint written with patches of side L_old, its per-cell patch arrays
+// (phi, its history, the model fields and theirs) re-embedded in patches of
+// side L centred on the old ones (docs/file-format.md, "Resuming with another
+// patch size"). A larger patch pads each array with its own far-field value
+// (io::far_field_value); a smaller one keeps the centre, and is refused unless
+// every cell (where phi departs from its far field by more than 0.01, in phi
+// and its history) lies inside it.
+io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L, const std::vector<int>& ids) {
+  io::Checkpoint out = cp;
+  const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
+  const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
+  auto is_patch_array = [](const std::string& k) {
+    return k == "phi" || k == "phi_prev" || k == "phi_prev2" || k.rfind("field_", 0) == 0;
+  };
+  if (L < L_old) {
+    // Smallest centred patch that holds every cell: the points where phi (or
+    // its history) departs from its far-field value by more than 0.01.
+    int need = 0, worst = -1;
+    for (const char* key : {"phi", "phi_prev", "phi_prev2"}) {
+      auto it = cp.reals.find(key);
+      if (it == cp.reals.end() || it->second.size() != std::size_t(n) * LLo) continue;
+      for (int i = 0; i < n; ++i) {
+        const int size = centred_extent(it->second.data() + std::size_t(i) * LLo, L_old);
+        if (size > need) {
+          need = size;
+          worst = ids[i];
+        }
+      }
+    }
+    if (need > L)
+      throw Error(
+          fmt::format("--resume: numerics.patch_size = {} is smaller than the checkpoint's {} and cell {} does not fit "
+                      "in it (where "
+                      "its phi departs from its far field by more than 0.01 needs a centred patch of {} points); use "
+                      "numerics.patch_size >= {}",
+                      L, L_old, worst, need, need + need % 2));
+  }
+  for (auto& [key, v] : out.reals) {
+    if (!is_patch_array(key) || v.size() != std::size_t(n) * LLo) continue;
+    std::vector<double> w(std::size_t(n) * LL);
+    for (int i = 0; i < n; ++i) {
+      const double* src = cp.reals.at(key).data() + std::size_t(i) * LLo;
+      reembed_array(src, L_old, L, w.data() + std::size_t(i) * LL);
+    }
+    v.swap(w);
+  }
+  auto& off = out.ints.at("offset");
+  for (auto& o : off) o -= d;
+  return out;
+}
+}  // namespace
 
 io::TrajectoryLayout Simulation::layout() const {
   io::TrajectoryLayout l;
@@ -119,11 +219,21 @@ io::Checkpoint Simulation::checkpoint_part(int first, int last, std::vector<int>
   const auto sizes = checkpoint_cell_sizes();
   for (const auto& [k, n] : sizes) cp.reals[k];
   cp.ints["offset"];
+  cp.ints["patch_side"];
   const auto names = model_->field_names();
   auto put = [](std::vector<double>& out, const Field& f) { out.insert(out.end(), f.data(), f.data() + f.size()); };
-  for (const auto& c : cells_) {
-    if (c.id < first || c.id >= last) continue;
-    ids.push_back(c.id);
+  for (const auto& own : cells_) {
+    if (own.id < first || own.id >= last) continue;
+    ids.push_back(own.id);
+    // Every cell's arrays at the run's patch size (numerics.patch_growth =
+    // "cell": padded with their far-field values), its own size beside them.
+    cp.ints["patch_side"].push_back(own.patch.size());
+    CellState padded;
+    if (own.patch.size() != cfg_.patch) {
+      padded = own;
+      reembed_cell_state(padded, cfg_.patch);
+    }
+    const CellState& c = own.patch.size() != cfg_.patch ? padded : own;
     put(cp.reals["phi"], c.patch.phi);
     cp.reals["theta"].push_back(c.theta);
     for (int d = 0; d < 2; ++d) {
@@ -155,75 +265,6 @@ io::Checkpoint Simulation::checkpoint(long n_frames) const {
   for (auto& [k, v] : part.ints) cp.ints[k] = std::move(v);
   return cp;
 }
-
-namespace {
-// The side of the smallest patch centred on an L x L patch that holds the
-// cell: the points where the array departs from its far-field value by more
-// than 0.01.
-int centred_extent(const double* v, int L) {
-  const double far = io::far_field_value(v, L);
-  int margin = L / 2;
-  for (int b = 0; b < L; ++b)
-    for (int a = 0; a < L; ++a)
-      if (std::abs(v[std::size_t(b) * L + a] - far) > 0.01) margin = std::min({margin, a, b, L - 1 - a, L - 1 - b});
-  return L - 2 * margin;
-}
-
-// A checkpoint written with patches of side L_old, its per-cell patch arrays
-// (phi, its history, the model fields and theirs) re-embedded in patches of
-// side L centred on the old ones (docs/file-format.md, "Resuming with another
-// patch size"). A larger patch pads each array with its own far-field value
-// (io::far_field_value); a smaller one keeps the centre, and is refused unless
-// every cell (where phi departs from its far field by more than 0.01, in phi
-// and its history) lies inside it.
-io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, int L, const std::vector<int>& ids) {
-  io::Checkpoint out = cp;
-  const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
-  const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
-  auto is_patch_array = [](const std::string& k) {
-    return k == "phi" || k == "phi_prev" || k == "phi_prev2" || k.rfind("field_", 0) == 0;
-  };
-  if (L < L_old) {
-    // Smallest centred patch that holds every cell: the points where phi (or
-    // its history) departs from its far-field value by more than 0.01.
-    int need = 0, worst = -1;
-    for (const char* key : {"phi", "phi_prev", "phi_prev2"}) {
-      auto it = cp.reals.find(key);
-      if (it == cp.reals.end() || it->second.size() != std::size_t(n) * LLo) continue;
-      for (int i = 0; i < n; ++i) {
-        const int size = centred_extent(it->second.data() + std::size_t(i) * LLo, L_old);
-        if (size > need) {
-          need = size;
-          worst = ids[i];
-        }
-      }
-    }
-    if (need > L)
-      throw Error(
-          fmt::format("--resume: numerics.patch_size = {} is smaller than the checkpoint's {} and cell {} does not fit "
-                      "in it (where "
-                      "its phi departs from its far field by more than 0.01 needs a centred patch of {} points); use "
-                      "numerics.patch_size >= {}",
-                      L, L_old, worst, need, need + need % 2));
-  }
-  for (auto& [key, v] : out.reals) {
-    if (!is_patch_array(key) || v.size() != std::size_t(n) * LLo) continue;
-    std::vector<double> w(std::size_t(n) * LL);
-    for (int i = 0; i < n; ++i) {
-      const double* src = cp.reals.at(key).data() + std::size_t(i) * LLo;
-      double* dst = w.data() + std::size_t(i) * LL;
-      std::fill(dst, dst + LL, io::far_field_value(src, L_old));
-      for (int b = std::max(0, d); b < std::min(L, L_old + d); ++b)
-        for (int a = std::max(0, d); a < std::min(L, L_old + d); ++a)
-          dst[std::size_t(b) * L + a] = src[std::size_t(b - d) * L_old + (a - d)];
-    }
-    v.swap(w);
-  }
-  auto& off = out.ints.at("offset");
-  for (auto& o : off) o -= d;
-  return out;
-}
-}  // namespace
 
 namespace {
 // Arrays of a checkpoint that are not per cell.
@@ -374,6 +415,13 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
           slice(need("field_prev_" + names[q], std::size_t(n) * LL), i, c.fields_prev[q]);
       }
     }
+    // numerics.patch_growth = "cell": the cell back on its own patch (the
+    // points cut off are the padding the checkpoint added).
+    if (cfg_.grow_cells)
+      if (auto side = cp.ints.find("patch_side"); side != cp.ints.end() && side->second.size() == std::size_t(n)) {
+        const int L = int(std::min<long long>(std::max<long long>(side->second[i], patch_floor_), cfg_.patch));
+        if (L > 0 && L < cfg_.patch && (cfg_.patch - L) % 2 == 0) reembed_cell_state(c, L);
+      }
     mine.push_back(std::move(c));
   }
   cells_ = std::move(mine);
@@ -393,6 +441,39 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
   step_ = cp.step;
   t_ = cfg_.scheme == Scheme::Implicit ? cp.time : step_ * cfg_.tau;
   sums_current_ = false;
+}
+
+void Simulation::resize_cell(int i, int L) {
+  reembed_cell_state(cells_[i], L);
+  size_work(i);
+  prepare_patch_sizes();
+  sums_current_ = false;
+}
+
+int Simulation::shrink_cells(int floor) {
+  if (!cfg_.grow_cells) return 0;
+  const int n = n_local();
+  std::vector<int> size(n, 0);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cells_[i];
+    const int L = c.patch.size();
+    if (L <= floor) continue;
+    int need = 0;
+    for (const Field* f : {&c.patch.phi, &c.phi_prev, &c.phi_prev2})
+      if (f->size() == Eigen::Index(L) * L) need = std::max(need, centred_extent(f->data(), L));
+    int s = floor;
+    while (s > 0 && s < L && need > s - 2 * (s / 10)) s = next_patch_size(s, cfg_.implicit.multigrid, L);
+    if (s > 0 && s < L) size[i] = s;
+  }
+  int shrunk = 0;
+  for (int i = 0; i < n; ++i)
+    if (size[i] > 0) {
+      resize_cell(i, size[i]);
+      ++shrunk;
+    }
+  cells_shrunk_ += shrunk;
+  return shrunk;
 }
 
 int Simulation::patch_extent() {

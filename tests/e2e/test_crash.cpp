@@ -219,10 +219,11 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
   for (int k = 0; k < frames; ++k) EXPECT_NEAR(r.read(k).time, 0.05 * k, 1e-9);
 }
 
-// By default the run grows the patches instead and goes on: the same as
-// stopping there and resuming with the grown size, bit for bit (final
-// checkpoint and every frame), and a later --resume with the original
-// numerics.patch_size keeps the grown patches.
+// With numerics.grow_patch the run grows the patches instead and goes on; with
+// numerics.patch_growth = "all" every patch at once: the same as stopping there
+// and resuming with the grown size, bit for bit (final checkpoint and every
+// frame), and a later --resume with the original numerics.patch_size keeps the
+// grown patches.
 TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   const cellfield::synth::TempDir dir;
   const fs::path& base = dir.path();
@@ -233,7 +234,7 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   auto run = [&](const std::string& out, const std::string& extra) {
     return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " --quiet --threads 1 " + extra);
   };
-  const auto grown = run("grown", "");
+  const auto grown = run("grown", "--set numerics.patch_growth='\"all\"'");
   ASSERT_EQ(grown.code, 0) << grown.output;
   // 42 points (FFT map: 42 = 21 x 2 does not coarsen) grow by a fifth to the
   // next size FFTW is fast at, 54 = 2 x 27 (the grid's side here).
@@ -264,6 +265,70 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   EXPECT_NE(longer.output.find("patches have 54 points, more than numerics.patch_size = 42: kept"), std::string::npos)
       << longer.output;
   EXPECT_EQ(cellfield::io::TrajectoryReader((base / "grown" / "trajectory.h5").string()).n_frames(), 31);
+}
+
+// numerics.patch_growth = "cell" (the default): the run's largest patch grows
+// once a cell at it reaches its edge, and then only the cells at their edge
+// take larger patches, in place; the others keep theirs. The checkpoint holds
+// every cell at the run's size with its own size beside it, so a run stopped
+// and resumed is bit for bit the uninterrupted one, and 1 and 2 threads give
+// the same. (The same four elongation cells as above.)
+TEST(Crash, OnlyTheCellsAtTheirEdgeGetLargerPatches) {
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = "
+                        "false\nfreeze_tol = 0.0\npatch_size = 42\n"
+                        "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
+                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  auto run = [&](const std::string& out, const std::string& extra) {
+    return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " " + extra);
+  };
+  const auto whole = run("whole", "--threads 1");
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  EXPECT_NE(whole.output.find("the largest patch of the run grows from 42 to 54 points"), std::string::npos)
+      << whole.output;
+  EXPECT_NE(whole.output.find("times one cell at a time"), std::string::npos) << whole.output;
+  const auto a = cellfield::io::read_checkpoint((base / "whole" / "checkpoint.h5").string());
+  EXPECT_NEAR(a.time, 1.4, 1e-12);
+  // Every cell's arrays at the run's 54 points, its own size beside them: the
+  // sizes differ (only the stretched cells grew).
+  ASSERT_EQ(a.reals.at("phi").size(), std::size_t(4) * 54 * 54);
+  const auto& side = a.ints.at("patch_side");
+  ASSERT_EQ(side.size(), 4u);
+  int grown = 0;
+  for (long long L : side) {
+    EXPECT_TRUE(L == 42 || L == 54) << L;
+    grown += L == 54;
+  }
+  EXPECT_GE(grown, 1);
+  EXPECT_LT(grown, 4) << "every cell has the larger patch: nothing tells per-cell growth from growing all";
+
+  // Stopped at t = 1.3 (after the growth) and resumed: the same, bit for bit.
+  ASSERT_EQ(run("split", "--threads 1 --quiet --set run.t_end=1.3").code, 0);
+  const auto mid = cellfield::io::read_checkpoint((base / "split" / "checkpoint.h5").string());
+  EXPECT_GT(mid.reals.at("phi").size(), std::size_t(4) * 42 * 42) << "no growth before t = 1.3";
+  ASSERT_EQ(run("split", "--threads 1 --quiet --resume").code, 0);
+  const auto b = cellfield::io::read_checkpoint((base / "split" / "checkpoint.h5").string());
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(a.reals == b.reals) << "the resumed run differs from the uninterrupted one";
+  EXPECT_TRUE(a.ints == b.ints);
+  ASSERT_EQ(run("two", "--threads 2 --quiet").code, 0);
+  const auto c = cellfield::io::read_checkpoint((base / "two" / "checkpoint.h5").string());
+  EXPECT_TRUE(a.reals == c.reals) << "2 threads differ from 1";
+  EXPECT_TRUE(a.ints == c.ints);
+
+  // The trajectory holds every frame on 54-point patches; a cell on a smaller
+  // patch is padded with its far field.
+  cellfield::io::TrajectoryReader ra((base / "whole" / "trajectory.h5").string());
+  cellfield::io::TrajectoryReader rb((base / "split" / "trajectory.h5").string());
+  EXPECT_EQ(ra.layout().patch_size, 54);
+  ASSERT_EQ(ra.n_frames(), 29);
+  ASSERT_EQ(rb.n_frames(), 29);
+  for (int k = 0; k < ra.n_frames(); ++k) {
+    const auto fa = ra.read(k), fb = rb.read(k);
+    for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
+  }
 }
 
 // Grown patches shrink back (numerics.shrink_patch, the default) once every

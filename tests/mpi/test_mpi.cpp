@@ -206,7 +206,7 @@ TEST(Mpi, AFailureOnOneProcessStopsAllWithTheErrorNamedOnce) {
 TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesSerially) {
   // Eight elongation cells (v0 = 8, seed 1) on a coarse 108 x 54 grid: cell 7
   // reaches the edge of its 42-point patch at t = 0.79. Serially the run grows
-  // every patch to 54 points and goes on; on two processes no larger patch
+  // its largest patch to 54 points (and that cell's) and goes on; on two processes no larger patch
   // fits their blocks (a block must hold half a patch plus 2 points and its
   // window the box), so the run stops with exit code 4, says why, and leaves
   // the last accepted state as its checkpoint. Resumed on one process it grows
@@ -228,8 +228,36 @@ TEST(Mpi, ACellOutgrowingItsPatchWhereNoLargerPatchFitsTheBlocksStopsAndResumesS
   EXPECT_NE(two.output.find("blocks of 2 processes"), std::string::npos) << two.output;
   const auto resumed = run(0, "run " + cfg + " --out " + d.file("two") + " --resume");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("every patch grows from 42 to 54 points"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("the largest patch of the run grows from 42 to 54 points"), std::string::npos)
+      << resumed.output;
   expect_same_trajectory(d.file("serial") + "/trajectory.h5", d.file("two") + "/trajectory.h5", 16);
+  expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
+}
+
+TEST(Mpi, CellsWithTheirOwnPatchSizesOnTwoProcessesAsSerially) {
+  // numerics.patch_growth = "cell": four cells of radius 5 and four of radius
+  // 2.5 on 96-point patches in a 48 x 24 box (two blocks along x), resumed
+  // with numerics.patch_size = 56: at the first output time the small cells
+  // shrink to 56 points on their own, the large ones keep 96, and the run goes
+  // on with both sizes. Two processes write the serial run's trajectory and
+  // checkpoint (each cell's own size included), bit for bit.
+  TempDir d;
+  const std::string csv = d.file("cells.csv"), cfg = d.file("cfg.toml");
+  std::ofstream(csv) << "x,y,r\n6,6,5\n18,18,5\n30,6,5\n42,18,5\n6,18,2.5\n18,6,2.5\n30,18,2.5\n42,6,2.5\n";
+  std::ofstream(cfg) << "[run]\nt_end = 0.1\n[domain]\nlx = 48.0\nly = 24.0\n[numerics]\npatch_size = 96\n"
+                        "[init]\nmethod = \"file\"\nfile = \""
+                     << csv
+                     << "\"\nn_cells = 8\nrelax_time = 0.0\n"
+                        "[physics]\nv0 = 1.0\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial")).code, 0);
+  fs::copy(d.path / "serial", d.path / "two", fs::copy_options::recursive);
+  const std::string more = " --resume --set run.t_end=0.3 --set numerics.patch_size=56";
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial") + more).code, 0);
+  const auto two = run(2, "run " + cfg + " --out " + d.file("two") + more);
+  ASSERT_EQ(two.code, 0) << two.output;
+  const auto cp = io::read_checkpoint(d.file("two") + "/checkpoint.h5");
+  EXPECT_EQ(cp.ints.at("patch_side"), (std::vector<long long>{96, 96, 96, 96, 56, 56, 56, 56}));
+  expect_same_trajectory(d.file("serial") + "/trajectory.h5", d.file("two") + "/trajectory.h5");
   expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
 }
 

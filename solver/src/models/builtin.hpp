@@ -4,6 +4,7 @@
 // The polar and nematic models also expose the variation of their energy with
 // respect to their own fields, for the finite-difference tests.
 #include <array>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -44,6 +45,7 @@ class TwoFieldModel : public FieldModel {
   void implicit_fields(const CellView& c, const std::vector<Field>& base, double te,
                        std::vector<Field>& out) const override;
   void finish_step(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const override;
+  void prepare_patch_size(int L) override;
   // The explicit part of d_t f_k (everything but the (1/elastic) Lap f_k term)
   // at the cell's current state, into r0 and r1.
   virtual void explicit_rate(const CellView& c, Field& r0, Field& r1) const = 0;
@@ -58,14 +60,15 @@ class TwoFieldModel : public FieldModel {
   std::vector<Field>& scratch() const { return scratch_.get(); }
 
   const double tau_;  // the step the solver was built for
-  const int L_;
 
  private:
   std::string init_;
   double init_m_, angle_factor_;
-  std::unique_ptr<PatchSolver> solver_;
-  std::unique_ptr<SpectralSolver> spectral_;  // the implicit scheme's solves (any step)
+  std::unique_ptr<PatchSolver> solver_;  // the stabilized scheme's solve (numerics.patch_size, numerics.tau)
+  // The implicit scheme's solves (any step), by patch size (prepare_patch_size).
+  std::map<int, std::unique_ptr<SpectralSolver>> spectral_;
   double elastic_;
+  double h_;  // the grid spacing
   stencil::Scratch scratch_;
 };
 

@@ -24,7 +24,7 @@ namespace {
 class ElongationModel final : public ActivityModel {
  public:
   ElongationModel(const io::Params& p, const SimConfig& cfg)
-      : L_(cfg.patch), scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0), scratch_(3, cfg.patch) {}
+      : scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0), scratch_(3, cfg.patch) {}
 
   std::string name() const override { return "elongation"; }
   std::vector<std::string> scalar_names() const override { return {"S11", "S12"}; }
@@ -52,12 +52,13 @@ class ElongationModel final : public ActivityModel {
     auto& s = scratch_.get();
     const double h = c.grid.h;
     const Field& phi = c.cell.patch.phi;
+    s[2].resize(phi.size());
     for (Eigen::Index k = 0; k < phi.size(); ++k) s[2][k] = stencil::weight(phi[k]);
-    stencil::dx(work.model_sum[0], L_, h, s[0]);
-    stencil::dy(work.model_sum[1], L_, h, s[1]);
+    stencil::dx(work.model_sum[0], c.cell.patch.size(), h, s[0]);
+    stencil::dy(work.model_sum[1], c.cell.patch.size(), h, s[1]);
     const double vx = (s[2] * (s[0] + s[1])).sum() * h * h;
-    stencil::dx(work.model_sum[1], L_, h, s[0]);
-    stencil::dy(work.model_sum[0], L_, h, s[1]);
+    stencil::dx(work.model_sum[1], c.cell.patch.size(), h, s[0]);
+    stencil::dy(work.model_sum[0], c.cell.patch.size(), h, s[1]);
     const double vy = (s[2] * (s[0] - s[1])).sum() * h * h;
     work.uniform_velocity = true;
     work.v = {vx, vy};
@@ -75,15 +76,14 @@ class ElongationModel final : public ActivityModel {
   std::array<double, 2> shape(const CellView& c) const {
     auto& s = scratch_.get();
     const double h = c.grid.h;
-    stencil::dx(c.cell.patch.phi, L_, h, s[0]);
-    stencil::dy(c.cell.patch.phi, L_, h, s[1]);
+    stencil::dx(c.cell.patch.phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(c.cell.patch.phi, c.cell.patch.size(), h, s[1]);
     const double s11 = scale_ * 0.5 * (s[1].square() - s[0].square()).sum() * h * h;
     const double s12 = -scale_ * (s[0] * s[1]).sum() * h * h;
     return {s11, s12};
   }
 
  private:
-  int L_;
   double scale_;
   stencil::Scratch scratch_;
 };

@@ -47,15 +47,20 @@ void TwoFieldModel::declare_init(io::ParamRegistry& r, const std::string& prefix
 TwoFieldModel::TwoFieldModel(const io::Params& p, const SimConfig& cfg, const std::string& prefix, double elastic,
                              double angle_factor)
     : tau_(cfg.tau),
-      L_(cfg.patch),
       init_(p.text(prefix + ".init")),
       init_m_(p.real(prefix + ".init_magnitude")),
       angle_factor_(angle_factor),
       solver_(PatchSolver::linear_operator(cfg.patch, cfg.grid.h, cfg.tau / elastic, 0.0,
                                            std::max(1, omp_get_max_threads()))),
-      spectral_(std::make_unique<SpectralSolver>(cfg.patch, cfg.grid.h, std::max(1, omp_get_max_threads()))),
       elastic_(elastic),
-      scratch_(4, cfg.patch) {}
+      h_(cfg.grid.h),
+      scratch_(4, cfg.patch) {
+  prepare_patch_size(cfg.patch);
+}
+
+void TwoFieldModel::prepare_patch_size(int L) {
+  if (!spectral_.count(L)) spectral_[L] = std::make_unique<SpectralSolver>(L, h_, std::max(1, omp_get_max_threads()));
+}
 
 std::vector<double> TwoFieldModel::scalar_values(const CellView& c) const {
   const auto m = stencil::weighted_mean(c.cell.patch.phi, c.cell.fields[0], c.cell.fields[1]);
@@ -76,7 +81,7 @@ void TwoFieldModel::implicit_fields(const CellView& c, const std::vector<Field>&
   k.a1 = te / elastic_;
   for (int q = 0; q < 2; ++q) {
     out[q] = base[q] + te * out[q];
-    spectral_->solve(out[q], t, k);
+    spectral_.at(c.cell.patch.size())->solve(out[q], t, k);
   }
 }
 

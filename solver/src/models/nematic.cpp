@@ -38,11 +38,11 @@ class NematicModel final : public TwoFieldModel {
     auto& s = scratch();
     const double h = c.grid.h;
     work.uniform_velocity = false;
-    stencil::dx(q1, L_, h, s[0]);
-    stencil::dy(q2, L_, h, s[1]);
+    stencil::dx(q1, c.cell.patch.size(), h, s[0]);
+    stencil::dy(q2, c.cell.patch.size(), h, s[1]);
     work.vx = s[0] + s[1];
-    stencil::dx(q2, L_, h, s[0]);
-    stencil::dy(q1, L_, h, s[1]);
+    stencil::dx(q2, c.cell.patch.size(), h, s[0]);
+    stencil::dy(q1, c.cell.patch.size(), h, s[1]);
     work.vy = s[0] - s[1];
     work.v = stencil::weighted_mean(c.cell.patch.phi, work.vx, work.vy);
   }
@@ -52,12 +52,12 @@ class NematicModel final : public TwoFieldModel {
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1], &phi = c.cell.patch.phi;
     auto& s = scratch();
     const double h = c.grid.h;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
     s[2] = q1 * s[0] + q2 * s[1];  // (Q grad phi)_x
     s[3] = q2 * s[0] - q1 * s[1];  // (Q grad phi)_y
-    stencil::dx(s[2], L_, h, s[0]);
-    stencil::dy(s[3], L_, h, s[1]);
+    stencil::dx(s[2], c.cell.patch.size(), h, s[0]);
+    stencil::dy(s[3], c.cell.patch.size(), h, s[1]);
     mu += (1.0 / ne_) * (-cn_ * (q1.square() + q2.square()) - 2.0 * gamma_ * (s[0] + s[1]));
   }
 
@@ -65,9 +65,10 @@ class NematicModel final : public TwoFieldModel {
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1], &phi = c.cell.patch.phi;
     auto& s = scratch();
     const double h = c.grid.h;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
-    const double grad = stencil::forward_grad_sq(q1, L_) + stencil::forward_grad_sq(q2, L_);
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
+    const double grad =
+        stencil::forward_grad_sq(q1, c.cell.patch.size()) + stencil::forward_grad_sq(q2, c.cell.patch.size());
     const Field q = q1.square() + q2.square();  // tr Q^2 = 2 q
     const double bulk =
         (cn_ * q * (q - phi) + gamma_ * (q1 * (s[0].square() - s[1].square()) + 2.0 * q2 * s[0] * s[1])).sum();
@@ -79,10 +80,10 @@ class NematicModel final : public TwoFieldModel {
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1], &phi = c.cell.patch.phi;
     const double h = c.grid.h;
     Field gx, gy, l1, l2;
-    stencil::dx(phi, L_, h, gx);
-    stencil::dy(phi, L_, h, gy);
-    laplacian(q1, L_, h, l1);
-    laplacian(q2, L_, h, l2);
+    stencil::dx(phi, c.cell.patch.size(), h, gx);
+    stencil::dy(phi, c.cell.patch.size(), h, gy);
+    laplacian(q1, c.cell.patch.size(), h, l1);
+    laplacian(q2, c.cell.patch.size(), h, l2);
     const Field r = 4.0 * cn_ * (q1.square() + q2.square()) - 2.0 * cn_ * phi;
     return {(1.0 / ne_) * (-2.0 * l1 + r * q1 + gamma_ * (gx.square() - gy.square())),
             (1.0 / ne_) * (-2.0 * l2 + r * q2 + 2.0 * gamma_ * gx * gy)};
@@ -94,8 +95,8 @@ class NematicModel final : public TwoFieldModel {
     const Field &q1 = c.cell.fields[0], &q2 = c.cell.fields[1];
     auto& s = scratch();
     const double h = c.grid.h, k = 1.0 / ne_;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
     s[2] = cn_ * (phi - 2.0 * (q1.square() + q2.square()));
     r0 = k * (s[2] * q1 - 0.5 * gamma_ * (s[0].square() - s[1].square()));
     r1 = k * (s[2] * q2 - gamma_ * s[0] * s[1]);
@@ -107,8 +108,8 @@ class NematicModel final : public TwoFieldModel {
     const Field &q1 = cell.fields[0], &q2 = cell.fields[1];
     auto& s = scratch();
     const double h = c.grid.h, k = tau_ / ne_;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
     s[2] = cn_ * (phi - 2.0 * (q1.square() + q2.square()));
     s[3] = q1 + k * (s[2] * q1 - 0.5 * gamma_ * (s[0].square() - s[1].square()));
     s[0] = q2 + k * (s[2] * q2 - gamma_ * s[0] * s[1]);

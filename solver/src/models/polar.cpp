@@ -46,8 +46,8 @@ class PolarModel final : public TwoFieldModel {
     const Field &px = c.cell.fields[0], &py = c.cell.fields[1];
     auto& s = scratch();
     const double h = c.grid.h;
-    stencil::dx(px, L_, h, s[0]);
-    stencil::dy(py, L_, h, s[1]);
+    stencil::dx(px, c.cell.patch.size(), h, s[0]);
+    stencil::dy(py, c.cell.patch.size(), h, s[1]);
     mu += (1.0 / pa_) * (-0.5 * cp_ * (px.square() + py.square()) - beta_ * (s[0] + s[1]));
   }
 
@@ -55,9 +55,10 @@ class PolarModel final : public TwoFieldModel {
     const Field &px = c.cell.fields[0], &py = c.cell.fields[1], &phi = c.cell.patch.phi;
     auto& s = scratch();
     const double h = c.grid.h;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
-    const double grad = 0.5 * (stencil::forward_grad_sq(px, L_) + stencil::forward_grad_sq(py, L_));
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
+    const double grad =
+        0.5 * (stencil::forward_grad_sq(px, c.cell.patch.size()) + stencil::forward_grad_sq(py, c.cell.patch.size()));
     const Field p2 = px.square() + py.square();
     const double bulk = ((0.25 * cp_) * p2 * (p2 - 2.0 * phi) + beta_ * (px * s[0] + py * s[1])).sum();
     return (1.0 / pa_) * (grad + h * h * bulk);
@@ -67,10 +68,10 @@ class PolarModel final : public TwoFieldModel {
     const Field &px = c.cell.fields[0], &py = c.cell.fields[1], &phi = c.cell.patch.phi;
     const double h = c.grid.h;
     Field gx, gy, lx, ly;
-    stencil::dx(phi, L_, h, gx);
-    stencil::dy(phi, L_, h, gy);
-    laplacian(px, L_, h, lx);
-    laplacian(py, L_, h, ly);
+    stencil::dx(phi, c.cell.patch.size(), h, gx);
+    stencil::dy(phi, c.cell.patch.size(), h, gy);
+    laplacian(px, c.cell.patch.size(), h, lx);
+    laplacian(py, c.cell.patch.size(), h, ly);
     const Field r = cp_ * (px.square() + py.square() - phi);
     return {(1.0 / pa_) * (-lx + r * px + beta_ * gx), (1.0 / pa_) * (-ly + r * py + beta_ * gy)};
   }
@@ -81,8 +82,8 @@ class PolarModel final : public TwoFieldModel {
     const Field &px = c.cell.fields[0], &py = c.cell.fields[1];
     auto& s = scratch();
     const double h = c.grid.h, k = 1.0 / pa_;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
     s[2] = cp_ * (px.square() + py.square() - phi);
     r0 = -k * (s[2] * px + beta_ * s[0]);
     r1 = -k * (s[2] * py + beta_ * s[1]);
@@ -95,8 +96,8 @@ class PolarModel final : public TwoFieldModel {
     const Field &px = cell.fields[0], &py = cell.fields[1];
     auto& s = scratch();
     const double h = c.grid.h, k = tau_ / pa_;
-    stencil::dx(phi, L_, h, s[0]);
-    stencil::dy(phi, L_, h, s[1]);
+    stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+    stencil::dy(phi, c.cell.patch.size(), h, s[1]);
     s[2] = cp_ * (px.square() + py.square() - phi);
     s[3] = px - k * (s[2] * px + beta_ * s[0]);
     s[0] = py - k * (s[2] * py + beta_ * s[1]);

@@ -185,6 +185,11 @@ void write_frame(Simulation& sim, io::TrajectoryWriter* writer, const std::map<s
   errors.finish();
 }
 
+namespace {
+// The per-cell integer arrays of a checkpoint and their values per cell.
+const std::map<std::string, std::size_t> kCheckpointInts{{"offset", 2}, {"patch_side", 1}};
+}  // namespace
+
 void write_checkpoint(const Simulation& sim, const std::string& path, long n_frames) {
   const Comm& comm = sim.comm();
   const int n = sim.n_cells();
@@ -192,10 +197,7 @@ void write_checkpoint(const Simulation& sim, const std::string& path, long n_fra
   const io::Checkpoint header = sim.checkpoint_header(n_frames);
   RootErrors errors(comm);
   std::unique_ptr<io::CheckpointWriter> out;
-  errors.run([&] {
-    out = std::make_unique<io::CheckpointWriter>(path, header, n, sizes,
-                                                 std::map<std::string, std::size_t>{{"offset", 2}});
-  });
+  errors.run([&] { out = std::make_unique<io::CheckpointWriter>(path, header, n, sizes, kCheckpointInts); });
   for (int first = 0; first < n; first += kOutputChunk) {
     const int last = std::min(n, first + kOutputChunk);
     std::vector<int> ids;
@@ -251,11 +253,13 @@ void write_checkpoint(const Simulation& sim, const std::string& path, long n_fra
                      src.begin() + std::size_t(o.second.second + 1) * per);
         }
       }
-      auto& off = ints["offset"];
-      for (const auto& o : order) {
-        const auto& src = parts[o.second.first].ints.at("offset");
-        off.insert(off.end(), src.begin() + 2 * std::size_t(o.second.second),
-                   src.begin() + 2 * std::size_t(o.second.second + 1));
+      for (const auto& [key, per] : kCheckpointInts) {
+        auto& dst = ints[key];
+        for (const auto& o : order) {
+          const auto& src = parts[o.second.first].ints.at(key);
+          dst.insert(dst.end(), src.begin() + per * std::size_t(o.second.second),
+                     src.begin() + per * std::size_t(o.second.second + 1));
+        }
       }
       out->append_cells(first, last - first, reals, ints);
     });

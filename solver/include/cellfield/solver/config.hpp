@@ -70,7 +70,11 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
 // defaults (config.cpp) only so that a default-constructed SimConfig agrees.
 struct SimConfig {
   io::Grid grid;
-  int patch = 160;       // patch side in grid points
+  int patch = 160;  // patch side in grid points (numerics.grow_patch: the largest cell's)
+  // numerics.patch_growth = "cell" (implicit scheme, numerics.grow_patch): each
+  // cell's patch grows on its own, in place, up to `patch` (Simulation::step)
+  // and shrinks back (Simulation::shrink_cells); otherwise every cell's is `patch`.
+  bool grow_cells = true;
   bool image_correction = false;  // numerics.image_correction = "on" (images.hpp)
   double tau = 0.05;     // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;  // stabilisation S of the semi-implicit step

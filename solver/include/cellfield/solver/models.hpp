@@ -61,6 +61,10 @@ class ActivityModel {
   // the new state; ctx.tau is the step taken): the model's per-cell numbers,
   // e.g. the random model's noise on theta.
   virtual void finish_step(int i, CellState& cell, const CellView& c, const ModelContext& ctx) const = 0;
+  // Makes whatever the model solves on a patch ready for patches of side L
+  // (numerics.patch_growth = "cell": cells' patches differ in size). Called
+  // outside parallel regions, before any cell of that size is stepped.
+  virtual void prepare_patch_size(int L) {}
 };
 
 struct ModelEntry {

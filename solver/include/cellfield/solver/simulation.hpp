@@ -92,6 +92,19 @@ class Simulation {
   // its history departs from its far field by more than 0.01), over all
   // processes (collective).
   int patch_extent();
+  // numerics.patch_growth = "cell": every cell whose patch has grown above
+  // `floor` and that fits a smaller size of the growth's ladder from `floor` up
+  // with a tenth of that size to spare on each side (phi and its history) is
+  // re-embedded in the smallest such patch. Local to each process. Returns the
+  // number of cells shrunk here.
+  int shrink_cells(int floor);
+  // numerics.patch_growth = "cell": restore() gives each cell its saved patch
+  // size, but at least L (the numerics.patch_size a resumed run asks for; 0, the
+  // default: the saved size).
+  void set_patch_floor(int L) { patch_floor_ = L; }
+  // Cells whose patch grew (in place) or shrank since the start, on this process.
+  long cells_grown() const { return cells_grown_; }
+  long cells_shrunk() const { return cells_shrunk_; }
   const Comm& comm() const { return *comm_; }
   const Decomposition& decomposition() const { return decomp_; }
   const std::vector<CellState>& cells() const { return cells_; }
@@ -183,6 +196,14 @@ class Simulation {
  private:
   void init_common();
   void init_work();
+  void size_work(int i);  // cell i's work arrays, zero, on its patch
+  // The patch solves (the implicit map's FFT and multigrid solves, the model's)
+  // for every patch size a local cell has; serial (FFTW plans).
+  void prepare_patch_sizes();
+  // Re-embeds cell i's patch arrays in a centred patch of side L (larger: padded
+  // with each array's far-field value; smaller: the cell must fit) and sizes
+  // its work arrays; serial.
+  void resize_cell(int i, int L);
   // Restores the cells `ids`, whose arrays cp holds in that order.
   void restore_cells(const io::Checkpoint& cp, const std::vector<int>& ids);
   // Cells whose centre left this process's block go to its owner (several processes).
@@ -223,6 +244,11 @@ class Simulation {
   void colour_cells();
   void implicit_accept(double tau, bool passive);
   void implicit_reject();
+  // numerics.patch_growth = "cell", after a try that put a cell's phi > 0 on
+  // its patch's outer ring: each such cell below the run's patch size gets the
+  // next size of the ladder (at most the run's). False (on every process) if
+  // one of them already has the run's size: the run's size must grow.
+  bool grow_edge_cells();
   void implicit_step(bool passive, double tau_cap);
   double implicit_te(double tau) const;        // the implicit weight te of a step tau (BDF2 or BE)
   double planned_tau() const;                  // the next try: tau_next_ within BDF2's step ratio
@@ -241,8 +267,10 @@ class Simulation {
   std::unique_ptr<ActivityModel> model_;
   std::unique_ptr<PatchSolver> solver_;
   std::unique_ptr<PatchSolver> precond_;      // linearized scheme's preconditioner
-  std::unique_ptr<SpectralSolver> spectral_;  // implicit scheme's solves
+  std::map<int, std::unique_ptr<SpectralSolver>> spectral_;  // implicit scheme's solves, by patch size
   std::unique_ptr<MultigridData> multigrid_;  // implicit scheme's multigrid preconditioner (if chosen)
+  long cells_grown_ = 0, cells_shrunk_ = 0;   // numerics.patch_growth = "cell": patches resized in place
+  int patch_floor_ = 0;                       // set_patch_floor
   bool multigrid_stale_ = true;                // the operators are set up again at a try's first map
   bool freezing_ = false;  // inside a try with numerics.freeze_tol: ensure_sums skips cells held fixed
   // numerics.cell_sweep = "colored": each local cell's colour, the number of
