@@ -191,10 +191,15 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   Simulation sim(params, comm, opts.blocks);
   const auto& cfg = sim.config();
   if (progress)  // after the initial condition, whose own checks come first
-    fmt::print(stderr, "cellfield run: memory {}{}\n", mem.describe(cfg.n_cells, cfg.patch),
+    fmt::print(stderr, "cellfield run: memory {}{}{}\n", mem.describe(cfg.n_cells, cfg.patch),
                comm->size() > 1 ? fmt::format(" (per process; {} processes, {} x {} blocks)", comm->size(),
                                               sim.decomposition().px(), sim.decomposition().py())
-                                : "");
+                                : "",
+               cfg.grow_cells && cfg.patch > patch_floor
+                   ? fmt::format("; at most: numerics.patch_growth = \"cell\" keeps cells on patches of {} up to {} "
+                                 "points",
+                                 patch_floor, cfg.patch)
+                   : "");
   if (cfg.output_dt <= 0 && root)
     fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
   std::unique_ptr<io::TrajectoryWriter> writer;
