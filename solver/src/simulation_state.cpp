@@ -443,6 +443,19 @@ void Simulation::restore_cells(const io::Checkpoint& cp_in, const std::vector<in
   sums_current_ = false;
 }
 
+namespace {
+// The side of the smallest centred patch that holds the cell: where phi or its
+// history departs from its far field by more than 0.01 (centred_extent), as a
+// resume to a smaller patch measures it (reembed_checkpoint).
+int cell_extent(const CellState& c) {
+  const int L = c.patch.size();
+  int need = 0;
+  for (const Field* f : {&c.patch.phi, &c.phi_prev, &c.phi_prev2})
+    if (f->size() == Eigen::Index(L) * L) need = std::max(need, centred_extent(f->data(), L));
+  return need;
+}
+}  // namespace
+
 void Simulation::resize_cell(int i, int L) {
   reembed_cell_state(cells_[i], L);
   size_work(i);
@@ -459,9 +472,7 @@ int Simulation::shrink_cells(int floor) {
     const auto& c = cells_[i];
     const int L = c.patch.size();
     if (L <= floor) continue;
-    int need = 0;
-    for (const Field* f : {&c.patch.phi, &c.phi_prev, &c.phi_prev2})
-      if (f->size() == Eigen::Index(L) * L) need = std::max(need, centred_extent(f->data(), L));
+    const int need = cell_extent(c);
     int s = floor;
     while (s > 0 && s < L && need > s - 2 * (s / 10)) s = next_patch_size(s, cfg_.implicit.multigrid, L);
     if (s > 0 && s < L) size[i] = s;
@@ -477,17 +488,10 @@ int Simulation::shrink_cells(int floor) {
 }
 
 int Simulation::patch_extent() {
-  // Every cell's phi and its history, as a resume to a smaller patch measures
-  // them (reembed_checkpoint).
   const int n = n_local();
   std::vector<int> need(n, 0);
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int i = 0; i < n; ++i) {
-    const auto& c = cells_[i];
-    const int L = c.patch.size();
-    for (const Field* f : {&c.patch.phi, &c.phi_prev, &c.phi_prev2})
-      if (f->size() == Eigen::Index(L) * L) need[i] = std::max(need[i], centred_extent(f->data(), L));
-  }
+  for (int i = 0; i < n; ++i) need[i] = cell_extent(cells_[i]);
   int most = 0;
   for (int v : need) most = std::max(most, v);
   return int(global_max(double(most)));
