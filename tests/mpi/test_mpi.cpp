@@ -107,6 +107,16 @@ void expect_same_checkpoint(const std::string& a, const std::string& b) {
   EXPECT_EQ(ca.ints, cb.ints);
 }
 
+// `cfg` run on one process into d/serial, then resumed with `more`, serially
+// there and on two processes from a copy of the folder in d/two; `two` is the
+// two processes' result.
+void resume_serially_and_on_two(const TempDir& d, const std::string& cfg, const std::string& more,
+                                test::CliResult& two) {
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial")).code, 0);
+  fs::copy(d.path / "serial", d.path / "two", fs::copy_options::recursive);
+  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial") + more).code, 0);
+  two = run(2, "run " + cfg + " --out " + d.file("two") + more);
+}
 }  // namespace
 
 TEST(Mpi, TwoAndThreeProcessesWriteTheSerialTrajectoryBitwise) {
@@ -249,11 +259,9 @@ TEST(Mpi, CellsWithTheirOwnPatchSizesOnTwoProcessesAsSerially) {
                      << csv
                      << "\"\nn_cells = 8\nrelax_time = 0.0\n"
                         "[physics]\nv0 = 1.0\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
-  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial")).code, 0);
-  fs::copy(d.path / "serial", d.path / "two", fs::copy_options::recursive);
-  const std::string more = " --resume --set run.t_end=0.3 --set numerics.patch_size=56";
-  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial") + more).code, 0);
-  const auto two = run(2, "run " + cfg + " --out " + d.file("two") + more);
+  test::CliResult two{-1, ""};
+  ASSERT_NO_FATAL_FAILURE(
+      resume_serially_and_on_two(d, cfg, " --resume --set run.t_end=0.3 --set numerics.patch_size=56", two));
   ASSERT_EQ(two.code, 0) << two.output;
   const auto cp = io::read_checkpoint(d.file("two") + "/checkpoint.h5");
   EXPECT_EQ(cp.ints.at("patch_side"), (std::vector<long long>{96, 96, 96, 96, 56, 56, 56, 56}));
@@ -272,11 +280,9 @@ TEST(Mpi, GrownPatchesShrinkBackOnTwoProcessesAsSerially) {
   std::ofstream(cfg) << "[run]\nt_end = 0.1\n[domain]\nlx = 48.0\nly = 24.0\n[numerics]\npatch_size = 96\n"
                         "[init]\nn_cells = 18\npacking = 0.6\nrelax_time = 0.0\n[physics]\nv0 = 1.0\n"
                         "[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
-  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial")).code, 0);
-  fs::copy(d.path / "serial", d.path / "two", fs::copy_options::recursive);
-  const std::string more = " --resume --set run.t_end=0.2 --set numerics.patch_size=80";
-  ASSERT_EQ(run(0, "run " + cfg + " --out " + d.file("serial") + more).code, 0);
-  const auto two = run(2, "run " + cfg + " --out " + d.file("two") + more);
+  test::CliResult two{-1, ""};
+  ASSERT_NO_FATAL_FAILURE(
+      resume_serially_and_on_two(d, cfg, " --resume --set run.t_end=0.2 --set numerics.patch_size=80", two));
   ASSERT_EQ(two.code, 0) << two.output;
   EXPECT_NE(two.output.find("every patch shrinks from 96 to 80 points"), std::string::npos) << two.output;
   expect_same_trajectory(d.file("serial") + "/trajectory.h5", d.file("two") + "/trajectory.h5");
