@@ -12,6 +12,7 @@
 #include "cellfield/analysis/bond_order.hpp"
 #include "cellfield/analysis/tracks.hpp"
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/flood_fill.hpp"
 #include "choice.hpp"
 
 namespace cellfield::analysis {
@@ -74,6 +75,11 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   centres.reserve(fa.shapes.size());
   for (const auto& s : fa.shapes) centres.push_back(s.geometry.com);
   fa.psi6 = bond_order_psi6(centres, fa.topology.neighbours, frame.grid);
+  fa.pieces.assign(frame.cells.size(), 0);
+  for (std::size_t i = 0; i < frame.cells.size(); ++i) {
+    const io::CellRecord& c = frame.cells[i];
+    fa.pieces[i] = int(io::pieces_above(c.phi.data(), c.patch.w, c.patch.h, 0.0f).size());
+  }
   // A vertex near the image edge may miss a cell outside the field of view.
   const double reach = topo.max_gap + topo.merge_length;
   for (const auto& v : fa.topology.vertices) {
@@ -118,6 +124,7 @@ struct Row {
   double psi6;
   Vec2 v;
   bool rim;
+  int pieces;
 };
 
 }  // namespace
@@ -181,7 +188,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     }
     for (std::size_t i = 0; i < fa.shapes.size(); ++i)
       rows.push_back({k, frame.time, frame.cells[i].label, step.track[i], fa.shapes[i].geometry,
-                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i], fa.rim[i] != 0});
+                      int(fa.topology.neighbours[i].size()), fa.psi6[i], step.velocity[i], fa.rim[i] != 0,
+                      fa.pieces[i]});
     for (std::size_t v = 0; v < fa.topology.vertices.size(); ++v) {
       const Vertex& vx = fa.topology.vertices[v];
       res.vertices.add_row({std::int64_t(k), vx.position[0], vx.position[1], std::int64_t(vx.degree()),
@@ -204,8 +212,14 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<int> q_used;
   std::vector<double> ar_used, psi_used;
   std::vector<std::size_t> used_rows;
-  long n_border = 0, n_rim = 0;
+  long n_border = 0, n_rim = 0, n_pieces = 0;
+  int most_pieces_frame = 0;
+  std::map<int, int> pieces_per_frame;
   for (std::size_t r = 0; r < rows.size(); ++r) {
+    if (rows[r].pieces > 1) {
+      ++n_pieces;
+      most_pieces_frame = std::max(most_pieces_frame, ++pieces_per_frame[rows[r].frame]);
+    }
     if (rows[r].geo.on_border) ++n_border;
     if (rows[r].rim) ++n_rim;
     if (rows[r].geo.on_border && !opts.include_border) continue;
@@ -218,14 +232,31 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<double> x_row(rows.size(), io::kNaN);
   for (std::size_t u = 0; u < used_rows.size(); ++u) x_row[used_rows[u]] = x_used[u];
 
-  res.cells = io::Table({"frame", "time", "label", "track", "x", "y", "area", "perimeter", "aspect_ratio",
-                         "orientation", "S11", "S12", "q", "on_border", "psi6", "vx", "vy", "kgamma_x", "rim"});
+  res.cells = io::Table({"frame",     "time",         "label",       "track",    "x",   "y",     "area",
+                         "perimeter", "aspect_ratio", "orientation", "S11",      "S12", "q",     "on_border",
+                         "psi6",      "vx",           "vy",          "kgamma_x", "rim", "pieces"});
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const Row& w = rows[r];
-    res.cells.add_row({std::int64_t(w.frame), w.time, std::int64_t(w.label), std::int64_t(w.track), w.geo.com[0],
-                       w.geo.com[1], w.geo.area, w.geo.perimeter, w.geo.aspect_ratio, w.geo.orientation, w.geo.shape[0],
-                       w.geo.shape[1], std::int64_t(w.q), std::int64_t(w.geo.on_border ? 1 : 0), w.psi6, w.v[0], w.v[1],
-                       x_row[r], std::int64_t(w.rim ? 1 : 0)});
+    res.cells.add_row({std::int64_t(w.frame),
+                       w.time,
+                       std::int64_t(w.label),
+                       std::int64_t(w.track),
+                       w.geo.com[0],
+                       w.geo.com[1],
+                       w.geo.area,
+                       w.geo.perimeter,
+                       w.geo.aspect_ratio,
+                       w.geo.orientation,
+                       w.geo.shape[0],
+                       w.geo.shape[1],
+                       std::int64_t(w.q),
+                       std::int64_t(w.geo.on_border ? 1 : 0),
+                       w.psi6,
+                       w.v[0],
+                       w.v[1],
+                       x_row[r],
+                       std::int64_t(w.rim ? 1 : 0),
+                       std::int64_t(w.pieces)});
   }
   // Per track: the time average of psi6 and of the speed.
   struct TrackSum {
@@ -267,6 +298,9 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["n_cells_used"] = used_rows.size();
   s["n_border_cells"] = n_border;
   s["n_rim_cells"] = n_rim;
+  s["n_cells_in_pieces"] = n_pieces;
+  s["cells_in_pieces_fraction"] = rows.empty() ? 0.0 : double(n_pieces) / double(rows.size());
+  s["cells_in_pieces_max"] = most_pieces_frame;
   if (source.is_simulation()) {
     s["covered_fraction"] = covered_sum / n_frames;
     s["overlap_fraction"] = overlap_sum / n_frames;

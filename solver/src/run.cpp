@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -281,12 +282,38 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     comm->broadcast(s, 0);
     frames_written = std::stol(s);
   }
+  // Cells whose region phi > 0 is in more than one piece (docs/numerics.md, "A
+  // cell in pieces"), checked at every frame: a note when a cell comes apart
+  // and when it is whole again, a count in the frame's solver statistics.
+  std::vector<char> in_pieces(std::size_t(cfg.n_cells), 0);
+  long cells_came_apart = 0;
+  auto check_pieces = [&] {
+    const std::vector<Simulation::Pieces> pieces = sim.cell_pieces();
+    long now = 0;
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      const bool apart = pieces[i].count > 1;
+      now += apart;
+      if (apart && !in_pieces[i]) {
+        ++cells_came_apart;
+        if (root)
+          fmt::print(stderr,
+                     "cellfield run: t = {:.6g}: cell {} is in {} pieces ({:.1f} % of its points with phi > 0 outside "
+                     "the largest): pinched through between its neighbours (docs/numerics.md, \"A cell in pieces\")\n",
+                     sim.time(), i, pieces[i].count, 100.0 * pieces[i].outside_largest);
+      } else if (!apart && in_pieces[i] && root) {
+        fmt::print(stderr, "cellfield run: t = {:.6g}: cell {} is in one piece again\n", sim.time(), i);
+      }
+      in_pieces[i] = apart;
+    }
+    return now;
+  };
   auto write_frame_if_due = [&] {
     if (dt_out <= 0) return;
     const long k = frames_written;
     if (std::abs(sim.time() - k * dt_out) <= slack && k * dt_out <= t_end + slack) {
       const auto& st = sim.step_stats();
       std::map<std::string, double> stats;
+      stats["cells_in_pieces"] = double(check_pieces());
       stats["steps"] = double(st.steps);
       stats["rejected_steps"] = double(st.rejected);
       stats["unconverged_steps"] = double(st.unconverged);
@@ -396,6 +423,13 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     }
   }
   write_checkpoint(sim, ckpt.string(), frames_written);
+  if (progress && cells_came_apart > 0)
+    fmt::print(stderr,
+               "cellfield run: from t = {:.6g} on, a cell was found newly in pieces at a frame {}; {} in pieces at "
+               "the last frame (the frames' solver statistic cells_in_pieces; docs/numerics.md, \"A cell in "
+               "pieces\")\n",
+               start_time, cells_came_apart == 1 ? std::string("once") : fmt::format("{} times", cells_came_apart),
+               std::count(in_pieces.begin(), in_pieces.end(), 1));
   if (cfg.grow_cells) {
     std::int64_t resized[2] = {sim.cells_grown(), sim.cells_shrunk()};
     comm->sum(resized, 2);

@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/flood_fill.hpp"
 #include "cellfield/io/trajectory.hpp"
 #include "patch_sizes.hpp"
 #include "terms/area.hpp"
@@ -130,8 +131,8 @@ io::TrajectoryLayout Simulation::layout() const {
   l.cell_scalars = model_->scalar_names();
   for (const auto& t : terms_) t->describe(l);
   if (cfg_.scheme == Scheme::Implicit)
-    l.solver_stats = {"steps", "rejected_steps", "mean_tau", "min_tau", "max_tau", "mean_iterations", "max_iterations",
-                      "unconverged_steps"};
+    l.solver_stats = {"steps",           "rejected_steps", "mean_tau",          "min_tau",        "max_tau",
+                      "mean_iterations", "max_iterations", "unconverged_steps", "cells_in_pieces"};
   return l;
 }
 
@@ -485,6 +486,27 @@ int Simulation::shrink_cells(int floor) {
     }
   cells_shrunk_ += shrunk;
   return shrunk;
+}
+
+std::vector<Simulation::Pieces> Simulation::cell_pieces() {
+  const int n = n_local();
+  // Count and share side by side, indexed by global id; the other processes'
+  // entries stay 0 here, so the maximum over processes assembles them.
+  std::vector<double> v(2 * std::size_t(cfg_.n_cells), 0.0);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    const auto& c = cells_[i];
+    const int L = c.patch.size();
+    const std::vector<long> sizes = io::pieces_above(c.patch.phi.data(), L, L, 0.0);
+    long total = 0;
+    for (long s : sizes) total += s;
+    v[2 * std::size_t(c.id)] = double(sizes.size());
+    v[2 * std::size_t(c.id) + 1] = total > 0 ? double(total - sizes.front()) / double(total) : 0.0;
+  }
+  comm_->max(v.data(), int(v.size()));
+  std::vector<Pieces> out(std::size_t(cfg_.n_cells));
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = {int(v[2 * k]), v[2 * k + 1]};
+  return out;
 }
 
 int Simulation::patch_extent() {

@@ -3,6 +3,7 @@
 
 #include "cellfield/analysis/cell_analysis.hpp"
 #include "cellfield/io/error.hpp"
+#include "cellfield/io/flood_fill.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/label_image.hpp"
 #include "synthetic.hpp"
@@ -84,4 +85,49 @@ TEST(AnalyzeCells, RefusesNonFinitePhaseFields) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("broken.h5' frame 3: cell 2 has non-finite"), std::string::npos) << e.what();
   }
+}
+
+TEST(AnalyzeCells, PiecesOfARegionAreFourConnected) {
+  // Two 5 x 5 squares on a 16 x 8 grid, at x = 1..5 and x = 9..13.
+  const int w = 16, h = 8;
+  std::vector<float> v(std::size_t(w) * h, -1.0f);
+  auto fill = [&](int x0, int x1, int y0, int y1) {
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) v[std::size_t(y) * w + x] = 1.0f;
+  };
+  fill(1, 5, 1, 5);
+  fill(9, 13, 1, 5);
+  EXPECT_EQ(io::pieces_above(v.data(), w, h, 0.0f), (std::vector<long>{25, 25}));
+  // A one-point-wide neck joins them ...
+  fill(6, 8, 3, 3);
+  EXPECT_EQ(io::pieces_above(v.data(), w, h, 0.0f), (std::vector<long>{53}));
+  // ... a point touching only diagonally does not; the larger piece comes first.
+  v[std::size_t(3) * w + 8] = -1.0f;  // the neck (6..7, 3) now ends diagonally to (8, 2)
+  v[std::size_t(2) * w + 8] = 1.0f;
+  EXPECT_EQ(io::pieces_above(v.data(), w, h, 0.0f), (std::vector<long>{27, 26}));
+  // The level counts: nothing lies above 1.
+  EXPECT_TRUE(io::pieces_above(v.data(), w, h, 1.0f).empty());
+}
+
+TEST(AnalyzeCells, ACellInTwoPiecesIsCounted) {
+  // A 3 x 3 grid of squares in which the last square carries the first one's
+  // label: cell 1 is in two pieces, the other seven are whole.
+  io::LabelImage img = synth::square_grid(3, 3, 12, 2);
+  for (auto& l : img.labels)
+    if (l == 9) l = 1;
+  const io::Frame f = io::frame_from_labels(img, {}, 0, "split");
+  const auto fa = analysis::analyze_frame(f, {});
+  ASSERT_EQ(f.cells.size(), 8u);
+  for (std::size_t i = 0; i < f.cells.size(); ++i) EXPECT_EQ(fa.pieces[i], f.cells[i].label == 1 ? 2 : 1);
+
+  synth::TempDir tmp;
+  io::write_label_tiff(tmp.file("split.tif"), {img, img, synth::square_grid(3, 3, 12, 2)});
+  const auto src = io::open_frame_source(tmp.file("split.tif"), {});
+  const auto res = analysis::analyze_cells(*src, {});
+  EXPECT_EQ(res.summary["n_cells_in_pieces"], 2);
+  EXPECT_EQ(res.summary["cells_in_pieces_max"], 1);
+  EXPECT_DOUBLE_EQ(res.summary["cells_in_pieces_fraction"].get<double>(), 2.0 / (8 + 8 + 9));
+  long in_pieces = 0;
+  for (std::size_t r = 0; r < res.cells.n_rows(); ++r) in_pieces += res.cells.number(r, "pieces") == 2;
+  EXPECT_EQ(in_pieces, 2);
 }

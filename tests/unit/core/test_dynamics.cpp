@@ -242,3 +242,29 @@ TEST(InitialConditions, ClippedCellsCoverThePackingOfTheBox) {
   EXPECT_LT(covered, 1.0);
   EXPECT_EQ(overlap, 0.0);
 }
+
+TEST(Dynamics, ACellInTwoPiecesIsFoundAndMeasured) {
+  // Cell 0 gets a second, smaller disc on its patch; cell 1 stays whole.
+  auto p = test::small_params({"init.n_cells=2", "init.radius=2"});
+  const auto cfg = solver::SimConfig::from(p);
+  auto cells = test::discs(p, {{4.0, 6.0, 2.0}, {9.0, 6.0, 2.0}});
+  solver::CellState& c = cells[0];
+  const int L = cfg.patch;
+  long big = 0, small = 0;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a) {
+      const double x = c.patch.x(a, cfg.grid), y = c.patch.y(b, cfg.grid);
+      double& v = c.patch.phi[b * L + a];
+      v = std::max(v, std::tanh((1.0 - std::hypot(x - 4.0, y - 9.5)) / (std::sqrt(2.0) * cfg.eps)));
+      big += v > 0 && y < 8.0;
+      small += v > 0 && y >= 8.0;
+    }
+  ASSERT_GT(small, 0);
+  solver::Simulation sim(p, cells);
+  const auto pieces = sim.cell_pieces();
+  ASSERT_EQ(pieces.size(), 2u);
+  EXPECT_EQ(pieces[0].count, 2);
+  EXPECT_DOUBLE_EQ(pieces[0].outside_largest, double(small) / double(big + small));
+  EXPECT_EQ(pieces[1].count, 1);
+  EXPECT_EQ(pieces[1].outside_largest, 0.0);
+}

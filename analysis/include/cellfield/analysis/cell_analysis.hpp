@@ -45,6 +45,9 @@ struct FrameAnalysis {
   std::vector<double> psi6;            // |psi6| per cell
   std::vector<char> vertex_on_border;  // per vertex: within reach of the image border
   std::vector<char> rim;               // per cell: faces unlabelled background (also on_border)
+  // Per cell: the 4-connected pieces of its region (phi > 0), 1 for a whole cell
+  // (docs/analysis.md, "A cell in pieces").
+  std::vector<int> pieces;
 };
 
 // Border margin (length) used for the on_border flag: one pixel plus max_gap,

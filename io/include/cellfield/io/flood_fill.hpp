@@ -1,7 +1,9 @@
 #pragma once
 // The 4-connected flood fill shared by the label images (regions between
-// membrane pixels) and the tiling neighbour relation (each cell's region
-// connected to its interior).
+// membrane pixels), the tiling neighbour relation (each cell's region
+// connected to its interior) and the count of a phase field's pieces.
+#include <algorithm>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -24,6 +26,33 @@ void flood_fill4(int w, int h, int a0, int b0, Take&& take, std::vector<std::pai
       stack.push_back({a, b});
     }
   }
+}
+
+// The sizes (in points) of the 4-connected pieces of {v > level} on a w x h
+// grid of row-major values, largest first; empty when no value is above it.
+// The grid is not wrapped: a cell's patch keeps its cell clear of the edge.
+template <class T>
+std::vector<long> pieces_above(const T* v, int w, int h, T level) {
+  std::vector<char> seen(std::size_t(w) * std::size_t(h), 0);
+  std::vector<std::pair<int, int>> stack;
+  std::vector<long> sizes;
+  long n = 0;
+  auto take = [&](int a, int b) {
+    const std::size_t k = std::size_t(b) * std::size_t(w) + std::size_t(a);
+    if (seen[k] || !(v[k] > level)) return false;
+    seen[k] = 1;
+    ++n;
+    return true;
+  };
+  for (int b = 0; b < h; ++b)
+    for (int a = 0; a < w; ++a)
+      if (take(a, b)) {
+        n = 1;
+        flood_fill4(w, h, a, b, take, stack);
+        sizes.push_back(n);
+      }
+  std::sort(sizes.begin(), sizes.end(), std::greater<>());
+  return sizes;
 }
 
 }  // namespace cellfield::io

@@ -92,6 +92,15 @@ class Simulation {
   // its history departs from its far field by more than 0.01), over all
   // processes (collective).
   int patch_extent();
+  // Each cell's region phi > 0 in 4-connected pieces (docs/numerics.md, "A
+  // cell in pieces"): per global cell id, the number of pieces and the fraction
+  // of its points with phi > 0 outside the largest, over all processes
+  // (collective).
+  struct Pieces {
+    int count = 0;
+    double outside_largest = 0;
+  };
+  std::vector<Pieces> cell_pieces();
   // numerics.patch_growth = "cell": every cell whose patch has grown above
   // `floor` and that fits a smaller size of the growth's ladder from `floor` up
   // with a tenth of that size to spare on each side (phi and its history) is
