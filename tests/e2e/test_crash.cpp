@@ -404,3 +404,71 @@ TEST(Crash, GrownPatchesShrinkBackOnceEveryCellFits) {
     EXPECT_EQ(last.phi[std::size_t(95) * 96 + std::size_t(q)], far);
   }
 }
+
+// A cell whose region phi > 0 comes apart is noted and counted
+// (docs/numerics.md, "A cell in pieces"). The dynamics do not pinch a cell
+// through in a test's time, so the run's checkpoint gets cell 0 a second,
+// small disc on its patch (phi and its history alike; without the area
+// constraint, which would squeeze the added area out at once), and the
+// resumed run must find it at its frames until the small piece has drained
+// into the cell, and then note the cell whole again; cell 1 stays whole.
+TEST(Crash, ACellInTwoPiecesIsNotedAndCountedAtEveryFrame) {
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
+  const std::string cfg = (base / "cfg.toml").string(), cells = (base / "cells.csv").string();
+  std::ofstream(cells) << "x,y,r\n4,8,2.5\n12,8,2.5\n";
+  std::ofstream(cfg) << "[run]\nt_end = 0.1\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\npatch_size = 96\n"
+                        "[init]\nn_cells = 2\nmethod = \"file\"\nfile = \""
+                     << cells << "\"\nrelax_time = 0.0\n[physics]\nv0 = 0.5\nAr = 0.0\n[output]\ndt = 0.05\n";
+  const std::string out = (base / "o").string();
+  const auto first = cellfield::test::run_cli("run " + cfg + " --out " + out + " --threads 1");
+  ASSERT_EQ(first.code, 0) << first.output;
+  EXPECT_EQ(first.output.find("pieces"), std::string::npos) << first.output;
+
+  const std::string ckpt = out + "/checkpoint.h5";
+  auto cp = cellfield::io::read_checkpoint(ckpt);
+  const int L = 96;
+  const double h = 16.0 / std::ceil(16.0 / 0.15), eps = 0.15;
+  // The patch is centred on the cell (radius 2.5): a disc of radius 1.5, 5
+  // above its centre, a gap of 1 from it, on its side away from cell 1.
+  for (const char* name : {"phi", "phi_prev", "phi_prev2"}) {
+    auto& v = cp.reals.at(name);
+    ASSERT_EQ(v.size(), std::size_t(2) * L * L);
+    for (int b = 0; b < L; ++b)
+      for (int a = 0; a < L; ++a) {
+        const double r = std::hypot((a - L / 2) * h, (b - L / 2) * h - 5.0);
+        double& x = v[std::size_t(b) * L + a];
+        x = std::max(x, std::tanh((1.5 - r) / (std::sqrt(2.0) * eps)));
+      }
+  }
+  cellfield::io::write_checkpoint(ckpt, cp);
+  const auto resumed =
+      cellfield::test::run_cli("run " + cfg + " --out " + out + " --threads 1 --resume --set run.t_end=0.6");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("t = 0.15: cell 0 is in 2 pieces"), std::string::npos) << resumed.output;
+  EXPECT_EQ(resumed.output.find("cell 1 is in"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("a cell was found newly in pieces at a frame once; 0 in pieces at the last frame"),
+            std::string::npos)
+      << resumed.output;
+  // The frames' solver statistic: 0 before the change, 1 from the first frame
+  // after it until the cell is whole, then 0, and the note names that frame.
+  cellfield::io::TrajectoryReader r(out + "/trajectory.h5");
+  ASSERT_EQ(r.n_frames(), 13);
+  int whole_again = -1;
+  for (int k = 0; k < r.n_frames(); ++k) {
+    const double n = r.read(k).solver.at("cells_in_pieces");
+    if (k < 3 || whole_again >= 0) {
+      EXPECT_EQ(n, 0.0) << "frame " << k;
+    } else if (k == 3) {
+      EXPECT_EQ(n, 1.0) << "frame " << k;
+    } else if (n == 0.0) {
+      whole_again = k;
+    } else {
+      EXPECT_EQ(n, 1.0) << "frame " << k;
+    }
+  }
+  ASSERT_GT(whole_again, 3) << "the small piece did not drain within t = 0.6";
+  EXPECT_NE(resumed.output.find(fmt::format("t = {:.6g}: cell 0 is in one piece again", 0.05 * whole_again)),
+            std::string::npos)
+      << resumed.output;
+}
