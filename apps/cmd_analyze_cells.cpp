@@ -147,8 +147,10 @@ void register_analyze_cells(CLI::App& analyze) {
       ->check(cli::non_negative);
   cmd->add_option("--kgamma-variable", o->kgamma,
                   "k-Gamma variable: ar = AR/<AR> (the paper), atia = (AR-1)/(<AR>-1), eigen = AR^2/<AR^2> (AR "
-                  "read as the ratio of the second-moment tensor's eigenvalues)")
-      ->check(CLI::IsMember({"ar", "atia", "eigen"}))
+                  "read as the ratio of the second-moment tensor's eigenvalues), shape = s/<s> (s the positive "
+                  "eigenvalue of the shape tensor S_i); summary.json has every variable's fit in "
+                  "k_gamma_by_variable")
+      ->check(CLI::IsMember({"ar", "atia", "eigen", "shape"}))
       ->capture_default_str();
   cmd->add_option("--rim-cells", o->rim,
                   "flag cells facing unlabelled background (a stretch of boundary of at least "

@@ -122,7 +122,8 @@ def plot_kgamma(d, args):
     rows = read_csv(os.path.join(d, "cells.csv"))
     x = _finite(rows, "kgamma_x")
     var = s.get("k_gamma_variable", "ar")
-    xlabel = "x = AR / <AR>" if var == "ar" else "x = (AR - 1) / (<AR> - 1)"
+    xlabel = {"ar": "x = AR / <AR>", "atia": "x = (AR - 1) / (<AR> - 1)", "eigen": "x = AR^2 / <AR^2>",
+              "shape": "x = s / <s> (s: eigenvalue of S_i)"}.get(var, var)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     if x.size:
         ax.hist(x / x.mean(), bins=max(5, min(40, int(np.sqrt(x.size)) + 1)), density=True,

@@ -10,8 +10,8 @@ instead of --from-time. For each run it calls the analysis apps on the frames at
 t >= --from-time (default 0; e.g. 50 to leave the start's transient out) and
 t <= --to-time (default: to the last frame; e.g. to compare runs of different
 lengths over the same times):
-`analyze cells` (the default tiling relation, and once more with
-`--kgamma-variable atia` and with `eigen`), `analyze defects` (also with `--every 5`: the +1/2
+`analyze cells` (the default tiling relation; its summary fits k with every
+k-Gamma variable), `analyze defects` (also with `--every 5`: the +1/2
 speed depends on the frame interval), `analyze flow`, and for a run in
 a circle `analyze confinement`; their outputs are in OUT/LABEL/. Each cell's
 area inside phi > 0 and the covered and overlap fractions come from the phase
@@ -44,6 +44,8 @@ PAPER = {
     "rosette_ratio": {"random": 0.048, "elongation": 0.026, "polar": 0.055, "nematic": 0.013},
     "k_gamma": {"random": 3.12, "elongation": 2.60, "polar": 2.87, "nematic": 4.20},
     "k_gamma_atia": {m: "2-3 (experiments)" for m in ("random", "elongation", "polar", "nematic")},
+    # The paper's k, if its AR is the shape tensor's eigenvalue (docs/analysis.md, "k-Gamma").
+    "k_gamma_shape": {"random": 3.12, "elongation": 2.60, "polar": 2.87, "nematic": 4.20},
     "mean_speed_plus": {"random": 0.954, "elongation": 0.710, "polar": 0.653, "nematic": 0.294},
     "head_first_fraction_plus": {"random": "no preference (0.5)", "elongation": "head-first (> 0.5)",
                                  "polar": "tail-first (< 0.5)", "nematic": "tail-first (< 0.5)"},
@@ -68,6 +70,7 @@ ROWS = [
     ("k_gamma", "k, x = AR/<AR> [95 %]", ""),
     ("k_gamma_eigen", "k, x = AR^2/<AR^2> (eigenvalue ratio of M) [95 %]", ""),
     ("k_gamma_atia", "k, x = (AR-1)/(<AR>-1) [95 %]", ""),
+    ("k_gamma_shape", "k, x = s/<s>, s the positive eigenvalue of S_i [95 %]", ""),
     ("frame_interval", "frame interval", "time"),
     ("mean_speed_plus", "mean +1/2 speed", "length/time"),
     ("mean_speed_plus_every5", "mean +1/2 speed over 5 frame intervals", "length/time"),
@@ -150,10 +153,6 @@ def analyse(cf, label, traj, out, from_time, to_time=None):
     log = os.path.join(d, "analysis.log")
     sel = ["--first-frame", str(first)] + (["--last-frame", str(len(times) - 1)] if to_time is not None else [])
     run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells"), "-q"] + sel, log)
-    run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_atia"), "-q", "--no-figures",
-                 "--kgamma-variable", "atia"] + sel, log)
-    run_app(cf, ["analyze", "cells", traj, "--out", os.path.join(d, "cells_eigen"), "-q", "--no-figures",
-                 "--kgamma-variable", "eigen"] + sel, log)
     run_app(cf, ["analyze", "defects", traj, "--out", os.path.join(d, "defects"), "-q"] + sel, log)
     # The +1/2 speed depends on the frame interval (the cores jitter between
     # frames, docs/tutorial.md): once more over five frame intervals.
@@ -163,7 +162,6 @@ def analyse(cf, label, traj, out, from_time, to_time=None):
     if circle:
         run_app(cf, ["analyze", "confinement", traj, "--out", os.path.join(d, "confinement"), "-q"] + sel, log)
     c = summary(os.path.join(d, "cells"))
-    ca = summary(os.path.join(d, "cells_atia"))
     de = summary(os.path.join(d, "defects"))
     fl = summary(os.path.join(d, "flow"))
     r = {"label": label, "model": model, "circle": circle, "trajectory": traj,
@@ -175,10 +173,11 @@ def analyse(cf, label, traj, out, from_time, to_time=None):
     r["vertices_per_cell_frame"] = c["n_vertices"] / c["n_cells"] if c.get("n_cells") else None
     r["rosette_ratio"] = c["rosette_ratio"]
     r["mean_aspect_ratio"] = c["mean_aspect_ratio"]
-    r["k_gamma"] = [c["k_gamma"]] + list(c["k_gamma_ci"])
-    r["k_gamma_atia"] = [ca["k_gamma"]] + list(ca["k_gamma_ci"])
-    ce = summary(os.path.join(d, "cells_eigen"))
-    r["k_gamma_eigen"] = [ce["k_gamma"]] + list(ce["k_gamma_ci"])
+    by = c["k_gamma_by_variable"]
+    for key, var in (("k_gamma", "ar"), ("k_gamma_atia", "atia"), ("k_gamma_eigen", "eigen"),
+                     ("k_gamma_shape", "shape")):
+        f = by[var]
+        r[key] = None if f["k"] is None else [f["k"]] + list(f["ci"])
     r["mean_speed_plus"] = de["mean_speed_plus"]
     r["frame_interval"] = float(np.mean(np.diff(times[first:]))) if len(times) > first + 1 else None
     r["mean_speed_plus_every5"] = summary(os.path.join(d, "defects_every5"))["mean_speed_plus"]
@@ -288,11 +287,13 @@ def figure(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     keys = [("mean_q", "mean q"), ("mu", "mu"), ("rosette_ratio", "rosette ratio"), ("k_gamma", "k (AR/<AR>)"),
-            ("mean_aspect_ratio", "mean aspect ratio"), ("mean_speed_plus", "mean +1/2 speed"),
+            ("k_gamma_shape", "k (s/<s>, s of S_i)"), ("mean_aspect_ratio", "mean aspect ratio"), ("mean_speed_plus", "mean +1/2 speed"),
             ("head_first_fraction_plus", "head-first fraction"), ("defect_density", "defect density"),
             ("vorticity_min_r", "C_w first minimum"), ("E_yy_head", "E_yy at the head"),
             ("covered_fraction", "covered fraction"), ("area_worst", "worst area change (%)")]
-    fig, axes = plt.subplots(3, 4, figsize=(14, 9))
+    fig, axes = plt.subplots(4, 4, figsize=(14, 12))
+    for ax in axes.flat[len(keys):]:
+        ax.set_visible(False)
     for ax, (key, title) in zip(axes.flat, keys):
         names, vals, colours = [], [], []
         for r in results:

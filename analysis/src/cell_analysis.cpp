@@ -210,7 +210,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   nlohmann::json& s = res.summary;
   // Pooled statistics over all frames.
   std::vector<int> q_used;
-  std::vector<double> ar_used, psi_used;
+  std::vector<double> ar_used, s_used, psi_used;
   std::vector<std::size_t> used_rows;
   long n_border = 0, n_rim = 0, n_pieces = 0;
   int most_pieces_frame = 0;
@@ -226,9 +226,10 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     used_rows.push_back(r);
     q_used.push_back(rows[r].q);
     ar_used.push_back(rows[r].geo.aspect_ratio);
+    s_used.push_back(std::hypot(rows[r].geo.shape[0], rows[r].geo.shape[1]));
     psi_used.push_back(rows[r].psi6);
   }
-  const std::vector<double> x_used = k_gamma_variable(ar_used, opts.kgamma);
+  const std::vector<double> x_used = k_gamma_variable(ar_used, s_used, opts.kgamma);
   std::vector<double> x_row(rows.size(), io::kNaN);
   for (std::size_t u = 0; u < used_rows.size(); ++u) x_row[used_rows[u]] = x_used[u];
 
@@ -347,16 +348,28 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     for (const char* key : {"mean_q", "mu", "phase", "mean_aspect_ratio", "mean_psi6"}) s[key] = nullptr;
     s["note"] = "every cell touches the border; rerun with --include-border";
   }
-  s["k_gamma"] = nullptr;
-  s["k_gamma_ci"] = nullptr;
-  s["k_gamma_n"] = 0;
-  try {
-    const KGammaFit fit = fit_k_gamma(x_used);
-    s["k_gamma"] = fit.k;
-    s["k_gamma_ci"] = {fit.ci_low, fit.ci_high};
-    s["k_gamma_n"] = fit.n;
-  } catch (const Error& e) {
-    s["k_gamma_note"] = e.what();
+  // The chosen variable's fit, and every variable's side by side.
+  auto fit_into = [](nlohmann::json& j, const std::vector<double>& x, const char* note_key) {
+    j["k_gamma"] = nullptr;
+    j["k_gamma_ci"] = nullptr;
+    j["k_gamma_n"] = 0;
+    try {
+      const KGammaFit fit = fit_k_gamma(x);
+      j["k_gamma"] = fit.k;
+      j["k_gamma_ci"] = {fit.ci_low, fit.ci_high};
+      j["k_gamma_n"] = fit.n;
+    } catch (const Error& e) {
+      j[note_key] = e.what();
+    }
+  };
+  fit_into(s, x_used, "k_gamma_note");
+  s["k_gamma_by_variable"] = nlohmann::json::object();
+  for (KGammaVariable v : kKGammaVariables) {
+    nlohmann::json one;
+    fit_into(one, k_gamma_variable(ar_used, s_used, v), "k_gamma_note");
+    s["k_gamma_by_variable"][to_string(v)] = {
+        {"k", one["k_gamma"]}, {"ci", one["k_gamma_ci"]}, {"n", one["k_gamma_n"]}};
+    if (one.contains("k_gamma_note")) s["k_gamma_by_variable"][to_string(v)]["note"] = one["k_gamma_note"];
   }
   return res;
 }

@@ -134,9 +134,10 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
       t11 = geo.shape[0];
       t12 = geo.shape[1];
     }
+    const CellWeight weight = cell_weight(cell);
     for (int b = 0; b < cell.patch.h; ++b)
       for (int a = 0; a < cell.patch.w; ++a) {
-        const double wt = std::clamp(0.5 * (1.0 + cell.at(a, b)), 0.0, 1.0);
+        const double wt = weight(cell.at(a, b));
         if (wt <= 0 || !cell.patch.inside(a, b, g)) continue;
         const std::size_t k = cell.patch.global_index(a, b, g);
         nf.s11[k] += t11 * wt;

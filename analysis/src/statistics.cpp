@@ -33,30 +33,40 @@ CoordinationStats coordination_stats(const std::vector<int>& q) {
 }
 
 KGammaVariable parse_kgamma_variable(const std::string& name) {
-  if (name == "ar") return KGammaVariable::ar;
-  if (name == "atia") return KGammaVariable::atia;
-  if (name == "eigen") return KGammaVariable::eigen;
-  throw Error(fmt::format("unknown k-Gamma variable '{}' (expected 'ar', 'atia' or 'eigen')", name));
+  for (KGammaVariable v : kKGammaVariables)
+    if (name == to_string(v)) return v;
+  throw Error(fmt::format("unknown k-Gamma variable '{}' (expected 'ar', 'atia', 'eigen' or 'shape')", name));
 }
 
 std::string to_string(KGammaVariable v) {
-  return v == KGammaVariable::ar ? "ar" : (v == KGammaVariable::atia ? "atia" : "eigen");
+  switch (v) {
+    case KGammaVariable::ar:
+      return "ar";
+    case KGammaVariable::atia:
+      return "atia";
+    case KGammaVariable::eigen:
+      return "eigen";
+    case KGammaVariable::shape:
+      return "shape";
+  }
+  return "?";
 }
 
-std::vector<double> k_gamma_variable(const std::vector<double>& ar, KGammaVariable v) {
+std::vector<double> k_gamma_variable(const std::vector<double>& ar, const std::vector<double>& s, KGammaVariable v) {
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double>& in = v == KGammaVariable::shape ? s : ar;
   // eigen: the ratio of M's eigenvalues, AR^2, in place of AR.
   auto value = [v](double a) { return v == KGammaVariable::eigen ? a * a : a; };
   double mean = 0;
   long n = 0;
-  for (double a : ar)
+  for (double a : in)
     if (std::isfinite(a)) mean += value(a), ++n;
-  std::vector<double> x(ar.size(), nan);
+  std::vector<double> x(in.size(), nan);
   if (n == 0) return x;
   mean /= double(n);
-  for (std::size_t i = 0; i < ar.size(); ++i) {
-    if (!std::isfinite(ar[i])) continue;
-    const double val = v == KGammaVariable::atia ? (ar[i] - 1) / (mean - 1) : value(ar[i]) / mean;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    if (!std::isfinite(in[i])) continue;
+    const double val = v == KGammaVariable::atia ? (in[i] - 1) / (mean - 1) : value(in[i]) / mean;
     if (val > 0 && std::isfinite(val)) x[i] = val;
   }
   return x;

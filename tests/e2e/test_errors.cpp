@@ -706,9 +706,11 @@ TEST(Errors, FullDiskLeavesNoAnalysisTableAndNoVtkLog) {
   // export-vtk: one line, none of VTK's own (coloured) log.
   const Result v = run_with_file_limit("export-vtk " + traj + " --out " + tmp.file("vtk"), 4);
   EXPECT_EQ(v.code, 4) << v.output;
-  EXPECT_NE(v.output.find(tmp.file("vtk/frames/fields_00000.vti") + ": cannot write: File too large"),
-            std::string::npos)
-      << v.output;
+  // (The first file of frame 0 above 4 KiB: which one depends on how well its
+  // arrays compress.)
+  EXPECT_NE(v.output.find("cellfield: error: " + tmp.file("vtk/frames/")), std::string::npos) << v.output;
+  EXPECT_NE(v.output.find("_00000.vt"), std::string::npos) << v.output;
+  EXPECT_NE(v.output.find(": cannot write: File too large"), std::string::npos) << v.output;
   EXPECT_EQ(std::count(v.output.begin(), v.output.end(), '\n'), 1) << v.output;
   EXPECT_EQ(v.output.find("\x1b["), std::string::npos) << v.output;
   EXPECT_EQ(temporaries(tmp.file("vtk")), std::vector<std::string>{});

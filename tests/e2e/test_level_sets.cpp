@@ -87,13 +87,15 @@ TEST(LevelSetsE2E, CompactByDefaultAndAnalysesAgreeWithFull) {
   // The cell analysis: the same cells, vertices and tracks; the numbers agree
   // within a stated fraction of each column's scale (its largest |value|; for
   // S11 and S12 the shape tensor's). Measured with the default tolerance 0.01
-  // (at the current solver defaults): x, y 3.7e-4 (1.5e-5 of 24), area 1.2e-3
-  // (3.1e-5), perimeter 3.7e-6, aspect ratio 3.7e-4, S11/S12 7.1e-3 (2.6e-3 of
-  // 2.7), vx, vy 3.1e-3 (1.5e-3 of 2.0), q equal, psi6 1.6e-4 (the tiling
-  // relation's neighbours, whose bond angles move with the centres: at most
-  // about 6 x 3.7e-4 / 5). The analysis weighs every point by (1 + phi) / 2, so
-  // the far field outside the box (within 0.01 of phi) moves the centres
-  // slightly; the velocities are centre differences over output.dt = 0.1.
+  // (at the current solver defaults): x, y 7.1e-6, area 2.7e-3 (7.1e-5 of
+  // 38), perimeter 3.7e-6, aspect ratio 3.1e-6, S11/S12 7.1e-3 (2.6e-3 of
+  // 2.7), vx, vy 4.7e-5 (2.3e-5 of 2.0), q equal, psi6 2.7e-6. The analysis
+  // weighs a point by phit rescaled from the far field plus 0.01 (CellWeight),
+  // so the far field the compact form drops weighs nothing in either form;
+  // what differs is the values' quantisation inside the box and the far-field
+  // value (stored, against the median of the full patch's ring), which scales
+  // the areas. (With the plain phit weight the centres differed by 3.7e-4 and
+  // the velocities by 3.1e-3.)
   const auto ra = analysis::analyze_cells(c, {}), rb = analysis::analyze_cells(f, {});
   ASSERT_EQ(ra.cells.n_rows(), rb.cells.n_rows());
   ASSERT_EQ(ra.vertices.n_rows(), rb.vertices.n_rows());
@@ -108,9 +110,9 @@ TEST(LevelSetsE2E, CompactByDefaultAndAnalysesAgreeWithFull) {
   };
   const double shape_scale = std::max(scale_of("S11"), scale_of("S12"));
   const std::vector<std::pair<std::string, double>> tolerance = {
-      {"x", 1e-4},   {"y", 1e-4},   {"area", 1e-4}, {"perimeter", 1e-5}, {"aspect_ratio", 1e-3},
-      {"S11", 3e-3}, {"S12", 3e-3}, {"q", 1e-4},    {"psi6", 5e-4},      {"vx", 5e-3},
-      {"vy", 5e-3}};
+      {"x", 1e-6},   {"y", 1e-6},   {"area", 1e-4}, {"perimeter", 1e-5}, {"aspect_ratio", 1e-5},
+      {"S11", 3e-3}, {"S12", 3e-3}, {"q", 1e-4},    {"psi6", 1e-5},      {"vx", 1e-4},
+      {"vy", 1e-4}};
   for (const auto& [col, rel] : tolerance) {
     const double scale = (col == "S11" || col == "S12") ? shape_scale : scale_of(col);
     double diff = 0;

@@ -543,6 +543,11 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
     assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
     assert run["overlap_fraction_max"] == pytest.approx(cells["overlap_fraction_max"], abs=1e-12)
     assert run["mean_q"] == cells["mean_q"] and run["mu"] == cells["mu"]
+    # every k-Gamma variable from the one cell analysis, the default one its k_gamma
+    by = cells["k_gamma_by_variable"]
+    assert run["k_gamma"][0] == cells["k_gamma"] == by["ar"]["k"]
+    for key, var in (("k_gamma_atia", "atia"), ("k_gamma_eigen", "eigen"), ("k_gamma_shape", "shape")):
+        assert run[key] == [by[var]["k"]] + by[var]["ci"], key
     with open(out / "small" / "defects" / "summary.json") as f:
         defects = json.load(f)
     for k in ("head_first_fraction_plus", "mean_speed_plus_persistent"):

@@ -1,11 +1,16 @@
 // The whole pipeline of `cellfield analyze cells` from files on disk.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "cellfield/analysis/cell_analysis.hpp"
+#include "cellfield/analysis/statistics.hpp"
 #include "cellfield/io/error.hpp"
 #include "cellfield/io/flood_fill.hpp"
 #include "cellfield/io/frame_source.hpp"
 #include "cellfield/io/label_image.hpp"
+#include "cellfield/io/trajectory.hpp"
 #include "synthetic.hpp"
 #include "temp_dir.hpp"
 
@@ -130,4 +135,83 @@ TEST(AnalyzeCells, ACellInTwoPiecesIsCounted) {
   long in_pieces = 0;
   for (std::size_t r = 0; r < res.cells.n_rows(); ++r) in_pieces += res.cells.number(r, "pieces") == 2;
   EXPECT_EQ(in_pieces, 2);
+}
+
+TEST(AnalyzeCells, EveryKGammaVariableIsFittedSideBySide) {
+  // A jittered hexagonal Voronoi tiling: cells of varied shapes.
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<double> jitter(-3.0, 3.0);
+  auto sites = synth::hex_sites(170, 150, 16.0);
+  for (auto& p : sites) p[0] += jitter(gen), p[1] += jitter(gen);
+  synth::TempDir tmp;
+  io::write_label_tiff(tmp.file("vor.tif"), {synth::voronoi_labels(170, 150, sites)});
+  const auto src = io::open_frame_source(tmp.file("vor.tif"), {});
+  analysis::CellAnalysisOptions opts;
+  opts.kgamma = analysis::KGammaVariable::shape;
+  const auto res = analysis::analyze_cells(*src, opts);
+  const auto& s = res.summary;
+  EXPECT_EQ(s["k_gamma_variable"], "shape");
+  const auto& by = s["k_gamma_by_variable"];
+  for (const char* v : {"ar", "atia", "eigen", "shape"}) ASSERT_TRUE(by.contains(v)) << v;
+  // The chosen variable's fit is the one of the side-by-side entry ...
+  EXPECT_EQ(by["shape"]["k"], s["k_gamma"]);
+  EXPECT_EQ(by["shape"]["n"], s["k_gamma_n"]);
+  // ... and it is the fit of s = |(S11, S12)| over the cells in the statistics,
+  // and of AR for `ar`.
+  std::vector<double> shape, ar;
+  for (std::size_t r = 0; r < res.cells.n_rows(); ++r) {
+    if (res.cells.number(r, "on_border") != 0) continue;
+    shape.push_back(std::hypot(res.cells.number(r, "S11"), res.cells.number(r, "S12")));
+    ar.push_back(res.cells.number(r, "aspect_ratio"));
+  }
+  ASSERT_GT(shape.size(), 30u);
+  // (The same samples in another order of summation: equal to 1e-12.)
+  EXPECT_NEAR(by["shape"]["k"].get<double>() / analysis::fit_k_gamma(shape).k, 1.0, 1e-12);
+  EXPECT_NEAR(by["ar"]["k"].get<double>() / analysis::fit_k_gamma(ar).k, 1.0, 1e-12);
+  EXPECT_NE(by["ar"]["k"], by["shape"]["k"]);
+}
+
+TEST(AnalyzeCells, PhaseFieldGeometryDoesNotDependOnThePadding) {
+  // An elliptical phase-field cell whose far field is -0.998, as a conserved
+  // run's drifts, on a 64-point patch and re-embedded (padded with its far
+  // field) in 128 points, as a trajectory does when another cell's patch
+  // grew: the same area, centre and aspect ratio. With the plain weight
+  // (1 + phi)/2 the padding's 12 288 points of weight 0.001 added 0.28 to the
+  // area and lowered the aspect ratio.
+  io::Frame f;
+  f.grid.nx = f.grid.ny = 240;
+  f.grid.h = 0.15;
+  f.grid.periodic = true;
+  io::CellRecord c;
+  c.label = 7;
+  const int L = 64;
+  c.patch = {80, 90, L, L};
+  c.phi.resize(std::size_t(L) * L);
+  const double far = -0.998, eps = 0.15;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a) {
+      const double x = (a - 31.3) * f.grid.h, y = (b - 32.6) * f.grid.h;
+      const double u = x * std::cos(0.4) + y * std::sin(0.4), v = -x * std::sin(0.4) + y * std::cos(0.4);
+      const double d = 1.0 - std::hypot(u / 3.2, v / 2.0);  // about the distance inside, in units of 2-3
+      c.phi[std::size_t(b) * L + a] = float(far + (1 - far) * 0.5 * (1 + std::tanh(2.5 * d / (std::sqrt(2.0) * eps))));
+    }
+  f.cells = {c};
+  const analysis::CellGeometry g64 = analysis::cell_shape(f.cells[0], f, 0.0).geometry;
+  f.cells = {io::reembed_cell(c, 128)};
+  ASSERT_EQ(f.cells[0].patch.w, 128);
+  const analysis::CellGeometry g128 = analysis::cell_shape(f.cells[0], f, 0.0).geometry;
+  EXPECT_NEAR(g64.area, g128.area, 1e-9 * g64.area);
+  EXPECT_NEAR(g64.com[0], g128.com[0], 1e-9);
+  EXPECT_NEAR(g64.com[1], g128.com[1], 1e-9);
+  EXPECT_NEAR(g64.aspect_ratio, g128.aspect_ratio, 1e-9);
+  EXPECT_NEAR(g64.aspect_ratio, 1.6, 0.05);  // the ellipse's 3.2 / 2.0
+  // The weight: 0 at the far field, 1 inside; a label indicator's is its pixel mask.
+  const io::CellWeight w = io::cell_weight(c);
+  EXPECT_EQ(w(far), 0.0);
+  EXPECT_EQ(w(1.0), 1.0);
+  io::CellRecord label = c;
+  for (float& p : label.phi) p = p > 0 ? 1.0f : -1.0f;
+  const io::CellWeight wl = io::cell_weight(label);
+  EXPECT_EQ(wl(-1.0), 0.0);
+  EXPECT_EQ(wl(1.0), 1.0);
 }

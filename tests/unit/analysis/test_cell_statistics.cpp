@@ -93,20 +93,29 @@ TEST(KGamma, ScaleInvariantAndRefusesDegenerateInput) {
 
 TEST(KGamma, VariablesArAndAtia) {
   const std::vector<double> ar = {1.0, 2.0, 3.0};
-  const auto a = k_gamma_variable(ar, KGammaVariable::ar);
+  const auto a = k_gamma_variable(ar, {}, KGammaVariable::ar);
   EXPECT_DOUBLE_EQ(a[0], 0.5);
   EXPECT_DOUBLE_EQ(a[2], 1.5);
-  const auto t = k_gamma_variable(ar, KGammaVariable::atia);
+  const auto t = k_gamma_variable(ar, {}, KGammaVariable::atia);
   EXPECT_TRUE(std::isnan(t[0]));  // AR = 1 maps to x = 0, outside the Gamma support
   EXPECT_DOUBLE_EQ(t[1], 1.0);
   EXPECT_DOUBLE_EQ(t[2], 2.0);
   EXPECT_EQ(parse_kgamma_variable("atia"), KGammaVariable::atia);
   EXPECT_THROW(parse_kgamma_variable("AR"), Error);
   // eigen: AR^2 = 1, 4, 9 over their mean 14/3.
-  const auto e = k_gamma_variable(ar, KGammaVariable::eigen);
+  const auto e = k_gamma_variable(ar, {}, KGammaVariable::eigen);
   EXPECT_DOUBLE_EQ(e[0], 3.0 / 14.0);
   EXPECT_DOUBLE_EQ(e[1], 12.0 / 14.0);
   EXPECT_DOUBLE_EQ(e[2], 27.0 / 14.0);
   EXPECT_EQ(parse_kgamma_variable("eigen"), KGammaVariable::eigen);
   EXPECT_EQ(to_string(KGammaVariable::eigen), "eigen");
+  // shape: s over its mean, from the shape tensor's eigenvalues (the aspect
+  // ratios are not used); s = 0 maps to x = 0, outside the support.
+  const std::vector<double> s = {0.0, 1.0, 5.0};
+  const auto sh = k_gamma_variable(ar, s, KGammaVariable::shape);
+  EXPECT_TRUE(std::isnan(sh[0]));
+  EXPECT_DOUBLE_EQ(sh[1], 0.5);
+  EXPECT_DOUBLE_EQ(sh[2], 2.5);
+  EXPECT_EQ(parse_kgamma_variable("shape"), KGammaVariable::shape);
+  for (KGammaVariable v : kKGammaVariables) EXPECT_EQ(parse_kgamma_variable(to_string(v)), v);
 }

@@ -209,7 +209,8 @@ TEST(Hdf5Arrays, RoundTripStagedAndFailureNamesTheFile) {
 
 // io::phase_maps (export-vtk's phi_sum and label images) on two constructed
 // cells on a periodic 8 x 6 grid: one wraps around the right edge, they
-// overlap on one column.
+// overlap on one column. Neither patch's ring is a far field, so each weighs
+// (phi + 0.99) / 1.99 (io::cell_weight with the far field -1).
 TEST(PhaseMaps, SumAndLabelOfOverlappingAndWrappedCells) {
   io::Frame f;
   f.grid = {8, 6, 1.0, true};
@@ -219,21 +220,22 @@ TEST(PhaseMaps, SumAndLabelOfOverlappingAndWrappedCells) {
   a.phi = {1, 1, 0.5, 1, 1, 0.5};
   b.label = 9;
   b.patch = {0, 1, 2, 1};  // columns 0-1, row 1
-  b.phi = {0.75, -1};      // phit 0.875 at (0, 1), 0 at (1, 1)
+  b.phi = {0.75, -1};      // weight 1.74 / 1.99 at (0, 1), 0 at (1, 1)
   f.cells = {a, b};
   const io::PhaseMaps m = io::phase_maps(f);
   ASSERT_EQ(m.phi_sum.size(), 48u);
   auto at = [&](int x, int y) { return std::size_t(y) * 8 + x; };
+  const double half = 1.49 / 1.99, b0 = 1.74 / 1.99;
   EXPECT_DOUBLE_EQ(m.phi_sum[at(6, 1)], 1.0);
   EXPECT_EQ(m.label[at(6, 1)], 4);
-  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 1)], 0.75 + 0.875);  // wrapped cell a, and b
-  EXPECT_EQ(m.label[at(0, 1)], 9);                      // b's phit 0.875 beats a's 0.75
-  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 2)], 0.75);
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 1)], half + b0);  // wrapped cell a, and b
+  EXPECT_EQ(m.label[at(0, 1)], 9);                   // b's weight beats a's
+  EXPECT_DOUBLE_EQ(m.phi_sum[at(0, 2)], half);
   EXPECT_EQ(m.label[at(0, 2)], 4);
   EXPECT_DOUBLE_EQ(m.phi_sum[at(1, 1)], 0.0);
   EXPECT_EQ(m.label[at(1, 1)], -1);
   EXPECT_EQ(m.label[at(3, 3)], -1);
   double total = 0;
   for (double v : m.phi_sum) total += v;
-  EXPECT_DOUBLE_EQ(total, 4 * 1.0 + 2 * 0.75 + 0.875);
+  EXPECT_DOUBLE_EQ(total, 4 * 1.0 + 2 * half + b0);
 }

@@ -16,11 +16,15 @@ using Vec2 = std::array<double, 2>;
 // periodic box; wrap with the grid when needed).
 using Contour = std::vector<Vec2>;
 
+// Points weigh io::cell_weight (docs/analysis.md, "The far field").
+using io::cell_weight;
+using io::CellWeight;
+
 struct CellGeometry {
   int label = 0;
-  double area = 0;                        // h^2 * sum phit, phit = clamp((1 + phi)/2, 0, 1): pixel count for labels
+  double area = 0;                        // h^2 * sum of the weight (CellWeight): the pixel count for labels
   double perimeter = 0;                   // total length of the phi = 0 contours
-  Vec2 com{0, 0};                         // phit-weighted centre of mass, wrapped into the box when periodic
+  Vec2 com{0, 0};                         // weighted centre of mass, wrapped into the box when periodic
   Vec2 com_unwrapped{0, 0};               // the same in the patch's unwrapped coordinates
   std::array<double, 3> moment{0, 0, 0};  // second moments (xx, xy, yy) about com, incl. h^2/12
   std::array<double, 2> shape{0, 0};      // S11, S12 of the traceless shape tensor (docs/analysis.md)

@@ -21,14 +21,20 @@ inline constexpr double kSolidThreshold = 0.001;
 CoordinationStats coordination_stats(const std::vector<int>& q);
 
 // x = AR/<AR>  |  x = (AR-1)/(<AR>-1)  |  x = AR^2/<AR^2> (the ratio of the
-// second-moment tensor's eigenvalues, AR^2, in place of AR)
-enum class KGammaVariable { ar, atia, eigen };
-KGammaVariable parse_kgamma_variable(const std::string& name);  // "ar" | "atia" | "eigen"
+// second-moment tensor's eigenvalues, AR^2, in place of AR)  |  x = s/<s>, s
+// the positive eigenvalue of the traceless shape tensor S_i (docs/analysis.md)
+enum class KGammaVariable { ar, atia, eigen, shape };
+KGammaVariable parse_kgamma_variable(const std::string& name);  // "ar" | "atia" | "eigen" | "shape"
 std::string to_string(KGammaVariable v);
+inline constexpr KGammaVariable kKGammaVariables[] = {KGammaVariable::ar, KGammaVariable::atia, KGammaVariable::eigen,
+                                                      KGammaVariable::shape};
 
-// The rescaled variable for every aspect ratio; NaN where it is not positive
-// (AR == 1 under `atia`), which the fit skips.
-std::vector<double> k_gamma_variable(const std::vector<double>& aspect_ratio, KGammaVariable v);
+// The rescaled variable for every cell, from its aspect ratio (`ar`, `atia`,
+// `eigen`) or from its shape tensor's positive eigenvalue s (`shape`); NaN
+// where it is not positive (AR == 1 under `atia`, s == 0 under `shape`),
+// which the fit skips.
+std::vector<double> k_gamma_variable(const std::vector<double>& aspect_ratio,
+                                     const std::vector<double>& shape_eigenvalue, KGammaVariable v);
 
 struct KGammaFit {
   double k = 0;

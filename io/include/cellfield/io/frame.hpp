@@ -6,6 +6,7 @@
 // (phi > 0 inside, phi < 0 outside, the membrane at phi = 0). The solver writes
 // its smooth phase fields; a label image becomes, per label, a +1/-1 indicator on
 // the label's bounding box plus a margin.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -65,10 +66,29 @@ struct Frame {
   std::map<std::string, double> parameters;
 };
 
+// A point's weight in a cell's area, centre and moments and in the nematic
+// field: phit = (1 + phi)/2 rescaled so that the patch's far field weighs 0,
+// clamp((phi - f) / (1 - f), 0, 1), f = the far-field value of phi (the value
+// the trajectory stored it with, else the median of the patch's outer ring;
+// -1 when that is not within [-1.05, -0.9]) plus kFarFieldMargin, so that the far field's
+// own small variations weigh nothing either (and a compact trajectory, which
+// stores the far field within 0.01, gives the same weights as a full one). A
+// label indicator weighs 0 and 1. Without it the far field of a conserved
+// phase field (about -0.998) weighs a little everywhere in the patch, and the
+// moments depend on the patch's size (docs/analysis.md, "The far field").
+inline constexpr double kFarFieldMargin = 0.01;
+struct CellWeight {
+  double far = -1;
+  // (A division, not a product with 1 / (1 - far): phi = 1 weighs exactly 1,
+  // so that a label indicator's moments are those of its pixels, bit for bit.)
+  double operator()(double phi) const { return std::clamp((phi - far) / (1.0 - far), 0.0, 1.0); }
+};
+CellWeight cell_weight(const CellRecord& cell);
+
 // Two maps of a frame on its grid (row-major nx * ny), as `export-vtk` writes
 // them (docs/vtk.md): phi_sum, the sum over the cells of the cell weight
-// phit = clamp((1 + phi)/2, 0, 1); label, the label of the cell with the
-// largest phit where that exceeds 1/2, -1 where no cell's does (the first
+// (cell_weight, phit from the far field up); label, the label of the cell with
+// the largest weight where that exceeds 1/2, -1 where no cell's does (the first
 // cell in frame order wins a tie). Patches wrap on periodic grids and are cut
 // at the edges of others.
 struct PhaseMaps {
