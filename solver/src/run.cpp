@@ -162,7 +162,17 @@ io::Params with_patch_size(const io::Params& p, int size) {
 // sizes they grow through (numerics.shrink_patch; 0: never); patch_floor: the
 // numerics.patch_size asked for (below the run's after a growth), the smallest
 // patch a restored cell gets (numerics.patch_growth = "cell").
-RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to, int patch_floor) {
+// Cells found in pieces (docs/numerics.md, "A cell in pieces") over one
+// `cellfield run`, kept across the restarts of a patch growth or shrinking so
+// that a cell is noted when it comes apart, not again at each restart.
+struct PiecesLog {
+  std::vector<char> in_pieces;  // per cell, at the last frame
+  long came_apart = 0;
+  double since = std::numeric_limits<double>::quiet_NaN();
+};
+
+RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to, int patch_floor,
+                    PiecesLog& pieces_log) {
   const auto t0 = std::chrono::steady_clock::now();
   // Several processes (mpirun): each holds the cells of its block; process 0
   // writes the files and reports (docs/parallel.md).
@@ -285,8 +295,9 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   // Cells whose region phi > 0 is in more than one piece (docs/numerics.md, "A
   // cell in pieces"), checked at every frame: a note when a cell comes apart
   // and when it is whole again, a count in the frame's solver statistics.
-  std::vector<char> in_pieces(std::size_t(cfg.n_cells), 0);
-  long cells_came_apart = 0;
+  pieces_log.in_pieces.resize(std::size_t(cfg.n_cells), 0);
+  std::vector<char>& in_pieces = pieces_log.in_pieces;
+  long& cells_came_apart = pieces_log.came_apart;
   auto check_pieces = [&] {
     const std::vector<Simulation::Pieces> pieces = sim.cell_pieces();
     long now = 0;
@@ -333,6 +344,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   auto t_last = std::chrono::steady_clock::now();
   const long start_step = sim.step_index();
   const double start_time = sim.time();
+  if (std::isnan(pieces_log.since)) pieces_log.since = start_time;
   long steps_left = opts.stop_after_steps;
   long iterations = 0, steps_seen = 0;
   // The relaxation's steps are not the run's; a resumed run keeps the
@@ -428,7 +440,8 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
                "cellfield run: from t = {:.6g} on, a cell was found newly in pieces at a frame {}; {} in pieces at "
                "the last frame (the frames' solver statistic cells_in_pieces; docs/numerics.md, \"A cell in "
                "pieces\")\n",
-               start_time, cells_came_apart == 1 ? std::string("once") : fmt::format("{} times", cells_came_apart),
+               pieces_log.since,
+               cells_came_apart == 1 ? std::string("once") : fmt::format("{} times", cells_came_apart),
                std::count(in_pieces.begin(), in_pieces.end(), 1));
   if (cfg.grow_cells) {
     std::int64_t resized[2] = {sim.cells_grown(), sim.cells_shrunk()};
@@ -494,9 +507,10 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
       params = with_patch_size(params, saved);
     }
   }
+  PiecesLog pieces_log;
   for (;;) {
     try {
-      RunSummary out = run_once(params, opts, shrink_to, patch_floor);
+      RunSummary out = run_once(params, opts, shrink_to, patch_floor, pieces_log);
       out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return out;
     } catch (const GrowPatch& g) {
