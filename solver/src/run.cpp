@@ -350,7 +350,6 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   // The relaxation's steps are not the run's; a resumed run keeps the
   // statistics its checkpoint holds.
   if (!opts.resume) sim.reset_step_stats();
-  const StopSignals stop_signals;
   int stopped_by = 0;
   while (true) {
     write_frame_if_due();
@@ -507,6 +506,10 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
       params = with_patch_size(params, saved);
     }
   }
+  // SIGINT / SIGTERM stop the run at its next frame, also when they come while
+  // a restart (a patch growth or shrinking) copies the trajectory: the handlers
+  // are in place for the whole run, not for each restart.
+  const StopSignals stop_signals;
   PiecesLog pieces_log;
   for (;;) {
     try {
