@@ -349,7 +349,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
     s["note"] = "every cell touches the border; rerun with --include-border";
   }
   // The chosen variable's fit, and every variable's side by side.
-  auto fit_into = [](nlohmann::json& j, const std::vector<double>& x, const char* note_key) {
+  auto fit_into = [](nlohmann::json& j, const std::vector<double>& x) {
     j["k_gamma"] = nullptr;
     j["k_gamma_ci"] = nullptr;
     j["k_gamma_n"] = 0;
@@ -359,14 +359,14 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       j["k_gamma_ci"] = {fit.ci_low, fit.ci_high};
       j["k_gamma_n"] = fit.n;
     } catch (const Error& e) {
-      j[note_key] = e.what();
+      j["k_gamma_note"] = e.what();
     }
   };
-  fit_into(s, x_used, "k_gamma_note");
+  fit_into(s, x_used);
   s["k_gamma_by_variable"] = nlohmann::json::object();
   for (KGammaVariable v : kKGammaVariables) {
     nlohmann::json one;
-    fit_into(one, k_gamma_variable(ar_used, s_used, v), "k_gamma_note");
+    fit_into(one, k_gamma_variable(ar_used, s_used, v));
     s["k_gamma_by_variable"][to_string(v)] = {
         {"k", one["k_gamma"]}, {"ci", one["k_gamma_ci"]}, {"n", one["k_gamma_n"]}};
     if (one.contains("k_gamma_note")) s["k_gamma_by_variable"][to_string(v)]["note"] = one["k_gamma_note"];
