@@ -61,6 +61,7 @@ ROWS = [
     ("overlap_fraction_max", "overlap fraction (largest frame)", ""),
     ("area_worst", "area inside phi > 0 against the first frame: worst cell and frame", "%"),
     ("area_mean_worst", "the same, mean over cells, worst frame", "%"),
+    ("cells_in_pieces_fraction", "cell-frames whose phi > 0 is in two or more pieces", ""),
     ("mean_q", "mean q (tiling relation)", ""),
     ("mu", "mu (variance of q)", ""),
     ("P_q", "P(q = 4, 5, 6, 7)", ""),
@@ -166,6 +167,7 @@ def analyse(cf, label, traj, out, from_time, to_time=None):
     fl = summary(os.path.join(d, "flow"))
     r = {"label": label, "model": model, "circle": circle, "trajectory": traj,
          "t_range": [float(times[first]), float(times[-1])], "n_frames": c["n_frames"]}
+    r["cells_in_pieces_fraction"] = c["cells_in_pieces_fraction"]
     r["mean_q"] = c["mean_q"]
     r["mu"] = c["mu"]
     r["P_q"] = [c["P_q"].get(str(q), 0.0) for q in (4, 5, 6, 7)]

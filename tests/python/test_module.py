@@ -543,6 +543,7 @@ def test_paper_table_of_a_run(trajectory, tmp_path):
     assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
     assert run["overlap_fraction_max"] == pytest.approx(cells["overlap_fraction_max"], abs=1e-12)
     assert run["mean_q"] == cells["mean_q"] and run["mu"] == cells["mu"]
+    assert run["cells_in_pieces_fraction"] == cells["cells_in_pieces_fraction"]
     # every k-Gamma variable from the one cell analysis, the default one its k_gamma
     by = cells["k_gamma_by_variable"]
     assert run["k_gamma"][0] == cells["k_gamma"] == by["ar"]["k"]
