@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "cellfield/io/error.hpp"
+#include "choice.hpp"
 #include "roots.hpp"
 
 namespace cellfield::analysis {
@@ -33,9 +34,11 @@ CoordinationStats coordination_stats(const std::vector<int>& q) {
 }
 
 KGammaVariable parse_kgamma_variable(const std::string& name) {
-  for (KGammaVariable v : kKGammaVariables)
-    if (name == to_string(v)) return v;
-  throw Error(fmt::format("unknown k-Gamma variable '{}' (expected 'ar', 'atia', 'eigen' or 'shape')", name));
+  return detail::parse_choice<KGammaVariable>(name, "k-Gamma variable",
+                                              {{"ar", KGammaVariable::ar},
+                                               {"atia", KGammaVariable::atia},
+                                               {"eigen", KGammaVariable::eigen},
+                                               {"shape", KGammaVariable::shape}});
 }
 
 std::string to_string(KGammaVariable v) {
