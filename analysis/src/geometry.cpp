@@ -147,7 +147,7 @@ CellShape cell_shape(const io::CellRecord& cell, const io::Frame& frame, double 
   double m0 = 0, mx = 0, my = 0, mxx = 0, mxy = 0, myy = 0, s11 = 0, s12 = 0;
   const int margin_px = int(std::ceil(border_margin / h - 1e-9));
   bool border = false;
-  const CellWeight weight = cell_weight(cell);
+  const io::CellWeight weight = io::cell_weight(cell);
   for (int b = 0; b < ph; ++b) {
     for (int a = 0; a < w; ++a) {
       const double phi = cell.at(a, b);

@@ -134,7 +134,7 @@ NematicField nematic_field(const io::Frame& frame, const std::vector<CellShape>&
       t11 = geo.shape[0];
       t12 = geo.shape[1];
     }
-    const CellWeight weight = cell_weight(cell);
+    const io::CellWeight weight = io::cell_weight(cell);
     for (int b = 0; b < cell.patch.h; ++b)
       for (int a = 0; a < cell.patch.w; ++a) {
         const double wt = weight(cell.at(a, b));

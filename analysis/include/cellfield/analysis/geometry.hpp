@@ -16,13 +16,9 @@ using Vec2 = std::array<double, 2>;
 // periodic box; wrap with the grid when needed).
 using Contour = std::vector<Vec2>;
 
-// Points weigh io::cell_weight (docs/analysis.md, "The far field").
-using io::cell_weight;
-using io::CellWeight;
-
 struct CellGeometry {
   int label = 0;
-  double area = 0;                        // h^2 * sum of the weight (CellWeight): the pixel count for labels
+  double area = 0;                        // h^2 * sum of io::cell_weight: the pixel count for labels
   double perimeter = 0;                   // total length of the phi = 0 contours
   Vec2 com{0, 0};                         // weighted centre of mass, wrapped into the box when periodic
   Vec2 com_unwrapped{0, 0};               // the same in the patch's unwrapped coordinates
