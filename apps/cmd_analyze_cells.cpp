@@ -38,6 +38,7 @@ struct AnalyzeCellsOptions {
   bool include_border = false;
   int frame = analysis::kLastFrame;
   std::vector<int> snapshots;
+  std::vector<double> rosette_fractions = analysis::CellAnalysisOptions{}.rosette_radius_fractions;
 };
 
 void run(const AnalyzeCellsOptions& o) {
@@ -63,6 +64,7 @@ void run(const AnalyzeCellsOptions& o) {
           fmt::format("--snapshots: frame {} is beyond the {} frames of '{}'", k, source->n_frames(), o.in.input));
   opts.snapshot_frames = o.snapshots;
   opts.kgamma = analysis::parse_kgamma_variable(o.kgamma);
+  opts.rosette_radius_fractions = o.rosette_fractions;
 
   analysis::CellAnalysisResult res = analysis::analyze_cells(*source, opts);
 
@@ -133,6 +135,12 @@ void register_analyze_cells(CLI::App& analyze) {
   cmd->add_option("--merge-length", o->merge_length,
                   "junctions closer than this are one vertex, length units (default: "
                   "max(1.5, (max_gap/h + 1)/2) grid spacings)")
+      ->check(cli::positive);
+  cmd->add_option("--rosette-fractions", o->rosette_fractions,
+                  "merge lengths, as fractions of each frame's mean cell radius sqrt(<A>/pi), at which the "
+                  "rosette ratio is measured as well (summary.json rosette_ratio_by_merge_length; "
+                  "comma-separated; default 0.05,0.1,0.2,0.4)")
+      ->delimiter(',')
       ->check(cli::positive);
   cmd->add_option("--min-contact", o->min_contact,
                   "shortest membrane that makes two cells neighbours, length units (default: "

@@ -67,6 +67,7 @@ ROWS = [
     ("P_q", "P(q = 4, 5, 6, 7)", ""),
     ("vertices_per_cell_frame", "vertices per cell and frame", ""),
     ("rosette_ratio", "rosette ratio", ""),
+    ("rosette_ratio_merged", "rosette ratio, junctions merged within a fraction of the cell radius R", ""),
     ("mean_aspect_ratio", "mean aspect ratio", ""),
     ("k_gamma", "k, x = AR/<AR> [95 %]", ""),
     ("k_gamma_eigen", "k, x = AR^2/<AR^2> (eigenvalue ratio of M) [95 %]", ""),
@@ -174,6 +175,13 @@ def analyse(cf, label, traj, out, from_time, to_time=None):
     # every cell-frame (n_cells_used leaves out the cells at a wall or facing a gap)
     r["vertices_per_cell_frame"] = c["n_vertices"] / c["n_cells"] if c.get("n_cells") else None
     r["rosette_ratio"] = c["rosette_ratio"]
+    # The same with the junctions merged at lengths proportional to the cells'
+    # size (docs/analysis.md, "The rosette ratio against the merge length").
+    by_merge = c.get("rosette_ratio_by_merge_length", [])
+    r["rosette_ratio_by_merge_length"] = by_merge
+    r["rosette_ratio_merged"] = "; ".join(
+        f"{e['radius_fraction']:g} R ({e['merge_length']:.2g}): "
+        + ("-" if e["rosette_ratio"] is None else f"{100 * e['rosette_ratio']:.2g} %") for e in by_merge) or None
     r["mean_aspect_ratio"] = c["mean_aspect_ratio"]
     by = c["k_gamma_by_variable"]
     for key, var in (("k_gamma", "ar"), ("k_gamma_atia", "atia"), ("k_gamma_eigen", "eigen"),

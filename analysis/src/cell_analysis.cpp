@@ -41,6 +41,18 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   FrameAnalysis fa;
   const TopologyOptions topo = opts.topology.resolved(frame);
   fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));
+  if (!opts.rosette_radius_fractions.empty()) {
+    double mean_area = 0;
+    for (const CellShape& c : fa.shapes) mean_area += c.geometry.area;
+    if (!fa.shapes.empty()) mean_area /= double(fa.shapes.size());
+    const double radius = std::sqrt(mean_area / M_PI);
+    for (double f : opts.rosette_radius_fractions) {
+      if (!(f > 0) || !std::isfinite(f))
+        throw InputError(fmt::format("rosette radius fraction {} must be positive and finite", f));
+      // A frame without cells keeps a positive length (the clustering's bucket size).
+      fa.extra_merge_lengths.push_back(radius > 0 ? f * radius : topo.merge_length);
+    }
+  }
   if (topo.relation == NeighbourRelation::tiling) {
     // The membrane relation on the tiling's label map (topology.hpp); the
     // geometry stays that of the phase fields.
@@ -54,10 +66,11 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
         tiling_frame(frame, std::tanh(-topo.reach / (std::sqrt(2.0) * topo.eps)), used.max_void);
     TopologyOptions membrane = used;
     membrane.relation = NeighbourRelation::membrane;
-    fa.topology = frame_topology(tiles, frame_shapes(tiles, border_margin(frame.grid, topo)), membrane);
+    fa.topology =
+        frame_topology(tiles, frame_shapes(tiles, border_margin(frame.grid, topo)), membrane, fa.extra_merge_lengths);
     fa.topology.options = used;
   } else {
-    fa.topology = frame_topology(frame, fa.shapes, topo);
+    fa.topology = frame_topology(frame, fa.shapes, topo, fa.extra_merge_lengths);
   }
   bool rim = opts.rim == RimCells::on;
   if (opts.rim == RimCells::automatic) {
@@ -81,13 +94,21 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
     fa.pieces[i] = int(io::pieces_above(c.phi.data(), c.patch.w, c.patch.h, 0.0f).size());
   }
   // A vertex near the image edge may miss a cell outside the field of view.
-  const double reach = topo.max_gap + topo.merge_length;
-  for (const auto& v : fa.topology.vertices) {
+  auto on_border = [&](const std::vector<Vertex>& vertices, double merge_length) {
+    const double reach = topo.max_gap + merge_length;
     const io::Grid& g = frame.grid;
-    const bool near = !g.periodic && (v.position[0] < reach || v.position[1] < reach ||
-                                      v.position[0] > g.lx() - g.h - reach || v.position[1] > g.ly() - g.h - reach);
-    fa.vertex_on_border.push_back(near ? 1 : 0);
-  }
+    std::vector<char> flags;
+    flags.reserve(vertices.size());
+    for (const auto& v : vertices) {
+      const bool near = !g.periodic && (v.position[0] < reach || v.position[1] < reach ||
+                                        v.position[0] > g.lx() - g.h - reach || v.position[1] > g.ly() - g.h - reach);
+      flags.push_back(near ? 1 : 0);
+    }
+    return flags;
+  };
+  fa.vertex_on_border = on_border(fa.topology.vertices, topo.merge_length);
+  for (std::size_t e = 0; e < fa.topology.extra_vertices.size(); ++e)
+    fa.extra_vertex_on_border.push_back(on_border(fa.topology.extra_vertices[e], fa.extra_merge_lengths[e]));
   return fa;
 }
 
@@ -140,6 +161,13 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   CellTracker tracker(source.is_simulation());
   std::vector<Row> rows;
   long n_vertices = 0, n_rosettes = 0, n_vertices_all = 0;
+  for (double f : opts.rosette_radius_fractions)
+    if (!(f > 0) || !std::isfinite(f))
+      throw InputError(fmt::format("rosette radius fraction {} must be positive and finite", f));
+  // Per rosette radius fraction: vertices, rosettes, and the sum of the frames' merge lengths.
+  const std::size_t n_extra = opts.rosette_radius_fractions.size();
+  std::vector<long> extra_vertices(n_extra, 0), extra_rosettes(n_extra, 0);
+  std::vector<double> extra_length_sum(n_extra, 0.0);
   TopologyOptions resolved;
   double covered_sum = 0, overlap_sum = 0, overlap_max = 0, overlap_last = 0;
   // Frames are read in order (sources need not be thread-safe) and analysed a
@@ -198,6 +226,15 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       if (fa.vertex_on_border[v] && !opts.include_border) continue;
       ++n_vertices;
       if (vx.degree() >= 4) ++n_rosettes;
+    }
+    for (std::size_t e = 0; e < n_extra; ++e) {
+      extra_length_sum[e] += fa.extra_merge_lengths[e];
+      const std::vector<Vertex>& vs = fa.topology.extra_vertices[e];
+      for (std::size_t v = 0; v < vs.size(); ++v) {
+        if (fa.extra_vertex_on_border[e][v] && !opts.include_border) continue;
+        ++extra_vertices[e];
+        if (vs[v].degree() >= 4) ++extra_rosettes[e];
+      }
     }
     if (k == (opts.contour_frame == kLastFrame ? n_frames - 1 : opts.contour_frame) ||
         std::find(opts.snapshot_frames.begin(), opts.snapshot_frames.end(), k) != opts.snapshot_frames.end())
@@ -329,6 +366,15 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   s["n_vertices_all"] = n_vertices_all;
   s["n_rosettes"] = n_rosettes;
   s["rosette_ratio"] = n_vertices > 0 ? nlohmann::json(double(n_rosettes) / double(n_vertices)) : nlohmann::json();
+  s["rosette_ratio_by_merge_length"] = nlohmann::json::array();
+  for (std::size_t e = 0; e < n_extra; ++e)
+    s["rosette_ratio_by_merge_length"].push_back(
+        {{"radius_fraction", opts.rosette_radius_fractions[e]},
+         {"merge_length", n_frames > 0 ? extra_length_sum[e] / double(n_frames) : 0.0},
+         {"n_vertices", extra_vertices[e]},
+         {"n_rosettes", extra_rosettes[e]},
+         {"rosette_ratio", extra_vertices[e] > 0 ? nlohmann::json(double(extra_rosettes[e]) / double(extra_vertices[e]))
+                                                 : nlohmann::json()}});
   s["k_gamma_variable"] = to_string(opts.kgamma);
   s["P_q"] = nlohmann::json::object();
   s["q_counts"] = nlohmann::json::object();

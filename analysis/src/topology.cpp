@@ -42,6 +42,85 @@ struct DisjointSets {
   }
 };
 
+// A Delaunay triangle joining three cells (at its centroid).
+struct JunctionCandidate {
+  Vec2 p;
+  int cells[3];
+};
+
+// The vertices of a frame: single-linkage clusters of the junction candidates
+// within merge_length (minimum-image distances on periodic grids), each at the
+// mean of its candidates, sorted by (y, x).
+std::vector<Vertex> cluster_junctions(const std::vector<JunctionCandidate>& cand, double merge_length,
+                                      const io::Grid& g) {
+  // Bucket grid of side merge_length.
+  std::vector<Vertex> vertices;
+  const int nc = int(cand.size());
+  DisjointSets ds(nc);
+  const double bs = merge_length;
+  const double ml2 = merge_length * merge_length;
+  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))), nby = std::max(1L, long(std::floor(g.ly() / bs)));
+  auto bucket_of = [&](const Vec2& p, long* bx, long* by) {
+    *bx = long(std::floor(p[0] / bs));
+    *by = long(std::floor(p[1] / bs));
+    if (g.periodic) {
+      *bx = ((*bx % nbx) + nbx) % nbx;
+      *by = ((*by % nby) + nby) % nby;
+    }
+  };
+  std::unordered_map<long long, std::vector<int>> buckets;
+  auto key = [](long bx, long by) { return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL); };
+  for (int i = 0; i < nc; ++i) {
+    long bx, by;
+    bucket_of(cand[std::size_t(i)].p, &bx, &by);
+    buckets[key(bx, by)].push_back(i);
+  }
+  for (int i = 0; i < nc; ++i) {
+    long bx, by;
+    bucket_of(cand[std::size_t(i)].p, &bx, &by);
+    for (long dy = -1; dy <= 1; ++dy)
+      for (long dx = -1; dx <= 1; ++dx) {
+        long qx = bx + dx, qy = by + dy;
+        if (g.periodic) {
+          qx = ((qx % nbx) + nbx) % nbx;
+          qy = ((qy % nby) + nby) % nby;
+        }
+        const auto it = buckets.find(key(qx, qy));
+        if (it == buckets.end()) continue;
+        for (int j : it->second) {
+          if (j <= i) continue;
+          const Vec2 d = displacement(cand[std::size_t(i)].p, cand[std::size_t(j)].p, g);
+          if (d[0] * d[0] + d[1] * d[1] <= ml2) ds.unite(i, j);
+        }
+      }
+  }
+  std::map<int, std::vector<int>> clusters;  // root -> members, ordered by root
+  for (int i = 0; i < nc; ++i) clusters[ds.find(i)].push_back(i);
+  for (const auto& [root, members] : clusters) {
+    Vertex v;
+    const Vec2 ref = cand[std::size_t(root)].p;
+    Vec2 sum{0, 0};
+    for (int m : members) {
+      const Vec2 d = displacement(ref, cand[std::size_t(m)].p, g);
+      sum[0] += d[0];
+      sum[1] += d[1];
+      v.cells.insert(v.cells.end(), cand[std::size_t(m)].cells, cand[std::size_t(m)].cells + 3);
+    }
+    v.position = {ref[0] + sum[0] / members.size(), ref[1] + sum[1] / members.size()};
+    if (g.periodic) {
+      v.position[0] -= g.lx() * std::floor(v.position[0] / g.lx());
+      v.position[1] -= g.ly() * std::floor(v.position[1] / g.ly());
+    }
+    std::sort(v.cells.begin(), v.cells.end());
+    v.cells.erase(std::unique(v.cells.begin(), v.cells.end()), v.cells.end());
+    vertices.push_back(std::move(v));
+  }
+  std::sort(vertices.begin(), vertices.end(), [](const Vertex& a, const Vertex& b) {
+    return a.position[1] != b.position[1] ? a.position[1] < b.position[1] : a.position[0] < b.position[0];
+  });
+  return vertices;
+}
+
 }  // namespace
 
 NeighbourRelation parse_neighbour_relation(const std::string& name) {
@@ -282,7 +361,8 @@ io::Frame tiling_frame(const io::Frame& frame, double phi_min, double max_void_a
   return t;
 }
 
-Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& options) {
+Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& options,
+                        const std::vector<double>& extra_merge_lengths) {
   const io::Grid& g = frame.grid;
   const double h = g.h;
   Topology topo;
@@ -359,7 +439,9 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     // be rectangular, so the periodic images within a halo are added instead.
     // The halo is much wider than any edge or cluster we look at, so the
     // triangulation inside the box equals the periodic one where it matters.
-    const double halo = std::min({2 * d_max + o.merge_length + 4 * h, 0.5 * g.lx(), 0.5 * g.ly()});
+    double merge_max = o.merge_length;
+    for (double ml : extra_merge_lengths) merge_max = std::max(merge_max, ml);
+    const double halo = std::min({2 * d_max + merge_max + 4 * h, 0.5 * g.lx(), 0.5 * g.ly()});
     const double lx = g.lx(), ly = g.ly();
     for (int i = 0; i < n_orig; ++i) {
       const double x = pts[std::size_t(i)].first.x(), y = pts[std::size_t(i)].first.y();
@@ -469,11 +551,7 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
   }
 
   // Junction triangles -> vertex candidates.
-  struct Candidate {
-    Vec2 p;
-    int cells[3];
-  };
-  std::vector<Candidate> cand;
+  std::vector<JunctionCandidate> cand;
   for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
     int c[3], id[3];
     Point p[3];
@@ -492,70 +570,9 @@ Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& sh
     cand.push_back({{x, y}, {c[0], c[1], c[2]}});
   }
 
-  // Single-linkage clustering on a bucket grid of side merge_length.
-  const int nc = int(cand.size());
-  DisjointSets ds(nc);
-  const double bs = o.merge_length;
-  const double ml2 = o.merge_length * o.merge_length;
-  const long nbx = std::max(1L, long(std::floor(g.lx() / bs))), nby = std::max(1L, long(std::floor(g.ly() / bs)));
-  auto bucket_of = [&](const Vec2& p, long* bx, long* by) {
-    *bx = long(std::floor(p[0] / bs));
-    *by = long(std::floor(p[1] / bs));
-    if (g.periodic) {
-      *bx = ((*bx % nbx) + nbx) % nbx;
-      *by = ((*by % nby) + nby) % nby;
-    }
-  };
-  std::unordered_map<long long, std::vector<int>> buckets;
-  auto key = [](long bx, long by) { return (static_cast<long long>(bx) << 32) ^ (by & 0xffffffffLL); };
-  for (int i = 0; i < nc; ++i) {
-    long bx, by;
-    bucket_of(cand[std::size_t(i)].p, &bx, &by);
-    buckets[key(bx, by)].push_back(i);
-  }
-  for (int i = 0; i < nc; ++i) {
-    long bx, by;
-    bucket_of(cand[std::size_t(i)].p, &bx, &by);
-    for (long dy = -1; dy <= 1; ++dy)
-      for (long dx = -1; dx <= 1; ++dx) {
-        long qx = bx + dx, qy = by + dy;
-        if (g.periodic) {
-          qx = ((qx % nbx) + nbx) % nbx;
-          qy = ((qy % nby) + nby) % nby;
-        }
-        const auto it = buckets.find(key(qx, qy));
-        if (it == buckets.end()) continue;
-        for (int j : it->second) {
-          if (j <= i) continue;
-          const Vec2 d = displacement(cand[std::size_t(i)].p, cand[std::size_t(j)].p, g);
-          if (d[0] * d[0] + d[1] * d[1] <= ml2) ds.unite(i, j);
-        }
-      }
-  }
-  std::map<int, std::vector<int>> clusters;  // root -> members, ordered by root
-  for (int i = 0; i < nc; ++i) clusters[ds.find(i)].push_back(i);
-  for (const auto& [root, members] : clusters) {
-    Vertex v;
-    const Vec2 ref = cand[std::size_t(root)].p;
-    Vec2 sum{0, 0};
-    for (int m : members) {
-      const Vec2 d = displacement(ref, cand[std::size_t(m)].p, g);
-      sum[0] += d[0];
-      sum[1] += d[1];
-      v.cells.insert(v.cells.end(), cand[std::size_t(m)].cells, cand[std::size_t(m)].cells + 3);
-    }
-    v.position = {ref[0] + sum[0] / members.size(), ref[1] + sum[1] / members.size()};
-    if (g.periodic) {
-      v.position[0] -= g.lx() * std::floor(v.position[0] / g.lx());
-      v.position[1] -= g.ly() * std::floor(v.position[1] / g.ly());
-    }
-    std::sort(v.cells.begin(), v.cells.end());
-    v.cells.erase(std::unique(v.cells.begin(), v.cells.end()), v.cells.end());
-    topo.vertices.push_back(std::move(v));
-  }
-  std::sort(topo.vertices.begin(), topo.vertices.end(), [](const Vertex& a, const Vertex& b) {
-    return a.position[1] != b.position[1] ? a.position[1] < b.position[1] : a.position[0] < b.position[0];
-  });
+  topo.vertices = cluster_junctions(cand, o.merge_length, g);
+  topo.extra_vertices.reserve(extra_merge_lengths.size());
+  for (double ml : extra_merge_lengths) topo.extra_vertices.push_back(cluster_junctions(cand, ml, g));
   return topo;
 }
 

@@ -85,6 +85,26 @@ inline io::LabelImage square_grid(int n, int m, int side, int gap, int offset = 
   return img;
 }
 
+// `rows` rows of `w` x `hgt` pixel bricks, `cols` bricks wide, every second row
+// shifted right by `shift` pixels (its first brick a sliver of `shift` pixels,
+// its last cut at the image edge). Between two rows the three-fold junctions
+// come in pairs `shift` pixels apart: four-fold junctions split by a short membrane.
+inline io::LabelImage brick_wall(int cols, int rows, int w, int hgt, int shift) {
+  io::LabelImage img;
+  img.nx = cols * w;
+  img.ny = rows * hgt;
+  img.labels.assign(std::size_t(img.nx) * img.ny, 0);
+  for (int y = 0; y < img.ny; ++y) {
+    const int r = y / hgt;
+    const int s = (r % 2) ? shift : 0;
+    for (int x = 0; x < img.nx; ++x) {
+      const int k = (x + w - s) / w;  // 0 = the sliver of a shifted row
+      img.labels[std::size_t(y) * img.nx + x] = std::uint32_t(r * (cols + 1) + k + 1);
+    }
+  }
+  return img;
+}
+
 // A periodic simulation-like frame: cell i has a smooth tanh phase field
 // phi = tanh((r_cell - dist to its Voronoi boundary ...)): here simply
 // phi = tanh(d / eps) with d the signed distance to the bisector of the nearest

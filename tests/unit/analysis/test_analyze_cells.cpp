@@ -55,6 +55,35 @@ TEST(AnalyzeCells, SquareGridStackSummary) {
   EXPECT_EQ(res.summary["n_tracks"], 30);
 }
 
+TEST(AnalyzeCells, RosetteRatioAgainstTheMergeLength) {
+  // Bricks whose rows are shifted by 4 pixels: pairs of three-fold junctions
+  // 4 pixels apart (tests/unit/analysis/test_cell_topology.cpp). Merged within
+  // 8 pixels every vertex away from the image edge is a rosette; within 1.5 none is.
+  synth::TempDir tmp;
+  const io::LabelImage img = synth::brick_wall(8, 6, 24, 24, 4);
+  io::write_label_tiff(tmp.file("bricks.tif"), {img, img});
+  const auto src = io::open_frame_source(tmp.file("bricks.tif"), {});
+  const double radius = std::sqrt(192.0 * 144.0 / 51.0 / M_PI);  // 51 cells
+  analysis::CellAnalysisOptions opts;
+  opts.rosette_radius_fractions = {1.5 / radius, 8.0 / radius};
+  const auto s = analysis::analyze_cells(*src, opts).summary;
+  const auto& by = s["rosette_ratio_by_merge_length"];
+  ASSERT_EQ(by.size(), 2u);
+  EXPECT_NEAR(by[0]["merge_length"].get<double>(), 1.5, 1e-12);
+  EXPECT_NEAR(by[1]["radius_fraction"].get<double>(), 8.0 / radius, 1e-15);
+  EXPECT_EQ(by[0]["n_rosettes"], 0);
+  EXPECT_EQ(by[0]["n_vertices"], s["n_vertices"]);  // the default merge length is 1.5 pixels too
+  EXPECT_EQ(by[0]["rosette_ratio"], 0.0);
+  EXPECT_GT(by[1]["n_vertices"].get<int>(), 0);
+  EXPECT_EQ(by[1]["n_rosettes"], by[1]["n_vertices"]);
+  EXPECT_EQ(by[1]["rosette_ratio"], 1.0);
+  // The default fractions are reported without being asked for.
+  EXPECT_EQ(analysis::analyze_cells(*src, {}).summary["rosette_ratio_by_merge_length"].size(), 4u);
+  analysis::CellAnalysisOptions bad;
+  bad.rosette_radius_fractions = {0.1, -1};
+  EXPECT_THROW(analysis::analyze_cells(*src, bad), InputError);
+}
+
 TEST(AnalyzeCells, CellsTouchingAWallAreFlagged) {
   // A square grid inside a mask that forbids the left 20 pixel columns: the
   // cells of the first column (x = 20..31) touch that wall.

@@ -87,6 +87,35 @@ TEST(CellTopology, SquareGridHasQ4AndOnlyRosettes) {
   }
 }
 
+TEST(CellTopology, NearbyJunctionsMergeIntoRosettesAtLongerMergeLengths) {
+  // 24-pixel bricks, every second row shifted by 4 pixels: along each of the
+  // five boundaries between rows the junctions come in pairs 4 pixels apart,
+  // 20 pixels from the next pair.
+  const io::LabelImage img = synth::brick_wall(8, 6, 24, 24, 4);
+  std::map<std::uint32_t, int> count;
+  for (auto l : img.labels) ++count[l];
+  const double radius = std::sqrt(double(img.labels.size()) / double(count.size()) / M_PI);
+  const io::Frame frame = io::frame_from_labels(img, {}, 0, "bricks");
+  analysis::CellAnalysisOptions o;
+  o.rosette_radius_fractions = {1.5 / radius, 8.0 / radius};  // 1.5 and 8 pixels
+  const analysis::FrameAnalysis fa = analysis::analyze_frame(frame, o);
+  ASSERT_EQ(fa.extra_merge_lengths.size(), 2u);
+  EXPECT_NEAR(fa.extra_merge_lengths[0], 1.5, 1e-12);
+  EXPECT_NEAR(fa.extra_merge_lengths[1], 8.0, 1e-12);
+  ASSERT_EQ(fa.topology.extra_vertices.size(), 2u);
+  // The pairs with x in [40, 160]: 5 per boundary.
+  auto degrees = [](const std::vector<analysis::Vertex>& vs) {
+    std::map<int, int> d;
+    for (const auto& v : vs)
+      if (v.position[0] >= 40 && v.position[0] <= 160) ++d[v.degree()];
+    return d;
+  };
+  const std::map<int, int> expect_split{{3, 50}}, expect_merged{{4, 25}};
+  EXPECT_EQ(degrees(fa.topology.vertices), expect_split);  // the default, 1.5 pixels
+  EXPECT_EQ(degrees(fa.topology.extra_vertices[0]), expect_split);
+  EXPECT_EQ(degrees(fa.topology.extra_vertices[1]), expect_merged);
+}
+
 TEST(CellTopology, GapsWiderThanMaxGapSeparateCells) {
   const Result r = analyse(synth::square_grid(4, 4, 12, 5), 2.0);
   for (const auto& nb : r.fa.topology.neighbours) EXPECT_TRUE(nb.empty());

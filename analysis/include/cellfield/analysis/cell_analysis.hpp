@@ -36,6 +36,10 @@ struct CellAnalysisOptions {
   int contour_frame = kLastFrame;
   // Further frames whose contours go to the contours table (snapshot figures).
   std::vector<int> snapshot_frames;
+  // Merge lengths, as fractions of each frame's mean cell radius sqrt(<A>/pi),
+  // at which the vertices are clustered as well: the summary's
+  // rosette_ratio_by_merge_length (docs/analysis.md). Empty: none.
+  std::vector<double> rosette_radius_fractions = {0.05, 0.1, 0.2, 0.4};
 };
 
 // One frame, analysed on its own.
@@ -44,6 +48,10 @@ struct FrameAnalysis {
   Topology topology;
   std::vector<double> psi6;            // |psi6| per cell
   std::vector<char> vertex_on_border;  // per vertex: within reach of the image border
+  // Per rosette_radius_fractions: the frame's mean cell radius times it, and
+  // per vertex of topology.extra_vertices, whether it is within reach of the image border.
+  std::vector<double> extra_merge_lengths;
+  std::vector<std::vector<char>> extra_vertex_on_border;
   std::vector<char> rim;               // per cell: faces unlabelled background (also on_border)
   // Per cell: the 4-connected pieces of its region (phi > 0), 1 for a whole cell
   // (docs/analysis.md, "A cell in pieces").

@@ -119,12 +119,19 @@ struct Topology {
   // relation also every pair whose interaction length is at least 1 % of its threshold.
   std::vector<Contact> contacts;
   std::vector<Vertex> vertices;  // sorted by (y, x)
+  // Per extra merge length of frame_topology: the vertices at that merge length.
+  std::vector<std::vector<Vertex>> extra_vertices;
   // Per cell: the longest stretch of its boundary (length units, along its
   // contour) whose samples bridge to no other cell: it faces the background.
   std::vector<double> exposed_length;
   TopologyOptions options;  // as resolved
 };
 
-Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& opts = {});
+// extra_merge_lengths (length units): further merge lengths whose vertices are
+// found as well (Topology::extra_vertices), from the same junction candidates:
+// the rosette ratio against the merge length in one pass (docs/analysis.md,
+// "The rosette ratio against the merge length").
+Topology frame_topology(const io::Frame& frame, const std::vector<CellShape>& shapes, const TopologyOptions& opts = {},
+                        const std::vector<double>& extra_merge_lengths = {});
 
 }  // namespace cellfield::analysis
