@@ -168,6 +168,7 @@ io::Params with_patch_size(const io::Params& p, int size) {
 struct PiecesLog {
   std::vector<char> in_pieces;  // per cell, at the last frame
   long came_apart = 0;
+  long at_start = 0;  // cells in pieces in the state the run started from (a checkpoint's)
   double since = std::numeric_limits<double>::quiet_NaN();
 };
 
@@ -344,7 +345,23 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   auto t_last = std::chrono::steady_clock::now();
   const long start_step = sim.step_index();
   const double start_time = sim.time();
-  if (std::isnan(pieces_log.since)) pieces_log.since = start_time;
+  if (std::isnan(pieces_log.since)) {
+    pieces_log.since = start_time;
+    // The state the run starts from may already hold a cell in pieces (a
+    // checkpoint written while one was): noted now, so that the first frame
+    // does not report it as newly come apart.
+    const std::vector<Simulation::Pieces> pieces = sim.cell_pieces();
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      if (pieces[i].count <= 1) continue;
+      in_pieces[i] = 1;
+      ++pieces_log.at_start;
+      if (root)
+        fmt::print(stderr,
+                   "cellfield run: t = {:.6g}: cell {} is in {} pieces at the start of this run ({:.1f} % of its "
+                   "points with phi > 0 outside the largest; docs/numerics.md, \"A cell in pieces\")\n",
+                   sim.time(), i, pieces[i].count, 100.0 * pieces[i].outside_largest);
+    }
+  }
   long steps_left = opts.stop_after_steps;
   long iterations = 0, steps_seen = 0;
   // The relaxation's steps are not the run's; a resumed run keeps the
@@ -434,13 +451,16 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     }
   }
   write_checkpoint(sim, ckpt.string(), frames_written);
-  if (progress && cells_came_apart > 0)
+  if (progress && (cells_came_apart > 0 || pieces_log.at_start > 0))
     fmt::print(stderr,
-               "cellfield run: from t = {:.6g} on, a cell was found newly in pieces at a frame {}; {} in pieces at "
-               "the last frame (the frames' solver statistic cells_in_pieces; docs/numerics.md, \"A cell in "
-               "pieces\")\n",
+               "cellfield run: from t = {:.6g} on, {}{}; {} in pieces at the last frame (the frames' solver statistic "
+               "cells_in_pieces; docs/numerics.md, \"A cell in pieces\")\n",
                pieces_log.since,
-               cells_came_apart == 1 ? std::string("once") : fmt::format("{} times", cells_came_apart),
+               cells_came_apart == 0 ? std::string("no cell came apart")
+                                     : fmt::format("a cell was found newly in pieces at a frame {}",
+                                                   cells_came_apart == 1 ? std::string("once")
+                                                                         : fmt::format("{} times", cells_came_apart)),
+               pieces_log.at_start > 0 ? fmt::format(" ({} in pieces at the start)", pieces_log.at_start) : "",
                std::count(in_pieces.begin(), in_pieces.end(), 1));
   if (cfg.grow_cells) {
     std::int64_t resized[2] = {sim.cells_grown(), sim.cells_shrunk()};

@@ -445,9 +445,13 @@ TEST(Crash, ACellInTwoPiecesIsNotedAndCountedAtEveryFrame) {
   const auto resumed =
       cellfield::test::run_cli("run " + cfg + " --out " + out + " --threads 1 --resume --set run.t_end=0.6");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("t = 0.15: cell 0 is in 2 pieces"), std::string::npos) << resumed.output;
+  // Noted from the state the resumed run starts from, not as newly come apart
+  // at its first frame.
+  EXPECT_NE(resumed.output.find("t = 0.1: cell 0 is in 2 pieces at the start of this run"), std::string::npos)
+      << resumed.output;
+  EXPECT_EQ(resumed.output.find("t = 0.15: cell 0 is in 2 pieces"), std::string::npos) << resumed.output;
   EXPECT_EQ(resumed.output.find("cell 1 is in"), std::string::npos) << resumed.output;
-  EXPECT_NE(resumed.output.find("a cell was found newly in pieces at a frame once; 0 in pieces at the last frame"),
+  EXPECT_NE(resumed.output.find("no cell came apart (1 in pieces at the start); 0 in pieces at the last frame"),
             std::string::npos)
       << resumed.output;
   // The frames' solver statistic: 0 before the change, 1 from the first frame
