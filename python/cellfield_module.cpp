@@ -353,10 +353,11 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
                        const std::string& rim_cells, const std::string& kgamma_variable, bool include_border,
                        std::optional<int> frame, std::vector<int> snapshots, const std::string& neighbours,
                        std::optional<double> min_interaction, std::optional<double> reach,
-                       std::optional<double> max_void) {
+                       std::optional<double> max_void, std::optional<std::vector<double>> rosette_fractions) {
   Input in =
       open_input(data, pixel_size, frame_interval, skeleton, max_pixels, frames_arg(every, first_frame, last_frame));
   analysis::CellAnalysisOptions opts;
+  if (rosette_fractions) opts.rosette_radius_fractions = *rosette_fractions;
   opts.topology.relation = analysis::parse_neighbour_relation(neighbours);
   if (min_interaction) {
     if (!(*min_interaction > 0 && *min_interaction < 1))
@@ -884,7 +885,8 @@ PYBIND11_MODULE(_cellfield, m) {
         py::arg("min_contact") = py::none(), py::arg("min_exposed") = py::none(), py::arg("rim_cells") = "auto",
         py::arg("kgamma_variable") = "ar", py::arg("include_border") = false, py::arg("frame") = py::none(),
         py::arg("snapshots") = std::vector<int>{}, py::arg("neighbours") = "auto",
-        py::arg("min_interaction") = py::none(), py::arg("reach") = py::none(), py::arg("max_void") = py::none());
+        py::arg("min_interaction") = py::none(), py::arg("reach") = py::none(), py::arg("max_void") = py::none(),
+        py::arg("rosette_fractions") = py::none());
   m.def("analyze_defects", &analyze_defects, py::arg("labels"), py::kw_only(), py::arg("pixel_size") = py::str("1"),
         py::arg("frame_interval") = py::str("1"), py::arg("skeleton") = false,
         py::arg("max_pixels") = io::kDefaultMaxImagePixels, py::arg("every") = 1, py::arg("first_frame") = 0,

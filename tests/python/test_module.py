@@ -577,3 +577,16 @@ def test_tiling_keywords_match_the_cli(trajectory, tmp_path):
     assert res["summary"]["reach"] == 0.3 and res["summary"]["max_void"] == 0
     with pytest.raises(cellfield.Error, match="max_void"):
         cellfield.analyze_cells(trajectory, max_void=-1)
+
+
+def test_rosette_fractions_match_the_cli(trajectory, tmp_path):
+    # rosette_fractions reaches the analysis as --rosette-fractions does.
+    run_cli("analyze", "cells", trajectory, "--out", tmp_path, "--no-figures", "-q", "--rosette-fractions", "0.1,0.3")
+    res = cellfield.analyze_cells(trajectory, rosette_fractions=[0.1, 0.3], tables="dict")
+    assert_summary_equal(tmp_path / "summary.json", res["summary"], array_input=False)
+    by = res["summary"]["rosette_ratio_by_merge_length"]
+    assert [e["radius_fraction"] for e in by] == [0.1, 0.3]
+    # A longer merge length joins junctions: never more vertices.
+    assert by[1]["n_vertices"] <= by[0]["n_vertices"]
+    with pytest.raises(cellfield.Error, match="rosette radius fraction"):
+        cellfield.analyze_cells(trajectory, rosette_fractions=[0.1, 0])
