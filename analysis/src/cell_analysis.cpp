@@ -24,6 +24,16 @@ RimCells parse_rim_cells(const std::string& name) {
 
 double border_margin(const io::Grid& grid, const TopologyOptions& resolved) { return grid.h + resolved.max_gap; }
 
+namespace {
+
+void check_rosette_fractions(const CellAnalysisOptions& opts) {
+  for (double f : opts.rosette_radius_fractions)
+    if (!(f > 0) || !std::isfinite(f))
+      throw InputError(fmt::format("rosette radius fraction {} must be positive and finite", f));
+}
+
+}  // namespace
+
 FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& opts) {
   // Checked here, before the parallel per-cell loop (which must not throw).
   if (!(frame.grid.h > 0) || frame.grid.nx <= 0 || frame.grid.ny <= 0)
@@ -46,12 +56,10 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
     for (const CellShape& c : fa.shapes) mean_area += c.geometry.area;
     if (!fa.shapes.empty()) mean_area /= double(fa.shapes.size());
     const double radius = std::sqrt(mean_area / M_PI);
-    for (double f : opts.rosette_radius_fractions) {
-      if (!(f > 0) || !std::isfinite(f))
-        throw InputError(fmt::format("rosette radius fraction {} must be positive and finite", f));
-      // A frame without cells keeps a positive length (the clustering's bucket size).
+    check_rosette_fractions(opts);
+    // A frame without cells keeps a positive length (the clustering's bucket size).
+    for (double f : opts.rosette_radius_fractions)
       fa.extra_merge_lengths.push_back(radius > 0 ? f * radius : topo.merge_length);
-    }
   }
   if (topo.relation == NeighbourRelation::tiling) {
     // The membrane relation on the tiling's label map (topology.hpp); the
@@ -161,9 +169,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   CellTracker tracker(source.is_simulation());
   std::vector<Row> rows;
   long n_vertices = 0, n_rosettes = 0, n_vertices_all = 0;
-  for (double f : opts.rosette_radius_fractions)
-    if (!(f > 0) || !std::isfinite(f))
-      throw InputError(fmt::format("rosette radius fraction {} must be positive and finite", f));
+  check_rosette_fractions(opts);  // before any frame is read
   // Per rosette radius fraction: vertices, rosettes, and the sum of the frames' merge lengths.
   const std::size_t n_extra = opts.rosette_radius_fractions.size();
   std::vector<long> extra_vertices(n_extra, 0), extra_rosettes(n_extra, 0);
