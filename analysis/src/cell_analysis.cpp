@@ -51,10 +51,10 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
   FrameAnalysis fa;
   const TopologyOptions topo = opts.topology.resolved(frame);
   fa.shapes = frame_shapes(frame, border_margin(frame.grid, topo));
+  double mean_area = 0;  // of the frame's cells (0 without cells)
+  for (const CellShape& c : fa.shapes) mean_area += c.geometry.area;
+  if (!fa.shapes.empty()) mean_area /= double(fa.shapes.size());
   if (!opts.rosette_radius_fractions.empty()) {
-    double mean_area = 0;
-    for (const CellShape& c : fa.shapes) mean_area += c.geometry.area;
-    if (!fa.shapes.empty()) mean_area /= double(fa.shapes.size());
     const double radius = std::sqrt(mean_area / M_PI);
     check_rosette_fractions(opts);
     // A frame without cells keeps a positive length (the clustering's bucket size).
@@ -65,11 +65,7 @@ FrameAnalysis analyze_frame(const io::Frame& frame, const CellAnalysisOptions& o
     // The membrane relation on the tiling's label map (topology.hpp); the
     // geometry stays that of the phase fields.
     TopologyOptions used = topo;
-    if (std::isnan(used.max_void)) {
-      double mean_area = 0;
-      for (const CellShape& c : fa.shapes) mean_area += c.geometry.area;
-      used.max_void = fa.shapes.empty() ? 0.0 : kDefaultMaxVoid * mean_area / double(fa.shapes.size());
-    }
+    if (std::isnan(used.max_void)) used.max_void = kDefaultMaxVoid * mean_area;
     const io::Frame tiles =
         tiling_frame(frame, std::tanh(-topo.reach / (std::sqrt(2.0) * topo.eps)), used.max_void);
     TopologyOptions membrane = used;
