@@ -299,19 +299,23 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   pieces_log.in_pieces.resize(std::size_t(cfg.n_cells), 0);
   std::vector<char>& in_pieces = pieces_log.in_pieces;
   long& cells_came_apart = pieces_log.came_apart;
-  auto check_pieces = [&] {
+  // at_start: the state the run starts from, which may already hold a cell in
+  // pieces (a checkpoint written while one was): noted as such, not counted
+  // as coming apart.
+  auto check_pieces = [&](bool at_start) {
     const std::vector<Simulation::Pieces> pieces = sim.cell_pieces();
     long now = 0;
     for (std::size_t i = 0; i < pieces.size(); ++i) {
       const bool apart = pieces[i].count > 1;
       now += apart;
       if (apart && !in_pieces[i]) {
-        ++cells_came_apart;
+        ++(at_start ? pieces_log.at_start : cells_came_apart);
         if (root)
           fmt::print(stderr,
-                     "cellfield run: t = {:.6g}: cell {} is in {} pieces ({:.1f} % of its points with phi > 0 outside "
-                     "the largest): pinched through between its neighbours (docs/numerics.md, \"A cell in pieces\")\n",
-                     sim.time(), i, pieces[i].count, 100.0 * pieces[i].outside_largest);
+                     "cellfield run: t = {:.6g}: cell {} is in {} pieces{} ({:.1f} % of its points with phi > 0 "
+                     "outside the largest){} (docs/numerics.md, \"A cell in pieces\")\n",
+                     sim.time(), i, pieces[i].count, at_start ? " at the start of this run" : "",
+                     100.0 * pieces[i].outside_largest, at_start ? "" : ": pinched through between its neighbours");
       } else if (!apart && in_pieces[i] && root) {
         fmt::print(stderr, "cellfield run: t = {:.6g}: cell {} is in one piece again\n", sim.time(), i);
       }
@@ -325,7 +329,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     if (std::abs(sim.time() - k * dt_out) <= slack && k * dt_out <= t_end + slack) {
       const auto& st = sim.step_stats();
       std::map<std::string, double> stats;
-      stats["cells_in_pieces"] = double(check_pieces());
+      stats["cells_in_pieces"] = double(check_pieces(false));
       stats["steps"] = double(st.steps);
       stats["rejected_steps"] = double(st.rejected);
       stats["unconverged_steps"] = double(st.unconverged);
@@ -347,20 +351,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
   const double start_time = sim.time();
   if (std::isnan(pieces_log.since)) {
     pieces_log.since = start_time;
-    // The state the run starts from may already hold a cell in pieces (a
-    // checkpoint written while one was): noted now, so that the first frame
-    // does not report it as newly come apart.
-    const std::vector<Simulation::Pieces> pieces = sim.cell_pieces();
-    for (std::size_t i = 0; i < pieces.size(); ++i) {
-      if (pieces[i].count <= 1) continue;
-      in_pieces[i] = 1;
-      ++pieces_log.at_start;
-      if (root)
-        fmt::print(stderr,
-                   "cellfield run: t = {:.6g}: cell {} is in {} pieces at the start of this run ({:.1f} % of its "
-                   "points with phi > 0 outside the largest; docs/numerics.md, \"A cell in pieces\")\n",
-                   sim.time(), i, pieces[i].count, 100.0 * pieces[i].outside_largest);
-    }
+    check_pieces(true);  // so that the first frame does not report such a cell as newly come apart
   }
   long steps_left = opts.stop_after_steps;
   long iterations = 0, steps_seen = 0;
