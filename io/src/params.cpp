@@ -442,10 +442,21 @@ void Params::fail(const std::string& key, const std::string& what) const {
   throw Error(fmt::format("{}: key '{}': {}", source_.empty() ? "parameters" : source_, key, what));
 }
 
-std::string Params::to_toml() const {
+bool Params::applies(const ParamRegistry& reg, const std::string& key) const {
+  const ParamSpec* spec = reg.find(key);
+  if (!spec || spec->retired) return false;
+  if (spec->when_key.empty()) return true;
+  const auto it = values_.find(spec->when_key);
+  if (it == values_.end() || !std::holds_alternative<std::string>(it->second)) return true;
+  const auto& now = std::get<std::string>(it->second);
+  return std::find(spec->when_values.begin(), spec->when_values.end(), now) != spec->when_values.end();
+}
+
+std::string Params::to_toml(const ParamRegistry* only_applicable) const {
   // Group by table (everything before the last dot).
   std::map<std::string, std::vector<std::pair<std::string, const ParamValue*>>> tables;
   for (const auto& [k, v] : values_) {
+    if (only_applicable && !applies(*only_applicable, k)) continue;
     const auto dot = k.rfind('.');
     tables[dot == std::string::npos ? "" : k.substr(0, dot)].emplace_back(
         dot == std::string::npos ? k : k.substr(dot + 1), &v);

@@ -160,8 +160,13 @@ io::ParamRegistry solver_parameters() {
 }
 
 ParamDifference resume_difference(const io::Params& now, const std::string& saved_toml, const std::string& source) {
-  const io::Params saved = io::parse_params(solver_parameters(), saved_toml, source);
+  const io::ParamRegistry reg = solver_parameters();
+  const io::Params saved = io::parse_params(reg, saved_toml, source);
   for (const auto& [k, v] : now.values()) {
+    // A key that does nothing in this run (its condition does not hold, e.g. a
+    // confinement's radius without a confinement) cannot make it differ; a
+    // run's config.toml leaves such keys out.
+    if (!now.applies(reg, k)) continue;
     // The run may be extended; the patches are re-embedded on resume
     // (Simulation::restore) and the trajectory's level sets rewritten.
     if (k == "run.t_end" || k == "numerics.patch_size" || k == "numerics.grow_patch" || k == "numerics.shrink_patch" ||

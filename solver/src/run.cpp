@@ -275,7 +275,8 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
       if (fs::exists(traj) && !opts.force)
         throw Error(fmt::format(
             "{} exists: continue it with --resume, choose another --out, or replace it with --force", traj.string()));
-      io::write_file_atomic((dir / "config.toml").string(), params.to_toml());
+      const io::ParamRegistry reg = solver_parameters();
+      io::write_file_atomic((dir / "config.toml").string(), params.to_toml(&reg));
     });
     relax_with_progress(sim, cfg.relax_time, progress);
     on_root(*comm, [&] { writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params); });

@@ -135,3 +135,37 @@ TEST(Config, EnergyTermsAreRegisteredWithTheirOwnKeys) {
   EXPECT_EQ(names({"domain.confinement=\"circle\"", "init.n_cells=50"}),
             (V{"cahn_hilliard", "interaction", "confinement", "area"}));
 }
+
+// A run's config.toml (Params::to_toml with the registry) leaves out the keys
+// that do nothing in that run, so that `cellfield run OUT/config.toml --resume`
+// loads it without a warning; the full document (the trajectory's and the
+// checkpoint's copy) keeps every key. Resuming ignores keys that do not apply.
+TEST(Config, RunsOwnConfigLoadsWithoutWarningsAndResumesTheRun) {
+  const auto reg = solver::solver_parameters();
+  const auto p = io::load_params(reg, "", {"model.name=random", "confinement.radius=8", "physics.v0=1.3"});
+  ASSERT_EQ(p.unused().size(), 1u);  // the radius without a confinement
+  const std::string full = p.to_toml();
+  const std::string own = p.to_toml(&reg);
+  EXPECT_FALSE(io::parse_params(reg, full, "full.toml").unused().empty());
+  const auto q = io::parse_params(reg, own, "config.toml");
+  EXPECT_TRUE(q.unused().empty()) << q.unused().front().key;
+  EXPECT_EQ(own.find("[polar]"), std::string::npos);
+  EXPECT_NE(own.find("[random]"), std::string::npos);
+  // Every key that applies has the same value; the others take their defaults.
+  int kept = 0;
+  for (const auto& [k, v] : p.values()) {
+    if (!p.applies(reg, k)) continue;
+    ++kept;
+    EXPECT_TRUE(q.values().at(k) == v) << k;
+  }
+  EXPECT_GT(kept, 20);
+  EXPECT_NE(q.real("confinement.radius"), 8.0);  // left out, so the default
+  EXPECT_FALSE(p.applies(reg, "confinement.radius"));
+  EXPECT_FALSE(p.applies(reg, "polar.Pa"));
+  EXPECT_TRUE(p.applies(reg, "random.D_r"));
+  // The checkpoint stores the full document: the radius 8 there against the
+  // default here is no difference, a changed v0 is.
+  EXPECT_TRUE(solver::resume_difference(q, full, "checkpoint.h5").key.empty());
+  const auto r = io::parse_params(reg, own, "config.toml", {"physics.v0=2.4"});
+  EXPECT_EQ(solver::resume_difference(r, full, "checkpoint.h5").key, "physics.v0");
+}

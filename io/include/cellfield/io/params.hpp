@@ -88,8 +88,14 @@ class Params {
 
   const std::map<std::string, ParamValue>& values() const { return values_; }
   const std::string& source() const { return source_; }
-  // The resolved set as a TOML document (tables by key prefix, sorted).
-  std::string to_toml() const;
+  // The resolved set as a TOML document (tables by key prefix, sorted). With
+  // `only_applicable`, the keys whose condition (ParamSpec::when_key) does not
+  // hold here are left out, so that the document loads again without a
+  // warning (a run's config.toml).
+  std::string to_toml(const ParamRegistry* only_applicable = nullptr) const;
+  // Whether `key` does anything here: declared, not retired, and its
+  // condition (ParamSpec::when_key), if any, holds.
+  bool applies(const ParamRegistry& reg, const std::string& key) const;
   // An error about `key`, naming the config file it came from.
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
 
