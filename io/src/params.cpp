@@ -442,14 +442,20 @@ void Params::fail(const std::string& key, const std::string& what) const {
   throw Error(fmt::format("{}: key '{}': {}", source_.empty() ? "parameters" : source_, key, what));
 }
 
+namespace {
+// Whether the condition of `spec` (ParamSpec::when_key) holds in the resolved
+// `values` (which hold every declared key; the condition's key is a string key,
+// ParamRegistry::applies_when).
+bool condition_holds(const ParamSpec& spec, const std::map<std::string, ParamValue>& values) {
+  if (spec.when_key.empty()) return true;
+  const std::string& now = std::get<std::string>(values.at(spec.when_key));
+  return std::find(spec.when_values.begin(), spec.when_values.end(), now) != spec.when_values.end();
+}
+}  // namespace
+
 bool Params::applies(const ParamRegistry& reg, const std::string& key) const {
   const ParamSpec* spec = reg.find(key);
-  if (!spec || spec->retired) return false;
-  if (spec->when_key.empty()) return true;
-  const auto it = values_.find(spec->when_key);
-  if (it == values_.end() || !std::holds_alternative<std::string>(it->second)) return true;
-  const auto& now = std::get<std::string>(it->second);
-  return std::find(spec->when_values.begin(), spec->when_values.end(), now) != spec->when_values.end();
+  return spec && !spec->retired && condition_holds(*spec, values_);
 }
 
 std::string Params::to_toml(const ParamRegistry* only_applicable) const {
@@ -539,19 +545,14 @@ Params parse_params(const ParamRegistry& reg, const std::string& toml_text, cons
     const ParamSpec* spec = reg.find(key);
     if (spec->retired) {
       unused.push_back({key, where[i].second, spec->doc});
-    } else if (!spec->when_key.empty()) {
+    } else if (!condition_holds(*spec, values)) {
       const std::string& now = std::get<std::string>(values.at(spec->when_key));
-      if (std::find(spec->when_values.begin(), spec->when_values.end(), now) == spec->when_values.end()) {
-        std::string vals;
-        for (std::size_t k = 0; k < spec->when_values.size(); ++k)
-          vals += (k == 0                              ? ""
-                   : k + 1 == spec->when_values.size() ? " or "
-                                                       : ", ") +
-                  format_value(spec->when_values[k]);
-        unused.push_back(
-            {key, where[i].second,
-             fmt::format("it applies only when {} is {} (it is {})", spec->when_key, vals, format_value(now))});
-      }
+      std::string vals;
+      for (std::size_t k = 0; k < spec->when_values.size(); ++k)
+        vals += (k == 0 ? "" : k + 1 == spec->when_values.size() ? " or " : ", ") + format_value(spec->when_values[k]);
+      unused.push_back(
+          {key, where[i].second,
+           fmt::format("it applies only when {} is {} (it is {})", spec->when_key, vals, format_value(now))});
     }
   }
   // The file's keys by name (a TOML table has no order), then the --set ones as given.
