@@ -345,7 +345,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   const double margin = 2.0 * 4.0 * std::sqrt(2.0) * c.eps;
   if (c.init != InitMethod::File && c.patch * h < 2 * c.radius + margin)
     p.fail("numerics.patch_size",
-           fmt::format("a patch of {} points ({} length units) is too small for cells of radius {:.3g}: "
+           fmt::format("a patch of {} points ({:.4g} length units) is too small for cells of radius {:.3g}: "
                        "need at least {:.3g} length units",
                        c.patch, c.patch * h, c.radius, 2 * c.radius + margin));
   if (h > c.eps * 1.0000001)
