@@ -114,10 +114,12 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
           op.rank_one = std::isfinite(op.beta) && std::abs(op.beta) > 1e-12;
         }
     }
-    laplacian(phi, L, h, s.lap);
-    s.g = s.mu + linear_ * phi - kappa_ * s.lap;
-    laplacian(s.g, L, h, s.rhs);
-    s.rhs = work.base - phi + te * s.rhs;
+    // g = mu + linear phi - kappa Lap5 phi (the whole chemical potential), then
+    // R = base - phi + te Lap5 g.
+    s.g.resize(phi.size());
+    s.rhs.resize(phi.size());
+    axpby_laplacian(s.mu.data(), 1.0, phi.data(), linear_, phi.data(), -kappa_, L, h, s.g.data());
+    axpby_laplacian(work.base.data(), 1.0, phi.data(), -1.0, s.g.data(), te, L, h, s.rhs.data());
     add_image_source(s.rhs.data(), L, h, cell.image_field, te);
     if (field_advection) {
       s.rhs -= (te * cfg_.v0) * s.adv;
@@ -127,9 +129,53 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     }
     const auto& op = multigrid_->ops[i];
     mg.vcycle(op, s.rhs, s.tmp, ws);
-    if (op.rank_one) s.tmp -= ((op.v * s.tmp).sum() / op.beta) * op.z;
-    s.rhs = phi + s.tmp;
-    s.rhs += work.base.mean() - s.rhs.mean();
+    // The correction d = M R (with the rank-one part, Sherman-Morrison), the
+    // new iterate phi + d + c with c setting its mean to base's, its residual
+    // g - phi and that residual's largest value: two passes.
+    const Eigen::Index LL = phi.size();
+    const double* d = s.tmp.data();
+    const double* z = op.rank_one ? op.z.data() : nullptr;
+    const double* v = op.rank_one ? op.v.data() : nullptr;
+    double vd = 0, sd = 0, sz = 0, sp = 0;
+    for (Eigen::Index q = 0; q < LL; ++q) {
+      sd += d[q];
+      sp += phi[q];
+      if (v) vd += v[q] * d[q], sz += z[q];
+    }
+    const double coef = v ? vd / op.beta : 0.0;
+    const double shift = work.base.mean() - (sp + sd - coef * sz) / double(LL);
+    work.g.resize(LL * (1 + nf));
+    work.f.resize(LL * (1 + nf));
+    double r = 0;
+    double* g = work.g.data();
+    double* f = work.f.data();
+    if (v) {
+#pragma omp simd reduction(max : r)
+      for (Eigen::Index q = 0; q < LL; ++q) {
+        g[q] = phi[q] + (d[q] - coef * z[q]) + shift;
+        f[q] = g[q] - phi[q];
+        r = std::max(r, std::abs(f[q]));
+      }
+    } else {
+#pragma omp simd reduction(max : r)
+      for (Eigen::Index q = 0; q < LL; ++q) {
+        g[q] = phi[q] + d[q] + shift;
+        f[q] = g[q] - phi[q];
+        r = std::max(r, std::abs(f[q]));
+      }
+    }
+    if (nf > 0) {
+      model_->implicit_fields(view, work.field_base, te, work.fields_g);
+      for (int q = 0; q < nf; ++q) {
+        work.g.segment(LL * (q + 1), LL) = work.fields_g[q];
+        work.f.segment(LL * (q + 1), LL) = work.fields_g[q] - cell.fields[q];
+      }
+      r = std::max(r, work.f.tail(LL * nf).abs().maxCoeff());
+    }
+    // (std::max skips a NaN, so the finiteness of phi and d is read off the
+    // shift, whose sums a NaN or an infinity poisons.)
+    residual = std::isfinite(r) && std::isfinite(shift) ? r : std::numeric_limits<double>::infinity();
+    return;  // (the FFT map's tail below is not needed)
   } else {
     // Right-hand side base + te Lap5 (N(U) - S U) straight into the FFT buffer.
     const double S = cfg_.implicit.shift;
@@ -212,9 +258,11 @@ void Simulation::anderson_mix(int iteration) {
     // mapped again after being held (its last f and g are stale): the ring
     // position is void, a zero column.
     const bool no_diff = w.sweep != Sweep::Active;
+    bool new_diff = false;
+    int col = 0;
     if (iteration > 0) {
       if (int(w.dF.size()) < m) w.dF.resize(m), w.dG.resize(m);
-      const int col = w.next_diff;
+      col = w.next_diff;
       w.next_diff = (col + 1) % m;
       w.n_diff = std::min(w.n_diff + 1, m);
       w.void_diff[col] = no_diff;
@@ -222,22 +270,46 @@ void Simulation::anderson_mix(int iteration) {
         w.gram.row(col).setZero();
         w.gram.col(col).setZero();
       } else {
-        w.dF[col] = w.f - w.f_last;
-        w.dG[col] = w.g - w.g_last;
-        for (int b = 0; b < w.n_diff; ++b)
-          w.gram(col, b) = w.gram(b, col) = w.void_diff[b] ? 0.0 : (w.dF[col] * w.dF[b]).sum();
+        new_diff = true;
+        w.dF[col].resize(w.f.size());
+        w.dG[col].resize(w.g.size());
       }
     }
+    // This iteration's residual (a cell held fixed keeps its last one).
+    const Field& f_now = w.sweep != Sweep::Frozen ? w.f : w.f_last;
+    const int k = w.n_diff;
+    gram[i].setZero(k, k);
+    rhs[i].setZero(k);
+    // One pass over the points in chunks that stay in cache: the new
+    // differences, the new column's products with every difference held, and
+    // every difference's product with the residual (only the new column's
+    // products are computed, the others are kept from the iterations before).
+    Eigen::VectorXd gacc = Eigen::VectorXd::Zero(k), racc = Eigen::VectorXd::Zero(k);
+    constexpr Eigen::Index kChunk = 2048;
+    const Eigen::Index len = f_now.size();
+    for (Eigen::Index p0 = 0; p0 < len; p0 += kChunk) {
+      const Eigen::Index c = std::min(kChunk, len - p0);
+      if (new_diff) {
+        w.dF[col].segment(p0, c) = w.f.segment(p0, c) - w.f_last.segment(p0, c);
+        w.dG[col].segment(p0, c) = w.g.segment(p0, c) - w.g_last.segment(p0, c);
+      }
+      for (int b = 0; b < k; ++b) {
+        if (w.void_diff[b]) continue;
+        const auto db = w.dF[b].segment(p0, c).matrix();
+        if (new_diff) gacc[b] += w.dF[col].segment(p0, c).matrix().dot(db);
+        racc[b] += db.dot(f_now.segment(p0, c).matrix());
+      }
+    }
+    if (new_diff)
+      for (int b = 0; b < k; ++b) w.gram(col, b) = w.gram(b, col) = w.void_diff[b] ? 0.0 : gacc[b];
     // This iteration's f and g become the last ones (the map rewrites both).
     if (w.sweep != Sweep::Frozen) {
       w.f_last.swap(w.f);
       w.g_last.swap(w.g);
     }
     if (w.sweep == Sweep::Fresh) w.sweep = Sweep::Active;
-    const int k = w.n_diff;
     gram[i] = w.gram.topLeftCorner(k, k);
-    rhs[i].resize(k);
-    for (int a = 0; a < k; ++a) rhs[i][a] = w.void_diff[a] ? 0.0 : (w.dF[a] * w.f_last).sum();
+    for (int a = 0; a < k; ++a) rhs[i][a] = w.void_diff[a] ? 0.0 : racc[a];
   }
   const int k = anderson_k_;
   auto solve = [](const Eigen::MatrixXd& G, const Eigen::VectorXd& b) -> Eigen::VectorXd {
@@ -281,11 +353,23 @@ void Simulation::anderson_mix(int iteration) {
   for (int i = 0; i < n; ++i) {
     auto& w = work_[i];
     if (w.sweep == Sweep::Frozen) continue;
-    auto& s = scratch_[omp_get_thread_num()];
-    s.tmp = w.g_last;
-    for (int a = 0; a < w.n_diff; ++a)
-      if (!w.void_diff[a]) s.tmp -= gamma[i][a] * w.dG[a];
-    unpack(s.tmp, int(s.tmp.size() / cells_[i].patch.phi.size()) - 1, cells_[i]);
+    // The mixed iterate g_last - sum gamma_a dG_a, written straight into phi
+    // and the fields, chunk by chunk.
+    auto& cell = cells_[i];
+    const Eigen::Index LL = cell.patch.phi.size();
+    const int nf = int(w.g_last.size() / LL) - 1;
+    constexpr Eigen::Index kChunk = 2048;
+    for (int q = 0; q <= nf; ++q) {
+      Field& out = q == 0 ? cell.patch.phi : cell.fields[q - 1];
+      out.resize(LL);
+      for (Eigen::Index p0 = 0; p0 < LL; p0 += kChunk) {
+        const Eigen::Index c = std::min(kChunk, LL - p0), o = q * LL + p0;
+        auto seg = out.segment(p0, c);
+        seg = w.g_last.segment(o, c);
+        for (int a = 0; a < w.n_diff; ++a)
+          if (!w.void_diff[a]) seg -= gamma[i][a] * w.dG[a].segment(o, c);
+      }
+    }
   }
 }
 

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <array>
+#include <utility>
+
 #include "cellfield/io/error.hpp"
 
 namespace cellfield::solver {
@@ -76,6 +79,16 @@ void prolong_add(const Array& e, int nc, Array& f) {
   }
 }
 
+// Row k of the periodic 5-point Laplacian on an n x n grid: (point, weight).
+std::array<std::pair<int, double>, 5> lap_row(int k, int n, double iH2) {
+  const int b = k / n, x = k % n;
+  return {{{k, -4.0 * iH2},
+           {b * n + (x + n - 1) % n, iH2},
+           {b * n + (x + 1) % n, iH2},
+           {((b + n - 1) % n) * n + x, iH2},
+           {((b + 1) % n) * n + x, iH2}}};
+}
+
 inline double nb_sum(const double* u, int n, int b, int a) {
   const int bm = b == 0 ? n - 1 : b - 1, bp = b == n - 1 ? 0 : b + 1;
   const int am = a == 0 ? n - 1 : a - 1, ap = a == n - 1 ? 0 : a + 1;
@@ -95,25 +108,19 @@ void PatchMultigrid::setup(const Field& a, double te, Operator& op) const {
     const double q = 4.0 / (h_[l] * h_[l]);
     op.inv_det[l] = (1.0 / (1.0 + te * q * (op.a[l].cast<double>() + kappa_ * q))).cast<Real>();
   }
-  // The coarsest grid's matrix, unknowns (d, m), equations (E1, E2).
+  // The coarsest grid's matrix. With m eliminated (m = r2 + a d - kappa Lap d)
+  // the pair (E1, E2) becomes one equation for d,
+  //   d - te Lap (a d - kappa Lap d) = r1 + te Lap r2,
+  // an n^2 x n^2 system (a 13-point stencil) instead of the 2 n^2 x 2 n^2 one
+  // of (d, m): an eighth of the factorisation's work, a quarter of its memory.
   const int n = n_.back(), N = n * n;
-  const double H2 = h_.back() * h_.back();
-  const double q = 4.0 / H2;
+  const double iH2 = 1.0 / (h_.back() * h_.back());
   const Eigen::ArrayXd ac = op.a.back().cast<double>();
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(2 * N, 2 * N);
-  for (int b = 0; b < n; ++b)
-    for (int x = 0; x < n; ++x) {
-      const int k = b * n + x;
-      const int nb[4] = {b * n + (x + n - 1) % n, b * n + (x + 1) % n, ((b + n - 1) % n) * n + x,
-                         ((b + 1) % n) * n + x};
-      M(k, k) += 1.0;
-      M(k, N + k) += te * q;
-      M(N + k, N + k) += 1.0;
-      M(N + k, k) += -(ac[k] + kappa_ * q);
-      for (int j : nb) {
-        M(k, N + j) += -te / H2;
-        M(N + k, j) += kappa_ / H2;
-      }
+  Eigen::MatrixXd M = Eigen::MatrixXd::Identity(N, N);
+  for (int k = 0; k < N; ++k)
+    for (const auto& [j, wkj] : lap_row(k, n, iH2)) {
+      M(k, j) -= te * wkj * ac[j];
+      for (const auto& [q, wjq] : lap_row(j, n, iH2)) M(k, q) += te * kappa_ * wkj * wjq;
     }
   op.coarse.compute(M);
 }
@@ -197,12 +204,23 @@ void PatchMultigrid::cycle(const Operator& op, int l, Workspace& ws) const {
   const int nl = int(n_.size());
   if (l == nl - 1) {
     const int N = n_[l] * n_[l];
-    Eigen::VectorXd rhs(2 * N);
-    rhs.head(N) = ws.r1[l].matrix().cast<double>();
-    rhs.tail(N) = ws.r2[l].matrix().cast<double>();
+    // The reduced system of setup(): d from r1 + te Lap r2, then m.
+    const int n = n_[l];
+    const double iH2 = 1.0 / (h_[l] * h_[l]), te = op.te;
+    const Real *r1 = ws.r1[l].data(), *r2 = ws.r2[l].data(), *a = op.a[l].data();
+    Eigen::VectorXd rhs(N);
+    for (int k = 0; k < N; ++k) {
+      double lr = 0;
+      for (const auto& [j, w] : lap_row(k, n, iH2)) lr += w * r2[j];
+      rhs[k] = r1[k] + te * lr;
+    }
     const Eigen::VectorXd x = op.coarse.solve(rhs);
-    ws.d[l] = x.head(N).array().cast<Real>();
-    ws.m[l] = x.tail(N).array().cast<Real>();
+    for (int k = 0; k < N; ++k) {
+      double ld = 0;
+      for (const auto& [j, w] : lap_row(k, n, iH2)) ld += w * x[j];
+      ws.d[l][k] = Real(x[k]);
+      ws.m[l][k] = Real(r2[k] + a[k] * x[k] - kappa_ * ld);
+    }
     return;
   }
   ws.d[l].setZero();

@@ -12,7 +12,8 @@
 // by one V-cycle: red-black Gauss-Seidel on the 2x2 block of (d, m) at each
 // point, full-weighting restriction of the residuals and of a, bilinear
 // interpolation, the 5-point Laplacian re-discretised on every level, and a
-// dense LU solve on the coarsest grid (at most kMaxCoarsest points a side).
+// dense LU solve on the coarsest grid (at most kMaxCoarsest points a side) of
+// the one equation for d left when m is eliminated.
 // One V-cycle from a zero start is a fixed linear map of r (to the rounding of
 // single precision, in which the cycle works: it is a preconditioner, its
 // output a correction whose residual the caller evaluates in double), so it can

@@ -38,6 +38,23 @@ void add_scaled_laplacian(const double* base, const double* g, int L, double c, 
   }
 }
 
+void axpby_laplacian(const double* x, double a, const double* y, double b, const double* f, double c, int L, double h,
+                     double* out) {
+  const double k = c / (h * h);
+  for (int row = 0; row < L; ++row) {
+    const double* r = f + row * L;
+    const double* up = f + ((row + 1) % L) * L;
+    const double* dn = f + ((row + L - 1) % L) * L;
+    const double* xr = x + row * L;
+    const double* yr = y + row * L;
+    double* o = out + row * L;
+    o[0] = a * xr[0] + b * yr[0] + k * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
+#pragma omp simd
+    for (int q = 1; q < L - 1; ++q) o[q] = a * xr[q] + b * yr[q] + k * (r[q + 1] + r[q - 1] + up[q] + dn[q] - 4 * r[q]);
+    o[L - 1] = a * xr[L - 1] + b * yr[L - 1] + k * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
+  }
+}
+
 namespace {
 
 // F_CH = (1/Ca) sum_cells int eps/2 |grad phi|^2 + W(phi)/eps, W = (phi^2-1)^2/4.

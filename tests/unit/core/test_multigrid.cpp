@@ -79,6 +79,36 @@ TEST(Multigrid, IteratedCycleSolvesFourierModesExactlyForConstantStiffness) {
   }
 }
 
+TEST(Multigrid, CoarsestGridSolveIsExactForVariableStiffness) {
+  // A 15-point patch is its own coarsest grid (15 is odd), so one V-cycle is
+  // the direct solve of the reduced system alone. Against J d = r solved here
+  // densely (J built column by column from apply), for a stiffness that varies
+  // from point to point: equal to the single precision the cycle returns its
+  // result in (relative 1e-5; measured 7e-8).
+  const int L = 15, N = L * L;
+  const double te = 0.02;
+  PatchMultigrid mg(L, kH, kKappa);
+  ASSERT_EQ(PatchMultigrid::coarsest(L), L);
+  Field phi;
+  const Field a = disc_stiffness(L, &phi);
+  Eigen::MatrixXd J(N, N);
+  for (int k = 0; k < N; ++k) {
+    Field e = Field::Zero(N), Je;
+    e[k] = 1;
+    mg.apply(a, te, e, Je);
+    J.col(k) = Je.matrix();
+  }
+  Field r(N);
+  for (int k = 0; k < N; ++k) r[k] = std::sin(0.7 * k) + 0.3 * phi[k];
+  const Field exact = J.partialPivLu().solve(r.matrix()).array();
+  PatchMultigrid::Operator op;
+  PatchMultigrid::Workspace ws;
+  mg.setup(a, te, op);
+  Field d;
+  mg.vcycle(op, r, d, ws);
+  EXPECT_LT((d - exact).abs().maxCoeff(), 1e-5 * exact.abs().maxCoeff());
+}
+
 // Right-preconditioned GMRES (no restart) on J d = r with M = one V-cycle: the
 // iterations to a relative residual of tol. Anderson mixing of the map
 // d -> d + M (r - J d) is a GMRES-like method, so these counts are what the

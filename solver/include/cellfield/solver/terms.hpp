@@ -72,5 +72,8 @@ void laplacian(const Field& f, int L, double h, Field& out);
 // patch: the right-hand side base + c h^2 Lap5(g) of the FFT steps, written
 // straight into their input buffer.
 void add_scaled_laplacian(const double* base, const double* g, int L, double c, double* out);
+// out = a x + b y + c Lap5(f) on a periodic L x L patch, in one pass.
+void axpby_laplacian(const double* x, double a, const double* y, double b, const double* f, double c, int L, double h,
+                     double* out);
 
 }  // namespace cellfield::solver
