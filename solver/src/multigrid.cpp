@@ -147,30 +147,43 @@ void PatchMultigrid::smooth(const Operator& op, int l, Workspace& ws, int sweeps
   // The points of one colour depend only on those of the other, so a row's
   // points of the colour are updated in one loop (stride 2, vectorised), then
   // the edge point, whose neighbours wrap around.
-  for (int s = 0; s < sweeps; ++s)
-    for (int colour = 0; colour < 2; ++colour)
-      for (int b = 0; b < n; ++b) {
-        const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
-                          rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
-        Real *d0 = d + r0, *m0 = m + r0;
-        const Real *dm = d + rm, *dp = d + rp, *mm = m + rm, *mp = m + rp;
-        const Real *a0 = a + r0, *i0 = id + r0, *s1 = r1 + r0, *s2 = r2 + r0;
-        auto update = [&](int x, int xm, int xp) {
-          const Real sm = m0[xm] + m0[xp] + mm[x] + mp[x];
-          const Real sd = d0[xm] + d0[xp] + dm[x] + dp[x];
-          const Real b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
-          const Real dk = (b1 - tq * b2) * i0[x];
-          d0[x] = dk;
-          m0[x] = b2 + (a0[x] + kq) * dk;
-        };
-        const int x0 = (b + colour) & 1;
+  auto row = [&](int b, int colour) {
+    const std::size_t r0 = std::size_t(b) * n, rm = std::size_t(b == 0 ? n - 1 : b - 1) * n,
+                      rp = std::size_t(b == n - 1 ? 0 : b + 1) * n;
+    Real *d0 = d + r0, *m0 = m + r0;
+    const Real *dm = d + rm, *dp = d + rp, *mm = m + rm, *mp = m + rp;
+    const Real *a0 = a + r0, *i0 = id + r0, *s1 = r1 + r0, *s2 = r2 + r0;
+    auto update = [&](int x, int xm, int xp) {
+      const Real sm = m0[xm] + m0[xp] + mm[x] + mp[x];
+      const Real sd = d0[xm] + d0[xp] + dm[x] + dp[x];
+      const Real b1 = s1[x] + cm * sm, b2 = s2[x] - cd * sd;
+      const Real dk = (b1 - tq * b2) * i0[x];
+      d0[x] = dk;
+      m0[x] = b2 + (a0[x] + kq) * dk;
+    };
+    const int x0 = (b + colour) & 1;
 #pragma omp simd
-        for (int x = x0 == 0 ? 2 : 1; x < n - 1; x += 2) update(x, x - 1, x + 1);
-        if (x0 == 0)
-          update(0, n - 1, 1);
-        else
-          update(n - 1, n - 2, 0);
-      }
+    for (int x = x0 == 0 ? 2 : 1; x < n - 1; x += 2) update(x, x - 1, x + 1);
+    if (x0 == 0)
+      update(0, n - 1, 1);
+    else
+      update(n - 1, n - 2, 0);
+  };
+  // One pass over the rows per sweep: row b's first colour, then row b - 1's
+  // second, whose neighbours of the first colour (rows b - 2 to b) are done;
+  // rows n - 1 and 0 of the second colour last (row 0's neighbour n - 1 wraps).
+  // The same updates from the same values as two passes, one per colour (n is
+  // even on every smoothed level), with each row read while in cache.
+  for (int s = 0; s < sweeps; ++s) {
+    row(0, 0);
+    row(1, 0);
+    for (int b = 2; b < n; ++b) {
+      row(b, 0);
+      row(b - 1, 1);
+    }
+    row(n - 1, 1);
+    row(0, 1);
+  }
 }
 
 void PatchMultigrid::residual(const Operator& op, int l, Workspace& ws) const {
