@@ -133,35 +133,40 @@ void Simulation::implicit_map(int i, double te, bool passive, double& residual) 
     // new iterate phi + d + c with c setting its mean to base's, its residual
     // g - phi and that residual's largest value: two passes.
     const Eigen::Index LL = phi.size();
-    const double* d = s.tmp.data();
-    const double* z = op.rank_one ? op.z.data() : nullptr;
-    const double* v = op.rank_one ? op.v.data() : nullptr;
+    const double* __restrict d = s.tmp.data();
+    const double* __restrict ph = phi.data();
+    const double* __restrict z = op.rank_one ? op.z.data() : nullptr;
+    const double* __restrict v = op.rank_one ? op.v.data() : nullptr;
     double vd = 0, sd = 0, sz = 0, sp = 0;
-    for (Eigen::Index q = 0; q < LL; ++q) {
-      sd += d[q];
-      sp += phi[q];
-      if (v) vd += v[q] * d[q], sz += z[q];
+    if (v) {
+#pragma omp simd reduction(+ : sd, sp, vd, sz)
+      for (Eigen::Index q = 0; q < LL; ++q) sd += d[q], sp += ph[q], vd += v[q] * d[q], sz += z[q];
+    } else {
+#pragma omp simd reduction(+ : sd, sp)
+      for (Eigen::Index q = 0; q < LL; ++q) sd += d[q], sp += ph[q];
     }
     const double coef = v ? vd / op.beta : 0.0;
     const double shift = work.base.mean() - (sp + sd - coef * sz) / double(LL);
     work.g.resize(LL * (1 + nf));
     work.f.resize(LL * (1 + nf));
     double r = 0;
-    double* g = work.g.data();
-    double* f = work.f.data();
+    double* __restrict g = work.g.data();
+    double* __restrict f = work.f.data();
     if (v) {
 #pragma omp simd reduction(max : r)
       for (Eigen::Index q = 0; q < LL; ++q) {
-        g[q] = phi[q] + (d[q] - coef * z[q]) + shift;
-        f[q] = g[q] - phi[q];
-        r = std::max(r, std::abs(f[q]));
+        const double gq = ph[q] + (d[q] - coef * z[q]) + shift, fq = gq - ph[q];
+        g[q] = gq;
+        f[q] = fq;
+        r = std::max(r, std::abs(fq));
       }
     } else {
 #pragma omp simd reduction(max : r)
       for (Eigen::Index q = 0; q < LL; ++q) {
-        g[q] = phi[q] + d[q] + shift;
-        f[q] = g[q] - phi[q];
-        r = std::max(r, std::abs(f[q]));
+        const double gq = ph[q] + d[q] + shift, fq = gq - ph[q];
+        g[q] = gq;
+        f[q] = fq;
+        r = std::max(r, std::abs(fq));
       }
     }
     if (nf > 0) {
