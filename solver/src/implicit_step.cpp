@@ -283,8 +283,7 @@ void Simulation::anderson_mix(int iteration) {
     // This iteration's residual (a cell held fixed keeps its last one).
     const Field& f_now = w.sweep != Sweep::Frozen ? w.f : w.f_last;
     const int k = w.n_diff;
-    gram[i].setZero(k, k);
-    rhs[i].setZero(k);
+    rhs[i].resize(k);
     // One pass over the points in chunks that stay in cache: the new
     // differences, the new column's products with every difference held, and
     // every difference's product with the residual (only the new column's
