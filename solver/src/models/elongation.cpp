@@ -24,7 +24,9 @@ namespace {
 class ElongationModel final : public ActivityModel {
  public:
   ElongationModel(const io::Params& p, const SimConfig& cfg)
-      : scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0), scratch_(3, cfg.patch) {}
+      : scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0),
+        sign_(p.text("elongation.sign") == "minus" ? -1.0 : 1.0),
+        scratch_(3, cfg.patch) {}
 
   std::string name() const override { return "elongation"; }
   std::vector<std::string> scalar_names() const override { return {"S11", "S12"}; }
@@ -61,7 +63,7 @@ class ElongationModel final : public ActivityModel {
     stencil::dy(work.model_sum[0], c.cell.patch.size(), h, s[1]);
     const double vy = (s[2] * (s[0] - s[1])).sum() * h * h;
     work.uniform_velocity = true;
-    work.v = {vx, vy};
+    work.v = {sign_ * vx, sign_ * vy};
   }
   void advance(int, CellState& cell, const CellView& c, const ModelContext&) const override {
     const auto s = shape(c);
@@ -85,6 +87,7 @@ class ElongationModel final : public ActivityModel {
 
  private:
   double scale_;
+  double sign_;  // elongation.sign: +1 the paper's printed v_i, -1 the cited model's sign
   stencil::Scratch scratch_;
 };
 
@@ -96,6 +99,9 @@ ModelEntry elongation_entry() {
             r.text("elongation.shape_field", "phi", {"phi", "phit"},
                    "field whose gradients build the shape tensor S_i: phi, or phit = (1 + phi)/2 (a quarter of the "
                    "tensor, so a quarter of the drive)");
+            r.text("elongation.sign", "plus", {"plus", "minus"},
+                   "sign of the drive: plus, v_i = int phit_i div S as the paper prints it; minus, v_i = -int phit_i "
+                   "div S, the sign of the cited model's active force (-zeta with zeta > 0 extensile; docs/models.md)");
           },
           [](const io::Params& p, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
             return std::make_unique<ElongationModel>(p, cfg);

@@ -91,3 +91,22 @@ TEST(Elongation, ShapeFieldPhitIsAQuarterOfPhi) {
     EXPECT_NEAR(v_phit[k], 0.25 * v_phi[k], 1e-12 * std::hypot(v_phi[0], v_phi[1]));
   }
 }
+
+TEST(Elongation, SignMinusReversesTheDrive) {
+  // elongation.sign = "minus" drives a cell with -int phit_i div S: on the same
+  // start the first drive is the paper's sign's, negated.
+  auto run = [](const std::string& sign) {
+    auto p = test::small_params({"init.n_cells=2", "init.radius=2.5", "model.name=\"elongation\"", "physics.v0=1",
+                                 "numerics.tau=0.001", "elongation.sign=\"" + sign + "\""});
+    const auto cfg = solver::SimConfig::from(p);
+    const double h = cfg.grid.h;
+    solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h, 40 * h, 2.8, 1.8, M_PI / 2),
+                               test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
+    sim.step();
+    return sim.cells()[0].polarity;
+  };
+  const auto plus = run("plus"), minus = run("minus");
+  const double scale = std::hypot(plus[0], plus[1]);
+  ASSERT_GT(scale, 1e-3);  // the cell is driven
+  for (int k = 0; k < 2; ++k) EXPECT_NEAR(minus[k], -plus[k], 1e-9 * scale);
+}
