@@ -1,10 +1,13 @@
 // Elongation model: the shape tensor's positive-eigenvalue eigenvector is the
 // long axis; a mirror-symmetric arrangement gives zero velocity; the phit-built
-// tensor is a quarter of the phi-built one.
+// tensor is a quarter of the phi-built one; elongation.sign = "minus" negates
+// the drive.
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "model_helpers.hpp"
 
@@ -12,9 +15,30 @@ using namespace cellfield;
 
 namespace {
 
-io::Params elongation_params(int n) {
-  return test::small_params({fmt::format("init.n_cells={}", n), "init.radius=2.5", "model.name=\"elongation\"",
-                             "physics.v0=1", "numerics.tau=0.001"});
+io::Params elongation_params(int n, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> set = {fmt::format("init.n_cells={}", n), "init.radius=2.5", "model.name=\"elongation\"",
+                                  "physics.v0=1", "numerics.tau=0.001"};
+  set.insert(set.end(), extra.begin(), extra.end());
+  return test::small_params(set);
+}
+
+// Two ellipses side by side with one more setting: the first cell's shape
+// tensor (S11, S12) at the start and its drive after one step.
+struct PairDrive {
+  std::array<double, 2> s, v;
+};
+PairDrive pair_drive(const std::string& setting) {
+  const auto p = elongation_params(2, {setting});
+  const auto cfg = solver::SimConfig::from(p);
+  const double h = cfg.grid.h;
+  solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h, 40 * h, 2.8, 1.8, M_PI / 2),
+                             test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
+  const auto f = sim.frame();
+  PairDrive out;
+  out.s = {f.cells[0].scalars.at("S11"), f.cells[0].scalars.at("S12")};
+  sim.step();
+  out.v = sim.cells()[0].polarity;
+  return out;
 }
 
 }  // namespace
@@ -70,21 +94,8 @@ TEST(Elongation, MirrorSymmetricArrangementHasZeroVelocity) {
 TEST(Elongation, ShapeFieldPhitIsAQuarterOfPhi) {
   // S_i built from phit = (1 + phi)/2 has half the gradients, so a quarter of
   // the tensor, and the velocity (linear in the S of the neighbours) a quarter too.
-  auto run = [](const std::string& field, std::array<double, 2>& s, std::array<double, 2>& v) {
-    auto p = test::small_params({"init.n_cells=2", "init.radius=2.5", "model.name=\"elongation\"", "physics.v0=1",
-                                 "numerics.tau=0.001", "elongation.shape_field=\"" + field + "\""});
-    const auto cfg = solver::SimConfig::from(p);
-    const double h = cfg.grid.h;
-    solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h, 40 * h, 2.8, 1.8, M_PI / 2),
-                               test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
-    const auto f = sim.frame();
-    s = {f.cells[0].scalars.at("S11"), f.cells[0].scalars.at("S12")};
-    sim.step();
-    v = sim.cells()[0].polarity;
-  };
-  std::array<double, 2> s_phi{}, v_phi{}, s_phit{}, v_phit{};
-  run("phi", s_phi, v_phi);
-  run("phit", s_phit, v_phit);
+  const auto phi = pair_drive("elongation.shape_field=\"phi\""), phit = pair_drive("elongation.shape_field=\"phit\"");
+  const auto &s_phi = phi.s, &v_phi = phi.v, &s_phit = phit.s, &v_phit = phit.v;
   ASSERT_GT(std::hypot(v_phi[0], v_phi[1]), 1e-3);  // the cell is driven
   for (int k = 0; k < 2; ++k) {
     EXPECT_NEAR(s_phit[k], 0.25 * s_phi[k], 1e-12 * std::abs(s_phi[k]) + 1e-15);
@@ -95,17 +106,7 @@ TEST(Elongation, ShapeFieldPhitIsAQuarterOfPhi) {
 TEST(Elongation, SignMinusReversesTheDrive) {
   // elongation.sign = "minus" drives a cell with -int phit_i div S: on the same
   // start the first drive is the paper's sign's, negated.
-  auto run = [](const std::string& sign) {
-    auto p = test::small_params({"init.n_cells=2", "init.radius=2.5", "model.name=\"elongation\"", "physics.v0=1",
-                                 "numerics.tau=0.001", "elongation.sign=\"" + sign + "\""});
-    const auto cfg = solver::SimConfig::from(p);
-    const double h = cfg.grid.h;
-    solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h, 40 * h, 2.8, 1.8, M_PI / 2),
-                               test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
-    sim.step();
-    return sim.cells()[0].polarity;
-  };
-  const auto plus = run("plus"), minus = run("minus");
+  const auto plus = pair_drive("elongation.sign=\"plus\"").v, minus = pair_drive("elongation.sign=\"minus\"").v;
   const double scale = std::hypot(plus[0], plus[1]);
   ASSERT_GT(scale, 1e-3);  // the cell is driven
   for (int k = 0; k < 2; ++k) EXPECT_NEAR(minus[k], -plus[k], 1e-9 * scale);
