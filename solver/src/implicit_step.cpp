@@ -34,6 +34,10 @@ namespace {
 // variable ones).
 constexpr double kMilne = 2.0 / 11.0;
 
+// Anderson mixing's passes go over the points in chunks of this many values,
+// so that a chunk of every difference vector stays in cache while it is used.
+constexpr Eigen::Index kChunk = 2048;
+
 }  // namespace
 
 void Simulation::implicit_setup() {
@@ -289,7 +293,6 @@ void Simulation::anderson_mix(int iteration) {
     // every difference's product with the residual (only the new column's
     // products are computed, the others are kept from the iterations before).
     Eigen::VectorXd gacc = Eigen::VectorXd::Zero(k), racc = Eigen::VectorXd::Zero(k);
-    constexpr Eigen::Index kChunk = 2048;
     const Eigen::Index len = f_now.size();
     for (Eigen::Index p0 = 0; p0 < len; p0 += kChunk) {
       const Eigen::Index c = std::min(kChunk, len - p0);
@@ -362,7 +365,6 @@ void Simulation::anderson_mix(int iteration) {
     auto& cell = cells_[i];
     const Eigen::Index LL = cell.patch.phi.size();
     const int nf = int(w.g_last.size() / LL) - 1;
-    constexpr Eigen::Index kChunk = 2048;
     for (int q = 0; q <= nf; ++q) {
       Field& out = q == 0 ? cell.patch.phi : cell.fields[q - 1];
       out.resize(LL);

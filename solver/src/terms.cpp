@@ -9,50 +9,42 @@
 
 namespace cellfield::solver {
 
-void laplacian(const Field& f, int L, double h, Field& out) {
-  out.resize(L * L);
-  const double ih2 = 1.0 / (h * h);
-  const double* p = f.data();
-  double* o = out.data();
-  for (int b = 0; b < L; ++b) {
-    const double* r = p + b * L;
-    const double* up = p + ((b + 1) % L) * L;
-    const double* dn = p + ((b + L - 1) % L) * L;
-    double* orow = o + b * L;
-    orow[0] = (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]) * ih2;
-    for (int a = 1; a < L - 1; ++a) orow[a] = (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]) * ih2;
-    orow[L - 1] = (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]) * ih2;
+namespace {
+
+// The row loop the 5-point stencils share: out(k, s) for every point k of the
+// periodic L x L patch, s = the neighbours' sum minus 4 f[k] (the edge points
+// wrap around).
+template <class Out>
+void stencil_rows(const double* f, int L, Out&& out) {
+  for (int row = 0; row < L; ++row) {
+    const double* r = f + row * L;
+    const double* up = f + ((row + 1) % L) * L;
+    const double* dn = f + ((row + L - 1) % L) * L;
+    const int k0 = row * L;
+    out(k0, r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
+#pragma omp simd
+    for (int q = 1; q < L - 1; ++q) out(k0 + q, r[q + 1] + r[q - 1] + up[q] + dn[q] - 4 * r[q]);
+    out(k0 + L - 1, r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
   }
 }
 
+}  // namespace
+
+void laplacian(const Field& f, int L, double h, Field& out) {
+  out.resize(L * L);
+  const double ih2 = 1.0 / (h * h);
+  double* o = out.data();
+  stencil_rows(f.data(), L, [&](int k, double s) { o[k] = s * ih2; });
+}
+
 void add_scaled_laplacian(const double* base, const double* g, int L, double c, double* out) {
-  for (int b = 0; b < L; ++b) {
-    const double* r = g + b * L;
-    const double* up = g + ((b + 1) % L) * L;
-    const double* dn = g + ((b + L - 1) % L) * L;
-    const double* pr = base + b * L;
-    double* o = out + b * L;
-    o[0] = pr[0] + c * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
-    for (int a = 1; a < L - 1; ++a) o[a] = pr[a] + c * (r[a + 1] + r[a - 1] + up[a] + dn[a] - 4 * r[a]);
-    o[L - 1] = pr[L - 1] + c * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
-  }
+  stencil_rows(g, L, [&](int k, double s) { out[k] = base[k] + c * s; });
 }
 
 void axpby_laplacian(const double* x, double a, const double* y, double b, const double* f, double c, int L, double h,
                      double* out) {
   const double k = c / (h * h);
-  for (int row = 0; row < L; ++row) {
-    const double* r = f + row * L;
-    const double* up = f + ((row + 1) % L) * L;
-    const double* dn = f + ((row + L - 1) % L) * L;
-    const double* xr = x + row * L;
-    const double* yr = y + row * L;
-    double* o = out + row * L;
-    o[0] = a * xr[0] + b * yr[0] + k * (r[1] + r[L - 1] + up[0] + dn[0] - 4 * r[0]);
-#pragma omp simd
-    for (int q = 1; q < L - 1; ++q) o[q] = a * xr[q] + b * yr[q] + k * (r[q + 1] + r[q - 1] + up[q] + dn[q] - 4 * r[q]);
-    o[L - 1] = a * xr[L - 1] + b * yr[L - 1] + k * (r[0] + r[L - 2] + up[L - 1] + dn[L - 1] - 4 * r[L - 1]);
-  }
+  stencil_rows(f, L, [&](int q, double s) { out[q] = a * x[q] + b * y[q] + k * s; });
 }
 
 namespace {
