@@ -75,6 +75,7 @@ void run(const AnalyzeCellsOptions& o) {
   io::write_csv(res.msd, (dir / "msd.csv").string());
   io::write_csv(res.tracks, (dir / "tracks.csv").string());
   io::write_csv(res.contours, (dir / "contours.csv").string());
+  io::write_csv(res.frames, (dir / "frames.csv").string());
   res.summary["units"] = input::units_json(o.in, source->is_simulation());
   res.summary["frames_selected"] = input::selection_json(o.in);
   // Where the phase fields of a simulation are (the phase-field figure reads them).

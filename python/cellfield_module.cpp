@@ -406,6 +406,7 @@ py::dict analyze_cells(const py::object& data, const py::object& pixel_size, con
   out["msd"] = table_dict(res.msd);
   out["tracks"] = table_dict(res.tracks);
   out["contours"] = table_dict(res.contours);
+  out["frames"] = table_dict(res.frames);
   out["summary"] = json_to_py(res.summary);
   return out;
 }

@@ -172,6 +172,10 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
   std::vector<double> extra_length_sum(n_extra, 0.0);
   TopologyOptions resolved;
   double covered_sum = 0, overlap_sum = 0, overlap_max = 0, overlap_last = 0;
+  // Per frame: the coverage (simulations), and the vertices and rosettes counted
+  // as the pooled figures count them (frames.csv).
+  std::vector<Coverage> frame_cov(std::size_t(n_frames), Coverage{io::kNaN, io::kNaN});
+  std::vector<long> frame_vertices(std::size_t(n_frames), 0), frame_rosettes(std::size_t(n_frames), 0);
   // Frames are read in order (sources need not be thread-safe) and analysed a
   // batch at a time, one frame per thread; a single frame instead uses the
   // threads inside analyze_frame. Either way each result depends only on its
@@ -215,6 +219,7 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       overlap_sum += cov.overlap;
       overlap_max = std::max(overlap_max, cov.overlap);
       overlap_last = cov.overlap;
+      frame_cov[std::size_t(k)] = cov;
     }
     for (std::size_t i = 0; i < fa.shapes.size(); ++i)
       rows.push_back({k, frame.time, frame.cells[i].label, step.track[i], fa.shapes[i].geometry,
@@ -227,7 +232,8 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
       ++n_vertices_all;
       if (fa.vertex_on_border[v] && !opts.include_border) continue;
       ++n_vertices;
-      if (vx.degree() >= 4) ++n_rosettes;
+      ++frame_vertices[std::size_t(k)];
+      if (vx.degree() >= 4) ++n_rosettes, ++frame_rosettes[std::size_t(k)];
     }
     for (std::size_t e = 0; e < n_extra; ++e) {
       extra_length_sum[e] += fa.extra_merge_lengths[e];
@@ -325,6 +331,42 @@ CellAnalysisResult analyze_cells(const io::FrameSource& source, const CellAnalys
                         std::int64_t(t.n), t.psi6 / t.n, t.n_speed ? t.speed / t.n_speed : io::kNaN,
                         std::int64_t(t.border ? 1 : 0)});
   s["n_tracks"] = ts.size();
+
+  // Per frame: the pooled statistics of that frame alone (cells on the border
+  // left out unless include_border, as in the pooled figures), so that a run's
+  // time course can be read without analysing one frame at a time.
+  struct FrameSum {
+    double time = io::kNaN;
+    long n = 0, used = 0, pieces = 0, n_speed = 0;
+    double q = 0, q6 = 0, ar = 0, speed = 0;
+  };
+  std::vector<FrameSum> per_frame(static_cast<std::size_t>(n_frames));
+  for (const Row& w : rows) {
+    FrameSum& f = per_frame[std::size_t(w.frame)];
+    f.time = w.time;
+    ++f.n;
+    if (w.pieces > 1) ++f.pieces;
+    if (w.geo.on_border && !opts.include_border) continue;
+    ++f.used;
+    f.q += w.q;
+    f.q6 += double(w.q - 6) * double(w.q - 6);
+    f.ar += w.geo.aspect_ratio;
+    if (std::isfinite(w.v[0])) {
+      f.speed += std::hypot(w.v[0], w.v[1]);
+      ++f.n_speed;
+    }
+  }
+  res.frames = io::Table({"frame", "time", "n_cells", "n_cells_used", "mean_q", "mu", "mean_aspect_ratio", "mean_speed",
+                          "n_vertices", "n_rosettes", "cells_in_pieces", "covered_fraction", "overlap_fraction"});
+  for (int k = 0; k < n_frames; ++k) {
+    const FrameSum& f = per_frame[std::size_t(k)];
+    const double u = double(f.used);
+    res.frames.add_row({std::int64_t(k), f.time, std::int64_t(f.n), std::int64_t(f.used), f.used ? f.q / u : io::kNaN,
+                        f.used ? f.q6 / u : io::kNaN, f.used ? f.ar / u : io::kNaN,
+                        f.n_speed ? f.speed / double(f.n_speed) : io::kNaN,
+                        std::int64_t(frame_vertices[std::size_t(k)]), std::int64_t(frame_rosettes[std::size_t(k)]),
+                        std::int64_t(f.pieces), frame_cov[std::size_t(k)].covered, frame_cov[std::size_t(k)].overlap});
+  }
 
   for (const auto& m : tracker.msd()) res.msd.add_row({std::int64_t(m.lag), m.time, m.msd, std::int64_t(m.n)});
 

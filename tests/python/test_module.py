@@ -150,7 +150,8 @@ def test_cells_of_a_stack_match_the_cli_with_options(stack, tmp_path):
             "--frame", "1", "--snapshots", "0,2")
     res = cellfield.analyze_cells(labels, max_gap=3, min_contact=2, include_border=True,
                                   kgamma_variable="atia", frame=1, snapshots=[0, 2], tables="dict")
-    assert_tables_equal(tmp_path, res, {"cells": 120, "vertices": 100, "tracks": 30, "msd": 3, "contours": 300})
+    assert_tables_equal(tmp_path, res, {"cells": 120, "vertices": 100, "tracks": 30, "msd": 3, "contours": 300,
+                                        "frames": 4})
     assert_summary_equal(tmp_path / "summary.json", res["summary"])
     assert res["summary"]["n_frames"] == 4
     # A path goes through the command line's own input code.

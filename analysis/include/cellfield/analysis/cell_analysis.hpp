@@ -82,6 +82,8 @@ struct CellAnalysisResult {
   io::Table msd;       // lag,time,msd,n
   io::Table tracks;    // track,label,first_frame,last_frame,n_frames,mean_psi6,mean_speed,on_border
   io::Table contours;  // frame,label,loop,x,y (the figure frame and the snapshot frames)
+  io::Table frames;    // frame,time,n_cells,n_cells_used,mean_q,mu,mean_aspect_ratio,mean_speed,
+                       // n_vertices,n_rosettes,cells_in_pieces,covered_fraction,overlap_fraction
   nlohmann::json summary;
 };
 
