@@ -10,8 +10,9 @@
 // drops out of v_i exactly: sum phit D(phit) = 0 for the antisymmetric D.
 // By default S_i is built from the gradients of phi; elongation.shape_field =
 // "phit" builds it from phit = (1 + phi)/2 (a quarter of it). The default is
-// the one whose cell speeds match the paper's comparable states
-// (docs/models.md, "elongation": the scale, measured).
+// phi, the field the paper writes S_i with; at the paper's activities neither
+// gives its liquid (docs/models.md, "elongation": the scale and the runaway,
+// measured).
 #include <cmath>
 
 #include "builtin.hpp"
