@@ -415,6 +415,36 @@ def plot_tracks(d, args):
     save(fig, d, "tracks.png")
 
 
+@subcommand("frames", "time course of the frames' statistics (frames.csv): cover, overlap, mu, shape, speed")
+def plot_frames(d, args):
+    rows = read_csv(os.path.join(d, "frames.csv"))
+    t = _col(rows, "time")
+    cov, ovl = _col(rows, "covered_fraction"), _col(rows, "overlap_fraction")
+    panels = [("mean_q", "mean q"), ("mu", "mu = <(q - 6)$^2$>"), ("mean_aspect_ratio", "mean aspect ratio"),
+              ("mean_speed", f"mean speed\n({L}/{T})")]
+    sim = np.isfinite(cov).any()
+    fig, axes = plt.subplots(len(panels) + sim, 1, figsize=(5.4, 1.5 * (len(panels) + sim) + 0.6), sharex=True)
+    axes = np.atleast_1d(axes)
+    if sim:  # simulations: the share of the grid inside one and two cells
+        ax = axes[0]
+        ax.plot(t, cov, "-", lw=1, label="covered (phi > 0 of a cell)")
+        ax.plot(t, ovl, "-", lw=1, label="overlap (of two cells)")
+        ax.set_ylim(0, 1)
+        ax.set_ylabel("fraction")
+        ax.legend(fontsize=7, loc="center right")
+    for ax, (name, label) in zip(axes[int(sim):], panels):
+        v = _col(rows, name)
+        ax.plot(t, v, ".-", ms=2, lw=0.8)
+        ax.set_ylabel(label, fontsize=8)
+    for ax in axes:
+        ax.grid(True, lw=0.3, alpha=0.5)
+    axes[-1].set_xlabel(f"time ({T})")
+    s = read_summary(d)
+    axes[0].set_title(f"Per frame: {len(rows)} frames; pooled mu {num(s.get('mu')):.3g}, "
+                      f"mean q {num(s.get('mean_q')):.3g}", fontsize=9)
+    save(fig, d, "frames.png")
+
+
 @subcommand("cells", "every figure of `cellfield analyze cells`")
 def plot_cells(d, args):
     plot_pq(d, args)
@@ -429,6 +459,8 @@ def plot_cells(d, args):
     if len(read_csv(os.path.join(d, "msd.csv"))) > 0:
         plot_msd(d, args)
         plot_tracks(d, args)
+    if os.path.exists(os.path.join(d, "frames.csv")) and len(read_csv(os.path.join(d, "frames.csv"))) > 1:
+        plot_frames(d, args)
 
 
 # ---------------------------------------------------------------------------

@@ -87,6 +87,7 @@ TEST(Figures, DemoFiguresAreValidNonBlankImages) {
   for (const char* f : {"pq.png", "kgamma.png", "msd.png"}) expected[tmp.file("cells/") + f] = {750, 540};
   expected[tmp.file("cells/cellmap.png")] = {960, 840};
   expected[tmp.file("cells/tracks.png")] = {810, 750};
+  expected[tmp.file("cells/frames.png")] = {810, 1215};  // five panels (a simulation: cover and overlap first)
   // The phase fields of the last frame (read from the trajectory with h5py).
   if (sh(py + " -c 'import h5py' >/dev/null 2>&1").code == 0) expected[tmp.file("cells/phasefields.png")] = {960, 900};
 
