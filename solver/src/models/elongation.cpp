@@ -27,6 +27,9 @@ class ElongationModel final : public ActivityModel {
   ElongationModel(const io::Params& p, const SimConfig& cfg)
       : scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0),
         sign_(p.text("elongation.sign") == "minus" ? -1.0 : 1.0),
+        mobility_(p.real("elongation.passive_mobility")),
+        in_(p.real("physics.In")),
+        v0_(p.real("physics.v0")),
         scratch_(3, cfg.patch) {}
 
   std::string name() const override { return "elongation"; }
@@ -65,6 +68,18 @@ class ElongationModel final : public ActivityModel {
     const double vy = (s[2] * (s[0] - s[1])).sum() * h * h;
     work.uniform_velocity = true;
     work.v = {sign_ * vx, sign_ * vy};
+    if (mobility_ > 0 && v0_ != 0 && work.others_w.size() == phi.size() && work.dB.size() == phi.size()) {
+      // elongation.passive_mobility m: the velocity gains m F_i, with F_i =
+      // h^2 sum mu_int grad phi_i the force of the neighbours' repulsion on the
+      // cell (minus the derivative of F_INT for a translation of the cell), as
+      // the cited model's force balance has it. Divided by v0, which multiplies v.
+      stencil::dx(phi, c.cell.patch.size(), h, s[0]);
+      stencil::dy(phi, c.cell.patch.size(), h, s[1]);
+      s[2] = (work.dB * work.others_w + work.dw * work.others_B) * (1.0 / in_);
+      const double fx = (s[2] * s[0]).sum() * h * h, fy = (s[2] * s[1]).sum() * h * h;
+      work.v[0] += mobility_ * fx / v0_;
+      work.v[1] += mobility_ * fy / v0_;
+    }
   }
   void advance(int, CellState& cell, const CellView& c, const ModelContext&) const override {
     const auto s = shape(c);
@@ -88,7 +103,9 @@ class ElongationModel final : public ActivityModel {
 
  private:
   double scale_;
-  double sign_;  // elongation.sign: +1 the paper's printed v_i, -1 the cited model's sign
+  double sign_;      // elongation.sign: +1 the paper's printed v_i, -1 the cited model's sign
+  double mobility_;  // elongation.passive_mobility (0: the paper's model)
+  double in_, v0_;
   stencil::Scratch scratch_;
 };
 
@@ -103,6 +120,9 @@ ModelEntry elongation_entry() {
             r.text("elongation.sign", "plus", {"plus", "minus"},
                    "sign of the drive: plus, v_i = int phit_i div S as the paper prints it; minus, v_i = -int phit_i "
                    "div S, the sign of the cited model's active force (-zeta with zeta > 0 extensile; docs/models.md)");
+            r.real("elongation.passive_mobility", 0.0, 0.0, 1e6, "1",
+                   "m: each cell's velocity gains m times the force of its neighbours' repulsion, int mu_int grad "
+                   "phi_i (the cited model's force balance; 0, the default, is the paper's model; docs/models.md)");
           },
           [](const io::Params& p, const SimConfig& cfg) -> std::unique_ptr<ActivityModel> {
             return std::make_unique<ElongationModel>(p, cfg);

@@ -1,10 +1,11 @@
 // Elongation model: the shape tensor's positive-eigenvalue eigenvector is the
 // long axis; a mirror-symmetric arrangement gives zero velocity; the phit-built
 // tensor is a quarter of the phi-built one; elongation.sign = "minus" negates
-// the drive.
+// the drive; elongation.passive_mobility adds the force of the repulsion.
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstdio>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -110,4 +111,35 @@ TEST(Elongation, SignMinusReversesTheDrive) {
   const double scale = std::hypot(plus[0], plus[1]);
   ASSERT_GT(scale, 1e-3);  // the cell is driven
   for (int k = 0; k < 2; ++k) EXPECT_NEAR(minus[k], -plus[k], 1e-9 * scale);
+}
+
+TEST(Elongation, PassiveMobilityAddsTheRepulsionForce) {
+  // elongation.passive_mobility = m adds m F / v0 to the drive, F the force of
+  // the neighbour's repulsion on the cell: minus the derivative of the
+  // interaction energy for a translation of the cell, here a centred finite
+  // difference of the energy of analytically shifted starts. The drive is read
+  // after one step of 0.001 (its change over that step is far below the force).
+  // The force takes central differences of phi, the energy's derivative the
+  // exact gradient of the shifted start; on this grid (h = eps) the two differ by
+  // 8 % (x) and 0.5 % (y) of |F| (measured), hence the tolerance of 10 % of |F|:
+  // a lost factor or sign is far outside it.
+  const double m = 0.01;  // small: the cell moves by m F tau ~ 1e-3 of a grid spacing in the step
+  const auto with = pair_drive(fmt::format("elongation.passive_mobility={}", m)).v;
+  const auto without = pair_drive("elongation.passive_mobility=0").v;
+  const auto p = elongation_params(2);
+  const auto cfg = solver::SimConfig::from(p);
+  const double h = cfg.grid.h, d = 0.05 * h;
+  auto energy = [&](double dx, double dy) {
+    solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h + dx, 40 * h + dy, 2.8, 1.8, M_PI / 2),
+                               test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
+    return sim.frame().energy.at("interaction");
+  };
+  const std::array<double, 2> force = {-(energy(d, 0) - energy(-d, 0)) / (2 * d),
+                                       -(energy(0, d) - energy(0, -d)) / (2 * d)};
+  const double size = std::hypot(force[0], force[1]);
+  ASSERT_GT(size, 1.0);  // the two cells press on each other
+  for (int k = 0; k < 2; ++k) {
+    std::printf("component %d: passive term %.4f, -dE/dX %.4f\n", k, (with[k] - without[k]) / m, force[k]);
+    EXPECT_NEAR((with[k] - without[k]) / m, force[k], 0.1 * size) << "component " << k;  // v0 = 1
+  }
 }
