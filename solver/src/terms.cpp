@@ -102,7 +102,7 @@ class Interaction final : public EnergyTerm {
   void add_explicit_mu(const CellView& c, Field& mu) const override {
     const auto& w = c.work;
     if (full_) {
-      mu += (w.dB * w.others_w + w.dw * w.others_B) * (1.0 / in_);
+      mu += interaction_mu(w, in_);
     } else {
       mu += w.dB * w.others_w * (1.0 / in_);
     }

@@ -16,6 +16,7 @@
 #include <cmath>
 
 #include "builtin.hpp"
+#include "cellfield/solver/terms.hpp"
 #include "stencils.hpp"
 
 namespace cellfield::solver::models {
@@ -75,7 +76,7 @@ class ElongationModel final : public ActivityModel {
       // the cited model's force balance has it. Divided by v0, which multiplies v.
       stencil::dx(phi, c.cell.patch.size(), h, s[0]);
       stencil::dy(phi, c.cell.patch.size(), h, s[1]);
-      s[2] = (work.dB * work.others_w + work.dw * work.others_B) * (1.0 / in_);
+      s[2] = interaction_mu(work, in_);
       const double fx = (s[2] * s[0]).sum() * h * h, fy = (s[2] * s[1]).sum() * h * h;
       work.v[0] += mobility_ * fx / v0_;
       work.v[1] += mobility_ * fy / v0_;

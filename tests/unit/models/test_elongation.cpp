@@ -23,17 +23,21 @@ io::Params elongation_params(int n, const std::vector<std::string>& extra = {}) 
   return test::small_params(set);
 }
 
-// Two ellipses side by side with one more setting: the first cell's shape
-// tensor (S11, S12) at the start and its drive after one step.
+// Two ellipses side by side, the first shifted by (dx, dy).
+std::vector<solver::CellState> ellipse_pair(const solver::SimConfig& cfg, double dx = 0, double dy = 0) {
+  const double h = cfg.grid.h;
+  return {test::ellipse_cell(cfg, 40 * h + dx, 40 * h + dy, 2.8, 1.8, M_PI / 2),
+          test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)};
+}
+
+// The pair with one more setting: the first cell's shape tensor (S11, S12) at
+// the start and its drive after one step.
 struct PairDrive {
   std::array<double, 2> s, v;
 };
 PairDrive pair_drive(const std::string& setting) {
   const auto p = elongation_params(2, {setting});
-  const auto cfg = solver::SimConfig::from(p);
-  const double h = cfg.grid.h;
-  solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h, 40 * h, 2.8, 1.8, M_PI / 2),
-                             test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
+  solver::Simulation sim(p, ellipse_pair(solver::SimConfig::from(p)));
   const auto f = sim.frame();
   PairDrive out;
   out.s = {f.cells[0].scalars.at("S11"), f.cells[0].scalars.at("S12")};
@@ -130,8 +134,7 @@ TEST(Elongation, PassiveMobilityAddsTheRepulsionForce) {
   const auto cfg = solver::SimConfig::from(p);
   const double h = cfg.grid.h, d = 0.05 * h;
   auto energy = [&](double dx, double dy) {
-    solver::Simulation sim(p, {test::ellipse_cell(cfg, 40 * h + dx, 40 * h + dy, 2.8, 1.8, M_PI / 2),
-                               test::ellipse_cell(cfg, 16 * h, 40 * h, 2.4, 1.6, 0.3)});
+    solver::Simulation sim(p, ellipse_pair(cfg, dx, dy));
     return sim.frame().energy.at("interaction");
   };
   const std::array<double, 2> force = {-(energy(d, 0) - energy(-d, 0)) / (2 * d),

@@ -66,6 +66,13 @@ const std::vector<TermEntry>& term_registry();
 // always; the confinement and the area constraint when configured).
 TermList make_terms(const io::Params& params, const SimConfig& cfg);
 
+// The interaction's chemical potential in its full form on a cell's patch,
+// (1/In) (B'(phi) sum_{j!=i} w_j + w'(phi) sum_{j!=i} B_j), from the cell's work
+// arrays (an expression over them: use it while they live).
+inline auto interaction_mu(const CellWork& w, double In) {
+  return (w.dB * w.others_w + w.dw * w.others_B) * (1.0 / In);
+}
+
 // Discrete 5-point Laplacian on a periodic L x L patch (spacing h).
 void laplacian(const Field& f, int L, double h, Field& out);
 // out[k] = base[k] + c (the 5-point stencil sum of g at k), on a periodic L x L
