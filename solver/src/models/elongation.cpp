@@ -29,8 +29,8 @@ class ElongationModel final : public ActivityModel {
       : scale_(p.text("elongation.shape_field") == "phit" ? 0.25 : 1.0),
         sign_(p.text("elongation.sign") == "minus" ? -1.0 : 1.0),
         mobility_(p.real("elongation.passive_mobility")),
-        in_(p.real("physics.In")),
-        v0_(p.real("physics.v0")),
+        in_(cfg.In),
+        v0_(cfg.v0),
         scratch_(3, cfg.patch) {}
 
   std::string name() const override { return "elongation"; }
