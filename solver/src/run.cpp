@@ -284,7 +284,19 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
 
   // Frames at t = k output.dt, checkpoints at t = k output.checkpoint_dt; the
   // implicit scheme lands its steps on these times exactly.
-  const double dt_out = cfg.output_dt, dt_cp = cfg.checkpoint_dt, t_end = cfg.t_end;
+  const double dt_out = cfg.output_dt, dt_cp = cfg.checkpoint_dt;
+  // A run.t_end on the frame (or checkpoint) times is landed on as that frame
+  // time, k dt as the loop below computes it (12 x 0.05 is 0.6000000000000001,
+  // not 0.6), so that a run stopped there and resumed takes the uninterrupted
+  // run's steps bit for bit.
+  const double t_end = [&] {
+    for (double dt : {dt_out, dt_cp})
+      if (dt > 0) {
+        const double k = std::round(cfg.t_end / dt);
+        if (k >= 1 && std::abs(k * dt - cfg.t_end) <= 1e-9 * dt) return k * dt;
+      }
+    return cfg.t_end;
+  }();
   const double slack = 1e-9 * std::max(1.0, t_end);
   // Frames in the trajectory (process 0's writer; the same count everywhere).
   long frames_written = 0;
