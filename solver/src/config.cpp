@@ -8,6 +8,7 @@
 #include "cellfield/solver/models.hpp"
 #include "cellfield/solver/terms.hpp"
 #include "multigrid.hpp"
+#include "patch_sizes.hpp"
 #include "terms/confinement.hpp"
 
 namespace cellfield::solver {
@@ -61,6 +62,12 @@ io::ParamRegistry solver_parameters() {
             "is held fixed (not mapped, not mixed) until every other cell has converged; then all cells are mapped "
             "again and the try converges only if all of them meet the tolerance (0: every cell every iteration)")
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
+      .integer("numerics.patch_min", 0, 0, 4096, "points",
+               "implicit scheme, numerics.patch_growth = \"cell\": the smallest patch a cell's own patch shrinks "
+               "to, below numerics.patch_size: at an output or checkpoint time each cell takes the smallest size "
+               "from this up that the map takes and that holds it with a sixteenth of its side to spare on each "
+               "side; such a cell's patch grows again, after an accepted step, once the cell comes within a "
+               "thirty-second of its side of the edge (0: numerics.patch_size, no patch below it)")
       .text("numerics.image_correction", "off", {"off", "on"},
             "on: replace the field that the periodic copies of each cell's patch add to its chemical potential when "
             "the Cahn-Hilliard flux moves the cell (a dipole) by that of the box's copies, as on the whole domain "
@@ -147,7 +154,7 @@ io::ParamRegistry solver_parameters() {
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
         "numerics.cell_sweep", "numerics.grow_patch", "numerics.shrink_patch", "numerics.patch_growth",
-        "numerics.mg_relinearize", "numerics.stall_exit", "numerics.freeze_tol"})
+        "numerics.patch_min", "numerics.mg_relinearize", "numerics.stall_exit", "numerics.freeze_tol"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -170,7 +177,8 @@ ParamDifference resume_difference(const io::Params& now, const std::string& save
     // The run may be extended; the patches are re-embedded on resume
     // (Simulation::restore) and the trajectory's level sets rewritten.
     if (k == "run.t_end" || k == "numerics.patch_size" || k == "numerics.grow_patch" || k == "numerics.shrink_patch" ||
-        k == "numerics.patch_growth" || k == "output.level_sets" || k == "output.level_set_tolerance")
+        k == "numerics.patch_growth" || k == "numerics.patch_min" || k == "output.level_sets" ||
+        k == "output.level_set_tolerance")
       continue;
     const auto it = saved.values().find(k);
     if (it == saved.values().end() || !(it->second == v))
@@ -227,6 +235,26 @@ SimConfig SimConfig::from(const io::Params& p) {
                          c.patch, PatchMultigrid::coarsest(c.patch), PatchMultigrid::kMaxCoarsest,
                          PatchMultigrid::kMaxCoarsest));
   }
+  c.patch_min = int(p.integer("numerics.patch_min"));
+  if (c.patch_min > 0 && c.scheme == Scheme::Implicit) {
+    if (!c.grow_cells)
+      p.fail("numerics.patch_min",
+             "applies only with numerics.grow_patch = true and numerics.patch_growth = \"cell\" (each cell's own "
+             "patch); set it to 0 or use those");
+    if (c.patch_min > c.patch)
+      p.fail("numerics.patch_min",
+             fmt::format("{} exceeds numerics.patch_size = {} (the patch every cell starts on)", c.patch_min, c.patch));
+    if (c.patch_min % 2 != 0) p.fail("numerics.patch_min", "must be even");
+    if (!patch_size_supported(c.patch_min, im.multigrid))
+      p.fail("numerics.patch_min",
+             im.multigrid ? fmt::format("{} is not m x 2^k with m <= {}, which the multigrid preconditioner needs "
+                                        "(e.g. 80, 96, 112, 128)",
+                                        c.patch_min, PatchMultigrid::kMaxCoarsest)
+                          : fmt::format("{} has a prime factor above 7 (FFTW's fast sizes, e.g. 84, 96, 112, 120)",
+                                        c.patch_min));
+    if (c.patch_min == c.patch) c.patch_min = 0;
+  }
+  if (c.scheme != Scheme::Implicit) c.patch_min = 0;
   // 0: the loosest tolerance that kept every case of the accuracy harness
   // within 2 % of its reference for the map in use (docs/numerics.md).
   im.iteration_tol = p.real("numerics.iteration_tol");

@@ -159,9 +159,10 @@ io::Params with_patch_size(const io::Params& p, int size) {
 }
 
 // shrink_to: the smallest size grown patches shrink back to, the first of the
-// sizes they grow through (numerics.shrink_patch; 0: never); patch_floor: the
-// numerics.patch_size asked for (below the run's after a growth), the smallest
-// patch a restored cell gets (numerics.patch_growth = "cell").
+// sizes they grow through (numerics.shrink_patch; 0: never); cell_floor: the
+// numerics.patch_size asked for (below the run's after a growth), or
+// numerics.patch_min below it, the smallest patch a cell's own shrinks to and a
+// restored cell gets (numerics.patch_growth = "cell").
 // Cells found in pieces (docs/numerics.md, "A cell in pieces") over one
 // `cellfield run`, kept across the restarts of a patch growth or shrinking so
 // that a cell is noted when it comes apart, not again at each restart.
@@ -172,7 +173,7 @@ struct PiecesLog {
   double since = std::numeric_limits<double>::quiet_NaN();
 };
 
-RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to, int patch_floor,
+RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to, int cell_floor,
                     PiecesLog& pieces_log) {
   const auto t0 = std::chrono::steady_clock::now();
   // Several processes (mpirun): each holds the cells of its block; process 0
@@ -207,10 +208,10 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
                comm->size() > 1 ? fmt::format(" (per process; {} processes, {} x {} blocks)", comm->size(),
                                               sim.decomposition().px(), sim.decomposition().py())
                                 : "",
-               cfg.grow_cells && cfg.patch > patch_floor
+               cfg.grow_cells && cfg.patch > cell_floor
                    ? fmt::format("; at most: numerics.patch_growth = \"cell\" keeps cells on patches of {} up to {} "
                                  "points",
-                                 patch_floor, cfg.patch)
+                                 cell_floor, cfg.patch)
                    : "");
   if (cfg.output_dt <= 0 && root)
     fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
@@ -228,7 +229,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     }
     const io::Checkpoint& cp = reader->header();
     on_all(*comm, [&] {
-      sim.set_patch_floor(patch_floor);
+      sim.set_patch_floor(cell_floor);
       sim.restore(*reader);
     });
     on_root(*comm, [&] {
@@ -377,7 +378,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     if (sim.time() >= t_end - slack || steps_left == 0) break;
     // numerics.patch_growth = "cell": a cell's grown patch shrinks back on its
     // own, at the same times as the run's size below.
-    if (shrink_to > 0) sim.shrink_cells(shrink_to);
+    if (shrink_to > 0) sim.shrink_cells(cell_floor);
     if (shrink_to > 0 && cfg.patch > shrink_to) {
       // Grown patches shrink back at an output or checkpoint time (and at the
       // start of a resumed run, so that it takes the same decision as the run
@@ -467,13 +468,17 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
                pieces_log.at_start > 0 ? fmt::format(" ({} in pieces at the start)", pieces_log.at_start) : "",
                std::count(in_pieces.begin(), in_pieces.end(), 1));
   if (cfg.grow_cells) {
-    std::int64_t resized[2] = {sim.cells_grown(), sim.cells_shrunk()};
-    comm->sum(resized, 2);
+    std::int64_t resized[3] = {sim.cells_grown(), sim.cells_shrunk(), sim.cells_grown_early()};
+    comm->sum(resized, 3);
     if (progress && resized[0] + resized[1] > 0)
       fmt::print(stderr,
                  "cellfield run: from t = {:.6g} on, cells' patches grew {} and shrank {} times one cell at a time "
-                 "(numerics.patch_growth = \"cell\"; largest patch {} points)\n",
-                 start_time, resized[0], resized[1], cfg.patch);
+                 "(numerics.patch_growth = \"cell\"; largest patch {} points){}\n",
+                 start_time, resized[0], resized[1], cfg.patch,
+                 cfg.patch_min > 0 ? fmt::format("; {} of the growths came between steps, before the cell reached its "
+                                                 "edge (numerics.patch_min = {})",
+                                                 resized[2], cfg.patch_min)
+                                   : "");
   }
   // Benchmark aid (docs/performance.md): each process's time per phase of the step.
   if (std::getenv("CELLFIELD_PHASES")) {
@@ -515,6 +520,10 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
   // The size grown patches shrink back to: the one asked for.
   const int patch_floor = int(params.integer("numerics.patch_size"));
   const int shrink_to = grow && params.flag("numerics.shrink_patch") ? patch_floor : 0;
+  // numerics.patch_min: the smallest patch a cell's own may shrink to (and a
+  // restored cell may keep), below numerics.patch_size.
+  const int patch_min = int(params.integer("numerics.patch_min"));
+  const int cell_floor = grow && patch_min > 0 ? std::min(patch_min, patch_floor) : patch_floor;
   const bool root = world_comm()->rank() == 0;
   if (opts.resume && grow) {
     // Patches an earlier run grew stay grown here (run_once shrinks them when the cells fit).
@@ -537,7 +546,7 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
   PiecesLog pieces_log;
   for (;;) {
     try {
-      RunSummary out = run_once(params, opts, shrink_to, patch_floor, pieces_log);
+      RunSummary out = run_once(params, opts, shrink_to, cell_floor, pieces_log);
       out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return out;
     } catch (const GrowPatch& g) {

@@ -475,7 +475,15 @@ int Simulation::shrink_cells(int floor) {
     if (L <= floor) continue;
     const int need = cell_extent(c);
     int s = floor;
-    while (s > 0 && s < L && need > s - 2 * (s / 10)) s = next_patch_size(s, cfg_.implicit.multigrid, L);
+    if (cfg_.patch_min > 0) {
+      // numerics.patch_min: the smallest size the map takes, from `floor` up,
+      // with a sixteenth of it to spare on each side (a cell that comes within
+      // a thirty-second of its edge grows again between steps, so a cell is not
+      // resized back and forth by steps).
+      while (s < L && (!patch_size_supported(s, cfg_.implicit.multigrid) || need > s - 2 * (s / 16))) s += 2;
+    } else {
+      while (s > 0 && s < L && need > s - 2 * (s / 10)) s = next_patch_size(s, cfg_.implicit.multigrid, L);
+    }
     if (s > 0 && s < L) size[i] = s;
   }
   int shrunk = 0;
@@ -486,6 +494,29 @@ int Simulation::shrink_cells(int floor) {
     }
   cells_shrunk_ += shrunk;
   return shrunk;
+}
+
+void Simulation::grow_near_edge_cells() {
+  // numerics.patch_min: a cell below the run's largest patch whose extent
+  // (phi and its history, re-centred) comes within a thirty-second of its side
+  // of the edge takes the next size of the ladder now, between steps, instead of
+  // at a rejected try when phi > 0 reaches the edge. Each decision is the
+  // cell's own, so it is the same on any thread or process count.
+  const int n = n_local();
+  std::vector<int> size(n, 0);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < n; ++i) {
+    const int L = cells_[i].patch.size();
+    if (L >= cfg_.patch || cell_extent(cells_[i]) <= L - 2 * (L / 32)) continue;
+    const int next = next_patch_size(L, cfg_.implicit.multigrid, cfg_.patch);
+    size[i] = next > 0 ? next : cfg_.patch;
+  }
+  for (int i = 0; i < n; ++i)
+    if (size[i] > 0) {
+      resize_cell(i, size[i]);
+      ++cells_grown_;
+      ++cells_grown_early_;
+    }
 }
 
 std::vector<Simulation::Pieces> Simulation::cell_pieces() {

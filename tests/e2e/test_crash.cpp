@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -329,6 +330,65 @@ TEST(Crash, OnlyTheCellsAtTheirEdgeGetLargerPatches) {
     const auto fa = ra.read(k), fb = rb.read(k);
     for (std::size_t i = 0; i < fa.cells.size(); ++i) ASSERT_TRUE(fa.cells[i].phi == fb.cells[i].phi) << "frame " << k;
   }
+}
+
+// numerics.patch_min: a cell's own patch shrinks below numerics.patch_size, to
+// the smallest size from patch_min up that holds it with a sixteenth to spare,
+// and grows again after an accepted step once the cell comes within a
+// thirty-second of its side of the edge, before phi > 0 reaches it (so without
+// a rejected try). Here four elongation cells (packing 0.6) start on 54-point patches
+// (the whole grid), shrink to 42 at t = 0, and those that stretch grow back
+// to 54 between steps; the run is bit for bit the same on 1 and 2 threads and
+// stopped and resumed.
+TEST(Crash, CellsShrinkToPatchMinAndGrowBackBeforeTheirEdge) {
+  const cellfield::synth::TempDir dir;
+  const fs::path& base = dir.path();
+  const std::string cfg = (base / "cfg.toml").string();
+  std::ofstream(cfg) << "[run]\nt_end = 1.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = "
+                        "false\nfreeze_tol = 0.0\npatch_size = 54\npatch_min = 42\n"
+                        "[init]\nn_cells = 4\npacking = 0.6\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
+                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  auto run = [&](const std::string& out, const std::string& extra) {
+    return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " " + extra);
+  };
+  const auto whole = run("whole", "--threads 1");
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  // The summary: "... grew G and shrank S times ...; E of the growths came
+  // between steps, before the cell reached its edge (numerics.patch_min = 42)".
+  long grew = -1, shrank = -1, early = -1;
+  {
+    const auto& o = whole.output;
+    const auto g = o.find("patches grew ");
+    ASSERT_NE(g, std::string::npos) << o;
+    ASSERT_EQ(std::sscanf(o.c_str() + g, "patches grew %ld and shrank %ld", &grew, &shrank), 2) << o;
+    const auto q =
+        o.find(" of the growths came between steps, before the cell reached its edge (numerics.patch_min = 42)");
+    ASSERT_NE(q, std::string::npos) << o;
+    const auto p = o.rfind("; ", q);
+    ASSERT_EQ(std::sscanf(o.c_str() + p + 2, "%ld", &early), 1) << o;
+  }
+  EXPECT_GE(shrank, 4) << "every cell shrinks to 42 points at t = 0";
+  // Each growth came between steps, none at a try that put phi > 0 on a
+  // patch's edge (measured: 2 of 2, both cells shrinking again later).
+  EXPECT_GE(early, 1) << "no cell stretched near its edge: the test does not test the growth";
+  EXPECT_EQ(early, grew);
+  const auto a = cellfield::io::read_checkpoint((base / "whole" / "checkpoint.h5").string());
+  EXPECT_NEAR(a.time, 1.0, 1e-12);
+  ASSERT_EQ(a.reals.at("phi").size(), std::size_t(4) * 54 * 54);
+  for (long long L : a.ints.at("patch_side")) EXPECT_TRUE(L == 42 || L == 54) << L;
+
+  // Stopped at t = 0.6, which the frames' 12 x 0.05 = 0.6000000000000001 is
+  // not: the run lands on the frame time, so the resumed run takes the same steps.
+  ASSERT_EQ(run("split", "--threads 1 --quiet --set run.t_end=0.6").code, 0);
+  ASSERT_EQ(run("split", "--threads 1 --quiet --resume").code, 0);
+  const auto b = cellfield::io::read_checkpoint((base / "split" / "checkpoint.h5").string());
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(a.reals == b.reals) << "the resumed run differs from the uninterrupted one";
+  EXPECT_TRUE(a.ints == b.ints);
+  ASSERT_EQ(run("two", "--threads 2 --quiet").code, 0);
+  const auto c = cellfield::io::read_checkpoint((base / "two" / "checkpoint.h5").string());
+  EXPECT_TRUE(a.reals == c.reals) << "2 threads differ from 1";
+  EXPECT_TRUE(a.ints == c.ints);
 }
 
 // Grown patches shrink back (numerics.shrink_patch, the default) once every

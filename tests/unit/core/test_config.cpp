@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "cellfield/io/params.hpp"
 #include "cellfield/solver/config.hpp"
@@ -45,6 +47,7 @@ TEST(Config, EveryDefaultOfSimConfigIsTheDeclaredOne) {
   EXPECT_EQ(def.implicit.tau_min, from.implicit.tau_min);
   EXPECT_EQ(def.implicit.anderson_global, from.implicit.anderson_global);
   EXPECT_EQ(def.implicit.shift, from.implicit.shift);
+  EXPECT_EQ(def.patch_min, from.patch_min);
 }
 
 TEST(Config, ModelKeysApplyToTheirModelOnly) {
@@ -168,4 +171,34 @@ TEST(Config, RunsOwnConfigLoadsWithoutWarningsAndResumesTheRun) {
   EXPECT_TRUE(solver::resume_difference(q, full, "checkpoint.h5").key.empty());
   const auto r = io::parse_params(reg, own, "config.toml", {"physics.v0=2.4"});
   EXPECT_EQ(solver::resume_difference(r, full, "checkpoint.h5").key, "physics.v0");
+}
+
+TEST(Config, PatchMinIsCheckedAgainstThePatchSizeAndTheGrowthRule) {
+  auto from = [](std::vector<std::string> set) {
+    return solver::SimConfig::from(io::load_params(solver::solver_parameters(), "", set));
+  };
+  // Accepted: below numerics.patch_size, a size the multigrid map takes.
+  EXPECT_EQ(from({"numerics.patch_size=128", "numerics.patch_min=96"}).patch_min, 96);
+  // Equal to numerics.patch_size: nothing below it, the same as 0.
+  EXPECT_EQ(from({"numerics.patch_size=128", "numerics.patch_min=128"}).patch_min, 0);
+  auto refused = [&](std::vector<std::string> set, const std::string& why) {
+    try {
+      from(set);
+      ADD_FAILURE() << "accepted: " << set.back();
+    } catch (const std::exception& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("numerics.patch_min"), std::string::npos) << m;
+      EXPECT_NE(m.find(why), std::string::npos) << m;
+    }
+  };
+  refused({"numerics.patch_size=128", "numerics.patch_min=160"}, "exceeds numerics.patch_size = 128");
+  refused({"numerics.patch_size=128", "numerics.patch_min=95"}, "must be even");
+  refused({"numerics.patch_size=128", "numerics.patch_min=102"}, "not m x 2^k");  // 51 x 2: the multigrid map
+  refused({"numerics.patch_size=128", "numerics.patch_growth=\"all\"", "numerics.patch_min=96"},
+          "numerics.patch_growth = \"cell\"");
+  refused({"numerics.patch_size=128", "numerics.grow_patch=false", "numerics.patch_min=96"},
+          "numerics.grow_patch = true");
+  // The FFT map takes FFTW's fast sizes instead.
+  EXPECT_EQ(from({"numerics.patch_size=126", "numerics.patch_min=84"}).patch_min, 84);  // 126 = 63 x 2: FFT map
+  refused({"numerics.patch_size=126", "numerics.patch_min=22"}, "prime factor above 7");
 }

@@ -75,6 +75,11 @@ struct SimConfig {
   // cell's patch grows on its own, in place, up to `patch` (Simulation::step)
   // and shrinks back (Simulation::shrink_cells); otherwise every cell's is `patch`.
   bool grow_cells = true;
+  // numerics.patch_min (0: none): with grow_cells, the smallest size a cell's
+  // patch shrinks to, below numerics.patch_size; a cell on a patch below `patch`
+  // grows again after an accepted step once it comes near its edge
+  // (Simulation::implicit_accept).
+  int patch_min = 0;
   bool image_correction = false;  // numerics.image_correction = "on" (images.hpp)
   double tau = 0.05;     // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;  // stabilisation S of the semi-implicit step

@@ -114,6 +114,7 @@ class Simulation {
   // Cells whose patch grew (in place) or shrank since the start, on this process.
   long cells_grown() const { return cells_grown_; }
   long cells_shrunk() const { return cells_shrunk_; }
+  long cells_grown_early() const { return cells_grown_early_; }  // of cells_grown(): numerics.patch_min
   const Comm& comm() const { return *comm_; }
   const Decomposition& decomposition() const { return decomp_; }
   const std::vector<CellState>& cells() const { return cells_; }
@@ -213,6 +214,7 @@ class Simulation {
   // with each array's far-field value; smaller: the cell must fit) and sizes
   // its work arrays; serial.
   void resize_cell(int i, int L);
+  void grow_near_edge_cells();  // numerics.patch_min (implicit_accept)
   // Restores the cells `ids`, whose arrays cp holds in that order.
   void restore_cells(const io::Checkpoint& cp, const std::vector<int>& ids);
   // Cells whose centre left this process's block go to its owner (several processes).
@@ -278,7 +280,8 @@ class Simulation {
   std::unique_ptr<PatchSolver> precond_;      // linearized scheme's preconditioner
   std::map<int, std::unique_ptr<SpectralSolver>> spectral_;  // implicit scheme's solves, by patch size
   std::unique_ptr<MultigridData> multigrid_;  // implicit scheme's multigrid preconditioner (if chosen)
-  long cells_grown_ = 0, cells_shrunk_ = 0;   // numerics.patch_growth = "cell": patches resized in place
+  long cells_grown_ = 0, cells_shrunk_ = 0,
+       cells_grown_early_ = 0;                // numerics.patch_growth = "cell": patches resized in place
   int patch_floor_ = 0;                       // set_patch_floor
   bool multigrid_stale_ = true;                // the operators are set up again at a try's first map
   bool freezing_ = false;  // inside a try with numerics.freeze_tol: ensure_sums skips cells held fixed
