@@ -74,6 +74,11 @@ io::ParamRegistry solver_parameters() {
             "(trajectories 5-10 times closer to the whole box's over a few time units; in long runs it let a "
             "stretched cell grow to most of the box, docs/numerics.md, \"The patch's periodic images\"); off: the "
             "patch's own images")
+      .real("numerics.image_taper", 0.0, 0.0, 1e6, "length",
+            "with numerics.image_correction = \"on\": the correction is whole while the cell (phi > -0.9) stays "
+            "this far from its patch's edge and falls linearly to zero at half of it, since its source sits on "
+            "the patch's seam (0: an eighth of the cell's patch side; a patch that holds its cell closely, "
+            "numerics.patch_min, needs a distance of a few grid spacings instead, docs/numerics.md)")
       .flag("numerics.grow_patch", true,
             "implicit scheme: a cell that reaches its patch edge makes `cellfield run` grow every patch (by at least "
             "a fifth, to a size the preconditioner takes) and go on from the last accepted step, as --resume with a "
@@ -160,6 +165,7 @@ io::ParamRegistry solver_parameters() {
     r.applies_when(k, "numerics.scheme", {"linearized"});
   r.applies_when("init.file", "init.method", {"file"});
   r.applies_when("init.jitter", "init.method", {"lattice"});
+  r.applies_when("numerics.image_taper", "numerics.image_correction", {"on"});
   r.applies_when("init.gap", "init.shape", {"clipped"});
   r.applies_when("init.packing_target", "init.shape", {"clipped"});
   r.applies_when("output.level_set_tolerance", "output.level_sets", {"compact"});
@@ -209,6 +215,7 @@ SimConfig SimConfig::from(const io::Params& p) {
   c.stab = p.real("numerics.stabilization");
   c.patch = int(p.integer("numerics.patch_size"));
   c.image_correction = p.text("numerics.image_correction") == "on";
+  c.image_taper = p.real("numerics.image_taper");
   c.interaction = p.text("numerics.interaction") == "full" ? InteractionForm::Full : InteractionForm::Local;
   const std::string scheme = p.text("numerics.scheme");
   c.scheme = scheme == "linearized"   ? Scheme::Linearized

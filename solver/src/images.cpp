@@ -50,7 +50,7 @@ std::array<double, 2> image_field(const std::array<double, 2>& p, int L, const i
   return {-2.0 * (own - box[0]) * p[0], -2.0 * (own - box[1]) * p[1]};
 }
 
-double seam_taper(const Field& phi, int L) {
+double seam_taper(const Field& phi, int L, double full_gap) {
   int a0 = L, a1 = -1, b0 = L, b1 = -1;
   for (int b = 0; b < L; ++b)
     for (int a = 0; a < L; ++a)
@@ -62,7 +62,7 @@ double seam_taper(const Field& phi, int L) {
       }
   if (a1 < 0) return 0.0;
   const double gap = std::min({a0, b0, L - 1 - a1, L - 1 - b1});
-  const double g0 = L / 16.0, g1 = L / 8.0;
+  const double g1 = full_gap > 0 ? full_gap : L / 8.0, g0 = g1 / 2;
   return std::clamp((gap - g0) / (g1 - g0), 0.0, 1.0);
 }
 

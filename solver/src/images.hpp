@@ -39,9 +39,10 @@ std::array<double, 2> image_field(const std::array<double, 2>& p, int L, const i
 
 // The correction is a jump of mu at the patch's seam, which a cell near the
 // seam would feel itself: the factor applied to the field, 1 while the cell
-// (phi > -0.9) stays L/8 points or more from the patch's edge, falling
-// linearly to 0 at L/16 points.
-double seam_taper(const Field& phi, int L);
+// (phi > -0.9) stays `full_gap` points or more from the patch's edge, falling
+// linearly to 0 at half of that; full_gap = 0: L/8 (numerics.image_taper = 0,
+// the default).
+double seam_taper(const Field& phi, int L, double full_gap = 0.0);
 
 // Adds te times the 5-point Laplacian's source of that field's jump across
 // the seam (+J / h^2 on the last column and row, -J / h^2 on the first,

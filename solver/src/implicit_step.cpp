@@ -681,7 +681,7 @@ void Simulation::implicit_accept(double tau, bool passive) {
   tau_prev_ = tau;
   sums_current_ = false;
   if (const auto f = agree_failure(cell_failure_); !f.empty()) throw RuntimeFailure(f);
-  if (cfg_.patch_min > 0) grow_near_edge_cells();
+  if (cfg_.patch_min > 0) fit_cells_between_steps();
   {
     PhaseTimer t(phase_["migration"]);
     migrate();

@@ -187,7 +187,7 @@ void Simulation::set_image_field(int i, bool passive) {
     }
   }
   const auto e = image_field(p, L, cfg_.grid);
-  const double f = seam_taper(phi, L);
+  const double f = seam_taper(phi, L, cfg_.image_taper / h);
   c.image_field = {f * e[0], f * e[1]};
 }
 

@@ -464,6 +464,15 @@ void Simulation::resize_cell(int i, int L) {
   sums_current_ = false;
 }
 
+int Simulation::fitted_patch(int need) const {
+  // numerics.patch_min: the smallest size the map takes, from patch_min up,
+  // that holds an extent of `need` points with a sixteenth of it to spare on
+  // each side; the run's largest size if none below it does.
+  for (int s = cfg_.patch_min; s < cfg_.patch; s += 2)
+    if (patch_size_supported(s, cfg_.implicit.multigrid) && need <= s - 2 * (s / 16)) return s;
+  return cfg_.patch;
+}
+
 int Simulation::shrink_cells(int floor) {
   if (!cfg_.grow_cells) return 0;
   const int n = n_local();
@@ -476,11 +485,7 @@ int Simulation::shrink_cells(int floor) {
     const int need = cell_extent(c);
     int s = floor;
     if (cfg_.patch_min > 0) {
-      // numerics.patch_min: the smallest size the map takes, from `floor` up,
-      // with a sixteenth of it to spare on each side (a cell that comes within
-      // a thirty-second of its edge grows again between steps, so a cell is not
-      // resized back and forth by steps).
-      while (s < L && (!patch_size_supported(s, cfg_.implicit.multigrid) || need > s - 2 * (s / 16))) s += 2;
+      s = std::max(fitted_patch(need), floor);
     } else {
       while (s > 0 && s < L && need > s - 2 * (s / 10)) s = next_patch_size(s, cfg_.implicit.multigrid, L);
     }
@@ -496,26 +501,35 @@ int Simulation::shrink_cells(int floor) {
   return shrunk;
 }
 
-void Simulation::grow_near_edge_cells() {
-  // numerics.patch_min: a cell below the run's largest patch whose extent
-  // (phi and its history, re-centred) comes within a thirty-second of its side
-  // of the edge takes the next size of the ladder now, between steps, instead of
-  // at a rejected try when phi > 0 reaches the edge. Each decision is the
-  // cell's own, so it is the same on any thread or process count.
+void Simulation::fit_cells_between_steps() {
+  // numerics.patch_min, after every accepted step: a cell whose extent (phi
+  // and its history, re-centred) comes within a thirty-second of its side of
+  // the edge grows to the smallest size that holds it with a sixteenth to
+  // spare (fitted_patch), before phi > 0 reaches the edge, so without a
+  // rejected try; a cell that fits a smaller size with that sixteenth to spare
+  // shrinks to it. The two margins are the hysteresis that keeps a cell from
+  // being resized back and forth by steps. Each decision is the cell's own, so
+  // it is the same on any thread or process count.
   const int n = n_local();
   std::vector<int> size(n, 0);
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < n; ++i) {
     const int L = cells_[i].patch.size();
-    if (L >= cfg_.patch || cell_extent(cells_[i]) <= L - 2 * (L / 32)) continue;
-    const int next = next_patch_size(L, cfg_.implicit.multigrid, cfg_.patch);
-    size[i] = next > 0 ? next : cfg_.patch;
+    const int need = cell_extent(cells_[i]);
+    const int fit = fitted_patch(need);
+    // (Near its edge no size up to L holds it with the sixteenth, so fit > L.)
+    if (fit < L || (L < cfg_.patch && need > L - 2 * (L / 32))) size[i] = fit;
   }
   for (int i = 0; i < n; ++i)
-    if (size[i] > 0) {
+    if (size[i] > 0 && size[i] != cells_[i].patch.size()) {
+      const bool grow = size[i] > cells_[i].patch.size();
       resize_cell(i, size[i]);
-      ++cells_grown_;
-      ++cells_grown_early_;
+      if (grow) {
+        ++cells_grown_;
+        ++cells_grown_early_;
+      } else {
+        ++cells_shrunk_;
+      }
     }
 }
 

@@ -332,14 +332,14 @@ TEST(Crash, OnlyTheCellsAtTheirEdgeGetLargerPatches) {
   }
 }
 
-// numerics.patch_min: a cell's own patch shrinks below numerics.patch_size, to
-// the smallest size from patch_min up that holds it with a sixteenth to spare,
-// and grows again after an accepted step once the cell comes within a
-// thirty-second of its side of the edge, before phi > 0 reaches it (so without
-// a rejected try). Here four elongation cells (packing 0.6) start on 54-point patches
-// (the whole grid), shrink to 42 at t = 0, and those that stretch grow back
-// to 54 between steps; the run is bit for bit the same on 1 and 2 threads and
-// stopped and resumed.
+// numerics.patch_min: after every accepted step (and at output times) a cell's
+// own patch shrinks below numerics.patch_size, to the smallest size from
+// patch_min up that holds it with a sixteenth to spare, and grows again once
+// the cell comes within a thirty-second of its side of the edge, before phi > 0
+// reaches it (so without a rejected try). Here four elongation cells (packing
+// 0.6) start on 54-point patches (the whole grid), shrink to 42 at t = 0, and
+// those that stretch grow back to 54 between steps; the run is bit for bit the
+// same on 1 and 2 threads and stopped and resumed.
 TEST(Crash, CellsShrinkToPatchMinAndGrowBackBeforeTheirEdge) {
   const cellfield::synth::TempDir dir;
   const fs::path& base = dir.path();

@@ -48,6 +48,7 @@ TEST(Config, EveryDefaultOfSimConfigIsTheDeclaredOne) {
   EXPECT_EQ(def.implicit.anderson_global, from.implicit.anderson_global);
   EXPECT_EQ(def.implicit.shift, from.implicit.shift);
   EXPECT_EQ(def.patch_min, from.patch_min);
+  EXPECT_EQ(def.image_taper, from.image_taper);
 }
 
 TEST(Config, ModelKeysApplyToTheirModelOnly) {
@@ -108,6 +109,8 @@ TEST(Config, NoiseShapeAreaAndLevelSetKeysApplyWhereDocumented) {
   const V tol = {"output.level_set_tolerance=0.02"};
   EXPECT_EQ(unused(with(tol, {}, "output.level_sets=full")), V{"output.level_set_tolerance"});
   EXPECT_EQ(unused(with(tol, {}, "output.level_sets=compact")), V{});
+  EXPECT_EQ(unused({"numerics.image_taper=0.75"}), V{"numerics.image_taper"});
+  EXPECT_EQ(unused({"numerics.image_taper=0.75", "numerics.image_correction=on"}), V{});
   for (const std::string model : {"random", "polar", "nematic", "elongation"})
     for (const std::string scheme : {"implicit", "stabilized", "linearized"})
       EXPECT_EQ(unused(with({"physics.Ar=0.001", "output.level_sets=full"}, {"numerics.scheme=" + scheme},

@@ -75,6 +75,14 @@ TEST(PatchImages, TaperedOffAsTheCellNearsTheSeam) {
     EXPECT_NEAR(solver::seam_taper(phi, L), want, 1e-12) << gap;
   }
   EXPECT_EQ(solver::seam_taper(solver::Field::Constant(L * L, -1.0), L), 0.0);  // no cell
+  // numerics.image_taper: whole from the given distance (here 5 points), 0 at
+  // half of it, whatever the patch side.
+  for (const auto& [gap, want] : {std::pair{5, 1.0}, std::pair{4, 0.6}, std::pair{3, 0.2}, std::pair{2, 0.0}}) {
+    solver::Field phi = solver::Field::Constant(L * L, -1.0);
+    for (int b = 30; b < 34; ++b)
+      for (int a = gap; a < 34; ++a) phi[b * L + a] = 1.0;
+    EXPECT_NEAR(solver::seam_taper(phi, L, 5.0), want, 1e-12) << gap;
+  }
 }
 
 TEST(PatchImages, LatticeQuadraticMatchesASpectralGreensFunction) {

@@ -81,6 +81,7 @@ struct SimConfig {
   // (Simulation::implicit_accept).
   int patch_min = 0;
   bool image_correction = false;  // numerics.image_correction = "on" (images.hpp)
+  double image_taper = 0.0;       // numerics.image_taper (length; 0: L/8 of each cell's patch)
   double tau = 0.05;     // numerics.tau (implicit scheme: the largest step)
   double stab = 1000.0;  // stabilisation S of the semi-implicit step
   double eps = 0.15, Ca = 0.018, In = 0.025, v0 = 0.0;

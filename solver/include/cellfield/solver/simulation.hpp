@@ -214,7 +214,8 @@ class Simulation {
   // with each array's far-field value; smaller: the cell must fit) and sizes
   // its work arrays; serial.
   void resize_cell(int i, int L);
-  void grow_near_edge_cells();  // numerics.patch_min (implicit_accept)
+  void fit_cells_between_steps();    // numerics.patch_min (implicit_accept)
+  int fitted_patch(int need) const;  // numerics.patch_min
   // Restores the cells `ids`, whose arrays cp holds in that order.
   void restore_cells(const io::Checkpoint& cp, const std::vector<int>& ids);
   // Cells whose centre left this process's block go to its owner (several processes).
