@@ -88,7 +88,8 @@ io::ParamRegistry solver_parameters() {
             "larger patch (in place, up to the largest patch of the run; beyond it every patch may take the new "
             "size, and the run goes on as with all), and a grown cell's patch shrinks back at an output time when "
             "the cell fits a smaller one with a tenth to spare (numerics.shrink_patch); no cell's patch is ever "
-            "smaller than numerics.patch_size. all = every patch grows together (the earlier rule)")
+            "smaller than numerics.patch_size (but see numerics.patch_min). all = every patch grows together (the "
+            "earlier rule)")
       .flag("numerics.shrink_patch", true,
             "implicit scheme, with numerics.grow_patch: patches that have grown shrink back to numerics.patch_size "
             "at an output or checkpoint time when every cell fits in it with a tenth of its side to spare on each "

@@ -30,6 +30,17 @@ const char* kConfig =
     "[init]\nn_cells = 9\npacking = 0.6\nrelax_time = 0.05\n[physics]\nv0 = 2.0\n"
     "[output]\ndt = 0.05\ncheckpoint_dt = 0.1\n";
 
+// Four elongation cells (v0 = 6) in a 16 x 16 box on a coarse grid (h = eps =
+// 0.3): they stretch to the edge of a 42-point patch within t = 1.4. `numerics`
+// adds lines to the [numerics] table.
+std::string four_stretching_cells(double t_end, double packing, const std::string& numerics) {
+  return fmt::format(
+      "[run]\nt_end = {}\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = "
+      "0.0\n{}[init]\nn_cells = 4\npacking = {}\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n[model]\nname "
+      "= \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n",
+      t_end, numerics, packing);
+}
+
 pid_t start(const std::string& cfg, const fs::path& out, bool resume) {
   const pid_t pid = fork();
   if (pid == 0) {
@@ -185,9 +196,7 @@ TEST(Crash, CellOutgrowingItsPatchLeavesAResumableCheckpoint) {
   const cellfield::synth::TempDir dir;
   const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 2.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\n"
-                        "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
-                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  std::ofstream(cfg) << four_stretching_cells(2.0, 1.0, "");
   const std::string out = (base / "run").string();
   const std::string common = "run " + cfg + " --out " + out + " --quiet --threads 1";
   const auto first = cellfield::test::run_cli(common + " --set numerics.patch_size=42 --set numerics.grow_patch=false");
@@ -229,9 +238,7 @@ TEST(Crash, CellOutgrowingItsPatchGrowsEveryPatchAndTheRunGoesOn) {
   const cellfield::synth::TempDir dir;
   const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = false\nfreeze_tol = 0.0\npatch_size = 42\n"
-                        "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
-                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  std::ofstream(cfg) << four_stretching_cells(1.4, 1.0, "patch_size = 42\n");
   auto run = [&](const std::string& out, const std::string& extra) {
     return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " --quiet --threads 1 " + extra);
   };
@@ -278,10 +285,7 @@ TEST(Crash, OnlyTheCellsAtTheirEdgeGetLargerPatches) {
   const cellfield::synth::TempDir dir;
   const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 1.4\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = "
-                        "false\nfreeze_tol = 0.0\npatch_size = 42\n"
-                        "[init]\nn_cells = 4\npacking = 1.0\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
-                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  std::ofstream(cfg) << four_stretching_cells(1.4, 1.0, "patch_size = 42\n");
   auto run = [&](const std::string& out, const std::string& extra) {
     return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " " + extra);
   };
@@ -344,10 +348,7 @@ TEST(Crash, CellsShrinkToPatchMinAndGrowBackBeforeTheirEdge) {
   const cellfield::synth::TempDir dir;
   const fs::path& base = dir.path();
   const std::string cfg = (base / "cfg.toml").string();
-  std::ofstream(cfg) << "[run]\nt_end = 1.0\n[domain]\nlx = 16.0\nly = 16.0\n[numerics]\nh = 0.3\nstall_exit = "
-                        "false\nfreeze_tol = 0.0\npatch_size = 54\npatch_min = 42\n"
-                        "[init]\nn_cells = 4\npacking = 0.6\nrelax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n"
-                        "[model]\nname = \"elongation\"\n[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  std::ofstream(cfg) << four_stretching_cells(1.0, 0.6, "patch_size = 54\npatch_min = 42\n");
   auto run = [&](const std::string& out, const std::string& extra) {
     return cellfield::test::run_cli("run " + cfg + " --out " + (base / out).string() + " " + extra);
   };
