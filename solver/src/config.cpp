@@ -64,10 +64,10 @@ io::ParamRegistry solver_parameters() {
       .integer("numerics.patch_size", 160, 8, 4096, "points", "side of each cell's square patch")
       .integer("numerics.patch_min", 0, 0, 4096, "points",
                "implicit scheme, numerics.patch_growth = \"cell\": the smallest patch a cell's own patch shrinks "
-               "to, below numerics.patch_size: at an output or checkpoint time each cell takes the smallest size "
-               "from this up that the map takes and that holds it with a sixteenth of its side to spare on each "
-               "side; such a cell's patch grows again, after an accepted step, once the cell comes within a "
-               "thirty-second of its side of the edge (0: numerics.patch_size, no patch below it)")
+               "to, below numerics.patch_size: after every accepted step (and at output times) a cell shrinks to "
+               "the smallest size from this up that the map takes and that holds it with a sixteenth of its side "
+               "to spare on each side, and grows to that size once it comes within a thirty-second of its side of "
+               "the edge (0: numerics.patch_size, no patch below it; docs/numerics.md)")
       .text("numerics.image_correction", "off", {"off", "on"},
             "on: replace the field that the periodic copies of each cell's patch add to its chemical potential when "
             "the Cahn-Hilliard flux moves the cell (a dipole) by that of the box's copies, as on the whole domain "

@@ -76,9 +76,8 @@ struct SimConfig {
   // and shrinks back (Simulation::shrink_cells); otherwise every cell's is `patch`.
   bool grow_cells = true;
   // numerics.patch_min (0: none): with grow_cells, the smallest size a cell's
-  // patch shrinks to, below numerics.patch_size; a cell on a patch below `patch`
-  // grows again after an accepted step once it comes near its edge
-  // (Simulation::implicit_accept).
+  // patch shrinks to, below numerics.patch_size; after every accepted step each
+  // cell is re-fitted (Simulation::fit_cells_between_steps).
   int patch_min = 0;
   bool image_correction = false;  // numerics.image_correction = "on" (images.hpp)
   double image_taper = 0.0;       // numerics.image_taper (length; 0: L/8 of each cell's patch)
