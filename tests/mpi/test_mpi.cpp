@@ -289,6 +289,32 @@ TEST(Mpi, GrownPatchesShrinkBackOnTwoProcessesAsSerially) {
   expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
 }
 
+TEST(Mpi, PatchesFittedToEachCellOnTwoProcessesAsSerially) {
+  // numerics.patch_min: sixteen elongation cells (v0 = 6) in a 32 x 32 box on
+  // a coarse grid, 42-point patches fitted to each cell from 32 points up after
+  // every step (they shrink at once and the stretching ones grow back between
+  // steps). Two processes write the serial run's trajectory and checkpoint,
+  // bit for bit, with the same resizing counted.
+  TempDir d;
+  const std::string cfg = d.file("cfg.toml");
+  std::ofstream(cfg) << "[run]\nt_end = 1.0\n[domain]\nlx = 32.0\nly = 32.0\n[numerics]\nh = 0.3\npatch_size = 42\n"
+                        "patch_min = 32\nstall_exit = false\nfreeze_tol = 0.0\n[init]\nn_cells = 16\npacking = 0.6\n"
+                        "relax_time = 0.0\n[physics]\neps = 0.3\nv0 = 6.0\n[model]\nname = \"elongation\"\n"
+                        "[output]\ndt = 0.05\ncheckpoint_dt = 10.0\n";
+  const auto serial = test::run_cli("run " + cfg + " --out " + d.file("serial") + " --threads 1");
+  ASSERT_EQ(serial.code, 0) << serial.output;
+  const auto two = run(2, "run " + cfg + " --out " + d.file("two"));
+  ASSERT_EQ(two.code, 0) << two.output;
+  // (measured: 13 growths, all between steps, and 29 shrinkings)
+  const auto summary = serial.output.find("cells' patches grew");
+  ASSERT_NE(summary, std::string::npos) << serial.output;
+  EXPECT_EQ(serial.output.find("grew 0 and"), std::string::npos) << "no cell grew back: the test does not test it";
+  const auto cp = io::read_checkpoint(d.file("two") + "/checkpoint.h5");
+  for (long long L : cp.ints.at("patch_side")) EXPECT_TRUE(L >= 32 && L <= 42) << L;
+  expect_same_trajectory(d.file("serial") + "/trajectory.h5", d.file("two") + "/trajectory.h5");
+  expect_same_checkpoint(d.file("serial") + "/checkpoint.h5", d.file("two") + "/checkpoint.h5");
+}
+
 TEST(Mpi, TooManyProcessesForTheBoxIsAUsageError) {
   TempDir d;
   const auto r = run(5, "run " + small_config(d) + " --out " + d.file("np5"));
