@@ -485,7 +485,7 @@ int Simulation::shrink_cells(int floor) {
     const int need = cell_extent(c);
     int s = floor;
     if (cfg_.patch_min > 0) {
-      s = std::max(fitted_patch(need), floor);
+      s = fitted_patch(need);  // (floor is numerics.patch_min here)
     } else {
       while (s > 0 && s < L && need > s - 2 * (s / 10)) s = next_patch_size(s, cfg_.implicit.multigrid, L);
     }
@@ -521,7 +521,7 @@ void Simulation::fit_cells_between_steps() {
     if (fit < L || (L < cfg_.patch && need > L - 2 * (L / 32))) size[i] = fit;
   }
   for (int i = 0; i < n; ++i)
-    if (size[i] > 0 && size[i] != cells_[i].patch.size()) {
+    if (size[i] > 0) {  // (fit differs from the cell's size in both cases above)
       const bool grow = size[i] > cells_[i].patch.size();
       resize_cell(i, size[i]);
       if (grow) {

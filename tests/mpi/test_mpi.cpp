@@ -293,8 +293,8 @@ TEST(Mpi, PatchesFittedToEachCellOnTwoProcessesAsSerially) {
   // numerics.patch_min: sixteen elongation cells (v0 = 6) in a 32 x 32 box on
   // a coarse grid, 42-point patches fitted to each cell from 32 points up after
   // every step (they shrink at once and the stretching ones grow back between
-  // steps). Two processes write the serial run's trajectory and checkpoint,
-  // bit for bit, with the same resizing counted.
+  // steps). Two processes write the serial run's trajectory and checkpoint
+  // (each cell's own size included), bit for bit.
   TempDir d;
   const std::string cfg = d.file("cfg.toml");
   std::ofstream(cfg) << "[run]\nt_end = 1.0\n[domain]\nlx = 32.0\nly = 32.0\n[numerics]\nh = 0.3\npatch_size = 42\n"
