@@ -42,8 +42,27 @@ void reembed_array(const double* src, int L_old, int L, double* dst) {
       dst[std::size_t(b) * L + a] = src[std::size_t(b - d) * L_old + (a - d)];
 }
 
+double array_sum(const double* v, std::size_t n) {
+  double s = 0;
+  for (std::size_t k = 0; k < n; ++k) s += v[k];
+  return s;
+}
+
+// After a re-embedding, a history array of phi (phi^{n-1}, phi^{n-2}) shifted
+// by a constant so that its integral differs from phi's as it did before
+// (`old_difference`, normally 0). Each array is cut or padded with its own
+// far field, and these differ a little from step to step, so without the
+// shift the backward-differentiation base (a combination of phi and its
+// history with weights summing to one) would carry a change of mass into
+// every later step (docs/numerics.md, "Patches below numerics.patch_size").
+void match_history_mass(const double* phi, double* hist, std::size_t n, double old_difference) {
+  const double shift = (old_difference - (array_sum(hist, n) - array_sum(phi, n))) / double(n);
+  for (std::size_t k = 0; k < n; ++k) hist[k] += shift;
+}
+
 // A cell's patch arrays (phi, its history, the model fields and theirs)
-// re-embedded in a centred patch of side L, its origin moved with them.
+// re-embedded in a centred patch of side L, its origin moved with them; the
+// history keeps its integral's difference from phi's (match_history_mass).
 void reembed_cell_state(CellState& c, int L) {
   const int L_old = c.patch.size();
   if (L == L_old) return;
@@ -54,11 +73,19 @@ void reembed_cell_state(CellState& c, int L) {
     reembed_array(f.data(), L_old, L, g.data());
     f.swap(g);
   };
+  const double m_phi = array_sum(c.patch.phi.data(), std::size_t(LLo));
+  double d_prev[2] = {0, 0};
+  Field* hist[2] = {&c.phi_prev, &c.phi_prev2};
+  for (int k = 0; k < 2; ++k)
+    if (hist[k]->size() == LLo) d_prev[k] = array_sum(hist[k]->data(), std::size_t(LLo)) - m_phi;
   Field phi = std::move(c.patch.phi);
   move(phi);
   for (auto& f : c.fields) move(f);
-  move(c.phi_prev);
-  move(c.phi_prev2);
+  for (int k = 0; k < 2; ++k)
+    if (hist[k]->size() == LLo) {
+      move(*hist[k]);
+      match_history_mass(phi.data(), hist[k]->data(), std::size_t(L) * L, d_prev[k]);
+    }
   for (auto& f : c.fields_prev) move(f);
   const int d = (L - L_old) / 2;
   c.patch = CellPatch(L, c.patch.placement().ox - d, c.patch.placement().oy - d);
@@ -111,6 +138,20 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
     }
     v.swap(w);
   }
+  // The history keeps its integral's difference from phi's (match_history_mass).
+  const auto phi_old = cp.reals.find("phi");
+  const auto phi_new = out.reals.find("phi");
+  if (phi_old != cp.reals.end() && phi_old->second.size() == std::size_t(n) * LLo)
+    for (const char* key : {"phi_prev", "phi_prev2"}) {
+      const auto h_old = cp.reals.find(key);
+      if (h_old == cp.reals.end() || h_old->second.size() != std::size_t(n) * LLo) continue;
+      auto& h_new = out.reals.at(key);
+      for (int i = 0; i < n; ++i) {
+        const double d = array_sum(h_old->second.data() + std::size_t(i) * LLo, LLo) -
+                         array_sum(phi_old->second.data() + std::size_t(i) * LLo, LLo);
+        match_history_mass(phi_new->second.data() + std::size_t(i) * LL, h_new.data() + std::size_t(i) * LL, LL, d);
+      }
+    }
   auto& off = out.ints.at("offset");
   for (auto& o : off) o -= d;
   return out;

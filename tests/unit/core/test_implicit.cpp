@@ -62,6 +62,48 @@ TEST(Implicit, ConservesEachCellsIntegralExactly) {
   }
 }
 
+// Patches fitted to each cell (numerics.patch_min) are cut and padded between
+// steps. Each array is cut or padded with its own far field, so phi and its
+// history phi^{n-1} lose or gain different amounts; the second-order step's
+// base, a combination of the two with weights summing to one, would then
+// change the cell's integral in every later step. The history is shifted to
+// keep its integral's difference from phi's (docs/numerics.md, "Patches below
+// numerics.patch_size"), so every step that does not resize a cell keeps that
+// cell's integral to 1e-10. (Measured without the shift: up to 7e-4 of the
+// integral in the step after a resize, then decaying: 63 cell-steps above
+// 1e-10 in this run.)
+TEST(Implicit, FittedPatchesKeepEachCellsIntegralBetweenResizes) {
+  auto p = implicit_params({"domain.lx=16", "domain.ly=16", "numerics.patch_size=64", "numerics.patch_min=40",
+                            "init.n_cells=3", "init.radius=2.6", "physics.v0=3.6", "physics.Ar=1e-4", "random.D_r=1"});
+  solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {9.5, 4.5, 2.6}, {6.0, 10.0, 2.6}}));
+  int resized = 0, checked_after_resize = 0;
+  std::vector<int> since(3, 1000);  // steps since the cell's last resize
+  double worst = 0;
+  while (sim.time() < 1.5) {
+    std::vector<int> size;
+    std::vector<double> m;
+    for (const auto& c : sim.cells()) size.push_back(c.patch.size()), m.push_back(test::patch_sum(c));
+    sim.step();
+    for (int i = 0; i < 3; ++i) {
+      const auto& c = sim.cells()[i];
+      if (c.patch.size() != size[i]) {
+        ++resized;
+        since[i] = 0;
+        continue;
+      }
+      const double rel = std::abs(test::patch_sum(c) - m[i]) / std::abs(m[i]);
+      worst = std::max(worst, rel);
+      EXPECT_LT(rel, 1e-10) << "cell " << i << " at t = " << sim.time() << ", " << since[i]
+                            << " steps after its last resize";
+      if (++since[i] <= 3) ++checked_after_resize;
+    }
+  }
+  std::printf("%d resizes, %d cell-steps checked within 3 steps of one, largest change %.3g\n", resized,
+              checked_after_resize, worst);
+  EXPECT_GE(resized, 3) << "no cell was resized: the test does not test the resizing";
+  EXPECT_GE(checked_after_resize, 3);
+}
+
 TEST(Implicit, EnergyDoesNotIncreaseWithoutActivity) {
   // Gradient flow (v0 = 0): the energy of three relaxing cells (started a little
   // apart) must not grow from one accepted step to the next
