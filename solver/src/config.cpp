@@ -68,6 +68,13 @@ io::ParamRegistry solver_parameters() {
                "the smallest size from this up that the map takes and that holds it with a sixteenth of its side "
                "to spare on each side, and grows to that size once it comes within a thirty-second of its side of "
                "the edge (0: numerics.patch_size, no patch below it; docs/numerics.md)")
+      .text("numerics.growth_padding", "auto", {"auto", "rest", "far_field"},
+            "implicit scheme, numerics.patch_growth = \"cell\": what the points a cell's patch gains when it grows "
+            "between steps or after a try hold: rest = -1, the field at rest, standing for the domain beyond the "
+            "patch (or the array's far field where that is lower); far_field = the far-field value of the smaller "
+            "patch (the earlier rule), which locks in the far field's rise while a cell is pressed and makes it "
+            "climb over repeated growths; auto = rest with numerics.patch_min > 0, far_field otherwise "
+            "(docs/numerics.md)")
       .text("numerics.image_correction", "off", {"off", "on"},
             "on: replace the field that the periodic copies of each cell's patch add to its chemical potential when "
             "the Cahn-Hilliard flux moves the cell (a dipole) by that of the box's copies, as on the whole domain "
@@ -160,7 +167,8 @@ io::ParamRegistry solver_parameters() {
        {"numerics.adaptive", "numerics.tau_start", "numerics.tau_min", "numerics.error_tol", "numerics.iteration_tol",
         "numerics.max_iterations", "numerics.anderson_depth", "numerics.anderson", "numerics.preconditioner",
         "numerics.cell_sweep", "numerics.grow_patch", "numerics.shrink_patch", "numerics.patch_growth",
-        "numerics.patch_min", "numerics.mg_relinearize", "numerics.stall_exit", "numerics.freeze_tol"})
+        "numerics.patch_min", "numerics.growth_padding", "numerics.mg_relinearize", "numerics.stall_exit",
+        "numerics.freeze_tol"})
     r.applies_when(k, "numerics.scheme", {"implicit"});
   for (const char* k : {"numerics.krylov_tol", "numerics.krylov_max_iter"})
     r.applies_when(k, "numerics.scheme", {"linearized"});
@@ -244,6 +252,10 @@ SimConfig SimConfig::from(const io::Params& p) {
                          PatchMultigrid::kMaxCoarsest));
   }
   c.patch_min = int(p.integer("numerics.patch_min"));
+  {
+    const std::string pad = p.text("numerics.growth_padding");
+    c.growth_pad_at_rest = pad == "rest" || (pad == "auto" && c.patch_min > 0);
+  }
   if (c.patch_min > 0 && c.scheme == Scheme::Implicit) {
     if (!c.grow_cells)
       p.fail("numerics.patch_min",

@@ -61,8 +61,7 @@ void match_history_mass(const double* phi, double* hist, std::size_t n, double o
 }
 
 // A cell's patch arrays (phi, its history, the model fields and theirs)
-// re-embedded in a centred patch of side L, its origin moved with them; the
-// history keeps its integral's difference from phi's (match_history_mass).
+// re-embedded in a centred patch of side L, its origin moved with them.
 void reembed_cell_state(CellState& c, int L) {
   const int L_old = c.patch.size();
   if (L == L_old) return;
@@ -73,19 +72,11 @@ void reembed_cell_state(CellState& c, int L) {
     reembed_array(f.data(), L_old, L, g.data());
     f.swap(g);
   };
-  const double m_phi = array_sum(c.patch.phi.data(), std::size_t(LLo));
-  double d_prev[2] = {0, 0};
-  Field* hist[2] = {&c.phi_prev, &c.phi_prev2};
-  for (int k = 0; k < 2; ++k)
-    if (hist[k]->size() == LLo) d_prev[k] = array_sum(hist[k]->data(), std::size_t(LLo)) - m_phi;
   Field phi = std::move(c.patch.phi);
   move(phi);
   for (auto& f : c.fields) move(f);
-  for (int k = 0; k < 2; ++k)
-    if (hist[k]->size() == LLo) {
-      move(*hist[k]);
-      match_history_mass(phi.data(), hist[k]->data(), std::size_t(L) * L, d_prev[k]);
-    }
+  move(c.phi_prev);
+  move(c.phi_prev2);
   for (auto& f : c.fields_prev) move(f);
   const int d = (L - L_old) / 2;
   c.patch = CellPatch(L, c.patch.placement().ox - d, c.patch.placement().oy - d);
@@ -496,10 +487,49 @@ int cell_extent(const CellState& c) {
     if (f->size() == Eigen::Index(L) * L) need = std::max(need, centred_extent(f->data(), L));
   return need;
 }
+
+// The points a patch gained in growing from L_old to L (the frame around the
+// old patch, centred) set to `value`.
+void fill_added_points(Field& f, int L_old, int L, double value) {
+  const int d = (L - L_old) / 2;
+  for (int b = 0; b < L; ++b)
+    for (int a = 0; a < L; ++a)
+      if (a < d || b < d || a >= L_old + d || b >= L_old + d) f[Eigen::Index(b) * L + a] = value;
+}
 }  // namespace
 
 void Simulation::resize_cell(int i, int L) {
-  reembed_cell_state(cells_[i], L);
+  // Between steps a cell's patch is re-embedded (reembed_cell_state), and then:
+  // - with numerics.growth_padding = "rest", the points it gains are set to
+  //   -1 (or the array's far field where that is lower), not to the far field
+  //   of the smaller patch (docs/numerics.md, "Patches below
+  //   numerics.patch_size");
+  // - its history phi^{n-1}, phi^{n-2} is shifted by a constant so that its
+  //   integral differs from phi's as before (match_history_mass).
+  auto& c = cells_[i];
+  const int L_old = c.patch.size();
+  const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
+  Field* hist[2] = {&c.phi_prev, &c.phi_prev2};
+  const double m_phi = array_sum(c.patch.phi.data(), LLo);
+  double d_prev[2] = {0, 0};
+  bool has[2] = {false, false};
+  for (int k = 0; k < 2; ++k)
+    if ((has[k] = hist[k]->size() == Eigen::Index(LLo))) d_prev[k] = array_sum(hist[k]->data(), LLo) - m_phi;
+  double far[3] = {0, 0, 0};
+  const bool at_rest = L > L_old && cfg_.growth_pad_at_rest;
+  if (at_rest) {
+    far[0] = io::far_field_value(c.patch.phi.data(), L_old);
+    for (int k = 0; k < 2; ++k)
+      if (has[k]) far[k + 1] = io::far_field_value(hist[k]->data(), L_old);
+  }
+  reembed_cell_state(c, L);
+  if (at_rest) {
+    fill_added_points(c.patch.phi, L_old, L, std::min(far[0], -1.0));
+    for (int k = 0; k < 2; ++k)
+      if (has[k]) fill_added_points(*hist[k], L_old, L, std::min(far[k + 1], -1.0));
+  }
+  for (int k = 0; k < 2; ++k)
+    if (has[k]) match_history_mass(c.patch.phi.data(), hist[k]->data(), LL, d_prev[k]);
   size_work(i);
   prepare_patch_sizes();
   sums_current_ = false;

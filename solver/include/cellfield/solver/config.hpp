@@ -79,6 +79,9 @@ struct SimConfig {
   // patch shrinks to, below numerics.patch_size; after every accepted step each
   // cell is re-fitted (Simulation::fit_cells_between_steps).
   int patch_min = 0;
+  // numerics.growth_padding: the points a cell's patch gains in growing in
+  // place are -1 (true) or the smaller patch's far field (Simulation::resize_cell).
+  bool growth_pad_at_rest = false;
   bool image_correction = false;  // numerics.image_correction = "on" (images.hpp)
   double image_taper = 0.0;       // numerics.image_taper (length; 0: L/8 of each cell's patch)
   double tau = 0.05;     // numerics.tau (implicit scheme: the largest step)
