@@ -252,10 +252,6 @@ SimConfig SimConfig::from(const io::Params& p) {
                          PatchMultigrid::kMaxCoarsest));
   }
   c.patch_min = int(p.integer("numerics.patch_min"));
-  {
-    const std::string pad = p.text("numerics.growth_padding");
-    c.growth_pad_at_rest = pad == "rest" || (pad == "auto" && c.patch_min > 0);
-  }
   if (c.patch_min > 0 && c.scheme == Scheme::Implicit) {
     if (!c.grow_cells)
       p.fail("numerics.patch_min",
@@ -275,6 +271,10 @@ SimConfig SimConfig::from(const io::Params& p) {
     if (c.patch_min == c.patch) c.patch_min = 0;
   }
   if (c.scheme != Scheme::Implicit) c.patch_min = 0;
+  {
+    const std::string pad = p.text("numerics.growth_padding");
+    c.growth_pad_at_rest = pad == "rest" || (pad == "auto" && c.patch_min > 0);
+  }
   // 0: the loosest tolerance that kept every case of the accuracy harness
   // within 2 % of its reference for the map in use (docs/numerics.md).
   im.iteration_tol = p.real("numerics.iteration_tol");

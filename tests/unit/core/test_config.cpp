@@ -49,6 +49,7 @@ TEST(Config, EveryDefaultOfSimConfigIsTheDeclaredOne) {
   EXPECT_EQ(def.implicit.shift, from.implicit.shift);
   EXPECT_EQ(def.patch_min, from.patch_min);
   EXPECT_EQ(def.image_taper, from.image_taper);
+  EXPECT_EQ(def.growth_pad_at_rest, from.growth_pad_at_rest);
 }
 
 TEST(Config, ModelKeysApplyToTheirModelOnly) {
@@ -204,4 +205,12 @@ TEST(Config, PatchMinIsCheckedAgainstThePatchSizeAndTheGrowthRule) {
   // The FFT map takes FFTW's fast sizes instead.
   EXPECT_EQ(from({"numerics.patch_size=126", "numerics.patch_min=84"}).patch_min, 84);  // 126 = 63 x 2: FFT map
   refused({"numerics.patch_size=126", "numerics.patch_min=22"}, "prime factor above 7");
+  // numerics.growth_padding = "auto": -1 ("rest") where cells are fitted below
+  // numerics.patch_size, the far field otherwise; either may be asked for.
+  EXPECT_TRUE(from({"numerics.patch_size=128", "numerics.patch_min=96"}).growth_pad_at_rest);
+  EXPECT_FALSE(from({"numerics.patch_size=128", "numerics.patch_min=128"}).growth_pad_at_rest);
+  EXPECT_FALSE(from({"numerics.patch_size=128"}).growth_pad_at_rest);
+  EXPECT_FALSE(from({"numerics.patch_size=128", "numerics.patch_min=96", "numerics.growth_padding=far_field"})
+                   .growth_pad_at_rest);
+  EXPECT_TRUE(from({"numerics.patch_size=128", "numerics.growth_padding=rest"}).growth_pad_at_rest);
 }
