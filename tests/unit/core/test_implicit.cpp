@@ -71,12 +71,13 @@ TEST(Implicit, ConservesEachCellsIntegralExactly) {
 // numerics.patch_size"), so every step that does not resize a cell keeps that
 // cell's integral to 1e-10. (Measured without the shift: up to 7e-4 of the
 // integral in the step after a resize, then decaying: 63 cell-steps above
-// 1e-10 in this run.)
+// 1e-10 in this run.) A patch that grows here fills its new points with -1
+// (numerics.growth_padding = "rest", the default with patch_min).
 TEST(Implicit, FittedPatchesKeepEachCellsIntegralBetweenResizes) {
   auto p = implicit_params({"domain.lx=16", "domain.ly=16", "numerics.patch_size=64", "numerics.patch_min=40",
                             "init.n_cells=3", "init.radius=2.6", "physics.v0=3.6", "physics.Ar=1e-4", "random.D_r=1"});
   solver::Simulation sim(p, test::discs(p, {{4.0, 4.0, 2.6}, {9.5, 4.5, 2.6}, {6.0, 10.0, 2.6}}));
-  int resized = 0, checked_after_resize = 0;
+  int resized = 0, grown = 0, checked_after_resize = 0;
   std::vector<int> since(3, 1000);  // steps since the cell's last resize
   double worst = 0;
   while (sim.time() < 1.5) {
@@ -89,6 +90,18 @@ TEST(Implicit, FittedPatchesKeepEachCellsIntegralBetweenResizes) {
       if (c.patch.size() != size[i]) {
         ++resized;
         since[i] = 0;
+        if (c.patch.size() > size[i]) {
+          // numerics.growth_padding = "auto" is "rest" here: the points the
+          // patch gained hold -1 (or the far field where that is lower), not
+          // the smaller patch's far field just above -1.
+          ++grown;
+          const int L = c.patch.size();
+          double ring = -2;
+          for (int q = 0; q < L; ++q)
+            ring = std::max({ring, c.patch.phi[q], c.patch.phi[Eigen::Index(L - 1) * L + q],
+                             c.patch.phi[Eigen::Index(q) * L], c.patch.phi[Eigen::Index(q) * L + L - 1]});
+          EXPECT_LE(ring, -1.0) << "cell " << i << " grown to " << L << " at t = " << sim.time();
+        }
         continue;
       }
       const double rel = std::abs(test::patch_sum(c) - m[i]) / std::abs(m[i]);
@@ -98,9 +111,10 @@ TEST(Implicit, FittedPatchesKeepEachCellsIntegralBetweenResizes) {
       if (++since[i] <= 3) ++checked_after_resize;
     }
   }
-  std::printf("%d resizes, %d cell-steps checked within 3 steps of one, largest change %.3g\n", resized,
-              checked_after_resize, worst);
+  std::printf("%d resizes (%d growths), %d cell-steps checked within 3 steps of one, largest change %.3g\n", resized,
+              grown, checked_after_resize, worst);
   EXPECT_GE(resized, 3) << "no cell was resized: the test does not test the resizing";
+  EXPECT_GE(grown, 1) << "no cell grew: the test does not test the padding";
   EXPECT_GE(checked_after_resize, 3);
 }
 
