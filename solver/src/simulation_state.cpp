@@ -129,15 +129,17 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
     }
     v.swap(w);
   }
-  // The history keeps its integral's difference from phi's (match_history_mass),
-  // where the arrays were the cell's own (numerics.patch_growth = "cell": a cell
-  // on a smaller patch of its own was padded to L_old for the checkpoint, and
-  // cutting that padding off gives back its arrays as they were).
+  // The history keeps its integral's difference from phi's (match_history_mass)
+  // where the re-embedding cuts into or pads the cell's own arrays
+  // (numerics.patch_growth = "cell": a cell on a smaller patch of its own was
+  // padded to L_old for the checkpoint; cutting off that padding gives back its
+  // arrays as they were, and restore() cuts a grown one back to its own size).
   const auto phi_old = cp.reals.find("phi");
   const auto phi_new = out.reals.find("phi");
   const auto side = cp.ints.find("patch_side");
-  auto own_arrays = [&](int i) {
-    return side == cp.ints.end() || side->second.size() != std::size_t(n) || side->second[i] >= L_old;
+  auto cuts_own_points = [&](int i) {
+    if (side == cp.ints.end() || side->second.size() != std::size_t(n)) return true;
+    return L < L_old ? side->second[i] > L : side->second[i] >= L_old;
   };
   if (phi_old != cp.reals.end() && phi_old->second.size() == std::size_t(n) * LLo)
     for (const char* key : {"phi_prev", "phi_prev2"}) {
@@ -145,7 +147,7 @@ io::Checkpoint reembed_checkpoint(const io::Checkpoint& cp, int n, int L_old, in
       if (h_old == cp.reals.end() || h_old->second.size() != std::size_t(n) * LLo) continue;
       auto& h_new = out.reals.at(key);
       for (int i = 0; i < n; ++i) {
-        if (!own_arrays(i)) continue;
+        if (!cuts_own_points(i)) continue;
         const double d = array_sum(h_old->second.data() + std::size_t(i) * LLo, LLo) -
                          array_sum(phi_old->second.data() + std::size_t(i) * LLo, LLo);
         match_history_mass(phi_new->second.data() + std::size_t(i) * LL, h_new.data() + std::size_t(i) * LL, LL, d);

@@ -59,6 +59,21 @@ TEST(ResumePatch, LargerPatchKeepsEveryCellsIntegralAndContinues) {
       EXPECT_LE(std::abs(after[i] - before[i]), 1e-12 * scale) << key << " cell " << i;
     }
   }
+  // The history's integrals keep their difference from phi's (each array is
+  // padded with its own far field, and the history then shifted; without the
+  // shift the second-order step would change the cell's integral after the
+  // resume, docs/file-format.md).
+  auto sums = [&](const io::Checkpoint& c, const char* key, int L) {
+    std::vector<double> out(n, 0.0);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < L * L; ++j) out[i] += c.reals.at(key)[std::size_t(i) * L * L + j];
+    return out;
+  };
+  for (const char* key : {"phi_prev", "phi_prev2"}) {
+    const auto p0 = sums(cp, "phi", L0), h0 = sums(cp, key, L0), p1 = sums(cq, "phi", L1), h1 = sums(cq, key, L1);
+    for (int i = 0; i < n; ++i)
+      EXPECT_LE(std::abs((h1[i] - p1[i]) - (h0[i] - p0[i])), 1e-12 * std::abs(p1[i])) << key << " cell " << i;
+  }
   // phi integrates to about twice the cell's area (phi - far = 2 inside).
   for (int i = 0; i < n; ++i) EXPECT_GT(integrals(cp.reals.at("phi"), n, L0, h)[i], 1.0);
   // Offsets move by half the growth, the values sit at the same grid points.
