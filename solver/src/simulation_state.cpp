@@ -32,11 +32,13 @@ int centred_extent(const double* v, int L) {
 }
 
 // One patch array of side L_old re-embedded in a patch of side L centred on it:
-// padded with the array's far-field value (io::far_field_value) where L is
-// larger, its centre kept where L is smaller.
-void reembed_array(const double* src, int L_old, int L, double* dst) {
+// padded with the array's far-field value (io::far_field_value; with
+// `at_rest`, -1 where that is higher: numerics.growth_padding = "rest") where
+// L is larger, its centre kept where L is smaller.
+void reembed_array(const double* src, int L_old, int L, double* dst, bool at_rest = false) {
   const int d = (L - L_old) / 2;  // new point (a, b) is old point (a - d, b - d)
-  std::fill(dst, dst + std::size_t(L) * L, io::far_field_value(src, L_old));
+  const double far = io::far_field_value(src, L_old);
+  std::fill(dst, dst + std::size_t(L) * L, at_rest ? std::min(far, -1.0) : far);
   for (int b = std::max(0, d); b < std::min(L, L_old + d); ++b)
     for (int a = std::max(0, d); a < std::min(L, L_old + d); ++a)
       dst[std::size_t(b) * L + a] = src[std::size_t(b - d) * L_old + (a - d)];
@@ -61,23 +63,24 @@ void match_history_mass(const double* phi, double* hist, std::size_t n, double o
 }
 
 // A cell's patch arrays (phi, its history, the model fields and theirs)
-// re-embedded in a centred patch of side L, its origin moved with them.
-void reembed_cell_state(CellState& c, int L) {
+// re-embedded in a centred patch of side L, its origin moved with them; with
+// `phi_at_rest`, phi and its history are padded at rest (reembed_array).
+void reembed_cell_state(CellState& c, int L, bool phi_at_rest = false) {
   const int L_old = c.patch.size();
   if (L == L_old) return;
   const Eigen::Index LLo = Eigen::Index(L_old) * L_old;
-  auto move = [&](Field& f) {
+  auto move = [&](Field& f, bool at_rest) {
     if (f.size() != LLo) return;
     Field g(Eigen::Index(L) * L);
-    reembed_array(f.data(), L_old, L, g.data());
+    reembed_array(f.data(), L_old, L, g.data(), at_rest);
     f.swap(g);
   };
   Field phi = std::move(c.patch.phi);
-  move(phi);
-  for (auto& f : c.fields) move(f);
-  move(c.phi_prev);
-  move(c.phi_prev2);
-  for (auto& f : c.fields_prev) move(f);
+  move(phi, phi_at_rest);
+  for (auto& f : c.fields) move(f, false);
+  move(c.phi_prev, phi_at_rest);
+  move(c.phi_prev2, phi_at_rest);
+  for (auto& f : c.fields_prev) move(f, false);
   const int d = (L - L_old) / 2;
   c.patch = CellPatch(L, c.patch.placement().ox - d, c.patch.placement().oy - d);
   c.patch.phi = std::move(phi);
@@ -497,25 +500,16 @@ int cell_extent(const CellState& c) {
     if (f->size() == Eigen::Index(L) * L) need = std::max(need, centred_extent(f->data(), L));
   return need;
 }
-
-// The points a patch gained in growing from L_old to L (the frame around the
-// old patch, centred) set to `value`.
-void fill_added_points(Field& f, int L_old, int L, double value) {
-  const int d = (L - L_old) / 2;
-  for (int b = 0; b < L; ++b)
-    for (int a = 0; a < L; ++a)
-      if (a < d || b < d || a >= L_old + d || b >= L_old + d) f[Eigen::Index(b) * L + a] = value;
-}
 }  // namespace
 
 void Simulation::resize_cell(int i, int L) {
-  // Between steps a cell's patch is re-embedded (reembed_cell_state), and then:
-  // - with numerics.growth_padding = "rest", the points it gains are set to
-  //   -1 (or the array's far field where that is lower), not to the far field
-  //   of the smaller patch (docs/numerics.md, "Patches below
+  // Between steps a cell's patch is re-embedded (reembed_cell_state):
+  // - with numerics.growth_padding = "rest", the points it gains in phi and its
+  //   history are -1 (or the array's far field where that is lower), not the
+  //   far field of the smaller patch (docs/numerics.md, "Patches below
   //   numerics.patch_size");
-  // - its history phi^{n-1}, phi^{n-2} is shifted by a constant so that its
-  //   integral differs from phi's as before (match_history_mass).
+  // - its history phi^{n-1}, phi^{n-2} is then shifted by a constant so that
+  //   its integral differs from phi's as before (match_history_mass).
   auto& c = cells_[i];
   const int L_old = c.patch.size();
   const std::size_t LLo = std::size_t(L_old) * L_old, LL = std::size_t(L) * L;
@@ -525,19 +519,7 @@ void Simulation::resize_cell(int i, int L) {
   bool has[2] = {false, false};
   for (int k = 0; k < 2; ++k)
     if ((has[k] = hist[k]->size() == Eigen::Index(LLo))) d_prev[k] = array_sum(hist[k]->data(), LLo) - m_phi;
-  double far[3] = {0, 0, 0};
-  const bool at_rest = L > L_old && cfg_.growth_pad_at_rest;
-  if (at_rest) {
-    far[0] = io::far_field_value(c.patch.phi.data(), L_old);
-    for (int k = 0; k < 2; ++k)
-      if (has[k]) far[k + 1] = io::far_field_value(hist[k]->data(), L_old);
-  }
-  reembed_cell_state(c, L);
-  if (at_rest) {
-    fill_added_points(c.patch.phi, L_old, L, std::min(far[0], -1.0));
-    for (int k = 0; k < 2; ++k)
-      if (has[k]) fill_added_points(*hist[k], L_old, L, std::min(far[k + 1], -1.0));
-  }
+  reembed_cell_state(c, L, L > L_old && cfg_.growth_pad_at_rest);
   for (int k = 0; k < 2; ++k)
     if (has[k]) match_history_mass(c.patch.phi.data(), hist[k]->data(), LL, d_prev[k]);
   size_work(i);
