@@ -5,6 +5,7 @@ add_library(cellfield_solver
   src/sum_fields.cpp
   src/terms.cpp
   src/models.cpp
+  src/fft_plans.cpp
   src/patch_solver.cpp
   src/initial_conditions.cpp
   src/simulation.cpp

@@ -2,21 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 
 namespace cellfield::solver {
 
 namespace {
-std::mutex& planner_mutex() {  // FFTW's planner is not thread-safe
-  static std::mutex m;
-  return m;
-}
 // Imaginary part of the symbol of (8 (f[+1] - f[-1]) - (f[+2] - f[-2])) / (12 h)
 // for the mode exp(i theta a).
 double central4_symbol(double theta, double h) { return (8.0 * std::sin(theta) - std::sin(2.0 * theta)) / (6.0 * h); }
 }  // namespace
 
-SpectralSolver::SpectralSolver(int L, double h, int n_threads) : L_(L) {
+SpectralSolver::SpectralSolver(int L, double h, int n_threads) : L_(L), fft_(L, n_threads) {
   const int Lh = L / 2 + 1;
   K_.resize(std::size_t(L) * Lh);
   sx_.resize(Lh);
@@ -30,35 +25,16 @@ SpectralSolver::SpectralSolver(int L, double h, int n_threads) : L_(L) {
       K_[std::size_t(m) * Lh + n] = 4.0 / (h * h) * (s1 * s1 + s2 * s2);
     }
   }
-  buf_.resize(std::max(1, n_threads));
-  for (auto& b : buf_) {
-    b.real = fftw_alloc_real(std::size_t(L) * L);
-    b.spec = fftw_alloc_complex(std::size_t(L) * Lh);
-  }
-  std::lock_guard<std::mutex> lock(planner_mutex());
-  fwd_ = fftw_plan_dft_r2c_2d(L, L, buf_[0].real, buf_[0].spec, FFTW_ESTIMATE);
-  bwd_ = fftw_plan_dft_c2r_2d(L, L, buf_[0].spec, buf_[0].real, FFTW_ESTIMATE);
-}
-
-SpectralSolver::~SpectralSolver() {
-  std::lock_guard<std::mutex> lock(planner_mutex());
-  fftw_destroy_plan(fwd_);
-  fftw_destroy_plan(bwd_);
-  for (auto& b : buf_) {
-    fftw_free(b.real);
-    fftw_free(b.spec);
-  }
 }
 
 void SpectralSolver::solve_buffer(int t, const Coefficients& c, Field& out) const {
-  const auto& b = buf_[t];
   const int L = L_, Lh = L / 2 + 1;
   const double norm = 1.0 / (double(L) * L);
-  fftw_execute_dft_r2c(fwd_, b.real, b.spec);
+  fft_.forward(t);
   const bool advect = c.ax != 0.0 || c.ay != 0.0;
   for (int m = 0; m < L; ++m) {
     const double* K = K_.data() + std::size_t(m) * Lh;
-    fftw_complex* s = b.spec + std::size_t(m) * Lh;
+    fftw_complex* s = fft_.spectrum(t) + std::size_t(m) * Lh;
     if (!advect) {
       for (int n = 0; n < Lh; ++n) {
         const double d = norm / (1.0 + c.a1 * K[n] + c.a2 * K[n] * K[n]);
@@ -77,13 +53,13 @@ void SpectralSolver::solve_buffer(int t, const Coefficients& c, Field& out) cons
       }
     }
   }
-  fftw_execute_dft_c2r(bwd_, b.spec, b.real);
-  out.resize(std::size_t(L) * L);
-  std::copy(b.real, b.real + std::size_t(L) * L, out.data());
+  fft_.backward(t);
+  out.resize(fft_.points());
+  std::copy(fft_.real(t), fft_.real(t) + fft_.points(), out.data());
 }
 
 void SpectralSolver::solve(Field& rhs, int t, const Coefficients& c) const {
-  std::copy(rhs.data(), rhs.data() + rhs.size(), buf_[t].real);
+  std::copy(rhs.data(), rhs.data() + rhs.size(), fft_.real(t));
   solve_buffer(t, c, rhs);
 }
 

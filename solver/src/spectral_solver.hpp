@@ -9,28 +9,24 @@
 // uniform advection inside the solve. Unlike PatchSolver the denominators are
 // not fixed at construction: the implicit scheme changes its effective step
 // from one step to the next. Plans are made once (FFTW_ESTIMATE: the same
-// rounding on every run); each thread uses its own buffers.
-#include <fftw3.h>
-
+// rounding on every run); each thread uses its own buffers (fft_plans.hpp).
 #include <vector>
 
 #include "cellfield/solver/cell_patch.hpp"
+#include "fft_plans.hpp"
 
 namespace cellfield::solver {
 
 class SpectralSolver {
  public:
   SpectralSolver(int L, double h, int n_threads);
-  ~SpectralSolver();
-  SpectralSolver(const SpectralSolver&) = delete;
-  SpectralSolver& operator=(const SpectralSolver&) = delete;
 
   struct Coefficients {
     double a1 = 0, a2 = 0, ax = 0, ay = 0;
   };
   // Thread t's real input buffer (L*L, FFTW-aligned): fill it with the
   // right-hand side, then solve_buffer(t, c, out) leaves the solution in out.
-  double* buffer(int t) const { return buf_[t].real; }
+  double* buffer(int t) const { return fft_.real(t); }
   void solve_buffer(int t, const Coefficients& c, Field& out) const;
   // Solves in place.
   void solve(Field& rhs, int t, const Coefficients& c) const;
@@ -40,12 +36,7 @@ class SpectralSolver {
   int L_;
   std::vector<double> K_;        // symbol of -Lap5, half spectrum, row m (y) major
   std::vector<double> sx_, sy_;  // symbols of the central differences (imaginary parts)
-  fftw_plan fwd_ = nullptr, bwd_ = nullptr;
-  struct Buffers {
-    double* real = nullptr;
-    fftw_complex* spec = nullptr;
-  };
-  std::vector<Buffers> buf_;
+  FftPlans fft_;                 // not copyable, so neither is the solver
 };
 
 }  // namespace cellfield::solver

@@ -6,14 +6,14 @@
 // K is the symbol of -Lap for the 5-point Laplacian, so the scheme is a finite-
 // difference scheme solved exactly in Fourier space. Plans are created once;
 // each thread executes them on its own buffers.
-#include <fftw3.h>
-
 #include <memory>
 #include <vector>
 
 #include "cellfield/solver/cell_patch.hpp"
 
 namespace cellfield::solver {
+
+class FftPlans;
 
 class PatchSolver {
  public:
@@ -30,7 +30,7 @@ class PatchSolver {
   void solve(Field& rhs, int t) const;
   // Thread t's real input buffer (L*L, FFTW-aligned): fill it, then call
   // solve_buffer(t, out) to get the solution in `out` (saves one copy).
-  double* buffer(int t) const { return buf_[t].real; }
+  double* buffer(int t) const;
   void solve_buffer(int t, Field& out) const;
   // Forward and backward transforms only (for the benchmark's FFT-only figure).
   void transforms_only(Field& data, int t) const;
@@ -40,12 +40,7 @@ class PatchSolver {
   PatchSolver(int L, double h, double a1, double a2, int n_threads, bool);
   int L_;
   std::vector<double> denom_;  // 1 / ((1 + tau (S + c) K + tau kappa K^2) L^2), half spectrum
-  fftw_plan fwd_ = nullptr, bwd_ = nullptr;
-  struct Buffers {
-    double* real = nullptr;
-    fftw_complex* spec = nullptr;
-  };
-  std::vector<Buffers> buf_;
+  std::unique_ptr<FftPlans> fft_;
 };
 
 }  // namespace cellfield::solver
