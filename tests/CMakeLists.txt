@@ -24,13 +24,14 @@ cellfield_add_test(test_solver
   unit/core/test_determinism.cpp
   unit/core/test_implicit.cpp
   unit/core/test_multigrid.cpp
+  unit/core/test_patch_solvers.cpp
   unit/core/test_run_loop.cpp
   unit/core/test_config.cpp
   unit/core/test_resume_patch.cpp
   unit/core/test_patch_images.cpp
   unit/core/test_parallel.cpp)
 target_link_libraries(test_solver PRIVATE cellfield::solver)
-# test_multigrid.cpp tests a class private to the solver library.
+# test_multigrid.cpp and test_patch_solvers.cpp test classes private to the solver library.
 target_include_directories(test_solver PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)
 cellfield_add_test(test_cli e2e/test_cli.cpp)
 add_dependencies(test_cli cellfield)
