@@ -105,13 +105,16 @@ def summary(d):
         return json.load(f)
 
 
-def phase_field_frames(t):
-    """Per frame of trajectory t (read once): its time, each cell's area
-    inside phi > 0 and speed, and the covered and overlap fractions of the
-    allowed points, from the phase fields."""
+def phase_field_frames(t, to_time=None):
+    """Per frame of trajectory t (read once, in order, up to the last frame at
+    t <= to_time): its time, each cell's area inside phi > 0 and speed, and the
+    covered and overlap fractions of the allowed points, from the phase
+    fields."""
     times, areas, speeds, covered, overlap = [], [], [], [], []
     for k in range(len(t)):
         f = t.read(k)
+        if to_time is not None and times and f["time"] > to_time + 1e-9:
+            break  # (frames are in time order; the first frame is always kept)
         h2 = f["h"] ** 2
         nx, ny = f["nx"], f["ny"]
         count = np.zeros((ny, nx), dtype=np.int16)
@@ -126,7 +129,10 @@ def phase_field_frames(t):
             else:  # patch points beyond a bounded grid's edge are dropped
                 keep_y, keep_x = (ys >= 0) & (ys < ny), (xs >= 0) & (xs < nx)
                 inside, ys, xs = inside[np.ix_(keep_y, keep_x)], ys[keep_y], xs[keep_x]
-            np.add.at(count, (ys[:, None], xs[None, :]), inside)
+            if len(np.unique(ys)) == len(ys) and len(np.unique(xs)) == len(xs):
+                count[np.ix_(ys, xs)] += inside  # (no point twice: a plain, much faster sum)
+            else:  # a patch wider than the box wraps onto itself
+                np.add.at(count, (ys[:, None], xs[None, :]), inside)
         allowed = nx * ny if f["allowed"] is None else int(np.count_nonzero(f["allowed"]))
         times.append(f["time"])
         areas.append(cell_areas)
@@ -142,7 +148,7 @@ def analyse(cf, label, traj, out, from_time, to_time=None):
     params = tomllib.loads(t.params_toml)
     model = params["model"]["name"]
     circle = params["domain"].get("confinement", "none") == "circle"
-    times, areas, speeds, covered, overlap = phase_field_frames(t)
+    times, areas, speeds, covered, overlap = phase_field_frames(t, to_time)
     # The first frame at t >= from_time (the last frame if none is).
     first = min(int(np.searchsorted(times, from_time - 1e-9)), len(times) - 1)
     # ... and the last at t <= to_time (the frames after it are left out).
@@ -257,6 +263,9 @@ def main():
                 from_time, spec = float(t), head
             except ValueError:
                 pass
+        if args.to_time is not None and from_time > args.to_time:
+            sys.exit(f"paper_table: {spec}: the first time analysed ({from_time:g}) is after --to-time "
+                     f"({args.to_time:g})")
         label, _, path = spec.rpartition("=")
         if not label:
             label = os.path.basename(os.path.dirname(os.path.abspath(path))) or "run"

@@ -569,6 +569,15 @@ def test_paper_table_up_to_a_time(trajectory, tmp_path):
     assert run["covered_fraction"] == pytest.approx(cells["covered_fraction"], abs=1e-12)
 
 
+def test_paper_table_refuses_a_window_that_ends_before_it_starts(trajectory, tmp_path):
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
+    r = subprocess.run([sys.executable, script, "--out", str(tmp_path / "t"), "--to-time", "0.1",
+                        f"small={trajectory}@0.15"], capture_output=True, text=True,
+                       env={**os.environ, "CELLFIELD": EXE})
+    assert r.returncode != 0 and "after --to-time" in r.stderr, r.stderr
+    assert not (tmp_path / "t" / "paper_table.md").exists()
+
+
 def test_tiling_keywords_match_the_cli(trajectory, tmp_path):
     # reach and max_void reach the analysis as --reach and --max-void do.
     run_cli("analyze", "cells", trajectory, "--out", tmp_path, "--no-figures", "-q", "--reach", "0.3",
