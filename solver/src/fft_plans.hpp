@@ -3,7 +3,8 @@
 // the patch solvers (docs/numerics.md). The plans are made once with FFTW_ESTIMATE (the
 // same plan, hence the same rounding, on every run) under one lock for the whole solver
 // library, since FFTW's planner is not thread-safe; each thread executes them on its own
-// FFTW-aligned buffers. Neither transform is normalised.
+// FFTW-aligned buffers. Neither transform is normalised. Memory that cannot be had
+// throws std::bad_alloc.
 #include <fftw3.h>
 
 #include <cstddef>
@@ -27,6 +28,7 @@ class FftPlans {
   void backward(int t) const { fftw_execute_dft_c2r(bwd_, buf_[t].spec, buf_[t].real); }
 
  private:
+  void release();
   int L_;
   fftw_plan fwd_ = nullptr, bwd_ = nullptr;
   struct Buffers {

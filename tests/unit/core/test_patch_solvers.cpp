@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <new>
 #include <cmath>
 #include <vector>
 
 #include "cellfield/solver/patch_solver.hpp"
+#include "fft_plans.hpp"
 #include "spectral_solver.hpp"
 
 using namespace cellfield::solver;
@@ -109,3 +111,12 @@ TEST(PatchSolvers, EveryThreadsBuffersGiveTheSameNumbers) {
   ASSERT_NE(p->buffer(0), p->buffer(1));
   EXPECT_TRUE(std::equal(v0.data(), v0.data() + v0.size(), v1.data()));
 }
+
+#if !defined(__SANITIZE_ADDRESS__)  // (AddressSanitizer reports an allocation this size itself)
+TEST(PatchSolvers, APatchTooLargeForMemoryThrowsBadAlloc) {
+  // 2^20 x 2^20 points: 8 TiB per buffer, more than any machine here has; the
+  // constructor frees what it got and throws (the app's "out of memory" error)
+  // instead of planning on a null buffer.
+  EXPECT_THROW(FftPlans(1 << 20, 2), std::bad_alloc);
+}
+#endif
