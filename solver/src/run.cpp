@@ -173,8 +173,17 @@ struct PiecesLog {
   double since = std::numeric_limits<double>::quiet_NaN();
 };
 
+// A trajectory writer that outlives one run_once: a restart of the same run
+// (a patch growth or shrinking) goes on appending to the open file instead of
+// copying every frame into a new one, where the file's patch size holds the
+// restarted run's patches (process 0's; empty on the others).
+struct OpenTrajectory {
+  std::unique_ptr<io::TrajectoryWriter> writer;
+  int patch = 0;  // the file's patch size
+};
+
 RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink_to, int cell_floor,
-                    PiecesLog& pieces_log) {
+                    PiecesLog& pieces_log, OpenTrajectory& open) {
   const auto t0 = std::chrono::steady_clock::now();
   // Several processes (mpirun): each holds the cells of its block; process 0
   // writes the files and reports (docs/parallel.md).
@@ -215,7 +224,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
                    : "");
   if (cfg.output_dt <= 0 && root)
     fmt::print(stderr, "cellfield run: warning: output.dt = 0: no frames will be written, only checkpoints\n");
-  std::unique_ptr<io::TrajectoryWriter> writer;
+  std::unique_ptr<io::TrajectoryWriter>& writer = open.writer;
   int file_patch = cfg.patch;  // the trajectory's patch size (process 0)
   if (opts.resume) {
     // Each process reads the header and its own cells (docs/parallel.md).
@@ -233,6 +242,15 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
       sim.restore(*reader);
     });
     on_root(*comm, [&] {
+      if (writer && writer->n_frames() == cp.n_frames && open.patch >= cfg.patch) {
+        // A restart within this process: the open trajectory holds exactly the
+        // checkpoint's frames, in patches as large as the run's; keep it.
+        file_patch = open.patch;
+        fmt::print(stderr, "cellfield run: the trajectory stays open ({} frames kept in {}-point patches)\n",
+                   cp.n_frames, file_patch);
+        return;
+      }
+      writer.reset();  // (closes a file kept open over a restart before it is read again)
       // Rebuild the trajectory from the frames the checkpoint vouches for, so
       // frames written after it (by the interrupted run) are dropped.
       const fs::path tmp = dir / "trajectory.h5.resume";
@@ -282,6 +300,7 @@ RunSummary run_once(const io::Params& params, const RunOptions& opts, int shrink
     relax_with_progress(sim, cfg.relax_time, progress);
     on_root(*comm, [&] { writer = std::make_unique<io::TrajectoryWriter>(traj.string(), sim.layout(), params); });
   }
+  open.patch = file_patch;
 
   // Frames at t = k output.dt, checkpoints at t = k output.checkpoint_dt; the
   // implicit scheme lands its steps on these times exactly.
@@ -544,9 +563,10 @@ RunSummary run_simulation(const io::Params& params_in, const RunOptions& opts_in
   // are in place for the whole run, not for each restart.
   const StopSignals stop_signals;
   PiecesLog pieces_log;
+  OpenTrajectory open;
   for (;;) {
     try {
-      RunSummary out = run_once(params, opts, shrink_to, cell_floor, pieces_log);
+      RunSummary out = run_once(params, opts, shrink_to, cell_floor, pieces_log, open);
       out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return out;
     } catch (const GrowPatch& g) {

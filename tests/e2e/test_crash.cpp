@@ -427,6 +427,9 @@ TEST(Crash, GrownPatchesShrinkBackOnceEveryCellFits) {
                                "at t = 0.1"),
             std::string::npos)
       << shrunk.output;
+  // The restart appends to the open trajectory (its frames are not copied into a new file).
+  EXPECT_NE(shrunk.output.find("the trajectory stays open (3 frames kept in 96-point patches)"), std::string::npos)
+      << shrunk.output;
   ASSERT_EQ(run("cropped", more + "--set numerics.grow_patch=false").code, 0);
   const auto kept = run("kept", more + "--set numerics.shrink_patch=false");
   ASSERT_EQ(kept.code, 0) << kept.output;
