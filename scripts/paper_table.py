@@ -129,9 +129,9 @@ def phase_field_frames(t, to_time=None):
             else:  # patch points beyond a bounded grid's edge are dropped
                 keep_y, keep_x = (ys >= 0) & (ys < ny), (xs >= 0) & (xs < nx)
                 inside, ys, xs = inside[np.ix_(keep_y, keep_x)], ys[keep_y], xs[keep_x]
-            if len(np.unique(ys)) == len(ys) and len(np.unique(xs)) == len(xs):
+            if len(ys) <= ny and len(xs) <= nx:
                 count[np.ix_(ys, xs)] += inside  # (no point twice: a plain, much faster sum)
-            else:  # a patch wider than the box wraps onto itself
+            else:  # a periodic patch wider than the box wraps onto itself
                 np.add.at(count, (ys[:, None], xs[None, :]), inside)
         allowed = nx * ny if f["allowed"] is None else int(np.count_nonzero(f["allowed"]))
         times.append(f["time"])

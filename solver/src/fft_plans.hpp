@@ -19,7 +19,6 @@ class FftPlans {
   FftPlans(const FftPlans&) = delete;
   FftPlans& operator=(const FftPlans&) = delete;
 
-  int size() const { return L_; }
   std::size_t points() const { return std::size_t(L_) * L_; }
   std::size_t modes() const { return std::size_t(L_) * (L_ / 2 + 1); }  // half spectrum, row (y) major
   double* real(int t) const { return buf_[t].real; }

@@ -31,10 +31,11 @@ void SpectralSolver::solve_buffer(int t, const Coefficients& c, Field& out) cons
   const int L = L_, Lh = L / 2 + 1;
   const double norm = 1.0 / (double(L) * L);
   fft_.forward(t);
+  fftw_complex* spec = fft_.spectrum(t);
   const bool advect = c.ax != 0.0 || c.ay != 0.0;
   for (int m = 0; m < L; ++m) {
     const double* K = K_.data() + std::size_t(m) * Lh;
-    fftw_complex* s = fft_.spectrum(t) + std::size_t(m) * Lh;
+    fftw_complex* s = spec + std::size_t(m) * Lh;
     if (!advect) {
       for (int n = 0; n < Lh; ++n) {
         const double d = norm / (1.0 + c.a1 * K[n] + c.a2 * K[n] * K[n]);

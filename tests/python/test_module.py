@@ -517,12 +517,17 @@ def test_track_defects_of_given_detections_match_the_cli(stack, tmp_path):
         cellfield.track_defects(det, persistent_frames=1, **kw)
 
 
+def run_paper_table(out, *args):
+    """Runs scripts/paper_table.py into `out`; returns the finished process."""
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
+    return subprocess.run([sys.executable, script, "--out", str(out), *args],
+                          capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
+
+
 def paper_table(out, *args):
     """Runs scripts/paper_table.py into `out`; returns its first run's record
     and that run's `analyze cells` summary."""
-    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
-    r = subprocess.run([sys.executable, script, "--out", str(out), *args],
-                       capture_output=True, text=True, env={**os.environ, "CELLFIELD": EXE})
+    r = run_paper_table(out, *args)
     assert r.returncode == 0, r.stderr + r.stdout
     with open(out / "paper_table.json") as f:
         run = json.load(f)["runs"][0]
@@ -570,10 +575,7 @@ def test_paper_table_up_to_a_time(trajectory, tmp_path):
 
 
 def test_paper_table_refuses_a_window_that_ends_before_it_starts(trajectory, tmp_path):
-    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "paper_table.py")
-    r = subprocess.run([sys.executable, script, "--out", str(tmp_path / "t"), "--to-time", "0.1",
-                        f"small={trajectory}@0.15"], capture_output=True, text=True,
-                       env={**os.environ, "CELLFIELD": EXE})
+    r = run_paper_table(tmp_path / "t", "--to-time", "0.1", f"small={trajectory}@0.15")
     assert r.returncode != 0 and "after --to-time" in r.stderr, r.stderr
     assert not (tmp_path / "t" / "paper_table.md").exists()
 
